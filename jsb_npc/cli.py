@@ -1,0 +1,95 @@
+"""Command line: `jsb-npc cases | run | reproduce`."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from .cases import case_names, case_path
+from .controller import ControllerError
+from .plants.base import PlantError
+from .scenario import PLANT_MODELS, Scenario, ScenarioError, load_scenario
+from .simulation import TimingError
+
+__all__ = ["main", "resolve_scenario"]
+
+_USER_ERRORS = (ScenarioError, TimingError, ControllerError, PlantError)
+
+
+def resolve_scenario(case_or_file: str, overrides: Sequence[str] = (), plant: str | None = None) -> Scenario:
+    """A shipped case by name, or a scenario file, with overrides applied."""
+    path = case_path(case_or_file)
+    if path is None:
+        candidate = Path(case_or_file)
+        if not candidate.is_file():
+            raise ScenarioError(f"{case_or_file!r} is neither a shipped case ({', '.join(case_names())}) nor a file")
+        path = candidate
+    scenario = load_scenario(path)
+    assignments = list(overrides) + ([f"plant.model={plant}"] if plant else [])
+    return scenario.with_overrides(assignments) if assignments else scenario
+
+
+def _cmd_cases(args: argparse.Namespace) -> int:
+    for name in case_names():
+        scenario = load_scenario(case_path(name))
+        print(f"{name:7s} {scenario.description}")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .runner import run_scenario
+
+    scenario = resolve_scenario(args.case, args.set or (), args.plant)
+    result = run_scenario(scenario)
+    where = result.save(args.out)
+    print(result.summary_line(where))
+    return 0 if result.status == "ok" else 1
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .report import reproduce
+
+    report = reproduce(Path(args.out), plants=tuple(args.plants.split(",")) if args.plants else None)
+    print(f"report: {report}")
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="jsb-npc", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    cases = sub.add_parser("cases", help="list the shipped cases")
+    cases.set_defaults(func=_cmd_cases)
+
+    run = sub.add_parser("run", help="run one scenario (a shipped case name or a TOML file)")
+    run.add_argument("case", metavar="CASE_OR_FILE")
+    run.add_argument("--plant", choices=PLANT_MODELS, help="override plant.model")
+    run.add_argument("--out", default="results", help="output folder (default ./results)")
+    run.add_argument("--set", action="append", metavar="KEY=VALUE",
+                     help="override a scenario key, value in TOML (repeatable), e.g. controller.q0=10")
+    run.set_defaults(func=_cmd_run)
+
+    rep = sub.add_parser("reproduce", help="run every paper case and write DIR/report.md")
+    rep.add_argument("--out", default="results", help="output folder (default ./results)")
+    rep.add_argument("--plants", help=f"comma-separated plants to fly (default: all of {', '.join(PLANT_MODELS)} available)")
+    rep.set_defaults(func=_cmd_reproduce)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; user errors print one line and return 2."""
+    args = _parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except _USER_ERRORS as exc:
+        print(f"jsb-npc: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("jsb-npc: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,42 @@
+"""Run metadata: package versions, git revision, timestamp."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import platform
+import subprocess
+from importlib import metadata
+from pathlib import Path
+
+__all__ = ["run_metadata", "package_versions"]
+
+_PACKAGES = ("jsb-npc", "jsbsim", "numpy", "scipy", "pandas", "matplotlib")
+
+
+def package_versions() -> dict[str, str]:
+    """Installed versions of this package and its dependencies."""
+    versions = {"python": platform.python_version()}
+    for name in _PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return versions
+
+
+def _git_revision() -> str | None:
+    here = Path(__file__).resolve().parent
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
+
+
+def run_metadata() -> dict:
+    """Versions, git revision (None outside a checkout) and UTC timestamp."""
+    return {
+        "versions": package_versions(),
+        "git_revision": _git_revision(),
+        "timestamp_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+    }

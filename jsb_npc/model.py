@@ -1,0 +1,163 @@
+"""The paper's 7-state roll-coupled aircraft model, Eq. (26), and its output Lie derivatives.
+
+State x = [p, q, r, alpha, beta, phi, theta] (rad, rad/s); control u = [aileron, rudder,
+elevator] (rad). `xdot` is the full model (the simulated plant keeps the small control forces
+y_da, y_dr, z_de). The controller's design model neglects the control forces in the first
+derivative of each output (Sec. VI and Remark 1), so every supported output has relative
+degree 2 with L_f c_i = f_i(x), a_i = grad(f_i) . f and D_i = grad(f_i) . g.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from .flight_condition import FlightCondition
+
+__all__ = ["PaperAircraftModel", "AircraftOutputs", "STATE_NAMES", "CONTROL_NAMES", "OUTPUT_NAMES"]
+
+STATE_NAMES = ("p", "q", "r", "alpha", "beta", "phi", "theta")
+CONTROL_NAMES = ("aileron", "rudder", "elevator")
+#: outputs the aircraft model can control (each of relative degree 2 in the design model)
+OUTPUT_NAMES = ("theta", "beta", "phi", "alpha")
+_DRIFT_TERMS = ("l_beta", "l_q", "l_r", "l_beta_alpha", "l_r_alpha", "l_p", "i1", "mbar_alpha", "mbar_q", "i2",
+                "m_alphadot", "n_beta", "n_r", "n_p", "n_p_alpha", "i3", "n_q", "z_alpha", "y_beta")
+
+
+class PaperAircraftModel:
+    """Eq. (26) at one flight condition; plain-float evaluation for speed."""
+
+    n_states = 7
+    n_inputs = 3
+    state_names = STATE_NAMES
+    control_names = CONTROL_NAMES
+
+    def __init__(self, fc: FlightCondition) -> None:
+        self.fc = fc
+        d = fc.derivatives
+        self._d = dict(d)
+        self._drift_coefficients = tuple(d[k] for k in _DRIFT_TERMS)
+        self.alpha0 = fc.alpha0_rad
+        self.theta0 = fc.theta0_rad
+        self.g_over_V = fc.g_over_V
+        self._sin_a0 = math.sin(self.alpha0)
+        self._cos_a0 = math.cos(self.alpha0)
+        self._cos_t0 = math.cos(self.theta0)
+
+    def trim_state(self) -> tuple[float, ...]:
+        """The equilibrium x* = (0, 0, 0, alpha0, 0, 0, theta0)."""
+        return (0.0, 0.0, 0.0, self.alpha0, 0.0, 0.0, self.theta0)
+
+    # -- drift f(x) and input matrix g(x) -------------------------------------------------
+    def drift(self, x: Sequence[float]) -> tuple[float, ...]:
+        """f(x) of Eq. (26) as a 7-tuple."""
+        (l_beta, l_q, l_r, l_beta_alpha, l_r_alpha, l_p, i1, mbar_alpha, mbar_q, i2, m_alphadot,
+         n_beta, n_r, n_p, n_p_alpha, i3, n_q, z_alpha, y_beta) = self._drift_coefficients
+        p, q, r, alpha, beta, phi, theta = x
+        da = alpha - self.alpha0
+        cth, sph, cph = math.cos(theta), math.sin(phi), math.cos(phi)
+        grav = self.g_over_V * (cth * cph - self._cos_t0)
+        return (
+            l_beta * beta + l_q * q + l_r * r + (l_beta_alpha * beta + l_r_alpha * r) * da + l_p * p - i1 * q * r,
+            mbar_alpha * da + mbar_q * q + i2 * p * r - m_alphadot * p * beta + m_alphadot * grav,
+            n_beta * beta + n_r * r + n_p * p + n_p_alpha * p * da - i3 * p * q + n_q * q,
+            q - p * beta + z_alpha * da + grav,
+            y_beta * beta + p * (self._sin_a0 + da) - r * self._cos_a0 + self.g_over_V * cth * sph,
+            p + math.tan(theta) * (q * sph + r * cph),
+            q * cph - r * sph,
+        )
+
+    def input_rows(self, x: Sequence[float]) -> tuple[tuple[float, float, float], ...]:
+        """g(x) of Eq. (26) as 7 rows of (aileron, rudder, elevator) effectiveness."""
+        d = self._d
+        da = x[3] - self.alpha0
+        l_da = d["l_da"] + d["l_alpha_da"] * da
+        n_da = d["n_da"] + d["n_alpha_da"] * da
+        return (
+            (l_da, d["l_dr"], 0.0),
+            (0.0, 0.0, d["mbar_de"]),
+            (n_da, d["n_dr"], 0.0),
+            (0.0, 0.0, d["z_de"]),
+            (d["y_da"], d["y_dr"], 0.0),
+            (0.0, 0.0, 0.0),
+            (0.0, 0.0, 0.0),
+        )
+
+    def f(self, x: Sequence[float]) -> np.ndarray:
+        """f(x) as an array."""
+        return np.array(self.drift(x))
+
+    def g(self, x: Sequence[float]) -> np.ndarray:
+        """g(x) as a 7x3 array."""
+        return np.array(self.input_rows(x))
+
+    def xdot(self, x: Sequence[float], u: Sequence[float]) -> tuple[float, ...]:
+        """f(x) + g(x) u, the full model including the small control forces."""
+        f0, f1, f2, f3, f4, f5, f6 = self.drift(x)
+        d = self._d
+        da = x[3] - self.alpha0
+        ua, ur, ue = u
+        return (
+            f0 + (d["l_da"] + d["l_alpha_da"] * da) * ua + d["l_dr"] * ur,
+            f1 + d["mbar_de"] * ue,
+            f2 + (d["n_da"] + d["n_alpha_da"] * da) * ua + d["n_dr"] * ur,
+            f3 + d["z_de"] * ue,
+            f4 + d["y_da"] * ua + d["y_dr"] * ur,
+            f5,
+            f6,
+        )
+
+    # -- output derivatives ---------------------------------------------------------------
+    def drift_gradient(self, name: str, x: Sequence[float]) -> tuple[float, ...]:
+        """d f_name / dx (7 entries) for an output state name in OUTPUT_NAMES."""
+        p, q, r, alpha, beta, phi, theta = x
+        sph, cph, cth = math.sin(phi), math.cos(phi), math.cos(theta)
+        gv = self.g_over_V
+        if name == "theta":
+            return (0.0, cph, -sph, 0.0, 0.0, -q * sph - r * cph, 0.0)
+        if name == "phi":
+            tth = math.tan(theta)
+            return (1.0, tth * sph, tth * cph, 0.0, 0.0, tth * (q * cph - r * sph), (q * sph + r * cph) / (cth * cth))
+        if name == "beta":
+            return (self._sin_a0 + alpha - self.alpha0, 0.0, -self._cos_a0, p, self._d["y_beta"],
+                    gv * cth * cph, -gv * math.sin(theta) * sph)
+        if name == "alpha":
+            return (-beta, 1.0, 0.0, self._d["z_alpha"], -p, -gv * cth * sph, -gv * math.sin(theta) * cph)
+        raise ValueError(f"unknown output {name!r}; allowed: {', '.join(OUTPUT_NAMES)}")
+
+    def outputs(self, names: Sequence[str]) -> "AircraftOutputs":
+        """The design-model output map for the given output states."""
+        return AircraftOutputs(self, names)
+
+
+class AircraftOutputs:
+    """Output set y = (x_i for i in names) of the design model: relative degree 2 each."""
+
+    def __init__(self, model: PaperAircraftModel, names: Sequence[str]) -> None:
+        bad = [n for n in names if n not in OUTPUT_NAMES]
+        if bad or not names:
+            raise ValueError(f"outputs: unknown {bad or 'empty list'}; allowed: {', '.join(OUTPUT_NAMES)}")
+        if len(set(names)) != len(names):
+            raise ValueError(f"outputs: {list(names)} repeats a name")
+        if len(names) != model.n_inputs:
+            raise ValueError(f"outputs: need {model.n_inputs} outputs for {model.n_inputs} controls, got {len(names)}")
+        self.model = model
+        self.names = tuple(names)
+        self.index = tuple(STATE_NAMES.index(n) for n in names)
+        self.relative_degrees = (2,) * len(names)
+
+    def lie(self, x: Sequence[float]) -> tuple[list[list[float]], list[float], list[list[float]]]:
+        """(chain, a, D): chain[i] = [c_i, L_f c_i], a_i = L_f^2 c_i, D_i = L_g L_f c_i."""
+        model = self.model
+        fx = model.drift(x)
+        f0, f1, f2, f3, f4, f5, f6 = fx
+        (la, lr, _), (_, _, me), (na, nr, _), (_, _, ze), (ya, yr, _) = model.input_rows(x)[:5]
+        chain, a, D = [], [], []
+        for name, k in zip(self.names, self.index):
+            g0, g1, g2, g3, g4, g5, g6 = model.drift_gradient(name, x)
+            chain.append([x[k], fx[k]])
+            a.append(g0 * f0 + g1 * f1 + g2 * f2 + g3 * f3 + g4 * f4 + g5 * f5 + g6 * f6)
+            D.append([g0 * la + g2 * na + g4 * ya, g0 * lr + g2 * nr + g4 * yr, g1 * me + g3 * ze])
+        return chain, a, D

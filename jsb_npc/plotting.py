@@ -1,0 +1,99 @@
+"""Figures: the paper's Fig. 2 panels for one run or an overlay of several (non-interactive backend)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+__all__ = ["plot_history", "plot_errors", "PLANT_COLORS", "plant_color"]
+
+#: one colour per plant in every figure
+PLANT_COLORS = {"paper": "#1f77b4", "jsbsim": "#d62728", "jsbsim-full": "#2ca02c"}
+_STYLES = ("-", "--", ":")
+_SIGNAL_COLORS = ("#1f77b4", "#d62728", "#2ca02c")
+
+# (panel title, y label, exported columns)
+_FIG2_PANELS = (
+    ("a) body rates", "deg/s", ("p_dps", "q_dps", "r_dps")),
+    ("b) attitude and angle of attack", "deg", ("phi_deg", "theta_deg", "alpha_deg")),
+    ("c) controls", "deg", ("aileron_deg", "rudder_deg", "elevator_deg")),
+    ("d) sideslip", "deg", ("beta_deg",)),
+    ("e) tracking errors", "deg", None),
+    ("f) angle of attack", "deg", ("alpha_deg",)),
+)
+
+
+def plant_color(model: str) -> str:
+    """The colour of a plant in every figure."""
+    return PLANT_COLORS.get(model, "#7f7f7f")
+
+
+_MAX_POINTS = 2000  # lines are decimated to about this many points (1 kHz logs are smooth at 200 Hz)
+
+
+def _frame(result):
+    frame = result.to_pandas()
+    stride = max(1, len(frame) // _MAX_POINTS)
+    return frame.iloc[::stride] if stride > 1 else frame
+
+
+def _label(result, many: bool) -> str:
+    return f"{result.name} [{result.plant_model}]" if many else ""
+
+
+def _draw(ax, results, columns: Sequence[str]) -> None:
+    many = len(results) > 1
+    for result in results:
+        frame = _frame(result)
+        for j, col in enumerate(columns):
+            if col not in frame:
+                continue
+            color = plant_color(result.plant_model) if many else _SIGNAL_COLORS[j % 3]
+            style = _STYLES[j % 3] if many else "-"
+            prefix = _label(result, many)
+            ax.plot(frame["t_s"], frame[col], style, color=color, lw=1.3,
+                    label=f"{prefix} {col}".strip())
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+
+
+def plot_history(results: Sequence, path: str | Path | None = None, title: str = ""):
+    """Fig. 2 layout (3 x 2 panels) for one run, or overlaid runs coloured by plant."""
+    fig, axes = plt.subplots(3, 2, figsize=(12, 9.5), sharex=True, constrained_layout=True)
+    for ax, (panel, unit, columns) in zip(axes.flat, _FIG2_PANELS):
+        if columns is None:
+            columns = tuple(f"{o}_err_deg" for o in results[0].output_names)
+        _draw(ax, results, columns)
+        ax.set_title(panel, fontsize=10, loc="left")
+        ax.set_ylabel(unit)
+    for ax in axes[-1]:
+        ax.set_xlabel("t (s)")
+    fig.suptitle(title)
+    if path is not None:
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+    return fig
+
+
+def plot_errors(results: Sequence, path: str | Path, title: str = "") -> None:
+    """Tracking errors, one panel per output (the layout of the paper's Figs. 1 and 3-6)."""
+    outputs = results[0].output_names
+    fig, axes = plt.subplots(len(outputs), 1, figsize=(8, 2.2 * len(outputs) + 0.8), sharex=True,
+                             constrained_layout=True)
+    for ax, output in zip(axes, outputs):
+        for result in results:
+            frame = _frame(result)
+            ax.plot(frame["t_s"], frame[f"{output}_err_deg"], color=plant_color(result.plant_model), lw=1.3,
+                    label=result.plant_model)
+        ax.set_ylabel(f"e_{output} (deg)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle(title)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

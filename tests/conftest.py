@@ -1,0 +1,23 @@
+"""Shared fixtures: flight conditions and models loaded from the project's data files."""
+
+from __future__ import annotations
+
+import pytest
+
+from jsb_npc.flight_condition import load_flight_condition
+from jsb_npc.model import PaperAircraftModel
+
+
+@pytest.fixture(scope="session")
+def fc1():
+    return load_flight_condition("FC1")
+
+
+@pytest.fixture(scope="session")
+def fc2():
+    return load_flight_condition("FC2")
+
+
+@pytest.fixture(scope="session")
+def model2(fc2):
+    return PaperAircraftModel(fc2)

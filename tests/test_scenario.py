@@ -1,0 +1,97 @@
+"""Scenario files: every shipped case parses, the resolved form round-trips, bad input names its key."""
+
+from __future__ import annotations
+
+import pytest
+
+from jsb_npc.cases import PAPER_CASES, case_names, case_path
+from jsb_npc.scenario import ScenarioError, apply_overrides, load_scenario, parse_scenario
+from jsb_npc.toml_io import dumps_toml
+import tomllib
+
+
+def minimal(**top):
+    raw = {"name": "t", "command": {"schedule": [[0.0, [10.0, 0.0, 20.0]]]}}
+    raw.update(top)
+    return raw
+
+
+def test_all_paper_cases_ship_and_parse():
+    assert set(PAPER_CASES) <= set(case_names())
+    for name in PAPER_CASES:
+        scenario = load_scenario(case_path(name))
+        assert scenario.name == name
+
+
+@pytest.mark.parametrize("name", PAPER_CASES)
+def test_resolved_round_trip(name):
+    scenario = load_scenario(case_path(name))
+    text = dumps_toml(scenario.to_dict())
+    assert parse_scenario(tomllib.loads(text)) == scenario
+
+
+def test_defaults_are_the_papers():
+    s = parse_scenario(minimal())
+    assert s.controller.h == 0.1 and s.controller.q == (100.0,) * 3 and s.controller.r == (1.0,) * 3
+    assert s.controller.k == ((5.0, 10.0),) * 3 and s.command.lambda_c == 3.5 and s.duration_s == 10.0
+    assert s.timing.plant_dt_s == 0.001 == s.timing.control_dt_s
+
+
+@pytest.mark.parametrize("raw, message", [
+    (minimal(colour="red"), "unknown key 'colour'"),
+    (minimal(plant={"modle": "paper"}), "unknown key 'plant.modle'"),
+    (minimal(plant={"model": "xplane"}), "plant.model: 'xplane' is not allowed; allowed: paper, jsbsim, jsbsim-full"),
+    (minimal(controller={"h": 0.0}), "controller.h: must be positive"),
+    (minimal(controller={"h": "fast"}), "controller.h: expected a number"),
+    (minimal(controller={"q0": -1.0}), "controller.q0: must be positive definite"),
+    (minimal(controller={"r": [1.0, 0.0, 1.0]}), "controller.r: must be positive definite"),
+    (minimal(controller={"q0": 1.0, "q": [1.0, 1.0, 1.0]}), "give q0 or q, not both"),
+    (minimal(controller={"k1": -10.0}), "not Hurwitz"),
+    (minimal(controller={"k0": [5.0, 5.0]}), "controller.k0: expected 3 values"),
+    (minimal(controller={"limit_mode": "soft"}), "controller.limit_mode: 'soft' is not allowed; allowed: clip, exact"),
+    (minimal(controller={"limits_deg": {"flaps": 10.0}}), "unknown key 'controller.limits_deg.flaps'"),
+    (minimal(outputs=["theta", "gamma", "phi"]), "outputs[1]: 'gamma' is not allowed"),
+    (minimal(initial={"theta": 3.0}), "unknown key 'initial.theta'; allowed here: p_dps"),
+    (minimal(command={"schedule": [[1.0, [1.0, 0.0]]]}), "command.schedule[0]: expected 3 values"),
+    (minimal(command={"schedule": [[1.0, [0, 0, 0]], [0.5, [0, 0, 0]]]}), "start times must increase"),
+    (minimal(duration_s=-1), "duration_s: must be positive"),
+    ({"command": {"schedule": [[0.0, [0, 0, 0]]]}}, "name: missing"),
+])
+def test_bad_input_names_the_key(raw, message):
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(raw)
+    assert message in str(info.value)
+    assert "\n" not in str(info.value)
+
+
+def test_overrides_parse_toml_and_bare_words():
+    raw = apply_overrides(minimal(controller={"q0": 100.0}), [
+        "controller.q0=10", "plant.flight_condition=FC1", "command.schedule=[[0,[20,0,-60]],[3,[0,0,0]]]",
+        "duration_s=5"])
+    s = parse_scenario(raw)
+    assert s.controller.q == (10.0,) * 3
+    assert s.plant.flight_condition == "FC1"
+    assert s.command.schedule == ((0.0, (20.0, 0.0, -60.0)), (3.0, (0.0, 0.0, 0.0)))
+    assert s.duration_s == 5.0
+
+
+def test_override_of_one_of_an_exclusive_pair_replaces_the_other():
+    resolved = parse_scenario(minimal()).to_dict()  # has controller.q as a list
+    s = parse_scenario(apply_overrides(resolved, ["controller.q0=3"]))
+    assert s.controller.q == (3.0,) * 3
+
+
+def test_override_errors():
+    with pytest.raises(ScenarioError, match="expected key=value"):
+        apply_overrides(minimal(), ["controller.q0"])
+    with pytest.raises(ScenarioError, match="unknown section 'controler'"):
+        apply_overrides(minimal(), ["controler.q0=1"])
+
+
+def test_missing_file_and_bad_toml(tmp_path):
+    with pytest.raises(ScenarioError, match="does not exist"):
+        load_scenario(tmp_path / "nope.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("name = \n")
+    with pytest.raises(ScenarioError, match="not valid TOML"):
+        load_scenario(bad)
