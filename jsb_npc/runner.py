@@ -38,9 +38,7 @@ def make_plant(scenario: Scenario, fc: FlightCondition) -> Plant:
     dt = scenario.timing.plant_dt_s
     model = scenario.plant.model
     if model == "paper":
-        if scenario.plant.kinematics != "jsbsim":
-            raise ScenarioError("plant.kinematics applies to the jsbsim plant only; remove it for model 'paper'")
-        return PaperPlant(fc, dt)
+        return PaperPlant(fc, dt)  # plant.kinematics: the paper model has the paper's kinematics anyway
     from .plants.jsbsim_plant import make_jsbsim_plant
 
     return make_jsbsim_plant(scenario, fc)
