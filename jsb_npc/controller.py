@@ -185,15 +185,21 @@ class PredictiveController:
         """H = R + h^2 D'QD and b = h D'Q w, so that J = 0.5 u'Hu + b'u + const (R = 0 for law 'decoupling')."""
         m, h = self.m, self.settings.h
         if self._diagonal:
-            qd = self._q_diag
-            QD = [[qd[i] * v for v in D[i]] for i in range(m)]
+            QD = [[qi * v for v in row] for qi, row in zip(self._q_diag, D)]
         else:
             Q = self._Q
             QD = [[sum(Q[i][k] * D[k][j] for k in range(m)) for j in range(m)] for i in range(m)]
         h2 = h * h
-        R = self._R_or_zero
-        H = [[R[i][j] + h2 * sum(D[k][i] * QD[k][j] for k in range(m)) for j in range(m)] for i in range(m)]
-        b = [h * sum(QD[k][i] * w[k] for k in range(m)) for i in range(m)]
+        H = [list(row) for row in self._R_or_zero]
+        b = [0.0] * m
+        for k in range(m):
+            Dk, QDk, wk = D[k], QD[k], w[k]
+            for i in range(m):
+                dki = h2 * Dk[i]
+                Hi = H[i]
+                for j in range(m):
+                    Hi[j] += dki * QDk[j]
+                b[i] += h * QDk[i] * wk
         return H, b
 
     def _minimise(self, D: list[list[float]], w: list[float]) -> list[float]:

@@ -13,14 +13,15 @@ from .atomic import write_text_atomic
 from .cases import PAPER_CASES, case_path
 from .meta import run_metadata
 from .model import CONTROL_NAMES
-from .plotting import plot_errors
+from .agreement import max_kinematic_gap, max_state_difference
+from .plotting import plot_errors, plot_history
 from .results import SimulationResult
 from .runner import run_scenario
 from .scenario import Scenario, load_scenario
 
 __all__ = ["reproduce", "DEFAULT_PLANTS", "RECONSTRUCTION_NOTE"]
 
-DEFAULT_PLANTS = ("paper",)
+DEFAULT_PLANTS = ("paper", "jsbsim")
 
 RECONSTRUCTION_NOTE = (
     "**The aircraft data are a reconstruction.** The paper does not print its aerodynamic derivatives. "
@@ -53,26 +54,59 @@ def _case_table(scenario: Scenario, results: Sequence[SimulationResult]) -> list
     return lines
 
 
-def _run_case(case: str, plants: Sequence[str], out_dir: Path) -> tuple[Scenario, list[SimulationResult], list[str]]:
-    """Fly one case on every plant, save the runs and the error overlay (runs in a worker process)."""
+def _run_case(case: str, plants: Sequence[str], out_dir: Path) -> dict:
+    """Fly one case on every plant, save the runs and figures, measure agreement (in a worker process)."""
     base = load_scenario(case_path(case))
     results, lines = [], []
     for plant in plants:
         result = run_scenario(base.with_overrides([f"plant.model={plant}"]))
-        where = result.save(out_dir)
         results.append(result)
-        lines.append(result.summary_line(where))
-    plot_errors(results, out_dir / "figures" / f"{case}-errors.png", title=f"{case}: tracking errors")
-    return base, results, lines
+        lines.append(result.summary_line(result.save(out_dir)))
+    figures = out_dir / "figures"
+    plot_errors(results, figures / f"{case}-errors.png", title=f"{case}: tracking errors")
+    plot_history(results, figures / f"{case}-fig2.png", title=f"{case}: paper model and JSBSim")
+    outcome = {"case": case, "base": base, "results": results, "lines": lines, "agreement": {}}
+    by_model = {r.plant_model: r for r in results}
+    if "paper" in by_model and "jsbsim" in by_model:
+        check = run_scenario(base.with_overrides(["plant.model=jsbsim", "plant.kinematics=paper",
+                                                  f"name={case}-paper-kinematics"]))
+        lines.append(check.summary_line(check.save(out_dir, figure=False)))
+        outcome["agreement"] = {
+            "jsbsim": max_state_difference(by_model["paper"], by_model["jsbsim"]),
+            "jsbsim, paper kinematics": max_state_difference(by_model["paper"], check),
+            "gap": max_kinematic_gap(by_model["jsbsim"]),
+        }
+    return outcome
 
 
-def _section(case: str, base: Scenario, results: Sequence[SimulationResult]) -> list[str]:
+_STATE_UNITS = {"p": "deg/s", "q": "deg/s", "r": "deg/s"}
+
+
+def _agreement_table(agreement: dict) -> list[str]:
+    columns = [k for k in agreement if k != "gap"]
+    lines = ["| state | " + " | ".join(f"max \\|paper - {c}\\|" for c in columns) + " |",
+             "|---|" + "---|" * len(columns)]
+    for state in agreement[columns[0]]:
+        unit = _STATE_UNITS.get(state, "deg")
+        lines.append(f"| {state} ({unit}) | " + " | ".join(f"{agreement[c][state]:.3g}" for c in columns) + " |")
+    gap = agreement["gap"]
+    lines += ["", f"Largest exact-minus-paper kinematic terms along the JSBSim run: alpha' {gap['alpha_total']:.3g} deg/s "
+              f"(rate coupling {gap['alpha_rates']:.3g}, gravity {gap['alpha_gravity']:.3g}), beta' "
+              f"{gap['beta_total']:.3g} deg/s (rate coupling {gap['beta_rates']:.3g}, gravity {gap['beta_gravity']:.3g})."]
+    return lines
+
+
+def _section(outcome: dict) -> list[str]:
+    case, base, results = outcome["case"], outcome["base"], outcome["results"]
     lines = [f"## {case}", "", base.description, "",
              f"Plant {base.plant.flight_condition}, controller {base.controller.flight_condition}, "
              f"q0 = {base.controller.q[0]:g}, lambda_c = {base.command.lambda_c:g}.", ""]
     lines += _case_table(base, results)
-    lines += ["", f"![{case} tracking errors](figures/{case}-errors.png)", ""]
-    lines += ["Fig. 2 panels: " + ", ".join(f"[{r.plant_model}]({r.name}-{r.plant_model}/history.png)" for r in results), ""]
+    if outcome["agreement"]:
+        lines += ["", "Agreement of the state histories with the paper-model plant:", ""]
+        lines += _agreement_table(outcome["agreement"])
+    lines += ["", f"![{case} tracking errors](figures/{case}-errors.png)", "",
+              f"![{case} Fig. 2 panels](figures/{case}-fig2.png)", ""]
     return lines
 
 
@@ -87,11 +121,11 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         futures = [pool.submit(_run_case, case, plants, out_dir) for case in cases]
         sections: list[str] = []
-        for case, future in zip(cases, futures):
-            base, results, lines = future.result()
+        for future in futures:
+            outcome = future.result()
             if verbose:
-                print("\n".join(lines), flush=True)
-            sections += _section(case, base, results)
+                print("\n".join(outcome["lines"]), flush=True)
+            sections += _section(outcome)
     meta = run_metadata()
     head = [
         "# jsb-npc: the paper's maneuvers",

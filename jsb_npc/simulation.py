@@ -38,7 +38,7 @@ class DepartureLimits:
 
     def violation(self, x: Sequence[float]) -> str:
         """'' if x is inside the limits, else a short reason."""
-        if not all(math.isfinite(v) for v in x):
+        if not math.isfinite(sum(x)):  # a NaN or an infinity anywhere propagates into the sum
             return "non-finite state"
         if abs(x[3]) > self.alpha_rad:
             return f"|alpha| = {math.degrees(abs(x[3])):.1f} deg beyond {math.degrees(self.alpha_rad):.1f} deg"

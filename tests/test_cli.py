@@ -89,3 +89,12 @@ def test_reproduce_writes_report(tmp_path):
     assert "| e_max theta (deg) | 0.016 |" in text and "plant `paper`" in text  # the paper's printed value beside ours
     assert "## R1" in text and (tmp_path / "figures" / "A1.2-errors.png").is_file()
     assert (tmp_path / "A1.2-paper" / "history.png").is_file()
+
+
+def test_reproduce_with_jsbsim_reports_agreement(tmp_path):
+    from jsb_npc.report import reproduce
+
+    text = reproduce(tmp_path, plants=("paper", "jsbsim"), cases=("R1",), verbose=False).read_text()
+    assert "plant `jsbsim`" in text and "max \\|paper - jsbsim, paper kinematics\\|" in text
+    assert (tmp_path / "R1-paper-kinematics-jsbsim" / "history.csv").is_file()
+    assert (tmp_path / "figures" / "R1-fig2.png").is_file()

@@ -174,3 +174,24 @@ def test_air_data_columns_on_jsbsim():
     assert frame["mach"].iloc[0] == pytest.approx(0.7, rel=1e-3)
     assert frame["nz_g"].iloc[0] == pytest.approx(1.0, abs=1e-3)
     assert frame["nz_g"].max() > 2.0  # the pull-up
+
+
+def test_kinematic_gap_formula_matches_the_xml_correction_forces():
+    """The Python statement of the exact-vs-paper kinematics and the XML's cancelling forces agree."""
+    from jsb_npc.kinematics import kinematic_gap
+
+    fc = load_flight_condition("FC2")
+    plant = jsbsim_plant(fc, paper_kinematics=True)
+    x0 = (0.3, 0.2, -0.1, math.radians(20.0), math.radians(4.0), math.radians(60.0), math.radians(30.0))
+    plant.reset(x0)
+    u = (0.01, -0.02, math.radians(-3.0))
+    plant.step(u, 1)
+    x = np.array([plant.state()])
+    gap = kinematic_gap(fc, x, np.array([u[2]]))
+    m, V = plant.property("inertia/mass-slugs"), plant.property("velocities/vt-fps")
+    beta = x[0, 4]
+    lift_corr = plant.property("aero/force/lift-paper-kinematics-lbf")
+    side_corr = plant.property("aero/force/side-paper-kinematics-lbf")
+    # extra lift L lowers alpha' by L/(m V cos beta); extra side force raises beta' by Y/(m V)
+    assert lift_corr / (m * V * math.cos(beta)) == pytest.approx(gap["alpha_total"][0], rel=1e-4)
+    assert -side_corr / (m * V) == pytest.approx(gap["beta_total"][0], rel=1e-4)
