@@ -26,6 +26,7 @@ from typing import Mapping
 
 from .flight_condition import AIRCRAFT_MODELS_DIR, FlightCondition, load_flight_condition
 from .toml_io import read_toml
+from .xml_builder import axis, el, function, num, op, prop, sum_of_terms, term, to_text, val
 
 __all__ = [
     "paper_matching_xml", "aircraft_name", "write_paper_matching", "CONTROL_PROPERTIES", "KINEMATICS_PROPERTY",
@@ -57,74 +58,32 @@ def aircraft_name(fc: FlightCondition, model: str = "jsbsim") -> str:
     return f"npc_{fc.name.lower()}"
 
 
-# -- tiny XML builders -------------------------------------------------------------------------
-def _num(value: float) -> str:
-    return repr(float(value))
-
-
-def _el(tag: str, *children, text: str | None = None, **attrs) -> ET.Element:
-    element = ET.Element(tag, {k.rstrip("_"): v for k, v in attrs.items()})
-    if text is not None:
-        element.text = text
-    element.extend(children)
-    return element
-
-
-def _prop(name: str) -> ET.Element:
-    return _el("property", text=name)
-
-
-def _val(value: float) -> ET.Element:
-    return _el("value", text=_num(value))
-
-
-def _term(coefficient: float, *props: str) -> ET.Element:
-    """coefficient * prop1 * prop2 ..."""
-    return _el("product", _val(coefficient), *(_prop(p) for p in props))
-
-
-def _op(tag: str, *children: ET.Element) -> ET.Element:
-    return _el(tag, *children)
-
-
-def _function(name: str, description: str, body: ET.Element) -> ET.Element:
-    return _el("function", _el("description", text=description), body, name=name)
-
-
-def _axis(name: str, *functions: ET.Element) -> ET.Element:
-    return _el("axis", *functions, name=name)
-
-
-def _sum_of_terms(terms: list[tuple[float, tuple[str, ...]]]) -> ET.Element:
-    return _op("sum", *(_term(c, *props) for c, props in terms if c != 0.0))
-
-
 # -- the aircraft ------------------------------------------------------------------------------
 def _pre_functions(fc: FlightCondition) -> list[ET.Element]:
-    s = lambda p: _op("sin", _prop(p))  # noqa: E731
-    c = lambda p: _op("cos", _prop(p))  # noqa: E731
+    s = lambda p: op("sin", prop(p))  # noqa: E731
+    c = lambda p: op("cos", prop(p))  # noqa: E731
     g = fc.g_fps2
     return [
-        _function(DA, "Delta alpha = alpha - alpha0 (rad)", _op("difference", _prop(ALPHA), _val(fc.alpha0_rad))),
-        _function("npc/grav-pitch-term-rad_sec", "(g/V0)(cos theta cos phi - cos theta0), 1/s",
-                  _op("product", _val(fc.g_over_V), _op("difference", _op("product", c(THETA), c(PHI)),
-                                                       _val(math.cos(fc.theta0_rad))))),
-        _function("npc/g1-ft_sec2", "gravity along the wind x axis (flight path), ft/s^2",
-                  _op("product", _prop(G), _op("sum",
-                      _op("product", _val(-1.0), s(THETA), c(ALPHA), c(BETA)),
-                      _op("product", c(THETA), s(PHI), s(BETA)),
-                      _op("product", c(THETA), c(PHI), s(ALPHA), c(BETA))))),
-        _function("npc/g2-ft_sec2", "gravity along the wind y axis, ft/s^2",
-                  _op("product", _prop(G), _op("sum",
-                      _op("product", s(THETA), c(ALPHA), s(BETA)),
-                      _op("product", c(THETA), s(PHI), c(BETA)),
-                      _op("product", _val(-1.0), c(THETA), c(PHI), s(ALPHA), s(BETA))))),
-        _function("npc/g3-ft_sec2", "gravity along the stability z axis, ft/s^2",
-                  _op("product", _prop(G), _op("sum",
-                      _op("product", s(THETA), s(ALPHA)),
-                      _op("product", c(THETA), c(PHI), c(ALPHA))))),
-        _function("npc/trim-lift-accel-ft_sec2", "g cos(alpha0 - theta0), ft/s^2",
-                  _val(g * math.cos(fc.alpha0_rad - fc.theta0_rad))),
+        function(DA, "Delta alpha = alpha - alpha0 (rad)", op("difference", prop(ALPHA), val(fc.alpha0_rad))),
+        function("npc/grav-pitch-term-rad_sec", "(g/V0)(cos theta cos phi - cos theta0), 1/s",
+                  op("product", val(fc.g_over_V), op("difference", op("product", c(THETA), c(PHI)),
+                                                       val(math.cos(fc.theta0_rad))))),
+        function("npc/g1-ft_sec2", "gravity along the wind x axis (flight path), ft/s^2",
+                  op("product", prop(G), op("sum",
+                      op("product", val(-1.0), s(THETA), c(ALPHA), c(BETA)),
+                      op("product", c(THETA), s(PHI), s(BETA)),
+                      op("product", c(THETA), c(PHI), s(ALPHA), c(BETA))))),
+        function("npc/g2-ft_sec2", "gravity along the wind y axis, ft/s^2",
+                  op("product", prop(G), op("sum",
+                      op("product", s(THETA), c(ALPHA), s(BETA)),
+                      op("product", c(THETA), s(PHI), c(BETA)),
+                      op("product", val(-1.0), c(THETA), c(PHI), s(ALPHA), s(BETA))))),
+        function("npc/g3-ft_sec2", "gravity along the stability z axis, ft/s^2",
+                  op("product", prop(G), op("sum",
+                      op("product", s(THETA), s(ALPHA)),
+                      op("product", c(THETA), c(PHI), c(ALPHA))))),
+        function("npc/trim-lift-accel-ft_sec2", "g cos(alpha0 - theta0), ft/s^2",
+                  val(g * math.cos(fc.alpha0_rad - fc.theta0_rad))),
     ]
 
 
@@ -141,111 +100,110 @@ def _moment_axes(fc: FlightCondition, airframe: Mapping[str, float]) -> list[ET.
            (d["n_q"], (Q,)), (d["n_da"], (AIL,)), (d["n_alpha_da"], (DA, AIL)), (d["n_dr"], (RUD,)),
            ((iy - ix) / iz - d["i3"], (P, Q))]
     return [
-        _axis("ROLL", _function("aero/moment/roll-lbfft",
+        axis("ROLL", function("aero/moment/roll-lbfft",
               "Ix [l_beta beta + l_q q + l_r r + (l_beta_alpha beta + l_r_alpha r) da + l_p p + (l_da + l_alpha_da da) dA "
               "+ l_dr dR] + (Iz - Iy - i1 Ix) q r (JSBSim adds -(Iz - Iy) q r itself)",
-              _op("product", _val(ix), _sum_of_terms(roll)))),
-        _axis("PITCH", _function("aero/moment/pitch-lbfft",
+              op("product", val(ix), sum_of_terms(roll)))),
+        axis("PITCH", function("aero/moment/pitch-lbfft",
               "Iy [mbar_alpha da + mbar_q q - m_alphadot p beta + m_alphadot (g/V)(cos theta cos phi - cos theta0) "
               "+ mbar_de dE] + (i2 Iy - (Iz - Ix)) p r",
-              _op("product", _val(iy), _sum_of_terms(pitch)))),
-        _axis("YAW", _function("aero/moment/yaw-lbfft",
+              op("product", val(iy), sum_of_terms(pitch)))),
+        axis("YAW", function("aero/moment/yaw-lbfft",
               "Iz [n_beta beta + n_r r + n_p p + n_p_alpha p da + n_q q + (n_da + n_alpha_da da) dA + n_dr dR] "
               "+ (Iy - Ix - i3 Iz) p q",
-              _op("product", _val(iz), _sum_of_terms(yaw)))),
+              op("product", val(iz), sum_of_terms(yaw)))),
     ]
 
 
 def _force_axes(fc: FlightCondition) -> list[ET.Element]:
     d = fc.derivatives
     V0 = fc.V_fps
-    s = lambda p: _op("sin", _prop(p))  # noqa: E731
-    c = lambda p: _op("cos", _prop(p))  # noqa: E731
-    paper = _prop(KINEMATICS_PROPERTY)
-    lift = _function("aero/force/lift-lbf", "m [g cos(alpha0 - theta0) - V0 (z_alpha da + z_de dE)]",
-                     _op("product", _prop(MASS), _op("sum", _prop("npc/trim-lift-accel-ft_sec2"),
-                         _term(-V0 * d["z_alpha"], DA), _term(-V0 * d["z_de"], ELE))))
+    s = lambda p: op("sin", prop(p))  # noqa: E731
+    c = lambda p: op("cos", prop(p))  # noqa: E731
+    paper = prop(KINEMATICS_PROPERTY)
+    lift = function("aero/force/lift-lbf", "m [g cos(alpha0 - theta0) - V0 (z_alpha da + z_de dE)]",
+                     op("product", prop(MASS), op("sum", prop("npc/trim-lift-accel-ft_sec2"),
+                         term(-V0 * d["z_alpha"], DA), term(-V0 * d["z_de"], ELE))))
     # L_corr = m [g3 - g cos(a0 - t0) - g cos(beta)(cos t cos p - cos t0) + (V0 - V cos beta)(z_a da + z_de dE)
     #             + V cos(beta) p beta - V sin(beta)(p cos a + r sin a)]
-    lift_corr = _function(
+    lift_corr = function(
         "aero/force/lift-paper-kinematics-lbf",
         "with npc/paper-kinematics = 1: the lift that makes JSBSim's exact alpha' equal the paper's "
         "q - p beta + z_alpha da + z_de dE + (g/V)(cos theta cos phi - cos theta0)",
-        _op("product", paper, _prop(MASS), _op("sum",
-            _prop("npc/g3-ft_sec2"),
-            _op("product", _val(-1.0), _prop("npc/trim-lift-accel-ft_sec2")),
-            _op("product", _val(-1.0), _prop(VT), c(BETA), _prop("npc/grav-pitch-term-rad_sec")),
-            _op("product", _op("difference", _val(V0), _op("product", _prop(VT), c(BETA))),
-                _op("sum", _term(d["z_alpha"], DA), _term(d["z_de"], ELE))),
-            _op("product", _prop(VT), c(BETA), _prop(P), _prop(BETA)),
-            _op("product", _val(-1.0), _prop(VT), s(BETA),
-                _op("sum", _op("product", _prop(P), c(ALPHA)), _op("product", _prop(R), s(ALPHA)))))))
+        op("product", paper, prop(MASS), op("sum",
+            prop("npc/g3-ft_sec2"),
+            op("product", val(-1.0), prop("npc/trim-lift-accel-ft_sec2")),
+            op("product", val(-1.0), prop(VT), c(BETA), prop("npc/grav-pitch-term-rad_sec")),
+            op("product", op("difference", val(V0), op("product", prop(VT), c(BETA))),
+                op("sum", term(d["z_alpha"], DA), term(d["z_de"], ELE))),
+            op("product", prop(VT), c(BETA), prop(P), prop(BETA)),
+            op("product", val(-1.0), prop(VT), s(BETA),
+                op("sum", op("product", prop(P), c(ALPHA)), op("product", prop(R), s(ALPHA)))))))
     side_terms = [(d["y_beta"], (BETA,)), (d["y_da"], (AIL,)), (d["y_dr"], (RUD,))]
-    side = _function("aero/force/side-lbf", "m V0 (y_beta beta + y_da dA + y_dr dR)",
-                     _op("product", _prop(MASS), _val(V0), _sum_of_terms(side_terms)))
+    side = function("aero/force/side-lbf", "m V0 (y_beta beta + y_da dA + y_dr dR)",
+                     op("product", prop(MASS), val(V0), sum_of_terms(side_terms)))
     # Y_corr = m [(V - V0)(y_beta beta + y_da dA + y_dr dR) + V (p (sin a0 + da - sin a) - r (cos a0 - cos a))
     #             + g cos(theta) sin(phi) - g2]
-    side_corr = _function(
+    side_corr = function(
         "aero/force/side-paper-kinematics-lbf",
         "with npc/paper-kinematics = 1: the side force that makes JSBSim's exact beta' equal the paper's "
         "y_beta beta + y_da dA + y_dr dR + p (sin alpha0 + da) - r cos alpha0 + (g/V) cos theta sin phi",
-        _op("product", paper, _prop(MASS), _op("sum",
-            _op("product", _op("difference", _prop(VT), _val(V0)), _sum_of_terms(side_terms)),
-            _op("product", _prop(VT), _op("sum",
-                _op("product", _prop(P), _op("difference", _op("sum", _val(math.sin(fc.alpha0_rad)), _prop(DA)), s(ALPHA))),
-                _op("product", _val(-1.0), _prop(R), _op("difference", _val(math.cos(fc.alpha0_rad)), c(ALPHA))))),
-            _op("product", _prop(G), c(THETA), s(PHI)),
-            _op("product", _val(-1.0), _prop("npc/g2-ft_sec2")))))
-    drag = _function("aero/force/drag-lbf",
+        op("product", paper, prop(MASS), op("sum",
+            op("product", op("difference", prop(VT), val(V0)), sum_of_terms(side_terms)),
+            op("product", prop(VT), op("sum",
+                op("product", prop(P), op("difference", op("sum", val(math.sin(fc.alpha0_rad)), prop(DA)), s(ALPHA))),
+                op("product", val(-1.0), prop(R), op("difference", val(math.cos(fc.alpha0_rad)), c(ALPHA))))),
+            op("product", prop(G), c(THETA), s(PHI)),
+            op("product", val(-1.0), prop("npc/g2-ft_sec2")))))
+    drag = function("aero/force/drag-lbf",
                      f"m [g1 + K (V - V0)], K = {SPEED_HOLD_GAIN:g}/s: cancels gravity along the path, holds V = V0",
-                     _op("product", _prop(MASS), _op("sum", _prop("npc/g1-ft_sec2"),
-                         _op("product", _val(SPEED_HOLD_GAIN), _op("difference", _prop(VT), _val(V0))))))
-    return [_axis("DRAG", drag), _axis("SIDE", side, side_corr), _axis("LIFT", lift, lift_corr)]
+                     op("product", prop(MASS), op("sum", prop("npc/g1-ft_sec2"),
+                         op("product", val(SPEED_HOLD_GAIN), op("difference", prop(VT), val(V0))))))
+    return [axis("DRAG", drag), axis("SIDE", side, side_corr), axis("LIFT", lift, lift_corr)]
 
 
 def paper_matching_xml(fc: FlightCondition, airframe: Mapping[str, float]) -> str:
     """The JSBSim aircraft file text for flight condition `fc`."""
     name = aircraft_name(fc)
     gm = fc.g_fps2 * (PLANET_RADIUS_FT + fc.altitude_ft) ** 2
-    root = _el("fdm_config", name=name, version="2.0", release="BETA")
+    root = el("fdm_config", name=name, version="2.0", release="BETA")
     root.append(ET.Comment(
         f" GENERATED by jsb_npc.jsbsim_xml from aircraft_models/{fc.name.lower()}.toml and airframe.toml; do not edit. "
         f"Paper-matching aircraft at {fc.name} (Mach {fc.mach:g}, {fc.altitude_ft:g} ft, V0 = {fc.V_fps:.3f} ft/s). "
         f"Derivatives: {fc.provenance.get('status', fc.provenance.get('derived_from', ''))} "))
-    root.append(_el("fileheader", _el("author", text="jsb-npc generator"),
-                    _el("description", text="The 7-state roll-coupled model of the NPC paper, Eq. (26), as a JSBSim "
+    root.append(el("fileheader", el("author", text="jsb-npc generator"),
+                    el("description", text="The 7-state roll-coupled model of the NPC paper, Eq. (26), as a JSBSim "
                         "aircraft: dimensional derivatives as aerodynamic functions, constant speed.")))
-    root.append(_el("planet",
-                    _el("semimajor_axis", text=_num(PLANET_RADIUS_FT), unit="FT"),
-                    _el("semiminor_axis", text=_num(PLANET_RADIUS_FT), unit="FT"),
-                    _el("rotation_rate", text="0.0", unit="RAD/SEC"),
-                    _el("GM", text=_num(gm), unit="FT3/SEC2"),
-                    _el("J2", text="0.0"), name="flat-constant-g"))
-    root.append(_el("metrics",
-                    _el("wingarea", text=_num(airframe["wing_area_ft2"]), unit="FT2"),
-                    _el("wingspan", text=_num(airframe["wingspan_ft"]), unit="FT"),
-                    _el("chord", text=_num(airframe["chord_ft"]), unit="FT"),
-                    _el("location", text=" 0.0 0.0 0.0 ", name="AERORP", unit="IN"),
-                    _el("location", text=" 0.0 0.0 0.0 ", name="EYEPOINT", unit="IN"),
-                    _el("location", text=" 0.0 0.0 0.0 ", name="VRP", unit="IN")))
-    root.append(_el("mass_balance",
-                    _el("ixx", text=_num(airframe["ixx_slug_ft2"]), unit="SLUG*FT2"),
-                    _el("iyy", text=_num(airframe["iyy_slug_ft2"]), unit="SLUG*FT2"),
-                    _el("izz", text=_num(airframe["izz_slug_ft2"]), unit="SLUG*FT2"),
-                    _el("ixz", text=_num(airframe["ixz_slug_ft2"]), unit="SLUG*FT2"),
-                    _el("emptywt", text=_num(airframe["weight_lbf"]), unit="LBS"),
-                    _el("location", text=" 0.0 0.0 0.0 ", name="CG", unit="IN")))
-    root.append(_el("ground_reactions"))
-    aero = _el("aerodynamics")
+    root.append(el("planet",
+                    el("semimajor_axis", text=num(PLANET_RADIUS_FT), unit="FT"),
+                    el("semiminor_axis", text=num(PLANET_RADIUS_FT), unit="FT"),
+                    el("rotation_rate", text="0.0", unit="RAD/SEC"),
+                    el("GM", text=num(gm), unit="FT3/SEC2"),
+                    el("J2", text="0.0"), name="flat-constant-g"))
+    root.append(el("metrics",
+                    el("wingarea", text=num(airframe["wing_area_ft2"]), unit="FT2"),
+                    el("wingspan", text=num(airframe["wingspan_ft"]), unit="FT"),
+                    el("chord", text=num(airframe["chord_ft"]), unit="FT"),
+                    el("location", text=" 0.0 0.0 0.0 ", name="AERORP", unit="IN"),
+                    el("location", text=" 0.0 0.0 0.0 ", name="EYEPOINT", unit="IN"),
+                    el("location", text=" 0.0 0.0 0.0 ", name="VRP", unit="IN")))
+    root.append(el("mass_balance",
+                    el("ixx", text=num(airframe["ixx_slug_ft2"]), unit="SLUG*FT2"),
+                    el("iyy", text=num(airframe["iyy_slug_ft2"]), unit="SLUG*FT2"),
+                    el("izz", text=num(airframe["izz_slug_ft2"]), unit="SLUG*FT2"),
+                    el("ixz", text=num(airframe["ixz_slug_ft2"]), unit="SLUG*FT2"),
+                    el("emptywt", text=num(airframe["weight_lbf"]), unit="LBS"),
+                    el("location", text=" 0.0 0.0 0.0 ", name="CG", unit="IN")))
+    root.append(el("ground_reactions"))
+    aero = el("aerodynamics")
     aero.append(ET.Comment(" inputs: controls in rad, and the kinematics switch "))
-    for prop in CONTROL_PROPERTIES + (KINEMATICS_PROPERTY,):
-        aero.append(_el("property", text=prop, value="0"))
+    for name in CONTROL_PROPERTIES + (KINEMATICS_PROPERTY,):
+        aero.append(el("property", text=name, value="0"))
     aero.extend(_pre_functions(fc))
     aero.extend(_force_axes(fc))
     aero.extend(_moment_axes(fc, airframe))
     root.append(aero)
-    ET.indent(root, space="  ")
-    return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+    return to_text(root)
 
 
 def write_paper_matching(directory: Path = AIRCRAFT_MODELS_DIR) -> list[Path]:
