@@ -1,4 +1,4 @@
-"""Command line: `jsb-npc cases | run | reproduce`."""
+"""Command line: `jsb-npc cases | run | reproduce | robustness`."""
 
 from __future__ import annotations
 
@@ -56,6 +56,14 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_robustness(args: argparse.Namespace) -> int:
+    from .robustness import full_grid, quick_grid, robustness
+
+    robustness(Path(args.out), case=args.case, points=quick_grid() if args.quick else full_grid(),
+               extra=args.set or (), jobs=args.jobs)
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="jsb-npc", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -75,6 +83,14 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", default="results", help="output folder (default ./results)")
     rep.add_argument("--plants", help=f"comma-separated plants to fly (default: all of {', '.join(PLANT_MODELS)} available)")
     rep.set_defaults(func=_cmd_reproduce)
+
+    rob = sub.add_parser("robustness", help="speed-robustness grid on the full-nonlinear JSBSim aircraft")
+    rob.add_argument("--out", default="results", help="output folder (default ./results); writes OUT/robustness/")
+    rob.add_argument("--case", default="A1.2", help="the maneuver (a shipped case or a TOML file; default A1.2)")
+    rob.add_argument("--quick", action="store_true", help="an 8-run subset instead of the 80-run grid")
+    rob.add_argument("--jobs", type=int, help="worker processes (default: 2 or the number of cores)")
+    rob.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key for every run")
+    rob.set_defaults(func=_cmd_robustness)
     return parser
 
 

@@ -48,9 +48,9 @@ DA = "npc/delta-alpha-rad"
 AIL, RUD, ELE = CONTROL_PROPERTIES
 
 
-def load_airframe(directory: Path = AIRCRAFT_MODELS_DIR) -> dict[str, float]:
-    """The assumed physical airframe (weight, areas, inertias) from airframe.toml."""
-    return {k: float(v) for k, v in read_toml(directory / "airframe.toml").items()}
+def load_airframe(directory: Path = AIRCRAFT_MODELS_DIR) -> dict:
+    """The assumed physical airframe (weight, areas, inertias; [full] and [actuators]) from airframe.toml."""
+    return read_toml(directory / "airframe.toml")
 
 
 def aircraft_name(fc: FlightCondition, model: str = "jsbsim") -> str:

@@ -14,9 +14,9 @@ from typing import Sequence
 
 import numpy as np
 
-from .flight_condition import FlightCondition
+from .flight_condition import QBAR_OVER_V_SCALED, QBAR_SCALED, FlightCondition
 
-__all__ = ["PaperAircraftModel", "AircraftOutputs", "STATE_NAMES", "CONTROL_NAMES", "OUTPUT_NAMES"]
+__all__ = ["PaperAircraftModel", "AircraftOutputs", "ScheduledAircraftOutputs", "STATE_NAMES", "CONTROL_NAMES", "OUTPUT_NAMES"]
 
 STATE_NAMES = ("p", "q", "r", "alpha", "beta", "phi", "theta")
 CONTROL_NAMES = ("aileron", "rudder", "elevator")
@@ -36,15 +36,30 @@ class PaperAircraftModel:
 
     def __init__(self, fc: FlightCondition) -> None:
         self.fc = fc
-        d = fc.derivatives
-        self._d = dict(d)
-        self._drift_coefficients = tuple(d[k] for k in _DRIFT_TERMS)
         self.alpha0 = fc.alpha0_rad
         self.theta0 = fc.theta0_rad
-        self.g_over_V = fc.g_over_V
+        self._use(dict(fc.derivatives), fc.g_over_V)
         self._sin_a0 = math.sin(self.alpha0)
         self._cos_a0 = math.cos(self.alpha0)
         self._cos_t0 = math.cos(self.theta0)
+
+    def _use(self, derivatives: dict[str, float], g_over_V: float) -> None:
+        self._d = derivatives
+        self._drift_coefficients = tuple(derivatives[k] for k in _DRIFT_TERMS)
+        self.g_over_V = g_over_V
+
+    @property
+    def derivatives(self) -> dict[str, float]:
+        """The derivatives in use (those of `fc`, or rescaled by `set_air_data`)."""
+        return dict(self._d)
+
+    def set_air_data(self, V_fps: float, qbar_psf: float) -> None:
+        """Rescale the derivatives of `fc` to speed V and dynamic pressure qbar (the FC2-from-FC1 rule)."""
+        fc = self.fc
+        k_qbar = qbar_psf / fc.qbar_psf
+        k_rate = (qbar_psf / V_fps) / (fc.qbar_psf / fc.V_fps)
+        self._use({k: v * (k_qbar if k in QBAR_SCALED else k_rate if k in QBAR_OVER_V_SCALED else 1.0)
+                   for k, v in fc.derivatives.items()}, fc.g_fps2 / V_fps)
 
     def trim_state(self) -> tuple[float, ...]:
         """The equilibrium x* = (0, 0, 0, alpha0, 0, 0, theta0)."""
@@ -127,9 +142,9 @@ class PaperAircraftModel:
             return (-beta, 1.0, 0.0, self._d["z_alpha"], -p, -gv * cth * sph, -gv * math.sin(theta) * cph)
         raise ValueError(f"unknown output {name!r}; allowed: {', '.join(OUTPUT_NAMES)}")
 
-    def outputs(self, names: Sequence[str]) -> "AircraftOutputs":
-        """The design-model output map for the given output states."""
-        return AircraftOutputs(self, names)
+    def outputs(self, names: Sequence[str], scheduled: bool = False) -> "AircraftOutputs":
+        """The design-model output map for the given output states (rescaled each step if `scheduled`)."""
+        return (ScheduledAircraftOutputs if scheduled else AircraftOutputs)(self, names)
 
 
 class AircraftOutputs:
@@ -161,3 +176,11 @@ class AircraftOutputs:
             a.append(g0 * f0 + g1 * f1 + g2 * f2 + g3 * f3 + g4 * f4 + g5 * f5 + g6 * f6)
             D.append([g0 * la + g2 * na + g4 * ya, g0 * lr + g2 * nr + g4 * yr, g1 * me + g3 * ze])
         return chain, a, D
+
+
+class ScheduledAircraftOutputs(AircraftOutputs):
+    """Output map whose design model follows the measured airspeed and dynamic pressure."""
+
+    def update_air_data(self, V_fps: float, qbar_psf: float) -> None:
+        """Rescale the design model to the plant's current V and qbar (called before each control update)."""
+        self.model.set_air_data(V_fps, qbar_psf)

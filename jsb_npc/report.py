@@ -21,7 +21,7 @@ from .scenario import Scenario, load_scenario
 
 __all__ = ["reproduce", "DEFAULT_PLANTS", "RECONSTRUCTION_NOTE"]
 
-DEFAULT_PLANTS = ("paper", "jsbsim")
+DEFAULT_PLANTS = ("paper", "jsbsim", "jsbsim-full")
 
 RECONSTRUCTION_NOTE = (
     "**The aircraft data are a reconstruction.** The paper does not print its aerodynamic derivatives. "
@@ -50,6 +50,13 @@ def _case_table(scenario: Scenario, results: Sequence[SimulationResult]) -> list
     for i, control in enumerate(CONTROL_NAMES):
         cells = "".join(f" {_fmt(r.metrics['u_max_deg'][control])} |" for r in results)
         lines.append(f"| u_max {control} (deg) | {_fmt(paper_u[i])} |{cells}")
+    def cell(result, fn) -> str:
+        frame = result.to_pandas()
+        return f" {fn(frame):.3g} |"
+
+    lines.append("| speed change, min (%) | 0 |" + "".join(
+        cell(r, lambda f: 100 * (f["V_fps"].min() / f["V_fps"].iloc[0] - 1)) for r in results))
+    lines.append("| peak load factor (g) | |" + "".join(cell(r, lambda f: f["nz_g"].max()) for r in results))
     lines.append("| status | |" + "".join(f" {r.status} |" for r in results))
     return lines
 
@@ -64,7 +71,7 @@ def _run_case(case: str, plants: Sequence[str], out_dir: Path) -> dict:
         lines.append(result.summary_line(result.save(out_dir)))
     figures = out_dir / "figures"
     plot_errors(results, figures / f"{case}-errors.png", title=f"{case}: tracking errors")
-    plot_history(results, figures / f"{case}-fig2.png", title=f"{case}: paper model and JSBSim")
+    plot_history(results, figures / f"{case}-fig2.png", title=f"{case}: " + ", ".join(r.plant_model for r in results))
     outcome = {"case": case, "base": base, "results": results, "lines": lines, "agreement": {}}
     by_model = {r.plant_model: r for r in results}
     if "paper" in by_model and "jsbsim" in by_model:
@@ -110,6 +117,21 @@ def _section(outcome: dict) -> list[str]:
     return lines
 
 
+def _trim_table() -> list[str]:
+    """Level-flight trims of jsbsim-full beside the paper's alpha0."""
+    from .flight_condition import load_flight_condition
+    from .plants.jsbsim_full import default_actuators, trim_level_flight
+
+    lines = ["Level-flight trim of `jsbsim-full` (the paper assumes alpha0 = 1.5 deg, theta0 = 0 at both conditions):",
+             "", "| condition | V (ft/s) | alpha (deg) | elevator (deg) | throttle | thrust (lbf) |", "|---|---|---|---|---|---|"]
+    for name in ("FC1", "FC2"):
+        fc = load_flight_condition(name)
+        t = trim_level_flight(name, fc.V_fps, False, tuple(sorted(default_actuators().items())), 0.001)
+        lines.append(f"| {name} (Mach {fc.mach:g}, {fc.altitude_ft:g} ft) | {t.V_fps:.1f} | {math.degrees(t.alpha_rad):.3f} | "
+                     f"{math.degrees(t.elevator_rad):.3f} | {t.throttle:.3f} | {t.thrust_lbf:.0f} |")
+    return lines + [""]
+
+
 def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequence[str] = PAPER_CASES,
               jobs: int | None = None, verbose: bool = True) -> Path:
     """Run `cases` on `plants` (in `jobs` processes), save every run and write `out_dir/report.md`."""
@@ -127,6 +149,7 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
                 print("\n".join(outcome["lines"]), flush=True)
             sections += _section(outcome)
     meta = run_metadata()
+    trims = _trim_table() if "jsbsim-full" in plants else []
     head = [
         "# jsb-npc: the paper's maneuvers",
         "",
@@ -136,8 +159,11 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
         RECONSTRUCTION_NOTE,
         "",
         "e_max and u_max are peak absolute values over the whole run (t = 0 included), in degrees. "
-        "Outputs are (theta, beta, phi) except R1 (alpha, beta, phi); controls are (aileron, rudder, elevator).",
+        "Outputs are (theta, beta, phi) except R1 (alpha, beta, phi); controls are (aileron, rudder, elevator). "
+        "On `jsbsim-full` the speed is free (throttle held at trim), u is the deviation from the trim surfaces and "
+        "the law clips it to the actuator limits.",
         "",
+        *trims,
     ]
     report = out_dir / "report.md"
     write_text_atomic(report, "\n".join(head + sections) + f"\nWall time {time.perf_counter() - started:.1f} s.\n")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from .command import CommandGenerator
 from .controller import ControllerSettings, PredictiveController
@@ -25,9 +26,9 @@ def _flight_condition(key: str, name: str) -> FlightCondition:
         raise ScenarioError(f"{key}: {exc}") from None
 
 
-def initial_state(scenario: Scenario, model: PaperAircraftModel) -> tuple[float, ...]:
-    """Trim state with the scenario's [initial] overrides (deg, deg/s -> rad, rad/s)."""
-    x = list(model.trim_state())
+def initial_state(scenario: Scenario, plant: Plant) -> tuple[float, ...]:
+    """The plant's trim state with the scenario's [initial] overrides (deg, deg/s -> rad, rad/s)."""
+    x = list(plant.trim_state())
     for key, value in scenario.initial.items():
         x[_INITIAL_INDEX[key]] = math.radians(value)
     return tuple(x)
@@ -62,21 +63,25 @@ def build_simulation(scenario: Scenario) -> tuple[Simulation, tuple[float, ...]]
     plant_fc = _flight_condition("plant.flight_condition", scenario.plant.flight_condition)
     design_fc = _flight_condition("controller.flight_condition", scenario.controller.flight_condition)
     design = PaperAircraftModel(design_fc)
-    controller = PredictiveController(design.outputs(scenario.outputs), controller_settings(scenario),
-                                      scenario.timing.control_dt_s)
-    trim_outputs = tuple(design.trim_state()[design.state_names.index(o)] for o in scenario.outputs)
+    plant = make_plant(scenario, plant_fc)
+    settings = controller_settings(scenario)
+    if settings.limits is None and hasattr(plant, "control_limits_rad"):
+        settings = replace(settings, limits=plant.control_limits_rad())  # the actuators' own limits
+    controller = PredictiveController(design.outputs(scenario.outputs, scheduled=scenario.controller.scheduled),
+                                      settings, scenario.timing.control_dt_s)
+    trim = plant.trim_state()
+    trim_outputs = tuple(trim[design.state_names.index(o)] for o in scenario.outputs)
     command = CommandGenerator(
         lambda_c=scenario.command.lambda_c,
         schedule=tuple((t, tuple(math.radians(v) for v in values)) for t, values in scenario.command.schedule),
         initial=trim_outputs,
         order=scenario.command.order,
     )
-    plant = make_plant(scenario, plant_fc)
     departure = DepartureLimits(*(math.radians(v) for v in (scenario.plant.departure_alpha_deg,
                                                             scenario.plant.departure_beta_deg,
                                                             scenario.plant.departure_theta_deg)))
     simulation = Simulation(plant, controller, command, scenario.duration_s, departure)
-    return simulation, initial_state(scenario, PaperAircraftModel(plant_fc))
+    return simulation, initial_state(scenario, plant)
 
 
 def run_scenario(scenario: Scenario) -> SimulationResult:

@@ -19,7 +19,7 @@ from .model import CONTROL_NAMES, OUTPUT_NAMES
 
 __all__ = [
     "Scenario", "PlantSpec", "ControllerSpec", "CommandSpec", "TimingSpec", "ScenarioError",
-    "PLANT_MODELS", "INITIAL_KEYS", "parse_scenario", "load_scenario", "apply_overrides",
+    "PLANT_MODELS", "INITIAL_KEYS", "THROTTLE_POLICIES", "parse_scenario", "load_scenario", "apply_overrides",
 ]
 
 PLANT_MODELS = ("paper", "jsbsim", "jsbsim-full")
@@ -28,9 +28,13 @@ INITIAL_KEYS = ("p_dps", "q_dps", "r_dps", "alpha_deg", "beta_deg", "phi_deg", "
 _TOP_KEYS = ("name", "description", "duration_s", "outputs", "plant", "controller", "command", "initial",
              "timing", "reference")
 _PLANT_KEYS = ("model", "flight_condition", "kinematics", "departure_alpha_deg", "departure_beta_deg",
-               "departure_theta_deg")
+               "departure_theta_deg", "throttle", "speed_offset_pct", "stall", "actuator_limits_deg",
+               "actuator_rates_dps")
+THROTTLE_POLICIES = ("trim", "idle", "full", "speed-hold")
+#: [plant] keys that only the full-nonlinear aircraft uses
+_FULL_ONLY = ("throttle", "speed_offset_pct", "stall", "actuator_limits_deg", "actuator_rates_dps")
 _CONTROLLER_KEYS = ("flight_condition", "law", "h", "q0", "q", "r0", "r", "k1", "k0", "k", "limits_deg",
-                    "limit_mode")
+                    "limit_mode", "scheduled")
 _COMMAND_KEYS = ("lambda_c", "schedule", "order")
 _TIMING_KEYS = ("plant_dt_s", "control_dt_s")
 _REFERENCE_KEYS = ("e_max_deg", "u_max_deg", "source")
@@ -96,6 +100,11 @@ class PlantSpec:
     departure_alpha_deg: float = 60.0
     departure_beta_deg: float = 30.0
     departure_theta_deg: float = 85.0
+    throttle: str = "trim"
+    speed_offset_pct: float = 0.0
+    stall: bool = False
+    actuator_limits_deg: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    actuator_rates_dps: Mapping[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -110,6 +119,7 @@ class ControllerSpec:
     k: tuple[tuple[float, ...], ...] = ((5.0, 10.0),) * 3
     limits_deg: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     limit_mode: str = "clip"
+    scheduled: bool = False
 
 
 @dataclass(frozen=True)
@@ -149,7 +159,7 @@ class Scenario:
         c = self.controller
         controller: dict[str, Any] = {
             "flight_condition": c.flight_condition, "law": c.law, "h": c.h, "q": list(c.q), "r": list(c.r),
-            "k": [list(row) for row in c.k], "limit_mode": c.limit_mode,
+            "k": [list(row) for row in c.k], "limit_mode": c.limit_mode, "scheduled": c.scheduled,
         }
         if c.limits_deg:
             controller["limits_deg"] = {name: list(pair) for name, pair in c.limits_deg.items()}
@@ -158,7 +168,7 @@ class Scenario:
             "description": self.description,
             "duration_s": self.duration_s,
             "outputs": list(self.outputs),
-            "plant": dict(vars(self.plant)),
+            "plant": self._plant_dict(),
             "controller": controller,
             "command": {"lambda_c": self.command.lambda_c, "order": self.command.order,
                         "schedule": [[t, list(v)] for t, v in self.command.schedule]},
@@ -169,16 +179,24 @@ class Scenario:
             data["reference"] = dict(self.reference)
         return data
 
+    def _plant_dict(self) -> dict[str, Any]:
+        plant = {k: v for k, v in vars(self.plant).items() if k not in ("actuator_limits_deg", "actuator_rates_dps")}
+        if self.plant.actuator_limits_deg:
+            plant["actuator_limits_deg"] = {k: list(v) for k, v in self.plant.actuator_limits_deg.items()}
+        if self.plant.actuator_rates_dps:
+            plant["actuator_rates_dps"] = dict(self.plant.actuator_rates_dps)
+        return plant
+
     def with_overrides(self, assignments: Sequence[str]) -> "Scenario":
         """A new scenario with `section.key=value` assignments applied (values parsed as TOML)."""
         return parse_scenario(apply_overrides(self.to_dict(), assignments))
 
 
-def _parse_limits(value: Any) -> dict[str, tuple[float, float]]:
-    table = _table("controller.limits_deg", value, CONTROL_NAMES)
+def _parse_limits(value: Any, where: str = "controller.limits_deg") -> dict[str, tuple[float, float]]:
+    table = _table(where, value, CONTROL_NAMES)
     limits = {}
     for name, bound in table.items():
-        key = f"controller.limits_deg.{name}"
+        key = f"{where}.{name}"
         if _is_number(bound):
             limits[name] = (-_number(key, bound, positive=True), float(bound))
         elif isinstance(bound, list) and len(bound) == 2:
@@ -189,6 +207,43 @@ def _parse_limits(value: Any) -> dict[str, tuple[float, float]]:
         else:
             raise ScenarioError(f"{key}: expected a positive number (symmetric) or [low, high] in deg, got {bound!r}")
     return {name: limits[name] for name in CONTROL_NAMES if name in limits}
+
+
+def _boolean(key: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise ScenarioError(f"{key}: expected true or false, got {value!r}")
+    return value
+
+
+def _parse_rates(value: Any) -> dict[str, float]:
+    table = _table("plant.actuator_rates_dps", value, CONTROL_NAMES)
+    return {name: _number(f"plant.actuator_rates_dps.{name}", table[name], positive=True)
+            for name in CONTROL_NAMES if name in table}
+
+
+def _parse_plant(pt: dict) -> PlantSpec:
+    default = PlantSpec()
+    plant = PlantSpec(
+        model=_string("plant.model", pt.get("model", default.model), PLANT_MODELS),
+        flight_condition=_string("plant.flight_condition", pt.get("flight_condition", default.flight_condition)),
+        kinematics=_string("plant.kinematics", pt.get("kinematics", default.kinematics), KINEMATICS),
+        **{k: _number(f"plant.{k}", pt.get(k, getattr(default, k)), positive=True)
+           for k in ("departure_alpha_deg", "departure_beta_deg", "departure_theta_deg")},
+        throttle=_string("plant.throttle", pt.get("throttle", default.throttle), THROTTLE_POLICIES),
+        speed_offset_pct=_number("plant.speed_offset_pct", pt.get("speed_offset_pct", 0.0)),
+        stall=_boolean("plant.stall", pt.get("stall", False)),
+        actuator_limits_deg=_parse_limits(pt.get("actuator_limits_deg", {}), "plant.actuator_limits_deg"),
+        actuator_rates_dps=_parse_rates(pt.get("actuator_rates_dps", {})),
+    )
+    if not -50.0 < plant.speed_offset_pct < 100.0:
+        raise ScenarioError(f"plant.speed_offset_pct: {plant.speed_offset_pct} outside -50..100 %")
+    if plant.model != "jsbsim-full":
+        used = [k for k in _FULL_ONLY if getattr(plant, k) != getattr(default, k)]
+        if used:
+            raise ScenarioError(f"plant.{used[0]}: applies to model 'jsbsim-full' only (model is {plant.model!r})")
+    if plant.model == "jsbsim-full" and plant.kinematics != "jsbsim":
+        raise ScenarioError(f"plant.kinematics: applies to model 'jsbsim' only (model is {plant.model!r})")
+    return plant
 
 
 def _parse_gains(table: dict, m: int) -> tuple[tuple[float, ...], ...]:
@@ -262,15 +317,7 @@ def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
         raise ScenarioError(f"outputs: need {len(CONTROL_NAMES)} different names from {', '.join(OUTPUT_NAMES)}, got {list(outputs)}")
     m = len(outputs)
 
-    pt = _table("plant", raw.get("plant", {}), _PLANT_KEYS)
-    default_plant = PlantSpec()
-    plant = PlantSpec(
-        model=_string("plant.model", pt.get("model", default_plant.model), PLANT_MODELS),
-        flight_condition=_string("plant.flight_condition", pt.get("flight_condition", default_plant.flight_condition)),
-        kinematics=_string("plant.kinematics", pt.get("kinematics", default_plant.kinematics), KINEMATICS),
-        **{k: _number(f"plant.{k}", pt.get(k, getattr(default_plant, k)), positive=True)
-           for k in ("departure_alpha_deg", "departure_beta_deg", "departure_theta_deg")},
-    )
+    plant = _parse_plant(_table("plant", raw.get("plant", {}), _PLANT_KEYS))
 
     ct = _table("controller", raw.get("controller", {}), _CONTROLLER_KEYS)
     controller = ControllerSpec(
@@ -282,6 +329,7 @@ def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
         k=_parse_gains(ct, m),
         limits_deg=_parse_limits(ct.get("limits_deg", {})),
         limit_mode=_string("controller.limit_mode", ct.get("limit_mode", "clip"), LIMIT_MODES),
+        scheduled=_boolean("controller.scheduled", ct.get("scheduled", False)),
     )
 
     cm = _table("command", raw.get("command", {}), _COMMAND_KEYS)

@@ -97,6 +97,7 @@ class Simulation:
         history = np.full((self.n_periods + 1, len(columns)), np.nan)
         status, detail, rows = "ok", "", 0
         n_sub, departure = self.n_sub, self.departure
+        schedule = getattr(controller.output_map, "update_air_data", None)
         for k in range(self.n_periods + 1):
             x = plant.state()
             reason = departure.violation(x)
@@ -105,13 +106,16 @@ class Simulation:
                 status, detail, rows = "diverged", f"t = {k * period:.3f} s: {reason}", k + 1
                 break
             command = commands[k]
+            air = plant.air_data()
+            if schedule is not None:
+                schedule(air[0], air[1])
             try:
                 u, e = controller.update(x, command)
             except ControllerError as exc:
                 history[k, : 1 + len(x)] = (k * period, *x)
                 status, detail, rows = "controller_failed", f"t = {k * period:.3f} s: {exc}", k + 1
                 break
-            history[k] = (k * period, *x, *plant.air_data(), *u, *[c[0] for c in command], *e)
+            history[k] = (k * period, *x, *air, *u, *[c[0] for c in command], *e)
             rows = k + 1
             if k < self.n_periods:
                 plant.step(u, n_sub)

@@ -32,7 +32,9 @@ def val(value: float) -> ET.Element:
 
 
 def term(coefficient: float, *props: str) -> ET.Element:
-    """coefficient * prop1 * prop2 ..."""
+    """coefficient * prop1 * prop2 ... (a bare value without properties)"""
+    if not props:
+        return val(coefficient)
     return el("product", val(coefficient), *(prop(p) for p in props))
 
 

@@ -32,9 +32,14 @@ def test_committed_xml_is_what_the_generator_writes(fc_name):
 
 
 def test_xml_has_no_output_or_input_elements():
-    for path in AIRCRAFT_MODELS_DIR.glob("npc_*/npc_*.xml"):
-        text = path.read_text()
-        assert "<output" not in text and "<input" not in text
+    """Stock aircraft write files through <output> and open sockets through <input>; ours have neither."""
+    import xml.etree.ElementTree as ET
+
+    paths = list(AIRCRAFT_MODELS_DIR.glob("npc_*/npc_*.xml"))
+    assert len(paths) == 3
+    for path in paths:
+        root = ET.parse(path).getroot()
+        assert root.find("output") is None and root.find("input") is None
 
 
 @pytest.mark.parametrize("fc_name", ["FC1", "FC2"])

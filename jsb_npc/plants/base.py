@@ -29,6 +29,9 @@ class Plant(Protocol):
     def state(self) -> tuple[float, ...]:
         """The seven states (phi unwrapped)."""
 
+    def trim_state(self) -> tuple[float, ...]:
+        """The equilibrium the plant starts from when [initial] gives nothing."""
+
     def air_data(self) -> tuple[float, float, float, float, float]:
         """(V_fps, qbar_psf, mach, h_ft, nz_g) at the current state."""
 

@@ -68,6 +68,9 @@ class JSBSimPlant:
             raise PlantError(f"no JSBSim aircraft {aircraft!r} in {self.aircraft_dir}; run scripts/generate_aircraft.py")
         self.fdm = None
 
+    #: further properties a subclass reads or writes (checked against the catalogue too)
+    extra_properties: tuple[str, ...] = ()
+
     # -- construction ------------------------------------------------------------------------
     def _new_fdm(self):
         root = jsbsim.get_default_root_dir()
@@ -81,8 +84,8 @@ class JSBSimPlant:
             raise PlantError(f"JSBSim could not load aircraft {self.aircraft!r} from {self.aircraft_dir}")
         catalog = {entry.split(" (")[0] for entry in fdm.get_property_catalog()}
         wanted = (STATE_PROPERTIES + AIR_DATA_PROPERTIES + _INTEGRATOR_PROPERTIES + _IC + self.control_properties
-                  + ("simulation/gravity-model",) + tuple(self.settings))
-        unknown = [name for name in wanted if name not in catalog]
+                  + ("simulation/gravity-model",) + tuple(self.settings) + self.extra_properties)
+        unknown = [name for name in wanted if name.replace("[0]", "") not in catalog]  # the catalogue omits [0]
         if unknown:
             raise PlantError(f"JSBSim aircraft {self.aircraft!r} has no properties {unknown}")
         manager = fdm.get_property_manager()
@@ -90,6 +93,7 @@ class JSBSimPlant:
         self._state_nodes = [node(n) for n in STATE_PROPERTIES]
         self._air_nodes = [node(n) for n in AIR_DATA_PROPERTIES]
         self._control_nodes = [node(n) for n in self.control_properties]
+        self._extra_nodes = {n: node(n) for n in self.extra_properties}
         for name, code in zip(_INTEGRATOR_PROPERTIES, self.integrators):
             node(name).set_double_value(INTEGRATORS[code])
         for name, value in self.settings.items():
@@ -97,28 +101,49 @@ class JSBSimPlant:
         return fdm, node
 
     def reset(self, x0: Sequence[float]) -> None:
-        """A fresh FGFDMExec at the state x0 (speed and altitude of the flight condition)."""
+        """A fresh FGFDMExec at the state x0 (at the plant's speed and altitude)."""
         self.close()
         fdm, node = self._new_fdm()
         p, q, r, alpha, beta, phi, theta = (float(v) for v in x0)
-        V = self.fc.V_fps
-        node("simulation/gravity-model").set_double_value(0)  # spherical planet: no J2
+        V, altitude = self.speed_altitude()
+        self._before_ic(node)
         ic = {
-            "ic/h-sl-ft": self.fc.altitude_ft, "ic/phi-rad": phi, "ic/theta-rad": theta, "ic/psi-true-rad": 0.0,
+            "ic/h-sl-ft": altitude, "ic/phi-rad": phi, "ic/theta-rad": theta, "ic/psi-true-rad": 0.0,
             "ic/u-fps": V * math.cos(alpha) * math.cos(beta), "ic/v-fps": V * math.sin(beta),
             "ic/w-fps": V * math.sin(alpha) * math.cos(beta),
             "ic/p-rad_sec": p, "ic/q-rad_sec": q, "ic/r-rad_sec": r,
         }
         for name in _IC:  # this order: attitude, then body velocities, then rates
             node(name).set_double_value(ic[name])
-        for n in self._control_nodes:
-            n.set_double_value(0.0)
         if not fdm.run_ic():
             raise PlantError(f"JSBSim run_ic failed for {self.aircraft!r}")
         self.fdm = fdm
+        self._after_ic(fdm, node)
         self._phi_raw = self._state_nodes[5].get_double_value()
         self._phi = phi + (self._phi_raw - phi - _TWO_PI * round((self._phi_raw - phi) / _TWO_PI))
         self._u = None
+
+    def speed_altitude(self) -> tuple[float, float]:
+        """Initial airspeed (ft/s) and altitude (ft)."""
+        return self.fc.V_fps, self.fc.altitude_ft
+
+    def trim_state(self) -> tuple[float, ...]:
+        """The equilibrium the plant starts from: the paper's x* at this flight condition."""
+        return (0.0, 0.0, 0.0, self.fc.alpha0_rad, 0.0, 0.0, self.fc.theta0_rad)
+
+    def _before_ic(self, node) -> None:
+        node("simulation/gravity-model").set_double_value(0)  # spherical planet, no J2
+        for n in self._control_nodes:
+            n.set_double_value(0.0)
+
+    def _after_ic(self, fdm, node) -> None:
+        """Hook after run_ic (engines, for instance)."""
+
+    def _unwrap_phi(self) -> None:
+        raw = self._state_nodes[5].get_double_value()
+        jump = raw - self._phi_raw
+        self._phi += jump - _TWO_PI * round(jump / _TWO_PI)
+        self._phi_raw = raw
 
     def step(self, u: Sequence[float], n_steps: int) -> None:
         fdm = self.fdm
@@ -133,10 +158,7 @@ class JSBSimPlant:
         run = fdm.run
         for _ in range(n_steps):
             run()
-        raw = self._state_nodes[5].get_double_value()
-        jump = raw - self._phi_raw
-        self._phi += jump - _TWO_PI * round(jump / _TWO_PI)
-        self._phi_raw = raw
+        self._unwrap_phi()
 
     def state(self) -> tuple[float, ...]:
         p, q, r, alpha, beta, _, theta = (n.get_double_value() for n in self._state_nodes)
@@ -163,4 +185,8 @@ def make_jsbsim_plant(scenario, fc: FlightCondition) -> JSBSimPlant:
     if model == "jsbsim":
         paper = 1.0 if scenario.plant.kinematics == "paper" else 0.0
         return JSBSimPlant(aircraft_name(fc), fc, scenario.timing.plant_dt_s, settings={KINEMATICS_PROPERTY: paper})
-    raise ScenarioError(f"plant.model: {model!r} is not available yet; available: paper, jsbsim")
+    if model == "jsbsim-full":
+        from .jsbsim_full import make_full_plant
+
+        return make_full_plant(scenario, fc)
+    raise ScenarioError(f"plant.model: {model!r} is not a JSBSim plant; allowed: jsbsim, jsbsim-full")

@@ -45,12 +45,18 @@ class PaperPlant:
     def state(self) -> tuple[float, ...]:
         return self._x
 
+    def trim_state(self) -> tuple[float, ...]:
+        """x* = (0, 0, 0, alpha0, 0, 0, theta0) of the plant's flight condition."""
+        return self.model.trim_state()
+
     def air_data(self) -> tuple[float, float, float, float, float]:
-        """Constant V, qbar, Mach and altitude; n_z from the lift terms of the alpha' equation."""
+        """Constant V, qbar, Mach and altitude; n_z, the body-axis normal load factor, from the lift of the
+        alpha' equation (L/W = cos theta0 - (V/g)(z_alpha da + z_de dE); the model has no drag): L cos(alpha) / W."""
         fc = self.fc
         d = fc.derivatives
-        lift_per_mV = -(d["z_alpha"] * (self._x[3] - fc.alpha0_rad) + d["z_de"] * self._u[2])
-        nz = math.cos(fc.theta0_rad) + lift_per_mV / fc.g_over_V
+        alpha = self._x[3]
+        lift_per_mV = -(d["z_alpha"] * (alpha - fc.alpha0_rad) + d["z_de"] * self._u[2])
+        nz = (math.cos(fc.theta0_rad) + lift_per_mV / fc.g_over_V) * math.cos(alpha)
         return (fc.V_fps, fc.qbar_psf, fc.mach, fc.altitude_ft, nz)
 
     def close(self) -> None:

@@ -1,0 +1,250 @@
+"""`jsb-npc robustness`: the paper's law against speed changes, on the full-nonlinear JSBSim aircraft.
+
+The grid: initial speed offset x throttle policy x the controller's design flight condition x
+controller variant (the paper's fixed-parameter law, or the law whose design model is rescaled to
+the measured V and qbar every step). Each point flies one case (default A1.2: plant FC2) on
+`jsbsim-full`; the runs are spread over processes.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+
+from .atomic import write_text_atomic
+from .cases import case_path
+from .model import CONTROL_NAMES
+from .progress import Progress
+from .results import SimulationResult
+from .runner import build_simulation
+from .scenario import Scenario, load_scenario
+
+__all__ = ["GridPoint", "full_grid", "quick_grid", "run_point", "robustness", "summarise"]
+
+SPEED_OFFSETS_PCT = (-20.0, -10.0, 0.0, 10.0, 20.0)
+THROTTLES = ("trim", "idle", "full", "speed-hold")
+DESIGN_FCS = ("FC2", "FC1")
+VARIANTS = ("fixed", "scheduled")
+#: plausible: airframe.toml [actuators]; unlimited: +-90 deg at 10,000 deg/s, which isolates the effect of speed
+ACTUATORS = ("plausible", "unlimited")
+_UNLIMITED = ["plant.actuator_limits_deg={aileron = [-90.0, 90.0], rudder = [-90.0, 90.0], elevator = [-90.0, 90.0]}",
+              "plant.actuator_rates_dps={aileron = 1e4, rudder = 1e4, elevator = 1e4}"]
+
+
+@dataclass(frozen=True)
+class GridPoint:
+    """One run of the study."""
+
+    speed_offset_pct: float
+    throttle: str
+    design_fc: str
+    variant: str
+    actuators: str = "plausible"
+
+    def overrides(self) -> list[str]:
+        return (_UNLIMITED if self.actuators == "unlimited" else []) + ["plant.model=jsbsim-full", f"plant.speed_offset_pct={self.speed_offset_pct!r}",
+                f"plant.throttle={self.throttle}", f"controller.flight_condition={self.design_fc}",
+                f"controller.scheduled={'true' if self.variant == 'scheduled' else 'false'}"]
+
+
+def full_grid() -> list[GridPoint]:
+    """5 offsets x 4 throttle policies x 2 design conditions x 2 variants x 2 actuator sets = 160 runs."""
+    return [GridPoint(*p) for p in itertools.product(SPEED_OFFSETS_PCT, THROTTLES, DESIGN_FCS, VARIANTS, ACTUATORS)]
+
+
+def quick_grid() -> list[GridPoint]:
+    """An 8-run subset: offsets -20 and 0 %, throttle trim and speed-hold, FC2, both variants, ideal actuators."""
+    return [GridPoint(*p) for p in itertools.product((-20.0, 0.0), ("trim", "speed-hold"), ("FC2",), VARIANTS,
+                                                     ("unlimited",))]
+
+
+def _scenario(case: str | Path, point: GridPoint, extra: Sequence[str]) -> Scenario:
+    path = case_path(str(case)) or Path(case)
+    return load_scenario(path).with_overrides(point.overrides() + list(extra))
+
+
+def _fly(scenario: Scenario) -> tuple[SimulationResult, tuple[tuple[float, float], ...]]:
+    simulation, x0 = build_simulation(scenario)
+    try:
+        result = simulation.run(x0, name=scenario.name, scenario=scenario.to_dict())
+    finally:
+        simulation.plant.close()
+    return result, simulation.controller.settings.limits
+
+
+def _metrics(point: GridPoint, result: SimulationResult, limits) -> dict:
+    m = result.metrics
+    frame = result.to_pandas()
+    V = frame["V_fps"].to_numpy()
+    dt = float(frame["t_s"].iloc[1] - frame["t_s"].iloc[0]) if len(frame) > 1 else 0.0
+    at_limit = np.zeros(len(frame), dtype=bool)
+    for (lo, hi), control in zip(limits, CONTROL_NAMES):
+        u = result.column(control)
+        at_limit |= (u <= lo + 1e-9) | (u >= hi - 1e-9)
+    row = {**asdict(point), "status": m["status"], "t_end_s": m["t_end_s"]}
+    row.update({f"e_max_{o}_deg": v for o, v in m["e_max_deg"].items()})
+    row.update({f"e_rms_{o}_deg": v for o, v in m["e_rms_deg"].items()})
+    row.update({f"u_max_{c}_deg": v for c, v in m["u_max_deg"].items()})
+    row.update({
+        "t_at_limit_s": float(at_limit.sum() * dt),
+        "V0_fps": float(V[0]),
+        "V_min_fps": float(np.nanmin(V)),
+        "V_end_fps": float(V[-1]),
+        "dV_min_pct": float(100.0 * (np.nanmin(V) / V[0] - 1.0)),
+        "dV_end_pct": float(100.0 * (V[-1] / V[0] - 1.0)),
+        "qbar_min_psf": float(np.nanmin(frame["qbar_psf"])),
+        "nz_max_g": float(np.nanmax(frame["nz_g"])),
+        "wall_s": m["wall_s"],
+    })
+    return row
+
+
+def run_point(case: str, point: GridPoint, extra: Sequence[str] = ()) -> dict:
+    """Fly one grid point; returns its row of metrics."""
+    result, limits = _fly(_scenario(case, point, extra))
+    return _metrics(point, result, limits)
+
+
+def _run_star(args) -> dict:
+    return run_point(*args)
+
+
+def summarise(table: pd.DataFrame, outputs: Sequence[str]) -> pd.DataFrame:
+    """Per variant and design condition: worst and mean e_max per output, runs diverged."""
+    columns = [f"e_max_{o}_deg" for o in outputs]
+    grouped = table.groupby(["actuators", "variant", "design_fc"])
+    summary = grouped[columns].agg(["mean", "max"])
+    summary.columns = [f"{c}_{stat}" for c, stat in summary.columns]
+    summary["diverged"] = grouped["status"].apply(lambda s: int((s != "ok").sum()))
+    summary["runs"] = grouped.size()
+    return summary.reset_index()
+
+
+def _markdown(frame: pd.DataFrame, digits: int = 3) -> str:
+    def cell(v):
+        return f"{v:.{digits}g}" if isinstance(v, float) else str(v)
+
+    lines = ["| " + " | ".join(frame.columns) + " |", "|" + "---|" * len(frame.columns)]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in frame.itertuples(index=False)]
+    return "\n".join(lines)
+
+
+def _plot_grid(table: pd.DataFrame, outputs: Sequence[str], path: Path, title: str) -> None:
+    from .plotting import plt  # the non-interactive backend
+
+    throttles = [t for t in THROTTLES if t in set(table["throttle"])]
+    fig, axes = plt.subplots(len(outputs), len(throttles), figsize=(4 * len(throttles), 2.8 * len(outputs)),
+                             sharex=True, squeeze=False, constrained_layout=True)
+    styles = {("fixed", "FC2"): ("#1f77b4", "-"), ("scheduled", "FC2"): ("#2ca02c", "-"),
+              ("fixed", "FC1"): ("#1f77b4", "--"), ("scheduled", "FC1"): ("#2ca02c", "--")}
+    for j, throttle in enumerate(throttles):
+        for i, output in enumerate(outputs):
+            ax = axes[i][j]
+            for (variant, fc), group in table[table["throttle"] == throttle].groupby(["variant", "design_fc"]):
+                group = group.sort_values("speed_offset_pct")
+                color, style = styles.get((variant, fc), ("#7f7f7f", ":"))
+                ok = group["status"] == "ok"
+                ax.plot(group["speed_offset_pct"], group[f"e_max_{output}_deg"], style, color=color, marker="o",
+                        label=f"{variant}, design {fc}")
+                ax.plot(group["speed_offset_pct"][~ok], group[f"e_max_{output}_deg"][~ok], "x", color="k", ms=9)
+            ax.grid(True, alpha=0.3)
+            if i == 0:
+                ax.set_title(f"throttle: {throttle}", fontsize=10)
+            if j == 0:
+                ax.set_ylabel(f"e_max {output} (deg)")
+            if i == len(outputs) - 1:
+                ax.set_xlabel("initial speed offset (%)")
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle(f"Peak tracking error against initial speed, {title} (x: run stopped early)")
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def _plot_worst(result: SimulationResult, point: GridPoint, path: Path) -> None:
+    from .plotting import plt
+
+    frame = result.to_pandas()
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True, constrained_layout=True)
+    axes[0].plot(frame["t_s"], frame["V_fps"], color="#2ca02c")
+    axes[0].set_ylabel("V (ft/s)")
+    axes[1].plot(frame["t_s"], frame["qbar_psf"], color="#2ca02c")
+    axes[1].set_ylabel("qbar (lbf/ft^2)")
+    for o, color in zip(result.output_names, ("#1f77b4", "#d62728", "#9467bd")):
+        axes[2].plot(frame["t_s"], frame[f"{o}_err_deg"], color=color, label=f"{o} error")
+    axes[2].set_ylabel("error (deg)")
+    axes[2].set_xlabel("t (s)")
+    axes[2].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"Worst case: speed {point.speed_offset_pct:+g} %, throttle {point.throttle}, "
+                 f"design {point.design_fc}, {point.variant} law ({result.status})")
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def robustness(out_dir: Path, case: str = "A1.2", points: Sequence[GridPoint] | None = None,
+               extra: Sequence[str] = (), jobs: int | None = None, verbose: bool = True) -> dict[str, Path]:
+    """Run the grid, write robustness.csv / .md and figures under out_dir/robustness/; returns the paths."""
+    started = time.perf_counter()
+    points = list(points or full_grid())
+    base = _scenario(case, points[0], extra)  # validates the case and the overrides before any run
+    out = Path(out_dir) / "robustness"
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = jobs or min(2, os.cpu_count() or 1)
+    progress = Progress(len(points), "robustness") if verbose else None
+    rows = []
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        for row in pool.map(_run_star, [(case, p, tuple(extra)) for p in points]):
+            rows.append(row)
+            if progress:
+                progress.advance()
+    if progress:
+        progress.close()
+    table = pd.DataFrame(rows)
+    outputs = base.outputs
+    key = [f"e_max_{o}_deg" for o in outputs]
+    severity = table[key].max(axis=1) + 1e6 * (table["status"] != "ok")
+    worst = points[int(severity.idxmax())]
+    worst_result, _ = _fly(_scenario(case, worst, extra))
+    worst_dir = worst_result.save(out)
+    levels = [a for a in ACTUATORS if a in set(table["actuators"])]
+    paths = {"csv": out / "robustness.csv", "markdown": out / "robustness.md", "worst_figure": out / "worst_case.png",
+             "worst_run": worst_dir, **{f"grid_figure_{a}": out / f"e_max_vs_speed_{a}.png" for a in levels}}
+    write_text_atomic(paths["csv"], table.to_csv(index=False))
+    summary = summarise(table, outputs)
+    wall = time.perf_counter() - started
+    shown = ["actuators", "speed_offset_pct", "throttle", "design_fc", "variant", "status", *key, "t_at_limit_s", "dV_min_pct",
+             "dV_end_pct", "nz_max_g"]
+    text = "\n".join([
+        f"# Robustness to speed: case {base.name} on jsbsim-full", "",
+        f"{len(points)} runs in {wall:.1f} s on {jobs} processes. Plant flight condition {base.plant.flight_condition}; "
+        "speed offsets are of the initial, trimmed level-flight speed. e_max in deg; t_at_limit_s is the time some "
+        "control sits at its actuator limit; dV in % of the initial speed; nz_max the peak load factor.", "",
+        "## Summary by actuators, controller variant and design condition", "", _markdown(summary), "",
+        *[f"![e_max against speed, {a} actuators](e_max_vs_speed_{a}.png)\n" for a in levels],
+        "![worst case](worst_case.png)", "",
+        "## Every run", "", _markdown(table[shown]), "",
+    ])
+    write_text_atomic(paths["markdown"], text + "\n")
+    for a in levels:
+        _plot_grid(table[table["actuators"] == a], outputs, paths[f"grid_figure_{a}"], f"{a} actuators")
+    _plot_worst(worst_result, worst, paths["worst_figure"])
+    write_text_atomic(out / "robustness.json", json.dumps({"case": base.name, "runs": len(points), "wall_s": wall,
+                                                            "worst": asdict(worst)}, indent=2) + "\n")
+    if verbose:
+        ok = int((table["status"] == "ok").sum())
+        print(f"robustness: {len(points)} runs ({ok} ok, {len(points) - ok} stopped early) in {wall:.1f} s; worst "
+              f"{worst.variant} law, design {worst.design_fc}, speed {worst.speed_offset_pct:+g} %, throttle "
+              f"{worst.throttle}, {worst.actuators} actuators: max e_max {table[key].max(axis=1).max():.3g} deg; "
+              f"wrote {paths['markdown']}")
+    return paths
