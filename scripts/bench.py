@@ -96,15 +96,30 @@ def bench_jsbsim() -> None:
     print(f"cosim_over_bare_ratio_control_10ms: {wall_slow / steps / bare:.2f} (controller period 10 ms)")
 
 
+def bench_robustness() -> None:
+    from jsb_npc.robustness import quick_grid, robustness
+
+    points = quick_grid()
+    for jobs in (1, 2):
+        with tempfile.TemporaryDirectory() as out:
+            start = time.perf_counter()
+            robustness(out, points=points, jobs=jobs, verbose=False)
+            wall = time.perf_counter() - start
+        print(f"robustness_runs_per_s_{jobs}_process{'es' if jobs > 1 else ''}: {len(points) / wall:.2f} "
+              f"({len(points)} jsbsim-full runs of 10 s, table and figures included)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="skip the reproduce timing")
     args = parser.parse_args()
     bench_paper_case()
     bench_jsbsim()
+    bench_robustness()
     if not args.quick:
         bench_reproduce("paper")
         bench_reproduce("paper,jsbsim")
+        bench_reproduce("paper,jsbsim,jsbsim-full")
 
 
 if __name__ == "__main__":
