@@ -1,4 +1,4 @@
-"""Command line: `jsb-npc cases | run | reproduce | robustness`."""
+"""Command line: `jsb-npc cases | run | reproduce | robustness | compare | export`."""
 
 from __future__ import annotations
 
@@ -11,11 +11,14 @@ from .cases import case_names, case_path
 from .controller import ControllerError
 from .plants.base import PlantError
 from .scenario import PLANT_MODELS, Scenario, ScenarioError, load_scenario
+from .compare import CompareError
+from .export import FORMATS, LAYOUTS, ExportError
+from .saved_run import RunFolderError
 from .simulation import TimingError
 
 __all__ = ["main", "resolve_scenario"]
 
-_USER_ERRORS = (ScenarioError, TimingError, ControllerError, PlantError)
+_USER_ERRORS = (ScenarioError, TimingError, ControllerError, PlantError, RunFolderError, CompareError, ExportError)
 
 
 def resolve_scenario(case_or_file: str, overrides: Sequence[str] = (), plant: str | None = None) -> Scenario:
@@ -42,10 +45,39 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .runner import run_scenario
 
     scenario = resolve_scenario(args.case, args.set or (), args.plant)
+    if args.format not in (None, "csv"):
+        from .export import _pyarrow
+
+        if args.format == "parquet":
+            _pyarrow()  # fail before the run, not after it
     result = run_scenario(scenario)
     where = result.save(args.out)
+    if args.format not in (None, "csv"):
+        from .export import export_run
+        from .saved_run import load_saved_run
+
+        export_run(load_saved_run(where), args.format)
     print(result.summary_line(where))
     return 0 if result.status == "ok" else 1
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .compare import compare_runs
+    from .saved_run import load_saved_run
+
+    runs = [load_saved_run(d) for d in args.runs]
+    signals = [s.strip() for s in args.signals.split(",") if s.strip()] if args.signals else None
+    print(f"compare: {len(runs)} runs; wrote {compare_runs(runs, args.out, signals)}")
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .export import export_run
+    from .saved_run import load_saved_run
+
+    path = export_run(load_saved_run(args.run), args.format, args.out, args.layout)
+    print(f"export: wrote {path}")
+    return 0
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
@@ -77,7 +109,21 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", default="results", help="output folder (default ./results)")
     run.add_argument("--set", action="append", metavar="KEY=VALUE",
                      help="override a scenario key, value in TOML (repeatable), e.g. controller.q0=10")
+    run.add_argument("--format", choices=FORMATS, help="also export the history in this format (csv is always written)")
     run.set_defaults(func=_cmd_run)
+
+    cmp_ = sub.add_parser("compare", help="overlay saved runs (no re-simulation)")
+    cmp_.add_argument("runs", nargs="+", metavar="RUN_DIR")
+    cmp_.add_argument("--signals", help="comma-separated history columns, e.g. theta_deg,beta_err_deg")
+    cmp_.add_argument("--out", default="compare.png", help="figure file: .png, .pdf or .svg (default compare.png)")
+    cmp_.set_defaults(func=_cmd_compare)
+
+    exp = sub.add_parser("export", help="export a saved run: csv, parquet, mat or json, with units and metadata")
+    exp.add_argument("run", metavar="RUN_DIR")
+    exp.add_argument("--format", choices=FORMATS, default="csv")
+    exp.add_argument("--layout", choices=LAYOUTS, default="wide", help="wide (a column per signal) or long (t_s, signal, value, unit)")
+    exp.add_argument("--out", help="output file (default: RUN_DIR/export[-long].<format>)")
+    exp.set_defaults(func=_cmd_export)
 
     rep = sub.add_parser("reproduce", help="run every paper case and write DIR/report.md")
     rep.add_argument("--out", default="results", help="output folder (default ./results)")
