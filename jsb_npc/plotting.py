@@ -43,7 +43,7 @@ def _frame(result):
 
 
 def _label(result, many: bool) -> str:
-    return f"{result.name} [{result.plant_model}]" if many else ""
+    return f"[{result.plant_model}]" if many else ""
 
 
 def _draw(ax, results, columns: Sequence[str]) -> None:
@@ -63,11 +63,18 @@ def _draw(ax, results, columns: Sequence[str]) -> None:
 
 
 def plot_history(results: Sequence, path: str | Path | None = None, title: str = ""):
-    """Fig. 2 layout (3 x 2 panels) for one run, or overlaid runs coloured by plant."""
+    """Fig. 2 layout (3 x 2 panels) for one run, or overlaid runs coloured by plant.
+
+    Overlaid errors are drawn on a symmetric-log axis, so that hundredths of a degree and tens of
+    degrees both show.
+    """
     fig, axes = plt.subplots(3, 2, figsize=(12, 9.5), sharex=True, constrained_layout=True)
     for ax, (panel, unit, columns) in zip(axes.flat, _FIG2_PANELS):
         if columns is None:
             columns = tuple(f"{o}_err_deg" for o in results[0].output_names)
+            if len(results) > 1:
+                ax.set_yscale("symlog", linthresh=0.01)
+                panel += " (symmetric log scale, linear within +-0.01 deg)"
         _draw(ax, results, columns)
         ax.set_title(panel, fontsize=10, loc="left")
         ax.set_ylabel(unit)
@@ -81,19 +88,27 @@ def plot_history(results: Sequence, path: str | Path | None = None, title: str =
 
 
 def plot_errors(results: Sequence, path: str | Path, title: str = "") -> None:
-    """Tracking errors, one panel per output (the layout of the paper's Figs. 1 and 3-6)."""
+    """Tracking errors, one row per output (the layout of the paper's Figs. 1 and 3-6).
+
+    The constant-speed plants share the left column; jsbsim-full, whose errors can be a thousand times
+    larger, gets a right column on its own scale.
+    """
     outputs = results[0].output_names
-    fig, axes = plt.subplots(len(outputs), 1, figsize=(8, 2.2 * len(outputs) + 0.8), sharex=True,
-                             constrained_layout=True)
-    for ax, output in zip(axes, outputs):
-        for result in results:
-            frame = _frame(result)
-            ax.plot(frame["t_s"], frame[f"{output}_err_deg"], color=plant_color(result.plant_model), lw=1.3,
-                    label=result.plant_model)
-        ax.set_ylabel(f"e_{output} (deg)")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-    axes[-1].set_xlabel("t (s)")
+    groups = [[r for r in results if r.plant_model != "jsbsim-full"], [r for r in results if r.plant_model == "jsbsim-full"]]
+    groups = [g for g in groups if g]
+    fig, axes = plt.subplots(len(outputs), len(groups), figsize=(7.5 * len(groups), 2.2 * len(outputs) + 0.8),
+                             sharex=True, squeeze=False, constrained_layout=True)
+    for j, group in enumerate(groups):
+        for i, output in enumerate(outputs):
+            ax = axes[i][j]
+            for result in group:
+                frame = _frame(result)
+                ax.plot(frame["t_s"], frame[f"{output}_err_deg"], color=plant_color(result.plant_model), lw=1.3,
+                        label=result.plant_model)
+            ax.set_ylabel(f"e_{output} (deg)")
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=8)
+        axes[-1][j].set_xlabel("t (s)")
     fig.suptitle(title)
     fig.savefig(path, dpi=90)
     plt.close(fig)

@@ -1,4 +1,4 @@
-"""`jsb-npc reproduce`: every paper case on each plant, and a Markdown report beside the paper's numbers."""
+"""`jsb-npc reproduce`: every paper case on each plant; report.md and a self-contained report.html."""
 
 from __future__ import annotations
 
@@ -9,19 +9,22 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Sequence
 
+from .agreement import max_kinematic_gap, max_state_difference
 from .atomic import write_text_atomic
 from .cases import PAPER_CASES, case_path
+from .document import Block, Heading, Image, Paragraph, Table, to_html, to_markdown
 from .meta import run_metadata
 from .model import CONTROL_NAMES
-from .agreement import max_kinematic_gap, max_state_difference
 from .plotting import plot_errors, plot_history
 from .results import SimulationResult
 from .runner import run_scenario
 from .scenario import Scenario, load_scenario
 
-__all__ = ["reproduce", "DEFAULT_PLANTS", "RECONSTRUCTION_NOTE"]
+__all__ = ["reproduce", "DEFAULT_PLANTS", "RECONSTRUCTION_NOTE", "PAPER_FIGURES"]
 
 DEFAULT_PLANTS = ("paper", "jsbsim", "jsbsim-full")
+#: the paper's figure of each case: Fig. 2 is A1.2's six panels, the others its tracking errors
+PAPER_FIGURES = {"A1.1": 1, "A1.2": 2, "A1.3": 3, "A1.4": 4, "A2.1": 5, "A2.2": 6}
 
 RECONSTRUCTION_NOTE = (
     "**The aircraft data are a reconstruction.** The paper does not print its aerodynamic derivatives. "
@@ -30,35 +33,21 @@ RECONSTRUCTION_NOTE = (
     "(see `aircraft_models/` and `../shared/reference/aircraft-data.md`). Differences from the paper's printed "
     "values are expected and measure the data, not only the law."
 )
+_STATE_UNITS = {"p": "deg/s", "q": "deg/s", "r": "deg/s"}
 
 
-def _fmt(value: float | None) -> str:
+def _fmt(value) -> str:
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "-"
     return f"{value:.3g}"
 
 
-def _case_table(scenario: Scenario, results: Sequence[SimulationResult]) -> list[str]:
-    reference = scenario.reference
-    header = "| quantity | printed in the paper |" + "".join(f" plant `{r.plant_model}` |" for r in results)
-    lines = [header, "|---|---|" + "---|" * len(results)]
-    paper_e = reference.get("e_max_deg", [None] * len(scenario.outputs))
-    paper_u = reference.get("u_max_deg", [None] * len(CONTROL_NAMES))
-    for i, output in enumerate(scenario.outputs):
-        cells = "".join(f" {_fmt(r.metrics['e_max_deg'][output])} |" for r in results)
-        lines.append(f"| e_max {output} (deg) | {_fmt(paper_e[i])} |{cells}")
-    for i, control in enumerate(CONTROL_NAMES):
-        cells = "".join(f" {_fmt(r.metrics['u_max_deg'][control])} |" for r in results)
-        lines.append(f"| u_max {control} (deg) | {_fmt(paper_u[i])} |{cells}")
-    def cell(result, fn) -> str:
-        frame = result.to_pandas()
-        return f" {fn(frame):.3g} |"
-
-    lines.append("| speed change, min (%) | 0 |" + "".join(
-        cell(r, lambda f: 100 * (f["V_fps"].min() / f["V_fps"].iloc[0] - 1)) for r in results))
-    lines.append("| peak load factor (g) | |" + "".join(cell(r, lambda f: f["nz_g"].max()) for r in results))
-    lines.append("| status | |" + "".join(f" {r.status} |" for r in results))
-    return lines
+def _figure_names(case: str) -> tuple[str, str]:
+    """(errors figure, six-panel figure) file names; the paper's figure number leads where it has one."""
+    n = PAPER_FIGURES.get(case)
+    errors = f"fig{n}-{case}-errors.png" if n and n != 2 else f"{case}-errors.png"
+    panels = f"fig2-{case}-panels.png" if n == 2 else f"{case}-panels.png"
+    return errors, panels
 
 
 def _run_case(case: str, plants: Sequence[str], out_dir: Path) -> dict:
@@ -69,10 +58,12 @@ def _run_case(case: str, plants: Sequence[str], out_dir: Path) -> dict:
         result = run_scenario(base.with_overrides([f"plant.model={plant}"]))
         results.append(result)
         lines.append(result.summary_line(result.save(out_dir)))
+    errors_png, panels_png = _figure_names(case)
     figures = out_dir / "figures"
-    plot_errors(results, figures / f"{case}-errors.png", title=f"{case}: tracking errors")
-    plot_history(results, figures / f"{case}-fig2.png", title=f"{case}: " + ", ".join(r.plant_model for r in results))
-    outcome = {"case": case, "base": base, "results": results, "lines": lines, "agreement": {}}
+    plot_errors(results, figures / errors_png, title=f"{case}: tracking errors")
+    plot_history(results, figures / panels_png, title=f"{case}: " + ", ".join(r.plant_model for r in results))
+    outcome = {"case": case, "base": base, "results": results, "lines": lines, "agreement": {},
+               "figures": (errors_png, panels_png)}
     by_model = {r.plant_model: r for r in results}
     if "paper" in by_model and "jsbsim" in by_model:
         check = run_scenario(base.with_overrides(["plant.model=jsbsim", "plant.kinematics=paper",
@@ -86,55 +77,117 @@ def _run_case(case: str, plants: Sequence[str], out_dir: Path) -> dict:
     return outcome
 
 
-_STATE_UNITS = {"p": "deg/s", "q": "deg/s", "r": "deg/s"}
+def _speed_change_pct(result: SimulationResult) -> float:
+    V = result.column("V_fps")
+    return float(100.0 * (V.min() / V[0] - 1.0))
 
 
-def _agreement_table(agreement: dict) -> list[str]:
+def _case_table(scenario: Scenario, results: Sequence[SimulationResult]) -> Table:
+    reference = scenario.reference
+    paper_e = reference.get("e_max_deg", [None] * len(scenario.outputs))
+    paper_u = reference.get("u_max_deg", [None] * len(CONTROL_NAMES))
+    rows = [[f"e_max {o} (deg)", _fmt(paper_e[i])] + [_fmt(r.metrics["e_max_deg"][o]) for r in results]
+            for i, o in enumerate(scenario.outputs)]
+    rows += [[f"u_max {c} (deg)", _fmt(paper_u[i])] + [_fmt(r.metrics["u_max_deg"][c]) for r in results]
+             for i, c in enumerate(CONTROL_NAMES)]
+    rows.append(["speed change, min (%)", "0"] + [_fmt(_speed_change_pct(r)) for r in results])
+    rows.append(["peak load factor (g)", "-"] + [_fmt(float(r.column("nz_g").max())) for r in results])
+    rows.append(["status", ""] + [r.status for r in results])
+    return Table(["quantity", "printed in the paper"] + [f"plant `{r.plant_model}`" for r in results], rows)
+
+
+def _agreement_blocks(agreement: dict) -> list[Block]:
     columns = [k for k in agreement if k != "gap"]
-    lines = ["| state | " + " | ".join(f"max \\|paper - {c}\\|" for c in columns) + " |",
-             "|---|" + "---|" * len(columns)]
-    for state in agreement[columns[0]]:
-        unit = _STATE_UNITS.get(state, "deg")
-        lines.append(f"| {state} ({unit}) | " + " | ".join(f"{agreement[c][state]:.3g}" for c in columns) + " |")
+    rows = [[f"{s} ({_STATE_UNITS.get(s, 'deg')})"] + [f"{agreement[c][s]:.3g}" for c in columns]
+            for s in agreement[columns[0]]]
     gap = agreement["gap"]
-    lines += ["", f"Largest exact-minus-paper kinematic terms along the JSBSim run: alpha' {gap['alpha_total']:.3g} deg/s "
-              f"(rate coupling {gap['alpha_rates']:.3g}, gravity {gap['alpha_gravity']:.3g}), beta' "
-              f"{gap['beta_total']:.3g} deg/s (rate coupling {gap['beta_rates']:.3g}, gravity {gap['beta_gravity']:.3g})."]
-    return lines
+    return [Paragraph("Agreement of the state histories with the paper-model plant:"),
+            Table(["state"] + [f"max |paper - {c}|" for c in columns], rows),
+            Paragraph(f"Largest exact-minus-paper kinematic terms along the JSBSim run: alpha' {gap['alpha_total']:.3g} "
+                      f"deg/s (rate coupling {gap['alpha_rates']:.3g}, gravity {gap['alpha_gravity']:.3g}), beta' "
+                      f"{gap['beta_total']:.3g} deg/s (rate coupling {gap['beta_rates']:.3g}, gravity "
+                      f"{gap['beta_gravity']:.3g}).")]
 
 
-def _section(outcome: dict) -> list[str]:
+def _case_blocks(outcome: dict) -> list[Block]:
     case, base, results = outcome["case"], outcome["base"], outcome["results"]
-    lines = [f"## {case}", "", base.description, "",
-             f"Plant {base.plant.flight_condition}, controller {base.controller.flight_condition}, "
-             f"q0 = {base.controller.q[0]:g}, lambda_c = {base.command.lambda_c:g}.", ""]
-    lines += _case_table(base, results)
+    errors_png, panels_png = outcome["figures"]
+    n = PAPER_FIGURES.get(case)
+    blocks: list[Block] = [
+        Heading(2, case), Paragraph(base.description),
+        Paragraph(f"Plant {base.plant.flight_condition}, controller {base.controller.flight_condition}, "
+                  f"q0 = {base.controller.q[0]:g}, lambda_c = {base.command.lambda_c:g}."),
+        _case_table(base, results)]
     if outcome["agreement"]:
-        lines += ["", "Agreement of the state histories with the paper-model plant:", ""]
-        lines += _agreement_table(outcome["agreement"])
-    lines += ["", f"![{case} tracking errors](figures/{case}-errors.png)", "",
-              f"![{case} Fig. 2 panels](figures/{case}-fig2.png)", ""]
-    return lines
+        blocks += _agreement_blocks(outcome["agreement"])
+    errors_caption = f"{case}: tracking errors" + (f" (the layout of the paper's Fig. {n})" if n and n != 2 else "")
+    panels_caption = f"{case}: the six panels of the paper's Fig. 2" + (" (this is Fig. 2's case)" if n == 2 else "")
+    blocks += [Image(f"figures/{errors_png}", errors_caption), Image(f"figures/{panels_png}", panels_caption),
+               Paragraph("Run folders: " + ", ".join(f"[{r.plant_model}]({r.name}-{r.plant_model}/)" for r in results))]
+    return blocks
 
 
-def _trim_table() -> list[str]:
+def _summary(outcomes: Sequence[dict]) -> list[Block]:
+    """A plain-language summary, every number measured in this run."""
+    by_case = {o["case"]: {r.plant_model: r for r in o["results"]} for o in outcomes}
+    agreement = {o["case"]: o["agreement"] for o in outcomes if o["agreement"]}
+
+    def worst(cases, plant):
+        values = [max(by_case[c][plant].metrics["e_max_deg"].values()) for c in cases if c in by_case and plant in by_case[c]]
+        return max(values) if values else None
+
+    text: list[str] = []
+    nominal, off = ("A1.2", "A2.1"), ("A1.3", "A2.2")
+    if worst(nominal, "paper") is not None:
+        text.append(f"On the paper's own model the law tracks the nominal cases (A1.2, A2.1) to within "
+                    f"{worst(nominal, 'paper'):.2g} deg in every output, and the off-nominal ones (plant and controller at "
+                    f"different flight conditions, A1.3 and A2.2) to within {_fmt(worst(off, 'paper'))} deg: the paper's "
+                    "qualitative results hold on the reconstructed data. The printed peaks differ (see each table), "
+                    "because the aircraft data are a reconstruction.")
+    if agreement:
+        beta = [(c, by_case[c]["paper"].metrics["e_max_deg"].get("beta"), by_case[c]["jsbsim"].metrics["e_max_deg"].get("beta"))
+                for c in agreement]
+        c, b0, b1 = max(beta, key=lambda t: (t[2] or 0) - (t[1] or 0))
+        residual = max(max(v for k, v in a["jsbsim, paper kinematics"].items() if k in ("alpha", "beta", "phi", "theta"))
+                       for a in agreement.values())
+        gap = max(a["gap"]["beta_total"] for a in agreement.values())
+        text.append(f"On JSBSim with the paper's derivatives the pitch and roll errors barely change, while the sideslip "
+                    f"error grows most in {c}, from {b0:.2g} to {b1:.2g} deg. JSBSim integrates the exact 6-DOF "
+                    f"kinematics, whose alpha' and beta' differ from the paper's small-angle equations by up to "
+                    f"{gap:.2g} deg/s at the maneuvers' high angle of attack. With the verification switch "
+                    f"(`plant.kinematics = \"paper\"`) the two plants agree to within {residual:.2g} deg in every angle, "
+                    "so the difference is the kinematics, not the aircraft file.")
+    full = [(c, plants["jsbsim-full"]) for c, plants in by_case.items() if "jsbsim-full" in plants]
+    if full:
+        loss = min(_speed_change_pct(r) for _, r in full)
+        nz = max(float(r.column("nz_g").max()) for _, r in full)
+        c, r = max(full, key=lambda t: max(t[1].metrics["e_max_deg"].values()))
+        text.append(f"On the full-nonlinear aircraft the speed is free: the maneuvers cost up to {-loss:.0f} % of the "
+                    f"speed at up to {nz:.1f} g, the plausible actuators saturate, and the tracking error reaches "
+                    f"{max(r.metrics['e_max_deg'].values()):.3g} deg ({c}). `jsb-npc robustness` separates the "
+                    "actuators from the speed loss and shows what scheduling the law on airspeed does.")
+    return [Heading(2, "Summary"), *(Paragraph(t) for t in text)]
+
+
+def _trim_blocks() -> list[Block]:
     """Level-flight trims of jsbsim-full beside the paper's alpha0."""
     from .flight_condition import load_flight_condition
     from .plants.jsbsim_full import default_actuators, trim_level_flight
 
-    lines = ["Level-flight trim of `jsbsim-full` (the paper assumes alpha0 = 1.5 deg, theta0 = 0 at both conditions):",
-             "", "| condition | V (ft/s) | alpha (deg) | elevator (deg) | throttle | thrust (lbf) |", "|---|---|---|---|---|---|"]
+    rows = []
     for name in ("FC1", "FC2"):
         fc = load_flight_condition(name)
         t = trim_level_flight(name, fc.V_fps, False, tuple(sorted(default_actuators().items())), 0.001)
-        lines.append(f"| {name} (Mach {fc.mach:g}, {fc.altitude_ft:g} ft) | {t.V_fps:.1f} | {math.degrees(t.alpha_rad):.3f} | "
-                     f"{math.degrees(t.elevator_rad):.3f} | {t.throttle:.3f} | {t.thrust_lbf:.0f} |")
-    return lines + [""]
+        rows.append([f"{name} (Mach {fc.mach:g}, {fc.altitude_ft:g} ft)", f"{t.V_fps:.1f}", f"{math.degrees(t.alpha_rad):.3f}",
+                     f"{math.degrees(t.elevator_rad):.3f}", f"{t.throttle:.3f}", f"{t.thrust_lbf:.0f}"])
+    return [Paragraph("Level-flight trim of `jsbsim-full` (the paper assumes alpha0 = 1.5 deg, theta0 = 0 at both "
+                      "conditions):"),
+            Table(["condition", "V (ft/s)", "alpha (deg)", "elevator (deg)", "throttle", "thrust (lbf)"], rows)]
 
 
 def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequence[str] = PAPER_CASES,
               jobs: int | None = None, verbose: bool = True) -> Path:
-    """Run `cases` on `plants` (in `jobs` processes), save every run and write `out_dir/report.md`."""
+    """Run `cases` on `plants` (in `jobs` processes), save every run, write report.md and report.html."""
     started = time.perf_counter()
     plants = tuple(plants or DEFAULT_PLANTS)
     out_dir = Path(out_dir)
@@ -142,29 +195,28 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     jobs = jobs or min(2, os.cpu_count() or 1)
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         futures = [pool.submit(_run_case, case, plants, out_dir) for case in cases]
-        sections: list[str] = []
+        outcomes = []
         for future in futures:
-            outcome = future.result()
+            outcomes.append(future.result())
             if verbose:
-                print("\n".join(outcome["lines"]), flush=True)
-            sections += _section(outcome)
+                print("\n".join(outcomes[-1]["lines"]), flush=True)
     meta = run_metadata()
-    trims = _trim_table() if "jsbsim-full" in plants else []
-    head = [
-        "# jsb-npc: the paper's maneuvers",
-        "",
-        f"Generated {meta['timestamp_utc']} by jsb-npc {meta['versions']['jsb-npc']} "
-        f"(git {meta['git_revision'] or 'n/a'}), plants: {', '.join(plants)}.",
-        "",
-        RECONSTRUCTION_NOTE,
-        "",
-        "e_max and u_max are peak absolute values over the whole run (t = 0 included), in degrees. "
-        "Outputs are (theta, beta, phi) except R1 (alpha, beta, phi); controls are (aileron, rudder, elevator). "
-        "On `jsbsim-full` the speed is free (throttle held at trim), u is the deviation from the trim surfaces and "
-        "the law clips it to the actuator limits.",
-        "",
-        *trims,
+    blocks: list[Block] = [
+        Heading(1, "jsb-npc: the paper's maneuvers"),
+        Paragraph(f"Generated {meta['timestamp_utc']} by jsb-npc {meta['versions']['jsb-npc']} "
+                  f"(git {meta['git_revision'] or 'n/a'}), plants: {', '.join(plants)}."),
+        Paragraph(RECONSTRUCTION_NOTE),
+        Paragraph("e_max and u_max are peak absolute values over the whole run (t = 0 included), in degrees. Outputs "
+                  "are (theta, beta, phi) except R1 (alpha, beta, phi); controls are (aileron, rudder, elevator). On "
+                  "`jsbsim-full` the speed is free (throttle held at trim), u is the deviation from the trim surfaces "
+                  "and the law clips it to the actuator limits."),
+        *_summary(outcomes),
+        *(_trim_blocks() if "jsbsim-full" in plants else []),
     ]
+    for outcome in outcomes:
+        blocks += _case_blocks(outcome)
+    blocks.append(Paragraph(f"Wall time {time.perf_counter() - started:.1f} s."))
+    write_text_atomic(out_dir / "report.html", to_html(blocks, out_dir, "jsb-npc: the paper's maneuvers"))
     report = out_dir / "report.md"
-    write_text_atomic(report, "\n".join(head + sections) + f"\nWall time {time.perf_counter() - started:.1f} s.\n")
+    write_text_atomic(report, to_markdown(blocks))
     return report

@@ -91,10 +91,20 @@ def test_reproduce_writes_report(tmp_path):
     assert (tmp_path / "A1.2-paper" / "history.png").is_file()
 
 
-def test_reproduce_with_jsbsim_reports_agreement(tmp_path):
+def test_reproduce_with_all_plants_writes_both_reports(tmp_path):
+    import re
+
     from jsb_npc.report import reproduce
 
-    text = reproduce(tmp_path, plants=("paper", "jsbsim"), cases=("R1",), verbose=False).read_text()
+    text = reproduce(tmp_path, plants=("paper", "jsbsim", "jsbsim-full"), cases=("A1.4", "R1"), verbose=False).read_text()
     assert "plant `jsbsim`" in text and "max \\|paper - jsbsim, paper kinematics\\|" in text
+    assert "plant `jsbsim-full`" in text and "Level-flight trim of `jsbsim-full`" in text and "## Summary" in text
     assert (tmp_path / "R1-paper-kinematics-jsbsim" / "history.csv").is_file()
-    assert (tmp_path / "figures" / "R1-fig2.png").is_file()
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
+    assert "figures/fig4-A1.4-errors.png" in images and "figures/R1-panels.png" in images
+    for image in images:
+        assert (tmp_path / image).is_file()
+    page = (tmp_path / "report.html").read_text()
+    assert page.count('src="data:image/png;base64,') == len(images)  # self-contained: every figure embedded
+    assert re.search(r'<img[^>]+src="(?!data:)', page) is None
+    assert page.count("<table>") == sum(line.startswith("|---") for line in text.splitlines()) and "Summary" in page
