@@ -84,7 +84,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .report import reproduce
 
     report = reproduce(Path(args.out), plants=tuple(args.plants.split(",")) if args.plants else None)
-    print(f"report: {report}")
+    print(f"report: {report} and {report.with_suffix('.html')}")
     return 0
 
 

@@ -111,9 +111,3 @@ class SimulationResult:
             if figure:
                 self.plot(tmp / "history.png")
         return target
-
-    @classmethod
-    def load_history(cls, run_dir: str | Path) -> pd.DataFrame:
-        """Read a saved run's history.csv (exported units)."""
-        return pd.read_csv(Path(run_dir) / "history.csv")
-

@@ -151,10 +151,10 @@ class FullJSBSimPlant(JSBSimPlant):
 def trim_level_flight(condition: str, V_fps: float, stall: bool, actuators: tuple, dt_s: float) -> TrimPoint:
     """Level-flight trim of jsbsim-full (alpha, elevator, throttle) by least squares on u', w', q'."""
     fc = load_flight_condition(condition)
-    plant = FullJSBSimPlant.__new__(FullJSBSimPlant)
-    JSBSimPlant.__init__(plant, FULL_AIRCRAFT, fc, dt_s, model_name="jsbsim-full", control_properties=COMMAND_PROPERTIES,
-                         settings={STALL_PROPERTY: 1.0 if stall else 0.0, **_actuator_settings(dict(actuators))},
-                         refresh_derivatives=False)
+    plant = JSBSimPlant(FULL_AIRCRAFT, fc, dt_s, model_name="jsbsim-full", control_properties=COMMAND_PROPERTIES,
+                        settings={STALL_PROPERTY: 1.0 if stall else 0.0, **_actuator_settings(dict(actuators))},
+                        refresh_derivatives=False)
+    plant.extra_properties = FullJSBSimPlant.extra_properties  # the trim reads these; checked in the catalogue
     lo, hi = (math.radians(v) for v in dict(actuators)["elevator"][:2])
 
     def residual(z: np.ndarray) -> np.ndarray:

@@ -18,8 +18,7 @@ import os
 from pathlib import Path
 from typing import Sequence
 
-os.environ.setdefault("JSBSIM_DEBUG", "0")
-os.environ["JSBSIM_DEBUG"] = "0"
+os.environ["JSBSIM_DEBUG"] = "0"  # before the first FGFDMExec: no banner
 
 import jsbsim  # noqa: E402
 
