@@ -23,6 +23,7 @@ import pandas as pd
 
 from .atomic import write_text_atomic
 from .cases import case_path
+from .document import Heading, Image, Paragraph, Table, to_html, to_markdown
 from .model import CONTROL_NAMES
 from .progress import Progress
 from .results import SimulationResult
@@ -130,13 +131,11 @@ def summarise(table: pd.DataFrame, outputs: Sequence[str]) -> pd.DataFrame:
     return summary.reset_index()
 
 
-def _markdown(frame: pd.DataFrame, digits: int = 3) -> str:
+def _table(frame: pd.DataFrame, digits: int = 3) -> Table:
     def cell(v):
         return f"{v:.{digits}g}" if isinstance(v, float) else str(v)
 
-    lines = ["| " + " | ".join(frame.columns) + " |", "|" + "---|" * len(frame.columns)]
-    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in frame.itertuples(index=False)]
-    return "\n".join(lines)
+    return Table(list(frame.columns), [[cell(v) for v in row] for row in frame.itertuples(index=False)])
 
 
 def _plot_grid(table: pd.DataFrame, outputs: Sequence[str], path: Path, title: str) -> None:
@@ -218,27 +217,30 @@ def robustness(out_dir: Path, case: str = "A1.2", points: Sequence[GridPoint] | 
     worst_result, _ = _fly(_scenario(case, worst, extra))
     worst_dir = worst_result.save(out)
     levels = [a for a in ACTUATORS if a in set(table["actuators"])]
-    paths = {"csv": out / "robustness.csv", "markdown": out / "robustness.md", "worst_figure": out / "worst_case.png",
+    paths = {"csv": out / "robustness.csv", "markdown": out / "robustness.md", "html": out / "robustness.html",
+             "worst_figure": out / "worst_case.png",
              "worst_run": worst_dir, **{f"grid_figure_{a}": out / f"e_max_vs_speed_{a}.png" for a in levels}}
     write_text_atomic(paths["csv"], table.to_csv(index=False))
     summary = summarise(table, outputs)
     wall = time.perf_counter() - started
     shown = ["actuators", "speed_offset_pct", "throttle", "design_fc", "variant", "status", *key, "t_at_limit_s", "dV_min_pct",
              "dV_end_pct", "nz_max_g"]
-    text = "\n".join([
-        f"# Robustness to speed: case {base.name} on jsbsim-full", "",
-        f"{len(points)} runs in {wall:.1f} s on {jobs} processes. Plant flight condition {base.plant.flight_condition}; "
-        "speed offsets are of the initial, trimmed level-flight speed. e_max in deg; t_at_limit_s is the time some "
-        "control sits at its actuator limit; dV in % of the initial speed; nz_max the peak load factor.", "",
-        "## Summary by actuators, controller variant and design condition", "", _markdown(summary), "",
-        *[f"![e_max against speed, {a} actuators](e_max_vs_speed_{a}.png)\n" for a in levels],
-        "![worst case](worst_case.png)", "",
-        "## Every run", "", _markdown(table[shown]), "",
-    ])
-    write_text_atomic(paths["markdown"], text + "\n")
+    blocks = [
+        Heading(1, f"Robustness to speed: case {base.name} on jsbsim-full"),
+        Paragraph(f"{len(points)} runs in {wall:.1f} s on {jobs} processes. Plant flight condition "
+                  f"{base.plant.flight_condition}; speed offsets are of the initial, trimmed level-flight speed. e_max in "
+                  "deg; t_at_limit_s is the time some control sits at its actuator limit; dV in % of the initial "
+                  "speed; nz_max the peak load factor."),
+        Heading(2, "Summary by actuators, controller variant and design condition"), _table(summary),
+        *[Image(f"e_max_vs_speed_{a}.png", f"e_max against speed, {a} actuators") for a in levels],
+        Image("worst_case.png", "the worst case: V, qbar and errors over time"),
+        Heading(2, "Every run"), _table(table[shown]),
+    ]
     for a in levels:
         _plot_grid(table[table["actuators"] == a], outputs, paths[f"grid_figure_{a}"], f"{a} actuators")
     _plot_worst(worst_result, worst, paths["worst_figure"])
+    write_text_atomic(paths["markdown"], to_markdown(blocks))
+    write_text_atomic(paths["html"], to_html(blocks, out, f"Robustness to speed: {base.name}"))
     write_text_atomic(out / "robustness.json", json.dumps({"case": base.name, "runs": len(points), "wall_s": wall,
                                                             "worst": asdict(worst)}, indent=2) + "\n")
     if verbose:

@@ -164,6 +164,6 @@ def test_robustness_quick_grid_writes_table_and_figures(tmp_path):
     assert (table["dV_min_pct"] < -20).all()
     fixed, scheduled = (table[table["variant"] == v].iloc[0] for v in ("fixed", "scheduled"))
     assert scheduled["e_max_phi_deg"] < fixed["e_max_phi_deg"]  # the scheduled law follows the lost speed
-    for key in ("markdown", "grid_figure_unlimited", "worst_figure"):
+    for key in ("markdown", "html", "grid_figure_unlimited", "worst_figure"):
         assert paths[key].is_file()
     assert (paths["worst_run"] / "history.csv").is_file()
