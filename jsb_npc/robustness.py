@@ -126,7 +126,7 @@ def summarise(table: pd.DataFrame, outputs: Sequence[str]) -> pd.DataFrame:
     grouped = table.groupby(["actuators", "variant", "design_fc"])
     summary = grouped[columns].agg(["mean", "max"])
     summary.columns = [f"{c}_{stat}" for c, stat in summary.columns]
-    summary["diverged"] = grouped["status"].apply(lambda s: int((s != "ok").sum()))
+    summary["stopped_early"] = grouped["status"].apply(lambda s: int((s != "ok").sum()))
     summary["runs"] = grouped.size()
     return summary.reset_index()
 
