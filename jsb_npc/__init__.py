@@ -9,8 +9,6 @@ Typical use::
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from .command import CommandGenerator
 from .controller import ControllerError, ControllerSettings, PredictiveController
 from .flight_condition import FlightCondition, derive_fc2, load_flight_condition
@@ -30,10 +28,7 @@ __all__ = [
 
 
 def load_case(name: str) -> Scenario:
-    """A shipped paper case by name (A1.1 ... A2.2, A1.3b, R1)."""
-    from .cases import case_names, case_path
+    """A shipped paper case by name (A1.1 ... A2.2, A1.3b, R1), or a scenario file."""
+    from .cases import load_case_or_file
 
-    path = case_path(name)
-    if path is None:
-        raise ScenarioError(f"unknown case {name!r}; shipped: {', '.join(case_names())}")
-    return load_scenario(Path(path))
+    return load_case_or_file(name)

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from .cases import case_names, case_path
+from .cases import case_names, case_path, load_case_or_file
 from .controller import ControllerError
 from .plants.base import PlantError
 from .scenario import PLANT_MODELS, Scenario, ScenarioError, load_scenario
@@ -23,13 +23,7 @@ _USER_ERRORS = (ScenarioError, TimingError, ControllerError, PlantError, RunFold
 
 def resolve_scenario(case_or_file: str, overrides: Sequence[str] = (), plant: str | None = None) -> Scenario:
     """A shipped case by name, or a scenario file, with overrides applied."""
-    path = case_path(case_or_file)
-    if path is None:
-        candidate = Path(case_or_file)
-        if not candidate.is_file():
-            raise ScenarioError(f"{case_or_file!r} is neither a shipped case ({', '.join(case_names())}) nor a file")
-        path = candidate
-    scenario = load_scenario(path)
+    scenario = load_case_or_file(case_or_file)
     assignments = list(overrides) + ([f"plant.model={plant}"] if plant else [])
     return scenario.with_overrides(assignments) if assignments else scenario
 

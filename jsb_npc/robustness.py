@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import math
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -22,13 +21,13 @@ import numpy as np
 import pandas as pd
 
 from .atomic import write_text_atomic
-from .cases import case_path
+from .cases import load_case_or_file
 from .document import Heading, Image, Paragraph, Table, to_html, to_markdown
 from .model import CONTROL_NAMES
 from .progress import Progress
 from .results import SimulationResult
 from .runner import build_simulation
-from .scenario import Scenario, load_scenario
+from .scenario import Scenario
 
 __all__ = ["GridPoint", "full_grid", "quick_grid", "run_point", "robustness", "summarise"]
 
@@ -70,8 +69,7 @@ def quick_grid() -> list[GridPoint]:
 
 
 def _scenario(case: str | Path, point: GridPoint, extra: Sequence[str]) -> Scenario:
-    path = case_path(str(case)) or Path(case)
-    return load_scenario(path).with_overrides(point.overrides() + list(extra))
+    return load_case_or_file(case).with_overrides(point.overrides() + list(extra))
 
 
 def _fly(scenario: Scenario) -> tuple[SimulationResult, tuple[tuple[float, float], ...]]:

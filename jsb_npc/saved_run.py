@@ -54,7 +54,9 @@ def load_saved_run(path: str | Path) -> SavedRun:
     """Read a run folder; RunFolderError (naming what exists nearby) if it is not one."""
     path = Path(path)
     if not (path / "history.csv").is_file():
-        parent = path.parent if path.parent.exists() else Path(".")
+        parent = path.parent
+        if not parent.is_dir():
+            raise RunFolderError(f"{str(path)!r} is not a run folder: {str(parent)!r} does not exist")
         runs = sorted(p.parent.name for p in parent.glob("*/history.csv"))
         raise RunFolderError(f"{str(path)!r} is not a run folder (no history.csv); run folders in "
                              f"{str(parent)!r}: {', '.join(runs) if runs else 'none'}")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["CASES_DIR", "PAPER_CASES", "case_names", "case_path"]
+__all__ = ["CASES_DIR", "PAPER_CASES", "case_names", "case_path", "load_case_or_file"]
 
 CASES_DIR = Path(__file__).resolve().parent
 #: the cases `jsb-npc reproduce` runs, in the paper's order
@@ -23,3 +23,15 @@ def case_path(name: str) -> Path | None:
         if shipped.lower() == name.lower():
             return CASES_DIR / f"{shipped}.toml"
     return None
+
+
+def load_case_or_file(case_or_file: str | Path):
+    """The Scenario of a shipped case name, or of a scenario file; ScenarioError naming both otherwise."""
+    from ..scenario import ScenarioError, load_scenario
+
+    path = case_path(str(case_or_file))
+    if path is None:
+        path = Path(case_or_file)
+        if not path.is_file():
+            raise ScenarioError(f"{str(case_or_file)!r} is neither a shipped case ({', '.join(case_names())}) nor a file")
+    return load_scenario(path)
