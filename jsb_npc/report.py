@@ -90,7 +90,7 @@ def _case_table(scenario: Scenario, results: Sequence[SimulationResult]) -> Tabl
             for i, o in enumerate(scenario.outputs)]
     rows += [[f"u_max {c} (deg)", _fmt(paper_u[i])] + [_fmt(r.metrics["u_max_deg"][c]) for r in results]
              for i, c in enumerate(CONTROL_NAMES)]
-    rows.append(["speed change, min (%)", "0"] + [_fmt(_speed_change_pct(r)) for r in results])
+    rows.append(["speed change, min (%)", "0"] + [f"{_speed_change_pct(r):.1f}" for r in results])
     rows.append(["peak load factor (g)", "-"] + [_fmt(float(r.column("nz_g").max())) for r in results])
     rows.append(["status", ""] + [r.status for r in results])
     return Table(["quantity", "printed in the paper"] + [f"plant `{r.plant_model}`" for r in results], rows)

@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import argparse
+import resource
 import subprocess
 import sys
 import tempfile
@@ -116,6 +117,8 @@ def main() -> None:
     bench_paper_case()
     bench_jsbsim()
     bench_robustness()
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"peak_rss_mb: {peak_mb:.0f} (this process, after the runs above)")
     if not args.quick:
         bench_reproduce("paper")
         bench_reproduce("paper,jsbsim")
