@@ -64,8 +64,10 @@ def compare_runs(runs: Sequence[SavedRun], out: str | Path, signals: Sequence[st
         ax.grid(True, alpha=0.3)
     for ax in axes.flat[len(signals):]:
         ax.set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel("t (s)")
+    for j in range(columns):  # the lowest panel in use of each column carries the time axis
+        lowest = axes[(len(signals) - 1 - j) // columns][j]
+        lowest.xaxis.set_tick_params(labelbottom=True)
+        lowest.set_xlabel("t (s)")
     axes.flat[0].legend(fontsize=8, loc="best")
     buffer = io.BytesIO()
     fig.savefig(buffer, format=out.suffix.lower()[1:], dpi=100)
