@@ -184,6 +184,8 @@ class PredictiveController:
     def _normal_equations(self, D: list[list[float]], w: list[float]) -> tuple[list[list[float]], list[float]]:
         """H = R + h^2 D'QD and b = h D'Q w, so that J = 0.5 u'Hu + b'u + const (R = 0 for law 'decoupling')."""
         m, h = self.m, self.settings.h
+        if m == 3 and self._diagonal:
+            return self._normal_equations3(D, w)
         if self._diagonal:
             QD = [[qi * v for v in row] for qi, row in zip(self._q_diag, D)]
         else:
@@ -200,6 +202,27 @@ class PredictiveController:
                 for j in range(m):
                     Hi[j] += dki * QDk[j]
                 b[i] += h * QDk[i] * wk
+        return H, b
+
+    def _normal_equations3(self, D: list[list[float]], w: list[float]) -> tuple[list[list[float]], list[float]]:
+        """The same for three outputs and a diagonal Q, written out (the hot path of the aircraft)."""
+        h = self.settings.h
+        h2 = h * h
+        q0, q1, q2 = self._q_diag
+        (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = D
+        R = self._R_or_zero
+        qa0, qa1, qa2 = q0 * a0, q0 * a1, q0 * a2
+        qb0, qb1, qb2 = q1 * b0, q1 * b1, q1 * b2
+        qc0, qc1, qc2 = q2 * c0, q2 * c1, q2 * c2
+        h01 = h2 * (qa0 * a1 + qb0 * b1 + qc0 * c1)
+        h02 = h2 * (qa0 * a2 + qb0 * b2 + qc0 * c2)
+        h12 = h2 * (qa1 * a2 + qb1 * b2 + qc1 * c2)
+        H = [[R[0][0] + h2 * (qa0 * a0 + qb0 * b0 + qc0 * c0), R[0][1] + h01, R[0][2] + h02],
+             [R[1][0] + h01, R[1][1] + h2 * (qa1 * a1 + qb1 * b1 + qc1 * c1), R[1][2] + h12],
+             [R[2][0] + h02, R[2][1] + h12, R[2][2] + h2 * (qa2 * a2 + qb2 * b2 + qc2 * c2)]]
+        w0, w1, w2 = w
+        b = [h * (qa0 * w0 + qb0 * w1 + qc0 * w2), h * (qa1 * w0 + qb1 * w1 + qc1 * w2),
+             h * (qa2 * w0 + qb2 * w1 + qc2 * w2)]
         return H, b
 
     def _minimise(self, D: list[list[float]], w: list[float]) -> list[float]:

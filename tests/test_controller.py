@@ -235,3 +235,20 @@ def test_small_solver_matches_numpy():
     for n in (2, 3):
         with pytest.raises(SingularMatrixError):
             solve(np.ones((n, n)).tolist(), [1.0] * n)
+
+
+def test_full_Q_and_R_match_numpy(model2):
+    """Non-diagonal weights take the general path; compare with Eq. (12) in numpy."""
+    rng = np.random.default_rng(6)
+    A, B = rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
+    Q, R = A @ A.T + 3 * np.eye(3), 0.1 * (B @ B.T) + 0.5 * np.eye(3)
+    outputs = model2.outputs(("theta", "beta", "phi"))
+    ctrl = PredictiveController(outputs, settings(Q=tuple(map(tuple, Q)), R=tuple(map(tuple, R))), 0.001)
+    x = random_states(1, seed=14)[0]
+    cmd = np.array(random_command(rng))
+    u, _ = ctrl.control(x, cmd.tolist())
+    chain, a, D = map(np.array, outputs.lie(x))
+    e, edot = chain[:, 0] - cmd[:, 0], chain[:, 1] - cmd[:, 1]
+    w = (edot + 10 * e) + 0.1 * (a + 10 * edot + 5 * e - cmd[:, 2])
+    expected = -0.1 * np.linalg.solve(R + 0.01 * D.T @ Q @ D, D.T @ Q @ w)
+    np.testing.assert_allclose(u, expected, rtol=1e-9, atol=1e-12)
