@@ -39,17 +39,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .runner import run_scenario
 
     scenario = resolve_scenario(args.case, args.set or (), args.plant)
-    if args.format not in (None, "csv"):
-        from .export import _pyarrow
-
-        if args.format == "parquet":
-            _pyarrow()  # fail before the run, not after it
-    result = run_scenario(scenario)
-    where = result.save(args.out)
-    if args.format not in (None, "csv"):
-        from .export import export_run
+    if args.format:
+        from .export import export_run, require_format
         from .saved_run import load_saved_run
 
+        require_format(args.format)  # fail before the run, not after it
+    result = run_scenario(scenario)
+    where = result.save(args.out)
+    if args.format:
         export_run(load_saved_run(where), args.format)
     print(result.summary_line(where))
     return 0 if result.status == "ok" else 1
@@ -103,7 +100,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", default="results", help="output folder (default ./results)")
     run.add_argument("--set", action="append", metavar="KEY=VALUE",
                      help="override a scenario key, value in TOML (repeatable), e.g. controller.q0=10")
-    run.add_argument("--format", choices=FORMATS, help="also export the history in this format (csv is always written)")
+    run.add_argument("--format", choices=FORMATS, help="also export the history as RUN_DIR/export.<format> (history.csv is always written)")
     run.set_defaults(func=_cmd_run)
 
     cmp_ = sub.add_parser("compare", help="overlay saved runs (no re-simulation)")

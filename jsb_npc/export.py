@@ -13,7 +13,7 @@ import pandas as pd
 from .atomic import write_bytes_atomic, write_text_atomic
 from .saved_run import SavedRun
 
-__all__ = ["FORMATS", "LAYOUTS", "ExportError", "export_run", "read_export", "long_layout"]
+__all__ = ["FORMATS", "LAYOUTS", "ExportError", "export_run", "read_export", "long_layout", "require_format"]
 
 FORMATS = ("csv", "parquet", "mat", "json")
 LAYOUTS = ("wide", "long")
@@ -46,10 +46,17 @@ def _pyarrow():
     return pyarrow
 
 
-def export_run(run: SavedRun, fmt: str, out: str | Path | None = None, layout: str = "wide") -> Path:
-    """Write `run` as `fmt` to `out` (default: RUN_DIR/export.<ext>, or RUN_DIR/export-long.<ext>)."""
+def require_format(fmt: str) -> None:
+    """ExportError unless `fmt` is a format and what it needs is installed (check before a long run)."""
     if fmt not in FORMATS:
         raise ExportError(f"--format {fmt!r}: allowed {', '.join(FORMATS)}")
+    if fmt == "parquet":
+        _pyarrow()
+
+
+def export_run(run: SavedRun, fmt: str, out: str | Path | None = None, layout: str = "wide") -> Path:
+    """Write `run` as `fmt` to `out` (default: RUN_DIR/export.<ext>, or RUN_DIR/export-long.<ext>)."""
+    require_format(fmt)
     if layout not in LAYOUTS:
         raise ExportError(f"--layout {layout!r}: allowed {', '.join(LAYOUTS)}")
     stem = "export" if layout == "wide" else "export-long"

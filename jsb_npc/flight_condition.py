@@ -90,6 +90,13 @@ class FlightCondition:
     def __getitem__(self, name: str) -> float:
         return self.derivatives[name]
 
+    def derivatives_at(self, V_fps: float, qbar_psf: float) -> dict[str, float]:
+        """The derivatives rescaled to V and qbar: moment terms by qbar, rate and force terms by qbar/V."""
+        k_qbar = qbar_psf / self.qbar_psf
+        k_rate = (qbar_psf / V_fps) / (self.qbar_psf / self.V_fps)
+        return {key: value * (k_qbar if key in QBAR_SCALED else k_rate if key in QBAR_OVER_V_SCALED else 1.0)
+                for key, value in self.derivatives.items()}
+
     def rescaled(self, name: str, V_fps: float, qbar_psf: float, **air: float) -> "FlightCondition":
         """The same airplane at speed `V_fps` and dynamic pressure `qbar_psf`.
 
@@ -98,12 +105,7 @@ class FlightCondition:
         """
         if V_fps <= 0.0 or qbar_psf <= 0.0:
             raise ValueError(f"rescaled needs positive V_fps and qbar_psf, got {V_fps}, {qbar_psf}")
-        k_qbar = qbar_psf / self.qbar_psf
-        k_rate = (qbar_psf / V_fps) / (self.qbar_psf / self.V_fps)
-        scaled = {}
-        for key, value in self.derivatives.items():
-            factor = k_qbar if key in QBAR_SCALED else k_rate if key in QBAR_OVER_V_SCALED else 1.0
-            scaled[key] = value * factor
+        scaled = self.derivatives_at(V_fps, qbar_psf)
         rho = air.get("rho_slug_ft3", 2.0 * qbar_psf / V_fps**2)
         return replace(
             self,

@@ -14,7 +14,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .flight_condition import QBAR_OVER_V_SCALED, QBAR_SCALED, FlightCondition
+from .flight_condition import FlightCondition
 
 __all__ = ["PaperAircraftModel", "AircraftOutputs", "ScheduledAircraftOutputs", "STATE_NAMES", "CONTROL_NAMES", "OUTPUT_NAMES"]
 
@@ -55,11 +55,7 @@ class PaperAircraftModel:
 
     def set_air_data(self, V_fps: float, qbar_psf: float) -> None:
         """Rescale the derivatives of `fc` to speed V and dynamic pressure qbar (the FC2-from-FC1 rule)."""
-        fc = self.fc
-        k_qbar = qbar_psf / fc.qbar_psf
-        k_rate = (qbar_psf / V_fps) / (fc.qbar_psf / fc.V_fps)
-        self._use({k: v * (k_qbar if k in QBAR_SCALED else k_rate if k in QBAR_OVER_V_SCALED else 1.0)
-                   for k, v in fc.derivatives.items()}, fc.g_fps2 / V_fps)
+        self._use(self.fc.derivatives_at(V_fps, qbar_psf), self.fc.g_fps2 / V_fps)
 
     def trim_state(self) -> tuple[float, ...]:
         """The equilibrium x* = (0, 0, 0, alpha0, 0, 0, theta0)."""
