@@ -76,29 +76,34 @@ class FullJSBSimPlant(JSBSimPlant):
 
     def __init__(self, fc: FlightCondition, dt_s: float = 0.001, *, speed_offset_pct: float = 0.0,
                  throttle: str = "trim", stall: bool = False,
-                 actuators: Mapping[str, tuple[float, float, float]] | None = None) -> None:
+                 actuators: Mapping[str, tuple[float, float, float]] | None = None,
+                 trim: TrimPoint | None = None) -> None:
         if throttle not in THROTTLE_POLICIES:
             raise PlantError(f"throttle {throttle!r}: allowed {', '.join(THROTTLE_POLICIES)}")
         self.actuators = dict(actuators or default_actuators())
         settings = {STALL_PROPERTY: 1.0 if stall else 0.0, **_actuator_settings(self.actuators)}
         super().__init__(FULL_AIRCRAFT, fc, dt_s, model_name="jsbsim-full", control_properties=COMMAND_PROPERTIES,
                          settings=settings, refresh_derivatives=False)
-        self.speed_offset_pct = float(speed_offset_pct)
         self.throttle_policy = throttle
         self.stall = bool(stall)
-        self.trim = trim_level_flight(fc.name, self.speed_altitude()[0], self.stall,
-                                      tuple(sorted(self.actuators.items())), self.dt_s)
+        V = fc.V_fps * (1.0 + float(speed_offset_pct) / 100.0)
+        self.trim = trim or trim_level_flight(fc.name, V, self.stall, tuple(sorted(self.actuators.items())), self.dt_s)
 
     def speed_altitude(self) -> tuple[float, float]:
-        return self.fc.V_fps * (1.0 + self.speed_offset_pct / 100.0), self.fc.altitude_ft
+        return self.trim.V_fps, self.fc.altitude_ft
 
     def trim_state(self) -> tuple[float, ...]:
         """Level flight: theta = alpha = trim alpha."""
         a = self.trim.alpha_rad
         return (0.0, 0.0, 0.0, a, 0.0, 0.0, a)
 
+    @property
+    def trim_surfaces(self) -> tuple[float, float, float]:
+        """Aileron, rudder and elevator at trim (rad): u = 0 holds them."""
+        return (0.0, 0.0, self.trim.elevator_rad)
+
     def _before_ic(self, node) -> None:
-        for n, value in zip(self._control_nodes, (0.0, 0.0, self.trim.elevator_rad)):
+        for n, value in zip(self._control_nodes, self.trim_surfaces):
             n.set_double_value(value)
         self._set_throttle(self.trim.throttle)
 
@@ -109,7 +114,7 @@ class FullJSBSimPlant(JSBSimPlant):
         fdm.suspend_integration()  # derivatives with the engines at their steady state, as in the trim
         fdm.run()
         fdm.resume_integration()
-        self._V_ref = self.speed_altitude()[0]
+        self._V_ref = self.trim.V_fps
         self._integral = 0.0
         self._vt = self._air_nodes[0]
         self._set_throttle({"trim": self.trim.throttle, "idle": 0.0, "full": 1.0,
@@ -120,7 +125,7 @@ class FullJSBSimPlant(JSBSimPlant):
             self._extra_nodes[name].set_double_value(value)
 
     def step(self, u: Sequence[float], n_steps: int) -> None:
-        for n, trim, value in zip(self._control_nodes, (0.0, 0.0, self.trim.elevator_rad), u):
+        for n, trim, value in zip(self._control_nodes, self.trim_surfaces, u):
             n.set_double_value(trim + value)
         run = self.fdm.run
         if self.throttle_policy != "speed-hold":
@@ -138,9 +143,8 @@ class FullJSBSimPlant(JSBSimPlant):
 
     def control_limits_rad(self) -> tuple[tuple[float, float], ...]:
         """Actuator position limits as bounds on u (deviation from trim), rad."""
-        trim = (0.0, 0.0, self.trim.elevator_rad)
         return tuple((math.radians(self.actuators[c][0]) - t, math.radians(self.actuators[c][1]) - t)
-                     for c, t in zip(CONTROL_NAMES, trim))
+                     for c, t in zip(CONTROL_NAMES, self.trim_surfaces))
 
     def throttle(self) -> float:
         """Current throttle command (0..1)."""
@@ -149,34 +153,22 @@ class FullJSBSimPlant(JSBSimPlant):
 
 @lru_cache(maxsize=64)
 def trim_level_flight(condition: str, V_fps: float, stall: bool, actuators: tuple, dt_s: float) -> TrimPoint:
-    """Level-flight trim of jsbsim-full (alpha, elevator, throttle) by least squares on u', w', q'."""
+    """Level-flight trim of jsbsim-full (alpha, elevator, throttle) by least squares on u', w', q'.
+
+    Each trial point is evaluated by resetting the plant itself there, so a run starts exactly where the
+    trim converged (engines at their steady state, derivatives refreshed).
+    """
     fc = load_flight_condition(condition)
-    plant = JSBSimPlant(FULL_AIRCRAFT, fc, dt_s, model_name="jsbsim-full", control_properties=COMMAND_PROPERTIES,
-                        settings={STALL_PROPERTY: 1.0 if stall else 0.0, **_actuator_settings(dict(actuators))},
-                        refresh_derivatives=False)
-    plant.extra_properties = FullJSBSimPlant.extra_properties  # the trim reads these; checked in the catalogue
     lo, hi = (math.radians(v) for v in dict(actuators)["elevator"][:2])
 
     def residual(z: np.ndarray) -> np.ndarray:
+        """u', w', q' right after the plant's own reset at the trial point (the state a run starts from)."""
         alpha, elevator, throttle = z
-        fdm, node = plant._new_fdm()
-        for name, value in zip(COMMAND_PROPERTIES, (0.0, 0.0, elevator)):
-            node(name).set_double_value(value)
-        for name in THROTTLE_PROPERTIES:
-            node(name).set_double_value(throttle)
-        ic = {"ic/h-sl-ft": fc.altitude_ft, "ic/phi-rad": 0.0, "ic/theta-rad": alpha, "ic/psi-true-rad": 0.0,
-              "ic/u-fps": V_fps * math.cos(alpha), "ic/v-fps": 0.0, "ic/w-fps": V_fps * math.sin(alpha),
-              "ic/p-rad_sec": 0.0, "ic/q-rad_sec": 0.0, "ic/r-rad_sec": 0.0}
-        for name, value in ic.items():
-            node(name).set_double_value(value)
-        fdm.run_ic()
-        fdm.get_propulsion().init_running(-1)
-        fdm.get_propulsion().get_steady_state()
-        fdm.suspend_integration()
-        fdm.run()
-        fdm.resume_integration()
-        udot, wdot, qdot = (node(n).get_double_value() for n in _ACCELERATIONS)
-        residual.thrust = sum(node(n).get_double_value() for n in _THRUST)
+        trial = TrimPoint(condition, V_fps, fc.altitude_ft, alpha, elevator, throttle, math.nan, math.nan)
+        plant = FullJSBSimPlant(fc, dt_s, stall=stall, actuators=dict(actuators), trim=trial)
+        plant.reset(plant.trim_state())
+        udot, wdot, qdot = (plant.property(n) for n in _ACCELERATIONS)
+        residual.thrust = sum(plant.property(n) for n in _THRUST)
         return np.array([udot / 32.174, wdot / 32.174, 10.0 * qdot])
 
     solution = least_squares(residual, x0=[fc.alpha0_rad, 0.0, 0.6],
