@@ -41,6 +41,8 @@ class SimulationResult:
     wall_s: float = math.nan
     name: str = "run"
     scenario: Mapping[str, Any] = field(default_factory=dict)
+    #: the (low, high) bounds on u (rad) the law applied, None without limits
+    control_limits: tuple[tuple[float, float], ...] | None = None
 
     def column(self, name: str) -> np.ndarray:
         """One internal column (internal units)."""

@@ -26,7 +26,7 @@ from .document import Heading, Image, Paragraph, Table, to_html, to_markdown
 from .model import CONTROL_NAMES
 from .progress import Progress
 from .results import SimulationResult
-from .runner import build_simulation
+from .runner import run_scenario
 from .scenario import Scenario
 
 __all__ = ["GridPoint", "full_grid", "quick_grid", "run_point", "robustness", "summarise"]
@@ -72,22 +72,13 @@ def _scenario(case: str | Path, point: GridPoint, extra: Sequence[str]) -> Scena
     return load_case_or_file(case).with_overrides(point.overrides() + list(extra))
 
 
-def _fly(scenario: Scenario) -> tuple[SimulationResult, tuple[tuple[float, float], ...]]:
-    simulation, x0 = build_simulation(scenario)
-    try:
-        result = simulation.run(x0, name=scenario.name, scenario=scenario.to_dict())
-    finally:
-        simulation.plant.close()
-    return result, simulation.controller.settings.limits
-
-
-def _metrics(point: GridPoint, result: SimulationResult, limits) -> dict:
+def _metrics(point: GridPoint, result: SimulationResult) -> dict:
     m = result.metrics
     frame = result.to_pandas()
     V = frame["V_fps"].to_numpy()
     dt = float(frame["t_s"].iloc[1] - frame["t_s"].iloc[0]) if len(frame) > 1 else 0.0
     at_limit = np.zeros(len(frame), dtype=bool)
-    for (lo, hi), control in zip(limits, CONTROL_NAMES):
+    for (lo, hi), control in zip(result.control_limits or (), CONTROL_NAMES):
         u = result.column(control)
         at_limit |= (u <= lo + 1e-9) | (u >= hi - 1e-9)
     row = {**asdict(point), "status": m["status"], "t_end_s": m["t_end_s"]}
@@ -110,8 +101,7 @@ def _metrics(point: GridPoint, result: SimulationResult, limits) -> dict:
 
 def run_point(case: str, point: GridPoint, extra: Sequence[str] = ()) -> dict:
     """Fly one grid point; returns its row of metrics."""
-    result, limits = _fly(_scenario(case, point, extra))
-    return _metrics(point, result, limits)
+    return _metrics(point, run_scenario(_scenario(case, point, extra)))
 
 
 def _run_star(args) -> dict:
@@ -212,7 +202,7 @@ def robustness(out_dir: Path, case: str = "A1.2", points: Sequence[GridPoint] | 
     key = [f"e_max_{o}_deg" for o in outputs]
     severity = table[key].max(axis=1) + 1e6 * (table["status"] != "ok")
     worst = points[int(severity.idxmax())]
-    worst_result, _ = _fly(_scenario(case, worst, extra))
+    worst_result = run_scenario(_scenario(case, worst, extra))
     worst_dir = worst_result.save(out)
     levels = [a for a in ACTUATORS if a in set(table["actuators"])]
     paths = {"csv": out / "robustness.csv", "markdown": out / "robustness.md", "html": out / "robustness.html",

@@ -128,5 +128,6 @@ class Simulation:
             status=status,
             detail=detail,
             wall_s=wall,
+            control_limits=controller.settings.limits,
             **meta,
         )
