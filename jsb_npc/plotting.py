@@ -46,10 +46,9 @@ def _label(result, many: bool) -> str:
     return f"[{result.plant_model}]" if many else ""
 
 
-def _draw(ax, results, columns: Sequence[str]) -> None:
+def _draw(ax, results, frames, columns: Sequence[str]) -> None:
     many = len(results) > 1
-    for result in results:
-        frame = _frame(result)
+    for result, frame in zip(results, frames):
         for j, col in enumerate(columns):
             if col not in frame:
                 continue
@@ -69,13 +68,14 @@ def plot_history(results: Sequence, path: str | Path | None = None, title: str =
     degrees both show.
     """
     fig, axes = plt.subplots(3, 2, figsize=(12, 9.5), sharex=True, constrained_layout=True)
+    frames = [_frame(r) for r in results]  # once per run, not once per panel
     for ax, (panel, unit, columns) in zip(axes.flat, _FIG2_PANELS):
         if columns is None:
             columns = tuple(f"{o}_err_deg" for o in results[0].output_names)
             if len(results) > 1:
                 ax.set_yscale("symlog", linthresh=0.01)
                 panel += " (symmetric log scale, linear within +-0.01 deg)"
-        _draw(ax, results, columns)
+        _draw(ax, results, frames, columns)
         ax.set_title(panel, fontsize=10, loc="left")
         ax.set_ylabel(unit)
     for ax in axes[-1]:
@@ -98,11 +98,12 @@ def plot_errors(results: Sequence, path: str | Path, title: str = "") -> None:
     groups = [g for g in groups if g]
     fig, axes = plt.subplots(len(outputs), len(groups), figsize=(7.5 * len(groups), 2.2 * len(outputs) + 0.8),
                              sharex=True, squeeze=False, constrained_layout=True)
+    frames = {id(r): _frame(r) for r in results}
     for j, group in enumerate(groups):
         for i, output in enumerate(outputs):
             ax = axes[i][j]
             for result in group:
-                frame = _frame(result)
+                frame = frames[id(result)]
                 ax.plot(frame["t_s"], frame[f"{output}_err_deg"], color=plant_color(result.plant_model), lw=1.3,
                         label=result.plant_model)
             ax.set_ylabel(f"e_{output} (deg)")
