@@ -2,33 +2,29 @@
 
 Typical use::
 
-    from jsb_npc import load_case, run_scenario
+    from jsb_npc import load_case, run_scenario, load_run
     result = run_scenario(load_case("A1.2").with_overrides(["controller.q0=10"]))
-    result.to_pandas(); result.metrics; result.plot("a12.png")
+    result.to_pandas(); result.metrics; result.plot("a12.png"); result.save("results")
+    again = load_run("results/A1.2-paper")      # the same RunResult type, read back
+
+The packages follow the data flow: scenario -> aircraft (design model) -> control <-> plants -> sim (loop)
+-> runs (result, run folder, export) -> report / studies; `cli` is argument parsing only.
 """
 
 from __future__ import annotations
 
-from .command import CommandGenerator
-from .controller import ControllerError, ControllerSettings, PredictiveController
-from .flight_condition import FlightCondition, derive_fc2, load_flight_condition
-from .model import PaperAircraftModel
+from .aircraft import FlightCondition, PaperAircraftModel, derive_fc2, load_flight_condition, output_map
+from .control import CommandGenerator, ControllerError, ControllerSettings, PredictiveController
+from .errors import UserError
 from .plants import PaperPlant, Plant, PlantError
-from .results import SimulationResult
-from .runner import build_simulation, run_scenario
-from .scenario import Scenario, ScenarioError, load_scenario, parse_scenario
-from .simulation import DepartureLimits, Simulation, TimingError
+from .runs import RunResult, load_run
+from .scenario import Scenario, ScenarioError, load_case, load_scenario, parse_scenario
+from .sim import DepartureLimits, Simulation, build_simulation, run_scenario
+from .timing import TimingError
 
 __all__ = [
     "CommandGenerator", "ControllerError", "ControllerSettings", "PredictiveController", "FlightCondition",
-    "derive_fc2", "load_flight_condition", "PaperAircraftModel", "PaperPlant", "Plant", "PlantError",
-    "SimulationResult", "build_simulation", "run_scenario", "Scenario", "ScenarioError", "load_scenario",
-    "parse_scenario", "load_case", "DepartureLimits", "Simulation", "TimingError",
+    "derive_fc2", "load_flight_condition", "output_map", "PaperAircraftModel", "PaperPlant", "Plant", "PlantError",
+    "RunResult", "load_run", "build_simulation", "run_scenario", "Scenario", "ScenarioError", "load_scenario",
+    "parse_scenario", "load_case", "DepartureLimits", "Simulation", "TimingError", "UserError",
 ]
-
-
-def load_case(name: str) -> Scenario:
-    """A shipped paper case by name (A1.1 ... A2.2, A1.3b, R1), or a scenario file."""
-    from .cases import load_case_or_file
-
-    return load_case_or_file(name)

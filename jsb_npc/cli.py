@@ -7,80 +7,77 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from .cases import case_names, case_path, load_case_or_file
-from .controller import ControllerError
-from .plants.base import PlantError
-from .scenario import PLANT_MODELS, Scenario, ScenarioError, load_scenario
-from .compare import CompareError
-from .export import FORMATS, LAYOUTS, ExportError
-from .saved_run import RunFolderError
-from .simulation import TimingError
+from .errors import UserError
+from .plants.options import PLANT_MODELS
+from .runs.export import FORMATS, LAYOUTS
+from .scenario import PAPER_CASES, Scenario, case_names, load_case
 
 __all__ = ["main", "resolve_scenario"]
-
-_USER_ERRORS = (ScenarioError, TimingError, ControllerError, PlantError, RunFolderError, CompareError, ExportError)
 
 
 def resolve_scenario(case_or_file: str, overrides: Sequence[str] = (), plant: str | None = None) -> Scenario:
     """A shipped case by name, or a scenario file, with overrides applied."""
-    scenario = load_case_or_file(case_or_file)
+    scenario = load_case(case_or_file)
     assignments = list(overrides) + ([f"plant.model={plant}"] if plant else [])
     return scenario.with_overrides(assignments) if assignments else scenario
 
 
 def _cmd_cases(args: argparse.Namespace) -> int:
     for name in case_names():
-        scenario = load_scenario(case_path(name))
-        print(f"{name:7s} {scenario.description}")
+        print(f"{name:7s} {load_case(name).description}")
     return 0
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .runner import run_scenario
+    from .sim.build import run_scenario
 
     scenario = resolve_scenario(args.case, args.set or (), args.plant)
     if args.format:
-        from .export import export_run, require_format
-        from .saved_run import load_saved_run
+        from .runs.export import export_run, require_format
 
         require_format(args.format)  # fail before the run, not after it
     result = run_scenario(scenario)
     where = result.save(args.out)
     if args.format:
-        export_run(load_saved_run(where), args.format)
+        from .runs.folder import load_run
+
+        export_run(load_run(where), args.format)
     print(result.summary_line(where))
     return 0 if result.status == "ok" else 1
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from .compare import compare_runs
-    from .saved_run import load_saved_run
+    from .report.figures import compare_runs
+    from .runs.folder import load_run
 
-    runs = [load_saved_run(d) for d in args.runs]
+    runs = [load_run(d) for d in args.runs]
     signals = [s.strip() for s in args.signals.split(",") if s.strip()] if args.signals else None
-    print(f"compare: {len(runs)} runs; wrote {compare_runs(runs, args.out, signals)}")
+    where = compare_runs(runs, args.out, signals)
+    print(f"compare: {len(runs)} run{'s' if len(runs) != 1 else ''}; wrote {where}")
     return 0
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
-    from .export import export_run
-    from .saved_run import load_saved_run
+    from .runs.export import export_run
+    from .runs.folder import load_run
 
-    path = export_run(load_saved_run(args.run), args.format, args.out, args.layout)
+    path = export_run(load_run(args.run), args.format, args.out, args.layout)
     print(f"export: wrote {path}")
     return 0
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from .report import reproduce
+    from .report.reproduce import reproduce
 
-    report = reproduce(Path(args.out), plants=tuple(args.plants.split(",")) if args.plants else None)
+    cases = tuple(c.strip() for c in args.cases.split(",") if c.strip()) if args.cases else PAPER_CASES
+    report = reproduce(Path(args.out), plants=tuple(args.plants.split(",")) if args.plants else None, cases=cases,
+                       jobs=args.jobs, overrides=args.set or ())
     print(f"report: {report} and {report.with_suffix('.html')}")
     return 0
 
 
 def _cmd_robustness(args: argparse.Namespace) -> int:
-    from .robustness import full_grid, quick_grid, robustness
+    from .studies.robustness import full_grid, quick_grid, robustness
 
     robustness(Path(args.out), case=args.case, points=quick_grid() if args.quick else full_grid(),
                extra=args.set or (), jobs=args.jobs)
@@ -118,7 +115,10 @@ def _parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("reproduce", help="run every paper case and write DIR/report.md")
     rep.add_argument("--out", default="results", help="output folder (default ./results)")
-    rep.add_argument("--plants", help=f"comma-separated plants to fly (default: all of {', '.join(PLANT_MODELS)} available)")
+    rep.add_argument("--plants", help=f"comma-separated plants to fly (default: all of {', '.join(PLANT_MODELS)})")
+    rep.add_argument("--cases", help=f"comma-separated cases (default: {', '.join(PAPER_CASES)})")
+    rep.add_argument("--jobs", type=int, help="worker processes (default: 2 or the number of cores)")
+    rep.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key for every run")
     rep.set_defaults(func=_cmd_reproduce)
 
     rob = sub.add_parser("robustness", help="speed-robustness grid on the full-nonlinear JSBSim aircraft")
@@ -136,7 +136,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return args.func(args)
-    except _USER_ERRORS as exc:
+    except UserError as exc:
         print(f"jsb-npc: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -1,15 +1,13 @@
-"""Read TOML (stdlib tomllib) and write the small TOML subset this project produces.
-
-The writer handles strings, booleans, ints, floats (repr, so values round-trip bit for bit),
-lists of those (nested lists allowed) and tables of tables. Files are written atomically.
-"""
+"""TOML in (the standard library's tomllib) and out (tomli-w, which escapes every control character),
+with a comment header and an atomic write."""
 
 from __future__ import annotations
 
-import math
 import tomllib
 from pathlib import Path
 from typing import Any, Mapping
+
+import tomli_w
 
 from .atomic import write_text_atomic
 
@@ -22,47 +20,10 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         return tomllib.load(handle)
 
 
-def _value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, str):
-        escaped = value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
-        return f'"{escaped}"'
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_value(item) for item in value) + "]"
-    if isinstance(value, Mapping):
-        return "{" + ", ".join(f"{_key(k)} = {_value(v)}" for k, v in value.items()) + "}"
-    raise TypeError(f"cannot write {type(value).__name__} to TOML")
-
-
-def _key(key: str) -> str:
-    bare = key.replace("_", "").replace("-", "").isalnum() and key.isascii()
-    return key if bare else _value(key)
-
-
 def dumps_toml(data: Mapping[str, Any], header: str = "") -> str:
-    """Serialise `data`: top-level scalars first, then one [table] per nested mapping."""
-    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
-    if lines:
-        lines.append("")
-    tables = {k: v for k, v in data.items() if isinstance(v, Mapping)}
-    for key, value in data.items():
-        if key not in tables:
-            lines.append(f"{_key(key)} = {_value(value)}")
-    for name, table in tables.items():
-        lines.append("")
-        lines.append(f"[{_key(name)}]")
-        for key, value in table.items():
-            lines.append(f"{_key(key)} = {_value(value)}")
-    return "\n".join(lines) + "\n"
+    """`data` as TOML (floats by repr, so values round-trip bit for bit), after `header` as # comments."""
+    lines = "".join(f"# {line}\n" if line else "#\n" for line in header.splitlines())
+    return lines + ("\n" if lines else "") + tomli_w.dumps(dict(data))
 
 
 def write_toml(path: str | Path, data: Mapping[str, Any], header: str = "") -> None:

@@ -1,15 +1,16 @@
-"""Internal (rad) signal names to exported names with units, and the conversion factors."""
+"""Internal signal names (s, rad, rad/s) to exported names with units (degrees at the user's edge), and back."""
 
 from __future__ import annotations
 
 import math
 
-__all__ = ["export_name", "export_factor", "unit_of", "ANGLE_RATE_STATES", "ANGLE_STATES"]
+__all__ = ["export_name", "export_factor", "internal_name", "unit_of", "ANGLE_RATE_STATES", "ANGLE_STATES"]
 
 ANGLE_RATE_STATES = ("p", "q", "r")
 ANGLE_STATES = ("alpha", "beta", "phi", "theta")
 _ANGLE_CONTROLS = ("aileron", "rudder", "elevator")
 _DEG = math.degrees(1.0)
+_UNITS = {"s": "s", "dps": "deg/s", "deg": "deg", "fps": "ft/s", "psf": "lbf/ft^2", "ft": "ft", "g": "g"}
 
 
 def export_name(name: str) -> str:
@@ -23,13 +24,23 @@ def export_name(name: str) -> str:
     return name  # already carries its unit: V_fps, qbar_psf, mach, h_ft, nz_g
 
 
+def internal_name(exported: str) -> str:
+    """The inverse of `export_name`."""
+    if exported == "t_s":
+        return "t"
+    base, _, suffix = exported.rpartition("_")
+    if suffix == "dps" and base in ANGLE_RATE_STATES:
+        return base
+    if suffix == "deg" and (base in ANGLE_STATES or base in _ANGLE_CONTROLS or base.endswith(("_cmd", "_err"))):
+        return base
+    return exported
+
+
 def export_factor(name: str) -> float:
     """Multiplier from the internal unit to the exported one."""
     return _DEG if export_name(name).endswith(("_deg", "_dps")) else 1.0
 
 
 def unit_of(exported: str) -> str:
-    """Human unit of an exported column, from its suffix."""
-    suffix = exported.rsplit("_", 1)[-1]
-    return {"s": "s", "dps": "deg/s", "deg": "deg", "fps": "ft/s", "psf": "lbf/ft^2", "ft": "ft",
-            "g": "g", "mach": "-"}.get(suffix, "-")
+    """Human unit of an exported column, from its suffix ('-' for Mach and anything without one)."""
+    return _UNITS.get(exported.rsplit("_", 1)[-1], "-") if "_" in exported else "-"

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from jsb_npc.flight_condition import load_flight_condition
-from jsb_npc.model import PaperAircraftModel
+from jsb_npc.aircraft.flight_condition import load_flight_condition
+from jsb_npc.aircraft.model import PaperAircraftModel
 
 
 @pytest.fixture(scope="session")

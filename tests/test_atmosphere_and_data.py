@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import pytest
 
-from jsb_npc.atmosphere import standard_atmosphere
-from jsb_npc.flight_condition import (AIRCRAFT_MODELS_DIR, DERIVATIVE_NAMES, QBAR_OVER_V_SCALED, QBAR_SCALED,
-                                      derive_fc2, load_flight_condition)
+from jsb_npc.aircraft.atmosphere import standard_atmosphere
+from jsb_npc.aircraft.data import aircraft_models_dir
+from jsb_npc.aircraft.flight_condition import (DERIVATIVE_NAMES, QBAR_OVER_V_SCALED, QBAR_SCALED,
+                                      FlightConditionError, derive_fc2, load_flight_condition)
 from jsb_npc.toml_io import dumps_toml, read_toml
 
 # aircraft-data.md, "Flight conditions (1976 standard atmosphere)"
@@ -41,10 +42,14 @@ def test_committed_fc2_equals_derivation(fc1, fc2):
                                                                          derived.alpha0_rad, derived.theta0_rad)
 
 
-def test_fc2_file_is_what_the_generator_writes(fc1):
-    committed = (AIRCRAFT_MODELS_DIR / "fc2.toml").read_text()
-    from jsb_npc.flight_condition import FC2_HEADER
-    assert committed == dumps_toml(derive_fc2(fc1).to_dict(), header=FC2_HEADER)
+def test_every_generated_file_is_what_the_generator_writes():
+    """fc2.toml and the three JSBSim aircraft are generated from fc1.toml and airframe.toml (one source of truth)."""
+    from jsb_npc.aircraft.generate import generated_files
+
+    files = generated_files()
+    assert {p.name for p in files} == {"fc2.toml", "npc_fc1.xml", "npc_fc2.xml", "npc_full.xml"}
+    for path, text in files.items():
+        assert path.read_text() == text, f"{path.name} is stale: run scripts/generate_aircraft.py"
 
 
 def test_scaling_factors(fc1, fc2):
@@ -66,18 +71,42 @@ def test_rescaling_to_own_condition_is_identity(fc1):
 
 def test_data_files_carry_provenance():
     for name in ("fc1", "fc2"):
-        data = read_toml(AIRCRAFT_MODELS_DIR / f"{name}.toml")
+        data = read_toml(aircraft_models_dir() / f"{name}.toml")
         assert "RECONSTRUCTION" in data["provenance"]["status"]
 
 
 def test_inertia_ratios_match_airframe(fc1):
-    air = read_toml(AIRCRAFT_MODELS_DIR / "airframe.toml")
+    air = read_toml(aircraft_models_dir() / "airframe.toml")
     ix, iy, iz = air["ixx_slug_ft2"], air["iyy_slug_ft2"], air["izz_slug_ft2"]
     assert (iz - iy) / ix == pytest.approx(fc1["i1"], abs=2e-3)
     assert (iz - ix) / iy == pytest.approx(fc1["i2"], abs=2e-3)
     assert (iy - ix) / iz == pytest.approx(fc1["i3"], abs=2e-3)
 
 
-def test_unknown_flight_condition_lists_known():
-    with pytest.raises(ValueError, match="known: FC1, FC2"):
+def test_unknown_flight_condition_lists_the_shipped_ones():
+    with pytest.raises(FlightConditionError, match=r"'FC9' is neither a shipped flight condition \(FC1, FC2\)"):
         load_flight_condition("FC9")
+
+
+@pytest.mark.parametrize("edit, words", [
+    (lambda d: d.pop("mach"), "missing ['mach']"),
+    (lambda d: d.update(colour="red"), "unknown ['colour']"),
+    (lambda d: d["derivatives"].pop("l_p"), "derivatives missing ['l_p']"),
+    (lambda d: d["derivatives"].update(l_p="fast"), "derivatives.l_p must be a finite number"),
+    (lambda d: d.update(altitude_ft=1e6), "outside the modelled range"),
+    (lambda d: d.update(name="../x"), "name '../x' must be"),
+])
+def test_a_flight_condition_file_is_checked_key_by_key(tmp_path, edit, words):
+    data = read_toml(aircraft_models_dir() / "fc1.toml")
+    edit(data)
+    path = tmp_path / "mine.toml"
+    path.write_text(dumps_toml(data))
+    with pytest.raises(FlightConditionError) as info:
+        load_flight_condition(str(path))
+    assert words in str(info.value) and "\n" not in str(info.value)
+
+
+def test_a_flight_condition_file_by_path_loads_the_same_numbers(tmp_path, fc1):
+    path = tmp_path / "copy.toml"
+    path.write_text((aircraft_models_dir() / "fc1.toml").read_text())
+    assert load_flight_condition(str(path)).key == fc1.key

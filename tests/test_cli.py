@@ -1,19 +1,20 @@
-"""The command line as a user meets it: outputs written, one-line errors, exit codes, bit-identical reruns."""
+"""The command line as a user meets it: outputs written, one-line errors, exit codes, bit-identical reruns,
+the user's own flight condition, and the reproduce report (in-process through `main(argv)`; two real
+subprocesses check what only a process shows: exit codes and a quiet JSBSim, see test_jsbsim_plant)."""
 
 from __future__ import annotations
 
 import json
+import re
+import shutil
 import subprocess
 import sys
 
 import pandas as pd
 import pytest
 
+from jsb_npc.aircraft.data import aircraft_models_dir
 from jsb_npc.cli import main
-
-
-def jsb_npc(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "jsb_npc.cli", *args], capture_output=True, text=True, cwd=cwd)
 
 
 def test_cases_lists_every_paper_case(capsys):
@@ -25,8 +26,10 @@ def test_cases_lists_every_paper_case(capsys):
 
 def test_run_writes_the_run_folder(tmp_path, capsys):
     assert main(["run", "A1.2", "--out", str(tmp_path), "--set", "duration_s=2"]) == 0
-    line = capsys.readouterr().out.strip()
+    captured = capsys.readouterr()
+    line = captured.out.strip()
     assert line.startswith("A1.2 [paper]: e_max_deg theta") and "status ok" in line and "wrote" in line
+    assert captured.err == ""
     run = tmp_path / "A1.2-paper"
     assert sorted(p.name for p in run.iterdir()) == ["history.csv", "history.png", "meta.json", "metrics.json",
                                                      "scenario.toml"]
@@ -50,54 +53,83 @@ def test_saved_scenario_reproduces_the_run_bit_for_bit(tmp_path):
     assert (first / "scenario.toml").read_text() == (second / "scenario.toml").read_text()
 
 
+def _not_a_flight_condition(tmp_path):
+    path = tmp_path / "evil.toml"
+    path.write_text('name = "x"\n[derivatives]\nl_p = 1.0\n')
+    return str(path)
+
+
 @pytest.mark.parametrize("args, words", [
     (["run", "A9.9"], "neither a shipped case"),
     (["run", "A1.2", "--set", "controller.h=-1"], "controller.h: must be positive"),
     (["run", "A1.2", "--set", "controller.q0=0"], "controller.q0: must be positive definite"),
     (["run", "A1.2", "--set", "controller.k0=-5"], "not Hurwitz"),
+    (["run", "A1.2", "--set", "controller.k1=1e300"], "out of range"),
     (["run", "A1.2", "--set", "controller.gain=3"], "unknown key 'controller.gain'"),
     (["run", "A1.2", "--set", "timing.control_dt_s=0.0015"], "not a whole multiple"),
-    (["run", "A1.2", "--set", "plant.flight_condition=FC7"], "plant.flight_condition: unknown flight condition 'FC7'"),
+    (["run", "A1.2", "--plant", "jsbsim-full", "--set", "timing.control_dt_s=0.0015"], "not a whole multiple"),
+    (["run", "A1.2", "--set", "duration_s=1e5"], "past the cap of 10,000,000"),
+    (["run", "A1.2", "--set", "plant.flight_condition=FC7"],
+     "plant.flight_condition: 'FC7' is neither a shipped flight condition (FC1, FC2)"),
+    (["run", "A1.2", "--set", "plant.flight_condition=../../somewhere/evil"], "neither a shipped flight condition"),
+    (["run", "A1.2", "--set", "plant.flight_condition=EVIL"], "not a flight-condition file (missing"),
+    (["run", "A1.2", "--set", 'name="a\\u0001b"'], "name: control character"),
+    (["run", "A1.2", "--set", "reference.source=07:32:00"], "reference.source: expected a string"),
 ])
-def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args, words):
-    existing = tmp_path / "A1.2-paper"
-    existing.mkdir()
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, args, words):
+    args = [a.replace("EVIL", _not_a_flight_condition(tmp_path)) for a in args]
+    out = tmp_path / "out"
+    existing = out / "A1.2-paper"
+    existing.mkdir(parents=True)
     (existing / "history.csv").write_text("precious")
-    proc = jsb_npc(*args, "--out", str(tmp_path))
-    assert proc.returncode == 2
-    assert proc.stderr.count("\n") == 1 and words in proc.stderr and "Traceback" not in proc.stderr
-    assert proc.stderr.startswith("jsb-npc: error: ")
+    assert main([*args, "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.count("\n") == 1 and words in captured.err and "Traceback" not in captured.err, captured.err
+    assert captured.err.startswith("jsb-npc: error: ") and captured.out == ""
     assert (existing / "history.csv").read_text() == "precious"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["A1.2-paper"]
+    assert sorted(p.name for p in out.iterdir()) == ["A1.2-paper"]
 
 
-def test_diverged_run_exits_1_and_keeps_history(tmp_path):
-    proc = jsb_npc("run", "A1.2", "--out", str(tmp_path), "--set", "plant.departure_alpha_deg=10")
-    assert proc.returncode == 1 and "status diverged" in proc.stdout
+def test_bad_input_exit_code_in_a_real_process(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "jsb_npc", "run", "A1.2", "--set", "controller.h=-1", "--out",
+                           str(tmp_path)], capture_output=True, text=True)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr == "jsb-npc: error: controller.h: must be positive, got -1\n"
+
+
+def test_diverged_run_exits_1_and_keeps_history(tmp_path, capsys):
+    assert main(["run", "A1.2", "--out", str(tmp_path), "--set", "plant.departure_alpha_deg=10"]) == 1
+    assert "status diverged" in capsys.readouterr().out
     metrics = json.loads((tmp_path / "A1.2-paper" / "metrics.json").read_text())
     frame = pd.read_csv(tmp_path / "A1.2-paper" / "history.csv")
     assert metrics["status"] == "diverged" and 1 < len(frame) < 10001
 
 
-def test_reproduce_writes_report(tmp_path):
-    from jsb_npc.report import reproduce
+@pytest.mark.parametrize("plant", ["paper", "jsbsim"])
+def test_a_users_flight_condition_file_flies_like_the_shipped_one(tmp_path, plant):
+    """FC2's numbers under another name in the user's own file: the same run, bit for bit (on jsbsim through an
+    aircraft generated for it); the resolved scenario records the file's absolute path."""
+    mine = tmp_path / "data" / "my_fc.toml"
+    mine.parent.mkdir()
+    text = (aircraft_models_dir() / "fc2.toml").read_text().replace('name = "FC2"', 'name = "MY-FC"')
+    mine.write_text(text)
+    overrides = ["--set", "duration_s=1", "--plant", plant]
+    assert main(["run", "A1.2", *overrides, "--out", str(tmp_path / "a")]) == 0
+    assert main(["run", "A1.2", *overrides, "--set", f"plant.flight_condition={mine}",
+                 "--set", f"controller.flight_condition={mine}", "--out", str(tmp_path / "b")]) == 0
+    a, b = (tmp_path / d / f"A1.2-{plant}" for d in "ab")
+    assert (a / "history.csv").read_bytes() == (b / "history.csv").read_bytes()
+    assert f"flight_condition = \"{mine}\"" in (b / "scenario.toml").read_text()
 
-    report = reproduce(tmp_path, plants=("paper",), cases=("A1.2", "R1"), verbose=False)
-    text = report.read_text()
-    assert "reconstruction" in text
-    assert "| e_max theta (deg) | 0.016 |" in text and "plant `paper`" in text  # the paper's printed value beside ours
-    assert "## R1" in text and (tmp_path / "figures" / "A1.2-errors.png").is_file()
-    assert (tmp_path / "A1.2-paper" / "history.png").is_file()
 
-
-def test_reproduce_with_all_plants_writes_both_reports(tmp_path):
-    import re
-
-    from jsb_npc.report import reproduce
-
-    text = reproduce(tmp_path, plants=("paper", "jsbsim", "jsbsim-full"), cases=("A1.4", "R1"), verbose=False).read_text()
+def test_reproduce_writes_a_complete_report(tmp_path, capsys):
+    """One short reproduce on every plant: every figure exists and is embedded, tables in both renderings."""
+    assert main(["reproduce", "--out", str(tmp_path), "--cases", "A1.4,R1", "--set", "duration_s=1", "--jobs", "1"]) == 0
+    assert "report:" in capsys.readouterr().out
+    text = (tmp_path / "report.md").read_text()
+    assert "reconstruction" in text and "## Summary" in text and "Level-flight trim of `jsbsim-full`" in text
+    assert "| e_max theta (deg) | 3 |" in text  # the paper's printed value beside ours
     assert "plant `jsbsim`" in text and "max \\|paper - jsbsim, paper kinematics\\|" in text
-    assert "plant `jsbsim-full`" in text and "Level-flight trim of `jsbsim-full`" in text and "## Summary" in text
     assert (tmp_path / "R1-paper-kinematics-jsbsim" / "history.csv").is_file()
     images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
     assert "figures/fig4-A1.4-errors.png" in images and "figures/R1-panels.png" in images
@@ -106,4 +138,4 @@ def test_reproduce_with_all_plants_writes_both_reports(tmp_path):
     page = (tmp_path / "report.html").read_text()
     assert page.count('src="data:image/png;base64,') == len(images)  # self-contained: every figure embedded
     assert re.search(r'<img[^>]+src="(?!data:)', page) is None
-    assert page.count("<table>") == sum(line.startswith("|---") for line in text.splitlines()) and "Summary" in page
+    assert page.count("<table>") == sum(line.startswith("|---") for line in text.splitlines())

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from jsb_npc.command import CommandGenerator
+from jsb_npc.control.command import CommandGenerator
 
 LAM = 3.5
 

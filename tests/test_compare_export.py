@@ -1,57 +1,68 @@
-"""The user's workflow after a run: compare saved runs, export them in every format and read them back."""
+"""The user's workflow after a run: read run folders back as the same result type, compare them, export
+them in every format and read the exports back."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
-import pandas as pd
 import pytest
 
-from jsb_npc import load_case, run_scenario
-from jsb_npc.compare import CompareError, compare_runs, default_signals
-from jsb_npc.export import FORMATS, ExportError, export_run, read_export
-from jsb_npc.saved_run import RunFolderError, load_saved_run
+from jsb_npc import load_case, load_run, run_scenario
+from jsb_npc.cli import main
+from jsb_npc.report.figures import CompareError, compare_figure, compare_runs, default_signals, plt
+from jsb_npc.runs.export import FORMATS, ExportError, export_run, read_export
+from jsb_npc.runs.folder import RunFolderError
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
+def flown():
+    """Three short runs in memory: paper q0 = 100, jsbsim, paper q0 = 1."""
+    return [run_scenario(load_case("A1.2").with_overrides(overrides + [f"name=A1.2-{i}"]))
+            for i, overrides in enumerate((["duration_s=1.5"], ["duration_s=1.5", "plant.model=jsbsim"],
+                                           ["duration_s=1.5", "controller.q0=1"]))]
+
+
+@pytest.fixture(scope="module")
+def runs(flown, tmp_path_factory):
     out = tmp_path_factory.mktemp("runs")
-    folders = []
-    for overrides in (["duration_s=1.5"], ["duration_s=1.5", "plant.model=jsbsim"], ["duration_s=1.5", "controller.q0=1"]):
-        result = run_scenario(load_case("A1.2").with_overrides(overrides + [f"name=A1.2-{len(folders)}"]))
-        folders.append(result.save(out, figure=False))
-    return [load_saved_run(f) for f in folders]
+    return [load_run(result.save(out, figure=False)) for result in flown]
 
 
-def jsb_npc(*args):
-    return subprocess.run([sys.executable, "-m", "jsb_npc.cli", *args], capture_output=True, text=True)
+def test_a_run_read_back_is_the_result_that_was_saved(flown, runs):
+    for result, back in zip(flown, runs):
+        assert back.columns == result.columns and back.output_names == result.output_names
+        assert (back.name, back.plant_model, back.status) == (result.name, result.plant_model, result.status)
+        np.testing.assert_allclose(back.data, result.data, rtol=1e-15, atol=0.0)  # degrees and back: one rounding
+        assert back.metrics["e_max_deg"] == pytest.approx(result.metrics["e_max_deg"], rel=1e-14)
+        assert back.control_limits == result.control_limits and back.scenario == result.scenario
+        assert back.to_pandas().equals(back.to_pandas()) and list(back.to_pandas()) == list(result.to_pandas())
 
 
 @pytest.mark.parametrize("fmt", FORMATS)
 @pytest.mark.parametrize("layout", ["wide", "long"])
 def test_export_round_trip(runs, tmp_path, fmt, layout):
     run = runs[1]
-    path = export_run(run, fmt, tmp_path / f"x.{'parquet' if fmt == 'parquet' else fmt}", layout)
+    history = run.to_pandas()
+    path = export_run(run, fmt, tmp_path / f"x.{fmt}", layout)
     frame, meta = read_export(path)
     assert meta["units"]["theta_deg"] == "deg" and meta["units"]["V_fps"] == "ft/s"
     assert meta["scenario"]["plant"]["model"] == "jsbsim" and "numpy" in meta["meta"]["versions"]
     if layout == "wide":
-        assert list(frame.columns) == list(run.history.columns)
-        np.testing.assert_array_equal(frame.to_numpy(dtype=float), run.history.to_numpy(dtype=float))
+        assert list(frame.columns) == list(history.columns)
+        np.testing.assert_array_equal(frame.to_numpy(dtype=float), history.to_numpy(dtype=float))
     else:
         assert list(frame.columns) == ["t_s", "signal", "value", "unit"]
+        assert len(frame) == len(history) * (len(history.columns) - 1)
         pivot = frame.pivot(index="t_s", columns="signal", values="value")
-        np.testing.assert_array_equal(pivot["theta_err_deg"].to_numpy(), run.history["theta_err_deg"].to_numpy())
+        for column in history.columns[1:]:
+            np.testing.assert_array_equal(pivot[column].to_numpy(), history[column].to_numpy())
         assert set(frame.loc[frame["signal"] == "p_dps", "unit"]) == {"deg/s"}
 
 
 def test_export_refuses_to_overwrite_history_and_bad_names(runs):
     with pytest.raises(ExportError, match="own history.csv"):
-        export_run(runs[0], "csv", runs[0].path / "history.csv")
+        export_run(runs[0], "csv", runs[0].source / "history.csv")
     with pytest.raises(ExportError, match="must end in .mat"):
-        export_run(runs[0], "mat", runs[0].path / "x.csv")
+        export_run(runs[0], "mat", runs[0].source / "x.csv")
     with pytest.raises(ExportError, match="allowed csv, parquet, mat, json"):
         export_run(runs[0], "xlsx")
 
@@ -71,10 +82,26 @@ def test_parquet_without_pyarrow_is_a_clear_error(runs, monkeypatch):
         export_run(runs[0], "parquet")
 
 
-@pytest.mark.parametrize("suffix", [".png", ".svg", ".pdf"])
-def test_compare_writes_the_figure(runs, tmp_path, suffix):
-    path = compare_runs(runs, tmp_path / f"c{suffix}")
-    assert path.stat().st_size > 10_000
+def test_compare_draws_every_run_in_every_panel_with_units(runs):
+    signals = ["theta_deg", "beta_err_deg", "rudder_deg", "V_fps"]
+    fig = compare_figure(runs, signals)
+    axes = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(axes) == len(signals)
+    for ax, signal in zip(axes, signals):
+        assert ax.get_title(loc="left") == signal and ax.get_ylabel() in ("deg", "ft/s")
+        runs_drawn = [line for line in ax.get_lines() if not line.get_label().startswith("command")]
+        assert [line.get_label() for line in runs_drawn] == [r.label for r in runs]
+        np.testing.assert_array_equal(runs_drawn[2].get_ydata(), runs[2].to_pandas()[signal].to_numpy())
+        paper_a, jsbsim, paper_b = runs_drawn  # colour = plant, line style = run
+        assert paper_a.get_color() == paper_b.get_color() != jsbsim.get_color()
+        assert paper_a.get_linestyle() != paper_b.get_linestyle()
+    plt.close(fig)
+
+
+@pytest.mark.parametrize("suffix, magic", [(".png", b"\x89PNG"), (".svg", b"<?xml"), (".pdf", b"%PDF")])
+def test_compare_writes_the_format_asked_for(runs, tmp_path, suffix, magic):
+    path = compare_runs(runs[:2], tmp_path / f"c{suffix}", ["theta_deg"])
+    assert path.read_bytes().startswith(magic)
 
 
 def test_default_signals_cover_outputs_errors_controls_alpha_speed(runs):
@@ -89,24 +116,23 @@ def test_compare_errors_list_what_exists(runs, tmp_path):
     with pytest.raises(CompareError, match=r"must end in \.png, \.pdf, \.svg"):
         compare_runs(runs, tmp_path / "c.jpg")
     with pytest.raises(RunFolderError, match="run folders in .*A1.2-0-paper"):
-        load_saved_run(runs[0].path.parent / "A1.2-9-paper")
+        load_run(runs[0].source.parent / "A1.2-9-paper")
 
 
-def test_cli_compare_and_export(runs, tmp_path):
-    proc = jsb_npc("compare", str(runs[0].path), str(runs[1].path), "--signals", "theta_deg,beta_err_deg",
-                   "--out", str(tmp_path / "two.png"))
-    assert proc.returncode == 0 and (tmp_path / "two.png").is_file(), proc.stderr
-    proc = jsb_npc("compare", str(runs[0].path), str(tmp_path / "missing"))
-    assert proc.returncode == 2 and proc.stderr.startswith("jsb-npc: error:") and "Traceback" not in proc.stderr
-    proc = jsb_npc("export", str(runs[0].path), "--format", "json", "--layout", "long", "--out", str(tmp_path / "l.json"))
-    assert proc.returncode == 0, proc.stderr
+def test_cli_compare_and_export(runs, tmp_path, capsys):
+    assert main(["compare", str(runs[0].source), str(runs[1].source), "--signals", "theta_deg,beta_err_deg",
+                 "--out", str(tmp_path / "two.png")]) == 0
+    assert (tmp_path / "two.png").is_file() and "compare: 2 runs" in capsys.readouterr().out
+    assert main(["compare", str(runs[0].source), str(tmp_path / "missing")]) == 2
+    assert capsys.readouterr().err.startswith("jsb-npc: error:")
+    assert main(["export", str(runs[0].source), "--format", "json", "--layout", "long",
+                 "--out", str(tmp_path / "l.json")]) == 0
     frame, _ = read_export(tmp_path / "l.json")
-    assert len(frame) == len(runs[0].history) * (len(runs[0].history.columns) - 1)
+    assert len(frame) == len(runs[0].data) * (len(runs[0].columns) - 1)
 
 
 def test_run_with_format_writes_the_export(tmp_path):
-    proc = jsb_npc("run", "A1.2", "--out", str(tmp_path), "--set", "duration_s=0.5", "--format", "mat")
-    assert proc.returncode == 0, proc.stderr
+    assert main(["run", "A1.2", "--out", str(tmp_path), "--set", "duration_s=0.5", "--format", "mat"]) == 0
     frame, meta = read_export(tmp_path / "A1.2-paper" / "export.mat")
-    history = pd.read_csv(tmp_path / "A1.2-paper" / "history.csv")
+    history = load_run(tmp_path / "A1.2-paper").to_pandas()
     np.testing.assert_array_equal(frame.to_numpy(), history.to_numpy())

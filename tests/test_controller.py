@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 from scipy.optimize import lsq_linear
 
-from jsb_npc.box_qp import solve_box_qp
-from jsb_npc.command import CommandGenerator
-from jsb_npc.controller import ControllerError, ControllerSettings, PredictiveController, check_hurwitz
-from jsb_npc.linalg import SingularMatrixError, solve
-from jsb_npc.model import PaperAircraftModel
+from jsb_npc.control.box_qp import solve_box_qp
+from jsb_npc.control.command import CommandGenerator
+from jsb_npc.control.law import ControllerError, ControllerFailure, ControllerSettings, PredictiveController, check_hurwitz
+from jsb_npc.control.linalg import SingularMatrixError, solve
+from jsb_npc.aircraft.outputs import output_map
+from jsb_npc.aircraft.model import PaperAircraftModel
 from jsb_npc.plants import PaperPlant
 
 from .helpers import random_states
@@ -33,7 +34,7 @@ def random_command(rng):
 
 def test_u_minimises_J(model2):
     rng = np.random.default_rng(0)
-    ctrl = PredictiveController(model2.outputs(("theta", "beta", "phi")), settings(), 0.001)
+    ctrl = PredictiveController(output_map(model2, ("theta", "beta", "phi")), settings(), 0.001)
     for x in random_states(15, seed=10):
         ctrl.x_s = list(rng.normal(0, 0.05, 3))
         cmd = random_command(rng)
@@ -52,7 +53,7 @@ def test_u_minimises_J(model2):
 def test_closed_form_eq12(model2):
     """u equals -h (R + h^2 D'QD)^-1 D'Q [s + h (a + z - Yc)] computed independently with numpy."""
     rng = np.random.default_rng(1)
-    outputs = model2.outputs(("theta", "beta", "phi"))
+    outputs = output_map(model2, ("theta", "beta", "phi"))
     ctrl = PredictiveController(outputs, settings(q0=7.0, r0=0.3), 0.001)
     h, K1, K0 = 0.1, 10.0, 5.0
     for x in random_states(10, seed=11):
@@ -94,7 +95,7 @@ def test_exact_limits_satisfy_kkt_and_match_scipy():
 
 def test_exact_limits_beat_clipping_on_J(model2):
     """With coupled D the clipped control is feasible but costs more than the exact minimiser."""
-    outputs = model2.outputs(("theta", "beta", "phi"))
+    outputs = output_map(model2, ("theta", "beta", "phi"))
     limits = ((-0.05, 0.05),) * 3
     exact = PredictiveController(outputs, settings(limits=limits, limit_mode="exact"), 0.001)
     clip = PredictiveController(outputs, settings(limits=limits, limit_mode="clip"), 0.001)
@@ -117,8 +118,8 @@ def _fly(model, plant, ctrl, x0, cmd_gen, seconds, dt=0.001):
     plant.reset(x0)
     s_hist = []
     for k in range(n + 1):
+        s_hist.append(ctrl.sliding_variables(plant.state(), grid[k]))
         u, _ = ctrl.update(plant.state(), grid[k])
-        s_hist.append(list(ctrl.last_s))
         plant.step(u, 1)
     return np.array(s_hist)
 
@@ -128,7 +129,7 @@ def test_decoupling_law_gives_s_decay_rate_one_over_h(fc2):
     exact_fc = fc2.rescaled("FC2-exact", fc2.V_fps, fc2.qbar_psf)
     exact_fc = replace(exact_fc, derivatives={**exact_fc.derivatives, "y_da": 0.0, "y_dr": 0.0})
     model = PaperAircraftModel(exact_fc)
-    ctrl = PredictiveController(model.outputs(("theta", "beta", "phi")), settings(law="decoupling"), 0.001)
+    ctrl = PredictiveController(output_map(model, ("theta", "beta", "phi")), settings(law="decoupling"), 0.001)
     x0 = list(model.trim_state())
     x0[6], x0[4], x0[5], x0[1] = math.radians(3), math.radians(0.5), math.radians(2), math.radians(4)
     hold = CommandGenerator(3.5, ((0.0, (0.0, 0.0, 0.0)),), (0.0, 0.0, 0.0))
@@ -141,7 +142,7 @@ def test_decoupling_law_gives_s_decay_rate_one_over_h(fc2):
 
 def test_small_R_approaches_decoupling(model2):
     """u(R) - u(R = 0) shrinks in proportion to R (first-order perturbation of Eq. 12)."""
-    outputs = model2.outputs(("theta", "beta", "phi"))
+    outputs = output_map(model2, ("theta", "beta", "phi"))
     x, cmd = random_states(1, seed=13)[0], random_command(np.random.default_rng(4))
     u0 = PredictiveController(outputs, settings(law="decoupling"), 0.001).control(x, cmd)[0]
     gaps = [np.abs(np.subtract(PredictiveController(outputs, settings(r0=r0), 0.001).control(x, cmd)[0], u0)).max()
@@ -198,7 +199,7 @@ def test_hurwitz_check():
 
 
 def test_settings_errors(model2):
-    outputs = model2.outputs(("theta", "beta", "phi"))
+    outputs = output_map(model2, ("theta", "beta", "phi"))
     with pytest.raises(ControllerError, match="h=-0.1"):
         PredictiveController(outputs, settings(h=-0.1), 0.001)
     with pytest.raises(ControllerError, match="Q must be positive definite"):
@@ -219,7 +220,7 @@ def test_decoupling_law_reports_singular_D():
     s = ControllerSettings(h=0.1, Q=((1.0, 0.0), (0.0, 1.0)), R=((1.0, 0.0), (0.0, 1.0)), gains=((1.0,), (1.0,)),
                            law="decoupling")
     ctrl = PredictiveController(SingularD(), s, 0.001)
-    with pytest.raises(ControllerError, match="singular"):
+    with pytest.raises(ControllerFailure, match="singular"):
         ctrl.control([0.1, 0.2], [[0.0, 0.0], [0.0, 0.0]])
     # the predictive law with R > 0 is still defined
     ok = PredictiveController(SingularD(), replace(s, law="predictive"), 0.001)
@@ -242,7 +243,7 @@ def test_full_Q_and_R_match_numpy(model2):
     rng = np.random.default_rng(6)
     A, B = rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
     Q, R = A @ A.T + 3 * np.eye(3), 0.1 * (B @ B.T) + 0.5 * np.eye(3)
-    outputs = model2.outputs(("theta", "beta", "phi"))
+    outputs = output_map(model2, ("theta", "beta", "phi"))
     ctrl = PredictiveController(outputs, settings(Q=tuple(map(tuple, Q)), R=tuple(map(tuple, R))), 0.001)
     x = random_states(1, seed=14)[0]
     cmd = np.array(random_command(rng))

@@ -9,18 +9,26 @@ import numpy as np
 import pytest
 
 from jsb_npc import load_case, run_scenario
-from jsb_npc.flight_condition import AIRCRAFT_MODELS_DIR, load_flight_condition
-from jsb_npc.jsbsim_full_xml import FULL_AIRCRAFT, full_xml, nondimensional_coefficients
-from jsb_npc.jsbsim_xml import load_airframe
-from jsb_npc.model import PaperAircraftModel
+from jsb_npc.aircraft.data import aircraft_models_dir
+from jsb_npc.aircraft.flight_condition import load_flight_condition
+from jsb_npc.aircraft.full_xml import FULL_AIRCRAFT, full_xml, nondimensional_coefficients
+from jsb_npc.aircraft.airframe import default_actuators, load_airframe
+from jsb_npc.aircraft.model import PaperAircraftModel
 from jsb_npc.plants import PaperPlant
-from jsb_npc.plants.jsbsim_full import FullJSBSimPlant, TrimError, default_actuators, trim_level_flight
+from jsb_npc.plants.jsbsim_full import FullJSBSimPlant
+from jsb_npc.aircraft.atmosphere import G0_FPS2
+from jsb_npc.plants.trim import TrimError, trim_level_flight
 
-ACTUATORS = tuple(sorted(default_actuators().items()))
+
+def full_plant(fc, stall=False, actuators=None, speed_factor=1.0):
+    """jsbsim-full trimmed in level flight at fc's altitude and speed_factor x its speed."""
+    actuators = actuators or default_actuators()
+    trim = trim_level_flight(fc, speed_factor * fc.V_fps, stall, actuators, 0.001)
+    return FullJSBSimPlant(fc, trim, 0.001, stall=stall, actuators=actuators)
 
 
 def test_committed_full_xml_is_what_the_generator_writes():
-    path = AIRCRAFT_MODELS_DIR / FULL_AIRCRAFT / f"{FULL_AIRCRAFT}.xml"
+    path = aircraft_models_dir() / FULL_AIRCRAFT / f"{FULL_AIRCRAFT}.xml"
     assert path.read_text() == full_xml(load_flight_condition("FC1"), load_airframe()), "run scripts/generate_aircraft.py"
 
 
@@ -35,7 +43,7 @@ def test_coefficients_give_back_the_fc1_derivatives():
     m_q = k["Cm_q"] * q * S * c * (c / (2 * V)) / air["iyy_slug_ft2"]
     m_alphadot = k["Cm_alphadot"] * q * S * c * (c / (2 * V)) / air["iyy_slug_ft2"]
     assert m_q + m_alphadot == pytest.approx(d["mbar_q"])
-    mass = air["weight_lbf"] / 32.174
+    mass = air["weight_lbf"] / G0_FPS2
     assert -k["CL_alpha"] * q * S / (mass * V) == pytest.approx(d["z_alpha"])
     assert k["CL_0"] == pytest.approx(0.130, abs=1e-3) and k["CL_alpha"] == pytest.approx(3.77, abs=0.01)
 
@@ -43,10 +51,10 @@ def test_coefficients_give_back_the_fc1_derivatives():
 @pytest.mark.parametrize("name, alpha_deg", [("FC1", 1.48), ("FC2", 0.94)])
 def test_level_trim_is_an_equilibrium(name, alpha_deg):
     fc = load_flight_condition(name)
-    trim = trim_level_flight(name, fc.V_fps, False, ACTUATORS, 0.001)
+    plant = full_plant(fc)
+    trim = plant.trim
     assert trim.residual < 1e-6 and 0.0 < trim.throttle < 0.99
     assert math.degrees(trim.alpha_rad) == pytest.approx(alpha_deg, abs=0.01)
-    plant = FullJSBSimPlant(fc)
     x0 = plant.trim_state()
     plant.reset(x0)
     plant.step((0.0, 0.0, 0.0), 2000)
@@ -58,7 +66,7 @@ def test_level_trim_is_an_equilibrium(name, alpha_deg):
 def test_trim_failure_names_the_condition():
     fc = load_flight_condition("FC1")
     with pytest.raises(TrimError, match=r"no level-flight trim for jsbsim-full at FC1 \(20000 ft, V = 1866"):
-        trim_level_flight("FC1", 2.0 * fc.V_fps, False, ACTUATORS, 0.001)
+        trim_level_flight(fc, 2.0 * fc.V_fps, False, default_actuators(), 0.001)
 
 
 def _doublet_response(plant, x0, channel, amplitude=math.radians(1.0), seconds=3.0):
@@ -79,7 +87,7 @@ def _doublet_response(plant, x0, channel, amplitude=math.radians(1.0), seconds=3
 def test_small_doublets_agree_with_the_paper_model_at_fc1(channel, states):
     """Same airplane at its design point: the main responses within 10 % (speed, gravity and actuators differ)."""
     fc = load_flight_condition("FC1")
-    full = FullJSBSimPlant(fc)
+    full = full_plant(fc)
     a = _doublet_response(PaperPlant(fc), (0.0, 0.0, 0.0, fc.alpha0_rad, 0.0, 0.0, 0.0), channel)
     b = _doublet_response(full, full.trim_state(), channel)
     for i in states:
@@ -87,19 +95,26 @@ def test_small_doublets_agree_with_the_paper_model_at_fc1(channel, states):
         assert np.abs(a[:, i] - b[:, i]).max() < 0.10 * peak, (i, np.abs(a[:, i] - b[:, i]).max() / peak)
 
 
-def test_actuator_rate_and_position_limits():
-    """Command a 20-deg elevator step: the surface ramps at the rate limit and stops at the position limit."""
+def test_actuator_rate_and_position_limits_in_both_directions():
+    """Command +20 deg, then -40 deg of elevator: the surface ramps at the rate limit up and down (slope fitted),
+    and stops at each position limit. JSBSim's actuator clips after its rate limiter, whose state runs on to
+    the command behind the stop: leaving the +10-deg stop waits (20 + trim - 10) / 40 s. (The law clips u to the
+    position limits on this plant, so its commands never wind it up.)"""
     fc = load_flight_condition("FC2")
-    plant = FullJSBSimPlant(fc, actuators={**default_actuators(), "elevator": (-25.0, 10.0, 40.0)})
+    plant = full_plant(fc, actuators={**default_actuators(), "elevator": (-15.0, 10.0, 40.0)})
     plant.reset(plant.trim_state())
     positions = []
-    for _ in range(400):
-        plant.step((0.0, 0.0, math.radians(20.0)), 1)
-        positions.append(math.degrees(plant.property("npc/elevator-pos-rad")))
-    positions = np.array(positions)
-    slope = np.polyfit(np.arange(50) * 0.001, positions[50:100], 1)[0]
-    assert slope == pytest.approx(40.0, rel=1e-3)
-    assert positions.max() == pytest.approx(10.0, abs=1e-9)
+    for command in (20.0, -40.0):
+        for _ in range(800):
+            plant.step((0.0, 0.0, math.radians(command)), 1)
+            positions.append(math.degrees(plant.property("npc/elevator-pos-rad")))
+    up, down = np.array(positions[:800]), np.array(positions[800:])
+    t = np.arange(100) * 0.001
+    assert np.polyfit(t, up[50:150], 1)[0] == pytest.approx(40.0, rel=1e-3)
+    assert np.polyfit(t, down[300:400], 1)[0] == pytest.approx(-40.0, rel=1e-3)
+    windup_ms = (20.0 + math.degrees(plant.trim.elevator_rad) - 10.0) / 40.0 * 1000.0
+    assert np.argmax(down < 10.0 - 1e-9) == pytest.approx(windup_ms, abs=1.5)
+    assert up.max() == pytest.approx(10.0, abs=1e-9) and down.min() == pytest.approx(-15.0, abs=1e-9)
 
 
 def test_speed_is_free_and_the_throttle_policies_act():
@@ -138,7 +153,7 @@ def test_stall_model_saturates_lift():
     fc = load_flight_condition("FC2")
     cl = {}
     for stall in (False, True):
-        plant = FullJSBSimPlant(fc, stall=stall)
+        plant = full_plant(fc, stall=stall)
         plant.reset((0.0, 0.0, 0.0, math.radians(30.0), 0.0, 0.0, math.radians(30.0)))
         plant.step((0.0, 0.0, 0.0), 1)
         cl[stall] = plant.property("npc/CL")
@@ -153,7 +168,7 @@ def test_full_only_keys_are_refused_elsewhere():
 
 
 def test_robustness_quick_grid_writes_table_and_figures(tmp_path):
-    from jsb_npc.robustness import GridPoint, robustness
+    from jsb_npc.studies.robustness import GridPoint, robustness
 
     points = [GridPoint(-20.0, "trim", "FC2", v, "unlimited") for v in ("fixed", "scheduled")]
     paths = robustness(tmp_path, points=points, extra=["duration_s=5"], jobs=2, verbose=False)

@@ -11,8 +11,10 @@ import numpy as np
 import pytest
 
 from jsb_npc import load_case, run_scenario
-from jsb_npc.flight_condition import AIRCRAFT_MODELS_DIR, load_flight_condition
-from jsb_npc.jsbsim_xml import KINEMATICS_PROPERTY, aircraft_name, load_airframe, paper_matching_xml
+from jsb_npc.aircraft.data import aircraft_models_dir
+from jsb_npc.aircraft.flight_condition import load_flight_condition
+from jsb_npc.aircraft.airframe import load_airframe
+from jsb_npc.aircraft.paper_xml import KINEMATICS_PROPERTY, aircraft_name, paper_matching_xml
 from jsb_npc.plants import PaperPlant, PlantError
 from jsb_npc.plants.jsbsim_plant import JSBSimPlant
 
@@ -26,7 +28,7 @@ def jsbsim_plant(fc, paper_kinematics=True, **kw):
 @pytest.mark.parametrize("fc_name", ["FC1", "FC2"])
 def test_committed_xml_is_what_the_generator_writes(fc_name):
     fc = load_flight_condition(fc_name)
-    path = AIRCRAFT_MODELS_DIR / aircraft_name(fc) / f"{aircraft_name(fc)}.xml"
+    path = aircraft_models_dir() / aircraft_name(fc) / f"{aircraft_name(fc)}.xml"
     assert path.read_text() == paper_matching_xml(fc, load_airframe()), "run scripts/generate_aircraft.py"
 
 
@@ -34,7 +36,7 @@ def test_xml_has_no_output_or_input_elements():
     """Stock aircraft write files through <output> and open sockets through <input>; ours have neither."""
     import xml.etree.ElementTree as ET
 
-    paths = list(AIRCRAFT_MODELS_DIR.glob("npc_*/npc_*.xml"))
+    paths = list(aircraft_models_dir().glob("npc_*/npc_*.xml"))
     assert len(paths) == 3
     for path in paths:
         root = ET.parse(path).getroot()
@@ -182,7 +184,7 @@ def test_air_data_columns_on_jsbsim():
 
 def test_kinematic_gap_formula_matches_the_xml_correction_forces():
     """The Python statement of the exact-vs-paper kinematics and the XML's cancelling forces agree."""
-    from jsb_npc.kinematics import kinematic_gap
+    from jsb_npc.aircraft.kinematics import kinematic_gap
 
     fc = load_flight_condition("FC2")
     plant = jsbsim_plant(fc, paper_kinematics=True)

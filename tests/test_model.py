@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from jsb_npc.model import OUTPUT_NAMES, STATE_NAMES, PaperAircraftModel
+from jsb_npc.aircraft.outputs import output_map
+from jsb_npc.aircraft.model import OUTPUT_NAMES, STATE_NAMES, PaperAircraftModel
 
 from .helpers import random_states
 
@@ -36,7 +37,7 @@ def test_drift_gradient_matches_finite_differences(model2, name):
 @pytest.mark.parametrize("names", [("theta", "beta", "phi"), ("alpha", "beta", "phi")])
 def test_a_and_D_are_directional_derivatives_of_Lf_c(model2, names):
     """a_i = d/dt L_f c_i along f, D_i = d/dt L_f c_i along each column of g (central differences)."""
-    outputs = model2.outputs(names)
+    outputs = output_map(model2, names)
     for x in random_states(20, seed=2):
         chain, a, D = outputs.lie(x)
         f = model2.f(x)
@@ -71,7 +72,7 @@ def _eq32_corrected(fc, x):
 def test_D_equals_corrected_eq32(fc_name, request):
     fc = request.getfixturevalue(fc_name)
     model = PaperAircraftModel(fc)
-    outputs = model.outputs(("theta", "beta", "phi"))
+    outputs = output_map(model, ("theta", "beta", "phi"))
     for x in random_states(30, seed=3):
         _, _, D = outputs.lie(x)
         np.testing.assert_allclose(np.array(D), _eq32_corrected(fc, x), rtol=1e-12, atol=1e-12)
@@ -80,7 +81,7 @@ def test_D_equals_corrected_eq32(fc_name, request):
 def test_printed_eq32_sign_would_be_wrong(model2, fc2):
     """The transcription's +cos(alpha0) n_dr term in D2 disagrees with the Jacobian: guard the errata."""
     x = model2.trim_state()
-    _, _, D = model2.outputs(("theta", "beta", "phi")).lie(x)
+    _, _, D = output_map(model2, ("theta", "beta", "phi")).lie(x)
     d = fc2.derivatives
     printed = math.sin(fc2.alpha0_rad) * d["l_dr"] + math.cos(fc2.alpha0_rad) * d["n_dr"]
     assert D[1][1] != pytest.approx(printed)
@@ -100,6 +101,6 @@ def test_trim_state_is_equilibrium(model2):
 
 def test_output_set_validation(model2):
     with pytest.raises(ValueError, match="allowed: theta, beta, phi, alpha"):
-        model2.outputs(("theta", "gamma", "phi"))
+        output_map(model2, ("theta", "gamma", "phi"))
     with pytest.raises(ValueError, match="repeats"):
-        model2.outputs(("theta", "theta", "phi"))
+        output_map(model2, ("theta", "theta", "phi"))

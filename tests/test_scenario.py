@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from jsb_npc.cases import PAPER_CASES, case_names, case_path
+from jsb_npc.scenario import PAPER_CASES, case_names, load_case
 from jsb_npc.scenario import ScenarioError, apply_overrides, load_scenario, parse_scenario
 from jsb_npc.toml_io import dumps_toml
 import tomllib
@@ -19,13 +19,13 @@ def minimal(**top):
 def test_all_paper_cases_ship_and_parse():
     assert set(PAPER_CASES) <= set(case_names())
     for name in PAPER_CASES:
-        scenario = load_scenario(case_path(name))
+        scenario = load_case(name)
         assert scenario.name == name
 
 
 @pytest.mark.parametrize("name", PAPER_CASES)
 def test_resolved_round_trip(name):
-    scenario = load_scenario(case_path(name))
+    scenario = load_case(name)
     text = dumps_toml(scenario.to_dict())
     assert parse_scenario(tomllib.loads(text)) == scenario
 
@@ -93,5 +93,9 @@ def test_missing_file_and_bad_toml(tmp_path):
         load_scenario(tmp_path / "nope.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text("name = \n")
-    with pytest.raises(ScenarioError, match="not valid TOML"):
+    with pytest.raises(ScenarioError, match="cannot read it"):
         load_scenario(bad)
+    utf16 = tmp_path / "utf16.toml"
+    utf16.write_bytes(b"\xff\xfen\x00a\x00")
+    with pytest.raises(ScenarioError, match="UnicodeDecodeError"):
+        load_scenario(utf16)

@@ -7,15 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from jsb_npc.cases import case_path
 from jsb_npc.plants import PaperPlant
-from jsb_npc.runner import run_scenario
-from jsb_npc.scenario import load_scenario
-from jsb_npc.simulation import TimingError, steps_per_period
+from jsb_npc.sim.build import run_scenario
+from jsb_npc.scenario import ScenarioError, load_case
+from jsb_npc.timing import TimingError, steps_per_period
 
 
 def case(name, *overrides):
-    scenario = load_scenario(case_path(name))
+    scenario = load_case(name)
     return scenario.with_overrides(list(overrides)) if overrides else scenario
 
 
@@ -23,8 +22,8 @@ def test_controller_period_must_be_whole_multiple_of_plant_step():
     assert steps_per_period(0.004, 0.001) == 4
     with pytest.raises(TimingError, match="not a whole multiple"):
         steps_per_period(0.0025, 0.001)
-    with pytest.raises(TimingError, match="not a whole multiple"):
-        run_scenario(case("A1.2", "timing.control_dt_s=0.0015"))
+    with pytest.raises(ScenarioError, match="not a whole multiple"):  # refused when read, before any plant exists
+        case("A1.2", "timing.control_dt_s=0.0015")
 
 
 def test_rk4_converges_at_fourth_order(fc2):

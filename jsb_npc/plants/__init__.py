@@ -1,6 +1,11 @@
-"""Plants: what the controller flies. All share the small `Plant` interface of `plants.base`."""
+"""Plants: what the controller flies. All share the small `Plant` interface of `plants.base`.
 
-from .base import AIR_DATA_NAMES, Plant, PlantError
+The JSBSim plants import jsbsim; import them from their modules (`plants.jsbsim_plant`,
+`plants.jsbsim_full`, `plants.trim`) so that the paper plant alone stays light.
+"""
+
+from .base import AIR_DATA_FIELDS, AirData, ControlLimits, Plant, PlantError
+from .options import PLANT_MODELS
 from .paper import PaperPlant
 
-__all__ = ["Plant", "PlantError", "AIR_DATA_NAMES", "PaperPlant"]
+__all__ = ["Plant", "PlantError", "AirData", "AIR_DATA_FIELDS", "ControlLimits", "PaperPlant", "PLANT_MODELS"]

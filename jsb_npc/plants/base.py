@@ -2,16 +2,32 @@
 
 from __future__ import annotations
 
-from typing import Protocol, Sequence
+from typing import NamedTuple, Protocol, Sequence
 
-__all__ = ["Plant", "PlantError", "AIR_DATA_NAMES"]
+from ..errors import UserError
 
-#: extra signals every plant reports: airspeed, dynamic pressure, Mach, altitude, load factor
-AIR_DATA_NAMES = ("V_fps", "qbar_psf", "mach", "h_ft", "nz_g")
+__all__ = ["Plant", "PlantError", "AirData", "AIR_DATA_FIELDS", "ControlLimits"]
+
+#: (low, high) bound on each control (rad), or None for no bounds
+ControlLimits = tuple[tuple[float, float], ...] | None
 
 
-class PlantError(RuntimeError):
-    """A plant that cannot be built or stepped (bad aircraft file, bad property name...)."""
+class AirData(NamedTuple):
+    """What every plant reports beside the seven states: air data and the load factor."""
+
+    V_fps: float
+    qbar_psf: float
+    mach: float
+    h_ft: float
+    #: body-axis normal load factor at the CG (what an accelerometer reads), g
+    nz_g: float
+
+
+AIR_DATA_FIELDS = AirData._fields
+
+
+class PlantError(UserError):
+    """A plant that cannot be built (bad aircraft file, unknown property name, no trim)."""
 
 
 class Plant(Protocol):
@@ -32,8 +48,11 @@ class Plant(Protocol):
     def trim_state(self) -> tuple[float, ...]:
         """The equilibrium the plant starts from when [initial] gives nothing."""
 
-    def air_data(self) -> tuple[float, float, float, float, float]:
-        """(V_fps, qbar_psf, mach, h_ft, nz_g) at the current state."""
+    def air_data(self) -> AirData:
+        """Air data and load factor at the current state."""
+
+    def control_limits_rad(self) -> ControlLimits:
+        """The bounds the plant's actuators put on u (rad), or None when it has none."""
 
     def close(self) -> None:
         """Release resources."""

@@ -16,41 +16,50 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 
 os.environ["JSBSIM_DEBUG"] = "0"  # before the first FGFDMExec: no banner
 
 import jsbsim  # noqa: E402
 
-from ..flight_condition import AIRCRAFT_MODELS_DIR, FlightCondition  # noqa: E402
-from .base import PlantError  # noqa: E402
+from ..aircraft.data import aircraft_models_dir  # noqa: E402
+from ..aircraft.flight_condition import FlightCondition  # noqa: E402
+from ..aircraft.model import STATE_NAMES  # noqa: E402
+from ..aircraft.paper_xml import CONTROL_PROPERTIES, KINEMATICS_PROPERTY  # noqa: E402
+from .base import AirData, ControlLimits, PlantError  # noqa: E402
+from .options import DEFAULT_INTEGRATORS, INTEGRATORS  # noqa: E402
 
-__all__ = ["JSBSimPlant", "make_jsbsim_plant", "STATE_PROPERTIES", "AIR_DATA_PROPERTIES", "INTEGRATORS",
-           "DEFAULT_INTEGRATORS"]
+__all__ = ["JSBSimPlant", "STATE_PROPERTY", "STATE_PROPERTIES", "AIR_DATA_PROPERTIES", "refresh_derivatives", "KINEMATICS_PROPERTY"]
 
-STATE_PROPERTIES = ("velocities/p-aero-rad_sec", "velocities/q-aero-rad_sec", "velocities/r-aero-rad_sec",
-                    "aero/alpha-rad", "aero/beta-rad", "attitude/phi-rad", "attitude/theta-rad")
+#: JSBSim's property of each state
+STATE_PROPERTY = {"p": "velocities/p-aero-rad_sec", "q": "velocities/q-aero-rad_sec", "r": "velocities/r-aero-rad_sec",
+                  "alpha": "aero/alpha-rad", "beta": "aero/beta-rad", "phi": "attitude/phi-rad",
+                  "theta": "attitude/theta-rad"}
+STATE_PROPERTIES = tuple(STATE_PROPERTY[name] for name in STATE_NAMES)
 AIR_DATA_PROPERTIES = ("velocities/vt-fps", "aero/qbar-psf", "velocities/mach", "position/h-sl-ft",
                        "forces/fbz-total-lbs", "inertia/weight-lbs")
 _INTEGRATOR_PROPERTIES = ("simulation/integrator/rate/rotational", "simulation/integrator/rate/translational",
                           "simulation/integrator/position/rotational", "simulation/integrator/position/translational")
-#: JSBSim integrator codes
-INTEGRATORS = {"none": 0, "euler": 1, "trapezoidal": 2, "ab2": 3, "ab3": 4, "ab4": 5, "ab5": 9}
-#: (rate rotational, rate translational, position rotational, position translational): the most
-#: accurate set in the doublet study against RK4 of the paper model (README, "JSBSim integrators")
-DEFAULT_INTEGRATORS = ("ab2", "euler", "ab2", "ab2")
 _IC = ("ic/h-sl-ft", "ic/phi-rad", "ic/theta-rad", "ic/psi-true-rad", "ic/u-fps", "ic/v-fps", "ic/w-fps",
        "ic/p-rad_sec", "ic/q-rad_sec", "ic/r-rad_sec")
 _TWO_PI = 2.0 * math.pi
+
+
+def refresh_derivatives(fdm) -> None:
+    """A zero-length step: JSBSim recomputes its derivatives (forces, moments, accelerations) at the current
+    state and inputs without integrating, so that the next run() uses them."""
+    fdm.suspend_integration()
+    fdm.run()
+    fdm.resume_integration()
 
 
 class JSBSimPlant:
     """A JSBSim aircraft flown from the seven paper states; controls in rad on our own properties."""
 
     def __init__(self, aircraft: str, fc: FlightCondition, dt_s: float = 0.001, *, model_name: str = "jsbsim",
-                 control_properties: Sequence[str] = ("npc/aileron-rad", "npc/rudder-rad", "npc/elevator-rad"),
-                 settings: dict[str, float] | None = None, integrators: Sequence[str] = DEFAULT_INTEGRATORS,
-                 refresh_derivatives: bool = True, aircraft_dir: Path = AIRCRAFT_MODELS_DIR) -> None:
+                 control_properties: Sequence[str] = CONTROL_PROPERTIES, settings: Mapping[str, float] | None = None,
+                 integrators: Sequence[str] = DEFAULT_INTEGRATORS, refresh_derivatives: bool = True,
+                 aircraft_dir: Path | None = None) -> None:
         self.aircraft = aircraft
         self.fc = fc
         self.dt_s = float(dt_s)
@@ -62,9 +71,9 @@ class JSBSimPlant:
             raise PlantError(f"integrators {list(integrators)}: need 4 of {', '.join(INTEGRATORS)}")
         self.integrators = tuple(integrators)
         self.refresh_derivatives = refresh_derivatives
-        self.aircraft_dir = Path(aircraft_dir)
+        self.aircraft_dir = Path(aircraft_dir) if aircraft_dir is not None else aircraft_models_dir()
         if not (self.aircraft_dir / aircraft / f"{aircraft}.xml").is_file():
-            raise PlantError(f"no JSBSim aircraft {aircraft!r} in {self.aircraft_dir}; run scripts/generate_aircraft.py")
+            raise PlantError(f"no JSBSim aircraft {aircraft!r} in {self.aircraft_dir}")
         self.fdm = None
 
     #: further properties a subclass reads or writes (checked against the catalogue too)
@@ -90,6 +99,7 @@ class JSBSimPlant:
         manager = fdm.get_property_manager()
         node = manager.get_node
         self._state_nodes = [node(n) for n in STATE_PROPERTIES]
+        self._phi_node = node(STATE_PROPERTY["phi"])
         self._air_nodes = [node(n) for n in AIR_DATA_PROPERTIES]
         self._control_nodes = [node(n) for n in self.control_properties]
         self._extra_nodes = {n: node(n) for n in self.extra_properties}
@@ -118,8 +128,9 @@ class JSBSimPlant:
             raise PlantError(f"JSBSim run_ic failed for {self.aircraft!r}")
         self.fdm = fdm
         self._after_ic(fdm, node)
-        self._phi_raw = self._state_nodes[5].get_double_value()
-        self._phi = phi + (self._phi_raw - phi - _TWO_PI * round((self._phi_raw - phi) / _TWO_PI))
+        self._phi_raw = phi
+        self._phi = phi
+        self._unwrap_phi()
         self._u = None
 
     def speed_altitude(self) -> tuple[float, float]:
@@ -139,9 +150,10 @@ class JSBSimPlant:
         """Hook after run_ic (engines, for instance)."""
 
     def _unwrap_phi(self) -> None:
-        raw = self._state_nodes[5].get_double_value()
+        raw = self._phi_node.get_double_value()
         jump = raw - self._phi_raw
-        self._phi += jump - _TWO_PI * round(jump / _TWO_PI)
+        # a non-finite phi (a diverged run) stays non-finite; the loop's departure check reports it
+        self._phi += jump - _TWO_PI * round(jump / _TWO_PI) if math.isfinite(jump) else math.nan
         self._phi_raw = raw
 
     def step(self, u: Sequence[float], n_steps: int) -> None:
@@ -151,9 +163,7 @@ class JSBSimPlant:
                 n.set_double_value(value)
             self._u = tuple(u)
             if self.refresh_derivatives:
-                fdm.suspend_integration()
-                fdm.run()
-                fdm.resume_integration()
+                refresh_derivatives(fdm)
         run = fdm.run
         for _ in range(n_steps):
             run()
@@ -163,9 +173,13 @@ class JSBSimPlant:
         p, q, r, alpha, beta, _, theta = (n.get_double_value() for n in self._state_nodes)
         return (p, q, r, alpha, beta, self._phi, theta)
 
-    def air_data(self) -> tuple[float, float, float, float, float]:
+    def air_data(self) -> AirData:
         V, qbar, mach, h, fz, weight = (n.get_double_value() for n in self._air_nodes)
-        return (V, qbar, mach, h, -fz / weight)
+        return AirData(V, qbar, mach, h, -fz / weight)
+
+    def control_limits_rad(self) -> ControlLimits:
+        """The paper-matching aircraft has no actuators: no bounds."""
+        return None
 
     def property(self, name: str) -> float:
         """Read any catalogued property (for diagnostics and tests)."""
@@ -173,19 +187,3 @@ class JSBSimPlant:
 
     def close(self) -> None:
         self.fdm = None
-
-
-def make_jsbsim_plant(scenario, fc: FlightCondition) -> JSBSimPlant:
-    """The plant named by scenario.plant.model ('jsbsim') at flight condition `fc`."""
-    from ..jsbsim_xml import KINEMATICS_PROPERTY, aircraft_name
-    from ..scenario import ScenarioError
-
-    model = scenario.plant.model
-    if model == "jsbsim":
-        paper = 1.0 if scenario.plant.kinematics == "paper" else 0.0
-        return JSBSimPlant(aircraft_name(fc), fc, scenario.timing.plant_dt_s, settings={KINEMATICS_PROPERTY: paper})
-    if model == "jsbsim-full":
-        from .jsbsim_full import make_full_plant
-
-        return make_full_plant(scenario, fc)
-    raise ScenarioError(f"plant.model: {model!r} is not a JSBSim plant; allowed: jsbsim, jsbsim-full")

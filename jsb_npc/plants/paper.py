@@ -5,8 +5,9 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from ..flight_condition import FlightCondition
-from ..model import PaperAircraftModel
+from ..aircraft.flight_condition import FlightCondition
+from ..aircraft.model import PaperAircraftModel
+from .base import AirData, ControlLimits
 
 __all__ = ["PaperPlant"]
 
@@ -49,7 +50,7 @@ class PaperPlant:
         """x* = (0, 0, 0, alpha0, 0, 0, theta0) of the plant's flight condition."""
         return self.model.trim_state()
 
-    def air_data(self) -> tuple[float, float, float, float, float]:
+    def air_data(self) -> AirData:
         """Constant V, qbar, Mach and altitude; n_z, the body-axis normal load factor, from the lift of the
         alpha' equation (L/W = cos theta0 - (V/g)(z_alpha da + z_de dE); the model has no drag): L cos(alpha) / W."""
         fc = self.fc
@@ -57,7 +58,11 @@ class PaperPlant:
         alpha = self._x[3]
         lift_per_mV = -(d["z_alpha"] * (alpha - fc.alpha0_rad) + d["z_de"] * self._u[2])
         nz = (math.cos(fc.theta0_rad) + lift_per_mV / fc.g_over_V) * math.cos(alpha)
-        return (fc.V_fps, fc.qbar_psf, fc.mach, fc.altitude_ft, nz)
+        return AirData(fc.V_fps, fc.qbar_psf, fc.mach, fc.altitude_ft, nz)
+
+    def control_limits_rad(self) -> ControlLimits:
+        """The paper's model has no actuators: no bounds."""
+        return None
 
     def close(self) -> None:
-        pass
+        """Nothing to release."""

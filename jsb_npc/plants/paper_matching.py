@@ -1,0 +1,32 @@
+"""The paper-matching JSBSim aircraft of a flight condition: the shipped file for FC1 and FC2, or one
+generated for a user's own condition into a temporary folder of this process (removed at exit)."""
+
+from __future__ import annotations
+
+import atexit
+import shutil
+import tempfile
+from pathlib import Path
+
+from ..aircraft.airframe import load_airframe
+from ..aircraft.data import SHIPPED_CONDITIONS, aircraft_models_dir
+from ..aircraft.flight_condition import FlightCondition, load_flight_condition
+from ..aircraft.paper_xml import aircraft_name, paper_matching_xml
+
+__all__ = ["paper_matching_aircraft"]
+
+_GENERATED: dict[tuple, tuple[str, Path]] = {}
+
+
+def paper_matching_aircraft(fc: FlightCondition) -> tuple[str, Path]:
+    """(JSBSim model name, aircraft directory) of the paper-matching aircraft at `fc`."""
+    if fc.name in SHIPPED_CONDITIONS and load_flight_condition(fc.name).key == fc.key:
+        return aircraft_name(fc), aircraft_models_dir()
+    if fc.key not in _GENERATED:
+        directory = Path(tempfile.mkdtemp(prefix="jsb-npc-aircraft-"))
+        atexit.register(shutil.rmtree, directory, True)
+        name = aircraft_name(fc)
+        (directory / name).mkdir()
+        (directory / name / f"{name}.xml").write_text(paper_matching_xml(fc, load_airframe()))
+        _GENERATED[fc.key] = (name, directory)
+    return _GENERATED[fc.key]

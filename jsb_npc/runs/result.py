@@ -1,0 +1,105 @@
+"""The one result type of a run: its history with names and units, status, scenario and metadata.
+
+A `RunResult` comes from the loop (`sim.Simulation.run`) or from a run folder (`jsb_npc.load_run`);
+both are the same data. Internally everything is in s, rad and rad/s; `to_pandas()` is the user's edge
+(degrees, and the unit in every column name). Plots and exports take this type.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from ..aircraft.model import CONTROL_NAMES, STATE_NAMES
+from ..plants.base import AIR_DATA_FIELDS
+from ..units import export_factor, export_name, unit_of
+
+__all__ = ["RunResult", "history_columns"]
+
+#: the leading exported columns, in order; per-output command/error pairs and air data follow
+_EXPORT_HEAD = ("t",) + STATE_NAMES + ("V_fps",) + CONTROL_NAMES
+
+
+def history_columns(outputs: Sequence[str]) -> tuple[str, ...]:
+    """A run's internal columns (s, rad, rad/s), in the order the loop logs them: time, states, air data,
+    controls, then the command and the error of each output."""
+    return (("t",) + STATE_NAMES + AIR_DATA_FIELDS + CONTROL_NAMES
+            + tuple(f"{o}_cmd" for o in outputs) + tuple(f"{o}_err" for o in outputs))
+
+
+@dataclass
+class RunResult:
+    """History (internal units: s, rad, rad/s) plus status of one closed-loop run."""
+
+    columns: tuple[str, ...]
+    data: np.ndarray
+    output_names: tuple[str, ...]
+    plant_model: str
+    status: str
+    detail: str = ""
+    wall_s: float = math.nan
+    name: str = "run"
+    scenario: Mapping[str, Any] = field(default_factory=dict)
+    #: the (low, high) bounds on u (rad) the law applied, None without limits
+    control_limits: tuple[tuple[float, float], ...] | None = None
+    #: package versions, git revision, timestamp (filled in when the run is saved or read back)
+    meta: Mapping[str, Any] = field(default_factory=dict)
+    #: the run folder this result was read from, if any
+    source: Path | None = None
+
+    def column(self, name: str) -> np.ndarray:
+        """One internal column (internal units)."""
+        return self.data[:, self.columns.index(name)]
+
+    @property
+    def label(self) -> str:
+        """Legend text: name [plant]."""
+        return f"{self.name} [{self.plant_model}]"
+
+    def export_columns(self) -> list[str]:
+        """Internal names in export order."""
+        order = list(_EXPORT_HEAD)
+        for o in self.output_names:
+            order += [f"{o}_cmd", f"{o}_err"]
+        return order + [c for c in self.columns if c not in order]
+
+    def to_pandas(self) -> pd.DataFrame:
+        """History with unit-suffixed columns, angles in degrees, one row per controller step."""
+        return pd.DataFrame({export_name(c): self.column(c) * export_factor(c) for c in self.export_columns()})
+
+    def units(self) -> dict[str, str]:
+        """Unit of every exported column."""
+        return {export_name(c): unit_of(export_name(c)) for c in self.export_columns()}
+
+    @property
+    def metrics(self) -> dict[str, Any]:
+        """Peak |error| per output and |deflection| per control (deg), status and the rest of metrics.json."""
+        from .metrics import run_metrics
+
+        return run_metrics(self)
+
+    def summary_line(self, where: str | Path | None = None) -> str:
+        """One line: name, plant, e_max, u_max, status (and where written)."""
+        m = self.metrics
+        e = ", ".join(f"{k} {v:.3g}" for k, v in m["e_max_deg"].items())
+        u = ", ".join(f"{k} {v:.3g}" for k, v in m["u_max_deg"].items())
+        status = m["status"] + (f" ({m['detail']})" if m["detail"] else "")
+        line = f"{self.name} [{self.plant_model}]: e_max_deg {e}; u_max_deg {u}; status {status}"
+        return line + (f"; wrote {where}" if where else "")
+
+    def plot(self, path: str | Path | None = None, title: str | None = None):
+        """The panels of the paper's Fig. 2; saved to `path` if given. Returns the figure."""
+        from ..report.figures import plot_history
+
+        return plot_history([self], path=path, title=title or self.label)
+
+    def save(self, out_dir: str | Path, figure: bool = True) -> Path:
+        """Write the run folder `out_dir/<name>-<model>/` (see `runs.folder.save_run`); returns its path."""
+        from .folder import save_run
+
+        return save_run(self, out_dir, figure=figure)

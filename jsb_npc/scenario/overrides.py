@@ -1,0 +1,60 @@
+"""`--set key=value` overrides: the value is TOML (a bare word is a string), applied to a scenario's raw data."""
+
+from __future__ import annotations
+
+import tomllib
+from typing import Any, Mapping, Sequence
+
+from .fields import ScenarioError
+from .schema import SECTIONS, TOP_KEYS
+
+__all__ = ["apply_overrides", "parse_value"]
+
+#: setting one of an exclusive pair removes the other
+_EXCLUSIVE = {"q0": ("q",), "q": ("q0",), "r0": ("r",), "r": ("r0",), "k": ("k1", "k0"), "k1": ("k",), "k0": ("k",)}
+_MAX_VALUE = 100_000
+
+
+def parse_value(text: str) -> Any:
+    """The TOML value of `text`, or `text` itself when it is not TOML (a bare word is a string)."""
+    if len(text) > _MAX_VALUE:
+        raise ScenarioError(f"--set value of {len(text)} characters; allowed at most {_MAX_VALUE}")
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+    except RecursionError:
+        raise ScenarioError("--set value nested too deeply") from None
+
+
+def apply_overrides(raw: Mapping[str, Any], assignments: Sequence[str]) -> dict[str, Any]:
+    """Apply `section.key=value` (or top-level `key=value`) assignments to a copy of `raw`.
+
+    An assignment to one of an exclusive pair (q0/q, r0/r, k1,k0/k) removes the other.
+    """
+    data = {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in raw.items()}
+    for assignment in assignments:
+        if "=" not in assignment:
+            raise ScenarioError(f"--set {assignment[:80]!r}: expected key=value, e.g. controller.q0=10")
+        path, value_text = assignment.split("=", 1)
+        parts = path.strip().split(".")
+        shown = path.strip()[:80]
+        if len(parts) == 1:
+            if parts[0] not in TOP_KEYS or parts[0] in SECTIONS:
+                raise ScenarioError(f"--set {shown!r}: unknown key; allowed: {', '.join(k for k in TOP_KEYS if k not in SECTIONS)} "
+                                    f"or section.key with a section of {', '.join(SECTIONS)}")
+            data[parts[0]] = parse_value(value_text)
+            continue
+        if len(parts) != 2:
+            raise ScenarioError(f"--set {shown!r}: key must be 'key' or 'section.key'")
+        section, key = parts
+        if section not in SECTIONS:
+            raise ScenarioError(f"--set {shown!r}: unknown section {section[:40]!r}; allowed: {', '.join(SECTIONS)}")
+        table = data.setdefault(section, {})
+        if not isinstance(table, dict):
+            raise ScenarioError(f"--set {shown!r}: {section} is not a table")
+        if section == "controller":
+            for other in _EXCLUSIVE.get(key, ()):
+                table.pop(other, None)
+        table[key] = parse_value(value_text)
+    return data

@@ -1,0 +1,392 @@
+"""The scenario schema: dataclasses for each table, strict parsing with defaults, and the resolved form.
+
+Every key is checked when the scenario is read, before anything is built: an unknown key, a wrong
+type, a bad value, a flight condition that does not load, a timing rule broken or a run past its size
+cap raises ScenarioError with a one-line message naming the key and what is allowed.
+`Scenario.to_dict()` is the resolved scenario (every default filled in, Q, R and gains in their general
+form); parsing it again gives the same Scenario, so a saved `scenario.toml` reproduces its run bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from ..aircraft.flight_condition import FlightConditionError, load_flight_condition, shipped_name
+from ..aircraft.model import CONTROL_NAMES, OUTPUT_NAMES, STATE_NAMES
+from ..control.law import LAWS, LIMIT_MODES, ControllerError, check_hurwitz
+from ..plants.options import KINEMATICS, PLANT_MODELS, THROTTLE_POLICIES
+from ..timing import MAX_PLANT_STEPS, TimingError, periods_in, steps_per_period
+from ..units import export_name
+from .fields import ScenarioError, boolean, choice, number, per_output, table, text, whole
+
+__all__ = [
+    "Scenario", "PlantSpec", "ControllerSpec", "CommandSpec", "TimingSpec", "ScenarioError",
+    "INITIAL_KEYS", "TOP_KEYS", "SECTIONS", "parse_scenario", "load_scenario", "REFERENCE_GROUPS",
+]
+
+#: [initial] keys: each state with its unit (deg, deg/s), in state order
+INITIAL_KEYS = tuple(export_name(s) for s in STATE_NAMES)
+#: [reference] group: how the report groups the paper's cases (nominal: plant and design model at one condition, q0 = 100)
+REFERENCE_GROUPS = ("nominal", "off-nominal", "low-weight", "slow-command", "initial-error", "remark-1")
+TOP_KEYS = ("name", "description", "duration_s", "outputs", "plant", "controller", "command", "initial",
+            "timing", "reference")
+#: the tables of a scenario
+SECTIONS = ("plant", "controller", "command", "initial", "timing", "reference")
+_PLANT_KEYS = ("model", "flight_condition", "kinematics", "departure_alpha_deg", "departure_beta_deg",
+               "departure_theta_deg", "throttle", "speed_offset_pct", "stall", "actuator_limits_deg",
+               "actuator_rates_dps")
+#: [plant] keys that only the full-nonlinear aircraft uses
+_FULL_ONLY = ("throttle", "speed_offset_pct", "stall", "actuator_limits_deg", "actuator_rates_dps")
+_CONTROLLER_KEYS = ("flight_condition", "law", "h", "q0", "q", "r0", "r", "k1", "k0", "k", "limits_deg",
+                    "limit_mode", "scheduled")
+_COMMAND_KEYS = ("lambda_c", "schedule", "order")
+_TIMING_KEYS = ("plant_dt_s", "control_dt_s", "max_plant_steps")
+_REFERENCE_KEYS = ("e_max_deg", "u_max_deg", "source", "figure", "group")
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,99}")
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """[plant]: which plant, at which flight condition, with which departure limits (deg)."""
+
+    model: str = "paper"
+    #: a shipped name (FC1, FC2) or the absolute path of a flight-condition file
+    flight_condition: str = "FC2"
+    kinematics: str = "jsbsim"
+    departure_alpha_deg: float = 60.0
+    departure_beta_deg: float = 30.0
+    departure_theta_deg: float = 85.0
+    throttle: str = "trim"
+    speed_offset_pct: float = 0.0
+    stall: bool = False
+    actuator_limits_deg: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    actuator_rates_dps: Mapping[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """[controller]: design flight condition and the law's settings (Q, R diagonal)."""
+
+    flight_condition: str = "FC2"
+    law: str = "predictive"
+    h: float = 0.1
+    q: tuple[float, ...] = (100.0, 100.0, 100.0)
+    r: tuple[float, ...] = (1.0, 1.0, 1.0)
+    k: tuple[tuple[float, ...], ...] = ((5.0, 10.0),) * 3
+    limits_deg: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    limit_mode: str = "clip"
+    scheduled: bool = False
+
+
+@dataclass(frozen=True)
+class CommandSpec:
+    """[command]: the (D + lambda_c)^order generator and the y* schedule (deg)."""
+
+    lambda_c: float = 3.5
+    schedule: tuple[tuple[float, tuple[float, ...]], ...] = ()
+    order: int = 3
+
+
+@dataclass(frozen=True)
+class TimingSpec:
+    """[timing]: plant step and controller period (s), and the cap on plant steps per run."""
+
+    plant_dt_s: float = 0.001
+    control_dt_s: float = 0.001
+    max_plant_steps: int = MAX_PLANT_STEPS
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One validated, resolved scenario."""
+
+    name: str
+    description: str
+    duration_s: float
+    outputs: tuple[str, ...]
+    plant: PlantSpec
+    controller: ControllerSpec
+    command: CommandSpec
+    initial: Mapping[str, float]
+    timing: TimingSpec
+    reference: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def plant_steps_per_period(self) -> int:
+        return steps_per_period(self.timing.control_dt_s, self.timing.plant_dt_s)
+
+    @property
+    def periods(self) -> int:
+        """Controller periods in the run."""
+        return periods_in(self.duration_s, self.timing.control_dt_s)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved scenario as TOML-ready data (parse_scenario(to_dict()) == self)."""
+        c = self.controller
+        controller: dict[str, Any] = {
+            "flight_condition": c.flight_condition, "law": c.law, "h": c.h, "q": list(c.q), "r": list(c.r),
+            "k": [list(row) for row in c.k], "limit_mode": c.limit_mode, "scheduled": c.scheduled,
+        }
+        if c.limits_deg:
+            controller["limits_deg"] = {name: list(pair) for name, pair in c.limits_deg.items()}
+        data: dict[str, Any] = {
+            "name": self.name,
+            "description": self.description,
+            "duration_s": self.duration_s,
+            "outputs": list(self.outputs),
+            "plant": self._plant_dict(),
+            "controller": controller,
+            "command": {"lambda_c": self.command.lambda_c, "order": self.command.order,
+                        "schedule": [[t, list(v)] for t, v in self.command.schedule]},
+            "initial": dict(self.initial),
+            "timing": dict(vars(self.timing)),
+        }
+        if self.reference:
+            data["reference"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.reference.items()}
+        return data
+
+    def _plant_dict(self) -> dict[str, Any]:
+        plant = {k: v for k, v in vars(self.plant).items() if k not in ("actuator_limits_deg", "actuator_rates_dps")}
+        if self.plant.actuator_limits_deg:
+            plant["actuator_limits_deg"] = {k: list(v) for k, v in self.plant.actuator_limits_deg.items()}
+        if self.plant.actuator_rates_dps:
+            plant["actuator_rates_dps"] = dict(self.plant.actuator_rates_dps)
+        return plant
+
+    def with_overrides(self, assignments) -> "Scenario":
+        """A new scenario with `section.key=value` assignments applied (values parsed as TOML)."""
+        from .overrides import apply_overrides
+
+        return parse_scenario(apply_overrides(self.to_dict(), assignments))
+
+
+def _flight_condition(key: str, value: Any) -> str:
+    """A shipped name (returned canonical) or an existing flight-condition file (returned as an absolute path)."""
+    name = text(key, value, max_length=4096)
+    try:
+        load_flight_condition(name, where=key)
+    except FlightConditionError as exc:
+        raise ScenarioError(str(exc)) from None
+    shipped = shipped_name(name)
+    return shipped if shipped is not None else str(Path(name).resolve())
+
+
+def _limits(value: Any, where: str) -> dict[str, tuple[float, float]]:
+    raw = table(where, value, CONTROL_NAMES)
+    limits = {}
+    for name, bound in raw.items():
+        key = f"{where}.{name}"
+        if isinstance(bound, list):
+            if len(bound) != 2:
+                raise ScenarioError(f"{key}: expected [low, high] in deg, got {len(bound)} values")
+            low, high = (number(f"{key}[{i}]", v, magnitude=180.0) for i, v in enumerate(bound))
+            if not low < high:
+                raise ScenarioError(f"{key}: low {low} must be below high {high}")
+            limits[name] = (low, high)
+        else:
+            limit = number(key, bound, positive=True, magnitude=180.0)
+            limits[name] = (-limit, limit)
+    return {name: limits[name] for name in CONTROL_NAMES if name in limits}
+
+
+def _rates(value: Any) -> dict[str, float]:
+    raw = table("plant.actuator_rates_dps", value, CONTROL_NAMES)
+    return {name: number(f"plant.actuator_rates_dps.{name}", raw[name], positive=True)
+            for name in CONTROL_NAMES if name in raw}
+
+
+def _plant(pt: dict) -> PlantSpec:
+    default = PlantSpec()
+    plant = PlantSpec(
+        model=choice("plant.model", pt.get("model", default.model), PLANT_MODELS),
+        flight_condition=_flight_condition("plant.flight_condition", pt.get("flight_condition", default.flight_condition)),
+        kinematics=choice("plant.kinematics", pt.get("kinematics", default.kinematics), KINEMATICS),
+        departure_alpha_deg=number("plant.departure_alpha_deg", pt.get("departure_alpha_deg", default.departure_alpha_deg),
+                                   positive=True, magnitude=180.0),
+        departure_beta_deg=number("plant.departure_beta_deg", pt.get("departure_beta_deg", default.departure_beta_deg),
+                                  positive=True, magnitude=90.0),
+        departure_theta_deg=number("plant.departure_theta_deg", pt.get("departure_theta_deg", default.departure_theta_deg),
+                                   positive=True, magnitude=90.0),
+        throttle=choice("plant.throttle", pt.get("throttle", default.throttle), THROTTLE_POLICIES),
+        speed_offset_pct=number("plant.speed_offset_pct", pt.get("speed_offset_pct", 0.0)),
+        stall=boolean("plant.stall", pt.get("stall", False)),
+        actuator_limits_deg=_limits(pt.get("actuator_limits_deg", {}), "plant.actuator_limits_deg"),
+        actuator_rates_dps=_rates(pt.get("actuator_rates_dps", {})),
+    )
+    if not -50.0 < plant.speed_offset_pct < 100.0:
+        raise ScenarioError(f"plant.speed_offset_pct: {plant.speed_offset_pct} outside -50..100 %")
+    if plant.model != "jsbsim-full":
+        used = [k for k in _FULL_ONLY if getattr(plant, k) != getattr(default, k)]
+        if used:
+            raise ScenarioError(f"plant.{used[0]}: applies to model 'jsbsim-full' only (model is {plant.model!r})")
+    if plant.model == "jsbsim-full" and plant.kinematics != "jsbsim":
+        raise ScenarioError(f"plant.kinematics: applies to model 'jsbsim' only (model is {plant.model!r})")
+    return plant
+
+
+def _gains(ct: dict, m: int) -> tuple[tuple[float, ...], ...]:
+    if "k" in ct:
+        if "k1" in ct or "k0" in ct:
+            raise ScenarioError("controller: give k (general table) or k1/k0, not both")
+        rows = ct["k"]
+        if not isinstance(rows, list) or len(rows) != m or not all(isinstance(r, list) for r in rows):
+            raise ScenarioError(f"controller.k: expected {m} lists [k_0, ..., k_(r-1)], one per output")
+        gains = tuple(tuple(number(f"controller.k[{i}][{j}]", v) for j, v in enumerate(row)) for i, row in enumerate(rows))
+    else:
+        k1 = per_output("controller.k1", ct.get("k1", 10.0), m, positive=False)
+        k0 = per_output("controller.k0", ct.get("k0", 5.0), m, positive=False)
+        gains = tuple((b, a) for a, b in zip(k1, k0))
+    for i, row in enumerate(gains):
+        if len(row) != 2:
+            raise ScenarioError(f"controller.k[{i}]: the aircraft outputs have relative degree 2, so 2 gains [k_0, k_1]; got {len(row)}")
+        try:
+            check_hurwitz(row, f"controller gains of output {i} [k_0, k_1]")
+        except ControllerError as exc:
+            raise ScenarioError(str(exc)) from None
+    return gains
+
+
+def _weights(ct: dict, scalar: str, listed: str, default: float, m: int) -> tuple[float, ...]:
+    if scalar in ct and listed in ct:
+        raise ScenarioError(f"controller: give {scalar} or {listed}, not both")
+    if listed in ct:
+        if not isinstance(ct[listed], list):
+            raise ScenarioError(f"controller.{listed}: expected a list of {m} positive numbers (a diagonal)")
+        weights = per_output(f"controller.{listed}", ct[listed], m, positive=False)
+    else:
+        weights = per_output(f"controller.{scalar}", ct.get(scalar, default), m, positive=False)
+    for i, w in enumerate(weights):
+        if not w > 0:
+            raise ScenarioError(f"controller.{listed if listed in ct else scalar}: must be positive definite "
+                                f"(every diagonal entry > 0), entry {i} is {w}")
+    return weights
+
+
+def _schedule(value: Any, m: int) -> tuple[tuple[float, tuple[float, ...]], ...]:
+    if not isinstance(value, list) or not value:
+        raise ScenarioError("command.schedule: expected a non-empty list of [t_start_s, [y*_1_deg, ...]]")
+    schedule, last = [], -math.inf
+    for i, entry in enumerate(value):
+        key = f"command.schedule[{i}]"
+        if not (isinstance(entry, list) and len(entry) == 2 and isinstance(entry[1], list)):
+            raise ScenarioError(f"{key}: expected [t_start_s, [y*_1_deg, ...]]")
+        t = number(f"{key} time", entry[0], nonnegative=True)
+        if t <= last:
+            raise ScenarioError(f"{key}: start times must increase, {t} follows {last}")
+        last = t
+        if len(entry[1]) != m:
+            raise ScenarioError(f"{key}: expected {m} values (one per output), got {len(entry[1])}")
+        schedule.append((t, tuple(number(f"{key} value {j}", v, magnitude=360.0) for j, v in enumerate(entry[1]))))
+    return tuple(schedule)
+
+
+def _timing(tt: dict, duration_s: float) -> TimingSpec:
+    default = TimingSpec()
+    timing = TimingSpec(
+        plant_dt_s=number("timing.plant_dt_s", tt.get("plant_dt_s", default.plant_dt_s), positive=True, magnitude=1.0),
+        control_dt_s=number("timing.control_dt_s", tt.get("control_dt_s", default.control_dt_s), positive=True,
+                            magnitude=10.0),
+        max_plant_steps=whole("timing.max_plant_steps", tt.get("max_plant_steps", default.max_plant_steps), 1, 10**12),
+    )
+    try:
+        n_sub = steps_per_period(timing.control_dt_s, timing.plant_dt_s)
+        periods = periods_in(duration_s, timing.control_dt_s)
+    except TimingError as exc:
+        raise ScenarioError(str(exc)) from None
+    if periods * n_sub > timing.max_plant_steps:
+        raise ScenarioError(f"duration_s={duration_s} at timing.plant_dt_s={timing.plant_dt_s} is {periods * n_sub:,} plant "
+                            f"steps, past the cap of {timing.max_plant_steps:,}; raise timing.max_plant_steps to allow it")
+    return timing
+
+
+def _reference(rt: dict, m: int) -> dict[str, Any]:
+    reference: dict[str, Any] = {}
+    for key in ("e_max_deg", "u_max_deg"):
+        if key in rt:
+            reference[key] = list(per_output(f"reference.{key}", rt[key], m, positive=False))
+    if "source" in rt:
+        reference["source"] = text("reference.source", rt["source"])
+    if "figure" in rt:
+        reference["figure"] = whole("reference.figure", rt["figure"], 1, 99)
+    if "group" in rt:
+        reference["group"] = choice("reference.group", rt["group"], REFERENCE_GROUPS)
+    return reference
+
+
+def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
+    """Validate raw TOML data and fill in defaults."""
+    raw = table("", raw, TOP_KEYS)
+    if "name" not in raw:
+        raise ScenarioError("name: missing; every scenario needs a name")
+    name = text("name", raw["name"], max_length=100)
+    if not _NAME.fullmatch(name):
+        raise ScenarioError(f"name: {name!r} cannot name a folder; use 1-100 letters, digits, '.', '+', '-' or '_', "
+                            "starting with a letter or digit")
+    outputs = raw.get("outputs", ["theta", "beta", "phi"])
+    if not isinstance(outputs, list):
+        raise ScenarioError(f"outputs: expected a list of state names from {', '.join(OUTPUT_NAMES)}")
+    outputs = tuple(choice(f"outputs[{i}]", o, OUTPUT_NAMES) for i, o in enumerate(outputs))
+    if len(outputs) != len(CONTROL_NAMES) or len(set(outputs)) != len(outputs):
+        raise ScenarioError(f"outputs: need {len(CONTROL_NAMES)} different names from {', '.join(OUTPUT_NAMES)}, "
+                            f"got {list(outputs)}")
+    m = len(outputs)
+    duration = number("duration_s", raw.get("duration_s", 10.0), positive=True)
+
+    plant = _plant(table("plant", raw.get("plant", {}), _PLANT_KEYS))
+
+    ct = table("controller", raw.get("controller", {}), _CONTROLLER_KEYS)
+    controller = ControllerSpec(
+        flight_condition=_flight_condition("controller.flight_condition", ct.get("flight_condition", "FC2")),
+        law=choice("controller.law", ct.get("law", "predictive"), LAWS),
+        h=number("controller.h", ct.get("h", 0.1), positive=True),
+        q=_weights(ct, "q0", "q", 100.0, m),
+        r=_weights(ct, "r0", "r", 1.0, m),
+        k=_gains(ct, m),
+        limits_deg=_limits(ct.get("limits_deg", {}), "controller.limits_deg"),
+        limit_mode=choice("controller.limit_mode", ct.get("limit_mode", "clip"), LIMIT_MODES),
+        scheduled=boolean("controller.scheduled", ct.get("scheduled", False)),
+    )
+
+    cm = table("command", raw.get("command", {}), _COMMAND_KEYS)
+    if "schedule" not in cm:
+        raise ScenarioError("command.schedule: missing; give [[t_start_s, [y*_1_deg, ...]], ...]")
+    command = CommandSpec(lambda_c=number("command.lambda_c", cm.get("lambda_c", 3.5), positive=True),
+                          schedule=_schedule(cm["schedule"], m),
+                          order=whole("command.order", cm.get("order", 3), 2, 6))
+
+    it = table("initial", raw.get("initial", {}), INITIAL_KEYS)
+    initial = {k: number(f"initial.{k}", it[k], magnitude=180.0 if k.endswith("_deg") else 3600.0)
+               for k in INITIAL_KEYS if k in it}
+
+    return Scenario(
+        name=name,
+        description=text("description", raw.get("description", "")),
+        duration_s=duration,
+        outputs=outputs,
+        plant=plant,
+        controller=controller,
+        command=command,
+        initial=initial,
+        timing=_timing(table("timing", raw.get("timing", {}), _TIMING_KEYS), duration),
+        reference=_reference(table("reference", raw.get("reference", {}), _REFERENCE_KEYS), m),
+    )
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file."""
+    shown = str(path)[:200]
+    try:
+        with open(path, "rb") as handle:
+            raw = tomllib.load(handle)
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario file {shown!r} does not exist") from None
+    except (OSError, ValueError) as exc:
+        raise ScenarioError(f"scenario file {shown!r}: cannot read it ({type(exc).__name__}: {str(exc)[:120]})") from None
+    except RecursionError:
+        raise ScenarioError(f"scenario file {shown!r}: nested too deeply to be a scenario") from None
+    return parse_scenario(raw)

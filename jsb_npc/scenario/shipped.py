@@ -1,0 +1,42 @@
+"""The paper's cases, shipped as scenario files inside the package (`jsb_npc/scenario/cases/`)."""
+
+from __future__ import annotations
+
+from importlib.resources import as_file, files
+from pathlib import Path
+
+from .fields import ScenarioError
+from .schema import Scenario, load_scenario
+
+__all__ = ["PAPER_CASES", "case_names", "load_case"]
+
+#: the cases `jsb-npc reproduce` runs, in the paper's order
+PAPER_CASES = ("A1.1", "A1.2", "A1.3", "A1.3b", "A1.4", "A2.1", "A2.2", "R1")
+_CASES = files("jsb_npc.scenario") / "cases"
+
+
+def case_names() -> list[str]:
+    """Every shipped case, paper order first."""
+    shipped = sorted(p.name[:-5] for p in _CASES.iterdir() if p.name.endswith(".toml"))
+    return [c for c in PAPER_CASES if c in shipped] + [c for c in shipped if c not in PAPER_CASES]
+
+
+def _shipped(name: str) -> str | None:
+    return next((c for c in case_names() if c.lower() == name.lower()), None)
+
+
+def load_case(case_or_file: str | Path) -> Scenario:
+    """The Scenario of a shipped case name (case-insensitive), or of a scenario file."""
+    shipped = _shipped(str(case_or_file))
+    if shipped is not None:
+        with as_file(_CASES / f"{shipped}.toml") as path:
+            return load_scenario(path)
+    path = Path(case_or_file)
+    try:
+        exists = path.is_file()
+    except (OSError, ValueError):
+        exists = False
+    if not exists:
+        raise ScenarioError(f"{str(case_or_file)[:200]!r} is neither a shipped case ({', '.join(case_names())}) "
+                            "nor a scenario file")
+    return load_scenario(path)

@@ -1,0 +1,118 @@
+"""The one factory from a Scenario to a finished run: flight conditions, plant, design model, controller,
+command and loop. Plants take explicit arguments; this module is the only place that maps the scenario
+to them."""
+
+from __future__ import annotations
+
+import math
+
+from ..aircraft.airframe import default_actuators
+from ..aircraft.flight_condition import FlightCondition, load_flight_condition
+from ..aircraft.model import CONTROL_NAMES, PaperAircraftModel, state_index
+from ..aircraft.outputs import output_map
+from ..control.command import CommandGenerator
+from ..control.law import ControllerSettings, PredictiveController
+from ..plants.base import ControlLimits, Plant
+from ..plants.paper import PaperPlant
+from ..runs.result import RunResult
+from ..scenario.schema import INITIAL_KEYS, Scenario
+from .departure import DepartureLimits
+from .loop import Simulation
+
+__all__ = ["plant_condition", "design_condition", "make_plant", "controller_settings", "initial_state",
+           "build_simulation", "run_scenario"]
+
+
+def plant_condition(scenario: Scenario) -> FlightCondition:
+    """The truth plant's flight condition."""
+    return load_flight_condition(scenario.plant.flight_condition, where="plant.flight_condition")
+
+
+def design_condition(scenario: Scenario) -> FlightCondition:
+    """The controller's design-model flight condition."""
+    return load_flight_condition(scenario.controller.flight_condition, where="controller.flight_condition")
+
+
+def _actuators(scenario: Scenario) -> dict[str, tuple[float, float, float]]:
+    """(min_deg, max_deg, rate_dps) per control: airframe.toml, with the scenario's overrides."""
+    p = scenario.plant
+    actuators = default_actuators()
+    for control, (lo, hi) in p.actuator_limits_deg.items():
+        actuators[control] = (lo, hi, actuators[control][2])
+    for control, rate in p.actuator_rates_dps.items():
+        actuators[control] = (actuators[control][0], actuators[control][1], rate)
+    return actuators
+
+
+def make_plant(scenario: Scenario) -> Plant:
+    """The plant named by scenario.plant.model."""
+    fc = plant_condition(scenario)
+    dt = scenario.timing.plant_dt_s
+    p = scenario.plant
+    if p.model == "paper":
+        return PaperPlant(fc, dt)  # plant.kinematics: the paper model has the paper's kinematics anyway
+    if p.model == "jsbsim":
+        from ..plants.jsbsim_plant import KINEMATICS_PROPERTY, JSBSimPlant
+        from ..plants.paper_matching import paper_matching_aircraft
+
+        aircraft, directory = paper_matching_aircraft(fc)
+        return JSBSimPlant(aircraft, fc, dt, aircraft_dir=directory,
+                           settings={KINEMATICS_PROPERTY: 1.0 if p.kinematics == "paper" else 0.0})
+    from ..plants.jsbsim_full import FullJSBSimPlant
+    from ..plants.trim import trim_level_flight
+
+    actuators = _actuators(scenario)
+    trim = trim_level_flight(fc, fc.V_fps * (1.0 + p.speed_offset_pct / 100.0), p.stall, actuators, dt)
+    return FullJSBSimPlant(fc, trim, dt, throttle=p.throttle, stall=p.stall, actuators=actuators)
+
+
+def controller_settings(scenario: Scenario, plant_limits: ControlLimits = None) -> ControllerSettings:
+    """The law's settings from [controller] (angles to rad); without limits_deg, the plant's actuator limits."""
+    c = scenario.controller
+    m = len(scenario.outputs)
+    limits = plant_limits
+    if c.limits_deg:
+        limits = tuple(tuple(math.radians(v) for v in c.limits_deg.get(name, (-math.inf, math.inf)))
+                       for name in CONTROL_NAMES)
+
+    def diagonal(values):
+        return tuple(tuple(values[i] if i == j else 0.0 for j in range(m)) for i in range(m))
+
+    return ControllerSettings(h=c.h, Q=diagonal(c.q), R=diagonal(c.r), gains=c.k, limits=limits,
+                              limit_mode=c.limit_mode, law=c.law)
+
+
+def initial_state(scenario: Scenario, plant: Plant) -> tuple[float, ...]:
+    """The plant's trim state with the scenario's [initial] overrides (deg, deg/s -> rad, rad/s)."""
+    x = list(plant.trim_state())
+    for key, value in scenario.initial.items():
+        x[INITIAL_KEYS.index(key)] = math.radians(value)
+    return tuple(x)
+
+
+def build_simulation(scenario: Scenario) -> tuple[Simulation, tuple[float, ...]]:
+    """The closed loop of a scenario and its initial state."""
+    design = PaperAircraftModel(design_condition(scenario))
+    plant = make_plant(scenario)
+    controller = PredictiveController(output_map(design, scenario.outputs, scheduled=scenario.controller.scheduled),
+                                      controller_settings(scenario, plant.control_limits_rad()),
+                                      scenario.timing.control_dt_s)
+    trim = plant.trim_state()
+    command = CommandGenerator(
+        lambda_c=scenario.command.lambda_c,
+        schedule=tuple((t, tuple(math.radians(v) for v in values)) for t, values in scenario.command.schedule),
+        initial=tuple(trim[state_index(o)] for o in scenario.outputs),
+        order=scenario.command.order,
+    )
+    p = scenario.plant
+    departure = DepartureLimits.from_deg(p.departure_alpha_deg, p.departure_beta_deg, p.departure_theta_deg)
+    return Simulation(plant, controller, command, scenario.duration_s, departure), initial_state(scenario, plant)
+
+
+def run_scenario(scenario: Scenario) -> RunResult:
+    """Fly one scenario and return its result."""
+    simulation, x0 = build_simulation(scenario)
+    try:
+        return simulation.run(x0, name=scenario.name, scenario=scenario.to_dict())
+    finally:
+        simulation.plant.close()

@@ -1,0 +1,52 @@
+"""Run many independent jobs in worker processes, results in submission order, with a progress bar.
+
+One pool for `reproduce` and the robustness grid. Workers are started with fork where the platform has
+it (they inherit the imported modules); the bar (tqdm) goes to stderr and shows rate and time left.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
+from typing import Callable, Iterable, Iterator, TypeVar
+
+from tqdm import tqdm
+
+from ..errors import UserError
+
+__all__ = ["run_in_processes", "worker_count"]
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+def worker_count(jobs: int | None) -> int:
+    """`jobs`, or by default min(2, cores); UserError unless it is a whole number >= 1."""
+    if jobs is None:
+        return min(2, os.cpu_count() or 1)
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or not 1 <= jobs <= 256:
+        raise UserError(f"--jobs {jobs!r}: expected a whole number of worker processes, 1..256")
+    return jobs
+
+
+def run_in_processes(function: Callable[[T], R], items: Iterable[T], jobs: int | None = None, label: str = "",
+                     progress: bool = True) -> Iterator[R]:
+    """Yield function(item) for each item, in order, computed in `jobs` processes (in this one if jobs == 1)."""
+    items = list(items)
+    workers = worker_count(jobs)
+    bar = tqdm(total=len(items), desc=label, unit="run", disable=not progress, leave=True, dynamic_ncols=True)
+    try:
+        if workers == 1:
+            for item in items:
+                yield function(item)
+                bar.update()
+            return
+        methods = multiprocessing.get_all_start_methods()
+        context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            for result in pool.map(function, items):
+                yield result
+                bar.update()
+    finally:
+        bar.close()

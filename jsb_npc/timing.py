@@ -1,0 +1,38 @@
+"""The timing rules of a run: a controller period of whole plant steps, a duration of whole periods,
+and a cap on the size of a run (checked when a scenario is read, before anything is built)."""
+
+from __future__ import annotations
+
+from .errors import UserError
+
+__all__ = ["TimingError", "steps_per_period", "periods_in", "MAX_PLANT_STEPS"]
+
+#: default cap on plant steps per run (10 million: about 3 h of flight at 1 kHz); raise with timing.max_plant_steps
+MAX_PLANT_STEPS = 10_000_000
+
+
+class TimingError(UserError):
+    """Controller period not a whole multiple of the plant step, a bad duration, or a run past its size cap."""
+
+
+def steps_per_period(control_dt_s: float, plant_dt_s: float) -> int:
+    """Plant steps per controller period; TimingError unless it is a whole number >= 1."""
+    if not (plant_dt_s > 0.0 and control_dt_s > 0.0):
+        raise TimingError(f"timing: plant_dt_s={plant_dt_s} and control_dt_s={control_dt_s} must be positive")
+    ratio = control_dt_s / plant_dt_s
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
+        raise TimingError(
+            f"timing.control_dt_s={control_dt_s} is not a whole multiple of timing.plant_dt_s={plant_dt_s} "
+            f"(ratio {ratio:.6g}); allowed: control_dt_s = n * plant_dt_s, n = 1, 2, ..."
+        )
+    return n
+
+
+def periods_in(duration_s: float, control_dt_s: float) -> int:
+    """Controller periods in `duration_s`; TimingError unless a whole number >= 1."""
+    n = duration_s / control_dt_s
+    periods = round(n)
+    if periods < 1 or abs(n - periods) > 1e-9 * max(1.0, n):
+        raise TimingError(f"duration_s={duration_s} must be a positive whole multiple of timing.control_dt_s={control_dt_s}")
+    return periods
