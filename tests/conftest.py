@@ -1,7 +1,8 @@
-"""Shared fixtures: flight conditions and models loaded from the project's data files."""
+"""Shared fixtures: flight conditions and models loaded from the project's data files, random states."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from jsb_npc.aircraft.flight_condition import load_flight_condition
@@ -21,3 +22,16 @@ def fc2():
 @pytest.fixture(scope="session")
 def model2(fc2):
     return PaperAircraftModel(fc2)
+
+
+def _random_states(n: int, seed: int = 0) -> np.ndarray:
+    """States inside the maneuver envelope: rates to 90 deg/s, alpha to 30, beta to 10, phi to 90, theta to 60 deg."""
+    rng = np.random.default_rng(seed)
+    span = np.radians([90, 90, 90, 30, 10, 90, 60])
+    return rng.uniform(-1, 1, size=(n, 7)) * span
+
+
+@pytest.fixture(scope="session")
+def random_states():
+    """random_states(n, seed) -> (n, 7) array of states."""
+    return _random_states

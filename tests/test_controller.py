@@ -17,7 +17,6 @@ from jsb_npc.aircraft.outputs import output_map
 from jsb_npc.aircraft.model import PaperAircraftModel
 from jsb_npc.plants import PaperPlant
 
-from .helpers import random_states
 
 EYE3 = tuple(tuple(1.0 if i == j else 0.0 for j in range(3)) for i in range(3))
 
@@ -32,7 +31,7 @@ def random_command(rng):
     return [list(rng.normal(0, 0.3, 3)) for _ in range(3)]
 
 
-def test_u_minimises_J(model2):
+def test_u_minimises_J(model2, random_states):
     rng = np.random.default_rng(0)
     ctrl = PredictiveController(output_map(model2, ("theta", "beta", "phi")), settings(), 0.001)
     for x in random_states(15, seed=10):
@@ -50,7 +49,7 @@ def test_u_minimises_J(model2):
             assert ctrl.cost(x, cmd, np.array(u) + rng.normal(0, 0.01, 3)) > J0
 
 
-def test_closed_form_eq12(model2):
+def test_closed_form_eq12(model2, random_states):
     """u equals -h (R + h^2 D'QD)^-1 D'Q [s + h (a + z - Yc)] computed independently with numpy."""
     rng = np.random.default_rng(1)
     outputs = output_map(model2, ("theta", "beta", "phi"))
@@ -93,7 +92,7 @@ def test_exact_limits_satisfy_kkt_and_match_scipy():
         np.testing.assert_allclose(u, ref, atol=1e-7)
 
 
-def test_exact_limits_beat_clipping_on_J(model2):
+def test_exact_limits_beat_clipping_on_J(model2, random_states):
     """With coupled D the clipped control is feasible but costs more than the exact minimiser."""
     outputs = output_map(model2, ("theta", "beta", "phi"))
     limits = ((-0.05, 0.05),) * 3
@@ -140,7 +139,7 @@ def test_decoupling_law_gives_s_decay_rate_one_over_h(fc2):
         assert rate == pytest.approx(1 / 0.1, rel=0.01), (i, rate)
 
 
-def test_small_R_approaches_decoupling(model2):
+def test_small_R_approaches_decoupling(model2, random_states):
     """u(R) - u(R = 0) shrinks in proportion to R (first-order perturbation of Eq. 12)."""
     outputs = output_map(model2, ("theta", "beta", "phi"))
     x, cmd = random_states(1, seed=13)[0], random_command(np.random.default_rng(4))
@@ -238,7 +237,7 @@ def test_small_solver_matches_numpy():
             solve(np.ones((n, n)).tolist(), [1.0] * n)
 
 
-def test_full_Q_and_R_match_numpy(model2):
+def test_full_Q_and_R_match_numpy(model2, random_states):
     """Non-diagonal weights take the general path; compare with Eq. (12) in numpy."""
     rng = np.random.default_rng(6)
     A, B = rng.normal(size=(3, 3)), rng.normal(size=(3, 3))

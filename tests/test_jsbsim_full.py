@@ -104,8 +104,8 @@ def test_actuator_rate_and_position_limits_in_both_directions():
     plant = full_plant(fc, actuators={**default_actuators(), "elevator": (-15.0, 10.0, 40.0)})
     plant.reset(plant.trim_state())
     positions = []
-    for command in (20.0, -40.0):
-        for _ in range(800):
+    for command, steps in ((20.0, 800), (-40.0, 1200)):
+        for _ in range(steps):
             plant.step((0.0, 0.0, math.radians(command)), 1)
             positions.append(math.degrees(plant.property("npc/elevator-pos-rad")))
     up, down = np.array(positions[:800]), np.array(positions[800:])

@@ -201,3 +201,33 @@ def test_kinematic_gap_formula_matches_the_xml_correction_forces():
     # extra lift L lowers alpha' by L/(m V cos beta); extra side force raises beta' by Y/(m V)
     assert lift_corr / (m * V * math.cos(beta)) == pytest.approx(gap["alpha_total"][0], rel=1e-4)
     assert -side_corr / (m * V) == pytest.approx(gap["beta_total"][0], rel=1e-4)
+
+
+@pytest.mark.parametrize("case", ["A1.1", "A1.2", "A1.3", "A1.3b", "A1.4", "A2.1", "A2.2", "R1"])
+def test_switched_jsbsim_flies_the_papers_cases_within_0_015_deg_of_the_paper_model(case):
+    """The README's closed-loop claim: with the verification switch JSBSim integrates Eq. (26) itself, and the
+    whole closed-loop run stays within 0.015 deg of the paper-model plant in alpha, beta, phi and theta."""
+    base = load_case(case)
+    paper = run_scenario(base)
+    switched = run_scenario(base.with_overrides(["plant.model=jsbsim", "plant.kinematics=paper"]))
+    assert paper.status == switched.status == "ok" and paper.data.shape == switched.data.shape
+    for state in ("alpha", "beta", "phi", "theta"):
+        gap = np.degrees(np.abs(paper.column(state) - switched.column(state))).max()
+        assert gap < 0.015, (state, gap)
+
+
+def test_jsbsim_attitude_history_obeys_the_euler_kinematics():
+    """On a JSBSim history (exact kinematics, 1 kHz), phi' and theta' by central differences equal
+    p + tan(theta)(q sin(phi) + r cos(phi)) and q cos(phi) - r sin(phi) from the logged body rates."""
+    result = run_scenario(load_case("A1.2").with_overrides(["plant.model=jsbsim", "duration_s=6"]))
+    t = result.column("t")
+    p, q, r, phi, theta = (result.column(s) for s in ("p", "q", "r", "phi", "theta"))
+    dt = t[1] - t[0]
+    phi_dot = (phi[2:] - phi[:-2]) / (2 * dt)
+    theta_dot = (theta[2:] - theta[:-2]) / (2 * dt)
+    s = slice(1, -1)
+    expected_phi = p[s] + np.tan(theta[s]) * (q[s] * np.sin(phi[s]) + r[s] * np.cos(phi[s]))
+    expected_theta = q[s] * np.cos(phi[s]) - r[s] * np.sin(phi[s])
+    assert np.abs(phi_dot).max() > 0.5  # the roll to 80 deg: rates of tens of deg/s
+    assert np.abs(phi_dot - expected_phi).max() < 2e-3 * np.abs(expected_phi).max()
+    assert np.abs(theta_dot - expected_theta).max() < 2e-3 * np.abs(expected_theta).max()

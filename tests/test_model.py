@@ -10,7 +10,6 @@ import pytest
 from jsb_npc.aircraft.outputs import output_map
 from jsb_npc.aircraft.model import OUTPUT_NAMES, STATE_NAMES, PaperAircraftModel
 
-from .helpers import random_states
 
 EPS = 1e-6
 
@@ -26,7 +25,7 @@ def _fd_gradient(fun, x):
 
 
 @pytest.mark.parametrize("name", OUTPUT_NAMES)
-def test_drift_gradient_matches_finite_differences(model2, name):
+def test_drift_gradient_matches_finite_differences(model2, name, random_states):
     k = STATE_NAMES.index(name)
     for x in random_states(20, seed=1):
         analytic = np.array(model2.drift_gradient(name, x))
@@ -35,7 +34,7 @@ def test_drift_gradient_matches_finite_differences(model2, name):
 
 
 @pytest.mark.parametrize("names", [("theta", "beta", "phi"), ("alpha", "beta", "phi")])
-def test_a_and_D_are_directional_derivatives_of_Lf_c(model2, names):
+def test_a_and_D_are_directional_derivatives_of_Lf_c(model2, names, random_states):
     """a_i = d/dt L_f c_i along f, D_i = d/dt L_f c_i along each column of g (central differences)."""
     outputs = output_map(model2, names)
     for x in random_states(20, seed=2):
@@ -69,7 +68,7 @@ def _eq32_corrected(fc, x):
 
 
 @pytest.mark.parametrize("fc_name", ["fc1", "fc2"])
-def test_D_equals_corrected_eq32(fc_name, request):
+def test_D_equals_corrected_eq32(fc_name, request, random_states):
     fc = request.getfixturevalue(fc_name)
     model = PaperAircraftModel(fc)
     outputs = output_map(model, ("theta", "beta", "phi"))
@@ -88,7 +87,7 @@ def test_printed_eq32_sign_would_be_wrong(model2, fc2):
     assert D[1][1] == pytest.approx(math.sin(fc2.alpha0_rad) * d["l_dr"] - math.cos(fc2.alpha0_rad) * d["n_dr"])
 
 
-def test_xdot_is_f_plus_g_u(model2):
+def test_xdot_is_f_plus_g_u(model2, random_states):
     rng = np.random.default_rng(4)
     for x in random_states(10, seed=5):
         u = rng.uniform(-0.4, 0.4, 3)

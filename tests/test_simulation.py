@@ -99,9 +99,34 @@ def test_remark1_alpha_control_tracks():
     assert max(result.metrics["e_max_deg"].values()) < 0.5
 
 
-def test_limits_are_respected():
-    clip = run_scenario(case("A1.2", "controller.limits_deg={elevator = 15.0, rudder = 15.0}"))
-    exact = run_scenario(case("A1.2", "controller.limits_deg={elevator = 15.0, rudder = 15.0}", "controller.limit_mode=exact"))
+def test_limits_are_respected_and_active():
+    """Unlimited, A1.2 asks for more than 15 deg of elevator and rudder; with 15-deg limits both laws reach the
+    limit and never pass it, and they differ (the exact minimiser re-balances the other controls)."""
+    free = run_scenario(case("A1.2"))
+    assert free.metrics["u_max_deg"]["elevator"] > 20.0 and free.metrics["u_max_deg"]["rudder"] > 20.0
+    limits = "controller.limits_deg={elevator = 15.0, rudder = 15.0}"
+    clip = run_scenario(case("A1.2", limits))
+    exact = run_scenario(case("A1.2", limits, "controller.limit_mode=exact"))
     for r in (clip, exact):
-        assert r.metrics["u_max_deg"]["elevator"] <= 15.0 + 1e-9
-        assert r.metrics["u_max_deg"]["rudder"] <= 15.0 + 1e-9
+        for control in ("elevator", "rudder"):
+            assert r.metrics["u_max_deg"][control] == pytest.approx(15.0, abs=1e-9)
+        assert r.metrics["t_at_limit_s"] > 0.1
+    assert not np.array_equal(clip.column("aileron"), exact.column("aileron"))
+
+
+def test_paper_plant_load_factor_is_the_lift_of_the_alpha_equation():
+    """nz_g on the paper plant against L cos(alpha)/W, with the lift recovered independently from the logged
+    kinematics: L/W = (V/g)(q - p beta - alpha') + cos(theta) cos(phi), alpha' by central differences."""
+    result = run_scenario(case("A1.2", "duration_s=5"))
+    fc = load_case("A1.2").plant.flight_condition
+    from jsb_npc.aircraft.flight_condition import load_flight_condition
+
+    g_over_V = load_flight_condition(fc).g_over_V
+    t, p, q, alpha, beta, phi, theta = (result.column(s) for s in ("t", "p", "q", "alpha", "beta", "phi", "theta"))
+    alpha_dot = (alpha[2:] - alpha[:-2]) / (t[2:] - t[:-2])
+    s = slice(1, -1)
+    lift_over_weight = (q[s] - p[s] * beta[s] - alpha_dot) / g_over_V + np.cos(theta[s]) * np.cos(phi[s])
+    nz = result.column("nz_g")[s]
+    assert nz.max() > 5.0  # the pull to theta 40 deg
+    # the logged control acts from the next step on: compare where the elevator is held (away from its jumps)
+    np.testing.assert_allclose(nz, lift_over_weight * np.cos(alpha[s]), atol=2e-3 * nz.max())

@@ -1,10 +1,11 @@
-"""The small TOML writer round-trips what it writes (property test), atomically."""
+"""The TOML writer (tomli-w behind a header and an atomic write) round-trips what it writes (property test)."""
 
 from __future__ import annotations
 
 import math
 import tomllib
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -12,7 +13,7 @@ from jsb_npc.toml_io import dumps_toml, read_toml, write_toml
 
 keys = st.from_regex(r"[a-z][a-z0-9_]{0,10}", fullmatch=True)
 scalars = st.one_of(st.booleans(), st.integers(-10**9, 10**9), st.floats(allow_nan=False),
-                    st.text(st.characters(blacklist_categories=("Cs", "Cc")), max_size=20))
+                    st.text(st.characters(blacklist_categories=("Cs",)), max_size=20))
 values = st.one_of(scalars, st.lists(st.floats(allow_nan=False, allow_infinity=False), max_size=4),
                    st.lists(st.lists(st.integers(-5, 5), max_size=3), max_size=3))
 
@@ -30,7 +31,23 @@ def test_floats_round_trip_bit_for_bit():
     assert [v.hex() for v in back] == [v.hex() for v in values]
 
 
-def test_write_is_atomic_and_leaves_no_temporary_files(tmp_path):
+def test_a_failed_write_leaves_the_old_file_whole_and_no_temporary_file(tmp_path, monkeypatch):
+    import os
+
     write_toml(tmp_path / "a.toml", {"x": 1.5})
     assert read_toml(tmp_path / "a.toml") == {"x": 1.5}
+
+    def crash(src, dst):  # the process dies between writing the temporary file and the rename
+        raise OSError("simulated crash")
+
+    monkeypatch.setattr(os, "replace", crash)
+    with pytest.raises(OSError, match="simulated crash"):
+        write_toml(tmp_path / "a.toml", {"x": 2.5, "long": "y" * 100_000})
+    monkeypatch.undo()
+    assert read_toml(tmp_path / "a.toml") == {"x": 1.5}
     assert [p.name for p in tmp_path.iterdir()] == ["a.toml"]
+
+
+def test_control_characters_are_escaped_and_read_back():
+    data = {"name": "a\x01b\rc\x7fd\ne\u0085"}
+    assert tomllib.loads(dumps_toml(data)) == data

@@ -1,0 +1,86 @@
+"""The structure holds: imports run one way (data flow), no plant knows the scenario, the data ship inside
+the package, and every public module declares what it exports."""
+
+from __future__ import annotations
+
+import ast
+from importlib.resources import files
+from pathlib import Path
+
+import pytest
+
+import jsb_npc
+
+PACKAGE = Path(jsb_npc.__file__).parent
+#: lower layers never import higher ones at module level (a function may hand off upward, as result.plot does)
+LAYERS = {"errors": 0, "units": 0, "timing": 0, "atomic": 0, "toml_io": 0, "aircraft": 1, "control": 2,
+          "plants": 3, "scenario": 4, "runs": 5, "sim": 6, "report": 7, "studies": 7, "cli": 8, "__main__": 8,
+          "__init__": 8}
+
+
+def _modules():
+    return sorted(p for p in PACKAGE.rglob("*.py"))
+
+
+def _part(path: Path) -> str:
+    rel = path.relative_to(PACKAGE).parts
+    return rel[0].removesuffix(".py") if len(rel) > 1 or rel[0] != "__init__.py" else "__init__"
+
+
+def _module_level_imports(path: Path) -> list[str]:
+    """Targets (first component below jsb_npc) of the module-level imports of `path`."""
+    tree = ast.parse(path.read_text())
+    rel = path.relative_to(PACKAGE)
+    targets = []
+    for node in tree.body:
+        if isinstance(node, ast.ImportFrom) and node.level:
+            base = list(rel.parts[:-1])[: len(rel.parts) - node.level] if node.level > 1 else list(rel.parts[:-1])
+            target = (base + (node.module.split(".") if node.module else []))
+            targets.append(target[0] if target else "__init__")
+        elif isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("jsb_npc."):
+            targets.append(node.module.split(".")[1])
+    return targets
+
+
+@pytest.mark.parametrize("path", _modules(), ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_imports_run_one_way(path):
+    part = _part(path)
+    for target in _module_level_imports(path):
+        if target in LAYERS and target != part:
+            assert LAYERS[target] <= LAYERS[part], f"{part} imports {target}"
+
+
+def test_no_plant_imports_the_scenario():
+    for path in (PACKAGE / "plants").glob("*.py"):
+        source = path.read_text()
+        assert "scenario" not in {t for t in _module_level_imports(path)} and "..scenario" not in source, path.name
+
+
+@pytest.mark.parametrize("path", [p for p in _modules() if p.name != "__main__.py"],
+                         ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_every_module_declares_all(path):
+    tree = ast.parse(path.read_text())
+    names = {t.id for node in tree.body if isinstance(node, ast.Assign) for t in node.targets if isinstance(t, ast.Name)}
+    assert "__all__" in names or path.name == "__init__.py" and not any(isinstance(n, ast.ImportFrom) for n in tree.body)
+
+
+def test_the_aircraft_data_and_cases_ship_inside_the_package():
+    data = files("jsb_npc.aircraft_models")
+    for name in ("fc1.toml", "fc2.toml", "airframe.toml"):
+        assert data.joinpath(name).is_file()
+    for aircraft in ("npc_fc1", "npc_fc2", "npc_full"):
+        assert data.joinpath(aircraft, f"{aircraft}.xml").is_file()
+    assert len([p for p in files("jsb_npc.scenario").joinpath("cases").iterdir() if p.name.endswith(".toml")]) == 8
+
+
+def test_no_eval_exec_pickle_or_shell():
+    for path in _modules():
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+                assert node.func.id not in ("eval", "exec", "compile"), (path.name, node.func.id)
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                names = [a.name for a in node.names] + ([node.module] if isinstance(node, ast.ImportFrom) else [])
+                assert not {"pickle", "shelve", "marshal"} & set(names), path.name
+            if isinstance(node, ast.keyword) and node.arg == "shell":
+                assert not (isinstance(node.value, ast.Constant) and node.value.value), path.name
