@@ -38,7 +38,7 @@ def bench_paper_case() -> None:
 def bench_reproduce(plants: str) -> None:
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "jsb_npc.cli", "reproduce", "--out", out, "--plants", plants],
+        subprocess.run([sys.executable, "-m", "jsb_npc", "reproduce", "--out", out, "--plants", plants],
                        check=True, capture_output=True)
         wall = time.perf_counter() - start
     print(f"reproduce_wall_s: {wall:.2f} (plants {plants}, 8 cases, figures included, new process)")
@@ -56,9 +56,9 @@ def _per_step(fn, n: int) -> float:
 
 
 def bench_jsbsim() -> None:
-    from jsb_npc.flight_condition import load_flight_condition
-    from jsb_npc.jsbsim_xml import aircraft_name
-    from jsb_npc.plants.jsbsim_plant import JSBSimPlant
+    from jsb_npc.aircraft.flight_condition import load_flight_condition
+    from jsb_npc.aircraft.paper_xml import aircraft_name
+    from jsb_npc.plants.jsbsim_plant import JSBSimPlant, refresh_derivatives
 
     fc = load_flight_condition("FC2")
     plant = JSBSimPlant(aircraft_name(fc), fc, 0.001)
@@ -66,12 +66,7 @@ def bench_jsbsim() -> None:
     fdm = plant.fdm
     bare = _per_step(fdm.run, 10000)
 
-    def refresh():
-        fdm.suspend_integration()
-        fdm.run()
-        fdm.resume_integration()
-
-    refresh_cost = _per_step(refresh, 10000)
+    refresh_cost = _per_step(lambda: refresh_derivatives(fdm), 10000)
     read_cost = _per_step(plant.state, 10000)
     scenario = load_case("A1.2").with_overrides(["plant.model=jsbsim"])
     steps = round(scenario.duration_s / scenario.timing.control_dt_s)
@@ -79,7 +74,7 @@ def bench_jsbsim() -> None:
     slow = scenario.with_overrides(["timing.control_dt_s=0.01"])
     wall_slow = best_of(3, lambda: run_scenario(slow))
 
-    from jsb_npc.runner import build_simulation
+    from jsb_npc.sim.build import build_simulation
 
     simulation, x0 = build_simulation(scenario)
     simulation.plant.reset(x0)
@@ -98,7 +93,7 @@ def bench_jsbsim() -> None:
 
 
 def bench_robustness() -> None:
-    from jsb_npc.robustness import quick_grid, robustness
+    from jsb_npc.studies.robustness import quick_grid, robustness
 
     points = quick_grid()
     for jobs in (1, 2):

@@ -91,10 +91,11 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, args,
 
 
 def test_bad_input_exit_code_in_a_real_process(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "jsb_npc", "run", "A1.2", "--set", "controller.h=-1", "--out",
-                           str(tmp_path)], capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "jsb_npc", "run", "A1.2", "--set", "controller.h=-1", "--out", "out"],
+                          capture_output=True, text=True, cwd=tmp_path)  # outside the checkout: the installed package
     assert proc.returncode == 2 and proc.stdout == ""
     assert proc.stderr == "jsb-npc: error: controller.h: must be positive, got -1\n"
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_diverged_run_exits_1_and_keeps_history(tmp_path, capsys):
