@@ -186,6 +186,27 @@ def _trim_blocks() -> list[Block]:
             Table(["condition", "V (ft/s)", "alpha (deg)", "elevator (deg)", "throttle", "thrust (lbf)"], rows)]
 
 
+def _aircraft_data_blocks(outcomes: Sequence[dict]) -> list[Block]:
+    """Where the numbers come from: each flight condition the cases used, with its file's provenance."""
+    names = []
+    for outcome in outcomes:
+        for spec in (outcome["base"].plant.flight_condition, outcome["base"].controller.flight_condition):
+            if spec not in names:
+                names.append(spec)
+    rows, notes = [], []
+    for spec in names:
+        fc = load_flight_condition(spec)
+        rows.append([fc.name, f"{fc.mach:g}", f"{fc.altitude_ft:g}", f"{fc.V_fps:.1f}", f"{fc.qbar_psf:.1f}",
+                     f"{math.degrees(fc.alpha0_rad):g}"])
+        notes += [f"{fc.name}, {key}: {value}" for key, value in fc.provenance.items()]
+    return [Heading(2, "Aircraft data"),
+            Table(["condition", "Mach", "altitude (ft)", "V (ft/s)", "qbar (lbf/ft^2)", "alpha0 (deg)"], rows),
+            *(Paragraph(note) for note in notes),
+            Paragraph("The airframe of the JSBSim variants (weight, areas, inertias, drag polar, engines, actuators) is "
+                      "assumed, F-4 class, not from the paper: `aircraft_models/airframe.toml` in the package, described "
+                      "in the project's `docs/aircraft-data.md`.")]
+
+
 def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequence[str] = PAPER_CASES,
               jobs: int | None = None, verbose: bool = True, overrides: Sequence[str] = ()) -> Path:
     """Run `cases` on `plants` (in `jobs` processes), save every run, write report.md and report.html.
@@ -219,6 +240,7 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     ]
     for outcome in outcomes:
         blocks += _case_blocks(outcome)
+    blocks += _aircraft_data_blocks(outcomes)
     blocks.append(Paragraph(f"Wall time {time.perf_counter() - started:.1f} s."))
     write_text_atomic(out_dir / "report.html", to_html(blocks, out_dir, "jsb-npc: the paper's maneuvers"))
     report = out_dir / "report.md"
