@@ -1,15 +1,28 @@
-"""Atomic file and directory writes: write to a temporary name beside the target, then rename."""
+"""Atomic file and directory writes: write beside the target under a temporary name, then one atomic step.
+
+Files: a temporary file renamed over the target (`os.replace`). Directories: a temporary folder that is
+renamed into place, or exchanged with the existing target in one step (Linux `renameat2` with
+RENAME_EXCHANGE), so a reader sees the old folder or the whole new one, never a mix and never nothing.
+Files a user put into the old folder (anything the writer does not write itself) are carried into the new
+one. Concurrent writers are safe: the last complete one wins. A temporary folder left by a killed writer
+(its process id is in the name) is removed by the next writer of the same target and ignored by readers.
+"""
 
 from __future__ import annotations
 
+import ctypes
+import errno
 import os
 import shutil
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
+from typing import Iterable, Iterator
 
-__all__ = ["write_text_atomic", "write_bytes_atomic", "atomic_directory"]
+__all__ = ["write_text_atomic", "write_bytes_atomic", "atomic_directory", "exchange_paths", "is_temporary"]
+
+_RENAME_EXCHANGE = 2
+_TMP_SUFFIX = ".tmp"
 
 
 def _umask() -> int:
@@ -18,14 +31,21 @@ def _umask() -> int:
     return mask
 
 
+def is_temporary(name: str) -> bool:
+    """True for the names of this module's temporary files and folders (readers skip them)."""
+    return name.startswith(".") and name.endswith(_TMP_SUFFIX)
+
+
 def write_bytes_atomic(path: str | Path, data: bytes) -> None:
     """Write `data` to `path` so that readers see the old file or the whole new one."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=_TMP_SUFFIX, dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp creates 0600; give the file ordinary permissions
         os.replace(tmp, path)
     except BaseException:
@@ -38,25 +58,106 @@ def write_text_atomic(path: str | Path, text: str) -> None:
     write_bytes_atomic(path, text.encode("utf-8"))
 
 
+def _renameat2():
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        function = libc.renameat2
+    except (OSError, AttributeError):
+        return None
+    function.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    function.restype = ctypes.c_int
+    return function
+
+
+_RENAMEAT2 = _renameat2()
+_AT_FDCWD = -100
+
+
+def exchange_paths(a: Path, b: Path) -> bool:
+    """Swap two existing paths in one atomic step; False where the system cannot (then nothing changed)."""
+    if _RENAMEAT2 is None:
+        return False
+    if _RENAMEAT2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    code = ctypes.get_errno()
+    if code in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):
+        return False
+    raise OSError(code, os.strerror(code), str(b))
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _remove_stale(target: Path) -> None:
+    """Remove temporary folders of `target` whose writer is no longer running."""
+    for path in target.parent.glob(f".{target.name}.*{_TMP_SUFFIX}"):
+        parts = path.name[len(target.name) + 2:].split(".")
+        if parts and parts[0].isdigit() and not _alive(int(parts[0])):
+            shutil.rmtree(path, ignore_errors=True)
+
+
+def _carry_over(old: Path, new: Path, written: Iterable[str]) -> None:
+    """Hard-link (or copy) into `new` every entry of `old` that the writer did not write itself."""
+    written = set(written)
+    for entry in old.iterdir():
+        if entry.name in written or (new / entry.name).exists() or is_temporary(entry.name):
+            continue
+        if entry.is_dir():
+            shutil.copytree(entry, new / entry.name, copy_function=_link_or_copy)
+        else:
+            _link_or_copy(entry, new / entry.name)
+
+
+def _link_or_copy(source, target) -> None:
+    try:
+        os.link(source, target)
+    except OSError:
+        shutil.copy2(source, target)
+
+
 @contextmanager
 def atomic_directory(target: str | Path) -> Iterator[Path]:
-    """Yield a temporary directory that replaces `target` only if the block succeeds.
+    """Yield a temporary directory that replaces `target` (in one step) only if the block succeeds.
 
-    On an exception the temporary directory is removed and an existing `target` is untouched.
+    On an exception the temporary directory is removed and an existing `target` is untouched. Entries of an
+    existing `target` that the block did not write are kept (carried into the new folder).
     """
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
+    _remove_stale(target)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.", suffix=_TMP_SUFFIX, dir=target.parent))
     os.chmod(tmp, 0o777 & ~_umask())
     try:
         yield tmp
+        written = [p.name for p in tmp.iterdir()]
+        while True:
+            if not target.exists():
+                try:
+                    os.rename(tmp, target)  # fails if another writer created target meanwhile: then exchange
+                    return
+                except OSError as exc:
+                    if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+                        raise
+            if target.is_dir():
+                _carry_over(target, tmp, written)
+            if exchange_paths(tmp, target):
+                shutil.rmtree(tmp, ignore_errors=True)  # tmp now holds the old folder
+                return
+            if not target.exists():
+                continue
+            # no atomic exchange on this system: two renames (a reader may briefly see no folder)
+            old = target.with_name(f".{target.name}.{os.getpid()}.old{_TMP_SUFFIX}")
+            os.replace(target, old)
+            os.rename(tmp, target)
+            shutil.rmtree(old, ignore_errors=True)
+            return
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    old = None
-    if target.exists():
-        old = target.with_name(f".{target.name}.old-{os.getpid()}")
-        os.replace(target, old)
-    os.replace(tmp, target)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import hashlib
+import os
 import sys
+import warnings
 from pathlib import Path
 from typing import Sequence
 
@@ -12,7 +15,28 @@ from .plants.options import PLANT_MODELS
 from .runs.export import FORMATS, LAYOUTS
 from .scenario import PAPER_CASES, Scenario, case_names, load_case
 
-__all__ = ["main", "resolve_scenario"]
+__all__ = ["main", "resolve_scenario", "run_folder_name"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors on one line (exit 2), like every other bad input."""
+
+    def error(self, message: str):
+        self.exit(2, f"jsb-npc: error: {self.prog.removeprefix('jsb-npc').strip() or 'jsb-npc'}: {message}\n")
+
+
+def run_folder_name(base: Scenario, scenario: Scenario, name: str | None = None) -> str:
+    """`<name>-<model>`, or `<name>-<model>-<hash>` when overrides changed more than the plant model, so that a
+    variant never replaces the nominal run; `name` (--name) chooses the first part and drops the hash."""
+    if name is not None:
+        return f"{name}-{scenario.plant.model}"
+    varied = {**scenario.to_dict(), "plant": {**scenario.to_dict()["plant"], "model": base.plant.model}}
+    if varied == base.to_dict():
+        return f"{scenario.name}-{scenario.plant.model}"
+    from .toml_io import dumps_toml
+
+    digest = hashlib.sha256(dumps_toml(scenario.to_dict()).encode()).hexdigest()[:8]
+    return f"{scenario.name}-{scenario.plant.model}-{digest}"
 
 
 def resolve_scenario(case_or_file: str, overrides: Sequence[str] = (), plant: str | None = None) -> Scenario:
@@ -29,15 +53,20 @@ def _cmd_cases(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from .runs.folder import check_output_dir, save_run
+    from .scenario.schema import check_name
     from .sim.build import run_scenario
 
+    base = load_case(args.case)
     scenario = resolve_scenario(args.case, args.set or (), args.plant)
+    folder = run_folder_name(base, scenario, None if args.name is None else check_name("--name", args.name))
     if args.format:
         from .runs.export import export_run, require_format
 
         require_format(args.format)  # fail before the run, not after it
+    check_output_dir(args.out)
     result = run_scenario(scenario)
-    where = result.save(args.out)
+    where = save_run(result, args.out, folder=folder)
     if args.format:
         from .runs.folder import load_run
 
@@ -48,8 +77,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from .report.figures import compare_runs
-    from .runs.folder import load_run
+    from .runs.folder import check_output_dir, load_run
 
+    check_output_dir(Path(args.out).parent, "--out's folder")
     runs = [load_run(d) for d in args.runs]
     signals = [s.strip() for s in args.signals.split(",") if s.strip()] if args.signals else None
     where = compare_runs(runs, args.out, signals)
@@ -59,8 +89,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 def _cmd_export(args: argparse.Namespace) -> int:
     from .runs.export import export_run
-    from .runs.folder import load_run
+    from .runs.folder import check_output_dir, load_run
 
+    if args.out:
+        check_output_dir(Path(args.out).parent, "--out's folder")
     path = export_run(load_run(args.run), args.format, args.out, args.layout)
     print(f"export: wrote {path}")
     return 0
@@ -68,7 +100,9 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .report.reproduce import reproduce
+    from .runs.folder import check_output_dir
 
+    check_output_dir(args.out)
     cases = tuple(c.strip() for c in args.cases.split(",") if c.strip()) if args.cases else PAPER_CASES
     report = reproduce(Path(args.out), plants=tuple(args.plants.split(",")) if args.plants else None, cases=cases,
                        jobs=args.jobs, overrides=args.set or ())
@@ -77,15 +111,17 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_robustness(args: argparse.Namespace) -> int:
+    from .runs.folder import check_output_dir
     from .studies.robustness import full_grid, quick_grid, robustness
 
+    check_output_dir(args.out)
     robustness(Path(args.out), case=args.case, points=quick_grid() if args.quick else full_grid(),
                extra=args.set or (), jobs=args.jobs)
     return 0
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="jsb-npc", description=__doc__)
+    parser = _Parser(prog="jsb-npc", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
 
     cases = sub.add_parser("cases", help="list the shipped cases")
@@ -95,6 +131,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("case", metavar="CASE_OR_FILE")
     run.add_argument("--plant", choices=PLANT_MODELS, help="override plant.model")
     run.add_argument("--out", default="results", help="output folder (default ./results)")
+    run.add_argument("--name", help="the run folder's name: OUT/NAME-MODEL/ (default: the scenario's name, with a short "
+                                    "hash of the resolved scenario when --set changed it)")
     run.add_argument("--set", action="append", metavar="KEY=VALUE",
                      help="override a scenario key, value in TOML (repeatable), e.g. controller.q0=10")
     run.add_argument("--format", choices=FORMATS, help="also export the history as RUN_DIR/export.<format> (history.csv is always written)")
@@ -131,13 +169,32 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())[:2000]
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; user errors print one line and return 2."""
+    """Entry point. Exit 0: done (a run ended `ok`; reproduce and robustness wrote their report); 1: a run ended
+    otherwise (diverged, controller_failed, tracking_lost; its history is written); 2: bad input, one line on
+    stderr, nothing written."""
     args = _parser().parse_args(argv)
     try:
-        return args.func(args)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # numerical and font warnings: the outcome is in the status
+            import numpy as np
+
+            with np.errstate(all="ignore"):
+                return args.func(args)
     except UserError as exc:
-        print(f"jsb-npc: error: {exc}", file=sys.stderr)
+        print(f"jsb-npc: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # the reader went away (`jsb-npc cases | head -1`): stop quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
+    except OSError as exc:  # a file that cannot be written or read: name it
+        where = f"{str(exc.filename)[:200]}: " if exc.filename else ""
+        print(f"jsb-npc: error: {where}{_one_line(exc.strerror or exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("jsb-npc: interrupted", file=sys.stderr)

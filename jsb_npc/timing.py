@@ -5,10 +5,12 @@ from __future__ import annotations
 
 from .errors import UserError
 
-__all__ = ["TimingError", "steps_per_period", "periods_in", "MAX_PLANT_STEPS"]
+__all__ = ["TimingError", "steps_per_period", "periods_in", "MAX_PLANT_STEPS", "MAX_HISTORY_MB"]
 
-#: default cap on plant steps per run (10 million: about 3 h of flight at 1 kHz); raise with timing.max_plant_steps
+#: default cap on plant steps per run (10 million: 2.8 h of flight at 1 kHz); raise with timing.max_plant_steps
 MAX_PLANT_STEPS = 10_000_000
+#: default cap on the history a run keeps in memory (1 GiB: 6 million rows of 3 outputs); timing.max_history_mb
+MAX_HISTORY_MB = 1024
 
 
 class TimingError(UserError):

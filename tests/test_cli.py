@@ -25,7 +25,7 @@ def test_cases_lists_every_paper_case(capsys):
 
 
 def test_run_writes_the_run_folder(tmp_path, capsys):
-    assert main(["run", "A1.2", "--out", str(tmp_path), "--set", "duration_s=2"]) == 0
+    assert main(["run", "A1.2", "--out", str(tmp_path), "--set", "duration_s=2", "--name", "A1.2"]) == 0
     captured = capsys.readouterr()
     line = captured.out.strip()
     assert line.startswith("A1.2 [paper]: e_max_deg theta") and "status ok" in line and "wrote" in line
@@ -45,9 +45,9 @@ def test_run_writes_the_run_folder(tmp_path, capsys):
 
 def test_saved_scenario_reproduces_the_run_bit_for_bit(tmp_path):
     assert main(["run", "A1.3", "--out", str(tmp_path / "a"), "--set", "duration_s=1.5",
-                 "--set", "controller.q0=10"]) == 0
+                 "--set", "controller.q0=10", "--name", "A1.3"]) == 0
     first = tmp_path / "a" / "A1.3-paper"
-    assert main(["run", str(first / "scenario.toml"), "--out", str(tmp_path / "b")]) == 0
+    assert main(["run", str(first / "scenario.toml"), "--out", str(tmp_path / "b")]) == 0  # a file: its own name
     second = tmp_path / "b" / "A1.3-paper"
     assert (first / "history.csv").read_bytes() == (second / "history.csv").read_bytes()
     assert (first / "scenario.toml").read_text() == (second / "scenario.toml").read_text()
@@ -99,7 +99,7 @@ def test_bad_input_exit_code_in_a_real_process(tmp_path):
 
 
 def test_diverged_run_exits_1_and_keeps_history(tmp_path, capsys):
-    assert main(["run", "A1.2", "--out", str(tmp_path), "--set", "plant.departure_alpha_deg=10"]) == 1
+    assert main(["run", "A1.2", "--out", str(tmp_path), "--set", "plant.departure_alpha_deg=10", "--name", "A1.2"]) == 1
     assert "status diverged" in capsys.readouterr().out
     metrics = json.loads((tmp_path / "A1.2-paper" / "metrics.json").read_text())
     frame = pd.read_csv(tmp_path / "A1.2-paper" / "history.csv")
@@ -114,13 +114,34 @@ def test_a_users_flight_condition_file_flies_like_the_shipped_one(tmp_path, plan
     mine.parent.mkdir()
     text = (aircraft_models_dir() / "fc2.toml").read_text().replace('name = "FC2"', 'name = "MY-FC"')
     mine.write_text(text)
-    overrides = ["--set", "duration_s=1", "--plant", plant]
+    overrides = ["--set", "duration_s=1", "--plant", plant, "--name", "A1.2"]
     assert main(["run", "A1.2", *overrides, "--out", str(tmp_path / "a")]) == 0
     assert main(["run", "A1.2", *overrides, "--set", f"plant.flight_condition={mine}",
                  "--set", f"controller.flight_condition={mine}", "--out", str(tmp_path / "b")]) == 0
     a, b = (tmp_path / d / f"A1.2-{plant}" for d in "ab")
     assert (a / "history.csv").read_bytes() == (b / "history.csv").read_bytes()
     assert f"flight_condition = \"{mine}\"" in (b / "scenario.toml").read_text()
+
+
+def test_a_variant_gets_its_own_folder_and_user_files_survive_a_rerun(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", "A1.2", "--out", str(out), "--set", "duration_s=0.5", "--name", "A1.2"]) == 0
+    nominal = out / "A1.2-paper"
+    (nominal / "my-notes.txt").write_text("mine")
+    (nominal / "export.mat").write_bytes(b"user export")
+    history = (nominal / "history.csv").read_bytes()
+    capsys.readouterr()
+    assert main(["run", "A1.2", "--out", str(out), "--set", "duration_s=0.5", "--set", "controller.q0=10"]) == 0
+    line = capsys.readouterr().out
+    variants = [p for p in out.iterdir() if p.name.startswith("A1.2-paper-")]
+    assert len(variants) == 1 and len(variants[0].name) == len("A1.2-paper-") + 8 and str(variants[0]) in line
+    assert (nominal / "history.csv").read_bytes() == history  # the nominal run is not replaced by the variant
+    assert main(["run", "A1.2", "--out", str(out), "--set", "duration_s=0.5", "--set", "controller.q0=10"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == sorted(["A1.2-paper", variants[0].name])  # same hash again
+    assert main(["run", "A1.2", "--out", str(out), "--set", "duration_s=1", "--name", "A1.2"]) == 0  # redone
+    assert (nominal / "history.csv").read_bytes() != history
+    assert (nominal / "my-notes.txt").read_text() == "mine" and (nominal / "export.mat").read_bytes() == b"user export"
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]
 
 
 def test_reproduce_writes_a_complete_report(tmp_path, capsys):

@@ -150,7 +150,10 @@ def test_jsbsim_run_is_silent_and_writes_only_its_run_folder(tmp_path):
     assert proc.stderr == ""
     assert proc.stdout.count("\n") == 1 and proc.stdout.startswith("A1.2 [jsbsim]")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["A1.2-jsbsim"]
+    assert len(list((tmp_path / "out").iterdir())) == 1
+    assert sorted(p.name for p in next((tmp_path / "out").iterdir()).iterdir()) == ["history.csv", "history.png",
+                                                                                   "meta.json", "metrics.json",
+                                                                                   "scenario.toml"]
 
 
 def test_phi_is_unwrapped_through_180_deg():

@@ -5,6 +5,10 @@
                    scenario.toml  the resolved scenario (reruns bit for bit)
                    meta.json      versions, git revision, timestamp; output names, control limits
                    history.png    the paper's Fig. 2 panels
+
+Replacing a folder is one atomic step and keeps any file a user added to it. A damaged folder (empty,
+truncated or ragged history, unreadable JSON or TOML, missing columns) is a RunFolderError naming the file
+and what is wrong.
 """
 
 from __future__ import annotations
@@ -17,20 +21,23 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..atomic import atomic_directory
+from ..atomic import atomic_directory, is_temporary
 from ..errors import UserError
 from ..toml_io import dumps_toml
 from ..units import export_factor, internal_name
 from .meta import run_metadata
 from .result import RunResult, history_columns
 
-__all__ = ["RunFolderError", "run_directory_name", "save_run", "load_run", "HISTORY_FILE"]
+__all__ = ["RunFolderError", "run_directory_name", "save_run", "load_run", "HISTORY_FILE", "RUN_FILES",
+           "check_output_dir"]
 
 HISTORY_FILE = "history.csv"
+#: what a run writes; anything else in a run folder is the user's and is kept when the run is redone
+RUN_FILES = (HISTORY_FILE, "metrics.json", "scenario.toml", "meta.json", "history.png")
 
 
 class RunFolderError(UserError):
-    """A path that is not a readable run folder."""
+    """A path that is not a readable run folder, or an output folder that cannot be written."""
 
 
 def run_directory_name(name: str, plant_model: str) -> str:
@@ -38,9 +45,25 @@ def run_directory_name(name: str, plant_model: str) -> str:
     return f"{name}-{plant_model}"
 
 
-def save_run(result: RunResult, out_dir: str | Path, figure: bool = True) -> Path:
-    """Write `out_dir/<name>-<model>/` atomically; returns its path."""
-    target = Path(out_dir) / run_directory_name(result.name, result.plant_model)
+def check_output_dir(path: str | Path, what: str = "--out") -> Path:
+    """Create `path` if needed and prove it is a writable directory (before any run); RunFolderError otherwise."""
+    path = Path(path)
+    shown = str(path)[:200]
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / f".jsb-npc-probe.{id(path)}.tmp"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except FileExistsError:
+        raise RunFolderError(f"{what} {shown!r} is a file, not a folder") from None
+    except OSError as exc:
+        raise RunFolderError(f"{what} {shown!r} cannot be written: {exc.strerror or exc}") from None
+    return path
+
+
+def save_run(result: RunResult, out_dir: str | Path, figure: bool = True, folder: str | None = None) -> Path:
+    """Write `out_dir/<folder>/` atomically (default `<name>-<model>`); returns its path."""
+    target = Path(out_dir) / (folder or run_directory_name(result.name, result.plant_model))
     meta = {**run_metadata(), "outputs": list(result.output_names), "plant_model": result.plant_model,
             "name": result.name,
             "control_limits_rad": [list(b) for b in result.control_limits] if result.control_limits else None}
@@ -55,40 +78,92 @@ def save_run(result: RunResult, out_dir: str | Path, figure: bool = True) -> Pat
 
 
 def _nearby_runs(parent: Path) -> str:
-    runs = sorted(p.parent.name for p in parent.glob(f"*/{HISTORY_FILE}") if not p.parent.name.startswith("."))
-    return ", ".join(runs) if runs else "none"
+    runs = sorted(p.parent.name for p in parent.glob(f"*/{HISTORY_FILE}") if not is_temporary(p.parent.name))
+    return ", ".join(runs[:20]) + (", ..." if len(runs) > 20 else "") if runs else "none"
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
+        raise RunFolderError(f"{path}: not readable JSON ({type(exc).__name__})") from None
+    if not isinstance(data, dict):
+        raise RunFolderError(f"{path}: expected a JSON object")
+    return data
+
+
+def _read_toml(path: Path) -> dict:
+    try:
+        return tomllib.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
+        raise RunFolderError(f"{path}: not readable TOML ({type(exc).__name__})") from None
+
+
+def _read_history(path: Path, steps: int | None) -> pd.DataFrame:
+    try:
+        raw = path.read_bytes()
+        frame = pd.read_csv(path, dtype=float)
+    except pd.errors.EmptyDataError:
+        raise RunFolderError(f"{path}: empty") from None
+    except pd.errors.ParserError as exc:
+        raise RunFolderError(f"{path}: ragged rows ({str(exc).splitlines()[0][:120]})") from None
+    except (ValueError, TypeError) as exc:
+        raise RunFolderError(f"{path}: a value that is not a number ({str(exc).splitlines()[0][:120]})") from None
+    except OSError as exc:
+        raise RunFolderError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    if "t_s" not in frame.columns:
+        raise RunFolderError(f"{path}: no t_s column; columns: {', '.join(map(str, frame.columns[:12]))}")
+    if not raw.endswith(b"\n"):
+        raise RunFolderError(f"{path}: truncated (the last row is incomplete)")
+    if steps is not None and len(frame) != steps + 1:
+        raise RunFolderError(f"{path}: {len(frame)} rows, but metrics.json says {steps + 1}: the history is truncated")
+    return frame
 
 
 def load_run(path: str | Path) -> RunResult:
-    """Read a run folder back; RunFolderError (naming what exists nearby) if it is not one."""
+    """Read a run folder back; RunFolderError (naming the file and what is wrong) if it is not a whole one."""
     path = Path(path)
-    if not (path / HISTORY_FILE).is_file():
-        parent = path.parent
-        if not parent.is_dir():
-            raise RunFolderError(f"{str(path)!r} is not a run folder: {str(parent)!r} does not exist")
-        raise RunFolderError(f"{str(path)!r} is not a run folder (no {HISTORY_FILE}); run folders in "
-                             f"{str(parent)!r}: {_nearby_runs(parent)}")
-    frame = pd.read_csv(path / HISTORY_FILE)
-    scenario = tomllib.loads((path / "scenario.toml").read_text()) if (path / "scenario.toml").is_file() else {}
-    meta = json.loads((path / "meta.json").read_text()) if (path / "meta.json").is_file() else {}
-    metrics = json.loads((path / "metrics.json").read_text()) if (path / "metrics.json").is_file() else {}
+    try:
+        is_run = (path / HISTORY_FILE).is_file()
+        parent_exists = path.parent.is_dir()
+    except (OSError, ValueError):
+        is_run, parent_exists = False, False
+    if not is_run:
+        if not parent_exists:
+            raise RunFolderError(f"{str(path)[:200]!r} is not a run folder: {str(path.parent)[:200]!r} does not exist")
+        raise RunFolderError(f"{str(path)[:200]!r} is not a run folder (no {HISTORY_FILE}); run folders in "
+                             f"{str(path.parent)[:200]!r}: {_nearby_runs(path.parent)}")
+    for name in ("metrics.json", "scenario.toml", "meta.json"):
+        if not (path / name).is_file():
+            raise RunFolderError(f"{path}: no {name}; a run folder holds {', '.join(RUN_FILES[:4])}")
+    metrics = _read_json(path / "metrics.json")
+    meta = _read_json(path / "meta.json")
+    scenario = _read_toml(path / "scenario.toml")
+    steps = metrics.get("steps")
+    frame = _read_history(path / HISTORY_FILE, steps if isinstance(steps, int) else None)
     outputs = tuple(meta.get("outputs") or scenario.get("outputs", ()))
-    by_name = {internal_name(c): c for c in frame.columns}
+    by_name = {internal_name(str(c)): str(c) for c in frame.columns}
     logged = history_columns(outputs)
+    missing = [c for c in logged if c not in by_name]
+    if missing or not outputs:
+        raise RunFolderError(f"{path / HISTORY_FILE}: missing columns {missing[:6]} (outputs {list(outputs)})")
     columns = tuple(c for c in logged if c in by_name) + tuple(c for c in by_name if c not in logged)
     data = np.column_stack([frame[by_name[c]].to_numpy(dtype=float) / export_factor(c) for c in columns])
     limits = meta.get("control_limits_rad")
-    return RunResult(
-        columns=columns,
-        data=data,
-        output_names=outputs,
-        plant_model=meta.get("plant_model") or scenario.get("plant", {}).get("model", "?"),
-        status=metrics.get("status", "unknown"),
-        detail=metrics.get("detail", ""),
-        wall_s=metrics.get("wall_s", math.nan),
-        name=meta.get("name") or scenario.get("name", path.name),
-        scenario=scenario,
-        control_limits=tuple(tuple(b) for b in limits) if limits else None,
-        meta=meta,
-        source=path,
-    )
+    try:
+        return RunResult(
+            columns=columns,
+            data=data,
+            output_names=outputs,
+            plant_model=str(meta.get("plant_model") or scenario.get("plant", {}).get("model", "?")),
+            status=str(metrics.get("status", "unknown")),
+            detail=str(metrics.get("detail", "")),
+            wall_s=float(metrics.get("wall_s", math.nan)),
+            name=str(meta.get("name") or scenario.get("name", path.name)),
+            scenario=scenario,
+            control_limits=tuple((float(lo), float(hi)) for lo, hi in limits) if limits else None,
+            meta=meta,
+            source=path,
+        )
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise RunFolderError(f"{path}: metrics.json or meta.json has a value of the wrong kind ({exc})") from None

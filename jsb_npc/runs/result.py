@@ -89,7 +89,8 @@ class RunResult:
         e = ", ".join(f"{k} {v:.3g}" for k, v in m["e_max_deg"].items())
         u = ", ".join(f"{k} {v:.3g}" for k, v in m["u_max_deg"].items())
         status = m["status"] + (f" ({m['detail']})" if m["detail"] else "")
-        line = f"{self.name} [{self.plant_model}]: e_max_deg {e}; u_max_deg {u}; status {status}"
+        at_limit = f"; at a control limit {m['t_at_limit_s']:.2f} s" if m["t_at_limit_s"] > 0 else ""
+        line = f"{self.name} [{self.plant_model}]: e_max_deg {e}; u_max_deg {u}{at_limit}; status {status}"
         return line + (f"; wrote {where}" if where else "")
 
     def plot(self, path: str | Path | None = None, title: str | None = None):

@@ -19,14 +19,16 @@ from typing import Any, Mapping
 from ..aircraft.flight_condition import FlightConditionError, load_flight_condition, shipped_name
 from ..aircraft.model import CONTROL_NAMES, OUTPUT_NAMES, STATE_NAMES
 from ..control.law import LAWS, LIMIT_MODES, ControllerError, check_hurwitz
+from ..plants.base import AIR_DATA_FIELDS
 from ..plants.options import KINEMATICS, PLANT_MODELS, THROTTLE_POLICIES
-from ..timing import MAX_PLANT_STEPS, TimingError, periods_in, steps_per_period
+from ..timing import MAX_HISTORY_MB, MAX_PLANT_STEPS, TimingError, periods_in, steps_per_period
 from ..units import export_name
 from .fields import ScenarioError, boolean, choice, number, per_output, table, text, whole
 
 __all__ = [
-    "Scenario", "PlantSpec", "ControllerSpec", "CommandSpec", "TimingSpec", "ScenarioError",
-    "INITIAL_KEYS", "TOP_KEYS", "SECTIONS", "parse_scenario", "load_scenario", "REFERENCE_GROUPS",
+    "Scenario", "PlantSpec", "ControllerSpec", "CommandSpec", "TimingSpec", "TrackingSpec", "ScenarioError",
+    "INITIAL_KEYS", "TOP_KEYS", "SECTIONS", "parse_scenario", "load_scenario", "REFERENCE_GROUPS", "check_name",
+    "history_row_bytes",
 ]
 
 #: [initial] keys: each state with its unit (deg, deg/s), in state order
@@ -34,9 +36,9 @@ INITIAL_KEYS = tuple(export_name(s) for s in STATE_NAMES)
 #: [reference] group: how the report groups the paper's cases (nominal: plant and design model at one condition, q0 = 100)
 REFERENCE_GROUPS = ("nominal", "off-nominal", "low-weight", "slow-command", "initial-error", "remark-1")
 TOP_KEYS = ("name", "description", "duration_s", "outputs", "plant", "controller", "command", "initial",
-            "timing", "reference")
+            "timing", "tracking", "reference")
 #: the tables of a scenario
-SECTIONS = ("plant", "controller", "command", "initial", "timing", "reference")
+SECTIONS = ("plant", "controller", "command", "initial", "timing", "tracking", "reference")
 _PLANT_KEYS = ("model", "flight_condition", "kinematics", "departure_alpha_deg", "departure_beta_deg",
                "departure_theta_deg", "throttle", "speed_offset_pct", "stall", "actuator_limits_deg",
                "actuator_rates_dps")
@@ -45,7 +47,8 @@ _FULL_ONLY = ("throttle", "speed_offset_pct", "stall", "actuator_limits_deg", "a
 _CONTROLLER_KEYS = ("flight_condition", "law", "h", "q0", "q", "r0", "r", "k1", "k0", "k", "limits_deg",
                     "limit_mode", "scheduled")
 _COMMAND_KEYS = ("lambda_c", "schedule", "order")
-_TIMING_KEYS = ("plant_dt_s", "control_dt_s", "max_plant_steps")
+_TIMING_KEYS = ("plant_dt_s", "control_dt_s", "max_plant_steps", "max_history_mb")
+_TRACKING_KEYS = ("lost_error_deg", "from_s")
 _REFERENCE_KEYS = ("e_max_deg", "u_max_deg", "source", "figure", "group")
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,99}")
 
@@ -99,6 +102,15 @@ class TimingSpec:
     plant_dt_s: float = 0.001
     control_dt_s: float = 0.001
     max_plant_steps: int = MAX_PLANT_STEPS
+    max_history_mb: int = MAX_HISTORY_MB
+
+
+@dataclass(frozen=True)
+class TrackingSpec:
+    """[tracking]: a run is `ok` only if every output error stays within lost_error_deg from from_s on."""
+
+    lost_error_deg: float = 5.0
+    from_s: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -114,6 +126,7 @@ class Scenario:
     command: CommandSpec
     initial: Mapping[str, float]
     timing: TimingSpec
+    tracking: TrackingSpec = TrackingSpec()
     reference: Mapping[str, Any] = field(default_factory=dict)
 
     @property
@@ -145,6 +158,7 @@ class Scenario:
                         "schedule": [[t, list(v)] for t, v in self.command.schedule]},
             "initial": dict(self.initial),
             "timing": dict(vars(self.timing)),
+            "tracking": dict(vars(self.tracking)),
         }
         if self.reference:
             data["reference"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.reference.items()}
@@ -285,13 +299,20 @@ def _schedule(value: Any, m: int) -> tuple[tuple[float, tuple[float, ...]], ...]
     return tuple(schedule)
 
 
-def _timing(tt: dict, duration_s: float) -> TimingSpec:
+def history_row_bytes(m: int) -> int:
+    """Bytes of one history row (runs.result.history_columns): time, states, air data, controls, and the command
+    and error of each of m outputs, 8 bytes each."""
+    return 8 * (1 + len(STATE_NAMES) + len(AIR_DATA_FIELDS) + len(CONTROL_NAMES) + 2 * m)
+
+
+def _timing(tt: dict, duration_s: float, m: int) -> TimingSpec:
     default = TimingSpec()
     timing = TimingSpec(
         plant_dt_s=number("timing.plant_dt_s", tt.get("plant_dt_s", default.plant_dt_s), positive=True, magnitude=1.0),
         control_dt_s=number("timing.control_dt_s", tt.get("control_dt_s", default.control_dt_s), positive=True,
                             magnitude=10.0),
         max_plant_steps=whole("timing.max_plant_steps", tt.get("max_plant_steps", default.max_plant_steps), 1, 10**12),
+        max_history_mb=whole("timing.max_history_mb", tt.get("max_history_mb", default.max_history_mb), 1, 10**7),
     )
     try:
         n_sub = steps_per_period(timing.control_dt_s, timing.plant_dt_s)
@@ -301,7 +322,20 @@ def _timing(tt: dict, duration_s: float) -> TimingSpec:
     if periods * n_sub > timing.max_plant_steps:
         raise ScenarioError(f"duration_s={duration_s} at timing.plant_dt_s={timing.plant_dt_s} is {periods * n_sub:,} plant "
                             f"steps, past the cap of {timing.max_plant_steps:,}; raise timing.max_plant_steps to allow it")
+    history_mb = (periods + 1) * history_row_bytes(m) / 2**20
+    if history_mb > timing.max_history_mb:
+        raise ScenarioError(f"duration_s={duration_s} at timing.control_dt_s={timing.control_dt_s} logs {periods + 1:,} rows "
+                            f"({history_mb:,.0f} MiB of history), past the cap of {timing.max_history_mb:,} MiB; raise "
+                            "timing.max_history_mb to allow it")
     return timing
+
+
+def _tracking(tr: dict) -> TrackingSpec:
+    default = TrackingSpec()
+    return TrackingSpec(
+        lost_error_deg=number("tracking.lost_error_deg", tr.get("lost_error_deg", default.lost_error_deg), positive=True,
+                              magnitude=360.0),
+        from_s=number("tracking.from_s", tr.get("from_s", default.from_s), nonnegative=True))
 
 
 def _reference(rt: dict, m: int) -> dict[str, Any]:
@@ -318,15 +352,21 @@ def _reference(rt: dict, m: int) -> dict[str, Any]:
     return reference
 
 
+def check_name(key: str, value: Any) -> str:
+    """A name that can name a folder: 1-100 letters, digits, '.', '+', '-', '_', starting with a letter or digit."""
+    name = text(key, value, max_length=100)
+    if not _NAME.fullmatch(name):
+        raise ScenarioError(f"{key}: {name!r} cannot name a folder; use 1-100 letters, digits, '.', '+', '-' or '_', "
+                            "starting with a letter or digit")
+    return name
+
+
 def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
     """Validate raw TOML data and fill in defaults."""
     raw = table("", raw, TOP_KEYS)
     if "name" not in raw:
         raise ScenarioError("name: missing; every scenario needs a name")
-    name = text("name", raw["name"], max_length=100)
-    if not _NAME.fullmatch(name):
-        raise ScenarioError(f"name: {name!r} cannot name a folder; use 1-100 letters, digits, '.', '+', '-' or '_', "
-                            "starting with a letter or digit")
+    name = check_name("name", raw["name"])
     outputs = raw.get("outputs", ["theta", "beta", "phi"])
     if not isinstance(outputs, list):
         raise ScenarioError(f"outputs: expected a list of state names from {', '.join(OUTPUT_NAMES)}")
@@ -372,7 +412,8 @@ def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
         controller=controller,
         command=command,
         initial=initial,
-        timing=_timing(table("timing", raw.get("timing", {}), _TIMING_KEYS), duration),
+        timing=_timing(table("timing", raw.get("timing", {}), _TIMING_KEYS), duration, m),
+        tracking=_tracking(table("tracking", raw.get("tracking", {}), _TRACKING_KEYS)),
         reference=_reference(table("reference", raw.get("reference", {}), _REFERENCE_KEYS), m),
     )
 

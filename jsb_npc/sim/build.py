@@ -16,7 +16,7 @@ from ..plants.base import ControlLimits, Plant
 from ..plants.paper import PaperPlant
 from ..runs.result import RunResult
 from ..scenario.schema import INITIAL_KEYS, Scenario
-from .departure import DepartureLimits
+from .departure import DepartureLimits, TrackingRule
 from .loop import Simulation
 
 __all__ = ["plant_condition", "design_condition", "make_plant", "controller_settings", "initial_state",
@@ -106,7 +106,9 @@ def build_simulation(scenario: Scenario) -> tuple[Simulation, tuple[float, ...]]
     )
     p = scenario.plant
     departure = DepartureLimits.from_deg(p.departure_alpha_deg, p.departure_beta_deg, p.departure_theta_deg)
-    return Simulation(plant, controller, command, scenario.duration_s, departure), initial_state(scenario, plant)
+    tracking = TrackingRule(math.radians(scenario.tracking.lost_error_deg), scenario.tracking.from_s)
+    return (Simulation(plant, controller, command, scenario.duration_s, departure, tracking),
+            initial_state(scenario, plant))
 
 
 def run_scenario(scenario: Scenario) -> RunResult:

@@ -1,4 +1,5 @@
-"""Departure: the state past which a run is stopped with status `diverged` (limits come from the scenario)."""
+"""Status rules (limits come from the scenario): departure, past which a run is stopped with status
+`diverged`, and tracking, past which a finished run is `tracking_lost` rather than `ok`."""
 
 from __future__ import annotations
 
@@ -6,9 +7,11 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
+import numpy as np
+
 from ..aircraft.model import STATE_INDEX
 
-__all__ = ["DepartureLimits"]
+__all__ = ["DepartureLimits", "TrackingRule"]
 
 _ALPHA, _BETA, _THETA = STATE_INDEX["alpha"], STATE_INDEX["beta"], STATE_INDEX["theta"]
 
@@ -34,3 +37,26 @@ class DepartureLimits:
             if abs(x[index]) > limit:
                 return f"|{name}| = {math.degrees(abs(x[index])):.1f} deg beyond {math.degrees(limit):.1f} deg"
         return ""
+
+
+@dataclass(frozen=True)
+class TrackingRule:
+    """A run tracked when every |y_i - y_ci| stays within `lost_error_rad` from `from_s` on."""
+
+    lost_error_rad: float
+    from_s: float
+
+    def verdict(self, t: np.ndarray, errors: np.ndarray, names: Sequence[str]) -> str:
+        """'' if the errors (rows: time, columns: outputs; rad) stay within the rule, else why not."""
+        judged = errors[t >= self.from_s - 1e-12]
+        if judged.size == 0:
+            return ""
+        worst = np.abs(judged)
+        peak = np.nanmax(worst, axis=0)
+        i = int(np.nanargmax(peak))
+        if not peak[i] > self.lost_error_rad:
+            return ""
+        k = int(np.nanargmax(worst[:, i]))
+        t_peak = t[t >= self.from_s - 1e-12][k]
+        return (f"|{names[i]} error| {math.degrees(peak[i]):.3g} deg at t = {t_peak:.2f} s, beyond "
+                f"{math.degrees(self.lost_error_rad):g} deg (tracking.lost_error_deg, judged from t = {self.from_s:g} s)")

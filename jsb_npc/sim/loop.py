@@ -19,7 +19,7 @@ from ..control.law import ControllerFailure, ControllerSettings, OutputMap, Sche
 from ..plants.base import Plant
 from ..runs.result import RunResult, history_columns
 from ..timing import periods_in, steps_per_period
-from .departure import DepartureLimits
+from .departure import DepartureLimits, TrackingRule
 
 __all__ = ["Simulation", "Controller"]
 
@@ -43,13 +43,14 @@ class Simulation:
     """Closed loop of `plant`, `controller` and `command` over `duration_s`."""
 
     def __init__(self, plant: Plant, controller: Controller, command: CommandGenerator, duration_s: float,
-                 departure: DepartureLimits) -> None:
+                 departure: DepartureLimits, tracking: TrackingRule | None = None) -> None:
         self.plant = plant
         self.controller = controller
         self.command = command
         self.n_sub = steps_per_period(controller.period_s, plant.dt_s)
         self.n_periods = periods_in(duration_s, controller.period_s)
         self.departure = departure
+        self.tracking = tracking
         #: a scheduled design model is told the measured V and qbar before each update
         self.scheduled = isinstance(controller.output_map, ScheduledOutputMap)
 
@@ -96,6 +97,11 @@ class Simulation:
                 except ArithmeticError as exc:  # the plant's arithmetic blew up: the next state is not finite
                     status, detail = "diverged", f"t = {(k + 1) * period:.3f} s: {type(exc).__name__} in the plant"
                     break
+        if status == "ok" and self.tracking is not None:
+            m = len(controller.output_map.names)
+            reason = self.tracking.verdict(history[:rows, 0], history[:rows, -m:], controller.output_map.names)
+            if reason:
+                status, detail = "tracking_lost", reason
         return RunResult(
             columns=columns,
             data=history[:rows],
