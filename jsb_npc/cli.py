@@ -184,7 +184,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             import numpy as np
 
             with np.errstate(all="ignore"):
-                return args.func(args)
+                code = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, inside the handler, not at interpreter exit
+        return code
     except UserError as exc:
         print(f"jsb-npc: error: {_one_line(exc)}", file=sys.stderr)
         return 2

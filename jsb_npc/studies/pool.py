@@ -6,8 +6,10 @@ it (they inherit the imported modules); the bar (tqdm) goes to stderr and shows 
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
+import signal
 from concurrent.futures import ProcessPoolExecutor
 from typing import Callable, Iterable, Iterator, TypeVar
 
@@ -30,12 +32,25 @@ def worker_count(jobs: int | None) -> int:
     return jobs
 
 
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """Worker initializer: on Linux the kernel kills the worker when its parent dies (even by kill -9)."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):
+        pass  # elsewhere the workers end when they find the pool's pipe closed
+
+
 def run_in_processes(function: Callable[[T], R], items: Iterable[T], jobs: int | None = None, label: str = "",
                      progress: bool = True) -> Iterator[R]:
     """Yield function(item) for each item, in order, computed in `jobs` processes (in this one if jobs == 1)."""
     items = list(items)
     workers = worker_count(jobs)
-    bar = tqdm(total=len(items), desc=label, unit="run", disable=not progress, leave=True, dynamic_ncols=True)
+    # on a terminal only (disable=None): a pipe or a log file gets the summary line alone
+    bar = tqdm(total=len(items), desc=label, unit="run", disable=None if progress else True, leave=True,
+               dynamic_ncols=True)
     try:
         if workers == 1:
             for item in items:
@@ -44,7 +59,7 @@ def run_in_processes(function: Callable[[T], R], items: Iterable[T], jobs: int |
             return
         methods = multiprocessing.get_all_start_methods()
         context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_die_with_parent) as pool:
             for result in pool.map(function, items):
                 yield result
                 bar.update()

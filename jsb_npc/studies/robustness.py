@@ -19,13 +19,14 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from ..atomic import write_text_atomic
+from ..atomic import atomic_directory
 from ..plants.options import THROTTLE_POLICIES
 from ..report.document import Heading, Image, Paragraph, Table, to_html, to_markdown
 from ..runs.result import RunResult
 from ..scenario.schema import Scenario
 from ..scenario.shipped import load_case
 from ..sim.build import run_scenario
+from .journal import Journal, run_key
 from .pool import run_in_processes, worker_count
 
 __all__ = ["GridPoint", "full_grid", "quick_grid", "run_point", "robustness", "summarise"]
@@ -171,36 +172,75 @@ def _plot_worst(result: RunResult, point: GridPoint, path: Path) -> None:
 
 def robustness(out_dir: Path, case: str = "A1.2", points: Sequence[GridPoint] | None = None,
                extra: Sequence[str] = (), jobs: int | None = None, verbose: bool = True) -> dict[str, Path]:
-    """Run the grid, write robustness.csv / .md and figures under out_dir/robustness/; returns the paths."""
+    """Run the grid, write robustness.csv / .md / .html and figures under out_dir/robustness/; returns the paths.
+
+    Each finished run is journalled in out_dir/robustness.journal.jsonl as it completes; a rerun skips the runs
+    already there (same scenario, same code). The tables and figures are written as one set (the folder is
+    replaced in one step), so a kill leaves the previous set whole.
+    """
     started = time.perf_counter()
     points = list(points or full_grid())
-    base = _scenario(case, points[0], extra)  # validates the case and the overrides before any run
-    out = Path(out_dir) / "robustness"
-    out.mkdir(parents=True, exist_ok=True)
+    scenarios = [_scenario(case, p, extra) for p in points]  # validates every run before any is flown
+    base = scenarios[0]
+    keys = [run_key(s.to_dict()) for s in scenarios]
+    journal = Journal(Path(out_dir) / "robustness.journal.jsonl")
+    pending = [i for i, k in enumerate(keys) if k not in journal.done]
+    if verbose and len(pending) < len(points):
+        print(f"robustness: resumed: {len(points) - len(pending)} of {len(points)} done, {len(pending)} to go", flush=True)
     jobs = worker_count(jobs)
-    rows, worst_result, worst_severity = [], None, -np.inf
     outputs = base.outputs
     key = [f"e_max_{o}_deg" for o in outputs]
-    for row, result in run_in_processes(partial(run_point, case=case, extra=tuple(extra)), points, jobs,
-                                        label="robustness", progress=verbose):
-        rows.append(row)
-        severity = max(row[k] for k in key) + 1e6 * (row["status"] != "ok")
+    results: dict[int, RunResult] = {}
+    worst_severity = -np.inf
+    for i, (row, result) in zip(pending, run_in_processes(partial(run_point, case=case, extra=tuple(extra)),
+                                                          [points[i] for i in pending], jobs, label="robustness",
+                                                          progress=verbose)):
+        journal.record(keys[i], row)
+        severity = _severity(row, key)
         if severity > worst_severity:  # the worst run is kept from its worker, not flown again
-            worst_severity, worst_result, worst = severity, result, points[len(rows) - 1]
-    table = pd.DataFrame(rows)
+            worst_severity, results = severity, {i: result}
+    rows = [journal.done[k] for k in keys]
+    worst_index = max(range(len(rows)), key=lambda i: (_severity(rows[i], key), -i))
+    worst = points[worst_index]
+    worst_result = results.get(worst_index) or run_point(worst, case, extra)[1]  # flown again only on a resume
+    with atomic_directory(Path(out_dir) / "robustness") as out:
+        paths = _write_tables(out, pd.DataFrame(rows), base, worst, worst_result, jobs, started, len(points))
+    final = Path(out_dir) / "robustness"
+    paths = {name: final / path.relative_to(out) for name, path in paths.items()}
+    if verbose:
+        table = pd.DataFrame(rows)
+        ok = int((table["status"] == "ok").sum())
+        statuses = ", ".join(f"{n} {s}" for s, n in table["status"].value_counts().items())
+        print(f"robustness: {len(points)} runs ({statuses}) in {time.perf_counter() - started:.1f} s; worst "
+              f"{worst.variant} law, design {worst.design_fc}, speed {worst.speed_offset_pct:+g} %, throttle "
+              f"{worst.throttle}, {worst.actuators} actuators: max e_max {table[key].max(axis=1).max():.3g} deg; "
+              f"{ok} tracked; wrote {paths['markdown']}")
+    return paths
+
+
+def _severity(row: dict, key: Sequence[str]) -> float:
+    """How bad a run is: its worst peak error, plus 1e6 when it did not end `ok`."""
+    return max(row[k] for k in key) + 1e6 * (row["status"] != "ok")
+
+
+def _write_tables(out: Path, table: pd.DataFrame, base: Scenario, worst: GridPoint, worst_result: RunResult,
+                  jobs: int, started: float, n_points: int) -> dict[str, Path]:
+    """The csv, md, html, json and figures of the study, and the worst run's folder, into `out`."""
+    outputs = base.outputs
+    key = [f"e_max_{o}_deg" for o in outputs]
     worst_dir = worst_result.save(out)
     levels = [a for a in ACTUATORS if a in set(table["actuators"])]
     paths = {"csv": out / "robustness.csv", "markdown": out / "robustness.md", "html": out / "robustness.html",
              "worst_figure": out / "worst_case.png",
              "worst_run": worst_dir, **{f"grid_figure_{a}": out / f"e_max_vs_speed_{a}.png" for a in levels}}
-    write_text_atomic(paths["csv"], table.to_csv(index=False))
+    (out / "robustness.csv").write_text(table.to_csv(index=False))
     summary = summarise(table, outputs)
     wall = time.perf_counter() - started
     shown = ["actuators", "speed_offset_pct", "throttle", "design_fc", "variant", "status", *key, "t_at_limit_s", "dV_min_pct",
              "dV_end_pct", "nz_max_g"]
     blocks = [
         Heading(1, f"Robustness to speed: case {base.name} on jsbsim-full"),
-        Paragraph(f"{len(points)} runs in {wall:.1f} s on {jobs} processes. Plant flight condition "
+        Paragraph(f"{n_points} runs in {wall:.1f} s on {jobs} processes. Plant flight condition "
                   f"{base.plant.flight_condition}; speed offsets are of the initial, trimmed level-flight speed. e_max in "
                   "deg; t_at_limit_s is the time some control sits at its actuator limit; dV in % of the initial "
                   "speed; nz_max the peak load factor."),
@@ -212,14 +252,8 @@ def robustness(out_dir: Path, case: str = "A1.2", points: Sequence[GridPoint] | 
     for a in levels:
         _plot_grid(table[table["actuators"] == a], outputs, paths[f"grid_figure_{a}"], f"{a} actuators")
     _plot_worst(worst_result, worst, paths["worst_figure"])
-    write_text_atomic(paths["markdown"], to_markdown(blocks))
-    write_text_atomic(paths["html"], to_html(blocks, out, f"Robustness to speed: {base.name}"))
-    write_text_atomic(out / "robustness.json", json.dumps({"case": base.name, "runs": len(points), "wall_s": wall,
-                                                            "worst": asdict(worst)}, indent=2) + "\n")
-    if verbose:
-        ok = int((table["status"] == "ok").sum())
-        print(f"robustness: {len(points)} runs ({ok} ok, {len(points) - ok} stopped early) in {wall:.1f} s; worst "
-              f"{worst.variant} law, design {worst.design_fc}, speed {worst.speed_offset_pct:+g} %, throttle "
-              f"{worst.throttle}, {worst.actuators} actuators: max e_max {table[key].max(axis=1).max():.3g} deg; "
-              f"wrote {paths['markdown']}")
+    paths["markdown"].write_text(to_markdown(blocks))
+    paths["html"].write_text(to_html(blocks, out, f"Robustness to speed: {base.name}"))
+    (out / "robustness.json").write_text(json.dumps({"case": base.name, "runs": n_points, "wall_s": wall,
+                                                      "worst": asdict(worst)}, indent=2) + "\n")
     return paths

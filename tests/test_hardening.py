@@ -1,0 +1,233 @@
+"""Every bad input, fault and damaged run folder ends cleanly: one line and exit 2 for bad input, a status
+with its history for a run that goes wrong, nothing lost or left half-written."""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from jsb_npc import load_case, load_run, run_scenario
+from jsb_npc.atomic import atomic_directory
+from jsb_npc.cli import main
+from jsb_npc.runs.folder import RunFolderError
+
+
+def one_error_line(capsys, *words):
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("jsb-npc: error: ") and "Traceback" not in err, err
+    for word in words:
+        assert word in err, err
+    return err
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    out = tmp_path_factory.mktemp("saved")
+    return run_scenario(load_case("A1.2").with_overrides(["duration_s=0.2"])).save(out, figure=False)
+
+
+@pytest.mark.parametrize("make_out, words", [
+    (lambda p: (p / "file").write_text("x") and p / "file", ["is a file, not a folder"]),
+    (lambda p: (p / "file").write_text("x") and p / "file" / "sub", ["cannot be written"]),
+    (lambda p: p / ("x" * 300), ["cannot be written", "File name too long"]),
+    (lambda p: "/proc/self/jsb-npc-test", ["cannot be written"]),
+])
+@pytest.mark.parametrize("command", [["run", "A1.2", "--set", "duration_s=0.1"], ["reproduce", "--cases", "A1.2"],
+                                     ["robustness", "--quick"]])
+def test_an_unwritable_output_folder_is_one_line_before_any_run(tmp_path, capsys, make_out, words, command):
+    out = make_out(tmp_path)
+    before = sorted(p.name for p in tmp_path.iterdir())
+    assert main([*command, "--out", str(out)]) == 2
+    one_error_line(capsys, *words)
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+@pytest.mark.parametrize("command, suffix", [(["export", "--format", "csv"], "x.csv"), (["compare"], "x.png")])
+def test_export_and_compare_onto_a_directory_are_one_line(saved, tmp_path, capsys, command, suffix):
+    (tmp_path / suffix).mkdir()
+    args = [command[0], str(saved), *command[1:], "--out", str(tmp_path / suffix)]
+    assert main(args) == 2
+    one_error_line(capsys, suffix)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [suffix] and not any((tmp_path / suffix).iterdir())
+
+
+def _damage(folder, how):
+    history = folder / "history.csv"
+    text = history.read_text()
+    if how == "empty history":
+        history.write_text("")
+    elif how == "ragged rows":
+        history.write_text(text + "1,2,3\n" + "4," * 40 + "5\n")
+    elif how == "truncated mid-row":
+        history.write_text(text[: len(text) - 20])
+    elif how == "truncated rows":
+        history.write_text("\n".join(text.splitlines()[:-3]) + "\n")
+    elif how == "text row":
+        lines = text.splitlines()
+        history.write_text("\n".join(lines[:5] + ["a," * (lines[0].count(",")) + "b"] + lines[6:]) + "\n")
+    elif how == "no t_s column":
+        history.write_text(text.replace("t_s,", "time,", 1))
+    elif how == "bad metrics":
+        (folder / "metrics.json").write_text("{not json")
+    elif how == "metrics not an object":
+        (folder / "metrics.json").write_text("[1, 2]")
+    elif how == "bad scenario":
+        (folder / "scenario.toml").write_text("name = \n")
+    elif how == "bad meta":
+        (folder / "meta.json").write_bytes(b"\xff\xfe{")
+    elif how == "no meta":
+        (folder / "meta.json").unlink()
+
+
+DAMAGES = ["empty history", "ragged rows", "truncated mid-row", "truncated rows", "text row", "no t_s column",
+           "bad metrics", "metrics not an object", "bad scenario", "bad meta", "no meta"]
+
+
+@pytest.mark.parametrize("how", DAMAGES)
+def test_a_damaged_run_folder_is_one_line_naming_the_file(tmp_path, capsys, how):
+    folder = run_scenario(load_case("A1.2").with_overrides(["duration_s=0.1"])).save(tmp_path, figure=False)
+    _damage(folder, how)
+    with pytest.raises(RunFolderError) as info:
+        load_run(folder)
+    assert str(folder) in str(info.value) and "\n" not in str(info.value)
+    assert main(["export", str(folder), "--format", "json"]) == 2
+    one_error_line(capsys)
+    assert not (folder / "export.json").exists()
+
+
+def test_a_run_that_departs_at_t0_keeps_its_one_row_and_figure(tmp_path, capsys):
+    assert main(["run", "A1.2", "--set", "initial.alpha_deg=70", "--out", str(tmp_path), "--name", "x"]) == 1
+    assert "status diverged (t = 0.000 s: |alpha| = 70.0 deg" in capsys.readouterr().out
+    run = load_run(tmp_path / "x-paper")
+    assert run.data.shape[0] == 1 and run.status == "diverged" and (tmp_path / "x-paper" / "history.png").is_file()
+
+
+def test_tracking_lost_is_a_status_with_its_history(tmp_path):
+    lost = run_scenario(load_case("A1.1").with_overrides(["tracking.lost_error_deg=1.0"]))
+    assert lost.status == "tracking_lost" and "beta error" in lost.detail and lost.data.shape[0] == 10001
+    assert run_scenario(load_case("A1.1")).status == "ok"  # A1.1 stays within the 5-deg default
+    # A1.4 starts 3 deg off: judged from t = 0 it is lost at 2.5 deg, from the default t = 1 s it tracks
+    assert run_scenario(load_case("A1.4").with_overrides(["tracking.lost_error_deg=2.5", "tracking.from_s=0"])).status \
+        == "tracking_lost"
+    assert run_scenario(load_case("A1.4").with_overrides(["tracking.lost_error_deg=2.5"])).status == "ok"
+    capsys_free = main(["run", "A1.1", "--set", "tracking.lost_error_deg=1", "--out", str(tmp_path), "--name", "x"])
+    assert capsys_free == 1
+
+
+def test_a_broken_pipe_ends_quietly():
+    """`jsb-npc cases | head -1`: the reader has gone before the listing is written (closed before the child has
+    even imported the package)."""
+    proc = subprocess.Popen([sys.executable, "-m", "jsb_npc", "cases"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            cwd=os.path.dirname(os.devnull))
+    proc.stdout.close()
+    stderr = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 0 and stderr == ""
+
+
+def test_a_failed_writer_leaves_the_old_folder_and_no_temporary(tmp_path):
+    target = tmp_path / "run"
+    with atomic_directory(target) as tmp:
+        (tmp / "a.txt").write_text("old")
+    with pytest.raises(RuntimeError):
+        with atomic_directory(target) as tmp:
+            (tmp / "a.txt").write_text("new, half written")
+            raise RuntimeError("killed")
+    assert (target / "a.txt").read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_a_killed_writers_temporary_folder_is_cleaned_by_the_next_writer(tmp_path):
+    child = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    dead_pid = int(child.stdout)  # a process that has ended
+    stale = tmp_path / f".run.{dead_pid}.abcd.tmp"
+    stale.mkdir()
+    (stale / "history.csv").write_text("partial")
+    live = tmp_path / f".run.{os.getpid()}.live.tmp"  # a writer still running (this process): left alone
+    live.mkdir()
+    with atomic_directory(tmp_path / "run") as tmp:
+        (tmp / "a.txt").write_text("x")
+    assert not stale.exists() and live.exists()
+
+
+def _write_many(args):
+    target, tag = args
+    for i in range(15):
+        with atomic_directory(target) as tmp:
+            for name in ("a", "b", "c"):
+                (tmp / name).write_text(f"{tag}-{i}")
+    return tag
+
+
+def test_concurrent_writers_leave_one_whole_folder(tmp_path):
+    target = tmp_path / "run"
+    with multiprocessing.get_context("fork").Pool(2) as pool:
+        assert sorted(pool.map(_write_many, [(target, "x"), (target, "y")])) == ["x", "y"]
+    contents = {(target / n).read_text() for n in ("a", "b", "c")}
+    assert len(contents) == 1 and contents.pop().endswith("-14")  # one writer's last, complete folder
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_json_of_a_run_reads_back(saved):
+    assert json.loads((saved / "metrics.json").read_text())["status"] == "ok"
+    assert np.isfinite(load_run(saved).data).all()
+
+
+def test_robustness_journals_each_run_and_resumes(tmp_path, monkeypatch, capsys):
+    from jsb_npc.studies import robustness as study
+
+    points = [study.GridPoint(-20.0, "trim", "FC2", v, "unlimited") for v in ("fixed", "scheduled")]
+    flown = []
+    real = study.run_point
+
+    def counting(point, case="A1.2", extra=()):
+        flown.append(point)
+        return real(point, case, extra)
+
+    monkeypatch.setattr(study, "run_point", counting)
+    first = study.robustness(tmp_path, points=points, extra=["duration_s=1"], jobs=1, verbose=False)
+    journal = (tmp_path / "robustness.journal.jsonl").read_text().splitlines()
+    assert len(flown) == 2 and len(journal) == 2
+    import pandas as pd
+
+    def table():
+        return pd.read_csv(tmp_path / "robustness" / "robustness.csv").drop(columns="wall_s")
+
+    before = table()
+    # a kill during the second run: its line is cut short; the rerun flies that one only (and the worst again,
+    # whose history the journal does not keep, if it is the first)
+    (tmp_path / "robustness.journal.jsonl").write_text(journal[0] + "\n" + journal[1][:40])
+    flown.clear()
+    study.robustness(tmp_path, points=points, extra=["duration_s=1"], jobs=1, verbose=True)
+    assert "resumed: 1 of 2 done, 1 to go" in capsys.readouterr().out
+    assert points[1] in flown and len(flown) <= 2
+    pd.testing.assert_frame_equal(table(), before)  # the same numbers (wall time aside)
+    assert first["csv"].is_file() and not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_workers_die_with_their_parent(tmp_path):
+    script = tmp_path / "parent.py"
+    script.write_text(
+        "import os, time\n"
+        "from jsb_npc.studies.pool import run_in_processes\n"
+        "def work(x):\n"
+        "    print(os.getpid(), flush=True)\n"
+        "    time.sleep(60)\n"
+        "list(run_in_processes(work, [1, 2], jobs=2, progress=False))\n")
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True, cwd=tmp_path)
+    workers = [int(parent.stdout.readline()) for _ in range(2)]
+    parent.kill()  # kill -9: no clean-up in the parent
+    parent.wait(timeout=10)
+    import time
+
+    deadline = time.monotonic() + 10
+    alive = workers
+    while alive and time.monotonic() < deadline:
+        time.sleep(0.1)
+        alive = [pid for pid in workers if os.path.exists(f"/proc/{pid}") and "Z" not in
+                 open(f"/proc/{pid}/stat").read().split()[2]]
+    assert alive == []
