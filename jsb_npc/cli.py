@@ -66,7 +66,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         require_format(args.format)  # fail before the run, not after it
     check_output_dir(args.out)
     result = run_scenario(scenario)
-    where = save_run(result, args.out, folder=folder)
+    where = save_run(result, args.out, folder=folder, figure=not args.no_figure)
     if args.format:
         from .runs.folder import load_run
 
@@ -135,6 +135,7 @@ def _parser() -> argparse.ArgumentParser:
                                     "hash of the resolved scenario when --set changed it)")
     run.add_argument("--set", action="append", metavar="KEY=VALUE",
                      help="override a scenario key, value in TOML (repeatable), e.g. controller.q0=10")
+    run.add_argument("--no-figure", action="store_true", help="skip history.png (faster batches of runs)")
     run.add_argument("--format", choices=FORMATS, help="also export the history as RUN_DIR/export.<format> (history.csv is always written)")
     run.set_defaults(func=_cmd_run)
 
