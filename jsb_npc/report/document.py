@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence, Union
 
-__all__ = ["Heading", "Paragraph", "Table", "Image", "Block", "to_markdown", "to_html"]
+__all__ = ["Heading", "Paragraph", "Table", "Image", "Block", "to_markdown", "to_html", "literal"]
 
 
 @dataclass(frozen=True)
@@ -61,11 +61,39 @@ def to_markdown(blocks: Sequence[Block]) -> str:
     return "\n".join(out)
 
 
+#: Markdown punctuation that `literal` escapes
+_MARKUP = "\\`*_[]()#|<>!"
+#: a link target the report may make: a relative path (no scheme, no leading slash)
+_RELATIVE = re.compile(r"[A-Za-z0-9._~/-]+(#[A-Za-z0-9._-]*)?")
+_TOKEN = re.compile(r"\\(.)|\*\*(.+?)\*\*|`(.+?)`|\[(.+?)\]\((.+?)\)", re.S)
+
+
+def literal(text: str) -> str:
+    """User text (a description, a source) for a block: every Markdown character escaped, so it shows as
+    written and can make no link or markup in either rendering."""
+    return "".join(f"\\{ch}" if ch in _MARKUP else ch for ch in str(text))
+
+
 def _inline(text: str) -> str:
-    text = html.escape(text)
-    text = re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", text)
-    text = re.sub(r"`(.+?)`", r"<code>\1</code>", text)
-    return re.sub(r"\[(.+?)\]\((.+?)\)", r'<a href="\2">\1</a>', text)
+    """HTML of the small Markdown subset the blocks use: \\-escapes, **bold**, `code`, [text](relative/path).
+    Everything is HTML-escaped; a link whose target is not a relative path stays text."""
+    out, last = [], 0
+    for match in _TOKEN.finditer(text):
+        out.append(html.escape(text[last:match.start()]))
+        escaped, bold, code, label, href = match.groups()
+        if escaped is not None:
+            out.append(html.escape(escaped))
+        elif bold is not None:
+            out.append(f"<strong>{_inline(bold)}</strong>")
+        elif code is not None:
+            out.append(f"<code>{html.escape(code)}</code>")
+        elif _RELATIVE.fullmatch(href) and not href.startswith(("/", "//")) and ".." not in href.split("/"):
+            out.append(f'<a href="{html.escape(href)}">{_inline(label)}</a>')
+        else:
+            out.append(html.escape(match.group(0)))
+        last = match.end()
+    out.append(html.escape(text[last:]))
+    return "".join(out)
 
 
 _CSS = """

@@ -22,7 +22,7 @@ from ..scenario.shipped import PAPER_CASES, load_case
 from ..sim.build import run_scenario
 from ..studies.pool import run_in_processes
 from .agreement import max_kinematic_gap, max_state_difference
-from .document import Block, Heading, Image, Paragraph, Table, to_html, to_markdown
+from .document import Block, Heading, Image, Paragraph, Table, literal, to_html, to_markdown
 from .figures import plot_errors, plot_history
 
 __all__ = ["reproduce", "DEFAULT_PLANTS", "RECONSTRUCTION_NOTE"]
@@ -113,7 +113,7 @@ def _case_blocks(outcome: dict) -> list[Block]:
     errors_png, panels_png = outcome["figures"]
     n = base.reference.get("figure")
     blocks: list[Block] = [
-        Heading(2, case), Paragraph(base.description),
+        Heading(2, case), Paragraph(literal(base.description)),
         Paragraph(f"Plant {base.plant.flight_condition}, controller {base.controller.flight_condition}, "
                   f"q0 = {base.controller.q[0]:g}, lambda_c = {base.command.lambda_c:g}."),
         _case_table(base, results)]
