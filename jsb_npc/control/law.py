@@ -262,7 +262,10 @@ class PredictiveController:
         if self.settings.limit_mode == "clip":
             return [min(max(v, l), hh) for l, v, hh in zip(lo, u, hi)]
         H, b = self._normal_equations(D, w)
-        return solve_box_qp(np.array(H), np.array(b), lo, hi).tolist()
+        try:
+            return solve_box_qp(np.array(H), np.array(b), lo, hi).tolist()
+        except RuntimeError as exc:  # no KKT point: H not positive definite to working precision
+            raise ControllerFailure(f"{self.settings.law} law: {exc}") from None
 
     def cost(self, x: Sequence[float], command: Sequence[Sequence[float]], u: Sequence[float]) -> float:
         """J(u) of Eq. (8) with the one-step prediction of Eq. (9), at the current integral state."""

@@ -27,7 +27,7 @@ from ..aircraft.flight_condition import FlightCondition  # noqa: E402
 from ..aircraft.model import STATE_NAMES  # noqa: E402
 from ..aircraft.paper_xml import CONTROL_PROPERTIES, KINEMATICS_PROPERTY  # noqa: E402
 from .base import AirData, ControlLimits, PlantError  # noqa: E402
-from .options import DEFAULT_INTEGRATORS, INTEGRATORS  # noqa: E402
+from .options import DEFAULT_INTEGRATORS, INPUT_DELAYS, INTEGRATORS  # noqa: E402
 
 __all__ = ["JSBSimPlant", "STATE_PROPERTY", "STATE_PROPERTIES", "AIR_DATA_PROPERTIES", "refresh_derivatives", "KINEMATICS_PROPERTY"]
 
@@ -59,7 +59,7 @@ class JSBSimPlant:
     def __init__(self, aircraft: str, fc: FlightCondition, dt_s: float = 0.001, *, model_name: str = "jsbsim",
                  control_properties: Sequence[str] = CONTROL_PROPERTIES, settings: Mapping[str, float] | None = None,
                  integrators: Sequence[str] = DEFAULT_INTEGRATORS, refresh_derivatives: bool = True,
-                 aircraft_dir: Path | None = None) -> None:
+                 aircraft_dir: Path | None = None, input_delay: str = "refresh") -> None:
         self.aircraft = aircraft
         self.fc = fc
         self.dt_s = float(dt_s)
@@ -70,7 +70,12 @@ class JSBSimPlant:
         if bad or len(integrators) != 4:
             raise PlantError(f"integrators {list(integrators)}: need 4 of {', '.join(INTEGRATORS)}")
         self.integrators = tuple(integrators)
-        self.refresh_derivatives = refresh_derivatives
+        if input_delay not in INPUT_DELAYS:
+            raise PlantError(f"input_delay {input_delay!r}: allowed {', '.join(INPUT_DELAYS)}")
+        #: how the one-frame input delay of run() is removed: refresh (a zero-length step after each control
+        #: change), predict (the compiled loop writes u one step ahead from a prediction), none (accepted)
+        self.input_delay = input_delay if refresh_derivatives else "none"
+        self.refresh_derivatives = refresh_derivatives and input_delay != "none"
         self.aircraft_dir = Path(aircraft_dir) if aircraft_dir is not None else aircraft_models_dir()
         if not (self.aircraft_dir / aircraft / f"{aircraft}.xml").is_file():
             raise PlantError(f"no JSBSim aircraft {aircraft!r} in {self.aircraft_dir}")

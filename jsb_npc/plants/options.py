@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["PLANT_MODELS", "KINEMATICS", "THROTTLE_POLICIES", "INTEGRATORS", "DEFAULT_INTEGRATORS"]
+__all__ = ["PLANT_MODELS", "KINEMATICS", "THROTTLE_POLICIES", "INTEGRATORS", "DEFAULT_INTEGRATORS", "INPUT_DELAYS"]
 
 #: paper: RK4 of Eq. (26); jsbsim: the paper-matching aircraft; jsbsim-full: full-nonlinear, variable speed
 PLANT_MODELS = ("paper", "jsbsim", "jsbsim-full")
@@ -15,3 +15,6 @@ INTEGRATORS = {"none": 0, "euler": 1, "trapezoidal": 2, "ab2": 3, "ab3": 4, "ab4
 #: (rate rotational, rate translational, position rotational, position translational): the most
 #: accurate set in the doublet study against RK4 of the paper model (README, "Integrators")
 DEFAULT_INTEGRATORS = ("ab2", "euler", "ab2", "ab2")
+#: how the jsbsim plant removes run()'s one-frame input delay: predict (default), refresh (the verification
+#: path: a zero-length step after each control change), none (the delay accepted)
+INPUT_DELAYS = ("predict", "refresh", "none")

@@ -91,6 +91,9 @@ class RunResult:
         status = m["status"] + (f" ({m['detail']})" if m["detail"] else "")
         at_limit = f"; at a control limit {m['t_at_limit_s']:.2f} s" if m["t_at_limit_s"] > 0 else ""
         line = f"{self.name} [{self.plant_model}]: e_max_deg {e}; u_max_deg {u}{at_limit}; status {status}"
+        if self.meta.get("kernel_compiled_s"):
+            line += (f"; compiled the step kernel in {self.meta['kernel_compiled_s']:.1f} s (once: cached in "
+                     f"{self.meta['kernel_cache']})")
         return line + (f"; wrote {where}" if where else "")
 
     def plot(self, path: str | Path | None = None, title: str | None = None):

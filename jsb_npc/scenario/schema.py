@@ -20,7 +20,7 @@ from ..aircraft.flight_condition import FlightConditionError, load_flight_condit
 from ..aircraft.model import CONTROL_NAMES, OUTPUT_NAMES, STATE_NAMES
 from ..control.law import LAWS, LIMIT_MODES, ControllerError, check_hurwitz
 from ..plants.base import AIR_DATA_FIELDS
-from ..plants.options import KINEMATICS, PLANT_MODELS, THROTTLE_POLICIES
+from ..plants.options import INPUT_DELAYS, KINEMATICS, PLANT_MODELS, THROTTLE_POLICIES
 from ..timing import MAX_HISTORY_MB, MAX_PLANT_STEPS, TimingError, periods_in, steps_per_period
 from ..units import export_name
 from .fields import ScenarioError, boolean, choice, number, per_output, table, text, whole
@@ -39,7 +39,7 @@ TOP_KEYS = ("name", "description", "duration_s", "outputs", "plant", "controller
             "timing", "tracking", "reference")
 #: the tables of a scenario
 SECTIONS = ("plant", "controller", "command", "initial", "timing", "tracking", "reference")
-_PLANT_KEYS = ("model", "flight_condition", "kinematics", "departure_alpha_deg", "departure_beta_deg",
+_PLANT_KEYS = ("model", "flight_condition", "kinematics", "input_delay", "departure_alpha_deg", "departure_beta_deg",
                "departure_theta_deg", "throttle", "speed_offset_pct", "stall", "actuator_limits_deg",
                "actuator_rates_dps")
 #: [plant] keys that only the full-nonlinear aircraft uses
@@ -61,6 +61,8 @@ class PlantSpec:
     #: a shipped name (FC1, FC2) or the absolute path of a flight-condition file
     flight_condition: str = "FC2"
     kinematics: str = "jsbsim"
+    #: jsbsim only: how run()'s one-frame input delay is removed (predict, refresh, none)
+    input_delay: str = "predict"
     departure_alpha_deg: float = 60.0
     departure_beta_deg: float = 30.0
     departure_theta_deg: float = 85.0
@@ -220,6 +222,7 @@ def _plant(pt: dict) -> PlantSpec:
         model=choice("plant.model", pt.get("model", default.model), PLANT_MODELS),
         flight_condition=_flight_condition("plant.flight_condition", pt.get("flight_condition", default.flight_condition)),
         kinematics=choice("plant.kinematics", pt.get("kinematics", default.kinematics), KINEMATICS),
+        input_delay=choice("plant.input_delay", pt.get("input_delay", default.input_delay), INPUT_DELAYS),
         departure_alpha_deg=number("plant.departure_alpha_deg", pt.get("departure_alpha_deg", default.departure_alpha_deg),
                                    positive=True, magnitude=180.0),
         departure_beta_deg=number("plant.departure_beta_deg", pt.get("departure_beta_deg", default.departure_beta_deg),
@@ -238,8 +241,9 @@ def _plant(pt: dict) -> PlantSpec:
         used = [k for k in _FULL_ONLY if getattr(plant, k) != getattr(default, k)]
         if used:
             raise ScenarioError(f"plant.{used[0]}: applies to model 'jsbsim-full' only (model is {plant.model!r})")
-    if plant.model == "jsbsim-full" and plant.kinematics != "jsbsim":
-        raise ScenarioError(f"plant.kinematics: applies to model 'jsbsim' only (model is {plant.model!r})")
+    for key in ("kinematics", "input_delay"):
+        if plant.model == "jsbsim-full" and getattr(plant, key) != getattr(default, key):
+            raise ScenarioError(f"plant.{key}: applies to model 'jsbsim' only (model is {plant.model!r})")
     return plant
 
 

@@ -56,7 +56,7 @@ def make_plant(scenario: Scenario) -> Plant:
         from ..plants.paper_matching import paper_matching_aircraft
 
         aircraft, directory = paper_matching_aircraft(fc)
-        return JSBSimPlant(aircraft, fc, dt, aircraft_dir=directory,
+        return JSBSimPlant(aircraft, fc, dt, aircraft_dir=directory, input_delay=p.input_delay,
                            settings={KINEMATICS_PROPERTY: 1.0 if p.kinematics == "paper" else 0.0})
     from ..plants.jsbsim_full import FullJSBSimPlant
     from ..plants.trim import trim_level_flight

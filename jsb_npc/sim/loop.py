@@ -57,17 +57,69 @@ class Simulation:
     def columns(self) -> tuple[str, ...]:
         return history_columns(self.controller.output_map.names)
 
-    def run(self, x0: Sequence[float], name: str = "run", scenario: Mapping[str, Any] | None = None) -> RunResult:
-        """Fly from state `x0` and return the logged result (status 'ok' or why it stopped)."""
+    def run(self, x0: Sequence[float], name: str = "run", scenario: Mapping[str, Any] | None = None,
+            engine: str = "auto") -> RunResult:
+        """Fly from state `x0` and return the logged result (status 'ok' or why it stopped).
+
+        engine: "auto" (the compiled kernel where it covers the configuration, else the reference), "kernel",
+        or "reference" (the readable loop below, the oracle of the kernel's tests).
+        """
+        from .compiled import run_kernel, supports
+
         started = time.perf_counter()
+        reason = supports(self) if engine != "reference" else "asked for"
+        if engine == "kernel" and reason:
+            raise ValueError(f"the compiled kernel does not cover {reason}")
+        self.controller.reset()
+        period = self.controller.period_s
+        times = np.arange(self.n_periods + 1) * period
+        commands = self.command.evaluate(times, max(self.controller.relative_degrees))
+        history = np.full((self.n_periods + 1, len(self.columns())), np.nan)
+        if reason:
+            rows, status, detail = self._run_reference(x0, commands.tolist(), history)
+            meta = {"engine": "reference", "engine_reason": reason}
+        else:
+            rows, code, compiling = run_kernel(self, x0, commands, history)
+            status, detail = self._status(code, rows, history)
+            meta = {"engine": "kernel"}
+            if compiling:
+                from ..control.kernel import kernel_cache_dir
+
+                meta.update(kernel_compiled_s=round(compiling, 2), kernel_cache=str(kernel_cache_dir()))
+        m = len(self.controller.output_map.names)
+        if status == "ok" and self.tracking is not None:
+            verdict = self.tracking.verdict(history[:rows, 0], history[:rows, -m:], self.controller.output_map.names)
+            if verdict:
+                status, detail = "tracking_lost", verdict
+        return RunResult(
+            columns=self.columns(),
+            data=history[:rows],
+            output_names=tuple(self.controller.output_map.names),
+            plant_model=self.plant.model_name,
+            status=status,
+            detail=detail,
+            wall_s=time.perf_counter() - started,
+            name=name,
+            scenario=dict(scenario or {}),
+            control_limits=self.controller.settings.limits,
+            meta=meta,
+        )
+
+    def _status(self, code: int, rows: int, history: np.ndarray) -> tuple[str, str]:
+        """Status and detail of the kernel's stop code, in the reference loop's words."""
+        if code == 0:
+            return "ok", ""
+        t = (rows - 1) * self.controller.period_s
+        if code == 2:
+            return "controller_failed", f"t = {t:.3f} s: {self.controller.settings.law} law: D(x) is singular at this state"
+        x = tuple(history[rows - 1, 1: 1 + len(STATE_NAMES)])
+        return "diverged", f"t = {t:.3f} s: {self.departure.violation(x)}"
+
+    def _run_reference(self, x0: Sequence[float], commands: list, history: np.ndarray) -> tuple[int, str, str]:
+        """The readable loop: (rows, status, detail)."""
         plant, controller = self.plant, self.controller
-        controller.reset()
         plant.reset(x0)
         period = controller.period_s
-        times = np.arange(self.n_periods + 1) * period
-        commands = self.command.evaluate(times, max(controller.relative_degrees)).tolist()
-        columns = self.columns()
-        history = np.full((self.n_periods + 1, len(columns)), np.nan)
         status, detail, rows = "ok", "", 0
         n_sub, departure = self.n_sub, self.departure
         update_air_data = controller.output_map.update_air_data if self.scheduled else None
@@ -94,23 +146,7 @@ class Simulation:
             if k < self.n_periods:
                 try:
                     plant.step(u, n_sub)
-                except ArithmeticError as exc:  # the plant's arithmetic blew up: the next state is not finite
+                except (ArithmeticError, ValueError) as exc:  # the plant's arithmetic blew up (math domain)
                     status, detail = "diverged", f"t = {(k + 1) * period:.3f} s: {type(exc).__name__} in the plant"
                     break
-        if status == "ok" and self.tracking is not None:
-            m = len(controller.output_map.names)
-            reason = self.tracking.verdict(history[:rows, 0], history[:rows, -m:], controller.output_map.names)
-            if reason:
-                status, detail = "tracking_lost", reason
-        return RunResult(
-            columns=columns,
-            data=history[:rows],
-            output_names=tuple(controller.output_map.names),
-            plant_model=plant.model_name,
-            status=status,
-            detail=detail,
-            wall_s=time.perf_counter() - started,
-            name=name,
-            scenario=dict(scenario or {}),
-            control_limits=controller.settings.limits,
-        )
+        return rows, status, detail

@@ -1,0 +1,502 @@
+"""The compiled step kernel (numba): the design model's Lie derivatives, Eq. (12) or Eq. (19) with its
+limits, the integral states, the departure check, phi unwrapping and the history row, in one call per step.
+
+It is a line-by-line twin of the readable reference (`aircraft.model`, `aircraft.outputs`, `control.law`,
+`control.linalg`, `sim.loop`): the same operations in the same order, so that a run gives the same numbers
+bit for bit (tested per configuration); the exact box-constrained minimiser uses LAPACK through numba and
+agrees with the reference to 1e-12. The reference stays the test oracle and the path for configurations the
+kernel does not cover (any output map other than the aircraft's, m != 3, a full Q or R).
+
+Compiled code is cached in a user-writable folder (`NUMBA_CACHE_DIR`, by default
+`$XDG_CACHE_HOME/jsb-npc/numba` or `~/.cache/jsb-npc/numba`), never inside the installed package.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+__all__ = ["kernel_cache_dir", "STATUS_OK", "STATUS_DIVERGED", "STATUS_FAILED", "PARAMETER_NAMES", "design_parameters",
+           "law_step", "paper_run", "unwrap", "departure_code", "step_jsbsim", "measure_jsbsim", "predict_control",
+           "compiled_count"]
+
+
+def kernel_cache_dir() -> Path:
+    """Where numba keeps the compiled kernel (created if needed)."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(base, "jsb-npc", "numba")))
+
+
+kernel_cache_dir()
+
+import numpy as np  # noqa: E402
+from numba import njit  # noqa: E402
+
+from ..aircraft.flight_condition import DERIVATIVE_NAMES, QBAR_OVER_V_SCALED, QBAR_SCALED  # noqa: E402
+
+STATUS_OK, STATUS_DIVERGED, STATUS_FAILED = 0, 1, 2
+#: design-model parameter vector: the derivatives, then g/V, alpha0, sin alpha0, cos alpha0, cos theta0
+PARAMETER_NAMES = DERIVATIVE_NAMES + ("g_over_V", "alpha0", "sin_alpha0", "cos_alpha0", "cos_theta0")
+_I = {name: i for i, name in enumerate(PARAMETER_NAMES)}
+L_BETA, L_Q, L_R, L_BETA_ALPHA, L_R_ALPHA, L_P, I1 = (_I[n] for n in ("l_beta", "l_q", "l_r", "l_beta_alpha",
+                                                                    "l_r_alpha", "l_p", "i1"))
+MBAR_ALPHA, MBAR_Q, I2, M_ALPHADOT = (_I[n] for n in ("mbar_alpha", "mbar_q", "i2", "m_alphadot"))
+N_BETA, N_R, N_P, N_P_ALPHA, I3, N_Q = (_I[n] for n in ("n_beta", "n_r", "n_p", "n_p_alpha", "i3", "n_q"))
+Z_ALPHA, Y_BETA = _I["z_alpha"], _I["y_beta"]
+L_DA, L_ALPHA_DA, L_DR, N_DA, N_ALPHA_DA, N_DR = (_I[n] for n in ("l_da", "l_alpha_da", "l_dr", "n_da",
+                                                                  "n_alpha_da", "n_dr"))
+MBAR_DE, Z_DE, Y_DA, Y_DR = (_I[n] for n in ("mbar_de", "z_de", "y_da", "y_dr"))
+GV, A0, SA0, CA0, CT0 = (_I[n] for n in ("g_over_V", "alpha0", "sin_alpha0", "cos_alpha0", "cos_theta0"))
+N_DERIVATIVES = len(DERIVATIVE_NAMES)
+#: scaling class of each derivative for the scheduled law: 0 qbar, 1 qbar/V, 2 none
+SCALE_CLASS = np.array([0 if n in QBAR_SCALED else 1 if n in QBAR_OVER_V_SCALED else 2 for n in DERIVATIVE_NAMES],
+                       dtype=np.int64)
+_TWO_PI = 2.0 * math.pi
+
+
+def design_parameters(model) -> np.ndarray:
+    """The parameter vector of a PaperAircraftModel (its derivatives in use)."""
+    d = model.derivatives
+    return np.array([d[n] for n in DERIVATIVE_NAMES] + [model.g_over_V, model.alpha0, math.sin(model.alpha0),
+                                                         math.cos(model.alpha0), math.cos(model.theta0)])
+
+
+# -- the design model (aircraft.model, aircraft.outputs) ---------------------------------------------------------
+@njit(cache=True)
+def _drift(x, d, f):
+    p, q, r, alpha, beta, phi, theta = x[0], x[1], x[2], x[3], x[4], x[5], x[6]
+    da = alpha - d[A0]
+    cth, sph, cph = math.cos(theta), math.sin(phi), math.cos(phi)
+    gv = d[GV]
+    grav = gv * (cth * cph - d[CT0])
+    f[0] = (d[L_BETA] * beta + d[L_Q] * q + d[L_R] * r + (d[L_BETA_ALPHA] * beta + d[L_R_ALPHA] * r) * da
+            + d[L_P] * p - d[I1] * q * r)
+    f[1] = d[MBAR_ALPHA] * da + d[MBAR_Q] * q + d[I2] * p * r - d[M_ALPHADOT] * p * beta + d[M_ALPHADOT] * grav
+    f[2] = d[N_BETA] * beta + d[N_R] * r + d[N_P] * p + d[N_P_ALPHA] * p * da - d[I3] * p * q + d[N_Q] * q
+    f[3] = q - p * beta + d[Z_ALPHA] * da + grav
+    f[4] = d[Y_BETA] * beta + p * (d[SA0] + da) - r * d[CA0] + gv * cth * sph
+    f[5] = p + math.tan(theta) * (q * sph + r * cph)
+    f[6] = q * cph - r * sph
+
+
+@njit(cache=True)
+def _xdot(x, u, d, f):
+    """f(x) + g(x) u (PaperAircraftModel.xdot)."""
+    _drift(x, d, f)
+    da = x[3] - d[A0]
+    ua, ur, ue = u[0], u[1], u[2]
+    f[0] = f[0] + (d[L_DA] + d[L_ALPHA_DA] * da) * ua + d[L_DR] * ur
+    f[1] = f[1] + d[MBAR_DE] * ue
+    f[2] = f[2] + (d[N_DA] + d[N_ALPHA_DA] * da) * ua + d[N_DR] * ur
+    f[3] = f[3] + d[Z_DE] * ue
+    f[4] = f[4] + d[Y_DA] * ua + d[Y_DR] * ur
+
+
+@njit(cache=True)
+def _gradient(k, x, d, g):
+    """d f_k / dx for output state index k (3 alpha, 4 beta, 5 phi, 6 theta)."""
+    p, q, r, alpha, beta, phi, theta = x[0], x[1], x[2], x[3], x[4], x[5], x[6]
+    sph, cph, cth = math.sin(phi), math.cos(phi), math.cos(theta)
+    gv = d[GV]
+    if k == 6:
+        g[0], g[1], g[2], g[3], g[4], g[5], g[6] = 0.0, cph, -sph, 0.0, 0.0, -q * sph - r * cph, 0.0
+    elif k == 5:
+        tth = math.tan(theta)
+        g[0], g[1], g[2], g[3], g[4] = 1.0, tth * sph, tth * cph, 0.0, 0.0
+        g[5], g[6] = tth * (q * cph - r * sph), (q * sph + r * cph) / (cth * cth)
+    elif k == 4:
+        g[0], g[1], g[2], g[3], g[4] = d[SA0] + alpha - d[A0], 0.0, -d[CA0], p, d[Y_BETA]
+        g[5], g[6] = gv * cth * cph, -gv * math.sin(theta) * sph
+    else:
+        g[0], g[1], g[2], g[3], g[4] = -beta, 1.0, 0.0, d[Z_ALPHA], -p
+        g[5], g[6] = -gv * cth * sph, -gv * math.sin(theta) * cph
+
+
+@njit(cache=True)
+def _lie(x, d, index, chain, a, D, f, g):
+    """AircraftOutputs.lie: chain[i] = (c_i, L_f c_i), a_i, D_i."""
+    _drift(x, d, f)
+    da = x[3] - d[A0]
+    la = d[L_DA] + d[L_ALPHA_DA] * da
+    lr = d[L_DR]
+    na = d[N_DA] + d[N_ALPHA_DA] * da
+    nr = d[N_DR]
+    me, ze, ya, yr = d[MBAR_DE], d[Z_DE], d[Y_DA], d[Y_DR]
+    for i in range(index.shape[0]):
+        k = index[i]
+        _gradient(k, x, d, g)
+        chain[i, 0] = x[k]
+        chain[i, 1] = f[k]
+        a[i] = g[0] * f[0] + g[1] * f[1] + g[2] * f[2] + g[3] * f[3] + g[4] * f[4] + g[5] * f[5] + g[6] * f[6]
+        D[i, 0] = g[0] * la + g[2] * na + g[4] * ya
+        D[i, 1] = g[0] * lr + g[2] * nr + g[4] * yr
+        D[i, 2] = g[1] * me + g[3] * ze
+
+
+@njit(cache=True)
+def _rescale(base, V, qbar, qbar0, V0, g, d):
+    """FlightCondition.derivatives_at and g/V (the scheduled law)."""
+    k_qbar = qbar / qbar0
+    k_rate = (qbar / V) / (qbar0 / V0)
+    for j in range(N_DERIVATIVES):
+        c = SCALE_CLASS[j]
+        d[j] = base[j] * (k_qbar if c == 0 else k_rate if c == 1 else 1.0)
+    d[GV] = g / V
+
+
+# -- the law (control.law, control.linalg, control.box_qp) ---------------------------------------------------------
+@njit(cache=True)
+def _solve3(A, b, out):
+    """linalg._solve3 (Cramer's rule); False where singular."""
+    a_, b_, c = A[0, 0], A[0, 1], A[0, 2]
+    d_, e, f = A[1, 0], A[1, 1], A[1, 2]
+    g, h, i = A[2, 0], A[2, 1], A[2, 2]
+    co0 = e * i - f * h
+    co1 = f * g - d_ * i
+    co2 = d_ * h - e * g
+    det = a_ * co0 + b_ * co1 + c * co2
+    scale = max(abs(a_), abs(b_), abs(c), abs(d_), abs(e), abs(f), abs(g), abs(h), abs(i))
+    if scale == 0.0:
+        scale = 1.0
+    if abs(det) <= 1e-12 * scale**3:
+        return False
+    y0, y1, y2 = b[0], b[1], b[2]
+    inv = 1.0 / det
+    out[0] = (co0 * y0 + (c * h - b_ * i) * y1 + (b_ * f - c * e) * y2) * inv
+    out[1] = (co1 * y0 + (a_ * i - c * g) * y1 + (c * d_ - a_ * f) * y2) * inv
+    out[2] = (co2 * y0 + (b_ * g - a_ * h) * y1 + (a_ * e - b_ * d_) * y2) * inv
+    return True
+
+
+@njit(cache=True)
+def _normal_equations3(D, w, h, q, R, H, b):
+    """PredictiveController._normal_equations3 (three outputs, diagonal Q)."""
+    h2 = h * h
+    q0, q1, q2 = q[0], q[1], q[2]
+    a0, a1, a2 = D[0, 0], D[0, 1], D[0, 2]
+    b0, b1, b2 = D[1, 0], D[1, 1], D[1, 2]
+    c0, c1, c2 = D[2, 0], D[2, 1], D[2, 2]
+    qa0, qa1, qa2 = q0 * a0, q0 * a1, q0 * a2
+    qb0, qb1, qb2 = q1 * b0, q1 * b1, q1 * b2
+    qc0, qc1, qc2 = q2 * c0, q2 * c1, q2 * c2
+    h01 = h2 * (qa0 * a1 + qb0 * b1 + qc0 * c1)
+    h02 = h2 * (qa0 * a2 + qb0 * b2 + qc0 * c2)
+    h12 = h2 * (qa1 * a2 + qb1 * b2 + qc1 * c2)
+    H[0, 0] = R[0, 0] + h2 * (qa0 * a0 + qb0 * b0 + qc0 * c0)
+    H[0, 1] = R[0, 1] + h01
+    H[0, 2] = R[0, 2] + h02
+    H[1, 0] = R[1, 0] + h01
+    H[1, 1] = R[1, 1] + h2 * (qa1 * a1 + qb1 * b1 + qc1 * c1)
+    H[1, 2] = R[1, 2] + h12
+    H[2, 0] = R[2, 0] + h02
+    H[2, 1] = R[2, 1] + h12
+    H[2, 2] = R[2, 2] + h2 * (qa2 * a2 + qb2 * b2 + qc2 * c2)
+    w0, w1, w2 = w[0], w[1], w[2]
+    b[0] = h * (qa0 * w0 + qb0 * w1 + qc0 * w2)
+    b[1] = h * (qa1 * w0 + qb1 * w1 + qc1 * w2)
+    b[2] = h * (qa2 * w0 + qb2 * w1 + qc2 * w2)
+
+
+@njit(cache=True)
+def _box_qp(H, b, lo, hi, combos, u):
+    """box_qp.solve_box_qp for the active sets `combos` in the reference's order; False if no KKT point."""
+    m = b.shape[0]
+    tol = 1e-10
+    scale = tol * (1.0 + np.max(np.abs(b)) + np.max(np.abs(H)))
+    for c in range(combos.shape[0]):
+        combo = combos[c]
+        if combo[0] == 9:
+            continue  # a set the reference leaves out (an infinite bound)
+        for i in range(m):
+            u[i] = 0.0
+        n_free = 0
+        for i in range(m):
+            if combo[i] < 0:
+                u[i] = lo[i]
+            elif combo[i] > 0:
+                u[i] = hi[i]
+            else:
+                n_free += 1
+        feasible = True
+        if n_free:
+            free = np.empty(n_free, dtype=np.int64)
+            n = 0
+            for i in range(m):
+                if combo[i] == 0:
+                    free[n] = i
+                    n += 1
+            Hff = np.empty((n_free, n_free))
+            rhs = np.empty(n_free)
+            for r in range(n_free):
+                acc = 0.0
+                for j in range(m):
+                    if combo[j] != 0:
+                        acc += H[free[r], j] * u[j]
+                rhs[r] = -(b[free[r]] + acc)
+                for s in range(n_free):
+                    Hff[r, s] = H[free[r], free[s]]
+            sol = np.linalg.solve(Hff, rhs)
+            for r in range(n_free):
+                u[free[r]] = sol[r]
+                if sol[r] < lo[free[r]] - scale or sol[r] > hi[free[r]] + scale:
+                    feasible = False
+        if not feasible:
+            continue
+        kkt = True
+        for i in range(m):
+            if combo[i] != 0:
+                grad = b[i]
+                for j in range(m):
+                    grad += H[i, j] * u[j]
+                if (combo[i] < 0 and grad < -scale) or (combo[i] > 0 and grad > scale):
+                    kkt = False
+        if kkt:
+            for i in range(m):
+                u[i] = min(max(u[i], lo[i]), hi[i])
+            return True
+    return False
+
+
+@njit(cache=True)
+def law_step(x, cmd, d, index, k0, k1, x_s, h, q, R, decoupling, limit_mode, lo, hi, combos, period, work, u, e):
+    """PredictiveController.update for the aircraft outputs: u and e for state x and cmd (m x 3), integral states
+    advanced. limit_mode: 0 none, 1 clip, 2 exact. Returns False where D(x) (or H) is singular."""
+    m = index.shape[0]
+    chain, a, D = work.chain, work.a, work.D
+    _lie(x, d, index, chain, a, D, work.f, work.g)
+    w = work.w
+    for i in range(m):
+        s = k0[i] * x_s[i]
+        z = 0.0
+        e0 = chain[i, 0] - cmd[i, 0]
+        s += k1[i] * e0
+        z += k0[i] * e0
+        e1 = chain[i, 1] - cmd[i, 1]
+        s += 1.0 * e1
+        z += k1[i] * e1
+        w[i] = s + h * (a[i] + z - cmd[i, 2])
+        e[i] = chain[i, 0] - cmd[i, 0]
+    H, bvec, sol = work.H, work.b, work.sol
+    if decoupling:
+        if not _solve3(D, w, sol):
+            return False
+        for i in range(m):
+            u[i] = -sol[i] / h
+    else:
+        _normal_equations3(D, w, h, q, R, H, bvec)
+        if not _solve3(H, bvec, sol):
+            return False
+        for i in range(m):
+            u[i] = -sol[i]
+    if limit_mode != 0:
+        inside = True
+        for i in range(m):
+            if not (lo[i] <= u[i] <= hi[i]):
+                inside = False
+        if not inside:
+            if limit_mode == 1:
+                for i in range(m):
+                    u[i] = min(max(u[i], lo[i]), hi[i])
+            else:
+                _normal_equations3(D, w, h, q, R, H, bvec)
+                if not _box_qp(H, bvec, lo, hi, combos, u):
+                    return False
+    for i in range(m):
+        x_s[i] = x_s[i] + period * e[i]
+    return True
+
+
+# -- the loop's own rules (sim.departure, plants.jsbsim_plant) ----------------------------------------------------
+@njit(cache=True)
+def departure_code(x, alpha_lim, beta_lim, theta_lim):
+    """0 inside; 1 non-finite; 2 alpha, 3 beta, 4 theta past its limit (DepartureLimits.violation)."""
+    total = 0.0
+    for i in range(x.shape[0]):
+        total += x[i]
+    if not math.isfinite(total):
+        return 1
+    if abs(x[3]) > alpha_lim:
+        return 2
+    if abs(x[4]) > beta_lim:
+        return 3
+    if abs(x[6]) > theta_lim:
+        return 4
+    return 0
+
+
+@njit(cache=True)
+def unwrap(raw, state):
+    """JSBSimPlant._unwrap_phi: state = (phi_raw, phi); returns the unwrapped phi."""
+    jump = raw - state[0]
+    if math.isfinite(jump):
+        state[1] += jump - _TWO_PI * round(jump / _TWO_PI)
+    else:
+        state[1] = math.nan
+    state[0] = raw
+    return state[1]
+
+
+@njit(cache=True)
+def _row(history, k, t, x, air, u, cmd, e):
+    """One history row (runs.result.history_columns): t, states, air data, controls, commands, errors."""
+    row = history[k]
+    row[0] = t
+    for i in range(7):
+        row[1 + i] = x[i]
+    for i in range(5):
+        row[8 + i] = air[i]
+    for i in range(3):
+        row[13 + i] = u[i]
+    m = e.shape[0]
+    for i in range(m):
+        row[16 + i] = cmd[i, 0]
+        row[16 + m + i] = e[i]
+
+
+@njit(cache=True)
+def _step(k, period, x, air, commands, base, sched, d, index, k0, k1, x_s, h, q, R, decoupling, limit_mode,
+          lo, hi, combos, limits3, work, u, e, history):
+    """The loop body of Simulation.run after the state is read: departure, schedule, law, history row.
+    Returns 0 to go on, 10 + departure code to stop diverged, 2 to stop with the law failed."""
+    t = k * period
+    code = departure_code(x, limits3[0], limits3[1], limits3[2])
+    if code:
+        history[k, 0] = t
+        for i in range(7):
+            history[k, 1 + i] = x[i]
+        return 10 + code
+    cmd = commands[k]
+    if sched[0] > 0.0:
+        _rescale(base, air[0], air[1], sched[1], sched[2], sched[3], d)
+    if not law_step(x, cmd, d, index, k0, k1, x_s, h, q, R, decoupling, limit_mode, lo, hi, combos, period, work, u, e):
+        history[k, 0] = t
+        for i in range(7):
+            history[k, 1 + i] = x[i]
+        return 2
+    _row(history, k, t, x, air, u, cmd, e)
+    return 0
+
+
+@njit(cache=True)
+def paper_run(n_periods, n_sub, dt, period, x0, plant, air_const, commands, design, base, sched, index, k0, k1, h, q, R,
+              decoupling, limit_mode, lo, hi, combos, limits3, work, history):
+    """The whole closed loop on the paper plant (RK4 of Eq. 26, PaperPlant): returns (rows, code)."""
+    x = x0.copy()
+    d = design.copy()
+    x_s = np.zeros(index.shape[0])
+    u = np.zeros(3)
+    u_prev = np.zeros(3)
+    e = np.zeros(index.shape[0])
+    air = np.empty(5)
+    k1_, k2_, k3_, k4_, tmp = np.empty(7), np.empty(7), np.empty(7), np.empty(7), np.empty(7)
+    half = 0.5 * dt
+    sixth = dt / 6.0
+    for k in range(n_periods + 1):
+        alpha = x[3]
+        lift_per_mV = -(plant[Z_ALPHA] * (alpha - plant[A0]) + plant[Z_DE] * u_prev[2])
+        air[0], air[1], air[2], air[3] = air_const[0], air_const[1], air_const[2], air_const[3]
+        air[4] = (plant[CT0] + lift_per_mV / plant[GV]) * math.cos(alpha)
+        code = _step(k, period, x, air, commands, base, sched, d, index, k0, k1, x_s, h, q, R, decoupling,
+                     limit_mode, lo, hi, combos, limits3, work, u, e, history)
+        if code:
+            return k + 1, code
+        if k < n_periods:
+            for _ in range(n_sub):
+                _xdot(x, u, plant, k1_)
+                for i in range(7):
+                    tmp[i] = x[i] + half * k1_[i]
+                _xdot(tmp, u, plant, k2_)
+                for i in range(7):
+                    tmp[i] = x[i] + half * k2_[i]
+                _xdot(tmp, u, plant, k3_)
+                for i in range(7):
+                    tmp[i] = x[i] + dt * k3_[i]
+                _xdot(tmp, u, plant, k4_)
+                for i in range(7):
+                    x[i] = x[i] + sixth * (k1_[i] + 2.0 * (k2_[i] + k3_[i]) + k4_[i])
+            for i in range(3):
+                u_prev[i] = u[i]
+    return n_periods + 1, 0
+
+
+@njit(cache=True)
+def step_jsbsim(k, p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, fz, weight, s):
+    """One controller step of a JSBSim plant from its 13 raw readings; `s` holds every array of the run.
+    Returns 0 to go on (s.u holds the control, s.flags[0] = 1 where it changed), else the stop code."""
+    x = s.x
+    x[0], x[1], x[2], x[3], x[4], x[6] = p, q_, r, alpha, beta, theta
+    x[5] = unwrap(phi_raw, s.phi_state)
+    air = s.air
+    air[0], air[1], air[2], air[3], air[4] = V, qbar, mach, h_ft, -fz / weight
+    u, u_prev = s.u, s.u_prev
+    for i in range(3):
+        u_prev[i] = u[i]
+    code = _step(k, s.period[0], x, air, s.commands, s.base, s.sched, s.d, s.index, s.k0, s.k1, s.x_s,
+                 s.h[0], s.q, s.R, s.flags[1], s.flags[2], s.lo, s.hi, s.combos, s.limits3, s.work, u, s.e, s.history)
+    s.flags[0] = 1 if (u[0] != u_prev[0] or u[1] != u_prev[1] or u[2] != u_prev[2]) else 0
+    return code
+
+
+@njit(cache=True)
+def _read(p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, fz, weight, s):
+    x = s.x
+    x[0], x[1], x[2], x[3], x[4], x[6] = p, q_, r, alpha, beta, theta
+    x[5] = unwrap(phi_raw, s.phi_state)
+    air = s.air
+    air[0], air[1], air[2], air[3], air[4] = V, qbar, mach, h_ft, -fz / weight
+
+
+@njit(cache=True)
+def measure_jsbsim(k, p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, fz, weight, s, pred):
+    """The input-delay predictor's logging step: the measured state, the control in force (computed a step ahead
+    from the prediction), the measured error; the prediction error kept as the next bias. Returns the stop code."""
+    _read(p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, fz, weight, s)
+    x = s.x
+    t = k * s.period[0]
+    code = departure_code(x, s.limits3[0], s.limits3[1], s.limits3[2])
+    if code:
+        s.history[k, 0] = t
+        for i in range(7):
+            s.history[k, 1 + i] = x[i]
+        return 10 + code
+    cmd = s.commands[k]
+    e = pred.e_measured
+    for i in range(s.index.shape[0]):
+        e[i] = x[s.index[i]] - cmd[i, 0]
+    for i in range(7):
+        pred.bias[i] = x[i] - pred.x_model[i]  # what the design model's own step missed
+    _row(s.history, k, t, x, s.air, s.u, cmd, e)
+    return 0
+
+
+@njit(cache=True)
+def predict_control(k, p, q_, r, alpha, beta, phi_raw, theta, s, pred, dt):
+    """u(k) from the state predicted one plant step ahead of the current reading:
+    x_hat = x + dt f_design(x, u_now) + bias, the bias being what the design model's step missed last time;
+    the law at x_hat and the command at t_k. False where it fails."""
+    xr = pred.x_now
+    xr[0], xr[1], xr[2], xr[3], xr[4], xr[6] = p, q_, r, alpha, beta, theta
+    xr[5] = unwrap(phi_raw, s.phi_state)
+    f = pred.f
+    _xdot(xr, s.u, s.d, f)
+    x_hat, x_model = pred.x_hat, pred.x_model
+    for i in range(7):
+        x_model[i] = xr[i] + dt * f[i]
+        x_hat[i] = x_model[i] + pred.bias[i]
+    if s.sched[0] > 0.0:
+        _rescale(s.base, s.air[0], s.air[1], s.sched[1], s.sched[2], s.sched[3], s.d)
+    u_new = pred.u_new
+    ok = law_step(x_hat, s.commands[k], s.d, s.index, s.k0, s.k1, s.x_s, s.h[0], s.q, s.R, s.flags[1], s.flags[2],
+                  s.lo, s.hi, s.combos, s.period[0], s.work, u_new, s.e)
+    for i in range(3):
+        s.u[i] = u_new[i]
+    return ok
+
+
+def compiled_count() -> int:
+    """How many kernel entry points were compiled (not loaded from the cache) in this process."""
+    total = 0
+    for function in (paper_run, step_jsbsim, measure_jsbsim, predict_control):
+        total += sum(function.stats.cache_misses.values())
+    return total
