@@ -114,12 +114,17 @@ def run_kernel(simulation: "Simulation", x0, commands: np.ndarray, history: np.n
     return rows, code, compiling
 
 
-def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, s: _Run, step) -> tuple[int, int]:
+def _bind(plant: JSBSimPlant, x0, s: _Run):
+    """Reset the plant at x0 and return its bound node getters (7 states, 6 air data) and control setters."""
     plant.reset(x0)
     s.phi_state[0] = s.phi_state[1] = float(x0[5])
-    g0, g1, g2, g3, g4, g5, g6 = (node.get_double_value for node in plant._state_nodes)
-    a0, a1, a2, a3, a4, a5 = (node.get_double_value for node in plant._air_nodes)
-    w0, w1, w2 = (node.set_double_value for node in plant._control_nodes)
+    return (tuple(node.get_double_value for node in plant._state_nodes),
+            tuple(node.get_double_value for node in plant._air_nodes),
+            tuple(node.set_double_value for node in plant._control_nodes))
+
+
+def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, s: _Run, step) -> tuple[int, int]:
+    (g0, g1, g2, g3, g4, g5, g6), (a0, a1, a2, a3, a4, a5), (w0, w1, w2) = _bind(plant, x0, s)
     fdm = plant.fdm
     run = fdm.run
     u, flags = s.u, s.flags
@@ -155,11 +160,7 @@ def _run_jsbsim_predicted(plant: JSBSimPlant, x0, n: int, n_sub: int, s: _Run, k
     """The input delay removed by prediction instead of a second, zero-length step per control change: u(k) is
     computed from the state predicted one plant step ahead (design model plus the last prediction error) and
     written before the last run() of the period before, so JSBSim's derivatives at x(k) already use it."""
-    plant.reset(x0)
-    s.phi_state[0] = s.phi_state[1] = float(x0[5])
-    g0, g1, g2, g3, g4, g5, g6 = (node.get_double_value for node in plant._state_nodes)
-    a0, a1, a2, a3, a4, a5 = (node.get_double_value for node in plant._air_nodes)
-    w0, w1, w2 = (node.set_double_value for node in plant._control_nodes)
+    (g0, g1, g2, g3, g4, g5, g6), (a0, a1, a2, a3, a4, a5), (w0, w1, w2) = _bind(plant, x0, s)
     fdm = plant.fdm
     run = fdm.run
     u = s.u
