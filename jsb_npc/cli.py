@@ -1,4 +1,4 @@
-"""Command line: `jsb-npc cases | run | reproduce | robustness | compare | export`."""
+"""Command line: `jsb-npc cases | run | identify | reproduce | robustness | compare | export`."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from typing import Sequence
 from .errors import UserError
 from .plants.options import PLANT_MODELS
 from .runs.export import FORMATS, LAYOUTS
-from .scenario import PAPER_CASES, Scenario, case_names, load_case
+from .scenario import AIRCRAFT_CASES, PAPER_CASES, Scenario, case_names, load_case
 
 __all__ = ["main", "resolve_scenario"]
 
@@ -18,8 +18,8 @@ __all__ = ["main", "resolve_scenario"]
 def resolve_scenario(case_or_file: str, overrides: Sequence[str] = (), plant: str | None = None) -> Scenario:
     """A shipped case by name, or a scenario file, with overrides applied."""
     scenario = load_case(case_or_file)
-    assignments = list(overrides) + ([f"plant.model={plant}"] if plant else [])
-    return scenario.with_overrides(assignments) if assignments else scenario
+    scenario = scenario.with_overrides(list(overrides)) if overrides else scenario
+    return scenario.for_plant(plant) if plant and plant != scenario.plant.model else scenario
 
 
 def _cmd_cases(args: argparse.Namespace) -> int:
@@ -66,10 +66,61 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _control_option(text: str):
+    """NAME=PROPERTY[:SCALE[:MIN:MAX]] -> (name, ControlChannel)."""
+    from .plants.aircraft_files import ControlChannel
+
+    name, _, spec = text.partition("=")
+    parts = spec.split(":")
+    try:
+        numbers = [float(v) for v in parts[1:]]
+    except ValueError:
+        numbers = None
+    if not spec or numbers is None or len(parts) not in (1, 2, 4):
+        raise UserError(f"--control {text[:100]!r}: expected NAME=PROPERTY[:SCALE[:MIN:MAX]], e.g. "
+                        "aileron=fcs/aileron-pos-rad:-1:-0.375:0.375")
+    scale = numbers[0] if numbers else 1.0
+    low, high = (numbers[1], numbers[2]) if len(numbers) == 3 else (float("-inf"), float("inf"))
+    return name.strip(), ControlChannel(parts[0].strip(), scale, low, high)
+
+
+def _setting_option(text: str) -> tuple[str, float]:
+    name, _, value = text.partition("=")
+    try:
+        return name.strip(), float(value)
+    except ValueError:
+        raise UserError(f"--setting {text[:100]!r}: expected PROPERTY=NUMBER, e.g. fcs/fbw-override=1") from None
+
+
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from .identify.aircraft import condition_name, identify_aircraft
+    from .plants.aircraft_files import resolve_aircraft
+
+    controls = dict(_control_option(c) for c in args.control or ())
+    settings = dict(_setting_option(s) for s in args.setting or ())
+    if args.case:  # the control map and settings of a scenario's [plant] (a jsbsim-aircraft case)
+        plant = load_case(args.case).plant
+        controls = {**plant.control_channels(), **controls}
+        settings = {**plant.settings, **settings}
+    identified = identify_aircraft(args.aircraft, args.mach, args.altitude_ft, aircraft_path=args.aircraft_path,
+                                   controls=controls, settings=settings, name=args.name)
+    model = resolve_aircraft(args.aircraft, args.aircraft_path)[0]
+    out = Path(args.out) if args.out else Path(f"{condition_name(model, args.mach, args.altitude_ft)}.toml")
+    identified.write(out)
+    fits = identified.fits
+    worst = max(fits.values(), key=lambda f: abs(f.nonlinearity))
+    t = identified.trim
+    print(f"identify: {model} at Mach {args.mach:g}, {args.altitude_ft:g} ft: trim alpha {t.alpha_rad * 57.29577951308232:.3f} deg"
+          + (f", throttle {t.throttle:.3f}" if t.throttle is not None else "")
+          + f"; {len(fits) + 3} derivatives from {identified.probes} probes; largest nonlinearity {worst.name} "
+          f"{100 * worst.nonlinearity:.2g} %; wrote {out}")
+    return 0
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .report.reproduce import reproduce
 
-    cases = tuple(c.strip() for c in args.cases.split(",") if c.strip()) if args.cases else PAPER_CASES
+    cases = tuple(c.strip() for c in args.cases.split(",") if c.strip()) if args.cases else PAPER_CASES + AIRCRAFT_CASES
     report = reproduce(Path(args.out), plants=tuple(args.plants.split(",")) if args.plants else None, cases=cases,
                        jobs=args.jobs, overrides=args.set or ())
     print(f"report: {report} and {report.with_suffix('.html')}")
@@ -116,10 +167,24 @@ def _parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("reproduce", help="run every paper case and write DIR/report.md")
     rep.add_argument("--out", default="results", help="output folder (default ./results)")
     rep.add_argument("--plants", help=f"comma-separated plants to fly (default: all of {', '.join(PLANT_MODELS)})")
-    rep.add_argument("--cases", help=f"comma-separated cases (default: {', '.join(PAPER_CASES)})")
+    rep.add_argument("--cases", help=f"comma-separated cases (default: {', '.join(PAPER_CASES + AIRCRAFT_CASES)})")
     rep.add_argument("--jobs", type=int, help="worker processes (default: 2 or the number of cores)")
     rep.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key for every run")
     rep.set_defaults(func=_cmd_reproduce)
+
+    ide = sub.add_parser("identify", help="identify the paper's 7-state model from a JSBSim aircraft; write a flight-condition file")
+    ide.add_argument("aircraft", metavar="AIRCRAFT", help="a JSBSim aircraft name (e.g. f16) or the path of an aircraft folder")
+    ide.add_argument("--mach", type=float, required=True)
+    ide.add_argument("--altitude-ft", type=float, required=True)
+    ide.add_argument("--aircraft-path", help="a folder holding aircraft folders NAME/NAME.xml, searched first")
+    ide.add_argument("--out", help="flight-condition file to write (default ./<aircraft>-M<mach>-<altitude>ft.toml)")
+    ide.add_argument("--name", help="the condition's name (default <aircraft>-M<mach>-<altitude>ft)")
+    ide.add_argument("--control", action="append", metavar="NAME=PROPERTY[:SCALE[:MIN:MAX]]",
+                     help="map the law's aileron, rudder or elevator to a property (repeatable; default: the "
+                          "aircraft's surface positions fcs/<c>-pos-rad, scale 1)")
+    ide.add_argument("--setting", action="append", metavar="PROPERTY=VALUE", help="set a property before the trim (repeatable)")
+    ide.add_argument("--case", help="take the control map and settings from this scenario's [plant] (e.g. F16.1)")
+    ide.set_defaults(func=_cmd_identify)
 
     rob = sub.add_parser("robustness", help="speed-robustness grid on the full-nonlinear JSBSim aircraft")
     rob.add_argument("--out", default="results", help="output folder (default ./results); writes OUT/robustness/")

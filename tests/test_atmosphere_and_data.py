@@ -84,7 +84,7 @@ def test_inertia_ratios_match_airframe(fc1):
 
 
 def test_unknown_flight_condition_lists_the_shipped_ones():
-    with pytest.raises(FlightConditionError, match=r"'FC9' is neither a shipped flight condition \(FC1, FC2\)"):
+    with pytest.raises(FlightConditionError, match=r"'FC9' is neither a shipped flight condition \(FC1, FC2, F16\)"):
         load_flight_condition("FC9")
 
 

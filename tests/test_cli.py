@@ -70,7 +70,7 @@ def _not_a_flight_condition(tmp_path):
     (["run", "A1.2", "--plant", "jsbsim-full", "--set", "timing.control_dt_s=0.0015"], "not a whole multiple"),
     (["run", "A1.2", "--set", "duration_s=1e5"], "past the cap of 10,000,000"),
     (["run", "A1.2", "--set", "plant.flight_condition=FC7"],
-     "plant.flight_condition: 'FC7' is neither a shipped flight condition (FC1, FC2)"),
+     "plant.flight_condition: 'FC7' is neither a shipped flight condition (FC1, FC2, F16)"),
     (["run", "A1.2", "--set", "plant.flight_condition=../../somewhere/evil"], "neither a shipped flight condition"),
     (["run", "A1.2", "--set", "plant.flight_condition=EVIL"], "not a flight-condition file (missing"),
     (["run", "A1.2", "--set", 'name="a\\u0001b"'], "name: control character"),

@@ -14,7 +14,7 @@ import jsb_npc
 PACKAGE = Path(jsb_npc.__file__).parent
 #: lower layers never import higher ones at module level (a function may hand off upward, as result.plot does)
 LAYERS = {"errors": 0, "units": 0, "timing": 0, "atomic": 0, "toml_io": 0, "aircraft": 1, "control": 2,
-          "plants": 3, "scenario": 4, "runs": 5, "sim": 6, "report": 7, "studies": 7, "cli": 8, "__main__": 8,
+          "plants": 3, "identify": 3.5, "scenario": 4, "runs": 5, "sim": 6, "report": 7, "studies": 7, "cli": 8, "__main__": 8,
           "__init__": 8}
 
 
@@ -66,11 +66,11 @@ def test_every_module_declares_all(path):
 
 def test_the_aircraft_data_and_cases_ship_inside_the_package():
     data = files("jsb_npc.aircraft_models")
-    for name in ("fc1.toml", "fc2.toml", "airframe.toml"):
+    for name in ("fc1.toml", "fc2.toml", "f16.toml", "airframe.toml"):
         assert data.joinpath(name).is_file()
     for aircraft in ("npc_fc1", "npc_fc2", "npc_full"):
         assert data.joinpath(aircraft, f"{aircraft}.xml").is_file()
-    assert len([p for p in files("jsb_npc.scenario").joinpath("cases").iterdir() if p.name.endswith(".toml")]) == 8
+    assert len([p for p in files("jsb_npc.scenario").joinpath("cases").iterdir() if p.name.endswith(".toml")]) == 9
 
 
 def test_no_eval_exec_pickle_or_shell():

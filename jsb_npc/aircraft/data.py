@@ -16,8 +16,9 @@ from pathlib import Path
 
 __all__ = ["aircraft_models_dir", "SHIPPED_CONDITIONS"]
 
-#: flight conditions shipped as aircraft_models/<name>.toml, each with its paper-matching JSBSim aircraft
-SHIPPED_CONDITIONS = ("FC1", "FC2")
+#: flight conditions shipped as aircraft_models/<name>.toml: FC1 and FC2 each with its paper-matching JSBSim
+#: aircraft; F16 identified from the jsbsim package's F-16 (`jsb-npc identify`)
+SHIPPED_CONDITIONS = ("FC1", "FC2", "F16")
 
 
 def _copy_tree(source: Traversable, target: Path) -> None:

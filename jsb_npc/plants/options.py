@@ -4,8 +4,9 @@ from __future__ import annotations
 
 __all__ = ["PLANT_MODELS", "KINEMATICS", "THROTTLE_POLICIES", "INTEGRATORS", "DEFAULT_INTEGRATORS"]
 
-#: paper: RK4 of Eq. (26); jsbsim: the paper-matching aircraft; jsbsim-full: full-nonlinear, variable speed
-PLANT_MODELS = ("paper", "jsbsim", "jsbsim-full")
+#: paper: RK4 of Eq. (26); jsbsim: the paper-matching aircraft; jsbsim-full: full-nonlinear, variable speed;
+#: jsbsim-aircraft: any JSBSim aircraft (plant.aircraft), its own engines and FCS, variable speed
+PLANT_MODELS = ("paper", "jsbsim", "jsbsim-full", "jsbsim-aircraft")
 #: jsbsim: JSBSim's exact 6-DOF kinematics; paper: the verification switch (the paper's small-angle alpha', beta')
 KINEMATICS = ("jsbsim", "paper")
 #: jsbsim-full's throttle: held at trim, idle, full, or a PI speed hold

@@ -20,7 +20,8 @@ _GENERATED: dict[tuple, tuple[str, Path]] = {}
 
 def paper_matching_aircraft(fc: FlightCondition) -> tuple[str, Path]:
     """(JSBSim model name, aircraft directory) of the paper-matching aircraft at `fc`."""
-    if fc.name in SHIPPED_CONDITIONS and load_flight_condition(fc.name).key == fc.key:
+    shipped = aircraft_models_dir() / aircraft_name(fc) / f"{aircraft_name(fc)}.xml"
+    if fc.name in SHIPPED_CONDITIONS and shipped.is_file() and load_flight_condition(fc.name).key == fc.key:
         return aircraft_name(fc), aircraft_models_dir()
     if fc.key not in _GENERATED:
         directory = Path(tempfile.mkdtemp(prefix="jsb-npc-aircraft-"))

@@ -23,7 +23,7 @@ __all__ = ["plot_history", "plot_errors", "compare_runs", "compare_figure", "def
            "plant_color", "FIGURE_SUFFIXES", "plt"]
 
 #: one colour per plant in every figure
-PLANT_COLORS = {"paper": "#1f77b4", "jsbsim": "#d62728", "jsbsim-full": "#2ca02c"}
+PLANT_COLORS = {"paper": "#1f77b4", "jsbsim": "#d62728", "jsbsim-full": "#2ca02c", "jsbsim-aircraft": "#9467bd"}
 _STYLES = ("-", "--", ":")
 _SIGNAL_COLORS = ("#1f77b4", "#d62728", "#2ca02c")
 

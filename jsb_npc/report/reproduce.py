@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Sequence
 
 from ..aircraft.airframe import default_actuators
-from ..aircraft.flight_condition import load_flight_condition
+from ..aircraft.flight_condition import DERIVATIVE_NAMES, load_flight_condition
 from ..aircraft.model import CONTROL_NAMES
 from ..atomic import write_text_atomic
 from ..errors import UserError
@@ -18,14 +18,14 @@ from ..runs.folder import run_directory_name
 from ..runs.meta import run_metadata
 from ..runs.result import RunResult
 from ..scenario.schema import Scenario, TimingSpec
-from ..scenario.shipped import PAPER_CASES, load_case
+from ..scenario.shipped import AIRCRAFT_CASES, PAPER_CASES, load_case
 from ..sim.build import run_scenario
 from ..studies.pool import run_in_processes
 from .agreement import max_kinematic_gap, max_state_difference
 from .document import Block, Heading, Image, Paragraph, Table, to_html, to_markdown
 from .figures import plot_errors, plot_history
 
-__all__ = ["reproduce", "DEFAULT_PLANTS", "RECONSTRUCTION_NOTE"]
+__all__ = ["reproduce", "DEFAULT_PLANTS", "RECONSTRUCTION_NOTE", "case_plants"]
 
 DEFAULT_PLANTS = PLANT_MODELS
 
@@ -53,12 +53,22 @@ def _figure_names(scenario: Scenario) -> tuple[str, str]:
     return errors, panels
 
 
+def case_plants(case: Scenario, plants: Sequence[str]) -> tuple[str, ...]:
+    """The plants a case flies on: a paper case on all but jsbsim-aircraft; an aircraft case (plant.model =
+    jsbsim-aircraft, such as F16.1) on its identified model (the paper plant) and on its aircraft."""
+    if case.plant.model == "jsbsim-aircraft":
+        return tuple(p for p in ("paper", "jsbsim-aircraft") if p in plants)
+    return tuple(p for p in plants if p != "jsbsim-aircraft")
+
+
 def _run_case(case: str, plants: Sequence[str], out_dir: Path, overrides: Sequence[str] = ()) -> dict:
     """Fly one case on every plant, save the runs and figures, measure agreement (in a worker process)."""
     base = load_case(case).with_overrides(list(overrides))
+    plants = case_plants(base, plants)
     results = []
     for plant in plants:
-        result = run_scenario(base.with_overrides([f"plant.model={plant}"]))
+        result = run_scenario(base.for_plant(plant) if base.plant.model == "jsbsim-aircraft"
+                              else base.with_overrides([f"plant.model={plant}"]))
         results.append(result)
         result.save(out_dir)
     errors_png, panels_png = _figure_names(base)
@@ -68,6 +78,9 @@ def _run_case(case: str, plants: Sequence[str], out_dir: Path, overrides: Sequen
     outcome = {"case": base.name, "base": base, "results": results, "agreement": {},
                "figures": (errors_png, panels_png)}
     by_model = {r.plant_model: r for r in results}
+    if "paper" in by_model and "jsbsim-aircraft" in by_model:
+        outcome["aircraft_agreement"] = {"difference": max_state_difference(by_model["paper"], by_model["jsbsim-aircraft"]),
+                                         "gap": max_kinematic_gap(by_model["jsbsim-aircraft"])}
     if "paper" in by_model and "jsbsim" in by_model:
         check = run_scenario(base.with_overrides(["plant.model=jsbsim", "plant.kinematics=paper",
                                                   f"name={case}-paper-kinematics"]))
@@ -108,6 +121,37 @@ def _agreement_blocks(agreement: dict) -> list[Block]:
                       f"{gap['beta_gravity']:.3g}).")]
 
 
+def _aircraft_blocks(base: Scenario, agreement: dict) -> list[Block]:
+    """An aircraft case: the identified derivatives beside FC1's, and where the identified model and the aircraft
+    disagree along the run (the same measures as the paper-matching aircraft's)."""
+    fc, fc1 = load_flight_condition(base.controller.flight_condition), load_flight_condition("FC1")
+    p = fc.provenance
+    blocks: list[Block] = [
+        Paragraph(f"The plant is the JSBSim aircraft `{base.plant.aircraft}` (its own engines and FCS, speed free), trimmed "
+                  f"in level flight at Mach {fc.mach:g}, {fc.altitude_ft:g} ft; the controller's design model is "
+                  f"`{fc.name}`, identified from that aircraft ({p.get('aircraft', '?')}): {p.get('trim', '')}. "
+                  f"Controls: {p.get('controls', '')}; settings: {p.get('settings', 'none')}. The `paper` column flies "
+                  "the identified model itself (constant speed)."),
+        Paragraph("Identified derivatives beside FC1's (rad, s), with the fit over three step sizes:")]
+    rows = []
+    for name in DERIVATIVE_NAMES:
+        fit = p.get(f"fit_{name}", "")
+        residual = fit.split("fit residual ")[1].split(";")[0] if "fit residual " in fit else "-"
+        nonlinearity = fit.split("nonlinearity ")[1].rstrip(")") if "nonlinearity " in fit else "-"
+        rows.append([name, f"{fc[name]:.4g}", f"{fc1[name]:.4g}", residual, nonlinearity])
+    blocks.append(Table(["derivative", fc.name, "FC1", "fit residual", "nonlinearity"], rows))
+    diff, gap = agreement["difference"], agreement["gap"]
+    blocks += [Paragraph(f"Agreement of the state histories: identified model (`paper`) against `{base.plant.aircraft}`:"),
+               Table(["state", f"max |{fc.name} model - {base.plant.aircraft}|"],
+                     [[f"{s} ({_STATE_UNITS.get(s, 'deg')})", f"{v:.3g}"] for s, v in diff.items()]),
+               Paragraph(f"Largest exact-minus-paper kinematic terms along the aircraft run: alpha' {gap['alpha_total']:.3g} "
+                         f"deg/s (rate coupling {gap['alpha_rates']:.3g}, gravity {gap['alpha_gravity']:.3g}), beta' "
+                         f"{gap['beta_total']:.3g} deg/s. What else differs: the speed is free on the aircraft (see the "
+                         "speed change), its tables are nonlinear away from the trim, and its FCS keeps running (on the "
+                         "F-16 the leading-edge flaps deploy past 5 deg of alpha).")]
+    return blocks
+
+
 def _case_blocks(outcome: dict) -> list[Block]:
     case, base, results = outcome["case"], outcome["base"], outcome["results"]
     errors_png, panels_png = outcome["figures"]
@@ -119,6 +163,8 @@ def _case_blocks(outcome: dict) -> list[Block]:
         _case_table(base, results)]
     if outcome["agreement"]:
         blocks += _agreement_blocks(outcome["agreement"])
+    if "aircraft_agreement" in outcome:
+        blocks += _aircraft_blocks(base, outcome["aircraft_agreement"])
     errors_caption = f"{case}: tracking errors" + (f" (the layout of the paper's Fig. {n})" if n and n != 2 else "")
     panels_caption = f"{case}: the six panels of the paper's Fig. 2" + (" (this is Fig. 2's case)" if n == 2 else "")
     blocks += [Image(f"figures/{errors_png}", errors_caption), Image(f"figures/{panels_png}", panels_caption),
@@ -198,7 +244,7 @@ def _aircraft_data_blocks(outcomes: Sequence[dict]) -> list[Block]:
         fc = load_flight_condition(spec)
         rows.append([fc.name, f"{fc.mach:g}", f"{fc.altitude_ft:g}", f"{fc.V_fps:.1f}", f"{fc.qbar_psf:.1f}",
                      f"{math.degrees(fc.alpha0_rad):g}"])
-        notes += [f"{fc.name}, {key}: {value}" for key, value in fc.provenance.items()]
+        notes += [f"{fc.name}, {key}: {value}" for key, value in fc.provenance.items() if not key.startswith("fit_")]
     return [Heading(2, "Aircraft data"),
             Table(["condition", "Mach", "altitude (ft)", "V (ft/s)", "qbar (lbf/ft^2)", "alpha0 (deg)"], rows),
             *(Paragraph(note) for note in notes),
@@ -207,7 +253,7 @@ def _aircraft_data_blocks(outcomes: Sequence[dict]) -> list[Block]:
                       "in the project's `docs/aircraft-data.md`.")]
 
 
-def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequence[str] = PAPER_CASES,
+def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequence[str] = PAPER_CASES + AIRCRAFT_CASES,
               jobs: int | None = None, verbose: bool = True, overrides: Sequence[str] = ()) -> Path:
     """Run `cases` on `plants` (in `jobs` processes), save every run, write report.md and report.html.
 
@@ -219,8 +265,9 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     if bad:
         raise UserError(f"--plants: unknown {', '.join(bad)}; allowed: {', '.join(PLANT_MODELS)}")
     for case in cases:  # refuse bad input up front, before a run is flown
-        for plant in plants:
-            load_case(case).with_overrides([*overrides, f"plant.model={plant}"])
+        base = load_case(case).with_overrides(list(overrides))
+        for plant in case_plants(base, plants):
+            base.for_plant(plant) if base.plant.model == "jsbsim-aircraft" else base.with_overrides([f"plant.model={plant}"])
     out_dir = Path(out_dir)
     (out_dir / "figures").mkdir(parents=True, exist_ok=True)
     outcomes = list(run_in_processes(partial(_run_case, plants=plants, out_dir=out_dir, overrides=tuple(overrides)), cases, jobs,

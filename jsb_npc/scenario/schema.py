@@ -19,6 +19,8 @@ from typing import Any, Mapping
 from ..aircraft.flight_condition import FlightConditionError, load_flight_condition, shipped_name
 from ..aircraft.model import CONTROL_NAMES, OUTPUT_NAMES, STATE_NAMES
 from ..control.law import LAWS, LIMIT_MODES, ControllerError, check_hurwitz
+from ..plants.aircraft_files import ControlChannel, check_property_name, resolve_aircraft
+from ..plants.base import PlantError
 from ..plants.options import KINEMATICS, PLANT_MODELS, THROTTLE_POLICIES
 from ..timing import MAX_PLANT_STEPS, TimingError, periods_in, steps_per_period
 from ..units import export_name
@@ -39,9 +41,14 @@ TOP_KEYS = ("name", "description", "duration_s", "outputs", "plant", "controller
 SECTIONS = ("plant", "controller", "command", "initial", "timing", "reference")
 _PLANT_KEYS = ("model", "flight_condition", "kinematics", "departure_alpha_deg", "departure_beta_deg",
                "departure_theta_deg", "throttle", "speed_offset_pct", "stall", "actuator_limits_deg",
-               "actuator_rates_dps")
+               "actuator_rates_dps", "aircraft", "aircraft_path", "controls", "settings")
 #: [plant] keys that only the full-nonlinear aircraft uses
-_FULL_ONLY = ("throttle", "speed_offset_pct", "stall", "actuator_limits_deg", "actuator_rates_dps")
+_FULL_ONLY = ("throttle", "stall", "actuator_limits_deg", "actuator_rates_dps")
+#: [plant] keys that only the variable-speed plants use
+_VARIABLE_SPEED_ONLY = ("speed_offset_pct",)
+#: [plant] keys that only jsbsim-aircraft uses
+_AIRCRAFT_ONLY = ("aircraft", "aircraft_path", "controls", "settings")
+_CONTROL_KEYS = ("property", "scale", "min", "max")
 _CONTROLLER_KEYS = ("flight_condition", "law", "h", "q0", "q", "r0", "r", "k1", "k0", "k", "limits_deg",
                     "limit_mode", "scheduled")
 _COMMAND_KEYS = ("lambda_c", "schedule", "order")
@@ -66,6 +73,20 @@ class PlantSpec:
     stall: bool = False
     actuator_limits_deg: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     actuator_rates_dps: Mapping[str, float] = field(default_factory=dict)
+    #: jsbsim-aircraft: a JSBSim aircraft name (aircraft_path, the project's aircraft_models/, the jsbsim package)
+    #: or the absolute path of an aircraft folder
+    aircraft: str = ""
+    #: jsbsim-aircraft: a folder holding aircraft folders NAME/NAME.xml (absolute), searched first
+    aircraft_path: str = ""
+    #: jsbsim-aircraft: per control {property, scale, min, max}: property = trim + scale u within [min, max]
+    controls: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    #: jsbsim-aircraft: properties set before the trim (e.g. an FCS mode switch)
+    settings: Mapping[str, float] = field(default_factory=dict)
+
+    def control_channels(self) -> dict[str, ControlChannel]:
+        """The [plant.controls] table as ControlChannel per control."""
+        return {c: ControlChannel(d["property"], d.get("scale", 1.0), d.get("min", -math.inf), d.get("max", math.inf))
+                for c, d in self.controls.items()}
 
 
 @dataclass(frozen=True)
@@ -151,12 +172,26 @@ class Scenario:
         return data
 
     def _plant_dict(self) -> dict[str, Any]:
-        plant = {k: v for k, v in vars(self.plant).items() if k not in ("actuator_limits_deg", "actuator_rates_dps")}
+        skip = ("actuator_limits_deg", "actuator_rates_dps") + (_AIRCRAFT_ONLY if self.plant.model != "jsbsim-aircraft" else ())
+        plant = {k: v for k, v in vars(self.plant).items() if k not in skip}
+        if self.plant.model == "jsbsim-aircraft":
+            plant["controls"] = {k: dict(v) for k, v in self.plant.controls.items()}
+            plant["settings"] = dict(self.plant.settings)
         if self.plant.actuator_limits_deg:
             plant["actuator_limits_deg"] = {k: list(v) for k, v in self.plant.actuator_limits_deg.items()}
         if self.plant.actuator_rates_dps:
             plant["actuator_rates_dps"] = dict(self.plant.actuator_rates_dps)
         return plant
+
+    def for_plant(self, model: str) -> "Scenario":
+        """The same scenario on plant `model`; leaving jsbsim-aircraft drops its aircraft keys (so F16.1 can fly
+        its identified model on the paper plant)."""
+        data = self.to_dict()
+        if model != "jsbsim-aircraft":
+            for key in _AIRCRAFT_ONLY:
+                data["plant"].pop(key, None)
+        data["plant"]["model"] = model
+        return parse_scenario(data)
 
     def with_overrides(self, assignments) -> "Scenario":
         """A new scenario with `section.key=value` assignments applied (values parsed as TOML)."""
@@ -200,10 +235,66 @@ def _rates(value: Any) -> dict[str, float]:
             for name in CONTROL_NAMES if name in raw}
 
 
+def _controls(value: Any) -> dict[str, dict[str, Any]]:
+    raw = table("plant.controls", value, CONTROL_NAMES)
+    controls = {}
+    for name in CONTROL_NAMES:
+        if name not in raw:
+            continue
+        where = f"plant.controls.{name}"
+        entry = table(where, raw[name], _CONTROL_KEYS)
+        if "property" not in entry:
+            raise ScenarioError(f"{where}.property: missing; give the JSBSim property the law's {name} drives")
+        channel = {"property": text(f"{where}.property", entry["property"], max_length=200),
+                   "scale": number(f"{where}.scale", entry.get("scale", 1.0))}
+        for key in ("min", "max"):
+            if key in entry:
+                channel[key] = number(f"{where}.{key}", entry[key])
+        try:
+            ControlChannel(channel["property"], channel["scale"], channel.get("min", -math.inf), channel.get("max", math.inf))
+        except PlantError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
+        controls[name] = channel
+    return controls
+
+
+def _settings(value: Any) -> dict[str, float]:
+    if not isinstance(value, Mapping):
+        raise ScenarioError("plant.settings: expected a table of property = number")
+    settings = {}
+    for name, v in value.items():
+        try:
+            check_property_name("plant.settings", name)
+        except PlantError as exc:
+            raise ScenarioError(str(exc)) from None
+        settings[name] = number(f"plant.settings.{name!r}", v)
+    return settings
+
+
+def _aircraft(pt: dict, model: str) -> tuple[str, str]:
+    """(aircraft, aircraft_path) resolved: a name stays a name, paths become absolute."""
+    if model != "jsbsim-aircraft":
+        return pt.get("aircraft", ""), pt.get("aircraft_path", "")
+    if "aircraft" not in pt:
+        raise ScenarioError("plant.aircraft: missing; model 'jsbsim-aircraft' needs a JSBSim aircraft name (e.g. \"f16\") "
+                            "or an aircraft folder")
+    aircraft = text("plant.aircraft", pt["aircraft"], max_length=4096)
+    path = text("plant.aircraft_path", pt.get("aircraft_path", ""), max_length=4096)
+    try:
+        name, directory = resolve_aircraft(aircraft, path or None)
+    except PlantError as exc:
+        raise ScenarioError(f"plant.aircraft: {exc}") from None
+    if "/" in aircraft or aircraft.startswith("."):
+        aircraft = str(directory / name)
+    return aircraft, str(Path(path).expanduser().resolve()) if path else ""
+
+
 def _plant(pt: dict) -> PlantSpec:
     default = PlantSpec()
+    model = choice("plant.model", pt.get("model", default.model), PLANT_MODELS)
+    aircraft, aircraft_path = _aircraft(pt, model)
     plant = PlantSpec(
-        model=choice("plant.model", pt.get("model", default.model), PLANT_MODELS),
+        model=model,
         flight_condition=_flight_condition("plant.flight_condition", pt.get("flight_condition", default.flight_condition)),
         kinematics=choice("plant.kinematics", pt.get("kinematics", default.kinematics), KINEMATICS),
         departure_alpha_deg=number("plant.departure_alpha_deg", pt.get("departure_alpha_deg", default.departure_alpha_deg),
@@ -217,6 +308,10 @@ def _plant(pt: dict) -> PlantSpec:
         stall=boolean("plant.stall", pt.get("stall", False)),
         actuator_limits_deg=_limits(pt.get("actuator_limits_deg", {}), "plant.actuator_limits_deg"),
         actuator_rates_dps=_rates(pt.get("actuator_rates_dps", {})),
+        aircraft=aircraft,
+        aircraft_path=aircraft_path,
+        controls=_controls(pt.get("controls", {})),
+        settings=_settings(pt.get("settings", {})),
     )
     if not -50.0 < plant.speed_offset_pct < 100.0:
         raise ScenarioError(f"plant.speed_offset_pct: {plant.speed_offset_pct} outside -50..100 %")
@@ -224,7 +319,14 @@ def _plant(pt: dict) -> PlantSpec:
         used = [k for k in _FULL_ONLY if getattr(plant, k) != getattr(default, k)]
         if used:
             raise ScenarioError(f"plant.{used[0]}: applies to model 'jsbsim-full' only (model is {plant.model!r})")
-    if plant.model == "jsbsim-full" and plant.kinematics != "jsbsim":
+    if plant.model not in ("jsbsim-full", "jsbsim-aircraft") and plant.speed_offset_pct != default.speed_offset_pct:
+        raise ScenarioError(f"plant.speed_offset_pct: applies to models 'jsbsim-full' and 'jsbsim-aircraft' only "
+                            f"(model is {plant.model!r})")
+    if plant.model != "jsbsim-aircraft":
+        used = [k for k in _AIRCRAFT_ONLY if k in pt]
+        if used:
+            raise ScenarioError(f"plant.{used[0]}: applies to model 'jsbsim-aircraft' only (model is {plant.model!r})")
+    if plant.model in ("jsbsim-full", "jsbsim-aircraft") and plant.kinematics != "jsbsim":
         raise ScenarioError(f"plant.kinematics: applies to model 'jsbsim' only (model is {plant.model!r})")
     return plant
 

@@ -58,12 +58,30 @@ def make_plant(scenario: Scenario) -> Plant:
         aircraft, directory = paper_matching_aircraft(fc)
         return JSBSimPlant(aircraft, fc, dt, aircraft_dir=directory,
                            settings={KINEMATICS_PROPERTY: 1.0 if p.kinematics == "paper" else 0.0})
+    if p.model == "jsbsim-aircraft":
+        return _aircraft_plant(scenario, fc)
     from ..plants.jsbsim_full import FullJSBSimPlant
     from ..plants.trim import trim_level_flight
 
     actuators = _actuators(scenario)
     trim = trim_level_flight(fc, fc.V_fps * (1.0 + p.speed_offset_pct / 100.0), p.stall, actuators, dt)
     return FullJSBSimPlant(fc, trim, dt, throttle=p.throttle, stall=p.stall, actuators=actuators)
+
+
+def _aircraft_plant(scenario: Scenario, fc: FlightCondition) -> Plant:
+    """jsbsim-aircraft: plant.aircraft with its control map and settings, trimmed in level flight at the plant
+    flight condition's Mach and altitude (times 1 + speed_offset_pct / 100)."""
+    from ..plants.aircraft_files import default_control_map, resolve_aircraft
+    from ..plants.aircraft_trim import trim_aircraft
+    from ..plants.jsbsim_aircraft import JSBSimAircraftPlant
+
+    p = scenario.plant
+    name, directory = resolve_aircraft(p.aircraft, p.aircraft_path or None)
+    channels = default_control_map(name, p.control_channels())
+    settings = dict(p.settings)
+    dt = scenario.timing.plant_dt_s
+    trim = trim_aircraft(name, directory, channels, settings, fc.mach, fc.altitude_ft, dt, 1.0 + p.speed_offset_pct / 100.0)
+    return JSBSimAircraftPlant(name, directory, trim, dt, controls=channels, settings=settings)
 
 
 def controller_settings(scenario: Scenario, plant_limits: ControlLimits = None) -> ControllerSettings:
