@@ -44,7 +44,7 @@ def supports(simulation: "Simulation") -> str:
     if not controller._diagonal or (controller._R is not None and np.count_nonzero(
             np.array(controller._R) - np.diag(np.diag(controller._R)))):
         return "a full Q or R"
-    if not isinstance(plant, (PaperPlant, JSBSimPlant)):
+    if type(plant) not in (PaperPlant, JSBSimPlant, FullJSBSimPlant):  # the kernel knows these plants' steps
         return f"plant {type(plant).__name__}"
     return ""
 
