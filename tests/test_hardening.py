@@ -218,8 +218,11 @@ def test_workers_die_with_their_parent(tmp_path):
         "    print(os.getpid(), flush=True)\n"
         "    time.sleep(60)\n"
         "list(run_in_processes(work, [1, 2], jobs=2, progress=False))\n")
-    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True, cwd=tmp_path)
-    workers = [int(parent.stdout.readline()) for _ in range(2)]
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                              cwd=tmp_path)
+    lines = [parent.stdout.readline() for _ in range(2)]
+    assert all(line.strip().isdigit() for line in lines), (lines, parent.stderr.read() if parent.poll() is not None else "")
+    workers = [int(line) for line in lines]
     parent.kill()  # kill -9: no clean-up in the parent
     parent.wait(timeout=10)
     import time
