@@ -12,7 +12,7 @@ import pandas as pd
 
 from ..atomic import write_bytes_atomic, write_text_atomic
 from ..errors import UserError
-from .folder import HISTORY_FILE
+from .folder import HISTORY_FILES
 from .result import RunResult
 
 __all__ = ["FORMATS", "LAYOUTS", "ExportError", "export_run", "read_export", "long_layout", "require_format"]
@@ -65,8 +65,9 @@ def export_run(run: RunResult, fmt: str, out: str | Path | None = None, layout: 
     if out is None and run.source is None:
         raise ExportError("export: give an output file for a run that was not read from a run folder")
     path = Path(out) if out else run.source / f"{stem}{_SUFFIX[fmt]}"
-    if run.source is not None and path.resolve() == (run.source / HISTORY_FILE).resolve():
-        raise ExportError(f"--out {str(path)!r} is the run's own {HISTORY_FILE}; choose another file")
+    own = [name for name in HISTORY_FILES.values() if run.source is not None and path.resolve() == (run.source / name).resolve()]
+    if own:
+        raise ExportError(f"--out {str(path)!r} is the run's own {own[0]}; choose another file")
     if path.suffix != _SUFFIX[fmt]:
         raise ExportError(f"--out {str(path)!r}: a {fmt} export must end in {_SUFFIX[fmt]}")
     frame = run.to_pandas() if layout == "wide" else long_layout(run)

@@ -13,9 +13,12 @@ from ..aircraft.model import CONTROL_NAMES
 if TYPE_CHECKING:
     from .result import RunResult
 
-__all__ = ["run_metrics", "peak_deg", "time_at_limit_s", "speed_change_pct", "peak_load_factor_g"]
+__all__ = ["run_metrics", "peak_deg", "peak_from_deg", "time_at_limit_s", "speed_change_pct", "peak_load_factor_g",
+           "TRANSIENT_S"]
 
 _DEG = math.degrees(1.0)
+#: the initial transient is over by then: `e_max_from_1s_deg` is the peak error from this time on (s)
+TRANSIENT_S = 1.0
 
 
 def _finite(values: np.ndarray) -> np.ndarray:
@@ -26,6 +29,11 @@ def peak_deg(values: np.ndarray) -> float:
     """max |values| in deg (values in rad), NaN rows left out."""
     values = _finite(values)
     return float(np.max(np.abs(values)) * _DEG) if values.size else math.nan
+
+
+def peak_from_deg(result: "RunResult", column: str, t_from_s: float = TRANSIENT_S) -> float:
+    """max |column| in deg over t >= t_from_s (NaN for a run that ended before)."""
+    return peak_deg(result.column(column)[result.column("t") >= t_from_s - 1e-9])
 
 
 def rms_deg(values: np.ndarray) -> float:
@@ -58,9 +66,10 @@ def peak_load_factor_g(result: "RunResult") -> float:
 
 def run_metrics(result: "RunResult") -> dict[str, Any]:
     """The metrics of `metrics.json`: peak |error| per output and |deflection| per control (deg) over the whole
-    run (t = 0 included), rms errors, status, steps, time at a control limit, speed change, peak load factor."""
+    run (t = 0 included), peak |error| from t = 1 s (after the initial transient), rms errors, status, steps, time at a control limit, speed change, peak load factor."""
     return {
         "e_max_deg": {o: peak_deg(result.column(f"{o}_err")) for o in result.output_names},
+        "e_max_from_1s_deg": {o: peak_from_deg(result, f"{o}_err", TRANSIENT_S) for o in result.output_names},
         "u_max_deg": {c: peak_deg(result.column(c)) for c in CONTROL_NAMES},
         "e_rms_deg": {o: rms_deg(result.column(f"{o}_err")) for o in result.output_names},
         "status": result.status,

@@ -7,6 +7,7 @@ both are the same data. Internally everything is in s, rad and rad/s; `to_pandas
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -51,6 +52,8 @@ class RunResult:
     meta: Mapping[str, Any] = field(default_factory=dict)
     #: the run folder this result was read from, if any
     source: Path | None = None
+    #: metrics.json of a folder whose history was thinned (the full-rate metrics cannot be recomputed from it)
+    saved_metrics: Mapping[str, Any] | None = None
 
     def column(self, name: str) -> np.ndarray:
         """One internal column (internal units)."""
@@ -69,8 +72,9 @@ class RunResult:
         return order + [c for c in self.columns if c not in order]
 
     def to_pandas(self) -> pd.DataFrame:
-        """History with unit-suffixed columns, angles in degrees, one row per controller step."""
-        return pd.DataFrame({export_name(c): self.column(c) * export_factor(c) for c in self.export_columns()})
+        """History with unit-suffixed columns, angles in degrees, one row per logged step (no negative zeros:
+        x * factor + 0.0 changes no other value)."""
+        return pd.DataFrame({export_name(c): self.column(c) * export_factor(c) + 0.0 for c in self.export_columns()})
 
     def units(self) -> dict[str, str]:
         """Unit of every exported column."""
@@ -79,6 +83,8 @@ class RunResult:
     @property
     def metrics(self) -> dict[str, Any]:
         """Peak |error| per output and |deflection| per control (deg), status and the rest of metrics.json."""
+        if self.saved_metrics is not None:
+            return copy.deepcopy(dict(self.saved_metrics))
         from .metrics import run_metrics
 
         return run_metrics(self)
@@ -98,8 +104,8 @@ class RunResult:
 
         return plot_history([self], path=path, title=title or self.label)
 
-    def save(self, out_dir: str | Path, figure: bool = True) -> Path:
+    def save(self, out_dir: str | Path, figure: bool = True, history_every: int = 1, history_format: str = "csv") -> Path:
         """Write the run folder `out_dir/<name>-<model>/` (see `runs.folder.save_run`); returns its path."""
         from .folder import save_run
 
-        return save_run(self, out_dir, figure=figure)
+        return save_run(self, out_dir, figure=figure, history_every=history_every, history_format=history_format)
