@@ -9,6 +9,7 @@ import pytest
 from jsb_npc import load_case, load_run, run_scenario
 from jsb_npc.cli import main
 from jsb_npc.report.figures import CompareError, compare_figure, compare_runs, default_signals, plt
+from jsb_npc.report.style import axis_label
 from jsb_npc.runs.export import FORMATS, ExportError, export_run, read_export
 from jsb_npc.runs.folder import RunFolderError
 
@@ -85,16 +86,19 @@ def test_parquet_without_pyarrow_is_a_clear_error(runs, monkeypatch):
 def test_compare_draws_every_run_in_every_panel_with_units(runs):
     signals = ["theta_deg", "beta_err_deg", "rudder_deg", "V_fps"]
     fig = compare_figure(runs, signals)
-    axes = [ax for ax in fig.axes if ax.get_visible()]
+    axes = [ax for ax in fig.axes if ax.get_visible() and ax.lines]
     assert len(axes) == len(signals)
     for ax, signal in zip(axes, signals):
-        assert ax.get_title(loc="left") == signal and ax.get_ylabel() in ("deg", "ft/s")
-        runs_drawn = [line for line in ax.get_lines() if not line.get_label().startswith("command")]
-        assert [line.get_label() for line in runs_drawn] == [r.label for r in runs]
+        assert ax.get_ylabel() == axis_label(signal) and ax.get_ylabel().endswith(("(deg)", "(ft/s)"))
+        runs_drawn = [line for line in ax.lines if line.get_color() != "k"]  # black dashed: the command
+        assert len(runs_drawn) == len(runs)
         np.testing.assert_array_equal(runs_drawn[2].get_ydata(), runs[2].to_pandas()[signal].to_numpy())
         paper_a, jsbsim, paper_b = runs_drawn  # colour = plant, line style = run
         assert paper_a.get_color() == paper_b.get_color() != jsbsim.get_color()
         assert paper_a.get_linestyle() != paper_b.get_linestyle()
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert legend[:3] == ["A1.2-0 [paper]: q0 = 100", "A1.2-1 [jsbsim]: q0 = 100", "A1.2-2 [paper]: q0 = 1"]
+    assert legend[3] == "command"
     plt.close(fig)
 
 
@@ -106,7 +110,7 @@ def test_compare_writes_the_format_asked_for(runs, tmp_path, suffix, magic):
 
 def test_default_signals_cover_outputs_errors_controls_alpha_speed(runs):
     signals = default_signals(runs)
-    assert signals[:3] == ["theta_deg", "beta_deg", "phi_deg"]
+    assert signals[:4] == ["theta_deg", "theta_err_deg", "beta_deg", "beta_err_deg"]  # each output beside its error
     assert {"theta_err_deg", "aileron_deg", "alpha_deg", "V_fps"} <= set(signals)
 
 
@@ -136,3 +140,38 @@ def test_run_with_format_writes_the_export(tmp_path):
     frame, meta = read_export(tmp_path / "A1.2-paper" / "export.mat")
     history = load_run(tmp_path / "A1.2-paper").to_pandas()
     np.testing.assert_array_equal(frame.to_numpy(), history.to_numpy())
+
+
+@pytest.mark.parametrize("fmt", ["csv", "parquet"])
+def test_a_thinned_history_keeps_the_full_rate_metrics(flown, tmp_path, fmt):
+    """history_every=10 keeps rows 0, 10, ..., and the last; metrics.json and a run read back keep the metrics of
+    every row (time at a limit, peaks between kept rows), and export/compare read it like any run."""
+    result = flown[1]
+    folder = result.save(tmp_path, figure=False, history_every=10, history_format=fmt)
+    name = "history.csv" if fmt == "csv" else "history.parquet"
+    assert sorted(p.name for p in folder.iterdir()) == sorted([name, "meta.json", "metrics.json", "scenario.toml"])
+    back = load_run(folder)
+    n = result.data.shape[0]
+    assert back.data.shape[0] == len(range(0, n, 10)) + ((n - 1) % 10 != 0)
+    np.testing.assert_array_equal(back.column("t")[[0, -1]], result.column("t")[[0, -1]])
+    assert back.metrics == result.metrics  # from every row, not recomputed from the kept ones
+    assert back.metrics["steps"] == n - 1 and back.metrics["e_max_from_1s_deg"] == result.metrics["e_max_from_1s_deg"]
+    frame, _ = read_export(export_run(back, "json", tmp_path / "t.json"))
+    assert len(frame) == back.data.shape[0]
+    with pytest.raises(ExportError, match=f"own {name}"):
+        export_run(back, fmt if fmt == "csv" else "parquet", folder / name)
+
+
+def test_history_options_are_checked(flown, tmp_path):
+    with pytest.raises(RunFolderError, match="--history-every 0"):
+        flown[0].save(tmp_path, history_every=0)
+    with pytest.raises(RunFolderError, match="--history-format 'xlsx'"):
+        flown[0].save(tmp_path, history_format="xlsx")
+    assert not list(tmp_path.iterdir())
+
+
+def test_no_negative_zero_at_the_users_edge(flown):
+    frame = flown[0].to_pandas()
+    values = frame.to_numpy(dtype=float)
+    assert not np.any((values == 0) & np.signbit(values))
+    assert "-0.0," not in frame.to_csv(index=False)

@@ -8,10 +8,9 @@ the measured V and qbar every step). Each point flies one case (default A1.2: pl
 
 from __future__ import annotations
 
-import itertools
 import json
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from functools import partial
 from pathlib import Path
 from typing import Sequence
@@ -19,53 +18,19 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
+from ..aircraft.airframe import default_actuators
 from ..atomic import write_text_atomic
-from ..plants.options import THROTTLE_POLICIES
 from ..report.document import Heading, Image, Paragraph, Table, to_html, to_markdown
+from ..report.numbers import fixed, fmt, no_negative_zero
+from ..report.study_figures import plot_speed_grid, plot_worst_case
 from ..runs.result import RunResult
 from ..scenario.schema import Scenario
 from ..scenario.shipped import load_case
 from ..sim.build import run_scenario
+from .grid import ACTUATORS, THROTTLES, GridPoint, full_grid, quick_grid
 from .pool import run_in_processes, worker_count
 
-__all__ = ["GridPoint", "full_grid", "quick_grid", "run_point", "robustness", "summarise"]
-
-SPEED_OFFSETS_PCT = (-20.0, -10.0, 0.0, 10.0, 20.0)
-THROTTLES = THROTTLE_POLICIES
-DESIGN_FCS = ("FC2", "FC1")
-VARIANTS = ("fixed", "scheduled")
-#: plausible: airframe.toml [actuators]; unlimited: +-90 deg at 10,000 deg/s, which isolates the effect of speed
-ACTUATORS = ("plausible", "unlimited")
-_UNLIMITED = ["plant.actuator_limits_deg={aileron = [-90.0, 90.0], rudder = [-90.0, 90.0], elevator = [-90.0, 90.0]}",
-              "plant.actuator_rates_dps={aileron = 1e4, rudder = 1e4, elevator = 1e4}"]
-
-
-@dataclass(frozen=True)
-class GridPoint:
-    """One run of the study."""
-
-    speed_offset_pct: float
-    throttle: str
-    design_fc: str
-    variant: str
-    actuators: str = "plausible"
-
-    def overrides(self) -> list[str]:
-        return (_UNLIMITED if self.actuators == "unlimited" else []) + ["plant.model=jsbsim-full", f"plant.speed_offset_pct={self.speed_offset_pct!r}",
-                f"plant.throttle={self.throttle}", f"controller.flight_condition={self.design_fc}",
-                f"controller.scheduled={'true' if self.variant == 'scheduled' else 'false'}"]
-
-
-def full_grid() -> list[GridPoint]:
-    """5 offsets x 4 throttle policies x 2 design conditions x 2 variants x 2 actuator sets = 160 runs."""
-    return [GridPoint(*p) for p in itertools.product(SPEED_OFFSETS_PCT, THROTTLES, DESIGN_FCS, VARIANTS, ACTUATORS)]
-
-
-def quick_grid() -> list[GridPoint]:
-    """An 8-run subset: offsets -20 and 0 %, throttle trim and speed-hold, FC2, both variants, ideal actuators."""
-    return [GridPoint(*p) for p in itertools.product((-20.0, 0.0), ("trim", "speed-hold"), ("FC2",), VARIANTS,
-                                                     ("unlimited",))]
-
+__all__ = ["GridPoint", "full_grid", "quick_grid", "run_point", "robustness", "summarise", "findings"]
 
 def _scenario(case: str | Path, point: GridPoint, extra: Sequence[str]) -> Scenario:
     return load_case(case).with_overrides(point.overrides() + list(extra))
@@ -109,64 +74,99 @@ def summarise(table: pd.DataFrame, outputs: Sequence[str]) -> pd.DataFrame:
     return summary.reset_index()
 
 
-def _table(frame: pd.DataFrame, digits: int = 3) -> Table:
-    def cell(v):
-        return f"{v:.{digits}g}" if isinstance(v, float) else str(v)
-
-    return Table(list(frame.columns), [[cell(v) for v in row] for row in frame.itertuples(index=False)])
+_SYMBOL = {"theta": "θ", "beta": "β", "phi": "φ", "alpha": "α"}
 
 
-def _plot_grid(table: pd.DataFrame, outputs: Sequence[str], path: Path, title: str) -> None:
-    from ..report.figures import plt  # the non-interactive backend
-
-    throttles = [t for t in THROTTLES if t in set(table["throttle"])]
-    fig, axes = plt.subplots(len(outputs), len(throttles), figsize=(4 * len(throttles), 2.8 * len(outputs)),
-                             sharex=True, squeeze=False, constrained_layout=True)
-    styles = {("fixed", "FC2"): ("#1f77b4", "-"), ("scheduled", "FC2"): ("#2ca02c", "-"),
-              ("fixed", "FC1"): ("#1f77b4", "--"), ("scheduled", "FC1"): ("#2ca02c", "--")}
-    for j, throttle in enumerate(throttles):
-        for i, output in enumerate(outputs):
-            ax = axes[i][j]
-            for (variant, fc), group in table[table["throttle"] == throttle].groupby(["variant", "design_fc"]):
-                group = group.sort_values("speed_offset_pct")
-                color, style = styles.get((variant, fc), ("#7f7f7f", ":"))
-                ok = group["status"] == "ok"
-                ax.plot(group["speed_offset_pct"], group[f"e_max_{output}_deg"], style, color=color, marker="o",
-                        label=f"{variant}, design {fc}")
-                ax.plot(group["speed_offset_pct"][~ok], group[f"e_max_{output}_deg"][~ok], "x", color="k", ms=9)
-            ax.grid(True, alpha=0.3)
-            if i == 0:
-                ax.set_title(f"throttle: {throttle}", fontsize=10)
-            if j == 0:
-                ax.set_ylabel(f"e_max {output} (deg)")
-            if i == len(outputs) - 1:
-                ax.set_xlabel("initial speed offset (%)")
-    axes[0][0].legend(fontsize=7)
-    fig.suptitle(f"Peak tracking error against initial speed, {title} (x: run stopped early)")
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+def _summary_table(summary: pd.DataFrame, outputs: Sequence[str]) -> Table:
+    """The summary in a table that fits a laptop screen: mean / worst in one cell per output."""
+    header = ["actuators", "law", "design", *(f"peak e_{_SYMBOL.get(o, o)} mean / worst (deg)" for o in outputs),
+              "stopped early", "runs"]
+    rows = [[r["actuators"], r["variant"], r["design_fc"],
+             *(f"{fmt(r[f'e_max_{o}_deg_mean'])} / {fmt(r[f'e_max_{o}_deg_max'])}" for o in outputs),
+             str(r["stopped_early"]), str(r["runs"])] for _, r in summary.iterrows()]
+    return Table(header, rows)
 
 
-def _plot_worst(result: RunResult, point: GridPoint, path: Path) -> None:
-    from ..report.figures import plt
+_RUN_COLUMNS = (("actuators", "actuators", None), ("speed_offset_pct", "speed (%)", "fmt"), ("throttle", "throttle", None),
+                ("design_fc", "design", None), ("variant", "law", None), ("status", "status", None),
+                ("t_at_limit_s", "at a limit (s)", "fixed"), ("dV_min_pct", "ΔV min (%)", "fixed"),
+                ("dV_end_pct", "ΔV end (%)", "fixed"), ("nz_max_g", "peak n_z (g)", "fmt"))
 
-    frame = result.to_pandas()
-    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True, constrained_layout=True)
-    axes[0].plot(frame["t_s"], frame["V_fps"], color="#2ca02c")
-    axes[0].set_ylabel("V (ft/s)")
-    axes[1].plot(frame["t_s"], frame["qbar_psf"], color="#2ca02c")
-    axes[1].set_ylabel("qbar (lbf/ft^2)")
-    for o, color in zip(result.output_names, ("#1f77b4", "#d62728", "#9467bd")):
-        axes[2].plot(frame["t_s"], frame[f"{o}_err_deg"], color=color, label=f"{o} error")
-    axes[2].set_ylabel("error (deg)")
-    axes[2].set_xlabel("t (s)")
-    axes[2].legend(fontsize=8)
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    fig.suptitle(f"Worst case: speed {point.speed_offset_pct:+g} %, throttle {point.throttle}, "
-                 f"design {point.design_fc}, {point.variant} law ({result.status})")
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+
+def _runs_table(table: pd.DataFrame, outputs: Sequence[str]) -> Table:
+    """Every run, short headers with units."""
+    columns = list(_RUN_COLUMNS[:6]) + [(f"e_max_{o}_deg", f"e_max {_SYMBOL.get(o, o)} (deg)", "fmt") for o in outputs] \
+        + list(_RUN_COLUMNS[6:])
+    cell = {None: str, "fmt": fmt, "fixed": fixed}
+    rows = [[cell[kind](row[key]) for key, _, kind in columns] for _, row in table.iterrows()]
+    return Table([head for _, head, _ in columns], rows)
+
+
+def _range(values) -> str:
+    lo, hi = float(np.min(values)), float(np.max(values))
+    return f"{fmt(lo, 2)}" if fmt(lo, 2) == fmt(hi, 2) else f"{fmt(lo, 2)}-{fmt(hi, 2)}"
+
+
+_THROTTLE_TEXT = {"trim": "with the throttle held at trim", "idle": "at idle", "full": "at full throttle",
+                  "speed-hold": "with the PI speed hold"}
+
+
+def _offset_text(offset: float) -> str:
+    return "the design speed" if offset == 0 else f"a start {abs(offset):g} % {'above' if offset > 0 else 'below'} the design speed"
+
+
+def findings(table: pd.DataFrame, outputs: Sequence[str]) -> list[str]:
+    """The study's findings in sentences, every number measured in `table`."""
+    text: list[str] = []
+    key = [f"e_max_{o}_deg" for o in outputs]
+    worst_output = table[key].mean().idxmax()  # the output whose errors dominate
+    name = _SYMBOL.get(worst_output[len("e_max_"):-len("_deg")], worst_output)
+    loss = ", ".join(f"{_range(-g['dV_min_pct'])} % {_THROTTLE_TEXT.get(t, t)}" for t, g in table.groupby("throttle", sort=False))
+    text.append(f"Every run loses speed in the pull-up (its lowest speed below the start): {loss}; the load factor "
+                f"peaks at {_range(table['nz_max_g'])} g.")
+    for actuators, runs in table.groupby("actuators", sort=False):
+        laws = {v: g for v, g in runs.groupby("variant")}
+        if {"fixed", "scheduled"} <= set(laws):
+            fixed_, scheduled = laws["fixed"], laws["scheduled"]
+            text.append(f"With {actuators} actuators the fixed-parameter law's peak {name} error averages "
+                        f"{fmt(fixed_[worst_output].mean(), 2)} deg (worst {fmt(fixed_[worst_output].max(), 2)} deg), the "
+                        f"scheduled law's {fmt(scheduled[worst_output].mean(), 2)} deg (worst "
+                        f"{fmt(scheduled[worst_output].max(), 2)} deg); the scheduled law's worst peaks are "
+                        + ", ".join(f"{fmt(scheduled[k].max(), 2)} deg in {_SYMBOL.get(o, o)}" for k, o in zip(key, outputs))
+                        + ".")
+            by_speed = fixed_.groupby("speed_offset_pct")[worst_output].mean()
+            if len(by_speed) > 1:
+                trend = "grows" if by_speed.iloc[0] > by_speed.iloc[-1] else "does not grow"
+                text.append(f"The fixed law's peak {name} error {trend} as the start is slower: mean "
+                            f"{fmt(by_speed.iloc[0], 2)} deg from {_offset_text(by_speed.index[0])} "
+                            f"against {fmt(by_speed.iloc[-1], 2)} deg from {_offset_text(by_speed.index[-1])}.")
+            designs = fixed_.groupby("design_fc")[worst_output].mean()
+            if len(designs) > 1:
+                best, worst = designs.idxmin(), designs.idxmax()
+                text.append(f"Designed at {best}, the fixed law does better than designed at {worst} (mean peak {name} "
+                            f"error {fmt(designs[best], 2)} against {fmt(designs[worst], 2)} deg).")
+            throttles = fixed_.groupby("throttle")[worst_output].mean()
+            if len(throttles) > 1:
+                than = "less" if throttles.max() - throttles.min() < fixed_[worst_output].mean() - scheduled[worst_output].mean() else "more"
+                text.append(f"Throttle matters {than} than scheduling: the fixed law's mean peak {name} error ranges from "
+                            f"{fmt(throttles.min(), 2)} deg ({throttles.idxmin()}) to {fmt(throttles.max(), 2)} deg "
+                            f"({throttles.idxmax()}).")
+        stopped = int((runs["status"] != "ok").sum())
+        if actuators == "plausible":
+            text.append("With the plausible actuators the peak errors are "
+                        + ", ".join(f"{_range(runs[k])} deg in {_SYMBOL.get(o, o)}" for k, o in zip(key, outputs))
+                        + f", with {_range(runs['t_at_limit_s'])} s of each run at a control limit"
+                        + (f" and {stopped} of {len(runs)} runs stopped early" if stopped else "")
+                        + ": the actuators, not the law, limit this maneuver.")
+    return text
+
+
+def _actuator_text(actuators: str) -> str:
+    if actuators == "unlimited":
+        return "unlimited actuators (±90 deg at 10,000 deg/s)"
+    limits = default_actuators()
+    return "plausible actuators (" + ", ".join(f"{c} {lo:g}/+{hi:g} deg at {rate:g} deg/s"
+                                              for c, (lo, hi, rate) in limits.items()) + ")"
 
 
 def robustness(out_dir: Path, case: str = "A1.2", points: Sequence[GridPoint] | None = None,
@@ -193,29 +193,33 @@ def robustness(out_dir: Path, case: str = "A1.2", points: Sequence[GridPoint] | 
     paths = {"csv": out / "robustness.csv", "markdown": out / "robustness.md", "html": out / "robustness.html",
              "worst_figure": out / "worst_case.png",
              "worst_run": worst_dir, **{f"grid_figure_{a}": out / f"e_max_vs_speed_{a}.png" for a in levels}}
-    write_text_atomic(paths["csv"], table.to_csv(index=False))
+    write_text_atomic(paths["csv"], no_negative_zero(table).to_csv(index=False))
     summary = summarise(table, outputs)
+    found = findings(table, outputs)
     wall = time.perf_counter() - started
-    shown = ["actuators", "speed_offset_pct", "throttle", "design_fc", "variant", "status", *key, "t_at_limit_s", "dV_min_pct",
-             "dV_end_pct", "nz_max_g"]
+    worst_title = (f"Worst case: speed {worst.speed_offset_pct:+g} %, throttle {worst.throttle}, design {worst.design_fc}, "
+                   f"{worst.variant} law ({worst_result.status})\n{_actuator_text(worst.actuators)}")
     blocks = [
         Heading(1, f"Robustness to speed: case {base.name} on jsbsim-full"),
         Paragraph(f"{len(points)} runs in {wall:.1f} s on {jobs} processes. Plant flight condition "
-                  f"{base.plant.flight_condition}; speed offsets are of the initial, trimmed level-flight speed. e_max in "
-                  "deg; t_at_limit_s is the time some control sits at its actuator limit; dV in % of the initial "
-                  "speed; nz_max the peak load factor."),
-        Heading(2, "Summary by actuators, controller variant and design condition"), _table(summary),
-        *[Image(f"e_max_vs_speed_{a}.png", f"e_max against speed, {a} actuators") for a in levels],
-        Image("worst_case.png", "the worst case: V, qbar and errors over time"),
-        Heading(2, "Every run"), _table(table[shown]),
+                  f"{base.plant.flight_condition}; speed offsets are of the initial, trimmed level-flight speed. Peak "
+                  "errors in deg; 'at a limit' is the time some control sits at its actuator limit; ΔV in % of the "
+                  "initial speed; n_z the peak load factor. Actuators: " + "; ".join(_actuator_text(a) for a in levels)
+                  + "."),
+        Heading(2, "Findings"), *(Paragraph(t) for t in found),
+        Heading(2, "Summary by actuators, controller variant and design condition"), _summary_table(summary, outputs),
+        *[Image(f"e_max_vs_speed_{a}.png", f"Peak tracking error against initial speed, {a} actuators") for a in levels],
+        Image("worst_case.png", "The worst case: airspeed, dynamic pressure, load factor, tracking errors and control "
+                                "surfaces with the limits the law applied"),
+        Heading(2, "Every run"), _runs_table(table, outputs),
     ]
     for a in levels:
-        _plot_grid(table[table["actuators"] == a], outputs, paths[f"grid_figure_{a}"], f"{a} actuators")
-    _plot_worst(worst_result, worst, paths["worst_figure"])
+        plot_speed_grid(table[table["actuators"] == a], outputs, THROTTLES, paths[f"grid_figure_{a}"], f"{a} actuators")
+    plot_worst_case(worst_result, worst_title, paths["worst_figure"])
     write_text_atomic(paths["markdown"], to_markdown(blocks))
     write_text_atomic(paths["html"], to_html(blocks, out, f"Robustness to speed: {base.name}"))
     write_text_atomic(out / "robustness.json", json.dumps({"case": base.name, "runs": len(points), "wall_s": wall,
-                                                            "worst": asdict(worst)}, indent=2) + "\n")
+                                                            "worst": asdict(worst), "findings": found}, indent=2) + "\n")
     if verbose:
         ok = int((table["status"] == "ok").sum())
         print(f"robustness: {len(points)} runs ({ok} ok, {len(points) - ok} stopped early) in {wall:.1f} s; worst "

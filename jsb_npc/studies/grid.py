@@ -1,0 +1,46 @@
+"""The speed-robustness grid: which runs the study flies (light: no simulation, no plotting imports)."""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+from ..plants.options import THROTTLE_POLICIES
+
+__all__ = ["GridPoint", "full_grid", "quick_grid", "SPEED_OFFSETS_PCT", "THROTTLES", "DESIGN_FCS", "VARIANTS", "ACTUATORS"]
+
+SPEED_OFFSETS_PCT = (-20.0, -10.0, 0.0, 10.0, 20.0)
+THROTTLES = THROTTLE_POLICIES
+DESIGN_FCS = ("FC2", "FC1")
+VARIANTS = ("fixed", "scheduled")
+#: plausible: airframe.toml [actuators]; unlimited: +-90 deg at 10,000 deg/s, which isolates the effect of speed
+ACTUATORS = ("plausible", "unlimited")
+_UNLIMITED = ["plant.actuator_limits_deg={aileron = [-90.0, 90.0], rudder = [-90.0, 90.0], elevator = [-90.0, 90.0]}",
+              "plant.actuator_rates_dps={aileron = 1e4, rudder = 1e4, elevator = 1e4}"]
+
+
+@dataclass(frozen=True)
+class GridPoint:
+    """One run of the study."""
+
+    speed_offset_pct: float
+    throttle: str
+    design_fc: str
+    variant: str
+    actuators: str = "plausible"
+
+    def overrides(self) -> list[str]:
+        return (_UNLIMITED if self.actuators == "unlimited" else []) + ["plant.model=jsbsim-full", f"plant.speed_offset_pct={self.speed_offset_pct!r}",
+                f"plant.throttle={self.throttle}", f"controller.flight_condition={self.design_fc}",
+                f"controller.scheduled={'true' if self.variant == 'scheduled' else 'false'}"]
+
+
+def full_grid() -> list[GridPoint]:
+    """5 offsets x 4 throttle policies x 2 design conditions x 2 variants x 2 actuator sets = 160 runs."""
+    return [GridPoint(*p) for p in itertools.product(SPEED_OFFSETS_PCT, THROTTLES, DESIGN_FCS, VARIANTS, ACTUATORS)]
+
+
+def quick_grid() -> list[GridPoint]:
+    """An 8-run subset: offsets -20 and 0 %, throttle trim and speed-hold, FC2, both variants, ideal actuators."""
+    return [GridPoint(*p) for p in itertools.product((-20.0, 0.0), ("trim", "speed-hold"), ("FC2",), VARIANTS,
+                                                     ("unlimited",))]

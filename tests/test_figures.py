@@ -1,0 +1,175 @@
+"""Every figure kind, rendered and checked the way a reader would look at it: a unit on every axis, Greek
+symbols, no legend over the data, commands drawn over their outputs, colour = plant, a scale of its own for
+a plant whose errors dwarf the others', shared axes where columns are compared, vector output."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from jsb_npc import load_case, run_scenario
+from jsb_npc.report.figures import compare_figure, plot_errors, plot_history
+from jsb_npc.report.study_figures import SERIES_STYLES, plot_speed_grid, plot_worst_case
+from jsb_npc.report.style import PLANT_COLORS, axis_label, needs_own_scale, plt
+from jsb_npc.studies.robustness import _actuator_text
+
+_UNIT = re.compile(r"\((deg|deg/s|ft/s|lbf/ft\$\^2\$|g|s)\)$")
+
+
+@pytest.fixture(scope="module")
+def runs():
+    """A1.2 for 1.5 s on the paper model and on JSBSim, A1.1 (q0 = 1) on the paper model, and a copy of the
+    paper run posing as jsbsim-full with errors 1,000 times larger (what the real one does past t = 4 s)."""
+    a12 = run_scenario(load_case("A1.2").with_overrides(["duration_s=1.5"]))
+    jsb = run_scenario(load_case("A1.2").with_overrides(["duration_s=1.5", "plant.model=jsbsim"]))
+    a11 = run_scenario(load_case("A1.1").with_overrides(["duration_s=1.5"]))
+    data = a12.data.copy()
+    for o in a12.output_names:
+        data[:, a12.columns.index(f"{o}_err")] *= 1000.0
+    full = dataclasses.replace(a12, data=data, plant_model="jsbsim-full",
+                               control_limits=((-0.44, 0.44), (-0.52, 0.52), (-0.44, 0.26)))
+    return {"paper": a12, "jsbsim": jsb, "a11": a11, "full": full}
+
+
+def _drawn(fig):
+    fig.canvas.draw()
+    return fig.canvas.get_renderer()
+
+
+def _data_axes(fig):
+    return [ax for ax in fig.axes if ax.get_visible() and ax.lines]
+
+
+def _check_reader_rules(fig):
+    """Every data axes has a label with a unit in parentheses; the lowest carry the time axis; no legend box
+    meets a data line or a data area; every run line has its plant's colour or is a command / limit."""
+    renderer = _drawn(fig)
+    axes = _data_axes(fig)
+    assert axes
+    for ax in axes:
+        assert _UNIT.search(ax.get_ylabel()), ax.get_ylabel()
+    assert any(ax.get_xlabel() == "time $t$ (s)" for ax in axes)
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+    assert legends
+    for legend in legends:
+        box = legend.get_window_extent(renderer)
+        for ax in axes:
+            assert not box.overlaps(ax.get_window_extent(renderer)), "legend inside a data area"
+            for line in ax.lines:
+                assert not box.overlaps(line.get_window_extent(renderer)), f"legend over {line}"
+
+
+def test_axis_labels_have_symbols_and_units():
+    assert axis_label("theta_deg") == r"$\theta$ (deg)"
+    assert axis_label("beta_err_deg") == r"$e_{\beta}$ (deg)"
+    assert axis_label("phi_cmd_deg") == r"$\phi_c$ (deg)"
+    assert axis_label("p_dps") == "roll rate $p$ (deg/s)"
+    assert axis_label("elevator_deg") == r"elevator $\delta_e$ (deg)"
+    assert axis_label("qbar_psf") == r"dynamic pressure $\bar{q}$ (lbf/ft$^2$)"
+    assert axis_label("nz_g") == "load factor $n_z$ (g)"
+
+
+def test_history_figure_one_output_per_row_beside_its_error_with_its_command(runs):
+    fig = plot_history([runs["paper"]], title="A1.2")
+    _check_reader_rules(fig)
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert labels[:3] == [r"$\theta$ (deg)", r"$e_{\theta}$ (deg)", r"elevator $\delta_e$ (deg)"]
+    assert labels.count(r"$\alpha$ (deg)") == 1  # alpha once, not twice
+    history = runs["paper"].to_pandas()
+    for ax, output in zip(fig.axes[0:9:3], runs["paper"].output_names):
+        commands = [line for line in ax.lines if line.get_color() == "k"]
+        assert len(commands) == 1 and ax.get_ylabel().startswith(axis_label(f"{output}_deg")[:-6])
+        np.testing.assert_allclose(commands[0].get_ydata(), history[f"{output}_cmd_deg"].to_numpy()[::1])
+    run_lines = [line for ax in fig.axes for line in ax.lines if line.get_color() != "k"]
+    assert {line.get_color() for line in run_lines} == {PLANT_COLORS["paper"]}  # colour = plant, not signal
+    plt.close(fig)
+
+
+def test_a_plant_with_errors_1000_times_larger_gets_its_own_scale(runs):
+    assert needs_own_scale({"paper": 0.02, "jsbsim": 0.03, "jsbsim-full": 20.0})
+    assert not needs_own_scale({"paper": 40.0, "jsbsim-full": 50.0}) and not needs_own_scale({"jsbsim-full": 5.0})
+    fig = plot_history([runs["paper"], runs["jsbsim"], runs["full"]], title="A1.2")
+    _check_reader_rules(fig)
+    error_axes = [ax for ax in fig.axes if ax.get_ylabel() == r"$e_{\theta}$ (deg)"]
+    assert len(error_axes) == 2  # side by side: paper + jsbsim, and jsbsim-full on its own scale
+    small, large = (max(abs(v) for v in ax.get_ylim()) for ax in error_axes)
+    assert large > 100 * small
+    assert {line.get_color() for line in error_axes[1].lines} == {PLANT_COLORS["jsbsim-full"]}
+    assert sum(ax.get_ylabel() == r"$\theta$ (deg)" for ax in fig.axes) == 1  # theta itself shares one scale
+    limits = [line for ax in fig.axes if ax.get_ylabel() == r"elevator $\delta_e$ (deg)" for line in ax.lines
+              if line.get_color() == "0.45"]
+    assert limits, "the law's elevator limits are drawn"
+    plt.close(fig)
+
+
+def test_error_figure_columns_per_scale(runs):
+    fig = plot_errors([runs["paper"], runs["jsbsim"], runs["full"]], None, title="A1.2")
+    _check_reader_rules(fig)
+    assert len(_data_axes(fig)) == 6 and fig.axes[1].get_title(loc="right") == "jsbsim-full (own scale)"
+    plt.close(fig)
+
+
+def test_compare_pairs_output_and_error_and_names_what_differs(runs):
+    fig = compare_figure([runs["a11"], runs["paper"]])
+    _check_reader_rules(fig)
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels[:2] == ["A1.1 [paper]: q0 = 1", "A1.2 [paper]: q0 = 100"] and "command" in labels
+    theta, error = fig.axes[0], fig.axes[1]
+    assert theta.get_ylabel() == r"$\theta$ (deg)" and error.get_ylabel() == r"$e_{\theta}$ (deg)"
+    (x0, y0), (x1, y1) = theta.get_position().p0, error.get_position().p0
+    assert y0 == pytest.approx(y1) and x0 < x1  # the error beside its output, in the same row
+    lines = [line for line in theta.lines if line.get_color() != "k"]
+    assert lines[0].get_color() == lines[1].get_color() and lines[0].get_linestyle() != lines[1].get_linestyle()
+    plt.close(fig)
+
+
+def test_speed_grid_shares_y_per_row_and_keeps_coinciding_lines_visible(tmp_path):
+    rows = [dict(speed_offset_pct=s, throttle=t, design_fc=fc, variant=v, actuators="unlimited", status="ok",
+                 e_max_theta_deg=e, e_max_beta_deg=e / 2, e_max_phi_deg=e * 2)
+            for s in (-20.0, 0.0) for t in ("trim", "idle") for fc in ("FC2", "FC1") for v in ("fixed", "scheduled")
+            for e in [(2.0 if v == "fixed" else 0.1) * (1.5 if t == "idle" else 1.0) * (1.3 if s < 0 else 1.0)]]
+    table = pd.DataFrame(rows)
+    plot_speed_grid(table, ("theta", "beta", "phi"), ("trim", "idle"), tmp_path / "g.png", "test", formats=("svg",))
+    assert (tmp_path / "g.png").is_file() and (tmp_path / "g.svg").read_bytes().startswith(b"<?xml")
+    fig = plot_speed_grid(table, ("theta", "beta", "phi"), ("trim", "idle"), None, "test")
+    _check_reader_rules_grid(fig)
+    axes = np.array(fig.axes).reshape(3, 2)
+    for left, right in axes:
+        assert left.get_shared_y_axes().joined(left, right) and left.get_ylim() == right.get_ylim()
+        assert left.get_yscale() == "log" and _UNIT.search(left.get_ylabel())
+    fc2, fc1 = SERIES_STYLES[("scheduled", "FC2")], SERIES_STYLES[("scheduled", "FC1")]
+    assert fc1["lw"] > 2 * fc2["lw"] and fc1["marker"] != fc2["marker"] and fc1["mfc"] == "none"
+    plt.close(fig)
+
+
+def _check_reader_rules_grid(fig):
+    renderer = _drawn(fig)
+    box = fig.legends[0].get_window_extent(renderer)
+    assert not any(box.overlaps(ax.get_window_extent(renderer)) for ax in fig.axes)
+
+
+def test_worst_case_draws_speed_errors_and_surfaces_with_limits(runs):
+    fig = plot_worst_case(runs["full"], "Worst case\n" + _actuator_text("plausible"), None)
+    _check_reader_rules(fig)
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert labels[:3] == ["airspeed $V$ (ft/s)", r"dynamic pressure $\bar{q}$ (lbf/ft$^2$)", "load factor $n_z$ (g)"]
+    assert {r"elevator $\delta_e$ (deg)", r"rudder $\delta_r$ (deg)", r"aileron $\delta_a$ (deg)"} <= set(labels)
+    assert any(line.get_color() == "0.45" for ax in fig.axes[-3:] for line in ax.lines)  # the limits
+    assert "actuators (aileron -25/+25 deg at 100 deg/s" in fig.get_suptitle()
+    plt.close(fig)
+
+
+def test_worst_case_names_its_actuators():
+    assert "aileron -25/+25 deg at 100 deg/s" in _actuator_text("plausible")
+    assert "10,000 deg/s" in _actuator_text("unlimited")
+
+
+@pytest.mark.parametrize("suffix, magic", [(".svg", b"<?xml"), (".pdf", b"%PDF")])
+def test_vector_copies_on_request(runs, tmp_path, suffix, magic):
+    plot_errors([runs["paper"]], tmp_path / "e.png", formats=(suffix[1:],))
+    assert (tmp_path / "e.png").read_bytes().startswith(b"\x89PNG")
+    assert (tmp_path / f"e{suffix}").read_bytes().startswith(magic)
