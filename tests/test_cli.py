@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
 import subprocess
 import sys
 
@@ -124,14 +123,29 @@ def test_a_users_flight_condition_file_flies_like_the_shipped_one(tmp_path, plan
 
 
 def test_reproduce_writes_a_complete_report(tmp_path, capsys):
-    """One short reproduce on every plant: every figure exists and is embedded, tables in both renderings."""
+    """One short reproduce on every plant: every figure exists and is embedded, tables in both renderings, the
+    overview first with the paper's values verbatim, histories thinned but metrics from every row, the study's
+    findings quoted where it was run into the same folder."""
+    study = tmp_path / "robustness"
+    study.mkdir()
+    (study / "robustness.json").write_text(json.dumps({"case": "A1.2", "runs": 8, "findings": ["Scheduling helps."]}))
     assert main(["reproduce", "--out", str(tmp_path), "--cases", "A1.4,R1", "--set", "duration_s=1", "--jobs", "1"]) == 0
     assert "report:" in capsys.readouterr().out
     text = (tmp_path / "report.md").read_text()
     assert "reconstruction" in text and "## Summary" in text and "Level-flight trim of `jsbsim-full`" in text
-    assert "| e_max theta (deg) | 3 |" in text  # the paper's printed value beside ours
+    assert text.index("## Overview") < text.index("## Summary") < text.index("## A1.4")
+    assert "- [A1.4](#a14)\n- [R1](#r1)\n" in text  # contents
+    assert "| [A1.4](#a14) | printed | 3 | 0.5 | 2 |  |  |  | 9.49 | 20.93 | 17.57 |  |  |  |" in text
+    assert "| [R1](#r1) | printed |" + "  |" * 12 in text
+    assert "| e_max θ (deg) | 3 |" in text and "| e_max θ, t ≥ 1 s (deg) |  |" in text
+    assert re.search(r"\| -0(\.0*)? \|", text) is None
     assert "plant `jsbsim`" in text and "max \\|paper - jsbsim, paper kinematics\\|" in text
+    assert "## Robustness to speed" in text and "Scheduling helps." in text
+    assert "[robustness/robustness.html](robustness/robustness.html)" in text
     assert (tmp_path / "R1-paper-kinematics-jsbsim" / "history.csv").is_file()
+    history = pd.read_csv(tmp_path / "A1.4-paper" / "history.csv")
+    metrics = json.loads((tmp_path / "A1.4-paper" / "metrics.json").read_text())
+    assert len(history) == 101 and metrics["steps"] == 1000  # every 10th row kept; metrics from all 1001
     images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
     assert "figures/fig4-A1.4-errors.png" in images and "figures/R1-panels.png" in images
     for image in images:
@@ -140,3 +154,23 @@ def test_reproduce_writes_a_complete_report(tmp_path, capsys):
     assert page.count('src="data:image/png;base64,') == len(images)  # self-contained: every figure embedded
     assert re.search(r'<img[^>]+src="(?!data:)', page) is None
     assert page.count("<table>") == sum(line.startswith("|---") for line in text.splitlines())
+    assert '<h2 id="a14">' in page and '<a href="#a14">A1.4</a>' in page
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--help"], ["examples:", "jsb-npc reproduce", "exit status 2"]),
+    (["reproduce", "--help"], ["report.html", "--history-every N", "default 10", "--figure-formats", "--cases", "--jobs",
+                               "time left"]),
+    (["robustness", "--help"], ["160-run grid", "8-run subset", "robustness.html"]),
+    (["run", "--help"], ["a shipped case (A1.1", "--history-format", "default 1: all rows"]),
+    (["compare", "--help"], ["run folders written by run or reproduce", "scenario keys in which the runs differ"]),
+    (["export", "--help"], ["a run folder written by run or reproduce"]),
+])
+def test_help_says_what_each_command_does(capsys, argv, words):
+    with pytest.raises(SystemExit) as stop:
+        main(argv)
+    assert stop.value.code == 0
+    out = " ".join(capsys.readouterr().out.split())  # argparse wraps lines
+    for word in words:
+        assert word in out, word
+    assert "`" not in out and "80-run" not in out

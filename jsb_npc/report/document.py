@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence, Union
 
-__all__ = ["Heading", "Paragraph", "Table", "Image", "Block", "to_markdown", "to_html"]
+__all__ = ["Heading", "Paragraph", "Bullets", "Table", "Image", "Block", "anchor", "contents", "to_markdown", "to_html"]
 
 
 @dataclass(frozen=True)
@@ -25,9 +25,16 @@ class Paragraph:
 
 
 @dataclass(frozen=True)
+class Bullets:
+    items: Sequence[str]  # inline markup as in Paragraph
+
+
+@dataclass(frozen=True)
 class Table:
     header: Sequence[str]
     rows: Sequence[Sequence[str]]
+    #: rows that start a group (a rule above them in HTML)
+    group_starts: Sequence[int] = ()
 
 
 @dataclass(frozen=True)
@@ -36,7 +43,18 @@ class Image:
     caption: str
 
 
-Block = Union[Heading, Paragraph, Table, Image]
+Block = Union[Heading, Paragraph, Bullets, Table, Image]
+
+
+def anchor(text: str) -> str:
+    """The id GitHub gives a heading (lower case, punctuation dropped, spaces to '-'); the HTML uses the same."""
+    text = re.sub(r"[`*]", "", text).strip().lower()
+    return re.sub(r"\s", "-", re.sub(r"[^\w\- ]", "", text))
+
+
+def contents(blocks: Sequence[Block], level: int = 2) -> Bullets:
+    """A table of contents: a link to every heading of `level`."""
+    return Bullets([f"[{b.text}](#{anchor(b.text)})" for b in blocks if isinstance(b, Heading) and b.level == level])
 
 
 def _md_cell(text: str) -> str:
@@ -51,6 +69,8 @@ def to_markdown(blocks: Sequence[Block]) -> str:
             out += ["#" * block.level + " " + block.text, ""]
         elif isinstance(block, Paragraph):
             out += [block.text, ""]
+        elif isinstance(block, Bullets):
+            out += [f"- {item}" for item in block.items] + [""]
         elif isinstance(block, Table):
             out.append("| " + " | ".join(_md_cell(h) for h in block.header) + " |")
             out.append("|" + "---|" * len(block.header))
@@ -73,7 +93,9 @@ body { font-family: system-ui, sans-serif; max-width: 1180px; margin: 2em auto; 
        line-height: 1.45; }
 h1 { border-bottom: 2px solid #ddd; } h2 { border-bottom: 1px solid #eee; margin-top: 2em; }
 table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.92em; }
-th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }
+th, td { border: 1px solid #ccc; padding: 0.25em 0.5em; text-align: right; }
+th { font-weight: 600; vertical-align: bottom; } td { white-space: nowrap; } tr.group td { border-top: 2px solid #999; }
+.table { overflow-x: auto; max-width: 100%; }
 th { background: #f3f3f3; } td:first-child, th:first-child { text-align: left; }
 figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #eee; }
 figcaption { color: #555; font-size: 0.9em; } code { background: #f5f5f5; padding: 0 0.2em; }
@@ -85,16 +107,20 @@ def to_html(blocks: Sequence[Block], base: Path, title: str) -> str:
     body: list[str] = []
     for block in blocks:
         if isinstance(block, Heading):
-            body.append(f"<h{block.level}>{_inline(block.text)}</h{block.level}>")
+            body.append(f'<h{block.level} id="{anchor(block.text)}">{_inline(block.text)}</h{block.level}>')
         elif isinstance(block, Paragraph):
             body.append(f"<p>{_inline(block.text)}</p>")
+        elif isinstance(block, Bullets):
+            body.append("<ul>" + "".join(f"<li>{_inline(item)}</li>" for item in block.items) + "</ul>")
         elif isinstance(block, Table):
             head = "".join(f"<th>{_inline(h)}</th>" for h in block.header)
-            rows = "".join("<tr>" + "".join(f"<td>{_inline(str(c))}</td>" for c in row) + "</tr>" for row in block.rows)
-            body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
+            rows = "".join(('<tr class="group">' if i in block.group_starts and i else "<tr>")
+                           + "".join(f"<td>{_inline(str(c))}</td>" for c in row) + "</tr>" for i, row in enumerate(block.rows))
+            body.append(f'<div class="table"><table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table></div>')
         elif isinstance(block, Image):
             data = base64.b64encode((base / block.path).read_bytes()).decode("ascii")
-            body.append(f'<figure><img alt="{html.escape(block.caption)}" src="data:image/png;base64,{data}">'
+            mime = "image/svg+xml" if block.path.endswith(".svg") else "image/png"
+            body.append(f'<figure><img alt="{html.escape(block.caption)}" src="data:{mime};base64,{data}">'
                         f"<figcaption>{html.escape(block.caption)}</figcaption></figure>")
     return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>"
             f"<style>{_CSS}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")

@@ -123,8 +123,8 @@ def _signal_panel(fig, spec, traces: Sequence[_Trace], signal: str, drawn: _Draw
         ax.tick_params(labelsize=8)
         ax.grid(True, alpha=0.3)
         if len(groups) > 1:
-            ax.set_title(", ".join(dict.fromkeys(t.run.plant_model for t in group)) + " (own scale)", fontsize=8,
-                         loc="right")
+            ax.set_title(", ".join(dict.fromkeys(t.run.plant_model for t in group)) + (" (own scale)" if axes else ""),
+                         fontsize=8, loc="right")
         axes.append(ax)
     return axes
 

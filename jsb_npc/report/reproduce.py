@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from functools import partial
@@ -10,24 +11,30 @@ from typing import Sequence
 
 from ..aircraft.airframe import default_actuators
 from ..aircraft.flight_condition import load_flight_condition
-from ..aircraft.model import CONTROL_NAMES
 from ..atomic import write_text_atomic
 from ..errors import UserError
 from ..plants.options import PLANT_MODELS
-from ..runs.folder import run_directory_name
+from ..runs.folder import COMPACT_HISTORY_EVERY, check_history_options, run_directory_name
+from ..runs.metrics import TRANSIENT_S
 from ..runs.meta import run_metadata
-from ..runs.result import RunResult
 from ..scenario.schema import Scenario, TimingSpec
 from ..scenario.shipped import PAPER_CASES, load_case
 from ..sim.build import run_scenario
 from ..studies.pool import run_in_processes
 from .agreement import max_kinematic_gap, max_state_difference
-from .document import Block, Heading, Image, Paragraph, Table, to_html, to_markdown
+from .document import Block, Heading, Image, Paragraph, Table, contents, to_html, to_markdown
 from .figures import plot_errors, plot_history
+from .numbers import fixed, fmt
+from .summary import SYMBOL, CaseRuns, case_table, overview_table, summary_sentences
 
-__all__ = ["reproduce", "DEFAULT_PLANTS", "RECONSTRUCTION_NOTE"]
+__all__ = ["reproduce", "DEFAULT_PLANTS", "RECONSTRUCTION_NOTE", "HISTORY_EVERY", "HISTORY_FORMAT"]
 
 DEFAULT_PLANTS = PLANT_MODELS
+#: reproduce keeps every 10th row of each 1-kHz history (100 Hz) as CSV: a tenth of the full-rate size
+HISTORY_EVERY = COMPACT_HISTORY_EVERY
+HISTORY_FORMAT = "csv"
+
+FIGURE_FORMATS = ("svg", "pdf")
 
 RECONSTRUCTION_NOTE = (
     "**The aircraft data are a reconstruction.** The paper does not print its aerodynamic derivatives. "
@@ -39,12 +46,6 @@ RECONSTRUCTION_NOTE = (
 _STATE_UNITS = {"p": "deg/s", "q": "deg/s", "r": "deg/s"}
 
 
-def _fmt(value) -> str:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "-"
-    return f"{value:.3g}"
-
-
 def _figure_names(scenario: Scenario) -> tuple[str, str]:
     """(errors figure, six-panel figure) file names; the paper's figure number leads where it has one."""
     case, n = scenario.name, scenario.reference.get("figure")
@@ -53,25 +54,29 @@ def _figure_names(scenario: Scenario) -> tuple[str, str]:
     return errors, panels
 
 
-def _run_case(case: str, plants: Sequence[str], out_dir: Path, overrides: Sequence[str] = ()) -> dict:
-    """Fly one case on every plant, save the runs and figures, measure agreement (in a worker process)."""
+def _run_case(case: str, plants: Sequence[str], out_dir: Path, overrides: Sequence[str] = (), history: tuple = (),
+              figure_formats: Sequence[str] = ()) -> dict:
+    """Fly one case on every plant, save the runs (history thinned as `history` = (every, format) says) and the
+    figures, measure agreement (in a worker process). Figures and metrics use every row."""
+    every, history_format = history or (HISTORY_EVERY, HISTORY_FORMAT)
     base = load_case(case).with_overrides(list(overrides))
     results = []
     for plant in plants:
         result = run_scenario(base.with_overrides([f"plant.model={plant}"]))
         results.append(result)
-        result.save(out_dir)
+        result.save(out_dir, history_every=every, history_format=history_format)
     errors_png, panels_png = _figure_names(base)
     figures = out_dir / "figures"
-    plot_errors(results, figures / errors_png, title=f"{case}: tracking errors")
-    plot_history(results, figures / panels_png, title=f"{case}: " + ", ".join(r.plant_model for r in results))
+    plot_errors(results, figures / errors_png, title=f"{case}: tracking errors", formats=figure_formats)
+    plot_history(results, figures / panels_png, title=f"{case}: " + ", ".join(r.plant_model for r in results),
+                 formats=figure_formats)
     outcome = {"case": base.name, "base": base, "results": results, "agreement": {},
                "figures": (errors_png, panels_png)}
     by_model = {r.plant_model: r for r in results}
     if "paper" in by_model and "jsbsim" in by_model:
         check = run_scenario(base.with_overrides(["plant.model=jsbsim", "plant.kinematics=paper",
                                                   f"name={case}-paper-kinematics"]))
-        check.save(out_dir, figure=False)
+        check.save(out_dir, figure=False, history_every=every, history_format=history_format)
         outcome["agreement"] = {
             "jsbsim": max_state_difference(by_model["paper"], by_model["jsbsim"]),
             "jsbsim, paper kinematics": max_state_difference(by_model["paper"], check),
@@ -80,95 +85,56 @@ def _run_case(case: str, plants: Sequence[str], out_dir: Path, overrides: Sequen
     return outcome
 
 
-def _case_table(scenario: Scenario, results: Sequence[RunResult]) -> Table:
-    reference = scenario.reference
-    paper_e = reference.get("e_max_deg", [None] * len(scenario.outputs))
-    paper_u = reference.get("u_max_deg", [None] * len(CONTROL_NAMES))
-    rows = [[f"e_max {o} (deg)", _fmt(paper_e[i])] + [_fmt(r.metrics["e_max_deg"][o]) for r in results]
-            for i, o in enumerate(scenario.outputs)]
-    rows += [[f"u_max {c} (deg)", _fmt(paper_u[i])] + [_fmt(r.metrics["u_max_deg"][c]) for r in results]
-             for i, c in enumerate(CONTROL_NAMES)]
-    metrics = [r.metrics for r in results]
-    rows.append(["speed change, min (%)", ""] + [f"{m['speed_change_pct']:.1f}" for m in metrics])
-    rows.append(["peak load factor (g)", ""] + [_fmt(m["nz_max_g"]) for m in metrics])
-    rows.append(["status", ""] + [r.status for r in results])
-    return Table(["quantity", "printed in the paper"] + [f"plant `{r.plant_model}`" for r in results], rows)
-
-
 def _agreement_blocks(agreement: dict) -> list[Block]:
     columns = [k for k in agreement if k != "gap"]
-    rows = [[f"{s} ({_STATE_UNITS.get(s, 'deg')})"] + [f"{agreement[c][s]:.3g}" for c in columns]
+    rows = [[f"{SYMBOL.get(s, s)} ({_STATE_UNITS.get(s, 'deg')})"] + [fmt(agreement[c][s]) for c in columns]
             for s in agreement[columns[0]]]
     gap = agreement["gap"]
     return [Paragraph("Agreement of the state histories with the paper-model plant:"),
             Table(["state"] + [f"max |paper - {c}|" for c in columns], rows),
-            Paragraph(f"Largest exact-minus-paper kinematic terms along the JSBSim run: alpha' {gap['alpha_total']:.3g} "
-                      f"deg/s (rate coupling {gap['alpha_rates']:.3g}, gravity {gap['alpha_gravity']:.3g}), beta' "
-                      f"{gap['beta_total']:.3g} deg/s (rate coupling {gap['beta_rates']:.3g}, gravity "
-                      f"{gap['beta_gravity']:.3g}).")]
+            Paragraph(f"Largest exact-minus-paper kinematic terms along the JSBSim run: alpha' {fmt(gap['alpha_total'])} "
+                      f"deg/s (rate coupling {fmt(gap['alpha_rates'])}, gravity {fmt(gap['alpha_gravity'])}), beta' "
+                      f"{fmt(gap['beta_total'])} deg/s (rate coupling {fmt(gap['beta_rates'])}, gravity "
+                      f"{fmt(gap['beta_gravity'])}).")]
 
 
-def _case_blocks(outcome: dict) -> list[Block]:
+def _case_blocks(outcome: dict, case_runs: CaseRuns) -> list[Block]:
     case, base, results = outcome["case"], outcome["base"], outcome["results"]
     errors_png, panels_png = outcome["figures"]
     n = base.reference.get("figure")
     blocks: list[Block] = [
         Heading(2, case), Paragraph(base.description),
         Paragraph(f"Plant {base.plant.flight_condition}, controller {base.controller.flight_condition}, "
-                  f"q0 = {base.controller.q[0]:g}, lambda_c = {base.command.lambda_c:g}."),
-        _case_table(base, results)]
+                  f"q0 = {base.controller.q[0]:g}, lambda_c = {base.command.lambda_c:g}. Printed values as the paper "
+                  "prints them (an empty cell: the paper prints none)."),
+        case_table(case_runs)]
     if outcome["agreement"]:
         blocks += _agreement_blocks(outcome["agreement"])
     errors_caption = f"{case}: tracking errors" + (f" (the layout of the paper's Fig. {n})" if n and n != 2 else "")
-    panels_caption = f"{case}: the six panels of the paper's Fig. 2" + (" (this is Fig. 2's case)" if n == 2 else "")
+    panels_caption = (f"{case}: the quantities of the paper's Fig. 2, one per panel: each output with its command "
+                      "beside its error and its main control; body rates; the other attitude angle, airspeed and load "
+                      "factor" + (" (this is Fig. 2's case)" if n == 2 else ""))
     blocks += [Image(f"figures/{errors_png}", errors_caption), Image(f"figures/{panels_png}", panels_caption),
                Paragraph("Run folders: " + ", ".join(f"[{r.plant_model}]({run_directory_name(r.name, r.plant_model)}/)"
                                                      for r in results))]
     return blocks
 
 
-def _summary(outcomes: Sequence[dict]) -> list[Block]:
-    """A plain-language summary, every number measured in this run."""
-    by_case = {o["case"]: {r.plant_model: r for r in o["results"]} for o in outcomes}
-    agreement = {o["case"]: o["agreement"] for o in outcomes if o["agreement"]}
-    groups = {o["case"]: o["base"].reference.get("group") for o in outcomes}
-
-    def worst(cases, plant):
-        values = [max(by_case[c][plant].metrics["e_max_deg"].values()) for c in cases if c in by_case and plant in by_case[c]]
-        return max(values) if values else None
-
-    text: list[str] = []
-    nominal = [c for c, g in groups.items() if g == "nominal"]
-    off = [c for c, g in groups.items() if g == "off-nominal"]
-    if worst(nominal, "paper") is not None:
-        text.append(f"On the paper's own model the law tracks the nominal cases ({', '.join(nominal)}) to within "
-                    f"{worst(nominal, 'paper'):.2g} deg in every output, and the off-nominal ones (plant and controller at "
-                    f"different flight conditions, {' and '.join(off)}) to within {_fmt(worst(off, 'paper'))} deg: the paper's "
-                    "qualitative results hold on the reconstructed data. The printed peaks differ (see each table), "
-                    "because the aircraft data are a reconstruction.")
-    if agreement:
-        beta = [(c, by_case[c]["paper"].metrics["e_max_deg"].get("beta"), by_case[c]["jsbsim"].metrics["e_max_deg"].get("beta"))
-                for c in agreement]
-        c, b0, b1 = max(beta, key=lambda t: (t[2] or 0) - (t[1] or 0))
-        residual = max(max(v for k, v in a["jsbsim, paper kinematics"].items() if k in ("alpha", "beta", "phi", "theta"))
-                       for a in agreement.values())
-        gap = max(a["gap"]["beta_total"] for a in agreement.values())
-        text.append(f"On JSBSim with the paper's derivatives the pitch and roll errors barely change, while the sideslip "
-                    f"error grows most in {c}, from {b0:.2g} to {b1:.2g} deg. JSBSim integrates the exact 6-DOF "
-                    f"kinematics, whose alpha' and beta' differ from the paper's small-angle equations by up to "
-                    f"{gap:.2g} deg/s at the maneuvers' high angle of attack. With the verification switch "
-                    f"(`plant.kinematics = \"paper\"`) the two plants agree to within {residual:.2g} deg in every angle, "
-                    "so the difference is the kinematics, not the aircraft file.")
-    full = [(c, plants["jsbsim-full"]) for c, plants in by_case.items() if "jsbsim-full" in plants]
-    if full:
-        loss = min(r.metrics["speed_change_pct"] for _, r in full)
-        nz = max(r.metrics["nz_max_g"] for _, r in full)
-        c, r = max(full, key=lambda t: max(t[1].metrics["e_max_deg"].values()))
-        text.append(f"On the full-nonlinear aircraft the speed is free: the maneuvers cost up to {-loss:.0f} % of the "
-                    f"speed at up to {nz:.1f} g, the plausible actuators saturate, and the tracking error reaches "
-                    f"{max(r.metrics['e_max_deg'].values()):.3g} deg ({c}). `jsb-npc robustness` separates the "
-                    "actuators from the speed loss and shows what scheduling the law on airspeed does.")
-    return [Heading(2, "Summary"), *(Paragraph(t) for t in text)]
+def _robustness_blocks(out_dir: Path) -> list[Block]:
+    """The speed-robustness study's findings, when `jsb-npc robustness --out` wrote it into this folder."""
+    study = out_dir / "robustness" / "robustness.json"
+    blocks: list[Block] = [Heading(2, "Robustness to speed")]
+    try:
+        found = json.loads(study.read_text())
+    except (OSError, ValueError):
+        return blocks + [Paragraph(f"Not run into this folder: `jsb-npc robustness --out {out_dir}` flies the grid "
+                                   "(160 runs of A1.2 on `jsbsim-full`: speed offset x throttle policy x design condition "
+                                   "x fixed or scheduled law x actuators) and the next `reproduce` into the same folder "
+                                   "quotes its findings here.")]
+    return blocks + [Paragraph(f"From the study in this folder ({found.get('runs', '?')} runs of {found.get('case', '?')} "
+                               "on `jsbsim-full`; every table and figure in "
+                               "[robustness/robustness.html](robustness/robustness.html)):"),
+                     *(Paragraph(t) for t in found.get("findings", []))]
 
 
 def _trim_blocks() -> list[Block]:
@@ -179,8 +145,9 @@ def _trim_blocks() -> list[Block]:
     for name in ("FC1", "FC2"):
         fc = load_flight_condition(name)
         t = trim_level_flight(fc, fc.V_fps, False, default_actuators(), TimingSpec().plant_dt_s)
-        rows.append([f"{name} (Mach {fc.mach:g}, {fc.altitude_ft:g} ft)", f"{t.V_fps:.1f}", f"{math.degrees(t.alpha_rad):.3f}",
-                     f"{math.degrees(t.elevator_rad):.3f}", f"{t.throttle:.3f}", f"{t.thrust_lbf:.0f}"])
+        altitude = f"{fc.altitude_ft:,.0f} ft" if fc.altitude_ft else "sea level"
+        rows.append([f"{name} (Mach {fc.mach:g}, {altitude})", f"{t.V_fps:.1f}", fixed(math.degrees(t.alpha_rad), 3),
+                     fixed(math.degrees(t.elevator_rad), 3), f"{t.throttle:.3f}", f"{t.thrust_lbf:,.0f}"])
     return [Paragraph("Level-flight trim of `jsbsim-full` (the paper assumes alpha0 = 1.5 deg, theta0 = 0 at both "
                       "conditions):"),
             Table(["condition", "V (ft/s)", "alpha (deg)", "elevator (deg)", "throttle", "thrust (lbf)"], rows)]
@@ -208,40 +175,65 @@ def _aircraft_data_blocks(outcomes: Sequence[dict]) -> list[Block]:
 
 
 def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequence[str] = PAPER_CASES,
-              jobs: int | None = None, verbose: bool = True, overrides: Sequence[str] = ()) -> Path:
+              jobs: int | None = None, verbose: bool = True, overrides: Sequence[str] = (),
+              history_every: int = HISTORY_EVERY, history_format: str = HISTORY_FORMAT,
+              figure_formats: Sequence[str] = ()) -> Path:
     """Run `cases` on `plants` (in `jobs` processes), save every run, write report.md and report.html.
 
     `overrides` (`section.key=value`) apply to every case; every case is loaded and checked before any run.
+    Run folders keep every `history_every`-th history row as `history_format` (metrics and figures use every
+    row); `figure_formats` (e.g. ('svg', 'pdf')) adds vector copies of every figure beside the PNGs.
     """
     started = time.perf_counter()
     plants = tuple(plants or DEFAULT_PLANTS)
     bad = [p for p in plants if p not in PLANT_MODELS]
     if bad:
         raise UserError(f"--plants: unknown {', '.join(bad)}; allowed: {', '.join(PLANT_MODELS)}")
+    check_history_options(history_every, history_format)
+    figure_formats = tuple(f.strip().lstrip(".").lower() for f in figure_formats if f.strip())
+    wrong = [f for f in figure_formats if f not in FIGURE_FORMATS]
+    if wrong:
+        raise UserError(f"--figure-formats: unknown {', '.join(wrong)}; allowed: {', '.join(FIGURE_FORMATS)}")
     for case in cases:  # refuse bad input up front, before a run is flown
         for plant in plants:
             load_case(case).with_overrides([*overrides, f"plant.model={plant}"])
     out_dir = Path(out_dir)
     (out_dir / "figures").mkdir(parents=True, exist_ok=True)
-    outcomes = list(run_in_processes(partial(_run_case, plants=plants, out_dir=out_dir, overrides=tuple(overrides)), cases, jobs,
-                                     label="reproduce", progress=verbose))
+    work = partial(_run_case, plants=plants, out_dir=out_dir, overrides=tuple(overrides),
+                   history=(history_every, history_format), figure_formats=figure_formats)
+    outcomes = list(run_in_processes(work, cases, jobs, label="reproduce", progress=verbose))
+    case_runs = [CaseRuns.of(o["base"], o["results"]) for o in outcomes]
+    agreement = {o["case"]: o["agreement"] for o in outcomes if o["agreement"]}
     meta = run_metadata()
+    sections: list[Block] = [
+        Heading(2, "Overview"),
+        Paragraph(f"Every case on every plant; the paper's printed values in the first row of each case, 'printed' "
+                  f"(an empty cell where the paper prints none). Peak absolute values in deg: e_max over the whole run "
+                  f"(t = 0 included), e_max from t = {TRANSIENT_S:g} s after the initial transient, u_max of the "
+                  "controls (δa aileron, δr rudder, δe elevator). Outputs are (θ, β, φ) except R1 (α, β, φ). Speed "
+                  "change: the lowest airspeed in % of the initial one."),
+        overview_table(case_runs),
+        Heading(2, "Summary"), *(Paragraph(t) for t in summary_sentences(case_runs, agreement)),
+    ]
+    if "jsbsim-full" in plants:
+        sections += [Heading(2, "Trim of the full-nonlinear aircraft"), *_trim_blocks()]
+    for outcome, runs in zip(outcomes, case_runs):
+        sections += _case_blocks(outcome, runs)
+    sections += _robustness_blocks(out_dir)
+    sections += _aircraft_data_blocks(outcomes)
     blocks: list[Block] = [
         Heading(1, "jsb-npc: the paper's maneuvers"),
         Paragraph(f"Generated {meta['timestamp_utc']} by jsb-npc {meta['versions']['jsb-npc']} "
-                  f"(git {meta['git_revision'] or 'n/a'}), plants: {', '.join(plants)}."),
+                  f"(git {meta['git_revision'] or 'n/a'}), plants: {', '.join(plants)}; run folders keep "
+                  + ("every history row" if history_every == 1 else f"every {history_every}th history row")
+                  + f" as {history_format}."),
         Paragraph(RECONSTRUCTION_NOTE),
-        Paragraph("e_max and u_max are peak absolute values over the whole run (t = 0 included), in degrees. Outputs "
-                  "are (theta, beta, phi) except R1 (alpha, beta, phi); controls are (aileron, rudder, elevator). On "
-                  "`jsbsim-full` the speed is free (throttle held at trim), u is the deviation from the trim surfaces "
-                  "and the law clips it to the actuator limits."),
-        *_summary(outcomes),
-        *(_trim_blocks() if "jsbsim-full" in plants else []),
+        Paragraph("On `jsbsim-full` the speed is free (throttle held at trim), u is the deviation from the trim "
+                  "surfaces and the law clips it to the actuator limits."),
+        Paragraph("**Contents**"), contents(sections),
+        *sections,
+        Paragraph(f"Wall time {time.perf_counter() - started:.1f} s."),
     ]
-    for outcome in outcomes:
-        blocks += _case_blocks(outcome)
-    blocks += _aircraft_data_blocks(outcomes)
-    blocks.append(Paragraph(f"Wall time {time.perf_counter() - started:.1f} s."))
     write_text_atomic(out_dir / "report.html", to_html(blocks, out_dir, "jsb-npc: the paper's maneuvers"))
     report = out_dir / "report.md"
     write_text_atomic(report, to_markdown(blocks))

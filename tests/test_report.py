@@ -1,0 +1,85 @@
+"""What the report prints: the paper's values verbatim, empty cells where it prints nothing, no negative
+zeros, and summary sentences that state the largest differences with their numbers (from given metrics,
+no runs)."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import pytest
+
+from jsb_npc import load_case
+from jsb_npc.report.document import Heading, Paragraph, anchor, contents, to_html, to_markdown
+from jsb_npc.report.numbers import fixed, fmt, verbatim
+from jsb_npc.report.summary import CaseRuns, case_table, overview_table, summary_sentences
+
+
+@pytest.mark.parametrize("value, text", [(20.97, "20.97"), (1.229, "1.229"), (3.0, "3"), (0.007, "0.007"),
+                                         (12.24, "12.24"), (None, "")])
+def test_printed_values_are_quoted_verbatim(value, text):
+    assert verbatim(value) == text
+
+
+def test_no_negative_zero_in_cells():
+    assert fmt(-0.0) == "0" and fmt(-1e-20, 1) != "-0" and fixed(-0.004, 1) == "0.0" and fixed(-0.04, 2) == "-0.04"
+    assert fmt(float("nan")) == "" and fmt(24.41) == "24.4"
+
+
+def _metrics(e, u, after=None, dv=0.0, nz=15.0, outputs=("theta", "beta", "phi")):
+    return {"e_max_deg": dict(zip(outputs, e)), "e_max_from_1s_deg": dict(zip(outputs, after or e)),
+            "u_max_deg": dict(zip(("aileron", "rudder", "elevator"), u)), "speed_change_pct": dv, "nz_max_g": nz,
+            "t_at_limit_s": 0.0}
+
+
+def _case(name, **plants):
+    ok = SimpleNamespace(status="ok")
+    return CaseRuns(load_case(name), {p: ok for p in plants}, plants)
+
+
+@pytest.fixture
+def cases():
+    """The measured peaks of four cases as the full reproduce gives them (deg)."""
+    return [
+        _case("A1.1", paper=_metrics((1.18, 1.54, 0.876), (10.3, 18.5, 24.4)),
+              jsbsim=_metrics((1.18, 1.65, 0.885), (10.6, 18.6, 24.7))),
+        _case("A1.2", paper=_metrics((0.0191, 0.022, 0.0119), (9.24, 22.6, 24.7)),
+              jsbsim=_metrics((0.0182, 0.183, 0.009), (9.2, 22.6, 25.2))),
+        _case("A1.4", paper=_metrics((3.0, 0.5, 2.0), (7.79, 12.3, 23.9), after=(0.22, 0.0341, 0.141)),
+              jsbsim=_metrics((3.0, 0.5, 2.0), (7.79, 12.3, 24.3))),
+        _case("A2.1", paper=_metrics((0.0213, 0.0238, 0.0137), (10.9, 27.1, 30.2)),
+              jsbsim=_metrics((0.0204, 0.264, 0.0149), (19.6, 26.9, 30.4))),
+        _case("R1", paper=_metrics((0.249, 0.0166, 0.0072), (8.46, 3.29, 7.39), outputs=("alpha", "beta", "phi"))),
+    ]
+
+
+def test_summary_states_the_largest_differences_with_numbers(cases):
+    text = " ".join(summary_sentences(cases, {}))
+    assert "elevator peak: twice the paper's in A1.1 (24.4 against 12.24 deg)" in text
+    assert "18-41 % above the paper's in the other cases" in text  # 30.2/25.55 and 24.7/17.49
+    assert "A2.1's aileron peak goes from 10.9 deg (paper model) to 19.6 deg (JSBSim, +80 %)" in text
+    assert "sideslip error changes most (A2.1, 0.024 to 0.26 deg)" in text
+    assert "barely" not in text
+    assert "A1.4's e_max is its initial error; from t = 1 s on its peak errors are 0.22 deg in θ" in text
+
+
+def test_tables_quote_the_paper_and_leave_cells_empty(cases):
+    overview = overview_table(cases)
+    rows = {tuple(r[:2]): r for r in overview.rows}
+    assert rows[("[A1.2](#a12)", "printed")][2:5] == ["0.016", "0.048", "0.007"]
+    assert rows[("[A1.2](#a12)", "printed")][8:11] == ["9.47", "20.97", "17.49"]
+    assert rows[("[R1](#r1)", "printed")][2:] == [""] * 12  # the paper prints nothing for R1
+    printed = [r for r in overview.rows if r[1] == "printed"]
+    assert all(r[5:8] == ["", "", ""] and r[-3:] == ["", "", ""] for r in printed)  # no printed speed, n_z, t >= 1 s
+    assert "e_max θ / α, t ≥ 1 s" in overview.header and "min speed change (%)" in overview.header
+    a14 = {r[0]: r for r in case_table(cases[2]).rows}
+    assert a14["e_max θ, t ≥ 1 s (deg)"][1:3] == ["", "0.22"] and a14["min speed change (%)"][1] == ""
+    assert a14["u_max rudder δr (deg)"][1] == "20.93"
+
+
+def test_contents_link_to_the_html_ids(tmp_path):
+    blocks = [Heading(1, "Report"), Heading(2, "A1.3b"), Heading(2, "Robustness to speed"), Paragraph("x")]
+    toc = contents(blocks)
+    assert toc.items == ["[A1.3b](#a13b)", "[Robustness to speed](#robustness-to-speed)"]
+    page = to_html([toc, *blocks], tmp_path, "t")
+    assert '<h2 id="a13b">' in page and '<a href="#a13b">A1.3b</a>' in page
+    assert "- [A1.3b](#a13b)" in to_markdown([toc]) and anchor("Trim of `jsbsim-full`") == "trim-of-jsbsim-full"
