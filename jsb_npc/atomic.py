@@ -104,7 +104,7 @@ def _remove_stale(target: Path) -> None:
 
 
 def _carry_over(old: Path, new: Path, written: Iterable[str]) -> None:
-    """Hard-link (or copy) into `new` every entry of `old` that the writer did not write itself."""
+    """Hard-link (or copy) into `new` every entry of `old` that is not the writer's (`written`)."""
     written = set(written)
     for entry in old.iterdir():
         if entry.name in written or (new / entry.name).exists() or is_temporary(entry.name):
@@ -123,11 +123,12 @@ def _link_or_copy(source, target) -> None:
 
 
 @contextmanager
-def atomic_directory(target: str | Path) -> Iterator[Path]:
+def atomic_directory(target: str | Path, owned: Iterable[str] = ()) -> Iterator[Path]:
     """Yield a temporary directory that replaces `target` (in one step) only if the block succeeds.
 
     On an exception the temporary directory is removed and an existing `target` is untouched. Entries of an
-    existing `target` that the block did not write are kept (carried into the new folder).
+    existing `target` that the block did not write and that are not `owned` by the writer (names it writes
+    at other times) are kept: carried into the new folder.
     """
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -136,7 +137,7 @@ def atomic_directory(target: str | Path) -> Iterator[Path]:
     os.chmod(tmp, 0o777 & ~_umask())
     try:
         yield tmp
-        written = [p.name for p in tmp.iterdir()]
+        written = [p.name for p in tmp.iterdir()] + list(owned)
         while True:
             if not target.exists():
                 try:
