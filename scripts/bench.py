@@ -1,19 +1,25 @@
 """Performance figures, printed as `name: value` lines (not a test: these machines are shared and noisy).
 
-    python scripts/bench.py            # everything
-    python scripts/bench.py --quick    # skip the full reproduce run
+Absolute times differ 2-3x between machines; the figures that mean something are ratios to the bare JSBSim
+step measured in the same run. Run it on an otherwise idle machine.
+
+    python scripts/bench.py            # everything (about 2 minutes)
+    python scripts/bench.py --quick    # no reproduce, no cold-compile measurement
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import resource
 import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
-from jsb_npc import load_case, run_scenario
+from jsb_npc import build_simulation, load_case, run_scenario
 
 
 def best_of(n: int, fn) -> float:
@@ -26,98 +32,111 @@ def best_of(n: int, fn) -> float:
     return min(times)
 
 
-def bench_paper_case() -> None:
-    scenario = load_case("A1.2")
-    wall = best_of(3, lambda: run_scenario(scenario))
-    steps = round(scenario.duration_s / scenario.timing.control_dt_s)
-    print(f"paper_case_wall_s: {wall:.3f}")
-    print(f"paper_steps_per_s: {steps / wall:.0f}")
-    print(f"paper_case_target_s: 0.5 ({'met' if wall < 0.5 else 'NOT met'})")
-
-
-def bench_reproduce(plants: str) -> None:
-    with tempfile.TemporaryDirectory() as out:
-        start = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "jsb_npc", "reproduce", "--out", out, "--plants", plants],
-                       check=True, capture_output=True)
-        wall = time.perf_counter() - start
-    print(f"reproduce_wall_s: {wall:.2f} (plants {plants}, 8 cases, figures included, new process)")
-
-
-def _per_step(fn, n: int) -> float:
+def per_call(fn, n: int) -> float:
     """Seconds per call of fn over n calls (best of 3 blocks)."""
-    best = float("inf")
-    for _ in range(3):
-        start = time.perf_counter()
-        for _ in range(n):
-            fn()
-        best = min(best, (time.perf_counter() - start) / n)
-    return best
+    return min(best_of(1, lambda: [fn() for _ in range(n)]) for _ in range(3)) / n
 
 
-def bench_jsbsim() -> None:
-    from jsb_npc.aircraft.flight_condition import load_flight_condition
-    from jsb_npc.aircraft.paper_xml import aircraft_name
-    from jsb_npc.plants.jsbsim_plant import JSBSimPlant, refresh_derivatives
+def bare_step_s(plant) -> float:
+    """One bare run() of the plant's aircraft, at its trim, s."""
+    plant.reset(plant.trim_state())
+    return per_call(plant.fdm.run, 5000)
 
-    fc = load_flight_condition("FC2")
-    plant = JSBSimPlant(aircraft_name(fc), fc, 0.001)
-    plant.reset((0.0, 0.0, 0.0, fc.alpha0_rad, 0.0, 0.0, 0.0))
-    fdm = plant.fdm
-    bare = _per_step(fdm.run, 10000)
 
-    refresh_cost = _per_step(lambda: refresh_derivatives(fdm), 10000)
-    read_cost = _per_step(plant.state, 10000)
-    scenario = load_case("A1.2").with_overrides(["plant.model=jsbsim"])
-    steps = round(scenario.duration_s / scenario.timing.control_dt_s)
-    wall = best_of(3, lambda: run_scenario(scenario))
-    slow = scenario.with_overrides(["timing.control_dt_s=0.01"])
-    wall_slow = best_of(3, lambda: run_scenario(slow))
-
-    from jsb_npc.sim.build import build_simulation
-
+def loop_wall_s(scenario, engine: str = "auto") -> tuple[float, int]:
+    """Best wall time of Simulation.run (the loop alone, plant built), and its plant steps."""
     simulation, x0 = build_simulation(scenario)
-    simulation.plant.reset(x0)
-    commands = simulation.command.evaluate([0.0], 2).tolist()[0]
-    state = simulation.plant.state()
-    controller_cost = _per_step(lambda: simulation.controller.control(state, commands), 10000)
-
-    print(f"jsbsim_bare_run_us: {bare * 1e6:.2f}")
-    print(f"jsbsim_refresh_run_us: {refresh_cost * 1e6:.2f}")
-    print(f"jsbsim_state_read_us: {read_cost * 1e6:.2f}")
-    print(f"controller_update_us: {controller_cost * 1e6:.2f}")
-    print(f"jsbsim_case_wall_s: {wall:.3f} (A1.2, 10 s, 1 ms plant and controller; target < 0.5)")
-    print(f"cosim_step_us: {wall / steps * 1e6:.2f}")
-    print(f"cosim_over_bare_ratio: {wall / steps / bare:.2f} (target <= 2.0, goal 1.5)")
-    print(f"cosim_over_bare_ratio_control_10ms: {wall_slow / steps / bare:.2f} (controller period 10 ms)")
+    simulation.run(x0, engine=engine)  # warm: compiled code loaded, caches filled
+    wall = best_of(3, lambda: simulation.run(x0, engine=engine))
+    return wall, simulation.n_periods * simulation.n_sub
 
 
-def bench_robustness() -> None:
-    from jsb_npc.studies.robustness import quick_grid, robustness
+def bench_cosimulation() -> dict[str, float]:
+    from jsb_npc.plants.jsbsim_plant import refresh_derivatives
 
-    points = quick_grid()
-    for jobs in (1, 2):
-        with tempfile.TemporaryDirectory() as out:
-            start = time.perf_counter()
-            robustness(out, points=points, jobs=jobs, verbose=False)
-            wall = time.perf_counter() - start
-        print(f"robustness_runs_per_s_{jobs}_process{'es' if jobs > 1 else ''}: {len(points) / wall:.2f} "
-              f"({len(points)} jsbsim-full runs of 10 s, table and figures included)")
+    jsbsim = load_case("A1.2").with_overrides(["plant.model=jsbsim"])
+    full = load_case("A1.2").with_overrides(["plant.model=jsbsim-full"])
+    sim_j, _ = build_simulation(jsbsim)
+    sim_f, _ = build_simulation(full)
+    bare = bare_step_s(sim_j.plant)
+    bare_full = bare_step_s(sim_f.plant)
+    refresh = per_call(lambda: refresh_derivatives(sim_j.plant.fdm), 5000)
+    out = {"jsbsim_bare_run_us": bare * 1e6, "jsbsim_full_bare_run_us": bare_full * 1e6,
+           "jsbsim_refresh_run_us": refresh * 1e6}
+    for name, scenario, engine, base in (
+            ("cosim_over_bare_ratio", jsbsim, "auto", bare),
+            ("cosim_over_bare_ratio_refresh", jsbsim.with_overrides(["plant.input_delay=refresh"]), "auto", bare),
+            ("cosim_over_bare_ratio_reference", jsbsim.with_overrides(["plant.input_delay=refresh"]), "reference", bare),
+            ("cosim_over_bare_ratio_full", full, "auto", bare_full),
+            ("cosim_over_bare_ratio_full_reference", full, "reference", bare_full)):
+        wall, steps = loop_wall_s(scenario, engine)
+        out[name] = wall / steps / base
+    out["cosim_over_bare_ratio_control_10ms"] = (loop_wall_s(jsbsim.with_overrides(["timing.control_dt_s=0.01"]))[0]
+                                                 / 10000 / bare)
+    paper = best_of(3, lambda: run_scenario(load_case("A1.2")))
+    jsb = best_of(3, lambda: run_scenario(jsbsim))
+    out.update(paper_case_wall_s=paper, jsbsim_case_wall_s=jsb, paper_over_jsbsim_ratio=paper / jsb)
+    runs = 5
+    wall = best_of(1, lambda: [run_scenario(full) for _ in range(runs)])
+    out["full_runs_per_s_per_core"] = runs / wall
+    out["full_runs_per_s_limit"] = 1.0 / (10000 * bare_full)
+    return out
+
+
+def _cli(*args: str, env: dict | None = None, cwd: str | None = None) -> float:
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "jsb_npc", *args], check=True, capture_output=True, env=env, cwd=cwd)
+    return time.perf_counter() - start
+
+
+def bench_single_runs(cold: bool) -> dict[str, float]:
+    """A user's `jsb-npc run` end to end (import, build, run, save, figure), kernel against the reference loop,
+    and the peak memory of that process."""
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        args = ("run", "A1.2", "--plant", "jsbsim", "--out", tmp)
+        _cli(*args)  # the kernel's cache is warm from here on
+        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        out["single_run_wall_s"] = min(_cli(*args) for _ in range(3))
+        out["peak_rss_mb"] = max(before, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) / 1024
+        reference = {**os.environ, "JSB_NPC_ENGINE": "reference"}
+        out["single_run_wall_s_reference_loop"] = min(_cli(*args, env=reference) for _ in range(3))
+        if cold:
+            fresh = {**os.environ, "NUMBA_CACHE_DIR": os.path.join(tmp, "numba")}
+            out["single_run_wall_s_first_after_install"] = _cli(*args, env=fresh)
+    return out
+
+
+def bench_reproduce(bare_us: float, bare_full_us: float) -> dict[str, float]:
+    """The default reproduce (2 processes) over its floor: the sum over its runs of steps x the bare step of their
+    JSBSim aircraft (0 for the paper plant, which has none; the F-16 counted at the paper-matching aircraft's)."""
+    bare = {"paper": 0.0, "jsbsim": bare_us, "jsbsim-full": bare_full_us, "jsbsim-aircraft": bare_us}
+    with tempfile.TemporaryDirectory() as tmp:
+        wall = _cli("reproduce", "--out", tmp)
+        floor = 0.0
+        for meta_file in Path(tmp).glob("*/meta.json"):
+            plant = json.loads(meta_file.read_text())["plant_model"]
+            steps = json.loads((meta_file.parent / "metrics.json").read_text())["steps"]
+            floor += steps * bare[plant] * 1e-6
+        size = sum(p.stat().st_size for p in Path(tmp).rglob("*") if p.is_file()) / 2**20
+    return {"reproduce_wall_s": wall, "reproduce_floor_s": floor, "reproduce_over_floor": wall / floor,
+            "reproduce_size_mb": size}
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--quick", action="store_true", help="skip the reproduce timing")
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="skip the reproduce timing and the cold compile")
     args = parser.parse_args()
-    bench_paper_case()
-    bench_jsbsim()
-    bench_robustness()
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"peak_rss_mb: {peak_mb:.0f} (this process, after the runs above)")
+    figures = bench_cosimulation()
+    figures.update(bench_single_runs(cold=not args.quick))
     if not args.quick:
-        bench_reproduce("paper")
-        bench_reproduce("paper,jsbsim")
-        bench_reproduce("paper,jsbsim,jsbsim-full")
+        figures.update(bench_reproduce(figures["jsbsim_bare_run_us"], figures["jsbsim_full_bare_run_us"]))
+    targets = {"cosim_over_bare_ratio": "<= 1.5", "cosim_over_bare_ratio_full": "<= 1.5",
+               "paper_over_jsbsim_ratio": "<= 0.2", "full_runs_per_s_per_core": ">= 5", "reproduce_over_floor": "<= 4",
+               "peak_rss_mb": "<= 231"}
+    for name, value in figures.items():
+        target = f" (target {targets[name]})" if name in targets else ""
+        print(f"{name}: {value:.3f}{target}" if value < 100 else f"{name}: {value:.0f}{target}")
 
 
 if __name__ == "__main__":

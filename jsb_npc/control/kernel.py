@@ -8,7 +8,8 @@ agrees with the reference to 1e-12. The reference stays the test oracle and the 
 kernel does not cover (any output map other than the aircraft's, m != 3, a full Q or R).
 
 Compiled code is cached in a user-writable folder (`NUMBA_CACHE_DIR`, by default
-`$XDG_CACHE_HOME/jsb-npc/numba` or `~/.cache/jsb-npc/numba`), never inside the installed package.
+`$XDG_CACHE_HOME/jsb-npc/numba/<code fingerprint>` or the same under `~/.cache`), never inside the installed
+package; one folder per version of the code, so that a new version never reads an older one's cache.
 """
 
 from __future__ import annotations
@@ -23,9 +24,11 @@ __all__ = ["kernel_cache_dir", "STATUS_OK", "STATUS_DIVERGED", "STATUS_FAILED", 
 
 
 def kernel_cache_dir() -> Path:
-    """Where numba keeps the compiled kernel (created if needed)."""
+    """Where numba keeps the compiled kernel."""
+    from ..fingerprint import code_fingerprint
+
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(base, "jsb-npc", "numba")))
+    return Path(os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(base, "jsb-npc", "numba", code_fingerprint())))
 
 
 kernel_cache_dir()
@@ -259,13 +262,14 @@ def _box_qp(H, b, lo, hi, combos, u):
 
 
 @njit(cache=True)
-def law_step(x, cmd, d, index, k0, k1, x_s, h, q, R, decoupling, limit_mode, lo, hi, combos, period, work, u, e):
+def law_step(x, cmd, d, index, k0, k1, x_s, h, q, R, decoupling, limit_mode, lo, hi, combos, period, chain, D, H, vec,
+             u, e):
     """PredictiveController.update for the aircraft outputs: u and e for state x and cmd (m x 3), integral states
-    advanced. limit_mode: 0 none, 1 clip, 2 exact. Returns False where D(x) (or H) is singular."""
+    advanced. limit_mode: 0 none, 1 clip, 2 exact; chain (3 x 2), D, H (3 x 3) and vec (26) are work space.
+    Returns False where D(x) (or H) is singular."""
     m = index.shape[0]
-    chain, a, D = work.chain, work.a, work.D
-    _lie(x, d, index, chain, a, D, work.f, work.g)
-    w = work.w
+    a, f, g, w, bvec, sol = vec[0:3], vec[3:10], vec[10:17], vec[17:20], vec[20:23], vec[23:26]
+    _lie(x, d, index, chain, a, D, f, g)
     for i in range(m):
         s = k0[i] * x_s[i]
         z = 0.0
@@ -277,7 +281,6 @@ def law_step(x, cmd, d, index, k0, k1, x_s, h, q, R, decoupling, limit_mode, lo,
         z += k1[i] * e1
         w[i] = s + h * (a[i] + z - cmd[i, 2])
         e[i] = chain[i, 0] - cmd[i, 0]
-    H, bvec, sol = work.H, work.b, work.sol
     if decoupling:
         if not _solve3(D, w, sol):
             return False
@@ -356,7 +359,7 @@ def _row(history, k, t, x, air, u, cmd, e):
 
 @njit(cache=True)
 def _step(k, period, x, air, commands, base, sched, d, index, k0, k1, x_s, h, q, R, decoupling, limit_mode,
-          lo, hi, combos, limits3, work, u, e, history):
+          lo, hi, combos, limits3, chain, D, H, vec, u, e, history):
     """The loop body of Simulation.run after the state is read: departure, schedule, law, history row.
     Returns 0 to go on, 10 + departure code to stop diverged, 2 to stop with the law failed."""
     t = k * period
@@ -369,7 +372,8 @@ def _step(k, period, x, air, commands, base, sched, d, index, k0, k1, x_s, h, q,
     cmd = commands[k]
     if sched[0] > 0.0:
         _rescale(base, air[0], air[1], sched[1], sched[2], sched[3], d)
-    if not law_step(x, cmd, d, index, k0, k1, x_s, h, q, R, decoupling, limit_mode, lo, hi, combos, period, work, u, e):
+    if not law_step(x, cmd, d, index, k0, k1, x_s, h, q, R, decoupling, limit_mode, lo, hi, combos, period,
+                    chain, D, H, vec, u, e):
         history[k, 0] = t
         for i in range(7):
             history[k, 1 + i] = x[i]
@@ -380,7 +384,7 @@ def _step(k, period, x, air, commands, base, sched, d, index, k0, k1, x_s, h, q,
 
 @njit(cache=True)
 def paper_run(n_periods, n_sub, dt, period, x0, plant, air_const, commands, design, base, sched, index, k0, k1, h, q, R,
-              decoupling, limit_mode, lo, hi, combos, limits3, work, history):
+              decoupling, limit_mode, lo, hi, combos, limits3, history):
     """The whole closed loop on the paper plant (RK4 of Eq. 26, PaperPlant): returns (rows, code)."""
     x = x0.copy()
     d = design.copy()
@@ -389,6 +393,7 @@ def paper_run(n_periods, n_sub, dt, period, x0, plant, air_const, commands, desi
     u_prev = np.zeros(3)
     e = np.zeros(index.shape[0])
     air = np.empty(5)
+    chain, D, H, vec = np.empty((3, 2)), np.empty((3, 3)), np.empty((3, 3)), np.empty(26)
     k1_, k2_, k3_, k4_, tmp = np.empty(7), np.empty(7), np.empty(7), np.empty(7), np.empty(7)
     half = 0.5 * dt
     sixth = dt / 6.0
@@ -398,7 +403,7 @@ def paper_run(n_periods, n_sub, dt, period, x0, plant, air_const, commands, desi
         air[0], air[1], air[2], air[3] = air_const[0], air_const[1], air_const[2], air_const[3]
         air[4] = (plant[CT0] + lift_per_mV / plant[GV]) * math.cos(alpha)
         code = _step(k, period, x, air, commands, base, sched, d, index, k0, k1, x_s, h, q, R, decoupling,
-                     limit_mode, lo, hi, combos, limits3, work, u, e, history)
+                     limit_mode, lo, hi, combos, limits3, chain, D, H, vec, u, e, history)
         if code:
             return k + 1, code
         if k < n_periods:
@@ -420,78 +425,119 @@ def paper_run(n_periods, n_sub, dt, period, x0, plant, air_const, commands, desi
     return n_periods + 1, 0
 
 
+# -- a JSBSim plant: one compiled call per controller step, few arguments (the dispatch is part of the step) --
+#: layout of the run's float state F (three outputs)
+X, AIR, U, U_PREV, PHI, PERIOD, H_, XS, Q_, K0, K1, LO, HI, LIM, SCHED = (
+    0, 7, 12, 15, 18, 20, 21, 22, 25, 28, 31, 34, 37, 40, 43)
+DES, BASE, VEC, E, BIAS, XHAT, XMODEL, XNOW, PF, UNEW, EMEAS, F_SIZE = (
+    47, 81, 110, 136, 139, 146, 153, 160, 167, 174, 177, 180)
+#: layout of the run's int state I: output state indices, then (u changed, decoupling, limit mode)
+IDX, FLAGS = 0, 3
+#: the run's matrices M: chain (3 x 2 used), D, H, R
+M_CHAIN, M_D, M_H, M_R = 0, 1, 2, 3
+
+
 @njit(cache=True)
-def step_jsbsim(k, p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, fz, weight, s):
-    """One controller step of a JSBSim plant from its 13 raw readings; `s` holds every array of the run.
-    Returns 0 to go on (s.u holds the control, s.flags[0] = 1 where it changed), else the stop code."""
-    x = s.x
-    x[0], x[1], x[2], x[3], x[4], x[6] = p, q_, r, alpha, beta, theta
-    x[5] = unwrap(phi_raw, s.phi_state)
-    air = s.air
+def _read_into(F, p, q_, r, alpha, beta, phi_raw, theta, out):
+    out[0], out[1], out[2], out[3], out[4], out[6] = p, q_, r, alpha, beta, theta
+    out[5] = unwrap(phi_raw, F[PHI:PHI + 2])
+
+
+@njit(cache=True)
+def _law(F, I, M, combos, x, cmd, u, e):
+    return law_step(x, cmd, F[DES:BASE], I[IDX:IDX + 3], F[K0:K0 + 3], F[K1:K1 + 3], F[XS:XS + 3], F[H_], F[Q_:Q_ + 3],
+                    M[M_R], I[FLAGS + 1], I[FLAGS + 2], F[LO:LO + 3], F[HI:HI + 3], combos, F[PERIOD],
+                    M[M_CHAIN, :, 0:2], M[M_D], M[M_H], F[VEC:VEC + 26], u, e)
+
+
+@njit(cache=True)
+def step_jsbsim(k, p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, fz, weight, F, I, M, combos, commands,
+                history):
+    """One controller step of a JSBSim plant from its 13 raw readings, the law at the measured state.
+    Returns 0 to go on (F[U:U+3] holds the control, I[FLAGS] = 1 where it changed), else the stop code."""
+    x, air, u, u_prev = F[X:X + 7], F[AIR:AIR + 5], F[U:U + 3], F[U_PREV:U_PREV + 3]
+    _read_into(F, p, q_, r, alpha, beta, phi_raw, theta, x)
     air[0], air[1], air[2], air[3], air[4] = V, qbar, mach, h_ft, -fz / weight
-    u, u_prev = s.u, s.u_prev
     for i in range(3):
         u_prev[i] = u[i]
-    code = _step(k, s.period[0], x, air, s.commands, s.base, s.sched, s.d, s.index, s.k0, s.k1, s.x_s,
-                 s.h[0], s.q, s.R, s.flags[1], s.flags[2], s.lo, s.hi, s.combos, s.limits3, s.work, u, s.e, s.history)
-    s.flags[0] = 1 if (u[0] != u_prev[0] or u[1] != u_prev[1] or u[2] != u_prev[2]) else 0
-    return code
-
-
-@njit(cache=True)
-def _read(p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, fz, weight, s):
-    x = s.x
-    x[0], x[1], x[2], x[3], x[4], x[6] = p, q_, r, alpha, beta, theta
-    x[5] = unwrap(phi_raw, s.phi_state)
-    air = s.air
-    air[0], air[1], air[2], air[3], air[4] = V, qbar, mach, h_ft, -fz / weight
-
-
-@njit(cache=True)
-def measure_jsbsim(k, p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, fz, weight, s, pred):
-    """The input-delay predictor's logging step: the measured state, the control in force (computed a step ahead
-    from the prediction), the measured error; the prediction error kept as the next bias. Returns the stop code."""
-    _read(p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, fz, weight, s)
-    x = s.x
-    t = k * s.period[0]
-    code = departure_code(x, s.limits3[0], s.limits3[1], s.limits3[2])
+    t = k * F[PERIOD]
+    code = departure_code(x, F[LIM], F[LIM + 1], F[LIM + 2])
     if code:
-        s.history[k, 0] = t
+        history[k, 0] = t
         for i in range(7):
-            s.history[k, 1 + i] = x[i]
+            history[k, 1 + i] = x[i]
         return 10 + code
-    cmd = s.commands[k]
-    e = pred.e_measured
-    for i in range(s.index.shape[0]):
-        e[i] = x[s.index[i]] - cmd[i, 0]
-    for i in range(7):
-        pred.bias[i] = x[i] - pred.x_model[i]  # what the design model's own step missed
-    _row(s.history, k, t, x, s.air, s.u, cmd, e)
+    cmd = commands[k]
+    if F[SCHED] > 0.0:
+        _rescale(F[BASE:VEC], air[0], air[1], F[SCHED + 1], F[SCHED + 2], F[SCHED + 3], F[DES:BASE])
+    e = F[E:E + 3]
+    if not _law(F, I, M, combos, x, cmd, u, e):
+        history[k, 0] = t
+        for i in range(7):
+            history[k, 1 + i] = x[i]
+        return 2
+    _row(history, k, t, x, air, u, cmd, e)
+    I[FLAGS] = 1 if (u[0] != u_prev[0] or u[1] != u_prev[1] or u[2] != u_prev[2]) else 0
     return 0
 
 
 @njit(cache=True)
-def predict_control(k, p, q_, r, alpha, beta, phi_raw, theta, s, pred, dt):
-    """u(k) from the state predicted one plant step ahead of the current reading:
-    x_hat = x + dt f_design(x, u_now) + bias, the bias being what the design model's step missed last time;
-    the law at x_hat and the command at t_k. False where it fails."""
-    xr = pred.x_now
-    xr[0], xr[1], xr[2], xr[3], xr[4], xr[6] = p, q_, r, alpha, beta, theta
-    xr[5] = unwrap(phi_raw, s.phi_state)
-    f = pred.f
-    _xdot(xr, s.u, s.d, f)
-    x_hat, x_model = pred.x_hat, pred.x_model
+def predict_control(k, p, q_, r, alpha, beta, phi_raw, theta, F, I, M, combos, commands, dt):
+    """u(k) from the state predicted one plant step ahead of these readings: x_hat = x + dt f_design(x, u_now)
+    + bias, the bias being what the design model's step missed last time; the law at x_hat and the command at
+    t_k. Returns False where the law fails."""
+    xr = F[XNOW:XNOW + 7]
+    _read_into(F, p, q_, r, alpha, beta, phi_raw, theta, xr)
+    return _predicted_law(k, F, I, M, combos, commands, dt, xr)
+
+
+@njit(cache=True)
+def _predicted_law(k, F, I, M, combos, commands, dt, xr):
+    u = F[U:U + 3]
+    f = F[PF:PF + 7]
+    _xdot(xr, u, F[DES:BASE], f)
+    x_hat, x_model, bias = F[XHAT:XHAT + 7], F[XMODEL:XMODEL + 7], F[BIAS:BIAS + 7]
     for i in range(7):
         x_model[i] = xr[i] + dt * f[i]
-        x_hat[i] = x_model[i] + pred.bias[i]
-    if s.sched[0] > 0.0:
-        _rescale(s.base, s.air[0], s.air[1], s.sched[1], s.sched[2], s.sched[3], s.d)
-    u_new = pred.u_new
-    ok = law_step(x_hat, s.commands[k], s.d, s.index, s.k0, s.k1, s.x_s, s.h[0], s.q, s.R, s.flags[1], s.flags[2],
-                  s.lo, s.hi, s.combos, s.period[0], s.work, u_new, s.e)
+        x_hat[i] = x_model[i] + bias[i]
+    if F[SCHED] > 0.0:
+        _rescale(F[BASE:VEC], F[AIR], F[AIR + 1], F[SCHED + 1], F[SCHED + 2], F[SCHED + 3], F[DES:BASE])
+    u_new = F[UNEW:UNEW + 3]
+    ok = _law(F, I, M, combos, x_hat, commands[k], u_new, F[E:E + 3])
     for i in range(3):
-        s.u[i] = u_new[i]
+        u[i] = u_new[i]
     return ok
+
+
+@njit(cache=True)
+def measure_jsbsim(k, p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, fz, weight, F, I, M, combos, commands,
+                   history, dt, predict_next):
+    """The input-delay predictor's step: log the measured state, the control in force (computed a step ahead from
+    the prediction) and the measured error; keep the prediction error as the next bias; then, if predict_next,
+    compute the next control from these same readings. Returns 0, the stop code, or 2 where the law fails."""
+    x, air = F[X:X + 7], F[AIR:AIR + 5]
+    _read_into(F, p, q_, r, alpha, beta, phi_raw, theta, x)
+    air[0], air[1], air[2], air[3], air[4] = V, qbar, mach, h_ft, -fz / weight
+    t = k * F[PERIOD]
+    code = departure_code(x, F[LIM], F[LIM + 1], F[LIM + 2])
+    if code:
+        history[k, 0] = t
+        for i in range(7):
+            history[k, 1 + i] = x[i]
+        return 10 + code
+    cmd = commands[k]
+    e = F[EMEAS:EMEAS + 3]
+    index = I[IDX:IDX + 3]
+    for i in range(3):
+        e[i] = x[index[i]] - cmd[i, 0]
+    bias, x_model = F[BIAS:BIAS + 7], F[XMODEL:XMODEL + 7]
+    for i in range(7):
+        bias[i] = x[i] - x_model[i]  # what the design model's own step missed
+    _row(history, k, t, x, air, F[U:U + 3], cmd, e)
+    if predict_next and k + 1 < commands.shape[0]:
+        if not _predicted_law(k + 1, F, I, M, combos, commands, dt, x):
+            return 3
+    return 0
 
 
 def compiled_count() -> int:

@@ -1,13 +1,20 @@
 """Level-flight trim of `jsbsim-full`: angle of attack, elevator and throttle by least squares on u', w', q'.
 
 Each trial point is evaluated by resetting the plant itself there, so a run starts exactly where the
-trim converged (engines at their steady state, derivatives refreshed). Trims are cached per process,
-keyed by the flight condition's content and the options.
+trim converged (engines at their steady state, derivatives refreshed). Trims are cached in memory and on
+disk (`$XDG_CACHE_HOME/jsb-npc/trim/`, one JSON file per trim, written atomically), keyed by the flight
+condition's content, the options and the package's code fingerprint: a trim is solved once per machine,
+and a changed aircraft or code solves it again. The stored numbers are the solver's, bit for bit.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import os
+from dataclasses import asdict
+from pathlib import Path
 from typing import Mapping
 
 import numpy as np
@@ -15,10 +22,12 @@ from scipy.optimize import least_squares
 
 from ..aircraft.atmosphere import G0_FPS2
 from ..aircraft.flight_condition import FlightCondition
+from ..atomic import write_text_atomic
+from ..fingerprint import code_fingerprint
 from .base import PlantError
 from .jsbsim_full import ACCELERATION_PROPERTIES, THRUST_PROPERTIES, FullJSBSimPlant, TrimPoint
 
-__all__ = ["TrimError", "trim_level_flight"]
+__all__ = ["TrimError", "trim_level_flight", "trim_cache_dir"]
 
 _CACHE: dict[tuple, TrimPoint] = {}
 
@@ -27,13 +36,30 @@ class TrimError(PlantError):
     """No level-flight trim at the requested condition."""
 
 
+def trim_cache_dir() -> Path:
+    """Where solved trims are kept across processes."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "jsb-npc" / "trim"
+
+
 def trim_level_flight(fc: FlightCondition, V_fps: float, stall: bool, actuators: Mapping[str, tuple[float, float, float]],
                       dt_s: float) -> TrimPoint:
-    """The level-flight trim of jsbsim-full at `fc`'s altitude and speed `V_fps` (cached)."""
-    key = (fc.key, float(V_fps), bool(stall), tuple(sorted(actuators.items())), float(dt_s))
-    if key not in _CACHE:
-        _CACHE[key] = _solve(fc, float(V_fps), bool(stall), dict(actuators), float(dt_s))
-    return _CACHE[key]
+    """The level-flight trim of jsbsim-full at `fc`'s altitude and speed `V_fps` (cached in memory and on disk)."""
+    key = (fc.key, float(V_fps), bool(stall), tuple(sorted((k, tuple(v)) for k, v in actuators.items())), float(dt_s))
+    if key in _CACHE:
+        return _CACHE[key]
+    digest = hashlib.sha256(repr((key, code_fingerprint())).encode()).hexdigest()[:24]
+    path = trim_cache_dir() / f"{digest}.json"
+    try:
+        trim = TrimPoint(**json.loads(path.read_text()))
+    except (OSError, ValueError, TypeError):
+        trim = _solve(fc, float(V_fps), bool(stall), dict(actuators), float(dt_s))
+        try:
+            write_text_atomic(path, json.dumps(asdict(trim)))  # floats by repr: the same bits read back
+        except OSError:
+            pass  # a read-only cache: solve again next time
+    _CACHE[key] = trim
+    return trim
 
 
 def _solve(fc: FlightCondition, V_fps: float, stall: bool, actuators: dict, dt_s: float) -> TrimPoint:

@@ -19,7 +19,9 @@ from ..runs.metrics import TRANSIENT_S
 from ..runs.meta import run_metadata
 from ..scenario.schema import Scenario, TimingSpec
 from ..scenario.shipped import AIRCRAFT_CASES, PAPER_CASES, load_case
+from ..control.kernel import kernel_cache_dir
 from ..sim.build import run_scenario
+from ..sim.compiled import warm_kernel
 from ..studies.pool import run_in_processes
 from .agreement import max_kinematic_gap, max_state_difference
 from .document import Block, Heading, Image, Paragraph, Table, contents, literal, to_html, to_markdown
@@ -252,6 +254,9 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     (out_dir / "figures").mkdir(parents=True, exist_ok=True)
     work = partial(_run_case, plants=plants, out_dir=out_dir, overrides=tuple(overrides),
                    history=(history_every, history_format), figure_formats=figure_formats)
+    compiling = warm_kernel()  # loaded once here, inherited by the forked workers
+    if compiling and verbose:
+        print(f"reproduce: compiled the step kernel in {compiling:.1f} s (once: cached in {kernel_cache_dir()})", flush=True)
     outcomes = list(run_in_processes(work, cases, jobs, label="reproduce", progress=verbose))
     case_runs = [CaseRuns.of(o["base"], o["results"]) for o in outcomes]
     agreement = {o["case"]: o["agreement"] for o in outcomes if o["agreement"]}

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import datetime as _dt
-import hashlib
 import platform
 import subprocess
-from functools import cache
 from importlib import metadata
 from pathlib import Path
+
+from ..fingerprint import code_fingerprint
 
 __all__ = ["run_metadata", "package_versions", "code_fingerprint"]
 
@@ -33,18 +33,6 @@ def _git_revision() -> str | None:
     except (OSError, subprocess.SubprocessError):
         return None
     return out.stdout.strip() or None if out.returncode == 0 else None
-
-
-@cache
-def code_fingerprint() -> str:
-    """sha256 of the package's Python sources and data files (what a stored result depends on), 16 hex digits."""
-    root = Path(__file__).resolve().parent.parent
-    digest = hashlib.sha256()
-    for path in sorted(root.rglob("*")):
-        if path.suffix in (".py", ".toml", ".xml") and "__pycache__" not in path.parts:
-            digest.update(str(path.relative_to(root)).encode())
-            digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
 
 
 def run_metadata() -> dict:

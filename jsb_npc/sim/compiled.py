@@ -10,7 +10,6 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from collections import namedtuple
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -25,13 +24,7 @@ from ..plants.paper import PaperPlant
 if TYPE_CHECKING:
     from .loop import Simulation
 
-__all__ = ["supports", "run_kernel"]
-
-_Work = namedtuple("_Work", "chain a D f g w H b sol")
-_Prediction = namedtuple("_Prediction", "bias x_hat x_model x_now f u_new e_measured")
-_Run = namedtuple("_Run", "x air u u_prev phi_state period commands base sched d index k0 k1 x_s h q R flags lo hi "
-                          "combos limits3 work e history")
-
+__all__ = ["supports", "run_kernel", "warm_kernel"]
 
 def supports(simulation: "Simulation") -> str:
     """'' if the compiled kernel flies this loop, else why the reference loop does."""
@@ -49,6 +42,25 @@ def supports(simulation: "Simulation") -> str:
     return ""
 
 
+def warm_kernel() -> float:
+    """Load (or compile, the first time) every entry point of the kernel in this process, so that the runs of a
+    batch, and the worker processes forked from it, use it from their first step. Returns seconds compiling."""
+    from ..control import kernel
+    from ..scenario.shipped import load_case
+    from .build import build_simulation
+
+    before, started = kernel.compiled_count(), time.perf_counter()
+    base = load_case("A1.2").with_overrides(["duration_s=0.003"])
+    for overrides in (["plant.model=paper"], ["plant.model=jsbsim"], ["plant.model=jsbsim", "plant.input_delay=refresh"],
+                      ["plant.model=jsbsim", "timing.control_dt_s=0.003"]):
+        simulation, x0 = build_simulation(base.with_overrides(overrides))
+        try:
+            simulation.run(x0, engine="kernel")
+        finally:
+            simulation.plant.close()
+    return time.perf_counter() - started if kernel.compiled_count() > before else 0.0
+
+
 def _combos(lo, hi) -> np.ndarray:
     """The active sets of box_qp.solve_box_qp, in its order."""
     choices = [[0] + ([-1] if math.isfinite(lo[i]) else []) + ([1] if math.isfinite(hi[i]) else []) for i in range(3)]
@@ -62,33 +74,44 @@ def _parameters(model) -> np.ndarray:
     return design_parameters(model)
 
 
-def _arrays(simulation: "Simulation", commands: np.ndarray, history: np.ndarray) -> _Run:
-    controller = simulation.controller
-    settings = controller.settings
-    output_map = controller.output_map
-    model = output_map.model
-    fc = model.fc
-    limits = settings.limits
-    lo = np.array([b[0] for b in limits] if limits else [-np.inf] * 3)
-    hi = np.array([b[1] for b in limits] if limits else [np.inf] * 3)
-    limit_mode = 0 if limits is None else (1 if settings.limit_mode == "clip" else 2)
-    decoupling = 1 if settings.law == "decoupling" else 0
-    R = np.array(controller._R_or_zero, dtype=float)
-    scheduled = isinstance(output_map, ScheduledAircraftOutputs)
-    work = _Work(np.empty((3, 2)), np.empty(3), np.empty((3, 3)), np.empty(7), np.empty(7), np.empty(3),
-                 np.empty((3, 3)), np.empty(3), np.empty(3))
-    departure = simulation.departure
-    return _Run(
-        x=np.empty(7), air=np.empty(5), u=np.zeros(3), u_prev=np.zeros(3), phi_state=np.zeros(2),
-        period=np.array([controller.period_s]), commands=commands,
-        base=np.array([fc.derivatives[n] for n in DERIVATIVE_NAMES]),
-        sched=np.array([1.0 if scheduled else 0.0, fc.qbar_psf, fc.V_fps, fc.g_fps2]),
-        d=_parameters(model), index=np.array(output_map.index, dtype=np.int64),
-        k0=np.array([row[0] for row in settings.gains]), k1=np.array([row[1] for row in settings.gains]),
-        x_s=np.zeros(3), h=np.array([settings.h]), q=np.array(controller._q_diag, dtype=float), R=R,
-        flags=np.array([0, decoupling, limit_mode], dtype=np.int64), lo=lo, hi=hi, combos=_combos(lo, hi),
-        limits3=np.array([departure.alpha_rad, departure.beta_rad, departure.theta_rad]), work=work, e=np.zeros(3),
-        history=history)
+class _Arrays:
+    """Every array of one compiled run: the float state F, the int state I, the matrices M (layouts in
+    control.kernel), the active sets of the exact limits, and the law's settings for the paper plant's call."""
+
+    def __init__(self, simulation: "Simulation") -> None:
+        from ..control import kernel as K
+
+        controller = simulation.controller
+        settings = controller.settings
+        output_map = controller.output_map
+        model = output_map.model
+        fc = model.fc
+        limits = settings.limits
+        self.lo = np.array([b[0] for b in limits] if limits else [-np.inf] * 3)
+        self.hi = np.array([b[1] for b in limits] if limits else [np.inf] * 3)
+        self.combos = _combos(self.lo, self.hi)
+        self.limit_mode = 0 if limits is None else (1 if settings.limit_mode == "clip" else 2)
+        self.decoupling = 1 if settings.law == "decoupling" else 0
+        self.R = np.array(controller._R_or_zero, dtype=float)
+        self.base = np.array([fc.derivatives[n] for n in DERIVATIVE_NAMES])
+        self.sched = np.array([1.0 if isinstance(output_map, ScheduledAircraftOutputs) else 0.0, fc.qbar_psf, fc.V_fps,
+                               fc.g_fps2])
+        self.design = _parameters(model)
+        self.index = np.array(output_map.index, dtype=np.int64)
+        self.k0 = np.array([row[0] for row in settings.gains])
+        self.k1 = np.array([row[1] for row in settings.gains])
+        self.q = np.array(controller._q_diag, dtype=float)
+        departure = simulation.departure
+        self.limits3 = np.array([departure.alpha_rad, departure.beta_rad, departure.theta_rad])
+        F = np.zeros(K.F_SIZE)
+        F[K.PERIOD], F[K.H_] = controller.period_s, settings.h
+        F[K.Q_:K.Q_ + 3], F[K.K0:K.K0 + 3], F[K.K1:K.K1 + 3] = self.q, self.k0, self.k1
+        F[K.LO:K.LO + 3], F[K.HI:K.HI + 3], F[K.LIM:K.LIM + 3] = self.lo, self.hi, self.limits3
+        F[K.SCHED:K.SCHED + 4], F[K.DES:K.BASE], F[K.BASE:K.VEC] = self.sched, self.design, self.base
+        self.F = F
+        self.I = np.array([*self.index, 0, self.decoupling, self.limit_mode], dtype=np.int64)
+        self.M = np.zeros((4, 3, 3))
+        self.M[K.M_R] = self.R
 
 
 def run_kernel(simulation: "Simulation", x0, commands: np.ndarray, history: np.ndarray) -> tuple[int, int, float]:
@@ -97,43 +120,50 @@ def run_kernel(simulation: "Simulation", x0, commands: np.ndarray, history: np.n
 
     compiled_before = kernel.compiled_count()
     started = time.perf_counter()
-    s = _arrays(simulation, commands, history)
+    a = _Arrays(simulation)
     plant = simulation.plant
     n, n_sub = simulation.n_periods, simulation.n_sub
     if isinstance(plant, PaperPlant):
         fc = plant.fc
-        rows, code = kernel.paper_run(n, n_sub, plant.dt_s, s.period[0], np.array(x0, dtype=float), _parameters(plant.model),
-                                      np.array([fc.V_fps, fc.qbar_psf, fc.mach, fc.altitude_ft]), commands, s.d, s.base,
-                                      s.sched, s.index, s.k0, s.k1, s.h[0], s.q, s.R, s.flags[1], s.flags[2], s.lo, s.hi,
-                                      s.combos, s.limits3, s.work, history)
+        rows, code = kernel.paper_run(n, n_sub, plant.dt_s, simulation.controller.period_s, np.array(x0, dtype=float),
+                                      _parameters(plant.model), np.array([fc.V_fps, fc.qbar_psf, fc.mach, fc.altitude_ft]),
+                                      commands, a.design, a.base, a.sched, a.index, a.k0, a.k1,
+                                      simulation.controller.settings.h, a.q, a.R, a.decoupling, a.limit_mode, a.lo, a.hi,
+                                      a.combos, a.limits3, history)
     elif getattr(plant, "input_delay", "refresh") == "predict":
-        rows, code = _run_jsbsim_predicted(plant, x0, n, n_sub, s, kernel)
+        rows, code = _run_jsbsim_predicted(plant, x0, n, n_sub, a, commands, history, kernel)
     else:
-        rows, code = _run_jsbsim(plant, x0, n, n_sub, s, kernel.step_jsbsim)
+        rows, code = _run_jsbsim(plant, x0, n, n_sub, a, commands, history, kernel.step_jsbsim)
     compiling = time.perf_counter() - started if kernel.compiled_count() > compiled_before else 0.0
     return rows, code, compiling
 
 
-def _bind(plant: JSBSimPlant, x0, s: _Run):
+def _bind(plant: JSBSimPlant, x0, a: _Arrays):
     """Reset the plant at x0 and return its bound node getters (7 states, 6 air data) and control setters."""
+    from ..control.kernel import PHI
+
     plant.reset(x0)
-    s.phi_state[0] = s.phi_state[1] = float(x0[5])
+    a.F[PHI] = a.F[PHI + 1] = float(x0[5])
     return (tuple(node.get_double_value for node in plant._state_nodes),
             tuple(node.get_double_value for node in plant._air_nodes),
             tuple(node.set_double_value for node in plant._control_nodes))
 
 
-def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, s: _Run, step) -> tuple[int, int]:
-    (g0, g1, g2, g3, g4, g5, g6), (a0, a1, a2, a3, a4, a5), (w0, w1, w2) = _bind(plant, x0, s)
+def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands, history, step) -> tuple[int, int]:
+    from ..control.kernel import FLAGS, U
+
+    (g0, g1, g2, g3, g4, g5, g6), (a0, a1, a2, a3, a4, a5), (w0, w1, w2) = _bind(plant, x0, a)
     fdm = plant.fdm
     run = fdm.run
-    u, flags = s.u, s.flags
+    F, I, M, combos = a.F, a.I, a.M, a.combos
+    u = F[U:U + 3]
     full = isinstance(plant, FullJSBSimPlant)
     t0, t1, t2 = plant.trim_surfaces if full else (0.0, 0.0, 0.0)
     refresh = plant.refresh_derivatives
     speed_hold = full and plant.throttle_policy == "speed-hold"
     for k in range(n + 1):
-        code = step(k, g0(), g1(), g2(), g3(), g4(), g5(), g6(), a0(), a1(), a2(), a3(), a4(), a5(), s)
+        code = step(k, g0(), g1(), g2(), g3(), g4(), g5(), g6(), a0(), a1(), a2(), a3(), a4(), a5(), F, I, M, combos,
+                    commands, history)
         if code:
             return k + 1, code
         if k == n:
@@ -142,7 +172,7 @@ def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, s: _Run, step) -> tu
             w0(t0 + u[0])
             w1(t1 + u[1])
             w2(t2 + u[2])
-        elif k == 0 or flags[0]:
+        elif k == 0 or I[FLAGS]:
             w0(u[0])
             w1(u[1])
             w2(u[2])
@@ -156,36 +186,64 @@ def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, s: _Run, step) -> tu
     return n + 1, 0
 
 
-def _run_jsbsim_predicted(plant: JSBSimPlant, x0, n: int, n_sub: int, s: _Run, kernel) -> tuple[int, int]:
+def _run_jsbsim_predicted(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands, history,
+                          kernel) -> tuple[int, int]:
     """The input delay removed by prediction instead of a second, zero-length step per control change: u(k) is
     computed from the state predicted one plant step ahead (design model plus the last prediction error) and
-    written before the last run() of the period before, so JSBSim's derivatives at x(k) already use it."""
-    (g0, g1, g2, g3, g4, g5, g6), (a0, a1, a2, a3, a4, a5), (w0, w1, w2) = _bind(plant, x0, s)
+    written before the last run() of the period before, so JSBSim's derivatives at x(k) already use it. With one
+    plant step per period, one compiled call per step logs x(k) and computes u(k+1) from the same readings."""
+    (g0, g1, g2, g3, g4, g5, g6), (a0, a1, a2, a3, a4, a5), (w0, w1, w2) = _bind(plant, x0, a)
     fdm = plant.fdm
     run = fdm.run
-    u = s.u
-    pred = _Prediction(np.zeros(7), np.zeros(7), np.zeros(7), np.zeros(7), np.zeros(7), np.zeros(3), np.zeros(3))
-    code = kernel.step_jsbsim(0, g0(), g1(), g2(), g3(), g4(), g5(), g6(), a0(), a1(), a2(), a3(), a4(), a5(), s)
+    F, I, M, combos = a.F, a.I, a.M, a.combos
+    u = F[kernel.U:kernel.U + 3]
+    code = kernel.step_jsbsim(0, g0(), g1(), g2(), g3(), g4(), g5(), g6(), a0(), a1(), a2(), a3(), a4(), a5(), F, I, M,
+                              combos, commands, history)
     if code:
         return 1, code
-    pred.x_model[:] = s.x
     w0(u[0])
     w1(u[1])
     w2(u[2])
     refresh_derivatives(fdm)  # once, so that the first period already uses u(0)
-    predict, measure, dt = kernel.predict_control, kernel.measure_jsbsim, plant.dt_s
+    measure, predict, dt = kernel.measure_jsbsim, kernel.predict_control, plant.dt_s
+    n_state = 8  # t and the seven states: what a row keeps when the law fails there
+
+    def failed(k: int) -> tuple[int, int]:
+        """The law failed computing u(k): fly the period with the control in force, log x(k) alone, stop."""
+        run()
+        measure(k, g0(), g1(), g2(), g3(), g4(), g5(), g6(), a0(), a1(), a2(), a3(), a4(), a5(), F, I, M, combos,
+                commands, history, dt, False)
+        history[k, n_state:] = np.nan
+        return k + 1, 2
+
+    if n == 0:
+        return 1, 0
+    if n_sub == 1:
+        if not predict(1, g0(), g1(), g2(), g3(), g4(), g5(), g6(), F, I, M, combos, commands, dt):
+            return failed(1)
+        for k in range(1, n + 1):
+            w0(u[0])
+            w1(u[1])
+            w2(u[2])
+            run()
+            code = measure(k, g0(), g1(), g2(), g3(), g4(), g5(), g6(), a0(), a1(), a2(), a3(), a4(), a5(), F, I, M,
+                           combos, commands, history, dt, True)
+            if code == 3:
+                return failed(k + 1)
+            if code:
+                return k + 1, code
+        return n + 1, 0
     for k in range(1, n + 1):
         for _ in range(n_sub - 1):
             run()
-        if not predict(k, g0(), g1(), g2(), g3(), g4(), g5(), g6(), s, pred, dt):
-            run()
-            measure(k, g0(), g1(), g2(), g3(), g4(), g5(), g6(), a0(), a1(), a2(), a3(), a4(), a5(), s, pred)
-            return k + 1, 2
+        if not predict(k, g0(), g1(), g2(), g3(), g4(), g5(), g6(), F, I, M, combos, commands, dt):
+            return failed(k)
         w0(u[0])
         w1(u[1])
         w2(u[2])
         run()
-        code = measure(k, g0(), g1(), g2(), g3(), g4(), g5(), g6(), a0(), a1(), a2(), a3(), a4(), a5(), s, pred)
+        code = measure(k, g0(), g1(), g2(), g3(), g4(), g5(), g6(), a0(), a1(), a2(), a3(), a4(), a5(), F, I, M, combos,
+                       commands, history, dt, False)
         if code:
             return k + 1, code
     return n + 1, 0

@@ -8,6 +8,8 @@ controller failure ends the run with a status, keeping the history up to that ro
 
 from __future__ import annotations
 
+import os
+import sys
 import time
 from typing import Any, Mapping, Protocol, Sequence
 
@@ -21,7 +23,11 @@ from ..runs.result import RunResult, history_columns
 from ..timing import periods_in, steps_per_period
 from .departure import DepartureLimits, TrackingRule
 
-__all__ = ["Simulation", "Controller"]
+__all__ = ["Simulation", "Controller", "KERNEL_MIN_STEPS"]
+
+#: a run of fewer plant steps, in a process that has not loaded the compiled kernel, flies the reference loop:
+#: loading the kernel costs about 1 s, and it saves about 15 us per step against the reference
+KERNEL_MIN_STEPS = 100_000
 
 
 class Controller(Protocol):
@@ -62,9 +68,18 @@ class Simulation:
         """Fly from state `x0` and return the logged result (status 'ok' or why it stopped).
 
         engine: "auto" (the compiled kernel where it covers the configuration, else the reference), "kernel",
-        or "reference" (the readable loop below, the oracle of the kernel's tests).
+        or "reference" (the readable loop below, the oracle of the kernel's tests). The environment variable
+        JSB_NPC_ENGINE=reference makes "auto" mean "reference" (for a user who wants the readable path).
         """
         from .compiled import run_kernel, supports
+
+        if engine == "auto":
+            engine = os.environ.get("JSB_NPC_ENGINE", "auto")
+        if engine not in ("auto", "kernel", "reference"):
+            raise ValueError(f"engine {engine!r}: allowed auto, kernel, reference")
+        if (engine == "auto" and "jsb_npc.control.kernel" not in sys.modules
+                and self.n_periods * self.n_sub < KERNEL_MIN_STEPS):
+            engine = "reference"  # loading the compiled kernel (about 1 s) would cost this run more than it saves
 
         started = time.perf_counter()
         reason = supports(self) if engine != "reference" else "asked for"

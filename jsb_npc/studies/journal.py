@@ -13,7 +13,7 @@ import os
 from pathlib import Path
 from typing import Any, Mapping
 
-from ..runs.meta import code_fingerprint
+from ..fingerprint import code_fingerprint
 from ..toml_io import dumps_toml
 
 __all__ = ["Journal", "run_key"]

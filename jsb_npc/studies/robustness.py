@@ -26,7 +26,9 @@ from ..report.study_figures import plot_speed_grid, plot_worst_case
 from ..runs.result import RunResult
 from ..scenario.schema import Scenario
 from ..scenario.shipped import load_case
+from ..control.kernel import kernel_cache_dir
 from ..sim.build import run_scenario
+from ..sim.compiled import warm_kernel
 from .grid import ACTUATORS, THROTTLES, GridPoint, full_grid, quick_grid
 from .journal import Journal, run_key
 from .pool import run_in_processes, worker_count
@@ -192,6 +194,10 @@ def robustness(out_dir: Path, case: str = "A1.2", points: Sequence[GridPoint] | 
     key = [f"e_max_{o}_deg" for o in outputs]
     results: dict[int, RunResult] = {}
     worst_severity = -np.inf
+    compiling = warm_kernel() if pending else 0.0  # loaded once here, inherited by the forked workers
+    if compiling and verbose:
+        print(f"robustness: compiled the step kernel in {compiling:.1f} s (once: cached in {kernel_cache_dir()})",
+              flush=True)
     for i, (row, result) in zip(pending, run_in_processes(partial(run_point, case=case, extra=tuple(extra)),
                                                           [points[i] for i in pending], jobs, label="robustness",
                                                           progress=verbose)):
