@@ -35,6 +35,33 @@
     <property value="0">npc/rudder-rad</property>
     <property value="0">npc/elevator-rad</property>
     <property value="0">npc/paper-kinematics</property>
+    <!-- multipliers of the derivatives (1 = nominal) -->
+    <property value="1">npc/scale/l_beta</property>
+    <property value="1">npc/scale/l_beta_alpha</property>
+    <property value="1">npc/scale/l_da</property>
+    <property value="1">npc/scale/l_alpha_da</property>
+    <property value="1">npc/scale/l_dr</property>
+    <property value="1">npc/scale/n_beta</property>
+    <property value="1">npc/scale/n_da</property>
+    <property value="1">npc/scale/n_alpha_da</property>
+    <property value="1">npc/scale/n_dr</property>
+    <property value="1">npc/scale/mbar_alpha</property>
+    <property value="1">npc/scale/mbar_de</property>
+    <property value="1">npc/scale/l_p</property>
+    <property value="1">npc/scale/l_q</property>
+    <property value="1">npc/scale/l_r</property>
+    <property value="1">npc/scale/l_r_alpha</property>
+    <property value="1">npc/scale/n_p</property>
+    <property value="1">npc/scale/n_p_alpha</property>
+    <property value="1">npc/scale/n_r</property>
+    <property value="1">npc/scale/n_q</property>
+    <property value="1">npc/scale/mbar_q</property>
+    <property value="1">npc/scale/m_alphadot</property>
+    <property value="1">npc/scale/z_alpha</property>
+    <property value="1">npc/scale/z_de</property>
+    <property value="1">npc/scale/y_beta</property>
+    <property value="1">npc/scale/y_da</property>
+    <property value="1">npc/scale/y_dr</property>
     <function name="npc/delta-alpha-rad">
       <description>Delta alpha = alpha - alpha0 (rad)</description>
       <difference>
@@ -207,10 +234,12 @@
           <sum>
             <product>
               <value>-0.196</value>
+              <property>npc/scale/y_beta</property>
               <property>aero/beta-rad</property>
             </product>
             <product>
               <value>-0.0071</value>
+              <property>npc/scale/y_da</property>
               <property>npc/aileron-rad</property>
             </product>
           </sum>
@@ -230,10 +259,12 @@
               <sum>
                 <product>
                   <value>-0.196</value>
+                  <property>npc/scale/y_beta</property>
                   <property>aero/beta-rad</property>
                 </product>
                 <product>
                   <value>-0.0071</value>
+                  <property>npc/scale/y_da</property>
                   <property>npc/aileron-rad</property>
                 </product>
               </sum>
@@ -291,10 +322,12 @@
             <property>npc/trim-lift-accel-ft_sec2</property>
             <product>
               <value>933.2166961933616</value>
+              <property>npc/scale/z_alpha</property>
               <property>npc/delta-alpha-rad</property>
             </product>
             <product>
               <value>156.78040496048476</value>
+              <property>npc/scale/z_de</property>
               <property>npc/elevator-rad</property>
             </product>
           </sum>
@@ -332,10 +365,12 @@
               <sum>
                 <product>
                   <value>-1.0</value>
+                  <property>npc/scale/z_alpha</property>
                   <property>npc/delta-alpha-rad</property>
                 </product>
                 <product>
                   <value>-0.168</value>
+                  <property>npc/scale/z_de</property>
                   <property>npc/elevator-rad</property>
                 </product>
               </sum>
@@ -381,41 +416,50 @@
           <sum>
             <product>
               <value>-9.99</value>
+              <property>npc/scale/l_beta</property>
               <property>aero/beta-rad</property>
             </product>
             <product>
               <value>0.107</value>
+              <property>npc/scale/l_q</property>
               <property>velocities/q-aero-rad_sec</property>
             </product>
             <product>
               <value>0.126</value>
+              <property>npc/scale/l_r</property>
               <property>velocities/r-aero-rad_sec</property>
             </product>
             <product>
               <value>-684.4</value>
+              <property>npc/scale/l_beta_alpha</property>
               <property>aero/beta-rad</property>
               <property>npc/delta-alpha-rad</property>
             </product>
             <product>
               <value>8.39</value>
+              <property>npc/scale/l_r_alpha</property>
               <property>velocities/r-aero-rad_sec</property>
               <property>npc/delta-alpha-rad</property>
             </product>
             <product>
               <value>-3.933</value>
+              <property>npc/scale/l_p</property>
               <property>velocities/p-aero-rad_sec</property>
             </product>
             <product>
               <value>-45.83</value>
+              <property>npc/scale/l_da</property>
               <property>npc/aileron-rad</property>
             </product>
             <product>
               <value>63.5</value>
+              <property>npc/scale/l_alpha_da</property>
               <property>npc/delta-alpha-rad</property>
               <property>npc/aileron-rad</property>
             </product>
             <product>
               <value>-7.64</value>
+              <property>npc/scale/l_dr</property>
               <property>npc/rudder-rad</property>
             </product>
             <product>
@@ -435,23 +479,28 @@
           <sum>
             <product>
               <value>-22.95</value>
+              <property>npc/scale/mbar_alpha</property>
               <property>npc/delta-alpha-rad</property>
             </product>
             <product>
               <value>-0.987</value>
+              <property>npc/scale/mbar_q</property>
               <property>velocities/q-aero-rad_sec</property>
             </product>
             <product>
               <value>0.173</value>
+              <property>npc/scale/m_alphadot</property>
               <property>velocities/p-aero-rad_sec</property>
               <property>aero/beta-rad</property>
             </product>
             <product>
               <value>-0.173</value>
+              <property>npc/scale/m_alphadot</property>
               <property>npc/grav-pitch-term-rad_sec</property>
             </product>
             <product>
               <value>-28.37</value>
+              <property>npc/scale/mbar_de</property>
               <property>npc/elevator-rad</property>
             </product>
             <product>
@@ -471,32 +520,39 @@
           <sum>
             <product>
               <value>5.67</value>
+              <property>npc/scale/n_beta</property>
               <property>aero/beta-rad</property>
             </product>
             <product>
               <value>-0.235</value>
+              <property>npc/scale/n_r</property>
               <property>velocities/r-aero-rad_sec</property>
             </product>
             <product>
               <value>0.002</value>
+              <property>npc/scale/n_p</property>
               <property>velocities/p-aero-rad_sec</property>
             </product>
             <product>
               <value>-1.578</value>
+              <property>npc/scale/n_p_alpha</property>
               <property>velocities/p-aero-rad_sec</property>
               <property>npc/delta-alpha-rad</property>
             </product>
             <product>
               <value>-0.921</value>
+              <property>npc/scale/n_da</property>
               <property>npc/aileron-rad</property>
             </product>
             <product>
               <value>1.132</value>
+              <property>npc/scale/n_alpha_da</property>
               <property>npc/delta-alpha-rad</property>
               <property>npc/aileron-rad</property>
             </product>
             <product>
               <value>-6.51</value>
+              <property>npc/scale/n_dr</property>
               <property>npc/rudder-rad</property>
             </product>
             <product>

@@ -35,6 +35,33 @@
     <property value="0">npc/rudder-rad</property>
     <property value="0">npc/elevator-rad</property>
     <property value="0">npc/paper-kinematics</property>
+    <!-- multipliers of the derivatives (1 = nominal) -->
+    <property value="1">npc/scale/l_beta</property>
+    <property value="1">npc/scale/l_beta_alpha</property>
+    <property value="1">npc/scale/l_da</property>
+    <property value="1">npc/scale/l_alpha_da</property>
+    <property value="1">npc/scale/l_dr</property>
+    <property value="1">npc/scale/n_beta</property>
+    <property value="1">npc/scale/n_da</property>
+    <property value="1">npc/scale/n_alpha_da</property>
+    <property value="1">npc/scale/n_dr</property>
+    <property value="1">npc/scale/mbar_alpha</property>
+    <property value="1">npc/scale/mbar_de</property>
+    <property value="1">npc/scale/l_p</property>
+    <property value="1">npc/scale/l_q</property>
+    <property value="1">npc/scale/l_r</property>
+    <property value="1">npc/scale/l_r_alpha</property>
+    <property value="1">npc/scale/n_p</property>
+    <property value="1">npc/scale/n_p_alpha</property>
+    <property value="1">npc/scale/n_r</property>
+    <property value="1">npc/scale/n_q</property>
+    <property value="1">npc/scale/mbar_q</property>
+    <property value="1">npc/scale/m_alphadot</property>
+    <property value="1">npc/scale/z_alpha</property>
+    <property value="1">npc/scale/z_de</property>
+    <property value="1">npc/scale/y_beta</property>
+    <property value="1">npc/scale/y_da</property>
+    <property value="1">npc/scale/y_dr</property>
     <function name="npc/delta-alpha-rad">
       <description>Delta alpha = alpha - alpha0 (rad)</description>
       <difference>
@@ -207,10 +234,12 @@
           <sum>
             <product>
               <value>-0.30786461571797497</value>
+              <property>npc/scale/y_beta</property>
               <property>aero/beta-rad</property>
             </product>
             <product>
               <value>-0.011152238630600114</value>
+              <property>npc/scale/y_da</property>
               <property>npc/aileron-rad</property>
             </product>
           </sum>
@@ -230,10 +259,12 @@
               <sum>
                 <product>
                   <value>-0.30786461571797497</value>
+                  <property>npc/scale/y_beta</property>
                   <property>aero/beta-rad</property>
                 </product>
                 <product>
                   <value>-0.011152238630600114</value>
+                  <property>npc/scale/y_da</property>
                   <property>npc/aileron-rad</property>
                 </product>
               </sum>
@@ -291,10 +322,12 @@
             <property>npc/trim-lift-accel-ft_sec2</property>
             <product>
               <value>1227.5295798941754</value>
+              <property>npc/scale/z_alpha</property>
               <property>npc/delta-alpha-rad</property>
             </product>
             <product>
               <value>206.2249694222215</value>
+              <property>npc/scale/z_de</property>
               <property>npc/elevator-rad</property>
             </product>
           </sum>
@@ -332,10 +365,12 @@
               <sum>
                 <product>
                   <value>-1.5707378352957906</value>
+                  <property>npc/scale/z_alpha</property>
                   <property>npc/delta-alpha-rad</property>
                 </product>
                 <product>
                   <value>-0.26388395632969286</value>
+                  <property>npc/scale/z_de</property>
                   <property>npc/elevator-rad</property>
                 </product>
               </sum>
@@ -381,41 +416,50 @@
           <sum>
             <product>
               <value>-13.140592697456333</value>
+              <property>npc/scale/l_beta</property>
               <property>aero/beta-rad</property>
             </product>
             <product>
               <value>0.1680689483766496</value>
+              <property>npc/scale/l_q</property>
               <property>velocities/q-aero-rad_sec</property>
             </product>
             <product>
               <value>0.19791296724726962</value>
+              <property>npc/scale/l_r</property>
               <property>velocities/r-aero-rad_sec</property>
             </product>
             <product>
               <value>-900.2424066205318</value>
+              <property>npc/scale/l_beta_alpha</property>
               <property>aero/beta-rad</property>
               <property>npc/delta-alpha-rad</property>
             </product>
             <product>
               <value>13.178490438131684</value>
+              <property>npc/scale/l_r_alpha</property>
               <property>velocities/r-aero-rad_sec</property>
               <property>npc/delta-alpha-rad</property>
             </product>
             <product>
               <value>-6.177711906218344</value>
+              <property>npc/scale/l_p</property>
               <property>velocities/p-aero-rad_sec</property>
             </product>
             <product>
               <value>-60.28361995239476</value>
+              <property>npc/scale/l_da</property>
               <property>npc/aileron-rad</property>
             </product>
             <product>
               <value>83.52628991876647</value>
+              <property>npc/scale/l_alpha_da</property>
               <property>npc/delta-alpha-rad</property>
               <property>npc/aileron-rad</property>
             </product>
             <product>
               <value>-10.049462283139777</value>
+              <property>npc/scale/l_dr</property>
               <property>npc/rudder-rad</property>
             </product>
             <product>
@@ -435,23 +479,28 @@
           <sum>
             <product>
               <value>-30.187848088751032</value>
+              <property>npc/scale/mbar_alpha</property>
               <property>npc/delta-alpha-rad</property>
             </product>
             <product>
               <value>-1.5503182434369454</value>
+              <property>npc/scale/mbar_q</property>
               <property>velocities/q-aero-rad_sec</property>
             </product>
             <product>
               <value>0.27173764550617174</value>
+              <property>npc/scale/m_alphadot</property>
               <property>velocities/p-aero-rad_sec</property>
               <property>aero/beta-rad</property>
             </product>
             <product>
               <value>-0.27173764550617174</value>
+              <property>npc/scale/m_alphadot</property>
               <property>npc/grav-pitch-term-rad_sec</property>
             </product>
             <product>
               <value>-37.31717866134496</value>
+              <property>npc/scale/mbar_de</property>
               <property>npc/elevator-rad</property>
             </product>
             <product>
@@ -471,32 +520,39 @@
           <sum>
             <product>
               <value>7.458174233691431</value>
+              <property>npc/scale/n_beta</property>
               <property>aero/beta-rad</property>
             </product>
             <product>
               <value>-0.36912339129451077</value>
+              <property>npc/scale/n_r</property>
               <property>velocities/r-aero-rad_sec</property>
             </product>
             <product>
               <value>0.0031414756705915813</value>
+              <property>npc/scale/n_p</property>
               <property>velocities/p-aero-rad_sec</property>
             </product>
             <product>
               <value>-2.4786243040967575</value>
+              <property>npc/scale/n_p_alpha</property>
               <property>velocities/p-aero-rad_sec</property>
               <property>npc/delta-alpha-rad</property>
             </product>
             <product>
               <value>-1.2114600474832113</value>
+              <property>npc/scale/n_da</property>
               <property>npc/aileron-rad</property>
             </product>
             <product>
               <value>1.489004097449506</value>
+              <property>npc/scale/n_alpha_da</property>
               <property>npc/delta-alpha-rad</property>
               <property>npc/aileron-rad</property>
             </product>
             <product>
               <value>-8.563088934979051</value>
+              <property>npc/scale/n_dr</property>
               <property>npc/rudder-rad</property>
             </product>
             <product>

@@ -14,7 +14,9 @@ One aircraft per flight condition, `aircraft_models/npc_<fc>/npc_<fc>.xml`:
   integrates Eq. 26 itself);
 - a non-rotating spherical planet without J2, of radius 1e9 ft, with GM set for g0 at the flight
   condition's altitude: gravity is constant to 1e-6 and the Earth is flat to 1e-5 rad over a run;
-- principal axes, CG at the aerodynamic reference point, controls in rad on npc/ properties.
+- principal axes, CG at the aerodynamic reference point, controls in rad on npc/ properties;
+- every aerodynamic derivative multiplied by its property `npc/scale/<name>` (default 1.0, which is exact: the
+  nominal aircraft's arithmetic is unchanged), so a run can scale the truth plant's derivatives without a new file.
 """
 
 from __future__ import annotations
@@ -24,12 +26,12 @@ import re
 import xml.etree.ElementTree as ET
 from typing import Mapping
 
-from .flight_condition import FlightCondition
+from .flight_condition import QBAR_OVER_V_SCALED, QBAR_SCALED, FlightCondition
 from .xml_builder import axis, el, function, num, op, prop, sum_of_terms, term, to_text, val
 
 __all__ = [
     "paper_matching_xml", "aircraft_name", "CONTROL_PROPERTIES", "KINEMATICS_PROPERTY", "PLANET_RADIUS_FT",
-    "SPEED_DRAG_GAIN_PER_S",
+    "SPEED_DRAG_GAIN_PER_S", "scale_property", "SCALE_PROPERTIES",
 ]
 
 #: our control inputs, in rad (declared in the XML)
@@ -44,6 +46,16 @@ ALPHA, BETA = "aero/alpha-rad", "aero/beta-rad"
 PHI, THETA = "attitude/phi-rad", "attitude/theta-rad"
 VT, MASS, G = "velocities/vt-fps", "inertia/mass-slugs", "accelerations/gravity-ft_sec2"
 DA = "npc/delta-alpha-rad"
+
+
+def scale_property(name: str) -> str:
+    """The property multiplying derivative `name` in the paper-matching aircraft (default 1.0)."""
+    return f"npc/scale/{name}"
+
+
+#: the scaled derivatives' properties (the aerodynamic derivatives; the inertia ratios are the airframe's)
+SCALE_PROPERTIES = tuple(scale_property(n) for n in (QBAR_SCALED + QBAR_OVER_V_SCALED))
+_S = scale_property
 AIL, RUD, ELE = CONTROL_PROPERTIES
 
 
@@ -84,14 +96,17 @@ def _pre_functions(fc: FlightCondition) -> list[ET.Element]:
 def _moment_axes(fc: FlightCondition, airframe: Mapping[str, float]) -> list[ET.Element]:
     d = fc.derivatives
     ix, iy, iz = airframe["ixx_slug_ft2"], airframe["iyy_slug_ft2"], airframe["izz_slug_ft2"]
-    roll = [(d["l_beta"], (BETA,)), (d["l_q"], (Q,)), (d["l_r"], (R,)), (d["l_beta_alpha"], (BETA, DA)),
-            (d["l_r_alpha"], (R, DA)), (d["l_p"], (P,)), (d["l_da"], (AIL,)), (d["l_alpha_da"], (DA, AIL)),
-            (d["l_dr"], (RUD,)), ((iz - iy) / ix - d["i1"], (Q, R))]
-    pitch = [(d["mbar_alpha"], (DA,)), (d["mbar_q"], (Q,)), (-d["m_alphadot"], (P, BETA)),
-             (d["m_alphadot"], ("npc/grav-pitch-term-rad_sec",)), (d["mbar_de"], (ELE,)),
+    roll = [(d["l_beta"], (_S("l_beta"), BETA)), (d["l_q"], (_S("l_q"), Q)), (d["l_r"], (_S("l_r"), R)),
+            (d["l_beta_alpha"], (_S("l_beta_alpha"), BETA, DA)), (d["l_r_alpha"], (_S("l_r_alpha"), R, DA)),
+            (d["l_p"], (_S("l_p"), P)), (d["l_da"], (_S("l_da"), AIL)), (d["l_alpha_da"], (_S("l_alpha_da"), DA, AIL)),
+            (d["l_dr"], (_S("l_dr"), RUD)), ((iz - iy) / ix - d["i1"], (Q, R))]
+    pitch = [(d["mbar_alpha"], (_S("mbar_alpha"), DA)), (d["mbar_q"], (_S("mbar_q"), Q)),
+             (-d["m_alphadot"], (_S("m_alphadot"), P, BETA)),
+             (d["m_alphadot"], (_S("m_alphadot"), "npc/grav-pitch-term-rad_sec")), (d["mbar_de"], (_S("mbar_de"), ELE)),
              (d["i2"] - (iz - ix) / iy, (P, R))]
-    yaw = [(d["n_beta"], (BETA,)), (d["n_r"], (R,)), (d["n_p"], (P,)), (d["n_p_alpha"], (P, DA)),
-           (d["n_q"], (Q,)), (d["n_da"], (AIL,)), (d["n_alpha_da"], (DA, AIL)), (d["n_dr"], (RUD,)),
+    yaw = [(d["n_beta"], (_S("n_beta"), BETA)), (d["n_r"], (_S("n_r"), R)), (d["n_p"], (_S("n_p"), P)),
+           (d["n_p_alpha"], (_S("n_p_alpha"), P, DA)), (d["n_q"], (_S("n_q"), Q)), (d["n_da"], (_S("n_da"), AIL)),
+           (d["n_alpha_da"], (_S("n_alpha_da"), DA, AIL)), (d["n_dr"], (_S("n_dr"), RUD)),
            ((iy - ix) / iz - d["i3"], (P, Q))]
     return [
         axis("ROLL", function("aero/moment/roll-lbfft",
@@ -117,7 +132,7 @@ def _force_axes(fc: FlightCondition) -> list[ET.Element]:
     paper = prop(KINEMATICS_PROPERTY)
     lift = function("aero/force/lift-lbf", "m [g cos(alpha0 - theta0) - V0 (z_alpha da + z_de dE)]",
                      op("product", prop(MASS), op("sum", prop("npc/trim-lift-accel-ft_sec2"),
-                         term(-V0 * d["z_alpha"], DA), term(-V0 * d["z_de"], ELE))))
+                         term(-V0 * d["z_alpha"], _S("z_alpha"), DA), term(-V0 * d["z_de"], _S("z_de"), ELE))))
     # L_corr = m [g3 - g cos(a0 - t0) - g cos(beta)(cos t cos p - cos t0) + (V0 - V cos beta)(z_a da + z_de dE)
     #             + V cos(beta) p beta - V sin(beta)(p cos a + r sin a)]
     lift_corr = function(
@@ -129,11 +144,11 @@ def _force_axes(fc: FlightCondition) -> list[ET.Element]:
             op("product", val(-1.0), prop("npc/trim-lift-accel-ft_sec2")),
             op("product", val(-1.0), prop(VT), c(BETA), prop("npc/grav-pitch-term-rad_sec")),
             op("product", op("difference", val(V0), op("product", prop(VT), c(BETA))),
-                op("sum", term(d["z_alpha"], DA), term(d["z_de"], ELE))),
+                op("sum", term(d["z_alpha"], _S("z_alpha"), DA), term(d["z_de"], _S("z_de"), ELE))),
             op("product", prop(VT), c(BETA), prop(P), prop(BETA)),
             op("product", val(-1.0), prop(VT), s(BETA),
                 op("sum", op("product", prop(P), c(ALPHA)), op("product", prop(R), s(ALPHA)))))))
-    side_terms = [(d["y_beta"], (BETA,)), (d["y_da"], (AIL,)), (d["y_dr"], (RUD,))]
+    side_terms = [(d["y_beta"], (_S("y_beta"), BETA)), (d["y_da"], (_S("y_da"), AIL)), (d["y_dr"], (_S("y_dr"), RUD))]
     side = function("aero/force/side-lbf", "m V0 (y_beta beta + y_da dA + y_dr dR)",
                      op("product", prop(MASS), val(V0), sum_of_terms(side_terms)))
     # Y_corr = m [(V - V0)(y_beta beta + y_da dA + y_dr dR) + V (p (sin a0 + da - sin a) - r (cos a0 - cos a))
@@ -193,6 +208,9 @@ def paper_matching_xml(fc: FlightCondition, airframe: Mapping[str, float]) -> st
     aero.append(ET.Comment(" inputs: controls in rad, and the kinematics switch "))
     for name in CONTROL_PROPERTIES + (KINEMATICS_PROPERTY,):
         aero.append(el("property", text=name, value="0"))
+    aero.append(ET.Comment(" multipliers of the derivatives (1 = nominal) "))
+    for name in SCALE_PROPERTIES:
+        aero.append(el("property", text=name, value="1"))
     aero.extend(_pre_functions(fc))
     aero.extend(_force_axes(fc))
     aero.extend(_moment_axes(fc, airframe))

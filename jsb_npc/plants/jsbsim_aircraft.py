@@ -66,13 +66,14 @@ class JSBSimAircraftPlant(JSBSimPlant):
     """A JSBSim aircraft started at `trim`, the law's controls on `controls` (aileron, rudder, elevator)."""
 
     def __init__(self, aircraft: str, aircraft_dir: Path, trim: AircraftTrim, dt_s: float = 0.001, *,
-                 controls: Sequence[ControlChannel], settings: Mapping[str, float] | None = None) -> None:
+                 controls: Sequence[ControlChannel], settings: Mapping[str, float] | None = None,
+                 atmosphere: Mapping[str, float] | None = None) -> None:
         if len(controls) != 3:
             raise PlantError(f"controls: need 3 channels (aileron, rudder, elevator), got {len(controls)}")
         self.channels = tuple(controls)
         super().__init__(aircraft, None, dt_s, model_name="jsbsim-aircraft",  # type: ignore[arg-type]
                          control_properties=tuple(c.property for c in self.channels), settings=settings,
-                         refresh_derivatives=False, aircraft_dir=aircraft_dir)
+                         refresh_derivatives=False, aircraft_dir=aircraft_dir, atmosphere=atmosphere)
         self.trim = trim
         self._probe_u: tuple[float, float, float] = (0.0, 0.0, 0.0)
 

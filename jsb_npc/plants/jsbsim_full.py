@@ -59,13 +59,14 @@ class FullJSBSimPlant(JSBSimPlant):
     extra_properties = THROTTLE_PROPERTIES + ACCELERATION_PROPERTIES + THRUST_PROPERTIES
 
     def __init__(self, fc: FlightCondition, trim: TrimPoint, dt_s: float = 0.001, *, throttle: str = "trim",
-                 stall: bool = False, actuators: Mapping[str, tuple[float, float, float]] | None = None) -> None:
+                 stall: bool = False, actuators: Mapping[str, tuple[float, float, float]] | None = None,
+                 atmosphere: Mapping[str, float] | None = None) -> None:
         if throttle not in THROTTLE_POLICIES:
             raise PlantError(f"throttle {throttle!r}: allowed {', '.join(THROTTLE_POLICIES)}")
         self.actuators = dict(actuators or default_actuators())
         settings = {STALL_PROPERTY: 1.0 if stall else 0.0, **_actuator_settings(self.actuators)}
         super().__init__(FULL_AIRCRAFT, fc, dt_s, model_name="jsbsim-full", control_properties=COMMAND_PROPERTIES,
-                         settings=settings, refresh_derivatives=False)
+                         settings=settings, refresh_derivatives=False, atmosphere=atmosphere)
         self.throttle_policy = throttle
         self.stall = bool(stall)
         self.trim = trim

@@ -59,13 +59,16 @@ class JSBSimPlant:
     def __init__(self, aircraft: str, fc: FlightCondition, dt_s: float = 0.001, *, model_name: str = "jsbsim",
                  control_properties: Sequence[str] = CONTROL_PROPERTIES, settings: Mapping[str, float] | None = None,
                  integrators: Sequence[str] = DEFAULT_INTEGRATORS, refresh_derivatives: bool = True,
-                 aircraft_dir: Path | None = None, input_delay: str = "refresh") -> None:
+                 aircraft_dir: Path | None = None, input_delay: str = "refresh",
+                 atmosphere: Mapping[str, float] | None = None) -> None:
         self.aircraft = aircraft
         self.fc = fc
         self.dt_s = float(dt_s)
         self.model_name = model_name
         self.control_properties = tuple(control_properties)
         self.settings = dict(settings or {})
+        #: atmosphere/ properties (turbulence, its random seed) set after run_ic, before the first run()
+        self.atmosphere = dict(atmosphere or {})
         bad = [i for i in integrators if i not in INTEGRATORS]
         if bad or len(integrators) != 4:
             raise PlantError(f"integrators {list(integrators)}: need 4 of {', '.join(INTEGRATORS)}")
@@ -97,7 +100,7 @@ class JSBSimPlant:
             raise PlantError(f"JSBSim could not load aircraft {self.aircraft!r} from {self.aircraft_dir}")
         catalog = {entry.split(" (")[0] for entry in fdm.get_property_catalog()}
         wanted = (STATE_PROPERTIES + AIR_DATA_PROPERTIES + _INTEGRATOR_PROPERTIES + _IC + self.control_properties
-                  + ("simulation/gravity-model",) + tuple(self.settings) + self.extra_properties)
+                  + ("simulation/gravity-model",) + tuple(self.settings) + tuple(self.atmosphere) + self.extra_properties)
         unknown = [name for name in wanted if name.replace("[0]", "") not in catalog]  # the catalogue omits [0]
         if unknown:
             raise PlantError(f"JSBSim aircraft {self.aircraft!r} has no properties {unknown}")
@@ -132,6 +135,8 @@ class JSBSimPlant:
         if not fdm.run_ic():
             raise PlantError(f"JSBSim run_ic failed for {self.aircraft!r}")
         self.fdm = fdm
+        for name, value in self.atmosphere.items():  # the turbulence seed: after run_ic, before the first run()
+            node(name).set_double_value(value)
         self._after_ic(fdm, node)
         self._phi_raw = phi
         self._phi = phi

@@ -8,7 +8,7 @@ from typing import Any, Mapping, Sequence
 from .fields import ScenarioError
 from .schema import SECTIONS, TOP_KEYS
 
-__all__ = ["apply_overrides", "parse_value"]
+__all__ = ["apply_overrides", "parse_value", "set_key", "assign"]
 
 #: setting one of an exclusive pair removes the other
 _EXCLUSIVE = {"q0": ("q",), "q": ("q0",), "r0": ("r",), "r": ("r0",), "k": ("k1", "k0"), "k1": ("k",), "k0": ("k",)}
@@ -37,24 +37,44 @@ def apply_overrides(raw: Mapping[str, Any], assignments: Sequence[str]) -> dict[
         if "=" not in assignment:
             raise ScenarioError(f"--set {assignment[:80]!r}: expected key=value, e.g. controller.q0=10")
         path, value_text = assignment.split("=", 1)
-        parts = path.strip().split(".")
-        shown = path.strip()[:80]
-        if len(parts) == 1:
-            if parts[0] not in TOP_KEYS or parts[0] in SECTIONS:
-                raise ScenarioError(f"--set {shown!r}: unknown key; allowed: {', '.join(k for k in TOP_KEYS if k not in SECTIONS)} "
-                                    f"or section.key with a section of {', '.join(SECTIONS)}")
-            data[parts[0]] = parse_value(value_text)
-            continue
-        if len(parts) != 2:
-            raise ScenarioError(f"--set {shown!r}: key must be 'key' or 'section.key'")
-        section, key = parts
-        if section not in SECTIONS:
-            raise ScenarioError(f"--set {shown!r}: unknown section {section[:40]!r}; allowed: {', '.join(SECTIONS)}")
-        table = data.setdefault(section, {})
-        if not isinstance(table, dict):
-            raise ScenarioError(f"--set {shown!r}: {section} is not a table")
-        if section == "controller":
-            for other in _EXCLUSIVE.get(key, ()):
-                table.pop(other, None)
-        table[key] = parse_value(value_text)
+        set_key(data, path.strip(), parse_value(value_text))
     return data
+
+
+def set_key(data: dict[str, Any], key: str, value: Any, what: str = "--set") -> None:
+    """data[key] = value in place for a key of the --set syntax: `key`, `section.key`, `section.table.key`
+    (e.g. plant.derivative_scale.l_beta) or `section.table.name.key`; `what` starts the error messages."""
+    parts = key.split(".")
+    shown = key[:80]
+    if len(parts) == 1:
+        if parts[0] not in TOP_KEYS or parts[0] in SECTIONS:
+            raise ScenarioError(f"{what} {shown!r}: unknown key; allowed: {', '.join(k for k in TOP_KEYS if k not in SECTIONS)} "
+                                f"or section.key with a section of {', '.join(SECTIONS)}")
+        data[parts[0]] = value
+        return
+    if len(parts) > 4 or not all(parts):
+        raise ScenarioError(f"{what} {shown!r}: key must be 'key', 'section.key' or 'section.table.key'")
+    section, name = parts[0], parts[1]
+    if section not in SECTIONS:
+        raise ScenarioError(f"{what} {shown!r}: unknown section {section[:40]!r}; allowed: {', '.join(SECTIONS)}")
+    table = data.get(section, {})
+    if not isinstance(table, Mapping):
+        raise ScenarioError(f"{what} {shown!r}: {section} is not a table")
+    if section == "controller" and len(parts) == 2:
+        table = {k: v for k, v in table.items() if k not in _EXCLUSIVE.get(name, ())}
+    data[section] = dict(table)
+    assign(data, parts, value, shown, what)
+
+
+def assign(data: dict[str, Any], parts: Sequence[str], value: Any, shown: str | None = None, what: str = "--set") -> None:
+    """Set data[parts[0]][parts[1]]... = value in place, copying each nested table on the way (so `data`'s tables
+    may be shared with the caller's), creating missing ones. `shown` names the key in errors."""
+    shown = shown or ".".join(parts)[:80]
+    table = data
+    for i, part in enumerate(parts[:-1]):
+        inner = table.get(part, {})
+        if not isinstance(inner, Mapping):
+            raise ScenarioError(f"{what} {shown!r}: {'.'.join(parts[:i + 1])} is not a table")
+        table[part] = dict(inner)
+        table = table[part]
+    table[parts[-1]] = value

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from ..aircraft.flight_condition import FlightConditionError, load_flight_condition, shipped_name
+from ..aircraft.flight_condition import DERIVATIVE_NAMES, UNSCALED, FlightConditionError, load_flight_condition, shipped_name
 from ..aircraft.model import CONTROL_NAMES, OUTPUT_NAMES, STATE_NAMES
 from ..control.law import LAWS, LIMIT_MODES, ControllerError, check_hurwitz
 from ..plants.aircraft_files import ControlChannel, check_property_name, resolve_aircraft
@@ -29,20 +29,32 @@ from .fields import ScenarioError, boolean, choice, number, per_output, table, t
 __all__ = [
     "Scenario", "PlantSpec", "ControllerSpec", "CommandSpec", "TimingSpec", "TrackingSpec", "ScenarioError",
     "INITIAL_KEYS", "TOP_KEYS", "SECTIONS", "parse_scenario", "load_scenario", "REFERENCE_GROUPS", "check_name",
-    "history_row_bytes",
+    "history_row_bytes", "SCALABLE_DERIVATIVES", "TURBULENCE_SEVERITIES", "TURBULENCE_MODELS", "MAX_SEED",
 ]
 
 #: [initial] keys: each state with its unit (deg, deg/s), in state order
 INITIAL_KEYS = tuple(export_name(s) for s in STATE_NAMES)
 #: [reference] group: how the report groups the paper's cases (nominal: plant and design model at one condition, q0 = 100)
 REFERENCE_GROUPS = ("nominal", "off-nominal", "low-weight", "slow-command", "initial-error", "remark-1")
-TOP_KEYS = ("name", "description", "duration_s", "outputs", "plant", "controller", "command", "initial",
+TOP_KEYS = ("name", "description", "duration_s", "seed", "outputs", "plant", "controller", "command", "initial",
             "timing", "tracking", "reference")
+#: the run's random seed (JSBSim's atmosphere/randomseed for turbulence): 0..2^31 - 1
+MAX_SEED = 2**31 - 1
+#: derivatives `plant.derivative_scale` may scale (the aerodynamic ones; not the inertia ratios i1-i3)
+SCALABLE_DERIVATIVES = tuple(n for n in DERIVATIVE_NAMES if n not in UNSCALED)
+#: MIL-F-8785C turbulence: severity -> (JSBSim's probability-of-exceedance index, wind speed at 20 ft in ft/s):
+#: light 1e-2 and 15 kt, moderate 1e-3 and 30 kt, severe 1e-5 and 45 kt
+TURBULENCE_SEVERITIES = {"none": (0, 0.0), "light": (3, 15 * 1.6878099), "moderate": (4, 30 * 1.6878099),
+                         "severe": (6, 45 * 1.6878099)}
+#: JSBSim's MIL-F-8785C turbulence (atmosphere/turb-type), both a Dryden spectrum: dryden = ttMilspec (3),
+#: tustin = ttTustin (4, the same filters discretised by the bilinear transform)
+TURBULENCE_MODELS = {"dryden": 3, "tustin": 4}
+_TURBULENCE_KEYS = ("severity", "model", "windspeed_20ft_fps")
 #: the tables of a scenario
 SECTIONS = ("plant", "controller", "command", "initial", "timing", "tracking", "reference")
 _PLANT_KEYS = ("model", "flight_condition", "kinematics", "input_delay", "departure_alpha_deg", "departure_beta_deg",
                "departure_theta_deg", "throttle", "speed_offset_pct", "stall", "actuator_limits_deg",
-               "actuator_rates_dps", "aircraft", "aircraft_path", "controls", "settings")
+               "actuator_rates_dps", "aircraft", "aircraft_path", "controls", "settings", "derivative_scale", "turbulence")
 #: [plant] keys that only the full-nonlinear aircraft uses
 _FULL_ONLY = ("throttle", "stall", "actuator_limits_deg", "actuator_rates_dps")
 #: [plant] keys that only the variable-speed plants use
@@ -86,6 +98,10 @@ class PlantSpec:
     controls: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     #: jsbsim-aircraft: properties set before the trim (e.g. an FCS mode switch)
     settings: Mapping[str, float] = field(default_factory=dict)
+    #: paper and jsbsim: a multiplier per derivative of the truth plant (the design model stays nominal)
+    derivative_scale: Mapping[str, float] = field(default_factory=dict)
+    #: JSBSim plants: MIL-spec turbulence {severity, model, windspeed_20ft_fps}; empty = none
+    turbulence: Mapping[str, Any] = field(default_factory=dict)
 
     def control_channels(self) -> dict[str, ControlChannel]:
         """The [plant.controls] table as ControlChannel per control."""
@@ -150,6 +166,8 @@ class Scenario:
     timing: TimingSpec
     tracking: TrackingSpec = TrackingSpec()
     reference: Mapping[str, Any] = field(default_factory=dict)
+    #: the run's random seed (turbulence); written by to_dict only when not 0
+    seed: int = 0
 
     @property
     def plant_steps_per_period(self) -> int:
@@ -182,12 +200,14 @@ class Scenario:
             "timing": dict(vars(self.timing)),
             "tracking": dict(vars(self.tracking)),
         }
+        if self.seed:
+            data["seed"] = self.seed
         if self.reference:
             data["reference"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.reference.items()}
         return data
 
     def _plant_dict(self) -> dict[str, Any]:
-        skip = ("actuator_limits_deg", "actuator_rates_dps") + (_AIRCRAFT_ONLY if self.plant.model != "jsbsim-aircraft" else ())
+        skip = ("actuator_limits_deg", "actuator_rates_dps", "derivative_scale", "turbulence") + (_AIRCRAFT_ONLY if self.plant.model != "jsbsim-aircraft" else ())
         plant = {k: v for k, v in vars(self.plant).items() if k not in skip}
         if self.plant.model == "jsbsim-aircraft":
             plant["controls"] = {k: dict(v) for k, v in self.plant.controls.items()}
@@ -196,6 +216,10 @@ class Scenario:
             plant["actuator_limits_deg"] = {k: list(v) for k, v in self.plant.actuator_limits_deg.items()}
         if self.plant.actuator_rates_dps:
             plant["actuator_rates_dps"] = dict(self.plant.actuator_rates_dps)
+        if self.plant.derivative_scale:
+            plant["derivative_scale"] = dict(self.plant.derivative_scale)
+        if self.plant.turbulence:
+            plant["turbulence"] = dict(self.plant.turbulence)
         return plant
 
     def for_plant(self, model: str) -> "Scenario":
@@ -286,6 +310,31 @@ def _settings(value: Any) -> dict[str, float]:
     return settings
 
 
+def _derivative_scale(value: Any, model: str) -> dict[str, float]:
+    raw = table("plant.derivative_scale", value, SCALABLE_DERIVATIVES)
+    scale = {n: number(f"plant.derivative_scale.{n}", raw[n], nonnegative=True, magnitude=100.0)
+             for n in SCALABLE_DERIVATIVES if n in raw}
+    if scale and model not in ("paper", "jsbsim"):
+        raise ScenarioError(f"plant.derivative_scale: applies to models 'paper' and 'jsbsim' only (model is {model!r})")
+    return {n: v for n, v in scale.items() if v != 1.0}  # 1.0 is nominal: the same run, the same id
+
+
+def _turbulence(value: Any, model: str) -> dict[str, Any]:
+    """{severity, model, windspeed_20ft_fps} resolved, or {} for none."""
+    raw = table("plant.turbulence", value, _TURBULENCE_KEYS)
+    if not raw:
+        return {}
+    severity = choice("plant.turbulence.severity", raw.get("severity", "none"), tuple(TURBULENCE_SEVERITIES))
+    kind = choice("plant.turbulence.model", raw.get("model", "dryden"), tuple(TURBULENCE_MODELS))
+    wind = number("plant.turbulence.windspeed_20ft_fps", raw.get("windspeed_20ft_fps", TURBULENCE_SEVERITIES[severity][1]),
+                  nonnegative=True, magnitude=300.0)
+    if severity == "none" and wind == 0.0:
+        return {}
+    if model == "paper":
+        raise ScenarioError("plant.turbulence: applies to the JSBSim plants only (model is 'paper')")
+    return {"severity": severity, "model": kind, "windspeed_20ft_fps": wind}
+
+
 def _aircraft(pt: dict, model: str) -> tuple[str, str]:
     """(aircraft, aircraft_path) resolved: a name stays a name, paths become absolute."""
     if model != "jsbsim-aircraft":
@@ -328,6 +377,8 @@ def _plant(pt: dict) -> PlantSpec:
         aircraft_path=aircraft_path,
         controls=_controls(pt.get("controls", {})),
         settings=_settings(pt.get("settings", {})),
+        derivative_scale=_derivative_scale(pt.get("derivative_scale", {}), model),
+        turbulence=_turbulence(pt.get("turbulence", {}), model),
     )
     if not -50.0 < plant.speed_offset_pct < 100.0:
         raise ScenarioError(f"plant.speed_offset_pct: {plant.speed_offset_pct} outside -50..100 %")
@@ -520,6 +571,7 @@ def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
         timing=_timing(table("timing", raw.get("timing", {}), _TIMING_KEYS), duration, m),
         tracking=_tracking(table("tracking", raw.get("tracking", {}), _TRACKING_KEYS)),
         reference=_reference(table("reference", raw.get("reference", {}), _REFERENCE_KEYS), m),
+        seed=whole("seed", raw.get("seed", 0), 0, MAX_SEED),
     )
 
 

@@ -5,6 +5,8 @@ to them."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
+from typing import Mapping
 
 from ..aircraft.airframe import default_actuators
 from ..aircraft.flight_condition import FlightCondition, load_flight_condition
@@ -15,11 +17,12 @@ from ..control.law import ControllerSettings, PredictiveController
 from ..plants.base import ControlLimits, Plant
 from ..plants.paper import PaperPlant
 from ..runs.result import RunResult
-from ..scenario.schema import INITIAL_KEYS, Scenario
+from ..aircraft.paper_xml import scale_property
+from ..scenario.schema import INITIAL_KEYS, TURBULENCE_MODELS, TURBULENCE_SEVERITIES, Scenario
 from .departure import DepartureLimits, TrackingRule
 from .loop import Simulation
 
-__all__ = ["plant_condition", "design_condition", "make_plant", "controller_settings", "initial_state",
+__all__ = ["plant_condition", "design_condition", "make_plant", "scaled_condition", "atmosphere_properties", "controller_settings", "initial_state",
            "build_simulation", "run_scenario"]
 
 
@@ -44,31 +47,54 @@ def _actuators(scenario: Scenario) -> dict[str, tuple[float, float, float]]:
     return actuators
 
 
+def scaled_condition(fc: FlightCondition, scale: Mapping[str, float]) -> FlightCondition:
+    """`fc` with each derivative in `scale` multiplied by its factor (plant.derivative_scale)."""
+    if not scale:
+        return fc
+    derivatives = {k: v * scale.get(k, 1.0) for k, v in fc.derivatives.items()}
+    return replace(fc, name=f"{fc.name}-scaled", derivatives=derivatives)
+
+
+def atmosphere_properties(scenario: Scenario) -> dict[str, float]:
+    """JSBSim atmosphere/ properties of plant.turbulence, with the run's seed ({} without turbulence)."""
+    t = scenario.plant.turbulence
+    if not t:
+        return {}
+    return {"atmosphere/turb-type": float(TURBULENCE_MODELS[t["model"]]),
+            "atmosphere/turbulence/milspec/severity": float(TURBULENCE_SEVERITIES[t["severity"]][0]),
+            "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps": float(t["windspeed_20ft_fps"]),
+            "atmosphere/randomseed": float(scenario.seed)}
+
+
 def make_plant(scenario: Scenario) -> Plant:
     """The plant named by scenario.plant.model."""
     fc = plant_condition(scenario)
     dt = scenario.timing.plant_dt_s
     p = scenario.plant
+    atmosphere = atmosphere_properties(scenario)
     if p.model == "paper":
-        return PaperPlant(fc, dt)  # plant.kinematics: the paper model has the paper's kinematics anyway
+        # plant.kinematics: the paper model has the paper's kinematics anyway
+        return PaperPlant(scaled_condition(fc, p.derivative_scale), dt)
     if p.model == "jsbsim":
         from ..plants.jsbsim_plant import KINEMATICS_PROPERTY, JSBSimPlant
         from ..plants.paper_matching import paper_matching_aircraft
 
-        aircraft, directory = paper_matching_aircraft(fc)
-        return JSBSimPlant(aircraft, fc, dt, aircraft_dir=directory, input_delay=p.input_delay,
-                           settings={KINEMATICS_PROPERTY: 1.0 if p.kinematics == "paper" else 0.0})
+        aircraft, directory = paper_matching_aircraft(fc)  # nominal: the scales are properties of the aircraft
+        settings = {KINEMATICS_PROPERTY: 1.0 if p.kinematics == "paper" else 0.0,
+                    **{scale_property(name): value for name, value in p.derivative_scale.items()}}
+        return JSBSimPlant(aircraft, fc, dt, aircraft_dir=directory, input_delay=p.input_delay, settings=settings,
+                           atmosphere=atmosphere)
     if p.model == "jsbsim-aircraft":
-        return _aircraft_plant(scenario, fc)
+        return _aircraft_plant(scenario, fc, atmosphere)
     from ..plants.jsbsim_full import FullJSBSimPlant
     from ..plants.trim import trim_level_flight
 
     actuators = _actuators(scenario)
     trim = trim_level_flight(fc, fc.V_fps * (1.0 + p.speed_offset_pct / 100.0), p.stall, actuators, dt)
-    return FullJSBSimPlant(fc, trim, dt, throttle=p.throttle, stall=p.stall, actuators=actuators)
+    return FullJSBSimPlant(fc, trim, dt, throttle=p.throttle, stall=p.stall, actuators=actuators, atmosphere=atmosphere)
 
 
-def _aircraft_plant(scenario: Scenario, fc: FlightCondition) -> Plant:
+def _aircraft_plant(scenario: Scenario, fc: FlightCondition, atmosphere: Mapping[str, float]) -> Plant:
     """jsbsim-aircraft: plant.aircraft with its control map and settings, trimmed in level flight at the plant
     flight condition's Mach and altitude (times 1 + speed_offset_pct / 100)."""
     from ..plants.aircraft_files import default_control_map, resolve_aircraft
@@ -81,7 +107,7 @@ def _aircraft_plant(scenario: Scenario, fc: FlightCondition) -> Plant:
     settings = dict(p.settings)
     dt = scenario.timing.plant_dt_s
     trim = trim_aircraft(name, directory, channels, settings, fc.mach, fc.altitude_ft, dt, 1.0 + p.speed_offset_pct / 100.0)
-    return JSBSimAircraftPlant(name, directory, trim, dt, controls=channels, settings=settings)
+    return JSBSimAircraftPlant(name, directory, trim, dt, controls=channels, settings=settings, atmosphere=atmosphere)
 
 
 def controller_settings(scenario: Scenario, plant_limits: ControlLimits = None) -> ControllerSettings:
