@@ -215,7 +215,7 @@ def test_workers_die_with_their_parent(tmp_path):
         "import os, time\n"
         "from jsb_npc.studies.pool import run_in_processes\n"
         "def work(x):\n"
-        "    print(os.getpid(), flush=True)\n"
+        "    os.write(1, f'{os.getpid()}\\n'.encode())  # one write: the two workers' lines cannot interleave\n"
         "    time.sleep(60)\n"
         "list(run_in_processes(work, [1, 2], jobs=2, progress=False))\n")
     parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
