@@ -20,11 +20,12 @@ from .plants import PaperPlant, Plant, PlantError
 from .runs import RunResult, load_run
 from .scenario import Scenario, ScenarioError, load_case, load_scenario, parse_scenario
 from .sim import DepartureLimits, Simulation, build_simulation, run_scenario
+from .studies.store import load_study
 from .timing import TimingError
 
 __all__ = [
     "CommandGenerator", "ControllerError", "ControllerSettings", "PredictiveController", "FlightCondition",
     "derive_fc2", "load_flight_condition", "output_map", "PaperAircraftModel", "PaperPlant", "Plant", "PlantError",
     "RunResult", "load_run", "build_simulation", "run_scenario", "Scenario", "ScenarioError", "load_scenario",
-    "parse_scenario", "load_case", "DepartureLimits", "Simulation", "TimingError", "UserError",
+    "parse_scenario", "load_case", "load_study", "DepartureLimits", "Simulation", "TimingError", "UserError",
 ]

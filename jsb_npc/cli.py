@@ -1,4 +1,4 @@
-"""Command line of jsb-npc: cases, run, identify, reproduce, robustness, compare, export (argument parsing only)."""
+"""Command line of jsb-npc: cases, run, identify, reproduce, robustness, study, compare, export (argument parsing only)."""
 
 from __future__ import annotations
 
@@ -34,6 +34,7 @@ examples:
   jsb-npc reproduce                               every case on every plant -> results/report.html
   jsb-npc reproduce --cases A1.2 --plants paper,jsbsim --jobs 2
   jsb-npc robustness --quick                      8-run subset of the speed-robustness grid
+  jsb-npc study my-study.toml --workers 2         your own grid x Monte Carlo study, on Dask
   jsb-npc compare results/A1.1-paper results/A1.2-paper --out q0.svg
   jsb-npc export results/A1.2-jsbsim --format mat
   jsb-npc identify f16 --mach 0.6 --altitude-ft 15000    a design model from a JSBSim aircraft
@@ -200,6 +201,21 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_study(args: argparse.Namespace) -> int:
+    from .runs.folder import check_output_dir
+    from .studies.engine import check_scheduler, check_workers, run_study
+    from .studies.spec import load_study_file
+
+    check_workers(args.workers)
+    check_scheduler(args.scheduler)
+    if args.workers is not None and args.scheduler is not None:
+        raise UserError("--workers and --scheduler: give one (the cluster at --scheduler has its own workers)")
+    study = load_study_file(args.study)  # every run resolved and validated before anything is written
+    check_output_dir(args.out)
+    _, missing = run_study(study, Path(args.out), workers=args.workers, scheduler=args.scheduler, save_runs=args.save_runs)
+    return 0 if missing == 0 else 1
+
+
 def _history_options(parser: argparse.ArgumentParser, every: int, fmt: str) -> None:
     parser.add_argument("--history-every", type=int, default=every, metavar="N",
                         help=f"keep every N-th row of each run's history file (default {every}"
@@ -296,6 +312,23 @@ def _parser() -> argparse.ArgumentParser:
     rob.add_argument("--jobs", type=int, help="worker processes (default: 2 or the number of cores)")
     rob.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key for every run")
     rob.set_defaults(func=_cmd_robustness)
+
+    stu = sub.add_parser("study", help="grid x Monte Carlo over any scenario key, on Dask; OUT/<study>/summary.html",
+                         description="Fly a study file (a base scenario, a [grid] of any scenario keys, [random] "
+                                     "distributions per key, samples per grid point, a [pass] rule) on a Dask cluster: "
+                                     "by default a local one of process workers on 127.0.0.1, or --scheduler ADDRESS. "
+                                     "Results stream to OUT/<study>/runs/*.parquet as batches finish; a rerun skips the "
+                                     "runs already there. Writes summary.md and a self-contained summary.html (pass rate "
+                                     "with 95 %% Wilson intervals, worst runs, rank correlations, figures) and each run's "
+                                     "scenario in scenarios/<id>.toml. Exit 0 once every run is stored, 1 if some were "
+                                     "lost (rerun to resume), 2 for bad input.")
+    stu.add_argument("study", metavar="STUDY.toml", help="the study file")
+    stu.add_argument("--out", default="results", help="output folder (default ./results); writes OUT/<study>/")
+    stu.add_argument("--workers", type=int, help="local worker processes (default: the number of cores)")
+    stu.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
+    stu.add_argument("--save-runs", choices=("none", "worst", "all"), default="none",
+                     help="keep run folders: none (default), the 5 worst (flown again, bit for bit), or all")
+    stu.set_defaults(func=_cmd_study)
     return parser
 
 

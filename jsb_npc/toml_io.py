@@ -11,13 +11,27 @@ import tomli_w
 
 from .atomic import write_text_atomic
 
-__all__ = ["read_toml", "dumps_toml", "write_toml"]
+__all__ = ["read_toml", "read_toml_file", "dumps_toml", "write_toml"]
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
     """Parse a TOML file into a dict."""
     with open(path, "rb") as handle:
         return tomllib.load(handle)
+
+
+def read_toml_file(path: str | Path, what: str, error: type[Exception]) -> dict[str, Any]:
+    """Parse a user's TOML file; a missing, unreadable or malformed one raises `error` in one line naming it as
+    `what` (e.g. "scenario file")."""
+    shown = str(path)[:200]
+    try:
+        return read_toml(path)
+    except FileNotFoundError:
+        raise error(f"{what} {shown!r} does not exist") from None
+    except (OSError, ValueError) as exc:
+        raise error(f"{what} {shown!r}: cannot read it ({type(exc).__name__}: {str(exc)[:120]})") from None
+    except RecursionError:
+        raise error(f"{what} {shown!r}: nested too deeply to be a {what.split()[0]}") from None
 
 
 def dumps_toml(data: Mapping[str, Any], header: str = "") -> str:

@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
+import numpy as np
 import pandas as pd
 from matplotlib.lines import Line2D
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
@@ -15,7 +16,7 @@ from ..runs.result import RunResult
 from .figures import PRIMARY_CONTROL, signal_grid
 from .style import axis_label, legend_strip, plt, save_figure
 
-__all__ = ["plot_speed_grid", "plot_worst_case", "SERIES_STYLES"]
+__all__ = ["plot_speed_grid", "plot_worst_case", "SERIES_STYLES", "plot_ecdf", "plot_sensitivity", "plot_pass_heatmap"]
 
 #: colour = controller variant (not a plant colour: every run of the study is on jsbsim-full), marker and line
 #: = design condition. Design FC1 is drawn under FC2 as a wide translucent line with open squares, so where the
@@ -76,3 +77,92 @@ def plot_worst_case(result: RunResult, title: str, path: Path | None, formats: S
             [f"{PRIMARY_CONTROL.get(o, CONTROL_NAMES[i])}_deg" for i, o in enumerate(outputs)]]
     fig = signal_grid([result], rows, title, width=12.0, row_height=2.3)
     return fig if path is None else save_figure(fig, path, formats)
+
+
+def plot_ecdf(table: pd.DataFrame, outputs: Sequence[str], path: Path, bounds: Sequence[float] | None = None) -> Path:
+    """The empirical distribution of e_max per output over a study's runs (log x), the pass bound dashed."""
+    fig, axes = plt.subplots(1, len(outputs), figsize=(3.6 * len(outputs) + 0.6, 3.2), squeeze=False, layout="constrained")
+    for j, output in enumerate(outputs):
+        ax = axes[0][j]
+        values = np.sort(pd.to_numeric(table.get(f"e_max_{output}_deg"), errors="coerce").dropna().to_numpy())
+        if values.size:
+            ax.step(values, np.arange(1, values.size + 1) / values.size, where="post", color="#333333", lw=1.4)
+            if values.min() > 0:
+                ax.set_xscale("log")
+        if bounds is not None:
+            ax.axvline(bounds[j], color="#d62728", ls=(0, (4, 2.5)), lw=1.0, label="pass bound")
+        ax.set_xlabel(axis_label(f"{output}_err_deg", prefix="peak "), fontsize=9)
+        ax.set_ylim(0, 1.02)
+        ax.grid(True, which="both", alpha=0.25)
+        if j == 0:
+            ax.set_ylabel("fraction of runs", fontsize=9)
+    fig.suptitle(f"Distribution of the peak tracking error ({len(table)} runs)", fontsize=11)
+    return save_figure(fig, path)
+
+
+def plot_sensitivity(table: pd.DataFrame, outputs: Sequence[str], parameters: Sequence[str], path: Path) -> Path | None:
+    """e_max per output (columns) against each parameter (rows); runs that did not end ok as red x."""
+    fig, axes = plt.subplots(len(parameters), len(outputs), figsize=(3.6 * len(outputs) + 0.6, 2.8 * len(parameters) + 0.8),
+                             squeeze=False, layout="constrained")
+    drawn = False
+    for i, parameter in enumerate(parameters):
+        x = table[parameter]
+        numeric = pd.to_numeric(x, errors="coerce")
+        if numeric.isna().any():  # a choice: its levels in order of appearance
+            levels = list(dict.fromkeys(x.astype(str)))
+            numeric = x.astype(str).map({v: k for k, v in enumerate(levels)}).astype(float)
+        else:
+            levels = None
+        bad = (table["status"] != "ok").to_numpy()
+        for j, output in enumerate(outputs):
+            ax = axes[i][j]
+            y = pd.to_numeric(table[f"e_max_{output}_deg"], errors="coerce")
+            ax.plot(numeric[~bad], y[~bad], "o", ms=3.5, color="#333333", alpha=0.6)
+            ax.plot(numeric[bad], y[bad], "x", ms=6, mew=1.5, color="#d62728")
+            drawn |= bool(y.notna().any())
+            if levels is not None:
+                ax.set_xticks(range(len(levels)), levels, fontsize=8)
+            if (y > 0).all():
+                ax.set_yscale("log")
+            ax.grid(True, which="both", alpha=0.25)
+            ax.set_xlabel(parameter, fontsize=9)
+            if j == 0:
+                ax.set_ylabel(axis_label(f"{output}_err_deg", prefix="peak "), fontsize=9)
+    fig.suptitle("Peak tracking error against the most influential random parameters (x: did not end ok)", fontsize=11)
+    if not drawn:
+        plt.close(fig)
+        return None
+    return save_figure(fig, path)
+
+
+def plot_pass_heatmap(rates: pd.DataFrame, axes_names: Sequence[str], path: Path) -> Path | None:
+    """Pass rate over the first two grid axes (the others pooled), each cell annotated in %."""
+    if not axes_names:
+        return None
+    rows_axis = axes_names[0]
+    cols_axis = axes_names[1] if len(axes_names) > 1 else None
+    keys = [rows_axis] + ([cols_axis] if cols_axis else [])
+    pooled = rates.groupby(keys, sort=False)[["passed", "runs"]].sum()
+    row_levels = list(dict.fromkeys(rates[rows_axis]))
+    col_levels = list(dict.fromkeys(rates[cols_axis])) if cols_axis else [""]
+    grid = np.full((len(row_levels), len(col_levels)), np.nan)
+    for i, r in enumerate(row_levels):
+        for j, c in enumerate(col_levels):
+            key = (r, c) if cols_axis else r
+            if key in pooled.index:
+                cell = pooled.loc[key]
+                grid[i, j] = 100.0 * cell["passed"] / cell["runs"]
+    fig, ax = plt.subplots(figsize=(1.3 * len(col_levels) + 2.6, 0.55 * len(row_levels) + 1.8), layout="constrained")
+    image = ax.imshow(grid, cmap="RdYlGn", vmin=0, vmax=100, aspect="auto")
+    for i in range(len(row_levels)):
+        for j in range(len(col_levels)):
+            if np.isfinite(grid[i, j]):
+                ax.text(j, i, f"{grid[i, j]:.0f}", ha="center", va="center", fontsize=9)
+    ax.set_yticks(range(len(row_levels)), [str(v) for v in row_levels], fontsize=8)
+    ax.set_xticks(range(len(col_levels)), [str(v) for v in col_levels], fontsize=8)
+    ax.set_ylabel(rows_axis, fontsize=9)
+    if cols_axis:
+        ax.set_xlabel(cols_axis, fontsize=9)
+    fig.colorbar(image, ax=ax, label="pass rate (%)")
+    fig.suptitle("Pass rate over the grid" + (" (other axes pooled)" if len(axes_names) > 2 else ""), fontsize=11)
+    return save_figure(fig, path)

@@ -14,7 +14,7 @@ if TYPE_CHECKING:
     from .result import RunResult
 
 __all__ = ["run_metrics", "peak_deg", "peak_from_deg", "time_at_limit_s", "speed_change_pct", "peak_load_factor_g",
-           "TRANSIENT_S"]
+           "TRANSIENT_S", "metrics_row"]
 
 _DEG = math.degrees(1.0)
 #: the initial transient is over by then: `e_max_from_1s_deg` is the peak error from this time on (s)
@@ -81,3 +81,28 @@ def run_metrics(result: "RunResult") -> dict[str, Any]:
         "nz_max_g": peak_load_factor_g(result),
         "wall_s": result.wall_s,
     }
+
+
+def metrics_row(result: "RunResult") -> dict[str, Any]:
+    """The metrics of a run as one flat table row, units in every name: status, detail, t_end_s, steps,
+    e_max_<o>_deg, e_max_from_1s_<o>_deg, e_rms_<o>_deg, u_max_<c>_deg, t_at_limit_s, speed_change_pct (lowest
+    speed), V0_fps, V_min_fps, V_end_fps, dV_end_pct, qbar_min_psf, nz_max_g, wall_s. The one flattening for studies."""
+    m = run_metrics(result)
+    row: dict[str, Any] = {"status": m["status"], "detail": m["detail"], "t_end_s": m["t_end_s"], "steps": m["steps"]}
+    for key in ("e_max_deg", "e_max_from_1s_deg", "e_rms_deg"):
+        row.update({f"{key[:-4]}_{o}_deg": v for o, v in m[key].items()})
+    row.update({f"u_max_{c}_deg": v for c, v in m["u_max_deg"].items()})
+    V = _finite(result.column("V_fps"))
+    qbar = _finite(result.column("qbar_psf"))
+    row.update({
+        "t_at_limit_s": m["t_at_limit_s"],
+        "speed_change_pct": m["speed_change_pct"],
+        "V0_fps": float(V[0]) if V.size else math.nan,
+        "V_min_fps": float(V.min()) if V.size else math.nan,
+        "V_end_fps": float(V[-1]) if V.size else math.nan,
+        "dV_end_pct": float(100.0 * (V[-1] / V[0] - 1.0)) if V.size else math.nan,
+        "qbar_min_psf": float(qbar.min()) if qbar.size else math.nan,
+        "nz_max_g": m["nz_max_g"],
+        "wall_s": m["wall_s"],
+    })
+    return row

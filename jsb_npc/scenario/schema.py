@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -23,6 +22,7 @@ from ..plants.aircraft_files import ControlChannel, check_property_name, resolve
 from ..plants.base import AIR_DATA_FIELDS, PlantError
 from ..plants.options import INPUT_DELAYS, KINEMATICS, PLANT_MODELS, THROTTLE_POLICIES
 from ..timing import MAX_HISTORY_MB, MAX_PLANT_STEPS, TimingError, periods_in, steps_per_period
+from ..toml_io import read_toml_file
 from ..units import export_name
 from .fields import ScenarioError, boolean, choice, number, per_output, table, text, whole
 
@@ -577,14 +577,4 @@ def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
-    shown = str(path)[:200]
-    try:
-        with open(path, "rb") as handle:
-            raw = tomllib.load(handle)
-    except FileNotFoundError:
-        raise ScenarioError(f"scenario file {shown!r} does not exist") from None
-    except (OSError, ValueError) as exc:
-        raise ScenarioError(f"scenario file {shown!r}: cannot read it ({type(exc).__name__}: {str(exc)[:120]})") from None
-    except RecursionError:
-        raise ScenarioError(f"scenario file {shown!r}: nested too deeply to be a scenario") from None
-    return parse_scenario(raw)
+    return parse_scenario(read_toml_file(path, "scenario file", ScenarioError))

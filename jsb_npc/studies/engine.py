@@ -1,0 +1,206 @@
+"""`jsb-npc study`: a study's runs on Dask, streamed to Parquet as batches finish, resumable, then summarised.
+
+- Engine: `dask.distributed`. By default a LocalCluster of process workers (one thread each, as many as cores) on
+  127.0.0.1 with no dashboard, started and closed by this process (its workers die with it); `--scheduler ADDRESS`
+  uses a running cluster instead (`dask scheduler` / `dask worker`, dask-jobqueue, dask-kubernetes).
+- Batches: runs are grouped so that each task is long beside its scheduling cost and there are at least four
+  tasks per worker for balance (at most 32 runs a task; `batch` in the study file sets it).
+- Results: the client writes each finished batch as one Parquet part (temporary file, then rename), so a killed
+  study loses only the batches in flight; a rerun skips the ids already stored. Dask retries the tasks of a worker
+  that died elsewhere; the client writes each batch once, and reading dedupes by id anyway.
+- Each run's resolved scenario is written to `scenarios/<id>.toml` first: `jsb-npc run` on it flies the same run.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import time
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator, Sequence
+
+from tqdm import tqdm
+
+from ..errors import UserError
+from ..runs.meta import code_fingerprint
+from ..toml_io import dumps_toml
+from ..atomic import write_text_atomic
+from .spec import RunSpec, Study
+from .store import read_rows, write_part
+from .tasks import fly_batch, fly_one
+
+__all__ = ["run_study", "SAVE_RUNS", "batch_size", "check_scheduler", "check_workers", "WORST_KEPT"]
+
+SAVE_RUNS = ("none", "worst", "all")
+#: run folders kept by --save-runs worst
+WORST_KEPT = 5
+_MAX_BATCH = 32
+
+
+def check_workers(workers: int | None) -> int | None:
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 512):
+        raise UserError(f"--workers {workers!r}: expected a whole number of worker processes, 1..512")
+    return workers
+
+
+def check_scheduler(address: str | None) -> str | None:
+    if address is None:
+        return None
+    if not isinstance(address, str) or "://" not in address or len(address) > 300 or any(c.isspace() for c in address):
+        raise UserError(f"--scheduler {str(address)[:80]!r}: expected a scheduler address such as tcp://10.0.0.5:8786")
+    return address
+
+
+def batch_size(pending: int, workers: int, fixed: int | None = None) -> int:
+    """Runs per task: `fixed`, else enough tasks for 4 per worker, at most 32 runs a task."""
+    if fixed:
+        return fixed
+    return max(1, min(_MAX_BATCH, math.ceil(pending / (4 * max(1, workers)))))
+
+
+@contextmanager
+def _client(workers: int | None, scheduler: str | None) -> Iterator[tuple[object, int]]:
+    """(client, worker threads) of a LocalCluster on 127.0.0.1 or of the cluster at `scheduler`."""
+    from dask.distributed import Client, LocalCluster
+
+    for name in ("distributed", "distributed.worker", "distributed.nanny", "distributed.scheduler", "tornado"):
+        logging.getLogger(name).setLevel(logging.ERROR)
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout="20s", set_as_default=False)
+        except (OSError, TimeoutError) as exc:
+            raise UserError(f"--scheduler {scheduler[:200]}: cannot connect ({type(exc).__name__}: "
+                            f"{' '.join(str(exc).split())[:160]})") from None
+        try:
+            client.wait_for_workers(1, timeout=60)
+            yield client, max(1, sum(client.nthreads().values()))
+        finally:
+            client.close()
+        return
+    n = workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    try:
+        client = Client(cluster, set_as_default=False)
+        try:
+            yield client, n
+        finally:
+            client.close()
+    finally:
+        cluster.close()
+
+
+def _item(run: RunSpec) -> dict:
+    return {"id": run.id, "grid_point": run.grid_point, "sample": run.sample, "seed": run.seed,
+            "parameters": dict(run.parameters), "scenario": dict(run.scenario)}
+
+
+def _write_scenarios(study_dir: Path, runs: Sequence[RunSpec]) -> None:
+    folder = study_dir / "scenarios"
+    folder.mkdir(parents=True, exist_ok=True)
+    for run in runs:
+        path = folder / f"{run.id}.toml"
+        if not path.is_file():
+            write_text_atomic(path, dumps_toml(dict(run.scenario), header=f"Run {run.id} of a study: jsb-npc run {path.name} "
+                                               "flies it again, bit for bit"))
+
+
+def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler: str | None = None,
+              save_runs: str = "none", verbose: bool = True) -> tuple[Path, int]:
+    """Fly the study's missing runs and write its summary; returns (study folder, runs not flown)."""
+    from ..runs.folder import save_run
+    from .summary import severity, write_summary
+
+    if save_runs not in SAVE_RUNS:
+        raise UserError(f"--save-runs {save_runs!r}: allowed {', '.join(SAVE_RUNS)}")
+    check_workers(workers)
+    check_scheduler(scheduler)
+    if workers is not None and scheduler is not None:
+        raise UserError("--workers and --scheduler: give one (the cluster at --scheduler has its own workers)")
+    started = time.perf_counter()
+    study_dir = Path(out_dir) / study.name
+    done = set(read_rows(study_dir)["id"].astype(str))
+    runs = study.runs
+    pending = [r for r in runs if r.id not in done]
+    total = len(runs)
+    if verbose and len(pending) < total:
+        print(f"study {study.name}: resumed: {total - len(pending)} of {total} done, {len(pending)} to go", flush=True)
+    study_dir.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(study_dir / "study.toml", dumps_toml(dict(study.source), header=f"Study {study.name} as read"))
+    _write_scenarios(study_dir, runs)
+    keep = save_runs == "all"
+    code = code_fingerprint()
+    lost = 0
+    flown = 0
+    used_workers = workers or 0
+    if pending:
+        with _client(workers, scheduler) as (client, used_workers):
+            from dask.distributed import as_completed
+
+            size = batch_size(len(pending), used_workers, study.batch)
+            batches = [pending[i:i + size] for i in range(0, len(pending), size)]
+            futures = {client.submit(fly_batch, [_item(r) for r in batch], keep, pure=False,
+                                     key=f"jsb-npc-{study.name}-{batch[0].id}-{len(batch)}"): batch for batch in batches}
+            bar = tqdm(total=len(pending), desc=study.name, unit="run", disable=None if verbose else True,
+                       dynamic_ncols=True)
+            failed = 0
+            try:
+                for future in as_completed(list(futures), loop=client.loop):
+                    batch = futures.pop(future)
+                    try:
+                        rows, results = future.result()
+                    except Exception as exc:  # noqa: BLE001 - a batch Dask gave up on (its workers kept dying)
+                        lost += len(batch)
+                        if verbose:
+                            tqdm.write(f"study {study.name}: a batch of {len(batch)} runs was lost "
+                                       f"({type(exc).__name__}); a rerun flies it again")
+                        continue
+                    for row in rows:
+                        row["pass"] = study.passes(row)
+                        row["code"] = code
+                    write_part(study_dir, rows)
+                    for result, row in zip(results, [r for r in rows if r["status"] != "error"]):
+                        save_run(result, study_dir / "run-folders", figure=False, folder=row["id"])
+                    flown += len(rows)
+                    failed += sum(not row["pass"] for row in rows)
+                    bar.set_postfix(failed=failed, refresh=False)
+                    bar.update(len(rows))
+            finally:
+                bar.close()
+                for future in futures:
+                    future.cancel()
+            table = read_rows(study_dir)
+            worst = _worst_ids(study, table, severity) if save_runs == "worst" else []
+            results = client.gather([client.submit(fly_one, dict(_by_id(runs)[i].scenario), pure=False) for i in worst])
+    else:
+        table = read_rows(study_dir)
+        worst = _worst_ids(study, table, severity) if save_runs == "worst" else []
+        results = [fly_one(dict(_by_id(runs)[i].scenario)) for i in worst]  # a handful, here
+    for run_id, result in zip(worst, results):
+        save_run(result, study_dir / "worst", folder=run_id)
+    wall = time.perf_counter() - started
+    ids = {r.id for r in runs}
+    table = table[table["id"].isin(ids)].reset_index(drop=True)
+    paths = write_summary(study, table, study_dir, wall_s=wall, workers=used_workers, flown=flown)
+    if verbose:
+        passed = int(table["pass"].sum()) if "pass" in table else 0
+        statuses = ", ".join(f"{n} {s}" for s, n in table["status"].value_counts().items())
+        rate = f" ({flown / wall:.2f} runs/s on {used_workers} workers)" if flown else ""
+        missing = f"; {total - len(table)} not flown (rerun to resume)" if len(table) < total else ""
+        print(f"study {study.name}: {len(table)} of {total} runs ({statuses}); {passed} passed; {flown} flown in "
+              f"{wall:.1f} s{rate}{missing}; wrote {paths['markdown']}", flush=True)
+    return study_dir, total - len(table)
+
+
+def _by_id(runs: Sequence[RunSpec]) -> dict[str, RunSpec]:
+    return {r.id: r for r in runs}
+
+
+def _worst_ids(study: Study, table, severity) -> list[str]:
+    if table.empty or "status" not in table:
+        return []
+    ranked = sorted(((severity(study, row), row["id"]) for row in table.to_dict("records")
+                     if row["status"] != "error"), reverse=True)
+    return [i for _, i in ranked[:WORST_KEPT]]

@@ -1,0 +1,250 @@
+"""The study file: a base scenario, a full-factorial [grid] and Monte Carlo [random] variables over any scenario key
+(the --set syntax), a pass rule, and every run it resolves to.
+
+Each run is (grid point, sample). Sample j draws every random variable from its own stream,
+SeedSequence(seed, spawn_key=(j, crc32(key))), and gets the scenario seed (JSBSim's turbulence seed) from
+SeedSequence(seed, spawn_key=(j,)): the same draws and the same turbulence at every grid point (common random numbers,
+so grid points are compared on the same realisations), and adding a key leaves the others' draws alone. A run's id
+is a hash of its resolved scenario (which holds its seed), so the same run has the same id in any study.
+
+Every run is resolved and validated when the study is read, before anything is flown or written: a study whose
+any run would be refused is refused in one line naming the key, its value and the run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..errors import UserError
+from ..plants.options import PLANT_MODELS
+from ..scenario.fields import ScenarioError, choice, number, per_output, table, text, whole
+from ..scenario.overrides import apply_overrides, set_key
+from ..scenario.schema import MAX_SEED, Scenario, check_name, parse_scenario
+from ..scenario.shipped import load_case
+from ..toml_io import dumps_toml, read_toml_file
+
+__all__ = ["Study", "RunSpec", "StudyError", "parse_study", "load_study_file", "run_id", "DISTRIBUTIONS",
+           "MAX_RUNS", "column_value", "grid_labels"]
+
+_TOP = ("name", "description", "base", "plant", "samples", "seed", "set", "batch", "grid", "random", "pass")
+_PASS = ("e_max_deg", "e_max_from_1s_deg")
+#: a distribution per random variable: normal = [mean, std], uniform = [low, high], choice = [values...]
+DISTRIBUTIONS = ("normal", "uniform", "choice")
+MAX_RUNS = 1_000_000
+
+
+class StudyError(UserError):
+    """A study that cannot run; one line naming the key and what is allowed."""
+
+
+def run_id(scenario: Mapping[str, Any]) -> str:
+    """A run's stable id: sha256 of its resolved scenario as TOML (seed included), 16 hex digits."""
+    return hashlib.sha256(dumps_toml(dict(scenario)).encode()).hexdigest()[:16]
+
+
+def column_value(value: Any) -> Any:
+    """A parameter value as a table cell: a scalar as it is, a list or table as compact JSON text."""
+    if isinstance(value, (bool, int, float, str)):
+        return value
+    return json.dumps(value, sort_keys=True, separators=(",", ":"))
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a study: its id, where it sits, its parameters (column -> value) and its resolved scenario."""
+
+    id: str
+    grid_point: int
+    sample: int
+    seed: int
+    parameters: Mapping[str, Any]
+    scenario: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class Study:
+    """A parsed study: what it varies and how, and its resolved runs."""
+
+    name: str
+    description: str
+    base: Scenario
+    samples: int
+    seed: int
+    overrides: tuple[str, ...]
+    batch: int | None
+    #: axis name -> levels; a level is (label, {key: value}); a key axis has labels = the values
+    grid: Mapping[str, tuple[tuple[Any, Mapping[str, Any]], ...]]
+    #: key -> (distribution, parameters)
+    random: Mapping[str, tuple[str, tuple]]
+    pass_rule: Mapping[str, tuple[float, ...]]
+    runs: tuple[RunSpec, ...] = field(repr=False, default=())
+    source: Mapping[str, Any] = field(repr=False, default_factory=dict)
+
+    @property
+    def grid_points(self) -> int:
+        return math.prod(len(levels) for levels in self.grid.values()) if self.grid else 1
+
+    @property
+    def outputs(self) -> tuple[str, ...]:
+        return self.base.outputs
+
+    def passes(self, row: Mapping[str, Any]) -> bool:
+        """A run passes when it ended ok and every output's error is within the [pass] bounds."""
+        if row.get("status") != "ok":
+            return False
+        for metric, bounds in self.pass_rule.items():
+            stem = metric[: -len("_deg")]
+            for output, bound in zip(self.outputs, bounds):
+                value = row.get(f"{stem}_{output}_deg", math.nan)
+                if not value <= bound:  # NaN fails
+                    return False
+        return True
+
+
+def _distribution(key: str, value: Any) -> tuple[str, tuple]:
+    where = f"random.{key!r}"
+    if not isinstance(value, Mapping) or len(value) != 1 or next(iter(value)) not in DISTRIBUTIONS:
+        raise StudyError(f"{where}: expected one distribution, {{ normal = [mean, std] }}, {{ uniform = [low, high] }} "
+                         "or { choice = [value, ...] }")
+    kind, params = next(iter(value.items()))
+    if not isinstance(params, list) or not params:
+        raise StudyError(f"{where}.{kind}: expected a list")
+    if kind == "choice":
+        if len(params) > 10_000:
+            raise StudyError(f"{where}.choice: {len(params)} values; allowed at most 10000")
+        return kind, tuple(params)
+    if len(params) != 2:
+        raise StudyError(f"{where}.{kind}: expected 2 numbers, got {len(params)}")
+    a, b = (number(f"{where}.{kind}[{i}]", v) for i, v in enumerate(params))
+    if kind == "normal" and not b >= 0:
+        raise StudyError(f"{where}.normal: the standard deviation must be >= 0, got {b}")
+    if kind == "uniform" and not a <= b:
+        raise StudyError(f"{where}.uniform: low {a} must not exceed high {b}")
+    return kind, (a, b)
+
+
+def _grid(raw: Any) -> dict[str, tuple[tuple[Any, Mapping[str, Any]], ...]]:
+    """[grid]: key = [values] (an axis over one key) or name = { label = { key = value, ... }, ... } (named levels
+    that set several keys together)."""
+    grid = {}
+    if not isinstance(raw, Mapping):
+        raise StudyError("grid: expected a table of key = [values] or name = { label = { key = value } }")
+    for axis, values in raw.items():
+        where = f"grid.{axis!r}"
+        if isinstance(values, list):
+            if not values:
+                raise StudyError(f"{where}: empty; give at least one value")
+            grid[axis] = tuple((v, {axis: v}) for v in values)
+        elif isinstance(values, Mapping) and values and all(isinstance(v, Mapping) for v in values.values()):
+            grid[axis] = tuple((label, dict(assign)) for label, assign in values.items())
+        else:
+            raise StudyError(f"{where}: expected a non-empty list of values, or a table of label = {{ key = value }}")
+    return grid
+
+
+def _draw(kind: str, params: tuple, rng: np.random.Generator) -> Any:
+    if kind == "normal":
+        return float(rng.normal(params[0], params[1]))
+    if kind == "uniform":
+        return float(rng.uniform(params[0], params[1]))
+    return params[int(rng.integers(len(params)))]
+
+
+def _seed_of(seed: int, sample: int) -> int:
+    return int(np.random.SeedSequence(seed, spawn_key=(sample,)).generate_state(1)[0]) & MAX_SEED
+
+
+def _draws(seed: int, sample: int, random: Mapping[str, tuple[str, tuple]]) -> dict[str, Any]:
+    out = {}
+    for key, (kind, params) in random.items():
+        stream = np.random.SeedSequence(seed, spawn_key=(sample, zlib.crc32(key.encode())))
+        out[key] = _draw(kind, params, np.random.default_rng(stream))
+    return out
+
+
+def _resolve(base: dict, assignments: Mapping[str, Any], where: str) -> Scenario:
+    data = {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in base.items()}
+    for key, value in assignments.items():
+        set_key(data, key, value, what=where)
+    try:
+        return parse_scenario(data)
+    except ScenarioError as exc:
+        raise StudyError(f"{where}: {exc}") from None
+
+
+def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
+    """Validate a study's TOML data and resolve every run (relative paths from `folder`)."""
+    try:
+        raw = table("", raw, _TOP)
+        if "name" not in raw or "base" not in raw:
+            raise StudyError(f"{'name' if 'name' not in raw else 'base'}: missing; a study needs a name and a base "
+                             "(a case name or a scenario file)")
+        name = check_name("name", raw["name"])
+        description = text("description", raw.get("description", ""))
+        base_name = text("base", raw["base"], max_length=4096)
+        if folder is not None and not Path(base_name).is_absolute() and (folder / base_name).is_file():
+            base_name = str(folder / base_name)
+        overrides = raw.get("set", [])
+        if not isinstance(overrides, list) or not all(isinstance(s, str) for s in overrides):
+            raise StudyError("set: expected a list of \"key=value\" strings (the --set syntax)")
+        base = load_case(base_name)
+        if overrides:
+            base = parse_scenario(apply_overrides(base.to_dict(), overrides))
+        if "plant" in raw:
+            base = base.for_plant(choice("plant", raw["plant"], PLANT_MODELS))
+        samples = whole("samples", raw.get("samples", 1), 1, MAX_RUNS)
+        seed = whole("seed", raw.get("seed", 0), 0, MAX_SEED)
+        batch = whole("batch", raw["batch"], 1, 10_000) if "batch" in raw else None
+        grid = _grid(raw.get("grid", {}))
+        random_raw = raw.get("random", {})
+        if not isinstance(random_raw, Mapping):
+            raise StudyError("random: expected a table of key = { distribution = [...] }")
+        random = {key: _distribution(key, value) for key, value in random_raw.items()}
+        pass_raw = table("pass", raw.get("pass", {}), _PASS)
+        pass_rule = {k: per_output(f"pass.{k}", v, len(base.outputs), positive=True) for k, v in pass_raw.items()}
+    except ScenarioError as exc:
+        raise StudyError(str(exc)) from None
+    grid_keys = [k for levels in grid.values() for _, assign in levels for k in assign]
+    both = sorted(set(grid_keys) & set(random))
+    if both:
+        raise StudyError(f"random.{both[0]!r}: also a grid axis; vary a key one way")
+    points = list(itertools.product(*grid.values())) if grid else [()]
+    if len(points) * samples > MAX_RUNS:
+        raise StudyError(f"{len(points)} grid points x {samples} samples = {len(points) * samples:,} runs; allowed at "
+                         f"most {MAX_RUNS:,}")
+    base_dict = base.to_dict()
+    axes = list(grid)
+    runs, draws = [], [(_seed_of(seed, j), _draws(seed, j, random)) for j in range(samples)]
+    for i, point in enumerate(points):
+        fixed: dict[str, Any] = {}
+        for _, assign in point:
+            fixed.update(assign)
+        for j, (run_seed, drawn) in enumerate(draws):
+            values = {**fixed, **drawn}
+            values.setdefault("seed", run_seed)
+            shown = ", ".join(f"{k}={column_value(v)}" for k, v in values.items())[:300]
+            scenario = _resolve(base_dict, values, f"study run ({shown})").to_dict()
+            parameters = {axis: column_value(label) for axis, (label, _) in zip(axes, point)}
+            parameters.update({k: column_value(v) for k, v in drawn.items()})
+            runs.append(RunSpec(run_id(scenario), i, j, int(values["seed"]), parameters, scenario))
+    return Study(name=name, description=description, base=base, samples=samples, seed=seed, overrides=tuple(overrides),
+                 batch=batch, grid=grid, random=random, pass_rule=pass_rule, runs=tuple(runs), source=dict(raw))
+
+
+def load_study_file(path: str | Path) -> Study:
+    """Read and validate a study file."""
+    return parse_study(read_toml_file(path, "study file", StudyError), Path(path).resolve().parent)
+
+
+def grid_labels(study: Study) -> Sequence[str]:
+    """The grid's axis names (the columns that identify a grid point)."""
+    return list(study.grid)

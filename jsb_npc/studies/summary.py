@@ -1,0 +1,164 @@
+"""What a study reports: pass rate per grid point with its 95 % Wilson interval, the worst runs, the rank
+correlation of each metric with each random parameter, and the figures (ECDF of e_max per output, e_max against
+the most influential parameters, a heat map of the pass rate over the grid), in summary.md and a self-contained
+summary.html from one document model."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import pandas as pd
+
+from ..atomic import write_text_atomic
+from ..report.document import Heading, Image, Paragraph, Table, literal, to_html, to_markdown
+from ..report.numbers import fmt
+from ..report.study_figures import plot_ecdf, plot_pass_heatmap, plot_sensitivity
+from .spec import Study
+
+__all__ = ["wilson_interval", "pass_rates", "sensitivities", "severity", "worst_runs", "write_summary"]
+
+_Z95 = 1.959963984540054
+WORST_SHOWN = 10
+
+
+def wilson_interval(passed: int, n: int, z: float = _Z95) -> tuple[float, float]:
+    """The Wilson score interval of a proportion passed/n (95 % by default); (0, 1) for n = 0."""
+    if n <= 0:
+        return 0.0, 1.0
+    p = passed / n
+    denominator = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denominator
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denominator
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def pass_rates(study: Study, table: pd.DataFrame) -> pd.DataFrame:
+    """Per grid point: its axis values, runs, passed, pass rate and its Wilson interval, worst e_max per output."""
+    axes = list(study.grid)
+    rows = []
+    for point, group in table.groupby("grid_point", sort=True):
+        n, passed = len(group), int(group["pass"].sum())
+        lo, hi = wilson_interval(passed, n)
+        row = {"grid_point": int(point), **{a: group[a].iloc[0] for a in axes}, "runs": n, "passed": passed,
+               "pass_rate": passed / n, "pass_rate_lo": lo, "pass_rate_hi": hi}
+        for o in study.outputs:
+            column = f"e_max_{o}_deg"
+            row[f"{column}_worst"] = float(group[column].max()) if column in group else math.nan
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _numeric(values: pd.Series, levels: tuple | None) -> pd.Series | None:
+    """A parameter as numbers for a rank correlation: numbers as they are, booleans 0/1, a choice by its position
+    in the choice list; None when it cannot be ranked."""
+    if levels is not None:
+        order = {str(v): i for i, v in enumerate(levels)}
+        return values.map(lambda v: order.get(str(v), np.nan)).astype(float)
+    if values.dtype == bool:
+        return values.astype(float)
+    numbers = pd.to_numeric(values, errors="coerce")
+    return numbers if numbers.notna().any() else None
+
+
+def sensitivities(study: Study, table: pd.DataFrame) -> pd.DataFrame:
+    """Spearman rank correlation of each e_max (and e_rms) with each random parameter, over the runs that ended
+    ok, ranked by |rho|."""
+    from scipy.stats import spearmanr
+
+    ok = table[table["status"] == "ok"]
+    rows = []
+    metrics = [f"e_max_{o}_deg" for o in study.outputs] + [f"e_rms_{o}_deg" for o in study.outputs]
+    for key, (kind, params) in study.random.items():
+        if key not in ok:
+            continue
+        x = _numeric(ok[key], params if kind == "choice" else None)
+        if x is None or x.nunique() < 2:
+            continue
+        for metric in metrics:
+            if metric not in ok or ok[metric].nunique() < 2:
+                continue
+            rho, p = spearmanr(x, ok[metric], nan_policy="omit")
+            if np.isfinite(rho):
+                rows.append({"parameter": key, "metric": metric, "rho": float(rho), "p_value": float(p), "runs": len(ok)})
+    frame = pd.DataFrame(rows, columns=["parameter", "metric", "rho", "p_value", "runs"])
+    return frame.reindex(frame["rho"].abs().sort_values(ascending=False).index).reset_index(drop=True)
+
+
+def severity(study: Study, row: Mapping[str, Any]) -> float:
+    """How bad a run is: its largest e_max over its [pass] bound (or in deg without one), + 1e6 unless it ended ok."""
+    bounds = study.pass_rule.get("e_max_deg", (1.0,) * len(study.outputs))
+    ratios = [row.get(f"e_max_{o}_deg", math.nan) / b for o, b in zip(study.outputs, bounds)]
+    worst = max((r for r in ratios if np.isfinite(r)), default=0.0)
+    return worst + 1e6 * (row.get("status") != "ok")
+
+
+def worst_runs(study: Study, table: pd.DataFrame, n: int = WORST_SHOWN) -> pd.DataFrame:
+    if table.empty:
+        return table
+    scores = table.apply(lambda r: severity(study, r), axis=1)
+    return table.loc[scores.sort_values(ascending=False, kind="stable").index[:n]]
+
+
+def _parameters(study: Study) -> list[str]:
+    return list(study.grid) + list(study.random)
+
+
+def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: float, workers: int,
+                  flown: int) -> dict[str, Path]:
+    """summary.md, summary.html and figures/ of the study in `study_dir`; returns their paths."""
+    figures = study_dir / "figures"
+    figures.mkdir(parents=True, exist_ok=True)
+    paths = {"markdown": study_dir / "summary.md", "html": study_dir / "summary.html"}
+    outputs = study.outputs
+    n = len(table)
+    passed = int(table["pass"].sum()) if n else 0
+    lo, hi = wilson_interval(passed, n)
+    rule = "; ".join(f"{k} <= " + ", ".join(f"{fmt(b)} ({o})" for o, b in zip(outputs, v)) for k, v in study.pass_rule.items())
+    blocks: list = [
+        Heading(1, f"Study {study.name}"),
+        *([Paragraph(literal(study.description))] if study.description else []),
+        Paragraph(f"Base scenario {literal(study.base.name)} on plant {study.base.plant.model}; {study.grid_points} grid "
+                  f"point{'s' if study.grid_points != 1 else ''} x {study.samples} sample{'s' if study.samples != 1 else ''} "
+                  f"= {len(study.runs)} runs, seed {study.seed}; {n} stored, {flown} flown now in {wall_s:.1f} s"
+                  + (f" on {workers} workers" if flown else "") + ". A run passes when it ended ok"
+                  + (f" and {literal(rule)}" if rule else "") + f". Passed: {passed} of {n} ({fmt(100 * passed / n if n else math.nan)} %, "
+                  f"95 % Wilson interval {fmt(100 * lo)}-{fmt(100 * hi)} %)."),
+    ]
+    if study.grid:
+        rates = pass_rates(study, table)
+        blocks += [Heading(2, "Pass rate per grid point"),
+                   Table(list(study.grid) + ["runs", "passed", "pass rate (%)", "95 % interval (%)",
+                                             *(f"worst e_max {o} (deg)" for o in outputs)],
+                         [[literal(str(r[a])) for a in study.grid] + [str(r["runs"]), str(r["passed"]),
+                          fmt(100 * r["pass_rate"]), f"{fmt(100 * r['pass_rate_lo'])}-{fmt(100 * r['pass_rate_hi'])}",
+                          *(fmt(r[f"e_max_{o}_deg_worst"]) for o in outputs)] for _, r in rates.iterrows()])]
+        if plot_pass_heatmap(rates, list(study.grid), figures / "pass_rate.png"):
+            blocks.append(Image("figures/pass_rate.png", "Pass rate over the grid (other axes pooled)"))
+    worst = worst_runs(study, table)
+    parameters = _parameters(study)
+    blocks += [Heading(2, "Worst runs"),
+               Paragraph("Ranked by the largest e_max over its pass bound; runs that did not end ok first. Each run's "
+                         "scenario is `scenarios/<id>.toml` (`jsb-npc run` on it flies the run again, bit for bit)."),
+               Table(["id", *parameters, "status", *(f"e_max {o} (deg)" for o in outputs)],
+                     [[f"`{r['id']}`", *(literal(str(r.get(p, ""))) for p in parameters), str(r["status"]),
+                       *(fmt(r.get(f"e_max_{o}_deg", math.nan)) for o in outputs)] for _, r in worst.iterrows()])]
+    sens = sensitivities(study, table) if study.random else pd.DataFrame()
+    if not sens.empty:
+        blocks += [Heading(2, "Sensitivity to the random parameters"),
+                   Paragraph("Spearman rank correlation over the runs that ended ok (a choice ranked by its position in "
+                             "the list), largest |rho| first."),
+                   Table(["parameter", "metric", "rho", "p-value", "runs"],
+                         [[literal(r["parameter"]), literal(r["metric"]), fmt(r["rho"], 2), fmt(r["p_value"], 2), str(r["runs"])]
+                          for _, r in sens.head(30).iterrows()])]
+    if n:
+        plot_ecdf(table, outputs, figures / "ecdf_e_max.png", study.pass_rule.get("e_max_deg"))
+        blocks += [Heading(2, "Figures"), Image("figures/ecdf_e_max.png", "Distribution (ECDF) of e_max per output")]
+        top = [p for p in dict.fromkeys(sens["parameter"])][:2] if not sens.empty else []
+        if top and plot_sensitivity(table, outputs, top, figures / "e_max_vs_parameters.png"):
+            blocks.append(Image("figures/e_max_vs_parameters.png", "e_max against the most influential parameters"))
+    write_text_atomic(paths["markdown"], to_markdown(blocks))
+    write_text_atomic(paths["html"], to_html(blocks, study_dir, f"Study {study.name}"))
+    return paths

@@ -1,0 +1,233 @@
+"""Studies: the study file (strict, every run validated up front), sampling (per-run seeded streams, stable ids),
+the statistics, and the Dask engine on a real LocalCluster on 127.0.0.1, on a scheduler and two workers started as
+separate processes (one killed mid-study), and a client killed and resumed."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from jsb_npc import load_scenario, load_study, run_scenario
+from jsb_npc.runs.metrics import metrics_row
+from jsb_npc.studies.engine import run_study
+from jsb_npc.studies.spec import StudyError, parse_study
+from jsb_npc.studies.store import RUNS_DIR
+from jsb_npc.studies.summary import sensitivities, wilson_interval
+
+JSB_NPC = [sys.executable, "-m", "jsb_npc"]
+SHORT = ["duration_s=0.5"]
+
+
+def _study(**extra):
+    raw = {"name": "t", "base": "A1.2", "samples": 4, "seed": 1, "set": SHORT,
+           "grid": {"controller.scheduled": [False, True]},
+           "random": {"plant.derivative_scale.l_beta": {"normal": [1.0, 0.1]},
+                      "plant.derivative_scale.n_dr": {"uniform": [0.8, 1.2]}},
+           "pass": {"e_max_deg": [1.0, 1.0, 2.0]}}
+    raw.update(extra)
+    return raw
+
+
+def test_runs_are_resolved_with_stable_ids_and_common_random_numbers():
+    study = parse_study(_study())
+    assert len(study.runs) == 8 and len({r.id for r in study.runs}) == 8
+    assert [r.id for r in parse_study(_study()).runs] == [r.id for r in study.runs]  # stable
+    by = {(r.grid_point, r.sample): r for r in study.runs}
+    for j in range(4):  # the same draws and seed at every grid point
+        a, b = by[(0, j)], by[(1, j)]
+        assert a.seed == b.seed and a.parameters["plant.derivative_scale.l_beta"] == b.parameters["plant.derivative_scale.l_beta"]
+        assert a.scenario["controller"]["scheduled"] is False and b.scenario["controller"]["scheduled"] is True
+    # adding a random key leaves the other key's draws alone
+    more = parse_study(_study(random={**_study()["random"], "plant.derivative_scale.l_p": {"uniform": [0.9, 1.1]}}))
+    assert [r.parameters["plant.derivative_scale.n_dr"] for r in more.runs] == \
+        [r.parameters["plant.derivative_scale.n_dr"] for r in study.runs]
+    draws = [r.parameters["plant.derivative_scale.n_dr"] for r in study.runs]
+    assert all(0.8 <= d <= 1.2 for d in draws) and len(set(draws)) == 4
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"grid": {"plant.nope": [1]}}, "unknown key 'plant.nope'"),
+    ({"grid": {"controller.q0": []}}, "grid.'controller.q0': empty"),
+    ({"random": {"plant.derivative_scale.l_beta": {"gauss": [1, 0.1]}}}, "expected one distribution"),
+    ({"random": {"plant.derivative_scale.l_beta": {"normal": [1.0, 5.0]}}, "samples": 50},
+     "plant.derivative_scale.l_beta: must be >= 0"),
+    ({"random": {"plant.turbulence.severity": {"choice": ["light"]}}}, "plant.turbulence: applies to the JSBSim plants"),
+    ({"grid": {"controller.scheduled": [True]}, "random": {"controller.scheduled": {"choice": [True]}}}, "also a grid axis"),
+    ({"pass": {"e_max_deg": [1.0]}}, "pass.e_max_deg: expected 3 values"),
+    ({"plant": "concorde"}, "plant: 'concorde' is not allowed"),
+    ({"bogus": 1}, "unknown key 'bogus'"),
+])
+def test_a_study_is_refused_up_front_in_one_line(change, message):
+    with pytest.raises(StudyError, match=message.replace("(", r"\(").replace(".", r"\.")) as caught:
+        parse_study(_study(**change))
+    assert "\n" not in str(caught.value)
+
+
+def test_the_cli_refuses_a_bad_study_writing_nothing(tmp_path):
+    (tmp_path / "bad.toml").write_text('name = "b"\nbase = "A1.2"\n[grid]\n"plant.speed_offset_pct" = [10.0]\n')
+    done = subprocess.run(JSB_NPC + ["study", "bad.toml", "--out", "out"], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 2 and done.stdout == "" and len(done.stderr.splitlines()) == 1
+    assert "plant.speed_offset_pct: applies to models" in done.stderr and not (tmp_path / "out").exists()
+
+
+def test_wilson_interval_and_rank_correlation():
+    assert wilson_interval(0, 10) == pytest.approx((0.0, 0.27753), abs=1e-5)
+    assert wilson_interval(10, 10) == pytest.approx((0.72247, 1.0), abs=1e-5)
+    lo, hi = wilson_interval(50, 100)
+    assert lo == pytest.approx(0.40383, abs=1e-5) and hi == pytest.approx(0.59617, abs=1e-5)
+    study = parse_study(_study())
+    rng = np.random.default_rng(0)
+    x = rng.uniform(size=40)
+    table = pd.DataFrame({"status": "ok", "plant.derivative_scale.l_beta": x, "plant.derivative_scale.n_dr": rng.uniform(size=40),
+                          **{f"{k}_{o}_deg": x ** 3 if o == "phi" else rng.uniform(size=40)
+                             for k in ("e_max", "e_rms") for o in ("theta", "beta", "phi")}})
+    top = sensitivities(study, table).iloc[0]
+    assert top["parameter"] == "plant.derivative_scale.l_beta" and top["metric"].endswith("_phi_deg") and top["rho"] == 1.0
+
+
+def test_a_study_on_a_local_cluster_streams_resumes_and_reruns_bit_for_bit(tmp_path, capsys):
+    study = parse_study(_study())
+    folder, missing = run_study(study, tmp_path, workers=2, verbose=True)
+    assert missing == 0
+    table = load_study(folder)
+    assert len(table) == 8 and table["id"].is_unique and set(table["id"]) == {r.id for r in study.runs}
+    assert {"plant.derivative_scale.l_beta", "controller.scheduled", "e_max_phi_deg", "pass", "status"} <= set(table)
+    assert len(list((folder / RUNS_DIR).glob("part-*.parquet"))) >= 2  # streamed per batch
+    for name in ("summary.md", "summary.html", "figures/ecdf_e_max.png", "figures/pass_rate.png"):
+        assert (folder / name).is_file(), name
+    assert "Wilson" in (folder / "summary.md").read_text()
+    # `jsb-npc run` on the scenario the study wrote gives the same metrics bit for bit
+    row = table.iloc[5]
+    again = metrics_row(run_scenario(load_scenario(folder / "scenarios" / f"{row['id']}.toml")))
+    for key, value in again.items():
+        if key != "wall_s":
+            assert row[key] == value or (pd.isna(row[key]) and pd.isna(value)), key
+    capsys.readouterr()
+    run_study(study, tmp_path, workers=2)
+    assert "resumed: 8 of 8 done, 0 to go" in capsys.readouterr().out
+    assert len(load_study(folder)) == 8
+
+
+def _children(pid: int) -> set[int]:
+    found = set()
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            found |= {int(c) for c in (task / "children").read_text().split()}
+        except OSError:
+            pass
+    return found | {g for c in found for g in _children(c)}
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] != "Z"
+    except (OSError, IndexError):
+        return False
+
+
+def _wait_for_parts(folder: Path, n: int, process, timeout: float = 60.0) -> None:
+    deadline = time.time() + timeout
+    while len(list((folder / RUNS_DIR).glob("part-*.parquet"))) < n:
+        assert process.poll() is None, process.communicate()
+        assert time.time() < deadline, "no batch finished"
+        time.sleep(0.05)
+
+
+def _write(tmp_path, runs: int) -> Path:
+    path = tmp_path / "s.toml"
+    path.write_text(f'name = "k"\nbase = "A1.2"\nplant = "jsbsim"\nsamples = {runs}\nbatch = 1\nset = ["duration_s=0.5"]\n'
+                    '[random]\n"plant.derivative_scale.l_beta" = { uniform = [0.9, 1.1] }\n')
+    return path
+
+
+def test_a_killed_client_takes_its_workers_and_the_rerun_resumes(tmp_path):
+    study = _write(tmp_path, 16)
+    client = subprocess.Popen(JSB_NPC + ["study", str(study), "--out", str(tmp_path), "--workers", "2"],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _wait_for_parts(tmp_path / "k", 2, client)
+    workers = _children(client.pid)
+    client.send_signal(signal.SIGKILL)
+    client.communicate(timeout=30)
+    deadline = time.time() + 20
+    while any(_alive(p) for p in workers) and time.time() < deadline:
+        time.sleep(0.1)
+    assert not any(_alive(p) for p in workers), "workers outlived their client"
+    kept = len(load_study(tmp_path / "k"))
+    assert 2 <= kept < 16
+    done = subprocess.run(JSB_NPC + ["study", str(study), "--out", str(tmp_path), "--workers", "2"], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert f"resumed: {kept} of 16 done, {16 - kept} to go" in done.stdout
+    table = load_study(tmp_path / "k")
+    assert len(table) == 16 and table["id"].is_unique
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_a_scheduler_and_two_worker_processes_one_killed_mid_study(tmp_path):
+    """As a user would: `dask scheduler` and two `dask worker` processes; one worker is killed after the first
+    batches are stored; the study finishes on the other with every run stored once."""
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    env = {**os.environ, "DASK_DISTRIBUTED__LOGGING__DISTRIBUTED": "error"}
+    processes = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                                   "--port", str(port), "--no-dashboard"],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)]
+    try:
+        for _ in range(2):
+            processes.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
+                                               "--no-nanny", "--host", "127.0.0.1", "--no-dashboard"],
+                                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env))
+        study = _write(tmp_path, 14)
+        client = subprocess.Popen(JSB_NPC + ["study", str(study), "--out", str(tmp_path), "--scheduler", address],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        _wait_for_parts(tmp_path / "k", 2, client, timeout=90)
+        processes[1].send_signal(signal.SIGKILL)
+        out, err = client.communicate(timeout=120)
+        assert client.returncode == 0, err
+        parts = [pd.read_parquet(p) for p in (tmp_path / "k" / RUNS_DIR).glob("part-*.parquet")]
+        raw = pd.concat(parts)
+        assert len(raw) == 14 and raw["id"].is_unique  # no duplicate rows, none lost
+        assert "14 of 14 runs" in out
+    finally:
+        for p in processes:
+            p.kill()
+            p.wait(timeout=30)
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--out", "/proc/self/jsb-npc-test"], "cannot be written"),
+    (["--out", "afile"], "is a file, not a folder"),
+    (["--workers", "0"], "--workers 0: expected a whole number"),
+    (["--scheduler", "nowhere"], "--scheduler 'nowhere': expected a scheduler address"),
+    (["--scheduler", "tcp://127.0.0.1:9", "--workers", "2"], "give one"),
+])
+def test_bad_options_are_one_line_before_anything_is_written(tmp_path, capsys, args, words):
+    from jsb_npc.cli import main
+
+    (tmp_path / "afile").write_text("x")
+    study = _write(tmp_path, 2)
+    before = sorted(p.name for p in tmp_path.iterdir())
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        assert main(["study", str(study), *[a if a != "afile" else str(tmp_path / "afile") for a in args]]) == 2
+    finally:
+        os.chdir(cwd)
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and words in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
