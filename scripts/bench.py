@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -73,7 +72,7 @@ def bench_cosimulation() -> dict[str, float]:
         out[name] = wall / steps / base
     out["cosim_over_bare_ratio_control_10ms"] = (loop_wall_s(jsbsim.with_overrides(["timing.control_dt_s=0.01"]))[0]
                                                  / 10000 / bare)
-    paper = best_of(3, lambda: run_scenario(load_case("A1.2")))
+    paper = best_of(3, lambda: run_scenario(load_case("A1.2")))  # end to end: build, (trim,) fly; the kernel loaded
     jsb = best_of(3, lambda: run_scenario(jsbsim))
     out.update(paper_case_wall_s=paper, jsbsim_case_wall_s=jsb, paper_over_jsbsim_ratio=paper / jsb)
     runs = 5
@@ -83,10 +82,23 @@ def bench_cosimulation() -> dict[str, float]:
     return out
 
 
+_PEAK_RSS_MB: list[float] = []
+
+
 def _cli(*args: str, env: dict | None = None, cwd: str | None = None) -> float:
+    """Wall time of one `jsb-npc` process; its peak RSS is appended to _PEAK_RSS_MB. The process is started by
+    /usr/bin/time where it exists: a child forked straight from this (large) process would count this
+    process's pages in its own peak until it execs."""
+    timer = ["/usr/bin/time", "-f", "%M"] if os.path.exists("/usr/bin/time") else []
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "jsb_npc", *args], check=True, capture_output=True, env=env, cwd=cwd)
-    return time.perf_counter() - start
+    done = subprocess.run([*timer, sys.executable, "-m", "jsb_npc", *args], stdout=subprocess.DEVNULL,
+                          stderr=subprocess.PIPE, text=True, env=env, cwd=cwd)
+    wall = time.perf_counter() - start
+    if done.returncode:
+        raise SystemExit(f"jsb-npc {' '.join(args)} failed ({done.returncode}): {done.stderr[-300:]}")
+    if timer:
+        _PEAK_RSS_MB.append(int(done.stderr.strip().splitlines()[-1]) / 1024)
+    return wall
 
 
 def bench_single_runs(cold: bool) -> dict[str, float]:
@@ -95,10 +107,11 @@ def bench_single_runs(cold: bool) -> dict[str, float]:
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         args = ("run", "A1.2", "--plant", "jsbsim", "--out", tmp)
-        _cli(*args)  # the kernel's cache is warm from here on
-        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        _cli(*args)
+        _PEAK_RSS_MB.clear()
         out["single_run_wall_s"] = min(_cli(*args) for _ in range(3))
-        out["peak_rss_mb"] = max(before, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) / 1024
+        if _PEAK_RSS_MB:
+            out["peak_rss_mb"] = max(_PEAK_RSS_MB)  # one run's process, end to end
         reference = {**os.environ, "JSB_NPC_ENGINE": "reference"}
         out["single_run_wall_s_reference_loop"] = min(_cli(*args, env=reference) for _ in range(3))
         if cold:
@@ -127,7 +140,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="skip the reproduce timing and the cold compile")
     args = parser.parse_args()
-    figures = bench_cosimulation()
+    from jsb_npc.sim.compiled import warm_kernel
+
+    figures = {"kernel_compile_or_load_s": best_of(1, warm_kernel)}  # as a batch does: runs below use the kernel
+    figures.update(bench_cosimulation())
     figures.update(bench_single_runs(cold=not args.quick))
     if not args.quick:
         figures.update(bench_reproduce(figures["jsbsim_bare_run_us"], figures["jsbsim_full_bare_run_us"]))
