@@ -193,10 +193,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 def _cmd_robustness(args: argparse.Namespace) -> int:
     from .runs.folder import check_output_dir
-    from .studies.robustness import full_grid, quick_grid, robustness
+    from .studies.robustness import robustness
 
     check_output_dir(args.out)
-    robustness(Path(args.out), case=args.case, points=quick_grid() if args.quick else full_grid(),
+    robustness(Path(args.out), case=args.case, quick=args.quick,
                extra=args.set or (), jobs=args.jobs)
     return 0
 
@@ -303,13 +303,14 @@ def _parser() -> argparse.ArgumentParser:
                          description=f"Fly the {len(full_grid())}-run grid (initial speed offset x throttle policy x "
                                      "design condition x fixed or scheduled law x actuators) on jsbsim-full and write "
                                      "OUT/robustness/: robustness.html and .md (findings, summary, every run), "
-                                     "robustness.csv, the figures and the worst run's folder; each finished run is "
-                                     "journalled in OUT/robustness.journal.jsonl and a rerun resumes. Exit 0 once written.")
+                                     "robustness.csv, the figures and the worst run's folder. It is the shipped study "
+                                     "robustness.toml on the study engine (Dask): the runs stream to OUT/robustness-runs/ "
+                                     "and a rerun resumes. Exit 0 once written.")
     rob.add_argument("--out", default="results", help="output folder (default ./results); writes OUT/robustness/")
     rob.add_argument("--case", default="A1.2", help="the maneuver (a shipped case or a TOML file; default A1.2)")
     rob.add_argument("--quick", action="store_true",
                      help=f"a {len(quick_grid())}-run subset instead of the {len(full_grid())}-run grid")
-    rob.add_argument("--jobs", type=int, help="worker processes (default: 2 or the number of cores)")
+    rob.add_argument("--jobs", type=int, help="worker processes of the local Dask cluster (default: the number of cores)")
     rob.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key for every run")
     rob.set_defaults(func=_cmd_robustness)
 

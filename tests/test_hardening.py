@@ -177,36 +177,27 @@ def test_json_of_a_run_reads_back(saved):
     assert np.isfinite(load_run(saved).data).all()
 
 
-def test_robustness_journals_each_run_and_resumes(tmp_path, monkeypatch, capsys):
-    from jsb_npc.studies import robustness as study
-
-    points = [study.GridPoint(-20.0, "trim", "FC2", v, "unlimited") for v in ("fixed", "scheduled")]
-    flown = []
-    real = study.run_point
-
-    def counting(point, case="A1.2", extra=()):
-        flown.append(point)
-        return real(point, case, extra)
-
-    monkeypatch.setattr(study, "run_point", counting)
-    first = study.robustness(tmp_path, points=points, extra=["duration_s=1"], jobs=1, verbose=False)
-    journal = (tmp_path / "robustness.journal.jsonl").read_text().splitlines()
-    assert len(flown) == 2 and len(journal) == 2
+def test_robustness_resumes_from_the_study_it_streams(tmp_path, capsys):
+    """A rerun of the grid flies nothing already stored (the study's Parquet parts) and gives the same table; a
+    part lost (as when a study is killed before a batch lands) is flown again, alone."""
     import pandas as pd
+
+    from jsb_npc.studies.robustness import robustness
 
     def table():
         return pd.read_csv(tmp_path / "robustness" / "robustness.csv").drop(columns="wall_s")
 
+    robustness(tmp_path, quick=True, extra=["duration_s=0.5"], jobs=1, verbose=False)
     before = table()
-    # a kill during the second run: its line is cut short; the rerun flies that one only (and the worst again,
-    # whose history the journal does not keep, if it is the first)
-    (tmp_path / "robustness.journal.jsonl").write_text(journal[0] + "\n" + journal[1][:40])
-    flown.clear()
-    study.robustness(tmp_path, points=points, extra=["duration_s=1"], jobs=1, verbose=True)
-    assert "resumed: 1 of 2 done, 1 to go" in capsys.readouterr().out
-    assert points[1] in flown and len(flown) <= 2
-    pd.testing.assert_frame_equal(table(), before)  # the same numbers (wall time aside)
-    assert first["csv"].is_file() and not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+    parts = sorted((tmp_path / "robustness-quick-runs" / "runs").glob("part-*.parquet"))
+    lost = len(pd.read_parquet(parts[0]))
+    parts[0].unlink()
+    capsys.readouterr()
+    robustness(tmp_path, quick=True, extra=["duration_s=0.5"], jobs=1, verbose=True)
+    out = capsys.readouterr().out
+    assert f"resumed: {8 - lost} of 8 done, {lost} to go" in out
+    pd.testing.assert_frame_equal(table(), before)
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 
 def test_workers_die_with_their_parent(tmp_path):

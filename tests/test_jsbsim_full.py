@@ -167,18 +167,31 @@ def test_full_only_keys_are_refused_elsewhere():
         load_case("A1.2").with_overrides(["plant.throttle=idle"])
 
 
-def test_robustness_quick_grid_writes_table_and_figures(tmp_path):
-    from jsb_npc.studies.robustness import GridPoint, robustness
-
-    points = [GridPoint(-20.0, "trim", "FC2", v, "unlimited") for v in ("fixed", "scheduled")]
-    paths = robustness(tmp_path, points=points, extra=["duration_s=5"], jobs=2, verbose=False)
+def test_robustness_is_the_shipped_study_and_gives_todays_numbers(tmp_path):
+    """`jsb-npc robustness --quick` (8 runs of the shipped study on a LocalCluster) writes the grid's table and
+    figures, and every row equals the run built the way the grid's points always were (GridPoint.overrides)."""
     import pandas as pd
 
+    from jsb_npc.studies.grid import quick_grid
+    from jsb_npc.studies.robustness import robustness
+
+    extra = ["duration_s=5"]
+    paths = robustness(tmp_path, quick=True, extra=extra, jobs=2, verbose=False)
     table = pd.read_csv(paths["csv"])
-    assert len(table) == 2 and set(table["variant"]) == {"fixed", "scheduled"}
-    assert (table["dV_min_pct"] < -20).all()
-    fixed, scheduled = (table[table["variant"] == v].iloc[0] for v in ("fixed", "scheduled"))
+    points = quick_grid()
+    assert len(table) == len(points) == 8
+    for (_, row), point in zip(table.iterrows(), points):
+        assert (row["speed_offset_pct"], row["throttle"], row["design_fc"], row["variant"], row["actuators"]) == \
+            (point.speed_offset_pct, point.throttle, point.design_fc, point.variant, point.actuators)
+    for i in (0, 5):  # two grid points flown here the old way: the same metrics, bit for bit
+        m = run_scenario(load_case("A1.2").with_overrides(points[i].overrides() + extra)).metrics
+        assert [table.loc[i, f"e_max_{o}_deg"] for o in ("theta", "beta", "phi")] == list(m["e_max_deg"].values())
+        assert table.loc[i, "dV_min_pct"] == m["speed_change_pct"] and table.loc[i, "nz_max_g"] == m["nz_max_g"]
+    low = table[table["speed_offset_pct"] == -20.0]
+    assert (low["dV_min_pct"] < -20).all()
+    fixed, scheduled = (low[(low["variant"] == v) & (low["throttle"] == "trim")].iloc[0] for v in ("fixed", "scheduled"))
     assert scheduled["e_max_phi_deg"] < fixed["e_max_phi_deg"]  # the scheduled law follows the lost speed
     for key in ("markdown", "html", "grid_figure_unlimited", "worst_figure"):
         assert paths[key].is_file()
     assert (paths["worst_run"] / "history.csv").is_file()
+    assert (tmp_path / "robustness-quick-runs" / "summary.md").is_file()  # the study's own summary beside it

@@ -2,8 +2,8 @@
 
 The grid: initial speed offset x throttle policy x the controller's design flight condition x
 controller variant (the paper's fixed-parameter law, or the law whose design model is rescaled to
-the measured V and qbar every step). Each point flies one case (default A1.2: plant FC2) on
-`jsbsim-full`; the runs are spread over processes.
+the measured V and qbar every step) x actuators. It is the shipped study file `studies/shipped/robustness.toml`,
+flown by the study engine (Dask); this module turns the study's table into the grid's report and figures.
 """
 
 from __future__ import annotations
@@ -11,59 +11,61 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import asdict
-from functools import partial
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 import pandas as pd
 
+from importlib.resources import files
+
 from ..aircraft.airframe import default_actuators
 from ..atomic import atomic_directory
+from ..errors import UserError
 from ..report.document import Heading, Image, Paragraph, Table, to_html, to_markdown
 from ..report.numbers import fixed, fmt, no_negative_zero
 from ..report.study_figures import plot_speed_grid, plot_worst_case
 from ..runs.result import RunResult
 from ..scenario.schema import Scenario
-from ..scenario.shipped import load_case
-from ..control.kernel import kernel_cache_dir
-from ..sim.build import run_scenario
-from ..sim.compiled import warm_kernel
+from ..toml_io import read_toml
+from .engine import run_study
 from .grid import ACTUATORS, THROTTLES, GridPoint, full_grid, quick_grid
-from .journal import Journal, run_key
-from .pool import run_in_processes, worker_count
+from .spec import Study, parse_study
+from .store import read_rows
+from .tasks import fly_one
 
-__all__ = ["GridPoint", "full_grid", "quick_grid", "run_point", "robustness", "summarise", "findings"]
+__all__ = ["GridPoint", "full_grid", "quick_grid", "robustness", "robustness_study", "grid_table", "summarise",
+           "findings", "STUDY_FILE"]
 
-def _scenario(case: str | Path, point: GridPoint, extra: Sequence[str]) -> Scenario:
-    return load_case(case).with_overrides(point.overrides() + list(extra))
-
-
-def _metrics(point: GridPoint, result: RunResult) -> dict:
-    m = result.metrics
-    V = result.column("V_fps")
-    row = {**asdict(point), "status": m["status"], "t_end_s": m["t_end_s"]}
-    row.update({f"e_max_{o}_deg": v for o, v in m["e_max_deg"].items()})
-    row.update({f"e_rms_{o}_deg": v for o, v in m["e_rms_deg"].items()})
-    row.update({f"u_max_{c}_deg": v for c, v in m["u_max_deg"].items()})
-    row.update({
-        "t_at_limit_s": m["t_at_limit_s"],
-        "V0_fps": float(V[0]),
-        "V_min_fps": float(np.nanmin(V)),
-        "V_end_fps": float(V[-1]),
-        "dV_min_pct": m["speed_change_pct"],
-        "dV_end_pct": float(100.0 * (V[-1] / V[0] - 1.0)),
-        "qbar_min_psf": float(np.nanmin(result.column("qbar_psf"))),
-        "nz_max_g": m["nz_max_g"],
-        "wall_s": m["wall_s"],
-    })
-    return row
+#: the shipped study file of the grid; --quick flies this subset of its levels (8 runs)
+STUDY_FILE = "robustness.toml"
+QUICK_LEVELS = {"plant.speed_offset_pct": [-20.0, 0.0], "plant.throttle": ["trim", "speed-hold"], "design_fc": ["FC2"],
+                "variant": ["fixed", "scheduled"], "actuators": ["unlimited"]}
+_COLUMNS = {"plant.speed_offset_pct": "speed_offset_pct", "plant.throttle": "throttle", "speed_change_pct": "dV_min_pct"}
 
 
-def run_point(point: GridPoint, case: str = "A1.2", extra: Sequence[str] = ()) -> tuple[dict, RunResult]:
-    """Fly one grid point; returns its row of metrics and its result."""
-    result = run_scenario(_scenario(case, point, extra))
-    return _metrics(point, result), result
+def robustness_study(case: str | Path = "A1.2", quick: bool = False, extra: Sequence[str] = ()) -> Study:
+    """The shipped grid as a Study: on `case`, with `extra` keys for every run, all levels or the quick subset."""
+    raw = read_toml(files("jsb_npc.studies.shipped") / STUDY_FILE)
+    raw["base"] = str(case)
+    raw["set"] = list(extra)
+    if quick:
+        grid = raw["grid"]
+        for axis, levels in QUICK_LEVELS.items():
+            grid[axis] = levels if isinstance(grid[axis], list) else {k: grid[axis][k] for k in levels}
+        raw["name"] = "robustness-quick-runs"
+    return parse_study(raw)
+
+
+def grid_table(study: Study, rows: pd.DataFrame) -> pd.DataFrame:
+    """The study's rows as the grid's table: one row per grid point in grid order, the grid's column names."""
+    table = rows.set_index("id").loc[[run.id for run in study.runs]].reset_index()
+    return table.rename(columns=_COLUMNS)
+
+
+def _point(row: dict) -> GridPoint:
+    return GridPoint(float(row["speed_offset_pct"]), str(row["throttle"]), str(row["design_fc"]), str(row["variant"]),
+                     str(row["actuators"]))
 
 
 def summarise(table: pd.DataFrame, outputs: Sequence[str]) -> pd.DataFrame:
@@ -172,52 +174,34 @@ def _actuator_text(actuators: str) -> str:
                                               for c, (lo, hi, rate) in limits.items()) + ")"
 
 
-def robustness(out_dir: Path, case: str = "A1.2", points: Sequence[GridPoint] | None = None,
-               extra: Sequence[str] = (), jobs: int | None = None, verbose: bool = True) -> dict[str, Path]:
-    """Run the grid, write robustness.csv / .md / .html and figures under out_dir/robustness/; returns the paths.
+def robustness(out_dir: Path, case: str = "A1.2", quick: bool = False, extra: Sequence[str] = (),
+               jobs: int | None = None, verbose: bool = True) -> dict[str, Path]:
+    """Run the grid (the shipped study, on Dask) and write robustness.csv / .md / .html and figures under
+    out_dir/robustness/; returns the paths.
 
-    Each finished run is journalled in out_dir/robustness.journal.jsonl as it completes; a rerun skips the runs
-    already there (same scenario, same code). The tables and figures are written as one set (the folder is
-    replaced in one step), so a kill leaves the previous set whole.
+    The runs stream to the study's Parquet dataset (out_dir/robustness-runs/, or robustness-quick-runs/) as they
+    finish; a rerun skips the runs already there (same resolved scenario). The tables and figures are written as
+    one set (the folder is replaced in one step), so a kill leaves the previous set whole.
     """
     started = time.perf_counter()
-    points = list(points or full_grid())
-    scenarios = [_scenario(case, p, extra) for p in points]  # validates every run before any is flown
-    base = scenarios[0]
-    keys = [run_key(s.to_dict()) for s in scenarios]
-    journal = Journal(Path(out_dir) / "robustness.journal.jsonl")
-    pending = [i for i, k in enumerate(keys) if k not in journal.done]
-    if verbose and len(pending) < len(points):
-        print(f"robustness: resumed: {len(points) - len(pending)} of {len(points)} done, {len(pending)} to go", flush=True)
-    jobs = worker_count(jobs)
-    outputs = base.outputs
-    key = [f"e_max_{o}_deg" for o in outputs]
-    results: dict[int, RunResult] = {}
-    worst_severity = -np.inf
-    compiling = warm_kernel() if pending else 0.0  # loaded once here, inherited by the forked workers
-    if compiling and verbose:
-        print(f"robustness: compiled the step kernel in {compiling:.1f} s (once: cached in {kernel_cache_dir()})",
-              flush=True)
-    for i, (row, result) in zip(pending, run_in_processes(partial(run_point, case=case, extra=tuple(extra)),
-                                                          [points[i] for i in pending], jobs, label="robustness",
-                                                          progress=verbose)):
-        journal.record(keys[i], row)
-        severity = _severity(row, key)
-        if severity > worst_severity:  # the worst run is kept from its worker, not flown again
-            worst_severity, results = severity, {i: result}
-    rows = [journal.done[k] for k in keys]
-    worst_index = max(range(len(rows)), key=lambda i: (_severity(rows[i], key), -i))
-    worst = points[worst_index]
-    worst_result = results.get(worst_index) or run_point(worst, case, extra)[1]  # flown again only on a resume
-    with atomic_directory(Path(out_dir) / "robustness") as out:
-        paths = _write_tables(out, pd.DataFrame(rows), base, worst, worst_result, jobs, started, len(points))
+    study = robustness_study(case, quick, extra)  # every run resolved and validated before any is flown
+    study_dir, missing = run_study(study, Path(out_dir), workers=jobs, verbose=verbose)
+    if missing:
+        raise UserError(f"robustness: {missing} of {len(study.runs)} runs not flown (a batch was lost); rerun to "
+                        "resume")
+    table = grid_table(study, read_rows(study_dir))
+    key = [f"e_max_{o}_deg" for o in study.outputs]
+    worst_index = max(range(len(table)), key=lambda i: (_severity(table.iloc[i], key), -i))
+    worst = _point(table.iloc[worst_index].to_dict())
+    worst_result = fly_one(study.runs[worst_index].scenario)  # its figure needs its history: one run again
+    with atomic_directory(Path(out_dir) / "robustness", owned=_TABLE_FILES) as out:
+        paths = _write_tables(out, table, study.base, worst, worst_result, len(study.runs), started)
     final = Path(out_dir) / "robustness"
     paths = {name: final / path.relative_to(out) for name, path in paths.items()}
     if verbose:
-        table = pd.DataFrame(rows)
         ok = int((table["status"] == "ok").sum())
         statuses = ", ".join(f"{n} {s}" for s, n in table["status"].value_counts().items())
-        print(f"robustness: {len(points)} runs ({statuses}) in {time.perf_counter() - started:.1f} s; worst "
+        print(f"robustness: {len(table)} runs ({statuses}) in {time.perf_counter() - started:.1f} s; worst "
               f"{worst.variant} law, design {worst.design_fc}, speed {worst.speed_offset_pct:+g} %, throttle "
               f"{worst.throttle}, {worst.actuators} actuators: max e_max {table[key].max(axis=1).max():.3g} deg; "
               f"{ok} tracked; wrote {paths['markdown']}")
@@ -229,8 +213,12 @@ def _severity(row: dict, key: Sequence[str]) -> float:
     return max(row[k] for k in key) + 1e6 * (row["status"] != "ok")
 
 
+#: what the report folder holds (anything else a user put there is kept)
+_TABLE_FILES = ("robustness.csv", "robustness.md", "robustness.html", "robustness.json", "worst_case.png")
+
+
 def _write_tables(out: Path, table: pd.DataFrame, base: Scenario, worst: GridPoint, worst_result: RunResult,
-                  jobs: int, started: float, n_points: int) -> dict[str, Path]:
+                  n_points: int, started: float) -> dict[str, Path]:
     """The csv, md, html, json and figures of the study, and the worst run's folder, into `out`."""
     outputs = base.outputs
     worst_dir = worst_result.save(out)
@@ -246,7 +234,7 @@ def _write_tables(out: Path, table: pd.DataFrame, base: Scenario, worst: GridPoi
                    f"{worst.variant} law ({worst_result.status})\n{_actuator_text(worst.actuators)}")
     blocks = [
         Heading(1, f"Robustness to speed: case {base.name} on jsbsim-full"),
-        Paragraph(f"{n_points} runs in {wall:.1f} s on {jobs} processes. Plant flight condition "
+        Paragraph(f"{n_points} runs (the shipped study `{STUDY_FILE}`, on Dask) in {wall:.1f} s. Plant flight condition "
                   f"{base.plant.flight_condition}; speed offsets are of the initial, trimmed level-flight speed. Peak "
                   "errors in deg; 'at a limit' is the time some control sits at its actuator limit; ΔV in % of the "
                   "initial speed; n_z the peak load factor. Actuators: " + "; ".join(_actuator_text(a) for a in levels)

@@ -34,6 +34,7 @@ def fly_one(scenario: Mapping[str, Any]):
 def fly_batch(items: Sequence[Mapping[str, Any]], keep: bool = False) -> tuple[list[dict], list]:
     """Fly each item ({id, grid_point, sample, seed, parameters, scenario}); returns (rows, results), results only
     when `keep` (else empty)."""
+    from ..control import kernel  # noqa: F401 - loaded once per worker: its runs fly the compiled kernel
     from ..runs.metrics import metrics_row
 
     rows, results = [], []

@@ -1,0 +1,1 @@
+"""Study files shipped with the package (`robustness.toml`: the speed-robustness grid of `jsb-npc robustness`)."""
