@@ -3,8 +3,8 @@
 Absolute times differ 2-3x between machines; the figures that mean something are ratios to the bare JSBSim
 step measured in the same run. Run it on an otherwise idle machine.
 
-    python scripts/bench.py            # everything (about 2 minutes)
-    python scripts/bench.py --quick    # no reproduce, no cold-compile measurement
+    python scripts/bench.py            # everything (about 3 minutes)
+    python scripts/bench.py --quick    # no reproduce, no study, no cold-compile measurement
 """
 
 from __future__ import annotations
@@ -136,6 +136,39 @@ def bench_reproduce(bare_us: float, bare_full_us: float) -> dict[str, float]:
             "reproduce_size_mb": size}
 
 
+def bench_study(runs: int, bare_full_us: float) -> dict[str, float]:
+    """A study of `runs` 10-s jsbsim-full runs (a grid over the initial speed and the throttle policy) on a
+    LocalCluster of 1 and of 2 workers, end to end (cluster start, batches, Parquet, summary), and the cost of
+    starting and closing the cluster alone."""
+    import logging
+
+    from dask.distributed import Client, LocalCluster
+
+    from jsb_npc.studies.engine import run_study
+    from jsb_npc.studies.spec import parse_study
+
+    offsets = [round(-20.0 + 40.0 * i / (runs // 4 - 1), 3) for i in range(runs // 4)]
+    raw = {"name": "bench", "base": "A1.2", "plant": "jsbsim-full",
+           "grid": {"plant.speed_offset_pct": offsets, "plant.throttle": ["trim", "idle", "full", "speed-hold"]}}
+    out = {}
+    for workers in (1, 2):
+        with tempfile.TemporaryDirectory() as tmp:
+            study = parse_study(raw)
+            start = time.perf_counter()
+            run_study(study, Path(tmp), workers=workers, verbose=False)
+            out[f"study_runs_per_s_{workers}_worker{'s' if workers > 1 else ''}"] = len(study.runs) / (
+                time.perf_counter() - start)
+        start = time.perf_counter()
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        Client(cluster, set_as_default=False).close()
+        cluster.close()
+        out[f"study_cluster_start_s_{workers}"] = time.perf_counter() - start
+    out["study_scaling_1_to_2"] = out["study_runs_per_s_2_workers"] / out["study_runs_per_s_1_worker"]
+    out["study_runs_per_s_limit_2_cores"] = 2.0 / (10000 * bare_full_us * 1e-6)
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="skip the reproduce timing and the cold compile")
@@ -147,9 +180,10 @@ def main() -> None:
     figures.update(bench_single_runs(cold=not args.quick))
     if not args.quick:
         figures.update(bench_reproduce(figures["jsbsim_bare_run_us"], figures["jsbsim_full_bare_run_us"]))
+        figures.update(bench_study(80, figures["jsbsim_full_bare_run_us"]))
     targets = {"cosim_over_bare_ratio": "<= 1.5", "cosim_over_bare_ratio_full": "<= 1.5",
                "paper_over_jsbsim_ratio": "<= 0.2", "full_runs_per_s_per_core": ">= 5", "reproduce_over_floor": "<= 4",
-               "peak_rss_mb": "<= 231"}
+               "peak_rss_mb": "<= 231", "study_runs_per_s_2_workers": ">= 8", "study_scaling_1_to_2": ">= 1.8"}
     for name, value in figures.items():
         target = f" (target {targets[name]})" if name in targets else ""
         print(f"{name}: {value:.3f}{target}" if value < 100 else f"{name}: {value:.0f}{target}")
