@@ -153,7 +153,7 @@ def _write(tmp_path, runs: int) -> Path:
 def test_a_killed_client_takes_its_workers_and_the_rerun_resumes(tmp_path):
     study = _write(tmp_path, 16)
     client = subprocess.Popen(JSB_NPC + ["study", str(study), "--out", str(tmp_path), "--workers", "2"],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
     _wait_for_parts(tmp_path / "k", 2, client)
     workers = _children(client.pid)
     client.send_signal(signal.SIGKILL)
@@ -164,7 +164,8 @@ def test_a_killed_client_takes_its_workers_and_the_rerun_resumes(tmp_path):
     assert not any(_alive(p) for p in workers), "workers outlived their client"
     kept = len(load_study(tmp_path / "k"))
     assert 2 <= kept < 16
-    done = subprocess.run(JSB_NPC + ["study", str(study), "--out", str(tmp_path), "--workers", "2"], capture_output=True,
+    done = subprocess.run(JSB_NPC + ["study", str(study), "--out", str(tmp_path), "--workers", "2"], cwd=tmp_path,
+                          capture_output=True,
                           text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert f"resumed: {kept} of 16 done, {16 - kept} to go" in done.stdout
@@ -186,15 +187,16 @@ def test_a_scheduler_and_two_worker_processes_one_killed_mid_study(tmp_path):
     env = {**os.environ, "DASK_DISTRIBUTED__LOGGING__DISTRIBUTED": "error"}
     processes = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
                                    "--port", str(port), "--no-dashboard"],
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)]
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, cwd=tmp_path)]
     try:
         for _ in range(2):
             processes.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
                                                "--no-nanny", "--host", "127.0.0.1", "--no-dashboard"],
-                                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env))
+                                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
+                                              cwd=tmp_path))
         study = _write(tmp_path, 14)
         client = subprocess.Popen(JSB_NPC + ["study", str(study), "--out", str(tmp_path), "--scheduler", address],
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
         _wait_for_parts(tmp_path / "k", 2, client, timeout=90)
         processes[1].send_signal(signal.SIGKILL)
         out, err = client.communicate(timeout=120)
