@@ -35,3 +35,12 @@ def _random_states(n: int, seed: int = 0) -> np.ndarray:
 def random_states():
     """random_states(n, seed) -> (n, 7) array of states."""
     return _random_states
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernel():
+    """Load (in a fresh environment: compile, once) the step kernel before any test, so that the subprocesses and
+    Dask workers the tests start find numba's cache warm instead of each compiling it again."""
+    from jsb_npc.sim.compiled import warm_kernel
+
+    warm_kernel()

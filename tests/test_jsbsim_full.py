@@ -176,7 +176,7 @@ def test_robustness_is_the_shipped_study_and_gives_todays_numbers(tmp_path):
     from jsb_npc.studies.robustness import robustness
 
     extra = ["duration_s=5"]
-    paths = robustness(tmp_path, quick=True, extra=extra, jobs=2, verbose=False)
+    paths = robustness(tmp_path, quick=True, extra=extra, jobs=1, verbose=False)
     table = pd.read_csv(paths["csv"])
     points = quick_grid()
     assert len(table) == len(points) == 8
@@ -194,4 +194,4 @@ def test_robustness_is_the_shipped_study_and_gives_todays_numbers(tmp_path):
     for key in ("markdown", "html", "grid_figure_unlimited", "worst_figure"):
         assert paths[key].is_file()
     assert (paths["worst_run"] / "history.csv").is_file()
-    assert (tmp_path / "robustness-quick-runs" / "summary.md").is_file()  # the study's own summary beside it
+    assert list((tmp_path / "robustness-quick-runs" / "runs").glob("part-*.parquet"))  # the study's dataset beside it

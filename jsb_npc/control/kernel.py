@@ -8,8 +8,8 @@ agrees with the reference to 1e-12. The reference stays the test oracle and the 
 kernel does not cover (any output map other than the aircraft's, m != 3, a full Q or R).
 
 Compiled code is cached in a user-writable folder (`NUMBA_CACHE_DIR`, by default
-`$XDG_CACHE_HOME/jsb-npc/numba/<code fingerprint>` or the same under `~/.cache`), never inside the installed
-package; one folder per version of the code, so that a new version never reads an older one's cache.
+`$XDG_CACHE_HOME/jsb-npc/numba/<hash of this file>` or the same under `~/.cache`), never inside the installed
+package; one folder per version of this file, so that a new version never reads an older one's cache.
 """
 
 from __future__ import annotations
@@ -24,11 +24,13 @@ __all__ = ["kernel_cache_dir", "STATUS_OK", "STATUS_DIVERGED", "STATUS_FAILED", 
 
 
 def kernel_cache_dir() -> Path:
-    """Where numba keeps the compiled kernel."""
-    from ..fingerprint import code_fingerprint
+    """Where numba keeps the compiled kernel: one folder per version of this file (a new version never reads an
+    older one's cache index)."""
+    import hashlib
 
+    version = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:16]
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(base, "jsb-npc", "numba", code_fingerprint())))
+    return Path(os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(base, "jsb-npc", "numba", version)))
 
 
 kernel_cache_dir()

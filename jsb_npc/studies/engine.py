@@ -108,8 +108,9 @@ def _write_scenarios(study_dir: Path, runs: Sequence[RunSpec]) -> None:
 
 
 def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler: str | None = None,
-              save_runs: str = "none", verbose: bool = True) -> tuple[Path, int]:
-    """Fly the study's missing runs and write its summary; returns (study folder, runs not flown)."""
+              save_runs: str = "none", verbose: bool = True, summary: bool = True) -> tuple[Path, int]:
+    """Fly the study's missing runs and write its summary (unless `summary` is False: a caller that reports the
+    table its own way); returns (study folder, runs not flown)."""
     from ..runs.folder import save_run
     from .summary import severity, write_summary
 
@@ -183,7 +184,8 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     wall = time.perf_counter() - started
     ids = {r.id for r in runs}
     table = table[table["id"].isin(ids)].reset_index(drop=True)
-    paths = write_summary(study, table, study_dir, wall_s=wall, workers=used_workers, flown=flown)
+    paths = (write_summary(study, table, study_dir, wall_s=wall, workers=used_workers, flown=flown) if summary
+             else {"markdown": study_dir / "runs"})
     if verbose:
         passed = int(table["pass"].sum()) if "pass" in table else 0
         statuses = ", ".join(f"{n} {s}" for s, n in table["status"].value_counts().items())

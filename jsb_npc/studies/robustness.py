@@ -180,12 +180,13 @@ def robustness(out_dir: Path, case: str = "A1.2", quick: bool = False, extra: Se
     out_dir/robustness/; returns the paths.
 
     The runs stream to the study's Parquet dataset (out_dir/robustness-runs/, or robustness-quick-runs/) as they
-    finish; a rerun skips the runs already there (same resolved scenario). The tables and figures are written as
+    finish; a rerun skips the runs already there (same resolved scenario). The grid's report is this module's
+    (the study engine's generic summary is not written for it). The tables and figures are written as
     one set (the folder is replaced in one step), so a kill leaves the previous set whole.
     """
     started = time.perf_counter()
     study = robustness_study(case, quick, extra)  # every run resolved and validated before any is flown
-    study_dir, missing = run_study(study, Path(out_dir), workers=jobs, verbose=verbose)
+    study_dir, missing = run_study(study, Path(out_dir), workers=jobs, verbose=verbose, summary=False)
     if missing:
         raise UserError(f"robustness: {missing} of {len(study.runs)} runs not flown (a batch was lost); rerun to "
                         "resume")
