@@ -457,22 +457,33 @@ def _law(F, I, M, combos, x, cmd, u, e):
 
 
 @njit(cache=True)
+def _measure(k, p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, fz, weight, F, history):
+    """The 13 readings into F's state and air data; the departure check (10 + its code, with the row's state
+    logged, where the state is past a limit; else 0)."""
+    x, air = F[X:X + 7], F[AIR:AIR + 5]
+    _read_into(F, p, q_, r, alpha, beta, phi_raw, theta, x)
+    air[0], air[1], air[2], air[3], air[4] = V, qbar, mach, h_ft, -fz / weight
+    code = departure_code(x, F[LIM], F[LIM + 1], F[LIM + 2])
+    if code:
+        history[k, 0] = k * F[PERIOD]
+        for i in range(7):
+            history[k, 1 + i] = x[i]
+        return 10 + code
+    return 0
+
+
+@njit(cache=True)
 def step_jsbsim(k, p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, fz, weight, F, I, M, combos, commands,
                 history):
     """One controller step of a JSBSim plant from its 13 raw readings, the law at the measured state.
     Returns 0 to go on (F[U:U+3] holds the control, I[FLAGS] = 1 where it changed), else the stop code."""
     x, air, u, u_prev = F[X:X + 7], F[AIR:AIR + 5], F[U:U + 3], F[U_PREV:U_PREV + 3]
-    _read_into(F, p, q_, r, alpha, beta, phi_raw, theta, x)
-    air[0], air[1], air[2], air[3], air[4] = V, qbar, mach, h_ft, -fz / weight
+    code = _measure(k, p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, fz, weight, F, history)
+    if code:
+        return code
     for i in range(3):
         u_prev[i] = u[i]
     t = k * F[PERIOD]
-    code = departure_code(x, F[LIM], F[LIM + 1], F[LIM + 2])
-    if code:
-        history[k, 0] = t
-        for i in range(7):
-            history[k, 1 + i] = x[i]
-        return 10 + code
     cmd = commands[k]
     if F[SCHED] > 0.0:
         _rescale(F[BASE:VEC], air[0], air[1], F[SCHED + 1], F[SCHED + 2], F[SCHED + 3], F[DES:BASE])
@@ -522,15 +533,10 @@ def measure_jsbsim(k, p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft
     the prediction) and the measured error; keep the prediction error as the next bias; then, if predict_next,
     compute the next control from these same readings. Returns 0, the stop code, or 2 where the law fails."""
     x, air = F[X:X + 7], F[AIR:AIR + 5]
-    _read_into(F, p, q_, r, alpha, beta, phi_raw, theta, x)
-    air[0], air[1], air[2], air[3], air[4] = V, qbar, mach, h_ft, -fz / weight
-    t = k * F[PERIOD]
-    code = departure_code(x, F[LIM], F[LIM + 1], F[LIM + 2])
+    code = _measure(k, p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, fz, weight, F, history)
     if code:
-        history[k, 0] = t
-        for i in range(7):
-            history[k, 1 + i] = x[i]
-        return 10 + code
+        return code
+    t = k * F[PERIOD]
     cmd = commands[k]
     e = F[EMEAS:EMEAS + 3]
     index = I[IDX:IDX + 3]
