@@ -13,15 +13,21 @@ _DEG = math.degrees(1.0)
 _UNITS = {"s": "s", "dps": "deg/s", "deg": "deg", "fps": "ft/s", "psf": "lbf/ft^2", "ft": "ft", "g": "g"}
 
 
+def _state(name: str) -> str:
+    """A state's name, also for its measured column (theta_meas -> theta)."""
+    return name.removesuffix("_meas")
+
+
 def export_name(name: str) -> str:
-    """Column name at the user's edge: degrees for angles, deg/s for rates, unit suffix always."""
+    """Column name at the user's edge: degrees for angles, deg/s for rates, unit suffix always (also for a
+    sensor's measured state: theta_meas -> theta_meas_deg, p_meas -> p_meas_dps)."""
     if name == "t":
         return "t_s"
-    if name in ANGLE_RATE_STATES:
+    if _state(name) in ANGLE_RATE_STATES:
         return f"{name}_dps"
-    if name in ANGLE_STATES or name in _ANGLE_CONTROLS or name.endswith(("_cmd", "_err")):
+    if _state(name) in ANGLE_STATES or name in _ANGLE_CONTROLS or name.endswith(("_cmd", "_err")):
         return f"{name}_deg"
-    return name  # already carries its unit: V_fps, qbar_psf, mach, h_ft, nz_g
+    return name  # already carries its unit: V_fps, qbar_psf, mach, h_ft, nz_g, V_meas_fps, qbar_meas_psf
 
 
 def internal_name(exported: str) -> str:
@@ -29,9 +35,9 @@ def internal_name(exported: str) -> str:
     if exported == "t_s":
         return "t"
     base, _, suffix = exported.rpartition("_")
-    if suffix == "dps" and base in ANGLE_RATE_STATES:
+    if suffix == "dps" and _state(base) in ANGLE_RATE_STATES:
         return base
-    if suffix == "deg" and (base in ANGLE_STATES or base in _ANGLE_CONTROLS or base.endswith(("_cmd", "_err"))):
+    if suffix == "deg" and (_state(base) in ANGLE_STATES or base in _ANGLE_CONTROLS or base.endswith(("_cmd", "_err"))):
         return base
     return exported
 

@@ -20,17 +20,23 @@ from ..aircraft.model import CONTROL_NAMES, STATE_NAMES
 from ..plants.base import AIR_DATA_FIELDS
 from ..units import export_factor, export_name, unit_of
 
-__all__ = ["RunResult", "history_columns"]
+__all__ = ["RunResult", "history_columns", "measured_name"]
 
 #: the leading exported columns, in order; per-output command/error pairs and air data follow
 _EXPORT_HEAD = ("t",) + STATE_NAMES + ("V_fps",) + CONTROL_NAMES
 
 
-def history_columns(outputs: Sequence[str]) -> tuple[str, ...]:
+def measured_name(signal: str) -> str:
+    """The internal column of a sensor's measured signal: theta -> theta_meas, V -> V_meas_fps, qbar -> qbar_meas_psf."""
+    return {"V": "V_meas_fps", "qbar": "qbar_meas_psf"}.get(signal, f"{signal}_meas")
+
+
+def history_columns(outputs: Sequence[str], measured: Sequence[str] = ()) -> tuple[str, ...]:
     """A run's internal columns (s, rad, rad/s), in the order the loop logs them: time, states, air data,
-    controls, then the command and the error of each output."""
+    controls, the command and the error of each output, then the measured signals (with [sensors] only)."""
     return (("t",) + STATE_NAMES + AIR_DATA_FIELDS + CONTROL_NAMES
-            + tuple(f"{o}_cmd" for o in outputs) + tuple(f"{o}_err" for o in outputs))
+            + tuple(f"{o}_cmd" for o in outputs) + tuple(f"{o}_err" for o in outputs)
+            + tuple(measured_name(s) for s in measured))
 
 
 @dataclass

@@ -30,6 +30,7 @@ __all__ = [
     "Scenario", "PlantSpec", "ControllerSpec", "CommandSpec", "TimingSpec", "TrackingSpec", "ScenarioError",
     "INITIAL_KEYS", "TOP_KEYS", "SECTIONS", "parse_scenario", "load_scenario", "REFERENCE_GROUPS", "check_name",
     "history_row_bytes", "SCALABLE_DERIVATIVES", "TURBULENCE_SEVERITIES", "TURBULENCE_MODELS", "MAX_SEED",
+    "SENSOR_SIGNALS", "sensor_unit", "measured_columns",
 ]
 
 #: [initial] keys: each state with its unit (deg, deg/s), in state order
@@ -37,7 +38,7 @@ INITIAL_KEYS = tuple(export_name(s) for s in STATE_NAMES)
 #: [reference] group: how the report groups the paper's cases (nominal: plant and design model at one condition, q0 = 100)
 REFERENCE_GROUPS = ("nominal", "off-nominal", "low-weight", "slow-command", "initial-error", "remark-1")
 TOP_KEYS = ("name", "description", "duration_s", "seed", "outputs", "plant", "controller", "command", "initial",
-            "timing", "tracking", "reference")
+            "timing", "tracking", "reference", "sensors")
 #: the run's random seed (JSBSim's atmosphere/randomseed for turbulence): 0..2^31 - 1
 MAX_SEED = 2**31 - 1
 #: derivatives `plant.derivative_scale` may scale (the aerodynamic ones; not the inertia ratios i1-i3)
@@ -51,7 +52,11 @@ TURBULENCE_SEVERITIES = {"none": (0, 0.0), "light": (3, 15 * 1.6878099), "modera
 TURBULENCE_MODELS = {"dryden": 3, "tustin": 4}
 _TURBULENCE_KEYS = ("severity", "model", "windspeed_20ft_fps")
 #: the tables of a scenario
-SECTIONS = ("plant", "controller", "command", "initial", "timing", "tracking", "reference")
+SECTIONS = ("plant", "controller", "command", "initial", "timing", "tracking", "reference", "sensors")
+#: [sensors] signals: the seven states the law reads, and the air data V and qbar a scheduled law reads
+SENSOR_SIGNALS = STATE_NAMES + ("V", "qbar")
+#: the most whole controller periods a sensor may delay its signal
+MAX_SENSOR_DELAY = 10_000
 _PLANT_KEYS = ("model", "flight_condition", "kinematics", "input_delay", "departure_alpha_deg", "departure_beta_deg",
                "departure_theta_deg", "throttle", "speed_offset_pct", "stall", "actuator_limits_deg",
                "actuator_rates_dps", "aircraft", "aircraft_path", "controls", "settings", "derivative_scale", "turbulence")
@@ -166,8 +171,10 @@ class Scenario:
     timing: TimingSpec
     tracking: TrackingSpec = TrackingSpec()
     reference: Mapping[str, Any] = field(default_factory=dict)
-    #: the run's random seed (turbulence); written by to_dict only when not 0
+    #: the run's random seed (turbulence, sensor noise); written by to_dict only when not 0
     seed: int = 0
+    #: [sensors]: per signal {noise_<unit>, bias_<unit>, delay_periods}, only the non-zero ones; empty = perfect sensors
+    sensors: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
 
     @property
     def plant_steps_per_period(self) -> int:
@@ -202,6 +209,8 @@ class Scenario:
         }
         if self.seed:
             data["seed"] = self.seed
+        if self.sensors:
+            data["sensors"] = {k: dict(v) for k, v in self.sensors.items()}
         if self.reference:
             data["reference"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.reference.items()}
         return data
@@ -455,13 +464,48 @@ def _schedule(value: Any, m: int) -> tuple[tuple[float, tuple[float, ...]], ...]
     return tuple(schedule)
 
 
-def history_row_bytes(m: int) -> int:
-    """Bytes of one history row (runs.result.history_columns): time, states, air data, controls, and the command
-    and error of each of m outputs, 8 bytes each."""
-    return 8 * (1 + len(STATE_NAMES) + len(AIR_DATA_FIELDS) + len(CONTROL_NAMES) + 2 * m)
+def history_row_bytes(m: int, measured: int = 0) -> int:
+    """Bytes of one history row (runs.result.history_columns): time, states, air data, controls, the command
+    and error of each of m outputs, and `measured` sensor columns, 8 bytes each."""
+    return 8 * (1 + len(STATE_NAMES) + len(AIR_DATA_FIELDS) + len(CONTROL_NAMES) + 2 * m + measured)
 
 
-def _timing(tt: dict, duration_s: float, m: int) -> TimingSpec:
+def sensor_unit(signal: str) -> str:
+    """The unit suffix of a [sensors] signal's noise and bias keys: deg, dps, fps or psf."""
+    return {"V": "fps", "qbar": "psf"}.get(signal) or export_name(signal).rsplit("_", 1)[1]
+
+
+def measured_columns(sensors: Mapping[str, Any], scheduled: bool) -> tuple[str, ...]:
+    """The measured signals a run with [sensors] logs (none with perfect sensors): the seven states, and V and
+    qbar when the law is scheduled on them."""
+    if not sensors:
+        return ()
+    return STATE_NAMES + (("V", "qbar") if scheduled else ())
+
+
+def _sensors(value: Any, scheduled: bool) -> dict[str, dict[str, float]]:
+    """[sensors] resolved: per signal only the non-zero keys, signals with none dropped (perfect = nominal)."""
+    raw = table("sensors", value, SENSOR_SIGNALS)
+    sensors = {}
+    for signal in SENSOR_SIGNALS:
+        if signal not in raw:
+            continue
+        unit, where = sensor_unit(signal), f"sensors.{signal}"
+        entry = table(where, raw[signal], (f"noise_{unit}", f"bias_{unit}", "delay_periods"))
+        limit = {"deg": 90.0, "dps": 360.0, "fps": 1000.0, "psf": 2000.0}[unit]
+        resolved = {f"noise_{unit}": number(f"{where}.noise_{unit}", entry.get(f"noise_{unit}", 0.0), nonnegative=True,
+                                            magnitude=limit),
+                    f"bias_{unit}": number(f"{where}.bias_{unit}", entry.get(f"bias_{unit}", 0.0), magnitude=limit),
+                    "delay_periods": whole(f"{where}.delay_periods", entry.get("delay_periods", 0), 0, MAX_SENSOR_DELAY)}
+        resolved = {k: v for k, v in resolved.items() if v != 0}
+        if resolved and signal in ("V", "qbar") and not scheduled:
+            raise ScenarioError(f"{where}: only a scheduled law reads {signal}; set controller.scheduled = true or drop it")
+        if resolved:
+            sensors[signal] = resolved
+    return sensors
+
+
+def _timing(tt: dict, duration_s: float, m: int, measured: int = 0) -> TimingSpec:
     default = TimingSpec()
     timing = TimingSpec(
         plant_dt_s=number("timing.plant_dt_s", tt.get("plant_dt_s", default.plant_dt_s), positive=True, magnitude=1.0),
@@ -478,7 +522,7 @@ def _timing(tt: dict, duration_s: float, m: int) -> TimingSpec:
     if periods * n_sub > timing.max_plant_steps:
         raise ScenarioError(f"duration_s={duration_s} at timing.plant_dt_s={timing.plant_dt_s} is {periods * n_sub:,} plant "
                             f"steps, past the cap of {timing.max_plant_steps:,}; raise timing.max_plant_steps to allow it")
-    history_mb = (periods + 1) * history_row_bytes(m) / 2**20
+    history_mb = (periods + 1) * history_row_bytes(m, measured) / 2**20
     if history_mb > timing.max_history_mb:
         raise ScenarioError(f"duration_s={duration_s} at timing.control_dt_s={timing.control_dt_s} logs {periods + 1:,} rows "
                             f"({history_mb:,.0f} MiB of history), past the cap of {timing.max_history_mb:,} MiB; raise "
@@ -559,6 +603,7 @@ def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
     initial = {k: number(f"initial.{k}", it[k], magnitude=180.0 if k.endswith("_deg") else 3600.0)
                for k in INITIAL_KEYS if k in it}
 
+    sensors = _sensors(raw.get("sensors", {}), controller.scheduled)
     return Scenario(
         name=name,
         description=text("description", raw.get("description", "")),
@@ -568,10 +613,12 @@ def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
         controller=controller,
         command=command,
         initial=initial,
-        timing=_timing(table("timing", raw.get("timing", {}), _TIMING_KEYS), duration, m),
+        timing=_timing(table("timing", raw.get("timing", {}), _TIMING_KEYS), duration, m,
+                       len(measured_columns(sensors, controller.scheduled))),
         tracking=_tracking(table("tracking", raw.get("tracking", {}), _TRACKING_KEYS)),
         reference=_reference(table("reference", raw.get("reference", {}), _REFERENCE_KEYS), m),
         seed=whole("seed", raw.get("seed", 0), 0, MAX_SEED),
+        sensors=sensors,
     )
 
 

@@ -18,11 +18,13 @@ from ..plants.base import ControlLimits, Plant
 from ..plants.paper import PaperPlant
 from ..runs.result import RunResult
 from ..aircraft.paper_xml import scale_property
-from ..scenario.schema import INITIAL_KEYS, TURBULENCE_MODELS, TURBULENCE_SEVERITIES, Scenario
+from ..scenario.schema import (INITIAL_KEYS, TURBULENCE_MODELS, TURBULENCE_SEVERITIES, Scenario, measured_columns,
+                               sensor_unit)
 from .departure import DepartureLimits, TrackingRule
 from .loop import Simulation
+from .sensors import SIGNALS, Sensors
 
-__all__ = ["plant_condition", "design_condition", "make_plant", "scaled_condition", "atmosphere_properties", "controller_settings", "initial_state",
+__all__ = ["plant_condition", "design_condition", "make_plant", "scaled_condition", "atmosphere_properties", "controller_settings", "initial_state", "make_sensors",
            "build_simulation", "run_scenario"]
 
 
@@ -134,6 +136,20 @@ def initial_state(scenario: Scenario, plant: Plant) -> tuple[float, ...]:
     return tuple(x)
 
 
+def make_sensors(scenario: Scenario) -> Sensors | None:
+    """The [sensors] models in internal units (deg -> rad), seeded from the scenario's seed; None for perfect ones."""
+    if not scenario.sensors:
+        return None
+    noise, bias, delay = [], [], []
+    for signal in SIGNALS:
+        entry, unit = scenario.sensors.get(signal, {}), sensor_unit(signal)
+        factor = math.radians(1.0) if unit in ("deg", "dps") else 1.0
+        noise.append(entry.get(f"noise_{unit}", 0.0) * factor)
+        bias.append(entry.get(f"bias_{unit}", 0.0) * factor)
+        delay.append(entry.get("delay_periods", 0))
+    return Sensors(noise, bias, delay, scenario.seed, measured_columns(scenario.sensors, scenario.controller.scheduled))
+
+
 def build_simulation(scenario: Scenario) -> tuple[Simulation, tuple[float, ...]]:
     """The closed loop of a scenario and its initial state."""
     design = PaperAircraftModel(design_condition(scenario))
@@ -151,7 +167,7 @@ def build_simulation(scenario: Scenario) -> tuple[Simulation, tuple[float, ...]]
     p = scenario.plant
     departure = DepartureLimits.from_deg(p.departure_alpha_deg, p.departure_beta_deg, p.departure_theta_deg)
     tracking = TrackingRule(math.radians(scenario.tracking.lost_error_deg), scenario.tracking.from_s)
-    return (Simulation(plant, controller, command, scenario.duration_s, departure, tracking),
+    return (Simulation(plant, controller, command, scenario.duration_s, departure, tracking, make_sensors(scenario)),
             initial_state(scenario, plant))
 
 

@@ -39,6 +39,8 @@ def supports(simulation: "Simulation") -> str:
         return "a full Q or R"
     if type(plant) not in (PaperPlant, JSBSimPlant, FullJSBSimPlant):  # the kernel knows these plants' steps
         return f"plant {type(plant).__name__}"
+    if getattr(simulation, "sensors", None) is not None:
+        return "sensor models"
     return ""
 
 

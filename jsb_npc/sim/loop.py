@@ -15,13 +15,14 @@ from typing import Any, Mapping, Protocol, Sequence
 
 import numpy as np
 
-from ..aircraft.model import STATE_NAMES
+from ..aircraft.model import STATE_NAMES, state_index
 from ..control.command import CommandGenerator
 from ..control.law import ControllerFailure, ControllerSettings, OutputMap, ScheduledOutputMap
 from ..plants.base import Plant
 from ..runs.result import RunResult, history_columns
 from ..timing import periods_in, steps_per_period
 from .departure import DepartureLimits, TrackingRule
+from .sensors import Sensors
 
 __all__ = ["Simulation", "Controller", "KERNEL_MIN_STEPS"]
 
@@ -49,7 +50,7 @@ class Simulation:
     """Closed loop of `plant`, `controller` and `command` over `duration_s`."""
 
     def __init__(self, plant: Plant, controller: Controller, command: CommandGenerator, duration_s: float,
-                 departure: DepartureLimits, tracking: TrackingRule | None = None) -> None:
+                 departure: DepartureLimits, tracking: TrackingRule | None = None, sensors: Sensors | None = None) -> None:
         self.plant = plant
         self.controller = controller
         self.command = command
@@ -57,11 +58,13 @@ class Simulation:
         self.n_periods = periods_in(duration_s, controller.period_s)
         self.departure = departure
         self.tracking = tracking
+        #: sensor models between the plant and the law (None: the law reads the true state)
+        self.sensors = sensors
         #: a scheduled design model is told the measured V and qbar before each update
         self.scheduled = isinstance(controller.output_map, ScheduledOutputMap)
 
     def columns(self) -> tuple[str, ...]:
-        return history_columns(self.controller.output_map.names)
+        return history_columns(self.controller.output_map.names, self.sensors.measured if self.sensors else ())
 
     def run(self, x0: Sequence[float], name: str = "run", scenario: Mapping[str, Any] | None = None,
             engine: str = "auto") -> RunResult:
@@ -103,7 +106,9 @@ class Simulation:
                 meta.update(kernel_compiled_s=round(compiling, 2), kernel_cache=str(kernel_cache_dir()))
         m = len(self.controller.output_map.names)
         if status == "ok" and self.tracking is not None:
-            verdict = self.tracking.verdict(history[:rows, 0], history[:rows, -m:], self.controller.output_map.names)
+            first = self.columns().index(f"{self.controller.output_map.names[0]}_err")
+            verdict = self.tracking.verdict(history[:rows, 0], history[:rows, first: first + m],
+                                            self.controller.output_map.names)
             if verdict:
                 status, detail = "tracking_lost", verdict
         return RunResult(
@@ -139,6 +144,10 @@ class Simulation:
         n_sub, departure = self.n_sub, self.departure
         update_air_data = controller.output_map.update_air_data if self.scheduled else None
         n_x = len(STATE_NAMES)
+        sensors = self.sensors
+        if sensors is not None:
+            sensors.reset(self.n_periods + 1)
+            outputs = [state_index(o) for o in controller.output_map.names]
         for k in range(self.n_periods + 1):
             x = plant.state()
             reason = departure.violation(x)
@@ -148,15 +157,24 @@ class Simulation:
                 break
             command = commands[k]
             air = plant.air_data()
+            read_x, read_V, read_qbar = x, air.V_fps, air.qbar_psf
+            if sensors is not None:  # the law reads the measured signals; the history keeps the true ones too
+                measured = sensors.measure(k, x, air.V_fps, air.qbar_psf)
+                read_x, (read_V, read_qbar) = tuple(measured[:n_x].tolist()), measured[n_x:].tolist()
             if update_air_data is not None:
-                update_air_data(air.V_fps, air.qbar_psf)
+                update_air_data(read_V, read_qbar)
             try:
-                u, e = controller.update(x, command)
+                u, e = controller.update(read_x, command)
             except (ControllerFailure, ArithmeticError) as exc:  # singular D, or an overflow in the law
                 history[k, : 1 + n_x] = (k * period, *x)
                 status, detail, rows = "controller_failed", f"t = {k * period:.3f} s: {exc}", k + 1
                 break
-            history[k] = (k * period, *x, *air, *u, *[c[0] for c in command], *e)
+            if sensors is None:
+                history[k] = (k * period, *x, *air, *u, *[c[0] for c in command], *e)
+            else:  # the logged error is the true one (the law's e is of the measured outputs)
+                true_e = [x[i] - c[0] for i, c in zip(outputs, command)]
+                history[k] = (k * period, *x, *air, *u, *[c[0] for c in command], *true_e,
+                              *sensors.logged(measured))
             rows = k + 1
             if k < self.n_periods:
                 try:

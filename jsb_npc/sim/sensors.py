@@ -1,0 +1,60 @@
+"""Sensor models between the plant and the law: per signal a delay of whole controller periods, a bias and white
+noise, measured = truth(t_k - n T_c) + bias + sigma w_k (the reference loop only; `compiled.supports` refuses them).
+
+Before the first n periods the delayed signal holds its value at t = 0. The noise is drawn for every signal of
+SIGNALS in every period, whichever sigma is zero, from numpy's default_rng on SeedSequence(seed,
+spawn_key=(SENSOR_STREAM,)): a stream of its own (JSBSim's turbulence takes the seed itself), and a signal's noise
+does not change when another signal's sigma does.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from ..aircraft.model import STATE_NAMES
+
+__all__ = ["Sensors", "SIGNALS", "SENSOR_STREAM"]
+
+#: the signals a sensor may measure, in the order of the noise draws: the seven states, then V and qbar
+SIGNALS = STATE_NAMES + ("V", "qbar")
+#: the spawn key of the sensor noise's stream below the scenario's seed
+SENSOR_STREAM = 0x5E4503
+
+
+class Sensors:
+    """Delay (whole periods), bias and noise standard deviation per signal of SIGNALS, in internal units (rad,
+    rad/s, ft/s, lbf/ft^2); `measured` names the signals the loop logs (SIGNALS or the seven states)."""
+
+    def __init__(self, noise: Sequence[float], bias: Sequence[float], delay: Sequence[int], seed: int,
+                 measured: Sequence[str] = STATE_NAMES) -> None:
+        self.noise = np.asarray(noise, dtype=float)
+        self.bias = np.asarray(bias, dtype=float)
+        self.delay = np.asarray(delay, dtype=np.int64)
+        if not (self.noise.shape == self.bias.shape == self.delay.shape == (len(SIGNALS),)):
+            raise ValueError(f"noise, bias and delay need {len(SIGNALS)} values each ({', '.join(SIGNALS)})")
+        if np.any(self.noise < 0) or np.any(self.delay < 0):
+            raise ValueError("noise standard deviations and delays must be >= 0")
+        self.seed = int(seed)
+        self.measured = tuple(measured)
+        self._logged = np.array([SIGNALS.index(s) for s in self.measured], dtype=np.int64)
+        self._truth = self._draws = np.empty((0, len(SIGNALS)))
+
+    def reset(self, rows: int) -> None:
+        """Start a run of `rows` controller steps: the same draws for the same seed."""
+        rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(SENSOR_STREAM,)))
+        self._draws = rng.standard_normal((rows, len(SIGNALS))) * self.noise + self.bias
+        self._truth = np.full((rows, len(SIGNALS)), np.nan)
+
+    def measure(self, k: int, x: Sequence[float], V_fps: float, qbar_psf: float) -> np.ndarray:
+        """The measured SIGNALS at step k, given the true state and air data at step k."""
+        truth = self._truth
+        truth[k, :7] = x
+        truth[k, 7], truth[k, 8] = V_fps, qbar_psf
+        delayed = truth[np.maximum(k - self.delay, 0), np.arange(len(SIGNALS))]
+        return delayed + self._draws[k]
+
+    def logged(self, measured: np.ndarray) -> np.ndarray:
+        """The columns of `measured` the history keeps, in `self.measured` order."""
+        return measured[self._logged]
