@@ -40,6 +40,7 @@ CONFIGURATIONS = {
     "jsbsim-full, idle, stall": ["plant.model=jsbsim-full", "plant.throttle=idle", "plant.stall=true"],
     "jsbsim-full, full throttle, decoupling": ["plant.model=jsbsim-full", "plant.throttle=full",
                                                "controller.law=decoupling"],
+    "jsbsim-full, actuator lags": ["plant.model=jsbsim-full", "plant.actuator_lag_s={elevator=0.05, rudder=0.03}"],
 }
 EXACT = {
     "paper, exact limits": ["controller.limits_deg={elevator=15.0, rudder=10.0}", "controller.limit_mode=exact"],

@@ -77,17 +77,46 @@
     <property value="-0.4363323129985824">npc/aileron-min-rad</property>
     <property value="0.4363323129985824">npc/aileron-max-rad</property>
     <property value="1.7453292519943295">npc/aileron-rate-rad_sec</property>
+    <property value="0">npc/aileron-lag-on</property>
+    <property value="1">npc/aileron-lag-c1-1_sec</property>
+    <property value="0">npc/aileron-lag-zero-rad</property>
     <property value="0">npc/rudder-cmd-rad</property>
     <property value="-0.5235987755982988">npc/rudder-min-rad</property>
     <property value="0.5235987755982988">npc/rudder-max-rad</property>
     <property value="2.0943951023931953">npc/rudder-rate-rad_sec</property>
+    <property value="0">npc/rudder-lag-on</property>
+    <property value="1">npc/rudder-lag-c1-1_sec</property>
+    <property value="0">npc/rudder-lag-zero-rad</property>
     <property value="0">npc/elevator-cmd-rad</property>
     <property value="-0.4363323129985824">npc/elevator-min-rad</property>
     <property value="0.2617993877991494">npc/elevator-max-rad</property>
     <property value="1.0471975511965976">npc/elevator-rate-rad_sec</property>
+    <property value="0">npc/elevator-lag-on</property>
+    <property value="1">npc/elevator-lag-c1-1_sec</property>
+    <property value="0">npc/elevator-lag-zero-rad</property>
     <channel name="surfaces">
-      <actuator name="npc/aileron-actuator">
+      <summer name="npc/aileron-lag-deviation">
         <input>npc/aileron-cmd-rad</input>
+        <input>-npc/aileron-lag-zero-rad</input>
+        <output>npc/aileron-lag-input-rad</output>
+      </summer>
+      <lag_filter name="npc/aileron-lag">
+        <input>npc/aileron-lag-input-rad</input>
+        <c1>npc/aileron-lag-c1-1_sec</c1>
+        <output>npc/aileron-lag-output-rad</output>
+      </lag_filter>
+      <summer name="npc/aileron-lagged">
+        <input>npc/aileron-lag-output-rad</input>
+        <input>npc/aileron-lag-zero-rad</input>
+        <output>npc/aileron-lagged-rad</output>
+      </summer>
+      <switch name="npc/aileron-lag-switch">
+        <default value="npc/aileron-cmd-rad" />
+        <test value="npc/aileron-lagged-rad">npc/aileron-lag-on GT 0.5</test>
+        <output>npc/aileron-actuator-input-rad</output>
+      </switch>
+      <actuator name="npc/aileron-actuator">
+        <input>npc/aileron-actuator-input-rad</input>
         <rate_limit>npc/aileron-rate-rad_sec</rate_limit>
         <clipto>
           <min>npc/aileron-min-rad</min>
@@ -95,8 +124,28 @@
         </clipto>
         <output>npc/aileron-pos-rad</output>
       </actuator>
-      <actuator name="npc/rudder-actuator">
+      <summer name="npc/rudder-lag-deviation">
         <input>npc/rudder-cmd-rad</input>
+        <input>-npc/rudder-lag-zero-rad</input>
+        <output>npc/rudder-lag-input-rad</output>
+      </summer>
+      <lag_filter name="npc/rudder-lag">
+        <input>npc/rudder-lag-input-rad</input>
+        <c1>npc/rudder-lag-c1-1_sec</c1>
+        <output>npc/rudder-lag-output-rad</output>
+      </lag_filter>
+      <summer name="npc/rudder-lagged">
+        <input>npc/rudder-lag-output-rad</input>
+        <input>npc/rudder-lag-zero-rad</input>
+        <output>npc/rudder-lagged-rad</output>
+      </summer>
+      <switch name="npc/rudder-lag-switch">
+        <default value="npc/rudder-cmd-rad" />
+        <test value="npc/rudder-lagged-rad">npc/rudder-lag-on GT 0.5</test>
+        <output>npc/rudder-actuator-input-rad</output>
+      </switch>
+      <actuator name="npc/rudder-actuator">
+        <input>npc/rudder-actuator-input-rad</input>
         <rate_limit>npc/rudder-rate-rad_sec</rate_limit>
         <clipto>
           <min>npc/rudder-min-rad</min>
@@ -104,8 +153,28 @@
         </clipto>
         <output>npc/rudder-pos-rad</output>
       </actuator>
-      <actuator name="npc/elevator-actuator">
+      <summer name="npc/elevator-lag-deviation">
         <input>npc/elevator-cmd-rad</input>
+        <input>-npc/elevator-lag-zero-rad</input>
+        <output>npc/elevator-lag-input-rad</output>
+      </summer>
+      <lag_filter name="npc/elevator-lag">
+        <input>npc/elevator-lag-input-rad</input>
+        <c1>npc/elevator-lag-c1-1_sec</c1>
+        <output>npc/elevator-lag-output-rad</output>
+      </lag_filter>
+      <summer name="npc/elevator-lagged">
+        <input>npc/elevator-lag-output-rad</input>
+        <input>npc/elevator-lag-zero-rad</input>
+        <output>npc/elevator-lagged-rad</output>
+      </summer>
+      <switch name="npc/elevator-lag-switch">
+        <default value="npc/elevator-cmd-rad" />
+        <test value="npc/elevator-lagged-rad">npc/elevator-lag-on GT 0.5</test>
+        <output>npc/elevator-actuator-input-rad</output>
+      </switch>
+      <actuator name="npc/elevator-actuator">
+        <input>npc/elevator-actuator-input-rad</input>
         <rate_limit>npc/elevator-rate-rad_sec</rate_limit>
         <clipto>
           <min>npc/elevator-min-rad</min>

@@ -6,7 +6,11 @@ dynamic pressure and rate terms with b/2V or cbar/2V; the alpha cross terms kept
 CL, CL_alpha and CL_de (optionally a lift curve that saturates and falls past stall); a drag polar;
 two J79-GE-11A turbines from the jsbsim package with direct thrusters and two fuel tanks; JSBSim's
 standard atmosphere and its default planet (WGS84, rotating, with J2); actuators as JSBSim
-<actuator> components with position and rate limits held in properties (configurable per run).
+<actuator> components with position and rate limits held in properties (configurable per run), each fed
+through an optional first-order lag (a <lag_filter> with c1 = 1/tau in a property, and a <switch> that passes the
+command itself while the lag is off, so the default flies exactly as without it). The lag filters the command's
+deviation from a zero property (the plant sets it to the trim surface position): JSBSim starts a filter at 0, not
+at its input, so the lagged surface starts at trim.
 
 The pitch damping is split back into its physical parts: m_q = mbar_q - m_alphadot and
 m_alpha = mbar_alpha - m_alphadot z_alpha, with the m_alphadot term driven by JSBSim's own alpha'.
@@ -24,7 +28,7 @@ from .model import CONTROL_NAMES
 from .xml_builder import axis, el, function, num, op, prop, sum_of_terms, term, to_text, val
 
 __all__ = ["FULL_AIRCRAFT", "nondimensional_coefficients", "full_xml", "COMMAND_PROPERTIES",
-           "POSITION_PROPERTIES", "STALL_PROPERTY", "actuator_properties", "THROTTLE_PROPERTIES"]
+           "POSITION_PROPERTIES", "STALL_PROPERTY", "actuator_properties", "lag_properties", "THROTTLE_PROPERTIES"]
 
 FULL_AIRCRAFT = "npc_full"
 COMMAND_PROPERTIES = tuple(f"npc/{c}-cmd-rad" for c in CONTROL_NAMES)
@@ -42,6 +46,11 @@ AIL, RUD, ELE = POSITION_PROPERTIES
 def actuator_properties(control: str) -> tuple[str, str, str]:
     """(min rad, max rad, rate rad/s) property names of one actuator."""
     return (f"npc/{control}-min-rad", f"npc/{control}-max-rad", f"npc/{control}-rate-rad_sec")
+
+
+def lag_properties(control: str) -> tuple[str, str, str]:
+    """(on 0/1, c1 = 1/tau in 1/s, zero in rad) property names of one actuator's first-order lag."""
+    return (f"npc/{control}-lag-on", f"npc/{control}-lag-c1-1_sec", f"npc/{control}-lag-zero-rad")
 
 
 def nondimensional_coefficients(fc1: FlightCondition, airframe: Mapping) -> dict[str, float]:
@@ -128,7 +137,21 @@ def _flight_control(actuators: Mapping) -> ET.Element:
         fcs.append(el("property", text=lo, value=num(math.radians(actuators[f"{control}_min_deg"]))))
         fcs.append(el("property", text=hi, value=num(math.radians(actuators[f"{control}_max_deg"]))))
         fcs.append(el("property", text=rate, value=num(math.radians(actuators[f"{control}_rate_dps"]))))
-        channel.append(el("actuator", el("input", text=cmd), el("rate_limit", text=rate),
+        on, c1, zero = lag_properties(control)
+        fcs.append(el("property", text=on, value="0"))
+        fcs.append(el("property", text=c1, value="1"))
+        fcs.append(el("property", text=zero, value="0"))
+        deviation, lagged_deviation = f"npc/{control}-lag-input-rad", f"npc/{control}-lag-output-rad"
+        lagged, selected = f"npc/{control}-lagged-rad", f"npc/{control}-actuator-input-rad"
+        channel.append(el("summer", el("input", text=cmd), el("input", text=f"-{zero}"), el("output", text=deviation),
+                          name=f"npc/{control}-lag-deviation"))
+        channel.append(el("lag_filter", el("input", text=deviation), el("c1", text=c1),
+                          el("output", text=lagged_deviation), name=f"npc/{control}-lag"))
+        channel.append(el("summer", el("input", text=lagged_deviation), el("input", text=zero),
+                          el("output", text=lagged), name=f"npc/{control}-lagged"))
+        channel.append(el("switch", el("default", value=cmd), el("test", text=f"{on} GT 0.5", value=lagged),
+                          el("output", text=selected), name=f"npc/{control}-lag-switch"))
+        channel.append(el("actuator", el("input", text=selected), el("rate_limit", text=rate),
                           el("clipto", el("min", text=lo), el("max", text=hi)), el("output", text=pos),
                           name=f"npc/{control}-actuator"))
     fcs.append(channel)

@@ -4,7 +4,8 @@ The plant starts at a level-flight trim (`plants.trim`) at its flight condition'
 controller's u is the deviation from the trim surface positions (as in the paper, where u = 0 at trim);
 the surfaces move through JSBSim actuators with position and rate limits. No zero-length refresh step
 here: it would advance the rate-limited actuators a second time per frame (measured), so the surfaces
-respond one frame (1 ms) after the command, like a sampled servo.
+respond one frame (1 ms) after the command, like a sampled servo. `lags` puts a first-order lag of time constant
+tau (s) before a control's actuator (JSBSim's <lag_filter>, c1 = 1/tau); without one the command goes straight in.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from typing import Mapping, Sequence
 from ..aircraft.airframe import Actuators, default_actuators
 from ..aircraft.flight_condition import FlightCondition
 from ..aircraft.full_xml import (COMMAND_PROPERTIES, FULL_AIRCRAFT, STALL_PROPERTY, THROTTLE_PROPERTIES,
-                                 actuator_properties)
+                                 actuator_properties, lag_properties)
 from ..aircraft.model import CONTROL_NAMES
 from .base import ControlLimits, PlantError
 from .jsbsim_plant import JSBSimPlant, refresh_derivatives
@@ -53,6 +54,19 @@ def _actuator_settings(actuators: Actuators) -> dict[str, float]:
     return settings
 
 
+def _lag_settings(lags: Mapping[str, float], zeros: Mapping[str, float]) -> dict[str, float]:
+    """{property: value} switching on the lag of each control with tau > 0 (c1 = 1/tau), filtering the deviation
+    from its trim position `zeros[control]` (rad)."""
+    settings = {}
+    for control, tau in lags.items():
+        if control not in CONTROL_NAMES or not (tau >= 0.0 and math.isfinite(tau)):
+            raise PlantError(f"actuator lag {control!r} = {tau!r}: need a control of {', '.join(CONTROL_NAMES)} and "
+                             "a time constant >= 0 s")
+        if tau > 0.0:
+            settings.update(zip(lag_properties(control), (1.0, 1.0 / tau, zeros[control])))
+    return settings
+
+
 class FullJSBSimPlant(JSBSimPlant):
     """jsbsim-full at flight condition `fc`, started at `trim`, with a throttle policy and its actuators."""
 
@@ -60,11 +74,14 @@ class FullJSBSimPlant(JSBSimPlant):
 
     def __init__(self, fc: FlightCondition, trim: TrimPoint, dt_s: float = 0.001, *, throttle: str = "trim",
                  stall: bool = False, actuators: Mapping[str, tuple[float, float, float]] | None = None,
-                 atmosphere: Mapping[str, float] | None = None) -> None:
+                 atmosphere: Mapping[str, float] | None = None, lags: Mapping[str, float] | None = None) -> None:
         if throttle not in THROTTLE_POLICIES:
             raise PlantError(f"throttle {throttle!r}: allowed {', '.join(THROTTLE_POLICIES)}")
         self.actuators = dict(actuators or default_actuators())
-        settings = {STALL_PROPERTY: 1.0 if stall else 0.0, **_actuator_settings(self.actuators)}
+        self.lags = dict(lags or {})
+        trim_surfaces = dict(zip(CONTROL_NAMES, (0.0, 0.0, trim.elevator_rad)))
+        settings = {STALL_PROPERTY: 1.0 if stall else 0.0, **_actuator_settings(self.actuators),
+                    **_lag_settings(self.lags, trim_surfaces)}
         super().__init__(FULL_AIRCRAFT, fc, dt_s, model_name="jsbsim-full", control_properties=COMMAND_PROPERTIES,
                          settings=settings, refresh_derivatives=False, atmosphere=atmosphere)
         self.throttle_policy = throttle
@@ -82,7 +99,7 @@ class FullJSBSimPlant(JSBSimPlant):
     @property
     def trim_surfaces(self) -> tuple[float, float, float]:
         """Aileron, rudder and elevator at trim (rad): u = 0 holds them."""
-        return (0.0, 0.0, self.trim.elevator_rad)
+        return (0.0, 0.0, self.trim.elevator_rad)  # also the zeros of the actuator lags (__init__)
 
     def _before_ic(self, node) -> None:
         for n, value in zip(self._control_nodes, self.trim_surfaces):

@@ -59,9 +59,10 @@ SENSOR_SIGNALS = STATE_NAMES + ("V", "qbar")
 MAX_SENSOR_DELAY = 10_000
 _PLANT_KEYS = ("model", "flight_condition", "kinematics", "input_delay", "departure_alpha_deg", "departure_beta_deg",
                "departure_theta_deg", "throttle", "speed_offset_pct", "stall", "actuator_limits_deg",
-               "actuator_rates_dps", "aircraft", "aircraft_path", "controls", "settings", "derivative_scale", "turbulence")
+               "actuator_rates_dps", "aircraft", "aircraft_path", "controls", "settings", "derivative_scale", "turbulence",
+               "actuator_lag_s")
 #: [plant] keys that only the full-nonlinear aircraft uses
-_FULL_ONLY = ("throttle", "stall", "actuator_limits_deg", "actuator_rates_dps")
+_FULL_ONLY = ("throttle", "stall", "actuator_limits_deg", "actuator_rates_dps", "actuator_lag_s")
 #: [plant] keys that only the variable-speed plants use
 _VARIABLE_SPEED_ONLY = ("speed_offset_pct",)
 #: [plant] keys that only jsbsim-aircraft uses
@@ -94,6 +95,8 @@ class PlantSpec:
     stall: bool = False
     actuator_limits_deg: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     actuator_rates_dps: Mapping[str, float] = field(default_factory=dict)
+    #: jsbsim-full: a first-order lag time constant (s) per control before its actuator; absent or 0 = none
+    actuator_lag_s: Mapping[str, float] = field(default_factory=dict)
     #: jsbsim-aircraft: a JSBSim aircraft name (aircraft_path, the project's aircraft_models/, the jsbsim package)
     #: or the absolute path of an aircraft folder
     aircraft: str = ""
@@ -216,7 +219,7 @@ class Scenario:
         return data
 
     def _plant_dict(self) -> dict[str, Any]:
-        skip = ("actuator_limits_deg", "actuator_rates_dps", "derivative_scale", "turbulence") + (_AIRCRAFT_ONLY if self.plant.model != "jsbsim-aircraft" else ())
+        skip = ("actuator_limits_deg", "actuator_rates_dps", "actuator_lag_s", "derivative_scale", "turbulence") + (_AIRCRAFT_ONLY if self.plant.model != "jsbsim-aircraft" else ())
         plant = {k: v for k, v in vars(self.plant).items() if k not in skip}
         if self.plant.model == "jsbsim-aircraft":
             plant["controls"] = {k: dict(v) for k, v in self.plant.controls.items()}
@@ -225,6 +228,8 @@ class Scenario:
             plant["actuator_limits_deg"] = {k: list(v) for k, v in self.plant.actuator_limits_deg.items()}
         if self.plant.actuator_rates_dps:
             plant["actuator_rates_dps"] = dict(self.plant.actuator_rates_dps)
+        if self.plant.actuator_lag_s:
+            plant["actuator_lag_s"] = dict(self.plant.actuator_lag_s)
         if self.plant.derivative_scale:
             plant["derivative_scale"] = dict(self.plant.derivative_scale)
         if self.plant.turbulence:
@@ -281,6 +286,14 @@ def _rates(value: Any) -> dict[str, float]:
     raw = table("plant.actuator_rates_dps", value, CONTROL_NAMES)
     return {name: number(f"plant.actuator_rates_dps.{name}", raw[name], positive=True)
             for name in CONTROL_NAMES if name in raw}
+
+
+def _lags(value: Any) -> dict[str, float]:
+    """plant.actuator_lag_s: tau per control (s), 0 dropped (no lag is nominal: the same run, the same id)."""
+    raw = table("plant.actuator_lag_s", value, CONTROL_NAMES)
+    lags = {name: number(f"plant.actuator_lag_s.{name}", raw[name], nonnegative=True, magnitude=10.0)
+            for name in CONTROL_NAMES if name in raw}
+    return {name: tau for name, tau in lags.items() if tau != 0.0}
 
 
 def _controls(value: Any) -> dict[str, dict[str, Any]]:
@@ -382,6 +395,7 @@ def _plant(pt: dict) -> PlantSpec:
         stall=boolean("plant.stall", pt.get("stall", False)),
         actuator_limits_deg=_limits(pt.get("actuator_limits_deg", {}), "plant.actuator_limits_deg"),
         actuator_rates_dps=_rates(pt.get("actuator_rates_dps", {})),
+        actuator_lag_s=_lags(pt.get("actuator_lag_s", {})),
         aircraft=aircraft,
         aircraft_path=aircraft_path,
         controls=_controls(pt.get("controls", {})),
