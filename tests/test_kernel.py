@@ -41,6 +41,8 @@ CONFIGURATIONS = {
     "jsbsim-full, full throttle, decoupling": ["plant.model=jsbsim-full", "plant.throttle=full",
                                                "controller.law=decoupling"],
     "jsbsim-full, actuator lags": ["plant.model=jsbsim-full", "plant.actuator_lag_s={elevator=0.05, rudder=0.03}"],
+    "jsbsim, refresh, steady wind": ["plant.model=jsbsim", "plant.input_delay=refresh", "plant.wind_fps=[-10.0, 5.0, 2.0]"],
+    "jsbsim-full, steady wind": ["plant.model=jsbsim-full", "plant.wind_fps=[-10.0, 5.0, 2.0]"],
 }
 EXACT = {
     "paper, exact limits": ["controller.limits_deg={elevator=15.0, rudder=10.0}", "controller.limit_mode=exact"],

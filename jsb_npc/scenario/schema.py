@@ -60,7 +60,7 @@ MAX_SENSOR_DELAY = 10_000
 _PLANT_KEYS = ("model", "flight_condition", "kinematics", "input_delay", "departure_alpha_deg", "departure_beta_deg",
                "departure_theta_deg", "throttle", "speed_offset_pct", "stall", "actuator_limits_deg",
                "actuator_rates_dps", "aircraft", "aircraft_path", "controls", "settings", "derivative_scale", "turbulence",
-               "actuator_lag_s")
+               "actuator_lag_s", "wind_fps")
 #: [plant] keys that only the full-nonlinear aircraft uses
 _FULL_ONLY = ("throttle", "stall", "actuator_limits_deg", "actuator_rates_dps", "actuator_lag_s")
 #: [plant] keys that only the variable-speed plants use
@@ -110,6 +110,8 @@ class PlantSpec:
     derivative_scale: Mapping[str, float] = field(default_factory=dict)
     #: JSBSim plants: MIL-spec turbulence {severity, model, windspeed_20ft_fps}; empty = none
     turbulence: Mapping[str, Any] = field(default_factory=dict)
+    #: JSBSim plants: a steady wind [north, east, down] (ft/s, where the air moves to), from t = 0 on
+    wind_fps: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def control_channels(self) -> dict[str, ControlChannel]:
         """The [plant.controls] table as ControlChannel per control."""
@@ -219,7 +221,8 @@ class Scenario:
         return data
 
     def _plant_dict(self) -> dict[str, Any]:
-        skip = ("actuator_limits_deg", "actuator_rates_dps", "actuator_lag_s", "derivative_scale", "turbulence") + (_AIRCRAFT_ONLY if self.plant.model != "jsbsim-aircraft" else ())
+        skip = ("actuator_limits_deg", "actuator_rates_dps", "actuator_lag_s", "derivative_scale", "turbulence",
+                "wind_fps") + (_AIRCRAFT_ONLY if self.plant.model != "jsbsim-aircraft" else ())
         plant = {k: v for k, v in vars(self.plant).items() if k not in skip}
         if self.plant.model == "jsbsim-aircraft":
             plant["controls"] = {k: dict(v) for k, v in self.plant.controls.items()}
@@ -234,6 +237,8 @@ class Scenario:
             plant["derivative_scale"] = dict(self.plant.derivative_scale)
         if self.plant.turbulence:
             plant["turbulence"] = dict(self.plant.turbulence)
+        if any(self.plant.wind_fps):
+            plant["wind_fps"] = list(self.plant.wind_fps)
         return plant
 
     def for_plant(self, model: str) -> "Scenario":
@@ -357,6 +362,16 @@ def _turbulence(value: Any, model: str) -> dict[str, Any]:
     return {"severity": severity, "model": kind, "windspeed_20ft_fps": wind}
 
 
+def _wind(value: Any, model: str) -> tuple[float, float, float]:
+    """plant.wind_fps = [north, east, down] in ft/s; [0, 0, 0] is no wind."""
+    if not isinstance(value, list) or len(value) != 3:
+        raise ScenarioError("plant.wind_fps: expected [north, east, down] in ft/s (where the air moves to)")
+    wind = tuple(number(f"plant.wind_fps[{i}]", v, magnitude=300.0) for i, v in enumerate(value))
+    if any(wind) and model == "paper":
+        raise ScenarioError("plant.wind_fps: applies to the JSBSim plants only (model is 'paper')")
+    return wind
+
+
 def _aircraft(pt: dict, model: str) -> tuple[str, str]:
     """(aircraft, aircraft_path) resolved: a name stays a name, paths become absolute."""
     if model != "jsbsim-aircraft":
@@ -402,6 +417,7 @@ def _plant(pt: dict) -> PlantSpec:
         settings=_settings(pt.get("settings", {})),
         derivative_scale=_derivative_scale(pt.get("derivative_scale", {}), model),
         turbulence=_turbulence(pt.get("turbulence", {}), model),
+        wind_fps=_wind(pt.get("wind_fps", [0.0, 0.0, 0.0]), model),
     )
     if not -50.0 < plant.speed_offset_pct < 100.0:
         raise ScenarioError(f"plant.speed_offset_pct: {plant.speed_offset_pct} outside -50..100 %")

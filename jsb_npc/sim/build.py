@@ -58,14 +58,18 @@ def scaled_condition(fc: FlightCondition, scale: Mapping[str, float]) -> FlightC
 
 
 def atmosphere_properties(scenario: Scenario) -> dict[str, float]:
-    """JSBSim atmosphere/ properties of plant.turbulence, with the run's seed ({} without turbulence)."""
-    t = scenario.plant.turbulence
-    if not t:
-        return {}
-    return {"atmosphere/turb-type": float(TURBULENCE_MODELS[t["model"]]),
-            "atmosphere/turbulence/milspec/severity": float(TURBULENCE_SEVERITIES[t["severity"]][0]),
-            "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps": float(t["windspeed_20ft_fps"]),
-            "atmosphere/randomseed": float(scenario.seed)}
+    """JSBSim atmosphere/ properties of plant.turbulence (with the run's seed) and plant.wind_fps ({} for calm air)."""
+    t, wind = scenario.plant.turbulence, scenario.plant.wind_fps
+    properties = {}
+    if t:
+        properties.update({"atmosphere/turb-type": float(TURBULENCE_MODELS[t["model"]]),
+                           "atmosphere/turbulence/milspec/severity": float(TURBULENCE_SEVERITIES[t["severity"]][0]),
+                           "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps": float(t["windspeed_20ft_fps"]),
+                           "atmosphere/randomseed": float(scenario.seed)})
+    if any(wind):
+        properties.update(zip(("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps"),
+                              map(float, wind)))
+    return properties
 
 
 def make_plant(scenario: Scenario) -> Plant:

@@ -41,6 +41,10 @@ def supports(simulation: "Simulation") -> str:
         return f"plant {type(plant).__name__}"
     if getattr(simulation, "sensors", None) is not None:
         return "sensor models"
+    wind = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
+    if getattr(plant, "input_delay", "") == "predict" and any(getattr(plant, "atmosphere", {}).get(w) for w in wind):
+        # the predicted path's zero-length step at t = 0 lets the wind act one frame earlier than the reference
+        return "steady wind with input_delay = predict"
     return ""
 
 
