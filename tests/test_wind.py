@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from jsb_npc import ScenarioError, build_simulation, load_case
@@ -67,3 +68,67 @@ def test_wind_on_the_predicted_input_delay_path_flies_the_reference_loop():
         assert supports(simulation) == "steady wind with input_delay = predict"
     finally:
         simulation.plant.close()
+
+
+GUST = "plant.gust={start_s=0.2, startup_s=0.5, steady_s=1.0, end_s=0.5, magnitude_fps=10.0, direction=[0, 0, 2]}"
+
+
+def _profile(elapsed, startup=0.5, steady=1.0, end=0.5, magnitude=10.0):
+    """The 1-cosine gust's magnitude `elapsed` s after its start."""
+    if elapsed < 0:
+        return 0.0
+    if elapsed < startup:
+        return magnitude * (1 - math.cos(math.pi * elapsed / startup)) / 2
+    if elapsed < startup + steady:
+        return magnitude
+    if elapsed < startup + steady + end:
+        return magnitude * (1 + math.cos(math.pi * (elapsed - startup - steady) / end)) / 2
+    return 0.0
+
+
+def test_a_one_minus_cosine_gust_has_its_profile_and_lowers_alpha_by_w_over_v():
+    """A 10-ft/s downward gust (local frame, direction scaled to the magnitude) from t = 0.2 s: the wind acting over the
+    frame that starts at t is the 1-cosine profile at t - 0.2 s (to 1e-9 ft/s); 0.1 s into it alpha has dropped by
+    atan(w/V) within 10 % (the aircraft's own heave and pitch response over 0.1 s takes back about 5 %)."""
+    plant = make_plant(load_case("A1.2").with_overrides(["plant.model=jsbsim", GUST]))
+    try:
+        plant.reset(plant.trim_state())
+        a0, V0, wind, alpha = plant.fc.alpha0_rad, plant.fc.V_fps, [], []
+        for _ in range(2500):
+            plant.step((0.0, 0.0, 0.0), 1)
+            wind.append(plant.property("atmosphere/total-wind-down-fps"))
+            alpha.append(plant.state()[3])
+    finally:
+        plant.close()
+    for k in range(2500):  # frame k + 1 starts at t = k ms
+        assert wind[k] == pytest.approx(_profile(k * 0.001 - 0.2), abs=1e-9), k
+    k = 300
+    expected = math.atan2(V0 * math.sin(a0) - wind[k], V0 * math.cos(a0)) - a0
+    assert expected < 0 and alpha[k] - a0 == pytest.approx(expected, rel=0.1)
+
+
+def test_a_gust_is_refused_where_it_cannot_start_on_time_and_flies_the_reference_loop():
+    base = load_case("A1.2").with_overrides(["plant.model=jsbsim"])
+    with pytest.raises(ScenarioError, match="plant.gust.start_s: 0.0105 s is not a whole number of controller periods"):
+        base.with_overrides(["timing.control_dt_s=0.01", GUST.replace("start_s=0.2", "start_s=0.0105")])
+    with pytest.raises(ScenarioError, match=r"plant.gust.direction: expected \[x, y, z\]"):
+        base.with_overrides(["plant.gust={magnitude_fps=3.0}"])
+    with pytest.raises(ScenarioError, match="plant.gust.frame: 'earth' is not allowed"):
+        base.with_overrides(["plant.gust={magnitude_fps=3.0, direction=[1, 0, 0], frame='earth'}"])
+    with pytest.raises(ScenarioError, match="plant.gust: applies to the JSBSim plants only"):
+        load_case("A1.2").with_overrides(["plant.gust={magnitude_fps=3.0, direction=[1, 0, 0]}"])
+    assert base.with_overrides(["plant.gust={magnitude_fps=0.0}"]) == base
+    simulation, x0 = build_simulation(base.with_overrides(["duration_s=0.5", GUST.replace("start_s=0.2", "start_s=0.1")]))
+    try:
+        assert supports(simulation) == "a 1-cosine gust"
+        run = simulation.run(x0)
+    finally:
+        simulation.plant.close()
+    calm, x0 = build_simulation(base.with_overrides(["duration_s=0.5"]))
+    try:
+        quiet = calm.run(x0, engine="reference")
+    finally:
+        calm.plant.close()
+    rows = run.column("t") <= 0.1
+    np.testing.assert_array_equal(run.data[rows], quiet.data[rows])  # nothing before the gust
+    assert not np.array_equal(run.column("alpha"), quiet.column("alpha"))

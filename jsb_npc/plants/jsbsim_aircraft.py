@@ -126,6 +126,7 @@ class JSBSimAircraftPlant(JSBSimPlant):
             for n, value in zip(self._control_nodes, self.property_values(u)):
                 self._own(n, value)
             self._u = tuple(u)
+        self._advance(n_steps)
         run = self.fdm.run
         for _ in range(n_steps):
             run()

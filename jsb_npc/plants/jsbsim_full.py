@@ -124,6 +124,7 @@ class FullJSBSimPlant(JSBSimPlant):
     def step(self, u: Sequence[float], n_steps: int) -> None:
         for n, trim, value in zip(self._control_nodes, self.trim_surfaces, u):
             n.set_double_value(trim + value)
+        self._advance(n_steps)
         run = self.fdm.run
         if self.throttle_policy != "speed-hold":
             for _ in range(n_steps):

@@ -69,6 +69,9 @@ class JSBSimPlant:
         self.settings = dict(settings or {})
         #: atmosphere/ properties (turbulence, its random seed) set after run_ic, before the first run()
         self.atmosphere = dict(atmosphere or {})
+        #: the frame at whose start JSBSim's 1-cosine gust starts (atmosphere/cosine-gust/start), None for no gust
+        self.gust_start_frame: int | None = None
+        self._frames = 0
         bad = [i for i in integrators if i not in INTEGRATORS]
         if bad or len(integrators) != 4:
             raise PlantError(f"integrators {list(integrators)}: need 4 of {', '.join(INTEGRATORS)}")
@@ -142,6 +145,7 @@ class JSBSimPlant:
         self._phi = phi
         self._unwrap_phi()
         self._u = None
+        self._frames = 0
 
     def speed_altitude(self) -> tuple[float, float]:
         """Initial airspeed (ft/s) and altitude (ft)."""
@@ -159,6 +163,17 @@ class JSBSimPlant:
     def _after_ic(self, fdm, node) -> None:
         """Hook after run_ic (engines, for instance)."""
 
+    def schedule_gust(self, start_s: float) -> None:
+        """Start the 1-cosine gust (its atmosphere/cosine-gust/ properties set with the atmosphere) at start_s, which
+        must begin a step() call (a whole number of controller periods)."""
+        self.gust_start_frame = round(start_s / self.dt_s)
+
+    def _advance(self, n_steps: int) -> None:
+        """Count the frames of a step() call about to run, starting the gust at its frame."""
+        if self.gust_start_frame is not None and self._frames == self.gust_start_frame:
+            self.fdm.get_property_manager().get_node("atmosphere/cosine-gust/start").set_double_value(1.0)
+        self._frames += n_steps
+
     def _unwrap_phi(self) -> None:
         raw = self._phi_node.get_double_value()
         jump = raw - self._phi_raw
@@ -174,6 +189,7 @@ class JSBSimPlant:
             self._u = tuple(u)
             if self.refresh_derivatives:
                 refresh_derivatives(fdm)
+        self._advance(n_steps)
         run = fdm.run
         for _ in range(n_steps):
             run()

@@ -30,7 +30,7 @@ __all__ = [
     "Scenario", "PlantSpec", "ControllerSpec", "CommandSpec", "TimingSpec", "TrackingSpec", "ScenarioError",
     "INITIAL_KEYS", "TOP_KEYS", "SECTIONS", "parse_scenario", "load_scenario", "REFERENCE_GROUPS", "check_name",
     "history_row_bytes", "SCALABLE_DERIVATIVES", "TURBULENCE_SEVERITIES", "TURBULENCE_MODELS", "MAX_SEED",
-    "SENSOR_SIGNALS", "sensor_unit", "measured_columns",
+    "SENSOR_SIGNALS", "sensor_unit", "measured_columns", "GUST_FRAMES",
 ]
 
 #: [initial] keys: each state with its unit (deg, deg/s), in state order
@@ -51,6 +51,9 @@ TURBULENCE_SEVERITIES = {"none": (0, 0.0), "light": (3, 15 * 1.6878099), "modera
 #: tustin = ttTustin (4, the same filters discretised by the bilinear transform)
 TURBULENCE_MODELS = {"dryden": 3, "tustin": 4}
 _TURBULENCE_KEYS = ("severity", "model", "windspeed_20ft_fps")
+#: JSBSim's 1-cosine gust frames (atmosphere/cosine-gust/frame)
+GUST_FRAMES = {"body": 1, "wind": 2, "local": 3}
+_GUST_KEYS = ("start_s", "startup_s", "steady_s", "end_s", "magnitude_fps", "direction", "frame")
 #: the tables of a scenario
 SECTIONS = ("plant", "controller", "command", "initial", "timing", "tracking", "reference", "sensors")
 #: [sensors] signals: the seven states the law reads, and the air data V and qbar a scheduled law reads
@@ -60,7 +63,7 @@ MAX_SENSOR_DELAY = 10_000
 _PLANT_KEYS = ("model", "flight_condition", "kinematics", "input_delay", "departure_alpha_deg", "departure_beta_deg",
                "departure_theta_deg", "throttle", "speed_offset_pct", "stall", "actuator_limits_deg",
                "actuator_rates_dps", "aircraft", "aircraft_path", "controls", "settings", "derivative_scale", "turbulence",
-               "actuator_lag_s", "wind_fps")
+               "actuator_lag_s", "wind_fps", "gust")
 #: [plant] keys that only the full-nonlinear aircraft uses
 _FULL_ONLY = ("throttle", "stall", "actuator_limits_deg", "actuator_rates_dps", "actuator_lag_s")
 #: [plant] keys that only the variable-speed plants use
@@ -112,6 +115,8 @@ class PlantSpec:
     turbulence: Mapping[str, Any] = field(default_factory=dict)
     #: JSBSim plants: a steady wind [north, east, down] (ft/s, where the air moves to), from t = 0 on
     wind_fps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    #: JSBSim plants: a 1-cosine gust {start_s, startup_s, steady_s, end_s, magnitude_fps, direction, frame}; empty = none
+    gust: Mapping[str, Any] = field(default_factory=dict)
 
     def control_channels(self) -> dict[str, ControlChannel]:
         """The [plant.controls] table as ControlChannel per control."""
@@ -222,7 +227,7 @@ class Scenario:
 
     def _plant_dict(self) -> dict[str, Any]:
         skip = ("actuator_limits_deg", "actuator_rates_dps", "actuator_lag_s", "derivative_scale", "turbulence",
-                "wind_fps") + (_AIRCRAFT_ONLY if self.plant.model != "jsbsim-aircraft" else ())
+                "wind_fps", "gust") + (_AIRCRAFT_ONLY if self.plant.model != "jsbsim-aircraft" else ())
         plant = {k: v for k, v in vars(self.plant).items() if k not in skip}
         if self.plant.model == "jsbsim-aircraft":
             plant["controls"] = {k: dict(v) for k, v in self.plant.controls.items()}
@@ -239,6 +244,8 @@ class Scenario:
             plant["turbulence"] = dict(self.plant.turbulence)
         if any(self.plant.wind_fps):
             plant["wind_fps"] = list(self.plant.wind_fps)
+        if self.plant.gust:
+            plant["gust"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.plant.gust.items()}
         return plant
 
     def for_plant(self, model: str) -> "Scenario":
@@ -372,6 +379,27 @@ def _wind(value: Any, model: str) -> tuple[float, float, float]:
     return wind
 
 
+def _gust(value: Any, model: str) -> dict[str, Any]:
+    """plant.gust resolved (every key filled in), or {} for none (no table, or magnitude 0)."""
+    raw = table("plant.gust", value, _GUST_KEYS)
+    if not raw or raw.get("magnitude_fps", 0.0) == 0.0:
+        return {}
+    gust: dict[str, Any] = {"start_s": number("plant.gust.start_s", raw.get("start_s", 0.0), nonnegative=True)}
+    for key, default in (("startup_s", 0.5), ("steady_s", 1.0), ("end_s", 0.5)):
+        gust[key] = number(f"plant.gust.{key}", raw.get(key, default), nonnegative=True, magnitude=3600.0)
+    gust["magnitude_fps"] = number("plant.gust.magnitude_fps", raw["magnitude_fps"], positive=True, magnitude=300.0)
+    direction = raw.get("direction")
+    if not isinstance(direction, list) or len(direction) != 3:
+        raise ScenarioError("plant.gust.direction: expected [x, y, z] in the gust's frame (scaled to the magnitude)")
+    gust["direction"] = tuple(number(f"plant.gust.direction[{i}]", v, magnitude=1e6) for i, v in enumerate(direction))
+    if not any(gust["direction"]):
+        raise ScenarioError("plant.gust.direction: must not be [0, 0, 0]")
+    gust["frame"] = choice("plant.gust.frame", raw.get("frame", "local"), tuple(GUST_FRAMES))
+    if model == "paper":
+        raise ScenarioError("plant.gust: applies to the JSBSim plants only (model is 'paper')")
+    return gust
+
+
 def _aircraft(pt: dict, model: str) -> tuple[str, str]:
     """(aircraft, aircraft_path) resolved: a name stays a name, paths become absolute."""
     if model != "jsbsim-aircraft":
@@ -418,6 +446,7 @@ def _plant(pt: dict) -> PlantSpec:
         derivative_scale=_derivative_scale(pt.get("derivative_scale", {}), model),
         turbulence=_turbulence(pt.get("turbulence", {}), model),
         wind_fps=_wind(pt.get("wind_fps", [0.0, 0.0, 0.0]), model),
+        gust=_gust(pt.get("gust", {}), model),
     )
     if not -50.0 < plant.speed_offset_pct < 100.0:
         raise ScenarioError(f"plant.speed_offset_pct: {plant.speed_offset_pct} outside -50..100 %")
@@ -634,6 +663,13 @@ def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
                for k in INITIAL_KEYS if k in it}
 
     sensors = _sensors(raw.get("sensors", {}), controller.scheduled)
+    timing = _timing(table("timing", raw.get("timing", {}), _TIMING_KEYS), duration, m,
+                     len(measured_columns(sensors, controller.scheduled)))
+    if plant.gust:
+        periods = plant.gust["start_s"] / timing.control_dt_s
+        if abs(periods - round(periods)) > 1e-9 * max(1.0, periods):
+            raise ScenarioError(f"plant.gust.start_s: {plant.gust['start_s']} s is not a whole number of controller "
+                                f"periods (timing.control_dt_s = {timing.control_dt_s})")
     return Scenario(
         name=name,
         description=text("description", raw.get("description", "")),
@@ -643,8 +679,7 @@ def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
         controller=controller,
         command=command,
         initial=initial,
-        timing=_timing(table("timing", raw.get("timing", {}), _TIMING_KEYS), duration, m,
-                       len(measured_columns(sensors, controller.scheduled))),
+        timing=timing,
         tracking=_tracking(table("tracking", raw.get("tracking", {}), _TRACKING_KEYS)),
         reference=_reference(table("reference", raw.get("reference", {}), _REFERENCE_KEYS), m),
         seed=whole("seed", raw.get("seed", 0), 0, MAX_SEED),

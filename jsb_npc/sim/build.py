@@ -18,7 +18,7 @@ from ..plants.base import ControlLimits, Plant
 from ..plants.paper import PaperPlant
 from ..runs.result import RunResult
 from ..aircraft.paper_xml import scale_property
-from ..scenario.schema import (INITIAL_KEYS, TURBULENCE_MODELS, TURBULENCE_SEVERITIES, Scenario, measured_columns,
+from ..scenario.schema import (GUST_FRAMES, INITIAL_KEYS, TURBULENCE_MODELS, TURBULENCE_SEVERITIES, Scenario, measured_columns,
                                sensor_unit)
 from .departure import DepartureLimits, TrackingRule
 from .loop import Simulation
@@ -69,11 +69,24 @@ def atmosphere_properties(scenario: Scenario) -> dict[str, float]:
     if any(wind):
         properties.update(zip(("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps"),
                               map(float, wind)))
+    if scenario.plant.gust:
+        g, gust = scenario.plant.gust, "atmosphere/cosine-gust/"
+        properties.update({gust + "startup-duration-sec": g["startup_s"], gust + "steady-duration-sec": g["steady_s"],
+                           gust + "end-duration-sec": g["end_s"], gust + "magnitude-ft_sec": g["magnitude_fps"],
+                           gust + "frame": float(GUST_FRAMES[g["frame"]]),
+                           **{gust + f"{axis}-velocity-ft_sec": float(v) for axis, v in zip("XYZ", g["direction"])}})
     return properties
 
 
 def make_plant(scenario: Scenario) -> Plant:
-    """The plant named by scenario.plant.model."""
+    """The plant named by scenario.plant.model, with its gust scheduled."""
+    plant = _make_plant(scenario)
+    if scenario.plant.gust:
+        plant.schedule_gust(scenario.plant.gust["start_s"])
+    return plant
+
+
+def _make_plant(scenario: Scenario) -> Plant:
     fc = plant_condition(scenario)
     dt = scenario.timing.plant_dt_s
     p = scenario.plant

@@ -41,6 +41,8 @@ def supports(simulation: "Simulation") -> str:
         return f"plant {type(plant).__name__}"
     if getattr(simulation, "sensors", None) is not None:
         return "sensor models"
+    if getattr(plant, "gust_start_frame", None) is not None:
+        return "a 1-cosine gust"  # started by the plant's step(), which the kernel does not call
     wind = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
     if getattr(plant, "input_delay", "") == "predict" and any(getattr(plant, "atmosphere", {}).get(w) for w in wind):
         # the predicted path's zero-length step at t = 0 lets the wind act one frame earlier than the reference
