@@ -30,6 +30,7 @@ __all__ = [
     "Scenario", "PlantSpec", "ControllerSpec", "CommandSpec", "TimingSpec", "TrackingSpec", "ScenarioError",
     "INITIAL_KEYS", "TOP_KEYS", "SECTIONS", "parse_scenario", "load_scenario", "REFERENCE_GROUPS", "check_name",
     "history_row_bytes", "SCALABLE_DERIVATIVES", "TURBULENCE_SEVERITIES", "TURBULENCE_MODELS", "MAX_SEED",
+    "SENSOR_SIGNALS", "sensor_unit", "measured_columns", "GUST_FRAMES",
 ]
 
 #: [initial] keys: each state with its unit (deg, deg/s), in state order
@@ -37,7 +38,7 @@ INITIAL_KEYS = tuple(export_name(s) for s in STATE_NAMES)
 #: [reference] group: how the report groups the paper's cases (nominal: plant and design model at one condition, q0 = 100)
 REFERENCE_GROUPS = ("nominal", "off-nominal", "low-weight", "slow-command", "initial-error", "remark-1")
 TOP_KEYS = ("name", "description", "duration_s", "seed", "outputs", "plant", "controller", "command", "initial",
-            "timing", "tracking", "reference")
+            "timing", "tracking", "reference", "sensors")
 #: the run's random seed (JSBSim's atmosphere/randomseed for turbulence): 0..2^31 - 1
 MAX_SEED = 2**31 - 1
 #: derivatives `plant.derivative_scale` may scale (the aerodynamic ones; not the inertia ratios i1-i3)
@@ -50,13 +51,21 @@ TURBULENCE_SEVERITIES = {"none": (0, 0.0), "light": (3, 15 * 1.6878099), "modera
 #: tustin = ttTustin (4, the same filters discretised by the bilinear transform)
 TURBULENCE_MODELS = {"dryden": 3, "tustin": 4}
 _TURBULENCE_KEYS = ("severity", "model", "windspeed_20ft_fps")
+#: JSBSim's 1-cosine gust frames (atmosphere/cosine-gust/frame)
+GUST_FRAMES = {"body": 1, "wind": 2, "local": 3}
+_GUST_KEYS = ("start_s", "startup_s", "steady_s", "end_s", "magnitude_fps", "direction", "frame")
 #: the tables of a scenario
-SECTIONS = ("plant", "controller", "command", "initial", "timing", "tracking", "reference")
+SECTIONS = ("plant", "controller", "command", "initial", "timing", "tracking", "reference", "sensors")
+#: [sensors] signals: the seven states the law reads, and the air data V and qbar a scheduled law reads
+SENSOR_SIGNALS = STATE_NAMES + ("V", "qbar")
+#: the most whole controller periods a sensor may delay its signal
+MAX_SENSOR_DELAY = 10_000
 _PLANT_KEYS = ("model", "flight_condition", "kinematics", "input_delay", "departure_alpha_deg", "departure_beta_deg",
                "departure_theta_deg", "throttle", "speed_offset_pct", "stall", "actuator_limits_deg",
-               "actuator_rates_dps", "aircraft", "aircraft_path", "controls", "settings", "derivative_scale", "turbulence")
+               "actuator_rates_dps", "aircraft", "aircraft_path", "controls", "settings", "derivative_scale", "turbulence",
+               "actuator_lag_s", "wind_fps", "gust")
 #: [plant] keys that only the full-nonlinear aircraft uses
-_FULL_ONLY = ("throttle", "stall", "actuator_limits_deg", "actuator_rates_dps")
+_FULL_ONLY = ("throttle", "stall", "actuator_limits_deg", "actuator_rates_dps", "actuator_lag_s")
 #: [plant] keys that only the variable-speed plants use
 _VARIABLE_SPEED_ONLY = ("speed_offset_pct",)
 #: [plant] keys that only jsbsim-aircraft uses
@@ -89,6 +98,8 @@ class PlantSpec:
     stall: bool = False
     actuator_limits_deg: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     actuator_rates_dps: Mapping[str, float] = field(default_factory=dict)
+    #: jsbsim-full: a first-order lag time constant (s) per control before its actuator; absent or 0 = none
+    actuator_lag_s: Mapping[str, float] = field(default_factory=dict)
     #: jsbsim-aircraft: a JSBSim aircraft name (aircraft_path, the project's aircraft_models/, the jsbsim package)
     #: or the absolute path of an aircraft folder
     aircraft: str = ""
@@ -102,6 +113,10 @@ class PlantSpec:
     derivative_scale: Mapping[str, float] = field(default_factory=dict)
     #: JSBSim plants: MIL-spec turbulence {severity, model, windspeed_20ft_fps}; empty = none
     turbulence: Mapping[str, Any] = field(default_factory=dict)
+    #: JSBSim plants: a steady wind [north, east, down] (ft/s, where the air moves to), from t = 0 on
+    wind_fps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    #: JSBSim plants: a 1-cosine gust {start_s, startup_s, steady_s, end_s, magnitude_fps, direction, frame}; empty = none
+    gust: Mapping[str, Any] = field(default_factory=dict)
 
     def control_channels(self) -> dict[str, ControlChannel]:
         """The [plant.controls] table as ControlChannel per control."""
@@ -166,8 +181,10 @@ class Scenario:
     timing: TimingSpec
     tracking: TrackingSpec = TrackingSpec()
     reference: Mapping[str, Any] = field(default_factory=dict)
-    #: the run's random seed (turbulence); written by to_dict only when not 0
+    #: the run's random seed (turbulence, sensor noise); written by to_dict only when not 0
     seed: int = 0
+    #: [sensors]: per signal {noise_<unit>, bias_<unit>, delay_periods}, only the non-zero ones; empty = perfect sensors
+    sensors: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
 
     @property
     def plant_steps_per_period(self) -> int:
@@ -202,12 +219,15 @@ class Scenario:
         }
         if self.seed:
             data["seed"] = self.seed
+        if self.sensors:
+            data["sensors"] = {k: dict(v) for k, v in self.sensors.items()}
         if self.reference:
             data["reference"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.reference.items()}
         return data
 
     def _plant_dict(self) -> dict[str, Any]:
-        skip = ("actuator_limits_deg", "actuator_rates_dps", "derivative_scale", "turbulence") + (_AIRCRAFT_ONLY if self.plant.model != "jsbsim-aircraft" else ())
+        skip = ("actuator_limits_deg", "actuator_rates_dps", "actuator_lag_s", "derivative_scale", "turbulence",
+                "wind_fps", "gust") + (_AIRCRAFT_ONLY if self.plant.model != "jsbsim-aircraft" else ())
         plant = {k: v for k, v in vars(self.plant).items() if k not in skip}
         if self.plant.model == "jsbsim-aircraft":
             plant["controls"] = {k: dict(v) for k, v in self.plant.controls.items()}
@@ -216,10 +236,16 @@ class Scenario:
             plant["actuator_limits_deg"] = {k: list(v) for k, v in self.plant.actuator_limits_deg.items()}
         if self.plant.actuator_rates_dps:
             plant["actuator_rates_dps"] = dict(self.plant.actuator_rates_dps)
+        if self.plant.actuator_lag_s:
+            plant["actuator_lag_s"] = dict(self.plant.actuator_lag_s)
         if self.plant.derivative_scale:
             plant["derivative_scale"] = dict(self.plant.derivative_scale)
         if self.plant.turbulence:
             plant["turbulence"] = dict(self.plant.turbulence)
+        if any(self.plant.wind_fps):
+            plant["wind_fps"] = list(self.plant.wind_fps)
+        if self.plant.gust:
+            plant["gust"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.plant.gust.items()}
         return plant
 
     def for_plant(self, model: str) -> "Scenario":
@@ -272,6 +298,14 @@ def _rates(value: Any) -> dict[str, float]:
     raw = table("plant.actuator_rates_dps", value, CONTROL_NAMES)
     return {name: number(f"plant.actuator_rates_dps.{name}", raw[name], positive=True)
             for name in CONTROL_NAMES if name in raw}
+
+
+def _lags(value: Any) -> dict[str, float]:
+    """plant.actuator_lag_s: tau per control (s), 0 dropped (no lag is nominal: the same run, the same id)."""
+    raw = table("plant.actuator_lag_s", value, CONTROL_NAMES)
+    lags = {name: number(f"plant.actuator_lag_s.{name}", raw[name], nonnegative=True, magnitude=10.0)
+            for name in CONTROL_NAMES if name in raw}
+    return {name: tau for name, tau in lags.items() if tau != 0.0}
 
 
 def _controls(value: Any) -> dict[str, dict[str, Any]]:
@@ -335,6 +369,37 @@ def _turbulence(value: Any, model: str) -> dict[str, Any]:
     return {"severity": severity, "model": kind, "windspeed_20ft_fps": wind}
 
 
+def _wind(value: Any, model: str) -> tuple[float, float, float]:
+    """plant.wind_fps = [north, east, down] in ft/s; [0, 0, 0] is no wind."""
+    if not isinstance(value, list) or len(value) != 3:
+        raise ScenarioError("plant.wind_fps: expected [north, east, down] in ft/s (where the air moves to)")
+    wind = tuple(number(f"plant.wind_fps[{i}]", v, magnitude=300.0) for i, v in enumerate(value))
+    if any(wind) and model == "paper":
+        raise ScenarioError("plant.wind_fps: applies to the JSBSim plants only (model is 'paper')")
+    return wind
+
+
+def _gust(value: Any, model: str) -> dict[str, Any]:
+    """plant.gust resolved (every key filled in), or {} for none (no table, or magnitude 0)."""
+    raw = table("plant.gust", value, _GUST_KEYS)
+    if not raw or raw.get("magnitude_fps", 0.0) == 0.0:
+        return {}
+    gust: dict[str, Any] = {"start_s": number("plant.gust.start_s", raw.get("start_s", 0.0), nonnegative=True)}
+    for key, default in (("startup_s", 0.5), ("steady_s", 1.0), ("end_s", 0.5)):
+        gust[key] = number(f"plant.gust.{key}", raw.get(key, default), nonnegative=True, magnitude=3600.0)
+    gust["magnitude_fps"] = number("plant.gust.magnitude_fps", raw["magnitude_fps"], positive=True, magnitude=300.0)
+    direction = raw.get("direction")
+    if not isinstance(direction, list) or len(direction) != 3:
+        raise ScenarioError("plant.gust.direction: expected [x, y, z] in the gust's frame (scaled to the magnitude)")
+    gust["direction"] = tuple(number(f"plant.gust.direction[{i}]", v, magnitude=1e6) for i, v in enumerate(direction))
+    if not any(gust["direction"]):
+        raise ScenarioError("plant.gust.direction: must not be [0, 0, 0]")
+    gust["frame"] = choice("plant.gust.frame", raw.get("frame", "local"), tuple(GUST_FRAMES))
+    if model == "paper":
+        raise ScenarioError("plant.gust: applies to the JSBSim plants only (model is 'paper')")
+    return gust
+
+
 def _aircraft(pt: dict, model: str) -> tuple[str, str]:
     """(aircraft, aircraft_path) resolved: a name stays a name, paths become absolute."""
     if model != "jsbsim-aircraft":
@@ -373,12 +438,15 @@ def _plant(pt: dict) -> PlantSpec:
         stall=boolean("plant.stall", pt.get("stall", False)),
         actuator_limits_deg=_limits(pt.get("actuator_limits_deg", {}), "plant.actuator_limits_deg"),
         actuator_rates_dps=_rates(pt.get("actuator_rates_dps", {})),
+        actuator_lag_s=_lags(pt.get("actuator_lag_s", {})),
         aircraft=aircraft,
         aircraft_path=aircraft_path,
         controls=_controls(pt.get("controls", {})),
         settings=_settings(pt.get("settings", {})),
         derivative_scale=_derivative_scale(pt.get("derivative_scale", {}), model),
         turbulence=_turbulence(pt.get("turbulence", {}), model),
+        wind_fps=_wind(pt.get("wind_fps", [0.0, 0.0, 0.0]), model),
+        gust=_gust(pt.get("gust", {}), model),
     )
     if not -50.0 < plant.speed_offset_pct < 100.0:
         raise ScenarioError(f"plant.speed_offset_pct: {plant.speed_offset_pct} outside -50..100 %")
@@ -455,13 +523,48 @@ def _schedule(value: Any, m: int) -> tuple[tuple[float, tuple[float, ...]], ...]
     return tuple(schedule)
 
 
-def history_row_bytes(m: int) -> int:
-    """Bytes of one history row (runs.result.history_columns): time, states, air data, controls, and the command
-    and error of each of m outputs, 8 bytes each."""
-    return 8 * (1 + len(STATE_NAMES) + len(AIR_DATA_FIELDS) + len(CONTROL_NAMES) + 2 * m)
+def history_row_bytes(m: int, measured: int = 0) -> int:
+    """Bytes of one history row (runs.result.history_columns): time, states, air data, controls, the command
+    and error of each of m outputs, and `measured` sensor columns, 8 bytes each."""
+    return 8 * (1 + len(STATE_NAMES) + len(AIR_DATA_FIELDS) + len(CONTROL_NAMES) + 2 * m + measured)
 
 
-def _timing(tt: dict, duration_s: float, m: int) -> TimingSpec:
+def sensor_unit(signal: str) -> str:
+    """The unit suffix of a [sensors] signal's noise and bias keys: deg, dps, fps or psf."""
+    return {"V": "fps", "qbar": "psf"}.get(signal) or export_name(signal).rsplit("_", 1)[1]
+
+
+def measured_columns(sensors: Mapping[str, Any], scheduled: bool) -> tuple[str, ...]:
+    """The measured signals a run with [sensors] logs (none with perfect sensors): the seven states, and V and
+    qbar when the law is scheduled on them."""
+    if not sensors:
+        return ()
+    return STATE_NAMES + (("V", "qbar") if scheduled else ())
+
+
+def _sensors(value: Any, scheduled: bool) -> dict[str, dict[str, float]]:
+    """[sensors] resolved: per signal only the non-zero keys, signals with none dropped (perfect = nominal)."""
+    raw = table("sensors", value, SENSOR_SIGNALS)
+    sensors = {}
+    for signal in SENSOR_SIGNALS:
+        if signal not in raw:
+            continue
+        unit, where = sensor_unit(signal), f"sensors.{signal}"
+        entry = table(where, raw[signal], (f"noise_{unit}", f"bias_{unit}", "delay_periods"))
+        limit = {"deg": 90.0, "dps": 360.0, "fps": 1000.0, "psf": 2000.0}[unit]
+        resolved = {f"noise_{unit}": number(f"{where}.noise_{unit}", entry.get(f"noise_{unit}", 0.0), nonnegative=True,
+                                            magnitude=limit),
+                    f"bias_{unit}": number(f"{where}.bias_{unit}", entry.get(f"bias_{unit}", 0.0), magnitude=limit),
+                    "delay_periods": whole(f"{where}.delay_periods", entry.get("delay_periods", 0), 0, MAX_SENSOR_DELAY)}
+        resolved = {k: v for k, v in resolved.items() if v != 0}
+        if resolved and signal in ("V", "qbar") and not scheduled:
+            raise ScenarioError(f"{where}: only a scheduled law reads {signal}; set controller.scheduled = true or drop it")
+        if resolved:
+            sensors[signal] = resolved
+    return sensors
+
+
+def _timing(tt: dict, duration_s: float, m: int, measured: int = 0) -> TimingSpec:
     default = TimingSpec()
     timing = TimingSpec(
         plant_dt_s=number("timing.plant_dt_s", tt.get("plant_dt_s", default.plant_dt_s), positive=True, magnitude=1.0),
@@ -478,7 +581,7 @@ def _timing(tt: dict, duration_s: float, m: int) -> TimingSpec:
     if periods * n_sub > timing.max_plant_steps:
         raise ScenarioError(f"duration_s={duration_s} at timing.plant_dt_s={timing.plant_dt_s} is {periods * n_sub:,} plant "
                             f"steps, past the cap of {timing.max_plant_steps:,}; raise timing.max_plant_steps to allow it")
-    history_mb = (periods + 1) * history_row_bytes(m) / 2**20
+    history_mb = (periods + 1) * history_row_bytes(m, measured) / 2**20
     if history_mb > timing.max_history_mb:
         raise ScenarioError(f"duration_s={duration_s} at timing.control_dt_s={timing.control_dt_s} logs {periods + 1:,} rows "
                             f"({history_mb:,.0f} MiB of history), past the cap of {timing.max_history_mb:,} MiB; raise "
@@ -559,6 +662,14 @@ def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
     initial = {k: number(f"initial.{k}", it[k], magnitude=180.0 if k.endswith("_deg") else 3600.0)
                for k in INITIAL_KEYS if k in it}
 
+    sensors = _sensors(raw.get("sensors", {}), controller.scheduled)
+    timing = _timing(table("timing", raw.get("timing", {}), _TIMING_KEYS), duration, m,
+                     len(measured_columns(sensors, controller.scheduled)))
+    if plant.gust:
+        periods = plant.gust["start_s"] / timing.control_dt_s
+        if abs(periods - round(periods)) > 1e-9 * max(1.0, periods):
+            raise ScenarioError(f"plant.gust.start_s: {plant.gust['start_s']} s is not a whole number of controller "
+                                f"periods (timing.control_dt_s = {timing.control_dt_s})")
     return Scenario(
         name=name,
         description=text("description", raw.get("description", "")),
@@ -568,10 +679,11 @@ def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
         controller=controller,
         command=command,
         initial=initial,
-        timing=_timing(table("timing", raw.get("timing", {}), _TIMING_KEYS), duration, m),
+        timing=timing,
         tracking=_tracking(table("tracking", raw.get("tracking", {}), _TRACKING_KEYS)),
         reference=_reference(table("reference", raw.get("reference", {}), _REFERENCE_KEYS), m),
         seed=whole("seed", raw.get("seed", 0), 0, MAX_SEED),
+        sensors=sensors,
     )
 
 

@@ -18,11 +18,13 @@ from ..plants.base import ControlLimits, Plant
 from ..plants.paper import PaperPlant
 from ..runs.result import RunResult
 from ..aircraft.paper_xml import scale_property
-from ..scenario.schema import INITIAL_KEYS, TURBULENCE_MODELS, TURBULENCE_SEVERITIES, Scenario
+from ..scenario.schema import (GUST_FRAMES, INITIAL_KEYS, TURBULENCE_MODELS, TURBULENCE_SEVERITIES, Scenario, measured_columns,
+                               sensor_unit)
 from .departure import DepartureLimits, TrackingRule
 from .loop import Simulation
+from .sensors import SIGNALS, Sensors
 
-__all__ = ["plant_condition", "design_condition", "make_plant", "scaled_condition", "atmosphere_properties", "controller_settings", "initial_state",
+__all__ = ["plant_condition", "design_condition", "make_plant", "scaled_condition", "atmosphere_properties", "controller_settings", "initial_state", "make_sensors",
            "build_simulation", "run_scenario"]
 
 
@@ -56,18 +58,35 @@ def scaled_condition(fc: FlightCondition, scale: Mapping[str, float]) -> FlightC
 
 
 def atmosphere_properties(scenario: Scenario) -> dict[str, float]:
-    """JSBSim atmosphere/ properties of plant.turbulence, with the run's seed ({} without turbulence)."""
-    t = scenario.plant.turbulence
-    if not t:
-        return {}
-    return {"atmosphere/turb-type": float(TURBULENCE_MODELS[t["model"]]),
-            "atmosphere/turbulence/milspec/severity": float(TURBULENCE_SEVERITIES[t["severity"]][0]),
-            "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps": float(t["windspeed_20ft_fps"]),
-            "atmosphere/randomseed": float(scenario.seed)}
+    """JSBSim atmosphere/ properties of plant.turbulence (with the run's seed) and plant.wind_fps ({} for calm air)."""
+    t, wind = scenario.plant.turbulence, scenario.plant.wind_fps
+    properties = {}
+    if t:
+        properties.update({"atmosphere/turb-type": float(TURBULENCE_MODELS[t["model"]]),
+                           "atmosphere/turbulence/milspec/severity": float(TURBULENCE_SEVERITIES[t["severity"]][0]),
+                           "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps": float(t["windspeed_20ft_fps"]),
+                           "atmosphere/randomseed": float(scenario.seed)})
+    if any(wind):
+        properties.update(zip(("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps"),
+                              map(float, wind)))
+    if scenario.plant.gust:
+        g, gust = scenario.plant.gust, "atmosphere/cosine-gust/"
+        properties.update({gust + "startup-duration-sec": g["startup_s"], gust + "steady-duration-sec": g["steady_s"],
+                           gust + "end-duration-sec": g["end_s"], gust + "magnitude-ft_sec": g["magnitude_fps"],
+                           gust + "frame": float(GUST_FRAMES[g["frame"]]),
+                           **{gust + f"{axis}-velocity-ft_sec": float(v) for axis, v in zip("XYZ", g["direction"])}})
+    return properties
 
 
 def make_plant(scenario: Scenario) -> Plant:
-    """The plant named by scenario.plant.model."""
+    """The plant named by scenario.plant.model, with its gust scheduled."""
+    plant = _make_plant(scenario)
+    if scenario.plant.gust:
+        plant.schedule_gust(scenario.plant.gust["start_s"])
+    return plant
+
+
+def _make_plant(scenario: Scenario) -> Plant:
     fc = plant_condition(scenario)
     dt = scenario.timing.plant_dt_s
     p = scenario.plant
@@ -91,7 +110,8 @@ def make_plant(scenario: Scenario) -> Plant:
 
     actuators = _actuators(scenario)
     trim = trim_level_flight(fc, fc.V_fps * (1.0 + p.speed_offset_pct / 100.0), p.stall, actuators, dt)
-    return FullJSBSimPlant(fc, trim, dt, throttle=p.throttle, stall=p.stall, actuators=actuators, atmosphere=atmosphere)
+    return FullJSBSimPlant(fc, trim, dt, throttle=p.throttle, stall=p.stall, actuators=actuators, atmosphere=atmosphere,
+                           lags=p.actuator_lag_s)
 
 
 def _aircraft_plant(scenario: Scenario, fc: FlightCondition, atmosphere: Mapping[str, float]) -> Plant:
@@ -134,6 +154,20 @@ def initial_state(scenario: Scenario, plant: Plant) -> tuple[float, ...]:
     return tuple(x)
 
 
+def make_sensors(scenario: Scenario) -> Sensors | None:
+    """The [sensors] models in internal units (deg -> rad), seeded from the scenario's seed; None for perfect ones."""
+    if not scenario.sensors:
+        return None
+    noise, bias, delay = [], [], []
+    for signal in SIGNALS:
+        entry, unit = scenario.sensors.get(signal, {}), sensor_unit(signal)
+        factor = math.radians(1.0) if unit in ("deg", "dps") else 1.0
+        noise.append(entry.get(f"noise_{unit}", 0.0) * factor)
+        bias.append(entry.get(f"bias_{unit}", 0.0) * factor)
+        delay.append(entry.get("delay_periods", 0))
+    return Sensors(noise, bias, delay, scenario.seed, measured_columns(scenario.sensors, scenario.controller.scheduled))
+
+
 def build_simulation(scenario: Scenario) -> tuple[Simulation, tuple[float, ...]]:
     """The closed loop of a scenario and its initial state."""
     design = PaperAircraftModel(design_condition(scenario))
@@ -151,7 +185,7 @@ def build_simulation(scenario: Scenario) -> tuple[Simulation, tuple[float, ...]]
     p = scenario.plant
     departure = DepartureLimits.from_deg(p.departure_alpha_deg, p.departure_beta_deg, p.departure_theta_deg)
     tracking = TrackingRule(math.radians(scenario.tracking.lost_error_deg), scenario.tracking.from_s)
-    return (Simulation(plant, controller, command, scenario.duration_s, departure, tracking),
+    return (Simulation(plant, controller, command, scenario.duration_s, departure, tracking, make_sensors(scenario)),
             initial_state(scenario, plant))
 
 
