@@ -63,9 +63,9 @@ def run_folder_name(base: Scenario, scenario: Scenario, name: str | None = None)
     return f"{scenario.name}-{scenario.plant.model}-{digest}"
 
 
-def resolve_scenario(case_or_file: str, overrides: Sequence[str] = (), plant: str | None = None) -> Scenario:
-    """A shipped case by name, or a scenario file, with overrides applied."""
-    scenario = load_case(case_or_file)
+def resolve_scenario(case_or_file: str | Scenario, overrides: Sequence[str] = (), plant: str | None = None) -> Scenario:
+    """A shipped case by name, a scenario file, or an already loaded Scenario, with overrides applied."""
+    scenario = case_or_file if isinstance(case_or_file, Scenario) else load_case(case_or_file)
     scenario = scenario.with_overrides(list(overrides)) if overrides else scenario
     return scenario.for_plant(plant) if plant and plant != scenario.plant.model else scenario
 
@@ -82,7 +82,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .sim.build import run_scenario
 
     base = load_case(args.case)
-    scenario = resolve_scenario(args.case, args.set or (), args.plant)
+    scenario = resolve_scenario(base, args.set or (), args.plant)
     folder = run_folder_name(base, scenario, None if args.name is None else check_name("--name", args.name))
     if args.format:
         from .runs.export import export_run, require_format
