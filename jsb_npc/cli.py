@@ -225,7 +225,7 @@ def _history_options(parser: argparse.ArgumentParser, every: int, fmt: str) -> N
 
 
 def _parser() -> argparse.ArgumentParser:
-    from .studies.grid import full_grid, quick_grid
+    from .studies.grid import grid_size
 
     parser = _Parser(prog="jsb-npc", description=_DESCRIPTION, epilog=_EXAMPLES,
                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -300,7 +300,7 @@ def _parser() -> argparse.ArgumentParser:
     ide.set_defaults(func=_cmd_identify)
 
     rob = sub.add_parser("robustness", help="speed-robustness grid on the full-nonlinear JSBSim aircraft",
-                         description=f"Fly the {len(full_grid())}-run grid (initial speed offset x throttle policy x "
+                         description=f"Fly the {grid_size()}-run grid (initial speed offset x throttle policy x "
                                      "design condition x fixed or scheduled law x actuators) on jsbsim-full and write "
                                      "OUT/robustness/: robustness.html and .md (findings, summary, every run), "
                                      "robustness.csv, the figures and the worst run's folder. It is the shipped study "
@@ -309,7 +309,7 @@ def _parser() -> argparse.ArgumentParser:
     rob.add_argument("--out", default="results", help="output folder (default ./results); writes OUT/robustness/")
     rob.add_argument("--case", default="A1.2", help="the maneuver (a shipped case or a TOML file; default A1.2)")
     rob.add_argument("--quick", action="store_true",
-                     help=f"a {len(quick_grid())}-run subset instead of the {len(full_grid())}-run grid")
+                     help=f"a {grid_size(quick=True)}-run subset instead of the {grid_size()}-run grid")
     rob.add_argument("--jobs", type=int, help="worker processes of the local Dask cluster (default: the number of cores)")
     rob.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key for every run")
     rob.set_defaults(func=_cmd_robustness)

@@ -8,6 +8,7 @@ condition is a file of the same form, given by its path.
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 import tomllib
@@ -240,6 +241,12 @@ def shipped_name(name: str) -> str | None:
     return next((n for n in SHIPPED_CONDITIONS if n.lower() == name.lower()), None)
 
 
+@functools.cache
+def _shipped(path: Path, where: str) -> FlightCondition:
+    """A shipped condition, read once per process (FlightCondition is immutable; a scenario asks for it often)."""
+    return _read(path, where)
+
+
 def load_flight_condition(name_or_path: str | Path, directory: Path | None = None,
                           where: str = "flight condition") -> FlightCondition:
     """A shipped condition by name ('FC1', 'FC2', case-insensitive) or a flight-condition file by path.
@@ -250,7 +257,7 @@ def load_flight_condition(name_or_path: str | Path, directory: Path | None = Non
     text = str(name_or_path)
     shipped = shipped_name(text)
     if shipped is not None:
-        return _read((directory or aircraft_models_dir()) / f"{shipped.lower()}.toml", where)
+        return _shipped((directory or aircraft_models_dir()) / f"{shipped.lower()}.toml", where)
     path = Path(text)
     try:
         is_file = path.suffix == ".toml" and path.is_file()

@@ -130,14 +130,19 @@ class FullJSBSimPlant(JSBSimPlant):
             for _ in range(n_steps):
                 run()
         else:
-            for _ in range(n_steps):
-                error = (self._V_ref - self._vt.get_double_value()) / self._V_ref
-                command = self.trim.throttle + SPEED_HOLD_KP * error + SPEED_HOLD_KI * self._integral
-                if 0.0 < command < 1.0:  # integrate only when not saturated (anti-windup)
-                    self._integral += error * self.dt_s
-                self._set_throttle(min(max(command, 0.0), 1.0))
-                run()
+            self.speed_hold_steps(n_steps)
         self._unwrap_phi()
+
+    def speed_hold_steps(self, n_steps: int) -> None:
+        """`n_steps` plant steps under the PI speed hold, one throttle update per step (also the compiled loop's)."""
+        run = self.fdm.run
+        for _ in range(n_steps):
+            error = (self._V_ref - self._vt.get_double_value()) / self._V_ref
+            command = self.trim.throttle + SPEED_HOLD_KP * error + SPEED_HOLD_KI * self._integral
+            if 0.0 < command < 1.0:  # integrate only when not saturated (anti-windup)
+                self._integral += error * self.dt_s
+            self._set_throttle(min(max(command, 0.0), 1.0))
+            run()
 
     def control_limits_rad(self) -> ControlLimits:
         """Actuator position limits as bounds on u (deviation from trim), rad."""

@@ -43,6 +43,8 @@ _INTEGRATOR_PROPERTIES = ("simulation/integrator/rate/rotational", "simulation/i
 _IC = ("ic/h-sl-ft", "ic/phi-rad", "ic/theta-rad", "ic/psi-true-rad", "ic/u-fps", "ic/v-fps", "ic/w-fps",
        "ic/p-rad_sec", "ic/q-rad_sec", "ic/r-rad_sec")
 _TWO_PI = 2.0 * math.pi
+#: (aircraft, folder, property names) already checked against the aircraft's catalogue in this process
+_CATALOGUE_CHECKED: set[tuple] = set()
 
 
 def refresh_derivatives(fdm) -> None:
@@ -101,12 +103,15 @@ class JSBSimPlant:
                                            os.path.join(root, "systems"))
         if not loaded:
             raise PlantError(f"JSBSim could not load aircraft {self.aircraft!r} from {self.aircraft_dir}")
-        catalog = {entry.split(" (")[0] for entry in fdm.get_property_catalog()}
         wanted = (STATE_PROPERTIES + AIR_DATA_PROPERTIES + _INTEGRATOR_PROPERTIES + _IC + self.control_properties
                   + ("simulation/gravity-model",) + tuple(self.settings) + tuple(self.atmosphere) + self.extra_properties)
-        unknown = [name for name in wanted if name.replace("[0]", "") not in catalog]  # the catalogue omits [0]
-        if unknown:
-            raise PlantError(f"JSBSim aircraft {self.aircraft!r} has no properties {unknown}")
+        checked = (self.aircraft, str(self.aircraft_dir), wanted)
+        if checked not in _CATALOGUE_CHECKED:  # once per aircraft and property list (trims reset hundreds of times)
+            catalog = {entry.split(" (")[0] for entry in fdm.get_property_catalog()}
+            unknown = [name for name in wanted if name.replace("[0]", "") not in catalog]  # the catalogue omits [0]
+            if unknown:
+                raise PlantError(f"JSBSim aircraft {self.aircraft!r} has no properties {unknown}")
+            _CATALOGUE_CHECKED.add(checked)
         manager = fdm.get_property_manager()
         node = manager.get_node
         self._state_nodes = [node(n) for n in STATE_PROPERTIES]

@@ -17,7 +17,7 @@ import numpy as np
 from ..aircraft.flight_condition import DERIVATIVE_NAMES
 from ..aircraft.outputs import AircraftOutputs, ScheduledAircraftOutputs
 from ..control.law import PredictiveController
-from ..plants.jsbsim_full import SPEED_HOLD_KI, SPEED_HOLD_KP, FullJSBSimPlant
+from ..plants.jsbsim_full import FullJSBSimPlant
 from ..plants.jsbsim_plant import JSBSimPlant, refresh_derivatives
 from ..plants.paper import PaperPlant
 
@@ -187,7 +187,7 @@ def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands
             if refresh:
                 refresh_derivatives(fdm)
         if speed_hold:
-            _speed_hold_steps(plant, n_sub)
+            plant.speed_hold_steps(n_sub)
         else:
             for _ in range(n_sub):
                 run()
@@ -255,15 +255,3 @@ def _run_jsbsim_predicted(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays
         if code:
             return k + 1, code
     return n + 1, 0
-
-
-def _speed_hold_steps(plant: FullJSBSimPlant, n_steps: int) -> None:
-    """FullJSBSimPlant.step's PI speed hold, one throttle update per plant step."""
-    run, vt, V_ref, trim_throttle, dt = plant.fdm.run, plant._vt, plant._V_ref, plant.trim.throttle, plant.dt_s
-    for _ in range(n_steps):
-        error = (V_ref - vt.get_double_value()) / V_ref
-        command = trim_throttle + SPEED_HOLD_KP * error + SPEED_HOLD_KI * plant._integral
-        if 0.0 < command < 1.0:
-            plant._integral += error * dt
-        plant._set_throttle(min(max(command, 0.0), 1.0))
-        run()

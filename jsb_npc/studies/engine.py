@@ -28,7 +28,7 @@ from ..runs.meta import code_fingerprint
 from ..toml_io import dumps_toml
 from ..atomic import write_text_atomic
 from .spec import RunSpec, Study
-from .store import read_rows, write_part
+from .store import read_rows, stored_ids, write_part
 from .tasks import fly_batch, fly_one
 
 __all__ = ["run_study", "SAVE_RUNS", "batch_size", "check_scheduler", "check_workers", "WORST_KEPT"]
@@ -122,7 +122,7 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
         raise UserError("--workers and --scheduler: give one (the cluster at --scheduler has its own workers)")
     started = time.perf_counter()
     study_dir = Path(out_dir) / study.name
-    done = set(read_rows(study_dir)["id"].astype(str))
+    done = stored_ids(study_dir)
     runs = study.runs
     pending = [r for r in runs if r.id not in done]
     total = len(runs)
@@ -174,11 +174,13 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                     future.cancel()
             table = read_rows(study_dir)
             worst = _worst_ids(study, table, severity) if save_runs == "worst" else []
-            results = client.gather([client.submit(fly_one, dict(_by_id(runs)[i].scenario), pure=False) for i in worst])
+            by_id = _by_id(runs)
+            results = client.gather([client.submit(fly_one, dict(by_id[i].scenario), pure=False) for i in worst])
     else:
         table = read_rows(study_dir)
         worst = _worst_ids(study, table, severity) if save_runs == "worst" else []
-        results = [fly_one(dict(_by_id(runs)[i].scenario)) for i in worst]  # a handful, here
+        by_id = _by_id(runs)
+        results = [fly_one(dict(by_id[i].scenario)) for i in worst]  # a handful, here
     for run_id, result in zip(worst, results):
         save_run(result, study_dir / "worst", folder=run_id)
     wall = time.perf_counter() - started

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
 from ..plants.options import THROTTLE_POLICIES
 
-__all__ = ["GridPoint", "full_grid", "quick_grid", "SPEED_OFFSETS_PCT", "THROTTLES", "DESIGN_FCS", "VARIANTS", "ACTUATORS"]
+__all__ = ["GridPoint", "full_grid", "quick_grid", "grid_size", "QUICK_LEVELS", "SPEED_OFFSETS_PCT", "THROTTLES", "DESIGN_FCS", "VARIANTS", "ACTUATORS"]
 
 SPEED_OFFSETS_PCT = (-20.0, -10.0, 0.0, 10.0, 20.0)
 THROTTLES = THROTTLE_POLICIES
@@ -40,7 +41,22 @@ def full_grid() -> list[GridPoint]:
     return [GridPoint(*p) for p in itertools.product(SPEED_OFFSETS_PCT, THROTTLES, DESIGN_FCS, VARIANTS, ACTUATORS)]
 
 
+#: --quick flies this subset of the shipped study's levels: offsets -20 and 0 %, throttle trim and speed-hold, FC2,
+#: both variants, ideal actuators (8 runs)
+QUICK_LEVELS = {"plant.speed_offset_pct": [-20.0, 0.0], "plant.throttle": ["trim", "speed-hold"], "design_fc": ["FC2"],
+                "variant": ["fixed", "scheduled"], "actuators": ["unlimited"]}
+
+
 def quick_grid() -> list[GridPoint]:
-    """An 8-run subset: offsets -20 and 0 %, throttle trim and speed-hold, FC2, both variants, ideal actuators."""
-    return [GridPoint(*p) for p in itertools.product((-20.0, 0.0), ("trim", "speed-hold"), ("FC2",), VARIANTS,
-                                                     ("unlimited",))]
+    """The --quick subset as grid points, in the study's order."""
+    return [GridPoint(*p) for p in itertools.product(*QUICK_LEVELS.values())]
+
+
+def grid_size(quick: bool = False) -> int:
+    """Runs the shipped study flies (counted from the file's [grid], or from QUICK_LEVELS)."""
+    from importlib.resources import files
+
+    from ..toml_io import read_toml
+
+    levels = QUICK_LEVELS if quick else read_toml(files("jsb_npc.studies.shipped") / "robustness.toml")["grid"]
+    return math.prod(len(v) for v in levels.values())

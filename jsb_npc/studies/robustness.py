@@ -29,7 +29,7 @@ from ..runs.result import RunResult
 from ..scenario.schema import Scenario
 from ..toml_io import read_toml
 from .engine import run_study
-from .grid import ACTUATORS, THROTTLES, GridPoint, full_grid, quick_grid
+from .grid import ACTUATORS, QUICK_LEVELS, THROTTLES, GridPoint, full_grid, quick_grid
 from .spec import Study, parse_study
 from .store import read_rows
 from .tasks import fly_one
@@ -37,10 +37,8 @@ from .tasks import fly_one
 __all__ = ["GridPoint", "full_grid", "quick_grid", "robustness", "robustness_study", "grid_table", "summarise",
            "findings", "STUDY_FILE"]
 
-#: the shipped study file of the grid; --quick flies this subset of its levels (8 runs)
+#: the shipped study file of the grid; --quick flies grid.QUICK_LEVELS of it
 STUDY_FILE = "robustness.toml"
-QUICK_LEVELS = {"plant.speed_offset_pct": [-20.0, 0.0], "plant.throttle": ["trim", "speed-hold"], "design_fc": ["FC2"],
-                "variant": ["fixed", "scheduled"], "actuators": ["unlimited"]}
 _COLUMNS = {"plant.speed_offset_pct": "speed_offset_pct", "plant.throttle": "throttle", "speed_change_pct": "dV_min_pct"}
 
 
