@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -36,18 +37,31 @@ def per_call(fn, n: int) -> float:
     return min(best_of(1, lambda: [fn() for _ in range(n)]) for _ in range(3)) / n
 
 
-def bare_step_s(plant) -> float:
-    """One bare run() of the plant's aircraft, at its trim, s."""
+def bare_block_s(plant, steps: int) -> float:
+    """`steps` bare run() calls of the plant's aircraft from its trim, s."""
     plant.reset(plant.trim_state())
-    return per_call(plant.fdm.run, 5000)
+    run = plant.fdm.run
+    start = time.perf_counter()
+    for _ in range(steps):
+        run()
+    return time.perf_counter() - start
 
 
-def loop_wall_s(scenario, engine: str = "auto") -> tuple[float, int]:
-    """Best wall time of Simulation.run (the loop alone, plant built), and its plant steps."""
+def ratio_to_bare(scenario, bare_plant, engine: str = "auto", rounds: int = 7) -> tuple[float, float]:
+    """(median over `rounds` of Simulation.run's wall time over as many bare steps timed just before it, median
+    bare step in s). Interleaving the two keeps a load change on a shared machine out of the ratio."""
     simulation, x0 = build_simulation(scenario)
     simulation.run(x0, engine=engine)  # warm: compiled code loaded, caches filled
-    wall = best_of(3, lambda: simulation.run(x0, engine=engine))
-    return wall, simulation.n_periods * simulation.n_sub
+    steps = simulation.n_periods * simulation.n_sub
+    ratios, bares = [], []
+    for _ in range(rounds):
+        bare = bare_block_s(bare_plant, steps)
+        start = time.perf_counter()
+        simulation.run(x0, engine=engine)
+        ratios.append((time.perf_counter() - start) / bare)
+        bares.append(bare / steps)
+    simulation.plant.close()
+    return statistics.median(ratios), statistics.median(bares)
 
 
 def bench_cosimulation() -> dict[str, float]:
@@ -57,21 +71,24 @@ def bench_cosimulation() -> dict[str, float]:
     full = load_case("A1.2").with_overrides(["plant.model=jsbsim-full"])
     sim_j, _ = build_simulation(jsbsim)
     sim_f, _ = build_simulation(full)
-    bare = bare_step_s(sim_j.plant)
-    bare_full = bare_step_s(sim_f.plant)
+    bare, bare_full = bare_block_s(sim_j.plant, 10000) / 10000, bare_block_s(sim_f.plant, 10000) / 10000
     refresh = per_call(lambda: refresh_derivatives(sim_j.plant.fdm), 5000)
-    out = {"jsbsim_bare_run_us": bare * 1e6, "jsbsim_full_bare_run_us": bare_full * 1e6,
-           "jsbsim_refresh_run_us": refresh * 1e6}
-    for name, scenario, engine, base in (
-            ("cosim_over_bare_ratio", jsbsim, "auto", bare),
-            ("cosim_over_bare_ratio_refresh", jsbsim.with_overrides(["plant.input_delay=refresh"]), "auto", bare),
-            ("cosim_over_bare_ratio_reference", jsbsim.with_overrides(["plant.input_delay=refresh"]), "reference", bare),
-            ("cosim_over_bare_ratio_full", full, "auto", bare_full),
-            ("cosim_over_bare_ratio_full_reference", full, "reference", bare_full)):
-        wall, steps = loop_wall_s(scenario, engine)
-        out[name] = wall / steps / base
-    out["cosim_over_bare_ratio_control_10ms"] = (loop_wall_s(jsbsim.with_overrides(["timing.control_dt_s=0.01"]))[0]
-                                                 / 10000 / bare)
+    out = {"jsbsim_refresh_run_us": refresh * 1e6}
+    for name, scenario, engine, plant in (
+            ("cosim_over_bare_ratio", jsbsim, "auto", sim_j.plant),
+            ("cosim_over_bare_ratio_refresh", jsbsim.with_overrides(["plant.input_delay=refresh"]), "auto", sim_j.plant),
+            ("cosim_over_bare_ratio_reference", jsbsim.with_overrides(["plant.input_delay=refresh"]), "reference",
+             sim_j.plant),
+            ("cosim_over_bare_ratio_full", full, "auto", sim_f.plant),
+            ("cosim_over_bare_ratio_full_reference", full, "reference", sim_f.plant),
+            ("cosim_over_bare_ratio_control_10ms", jsbsim.with_overrides(["timing.control_dt_s=0.01"]), "auto",
+             sim_j.plant)):
+        out[name], step = ratio_to_bare(scenario, plant, engine, rounds=3 if "reference" in name else 7)
+        if name == "cosim_over_bare_ratio":
+            bare = step
+        elif name == "cosim_over_bare_ratio_full":
+            bare_full = step
+    out = {"jsbsim_bare_run_us": bare * 1e6, "jsbsim_full_bare_run_us": bare_full * 1e6, **out}
     paper = best_of(3, lambda: run_scenario(load_case("A1.2")))  # end to end: build, (trim,) fly; the kernel loaded
     jsb = best_of(3, lambda: run_scenario(jsbsim))
     out.update(paper_case_wall_s=paper, jsbsim_case_wall_s=jsb, paper_over_jsbsim_ratio=paper / jsb)

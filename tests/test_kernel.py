@@ -112,3 +112,50 @@ def test_predicted_input_delay_stays_within_1e_3_deg_of_the_refresh(case):
         assert np.degrees(np.abs(predicted.column(state) - refreshed.column(state)).max()) < 1e-3, state
     for output, value in refreshed.metrics["e_max_deg"].items():
         assert abs(predicted.metrics["e_max_deg"][output] - value) < 1e-3, output
+
+
+NODE_IO = {
+    "jsbsim, predicted": ["plant.model=jsbsim"],
+    "jsbsim, predicted, 5-ms controller": ["plant.model=jsbsim", "timing.control_dt_s=0.005"],
+    "jsbsim, refresh": ["plant.model=jsbsim", "plant.input_delay=refresh"],
+    "jsbsim-full, speed hold": ["plant.model=jsbsim-full", "plant.throttle=speed-hold"],
+}
+
+
+def test_native_node_access_reads_what_the_python_handles_read():
+    """The nodes' C++ addresses (plants.native_nodes) are found on this platform, and every value read natively
+    equals the handle's read; a control written natively is what the handle reads back."""
+    from jsb_npc.control.kernel import read_nodes
+    from jsb_npc.plants.native_nodes import FIRST_NODE, node_addresses
+
+    simulation, x0 = build_simulation(load_case("A1.2").with_overrides(["plant.model=jsbsim-full"]))
+    plant = simulation.plant
+    plant.reset(x0)
+    for _ in range(50):
+        plant.fdm.run()
+    handles = [*plant._state_nodes, *plant._air_nodes, *plant._control_nodes]
+    table = node_addresses(handles)
+    assert table is not None and len(table) == FIRST_NODE + len(handles)
+    values = np.empty(len(handles))
+    read_nodes(table, values)
+    assert values.tolist() == [h.get_double_value() for h in handles]
+    assert np.count_nonzero(values) >= 8  # real readings (speed, qbar, Mach, altitude, weight, alpha, theta...)
+    plant.close()
+
+
+@pytest.mark.parametrize("name", NODE_IO)
+def test_native_node_access_equals_the_python_handles_bit_for_bit(name, monkeypatch):
+    """The kernel's native property reads and writes against the Python-handle path it falls back to."""
+    import jsb_npc.sim.compiled as compiled
+
+    scenario = load_case("A1.2").with_overrides(["duration_s=3", *NODE_IO[name]])
+    runs = []
+    for native in (True, False):
+        if not native:
+            monkeypatch.setattr(compiled, "node_addresses", lambda handles: None)
+        simulation, x0 = build_simulation(scenario)
+        runs.append(simulation.run(x0, engine="kernel"))
+        simulation.plant.close()
+    fast, slow = runs
+    assert fast.meta["engine"] == slow.meta["engine"] == "kernel" and fast.status == slow.status == "ok"
+    np.testing.assert_array_equal(fast.data, slow.data)

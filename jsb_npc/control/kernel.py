@@ -20,7 +20,7 @@ from pathlib import Path
 
 __all__ = ["kernel_cache_dir", "STATUS_OK", "STATUS_DIVERGED", "STATUS_FAILED", "PARAMETER_NAMES", "design_parameters",
            "law_step", "paper_run", "unwrap", "departure_code", "step_jsbsim", "measure_jsbsim", "predict_control",
-           "compiled_count"]
+           "read_nodes", "jsbsim_step", "jsbsim_predict", "jsbsim_measure", "compiled_count"]
 
 
 def kernel_cache_dir() -> Path:
@@ -40,7 +40,9 @@ def kernel_cache_dir() -> Path:
 kernel_cache_dir()
 
 import numpy as np  # noqa: E402
-from numba import njit  # noqa: E402
+from llvmlite import ir  # noqa: E402
+from numba import njit, types  # noqa: E402
+from numba.extending import intrinsic  # noqa: E402
 
 from ..aircraft.flight_condition import DERIVATIVE_NAMES, QBAR_OVER_V_SCALED, QBAR_SCALED  # noqa: E402
 
@@ -73,10 +75,18 @@ def design_parameters(model) -> np.ndarray:
 
 # -- the design model (aircraft.model, aircraft.outputs) ---------------------------------------------------------
 @njit(cache=True)
-def _drift(x, d, f):
+def _trig(x):
+    """(sin phi, cos phi, sin theta, cos theta, tan theta) of state x: computed once per state (the reference
+    computes them where it uses them; the same calls on the same numbers give the same bits)."""
+    phi, theta = x[5], x[6]
+    return math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta), math.tan(theta)
+
+
+@njit(cache=True)
+def _drift(x, d, f, trig):
     p, q, r, alpha, beta, phi, theta = x[0], x[1], x[2], x[3], x[4], x[5], x[6]
     da = alpha - d[A0]
-    cth, sph, cph = math.cos(theta), math.sin(phi), math.cos(phi)
+    sph, cph, _, cth, tth = trig
     gv = d[GV]
     grav = gv * (cth * cph - d[CT0])
     f[0] = (d[L_BETA] * beta + d[L_Q] * q + d[L_R] * r + (d[L_BETA_ALPHA] * beta + d[L_R_ALPHA] * r) * da
@@ -85,14 +95,14 @@ def _drift(x, d, f):
     f[2] = d[N_BETA] * beta + d[N_R] * r + d[N_P] * p + d[N_P_ALPHA] * p * da - d[I3] * p * q + d[N_Q] * q
     f[3] = q - p * beta + d[Z_ALPHA] * da + grav
     f[4] = d[Y_BETA] * beta + p * (d[SA0] + da) - r * d[CA0] + gv * cth * sph
-    f[5] = p + math.tan(theta) * (q * sph + r * cph)
+    f[5] = p + tth * (q * sph + r * cph)
     f[6] = q * cph - r * sph
 
 
 @njit(cache=True)
 def _xdot(x, u, d, f):
     """f(x) + g(x) u (PaperAircraftModel.xdot)."""
-    _drift(x, d, f)
+    _drift(x, d, f, _trig(x))
     da = x[3] - d[A0]
     ua, ur, ue = u[0], u[1], u[2]
     f[0] = f[0] + (d[L_DA] + d[L_ALPHA_DA] * da) * ua + d[L_DR] * ur
@@ -103,29 +113,29 @@ def _xdot(x, u, d, f):
 
 
 @njit(cache=True)
-def _gradient(k, x, d, g):
-    """d f_k / dx for output state index k (3 alpha, 4 beta, 5 phi, 6 theta)."""
+def _gradient(k, x, d, g, trig):
+    """d f_k / dx for output state index k (3 alpha, 4 beta, 5 phi, 6 theta); trig = _trig(x)."""
     p, q, r, alpha, beta, phi, theta = x[0], x[1], x[2], x[3], x[4], x[5], x[6]
-    sph, cph, cth = math.sin(phi), math.cos(phi), math.cos(theta)
+    sph, cph, sth, cth, tth = trig
     gv = d[GV]
     if k == 6:
         g[0], g[1], g[2], g[3], g[4], g[5], g[6] = 0.0, cph, -sph, 0.0, 0.0, -q * sph - r * cph, 0.0
     elif k == 5:
-        tth = math.tan(theta)
         g[0], g[1], g[2], g[3], g[4] = 1.0, tth * sph, tth * cph, 0.0, 0.0
         g[5], g[6] = tth * (q * cph - r * sph), (q * sph + r * cph) / (cth * cth)
     elif k == 4:
         g[0], g[1], g[2], g[3], g[4] = d[SA0] + alpha - d[A0], 0.0, -d[CA0], p, d[Y_BETA]
-        g[5], g[6] = gv * cth * cph, -gv * math.sin(theta) * sph
+        g[5], g[6] = gv * cth * cph, -gv * sth * sph
     else:
         g[0], g[1], g[2], g[3], g[4] = -beta, 1.0, 0.0, d[Z_ALPHA], -p
-        g[5], g[6] = -gv * cth * sph, -gv * math.sin(theta) * cph
+        g[5], g[6] = -gv * cth * sph, -gv * sth * cph
 
 
 @njit(cache=True)
 def _lie(x, d, index, chain, a, D, f, g):
     """AircraftOutputs.lie: chain[i] = (c_i, L_f c_i), a_i, D_i."""
-    _drift(x, d, f)
+    trig = _trig(x)
+    _drift(x, d, f, trig)
     da = x[3] - d[A0]
     la = d[L_DA] + d[L_ALPHA_DA] * da
     lr = d[L_DR]
@@ -134,7 +144,7 @@ def _lie(x, d, index, chain, a, D, f, g):
     me, ze, ya, yr = d[MBAR_DE], d[Z_DE], d[Y_DA], d[Y_DR]
     for i in range(index.shape[0]):
         k = index[i]
-        _gradient(k, x, d, g)
+        _gradient(k, x, d, g, trig)
         chain[i, 0] = x[k]
         chain[i, 1] = f[k]
         a[i] = g[0] * f[0] + g[1] * f[1] + g[2] * f[2] + g[3] * f[3] + g[4] * f[4] + g[5] * f[5] + g[6] * f[6]
@@ -435,8 +445,11 @@ def paper_run(n_periods, n_sub, dt, period, x0, plant, air_const, commands, desi
 #: layout of the run's float state F (three outputs)
 X, AIR, U, U_PREV, PHI, PERIOD, H_, XS, Q_, K0, K1, LO, HI, LIM, SCHED = (
     0, 7, 12, 15, 18, 20, 21, 22, 25, 28, 31, 34, 37, 40, 43)
-DES, BASE, VEC, E, BIAS, XHAT, XMODEL, XNOW, PF, UNEW, EMEAS, F_SIZE = (
-    47, 81, 110, 136, 139, 146, 153, 160, 167, 174, 177, 180)
+DES, BASE, VEC, E, BIAS, XHAT, XMODEL, XNOW, PF, UNEW, EMEAS, RAW, TRIM, F_SIZE = (
+    47, 81, 110, 136, 139, 146, 153, 160, 167, 174, 177, 180, 193, 196)
+#: the raw readings in F[RAW:RAW + 13]: the 7 states (phi not unwrapped), then V, qbar, Mach, h, fz, weight; the
+#: trim surface positions in F[TRIM:TRIM + 3] (jsbsim-full's commands are trim + u)
+N_READINGS = 13
 #: layout of the run's int state I: output state indices, then (u changed, decoupling, limit mode)
 IDX, FLAGS = 0, 3
 #: the run's matrices M: chain (3 x 2 used), D, H, R
@@ -552,9 +565,97 @@ def measure_jsbsim(k, p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft
     return 0
 
 
+# -- JSBSim's property nodes read and written from compiled code (plants.native_nodes gives the addresses) ------
+@intrinsic
+def _node_get(typingctx, method, node):
+    """double SGPropertyNode::getDoubleValue() const, called at address `method` on the node at address `node`."""
+    def codegen(context, builder, signature, args):
+        pointer = ir.IntType(8).as_pointer()
+        function = builder.inttoptr(args[0], ir.FunctionType(ir.DoubleType(), [pointer]).as_pointer())
+        return builder.call(function, [builder.inttoptr(args[1], pointer)])
+    return types.float64(types.int64, types.int64), codegen
+
+
+@intrinsic
+def _node_set(typingctx, method, node, value):
+    """bool SGPropertyNode::setDoubleValue(double) at address `method` on the node at address `node`."""
+    def codegen(context, builder, signature, args):
+        pointer = ir.IntType(8).as_pointer()
+        function = builder.inttoptr(args[0], ir.FunctionType(ir.IntType(8), [pointer, ir.DoubleType()]).as_pointer())
+        builder.call(function, [builder.inttoptr(args[1], pointer), args[2]])
+        return context.get_dummy_value()
+    return types.none(types.int64, types.int64, types.float64), codegen
+
+
+@njit(cache=True)
+def read_nodes(nodes, out):
+    """out[i] = the value of node i of the table (plants.native_nodes layout: getter, setter, nodes...)."""
+    for i in range(out.shape[0]):
+        out[i] = _node_get(nodes[0], nodes[2 + i])
+
+
+@njit(cache=True)
+def _io_read(nodes, F, count):
+    """The first `count` readings into F[RAW:], from the nodes (a native table), or already there (an empty table:
+    the caller read them through the Python handles)."""
+    if nodes.shape[0]:
+        read_nodes(nodes, F[RAW:RAW + count])
+
+
+@njit(cache=True)
+def _io_write(nodes, F, offset):
+    """The controls F[U:U+3] (plus the trim surfaces F[TRIM:TRIM+3] when `offset`) into the table's last 3 nodes;
+    nothing for an empty table (the caller writes them)."""
+    if nodes.shape[0]:
+        first = 2 + N_READINGS
+        for i in range(3):
+            _node_set(nodes[1], nodes[first + i], F[TRIM + i] + F[U + i] if offset else F[U + i])
+
+
+@njit(cache=True)
+def jsbsim_step(k, n, F, I, M, combos, commands, history, nodes, full):
+    """One controller step of a JSBSim plant (refresh or no-delay handling): read, step_jsbsim, and write the
+    control for the next period: every period on jsbsim-full (`full`, trim + u), else at k = 0 and where it changed.
+    Returns the stop code (0 to go on); I[FLAGS] = 1 where a paper-matching plant's control was written."""
+    _io_read(nodes, F, N_READINGS)
+    r = F[RAW:RAW + N_READINGS]
+    code = step_jsbsim(k, r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11], r[12], F, I, M,
+                       combos, commands, history)
+    if code or k == n:
+        return code
+    if k == 0:
+        I[FLAGS] = 1
+    if full or I[FLAGS]:
+        _io_write(nodes, F, full)
+    return 0
+
+
+@njit(cache=True)
+def jsbsim_predict(k, F, I, M, combos, commands, dt, nodes):
+    """predict_control from the 7 state readings, and u(k) written where it succeeded (True)."""
+    _io_read(nodes, F, 7)
+    r = F[RAW:RAW + 7]
+    ok = predict_control(k, r[0], r[1], r[2], r[3], r[4], r[5], r[6], F, I, M, combos, commands, dt)
+    if ok:
+        _io_write(nodes, F, False)
+    return ok
+
+
+@njit(cache=True)
+def jsbsim_measure(k, F, I, M, combos, commands, history, dt, predict_next, nodes):
+    """measure_jsbsim from the 13 readings, and the next control written where it was predicted here."""
+    _io_read(nodes, F, N_READINGS)
+    r = F[RAW:RAW + N_READINGS]
+    code = measure_jsbsim(k, r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11], r[12], F, I, M,
+                          combos, commands, history, dt, predict_next)
+    if code == 0 and predict_next:
+        _io_write(nodes, F, False)
+    return code
+
+
 def compiled_count() -> int:
     """How many kernel entry points were compiled (not loaded from the cache) in this process."""
     total = 0
-    for function in (paper_run, step_jsbsim, measure_jsbsim, predict_control):
+    for function in (paper_run, jsbsim_step, jsbsim_measure, jsbsim_predict, read_nodes):
         total += sum(function.stats.cache_misses.values())
     return total

@@ -19,6 +19,7 @@ from ..aircraft.outputs import AircraftOutputs, ScheduledAircraftOutputs
 from ..control.law import PredictiveController
 from ..plants.jsbsim_full import FullJSBSimPlant
 from ..plants.jsbsim_plant import JSBSimPlant, refresh_derivatives
+from ..plants.native_nodes import node_addresses
 from ..plants.paper import PaperPlant
 
 if TYPE_CHECKING:
@@ -139,53 +140,84 @@ def run_kernel(simulation: "Simulation", x0, commands: np.ndarray, history: np.n
                                       simulation.controller.settings.h, a.q, a.R, a.decoupling, a.limit_mode, a.lo, a.hi,
                                       a.combos, a.limits3, history)
     elif getattr(plant, "input_delay", "refresh") == "predict":
-        rows, code = _run_jsbsim_predicted(plant, x0, n, n_sub, a, commands, history, kernel)
+        rows, code = _run_jsbsim_predicted(plant, x0, n, n_sub, a, commands, history)
     else:
-        rows, code = _run_jsbsim(plant, x0, n, n_sub, a, commands, history, kernel.step_jsbsim)
+        rows, code = _run_jsbsim(plant, x0, n, n_sub, a, commands, history)
     compiling = time.perf_counter() - started if kernel.compiled_count() > compiled_before else 0.0
     return rows, code, compiling
 
 
-def _bind(plant: JSBSimPlant, x0, a: _Arrays):
-    """Reset the plant at x0 and return its bound node getters (7 states, 6 air data) and control setters."""
-    from ..control.kernel import PHI
+class _NodeIO:
+    """How a run reads its 13 properties and writes its 3 controls: from the kernel through the nodes' native
+    addresses (`table`; plants.native_nodes), or, where those cannot be verified, through the Python handles into
+    F[RAW:] and from F[U:] (`read`, `write`; an empty `table` tells the kernel so). The same numbers either way."""
 
-    plant.reset(x0)
-    a.F[PHI] = a.F[PHI + 1] = float(x0[5])
-    return (tuple(node.get_double_value for node in plant._state_nodes),
-            tuple(node.get_double_value for node in plant._air_nodes),
-            tuple(node.set_double_value for node in plant._control_nodes))
+    def __init__(self, plant: JSBSimPlant, x0, a: _Arrays) -> None:
+        from ..control.kernel import N_READINGS, PHI, RAW, TRIM, U
+
+        plant.reset(x0)
+        a.F[PHI] = a.F[PHI + 1] = float(x0[5])
+        full = isinstance(plant, FullJSBSimPlant)
+        a.F[TRIM:TRIM + 3] = plant.trim_surfaces if full else (0.0, 0.0, 0.0)
+        readings = [*plant._state_nodes, *plant._air_nodes]
+        controls = list(plant._control_nodes)
+        table = node_addresses(readings + controls)
+        self.native = table is not None
+        self.table = table if table is not None else np.zeros(0, dtype=np.int64)
+        getters = [h.get_double_value for h in readings]
+        setters = [h.set_double_value for h in controls]
+        raw, u, trims = a.F[RAW:RAW + N_READINGS], a.F[U:U + 3], a.F[TRIM:TRIM + 3]
+
+        def read(count: int = N_READINGS) -> None:
+            for i in range(count):
+                raw[i] = getters[i]()
+
+        def write(offset: bool = False) -> None:
+            for i in range(3):
+                setters[i](trims[i] + u[i] if offset else u[i])
+
+        self.read, self.write = read, write
 
 
-def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands, history, step) -> tuple[int, int]:
-    from ..control.kernel import FLAGS, U
+_ENTRY_POINTS: dict[tuple, object] = {}
 
-    (g0, g1, g2, g3, g4, g5, g6), (a0, a1, a2, a3, a4, a5), (w0, w1, w2) = _bind(plant, x0, a)
+
+def _direct(function, *args):
+    """`function`'s compiled entry point for these arguments' types: calls skip numba's type dispatch (the types
+    of every later call are the same). Kept per function and argument kinds (numba's typeof is slow)."""
+    kinds = tuple((a.dtype.char, a.ndim, a.flags.c_contiguous) if isinstance(a, np.ndarray) else type(a) for a in args)
+    entry = _ENTRY_POINTS.get((function, kinds))
+    if entry is None:
+        signature = tuple(function.typeof_pyval(value) for value in args)
+        function.compile(signature)  # loaded from the cache where it is there
+        entry = _ENTRY_POINTS[(function, kinds)] = function.overloads[signature].entry_point
+    return entry
+
+
+def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands, history) -> tuple[int, int]:
+    from ..control.kernel import FLAGS, jsbsim_step
+
+    io = _NodeIO(plant, x0, a)
     fdm = plant.fdm
     run = fdm.run
-    F, I, M, combos = a.F, a.I, a.M, a.combos
-    u = F[U:U + 3]
+    F, I, M, combos, table = a.F, a.I, a.M, a.combos, io.table
     full = isinstance(plant, FullJSBSimPlant)
-    t0, t1, t2 = plant.trim_surfaces if full else (0.0, 0.0, 0.0)
+    slow = not io.native
     refresh = plant.refresh_derivatives
     speed_hold = full and plant.throttle_policy == "speed-hold"
+    step = _direct(jsbsim_step, 0, n, F, I, M, combos, commands, history, table, full)
     for k in range(n + 1):
-        code = step(k, g0(), g1(), g2(), g3(), g4(), g5(), g6(), a0(), a1(), a2(), a3(), a4(), a5(), F, I, M, combos,
-                    commands, history)
+        if slow:
+            io.read()
+        code = step(k, n, F, I, M, combos, commands, history, table, full)
         if code:
             return k + 1, code
         if k == n:
             break
-        if full:
-            w0(t0 + u[0])
-            w1(t1 + u[1])
-            w2(t2 + u[2])
-        elif k == 0 or I[FLAGS]:
-            w0(u[0])
-            w1(u[1])
-            w2(u[2])
-            if refresh:
-                refresh_derivatives(fdm)
+        if slow and (full or I[FLAGS]):
+            io.write(full)
+        if refresh and I[FLAGS]:
+            refresh_derivatives(fdm)
         if speed_hold:
             plant.speed_hold_steps(n_sub)
         else:
@@ -194,64 +226,71 @@ def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands
     return n + 1, 0
 
 
-def _run_jsbsim_predicted(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands, history,
-                          kernel) -> tuple[int, int]:
+def _run_jsbsim_predicted(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands, history) -> tuple[int, int]:
     """The input delay removed by prediction instead of a second, zero-length step per control change: u(k) is
     computed from the state predicted one plant step ahead (design model plus the last prediction error) and
     written before the last run() of the period before, so JSBSim's derivatives at x(k) already use it. With one
-    plant step per period, one compiled call per step logs x(k) and computes u(k+1) from the same readings."""
-    (g0, g1, g2, g3, g4, g5, g6), (a0, a1, a2, a3, a4, a5), (w0, w1, w2) = _bind(plant, x0, a)
+    plant step per period, one compiled call per step logs x(k) and computes and writes u(k+1) from the same
+    readings."""
+    from ..control.kernel import jsbsim_measure, jsbsim_predict, jsbsim_step
+
+    io = _NodeIO(plant, x0, a)
     fdm = plant.fdm
     run = fdm.run
-    F, I, M, combos = a.F, a.I, a.M, a.combos
-    u = F[kernel.U:kernel.U + 3]
-    code = kernel.step_jsbsim(0, g0(), g1(), g2(), g3(), g4(), g5(), g6(), a0(), a1(), a2(), a3(), a4(), a5(), F, I, M,
-                              combos, commands, history)
+    F, I, M, combos, table = a.F, a.I, a.M, a.combos, io.table
+    slow = not io.native
+    if slow:
+        io.read()
+    code = jsbsim_step(0, n, F, I, M, combos, commands, history, table, False)  # u(0), written
     if code:
         return 1, code
-    w0(u[0])
-    w1(u[1])
-    w2(u[2])
+    if slow:
+        io.write()
     refresh_derivatives(fdm)  # once, so that the first period already uses u(0)
-    measure, predict, dt = kernel.measure_jsbsim, kernel.predict_control, plant.dt_s
+    dt = plant.dt_s
+    measure = _direct(jsbsim_measure, 1, F, I, M, combos, commands, history, dt, True, table)
+    predict = _direct(jsbsim_predict, 1, F, I, M, combos, commands, dt, table)
     n_state = 8  # t and the seven states: what a row keeps when the law fails there
 
     def failed(k: int) -> tuple[int, int]:
         """The law failed computing u(k): fly the period with the control in force, log x(k) alone, stop."""
         run()
-        measure(k, g0(), g1(), g2(), g3(), g4(), g5(), g6(), a0(), a1(), a2(), a3(), a4(), a5(), F, I, M, combos,
-                commands, history, dt, False)
+        if slow:
+            io.read()
+        measure(k, F, I, M, combos, commands, history, dt, False, table)
         history[k, n_state:] = np.nan
         return k + 1, 2
 
     if n == 0:
         return 1, 0
-    if n_sub == 1:
-        if not predict(1, g0(), g1(), g2(), g3(), g4(), g5(), g6(), F, I, M, combos, commands, dt):
-            return failed(1)
-        for k in range(1, n + 1):
-            w0(u[0])
-            w1(u[1])
-            w2(u[2])
-            run()
-            code = measure(k, g0(), g1(), g2(), g3(), g4(), g5(), g6(), a0(), a1(), a2(), a3(), a4(), a5(), F, I, M,
-                           combos, commands, history, dt, True)
-            if code == 3:
-                return failed(k + 1)
-            if code:
-                return k + 1, code
-        return n + 1, 0
+
+    def predicted(k: int) -> bool:
+        """u(k) predicted from the readings now, and written (False where the law failed)."""
+        if slow:
+            io.read(7)
+        if not predict(k, F, I, M, combos, commands, dt, table):
+            return False
+        if slow:
+            io.write()
+        return True
+
+    next_in_step = n_sub == 1  # one plant step per period: the step that logs x(k) also predicts u(k+1)
+    if next_in_step and not predicted(1):
+        return failed(1)
     for k in range(1, n + 1):
-        for _ in range(n_sub - 1):
-            run()
-        if not predict(k, g0(), g1(), g2(), g3(), g4(), g5(), g6(), F, I, M, combos, commands, dt):
-            return failed(k)
-        w0(u[0])
-        w1(u[1])
-        w2(u[2])
+        if not next_in_step:
+            for _ in range(n_sub - 1):
+                run()
+            if not predicted(k):
+                return failed(k)
         run()
-        code = measure(k, g0(), g1(), g2(), g3(), g4(), g5(), g6(), a0(), a1(), a2(), a3(), a4(), a5(), F, I, M, combos,
-                       commands, history, dt, False)
+        if slow:
+            io.read()
+        code = measure(k, F, I, M, combos, commands, history, dt, next_in_step, table)
+        if code == 3:
+            return failed(k + 1)
         if code:
             return k + 1, code
+        if slow and next_in_step:
+            io.write()
     return n + 1, 0

@@ -80,8 +80,10 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[tuple[object
             client.close()
         return
     n = workers or os.cpu_count() or 1
+    # no dashboard; the scheduler's small HTTP server (health checks) on a free loopback port, not 8787
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=logging.ERROR)
+                           dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
+                           silence_logs=logging.ERROR)
     try:
         client = Client(cluster, set_as_default=False)
         try:
