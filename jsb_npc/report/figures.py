@@ -21,8 +21,8 @@ from matplotlib.lines import Line2D
 from ..aircraft.model import CONTROL_NAMES
 from ..errors import UserError
 from ..runs.result import RunResult
-from .style import (COMMAND_STYLE, FIGURE_SUFFIXES, LINE_WIDTH, PLANT_COLORS, axis_label, legend_strip, needs_own_scale,
-                    plant_color, plt, run_styles, save_figure)
+from .style import (COMMAND_STYLE, FIGURE_SUFFIXES, LINE_WIDTH, PLANT_COLORS, FixedGrid, axis_label, compact_ticks,
+                    needs_own_scale, plant_color, plt, run_styles, save_figure)
 
 __all__ = ["plot_history", "signal_grid", "history_rows", "plot_errors", "compare_runs", "compare_figure", "default_signals", "differing_settings",
            "CompareError", "PLANT_COLORS", "plant_color", "FIGURE_SUFFIXES", "plt", "PRIMARY_CONTROL"]
@@ -101,7 +101,8 @@ class _Drawn:
     limits: bool = False
 
 
-def _signal_panel(fig, spec, traces: Sequence[_Trace], signal: str, drawn: _Drawn, sharex=None) -> list:
+def _signal_panel(fig, layout: FixedGrid, spec, traces: Sequence[_Trace], signal: str, drawn: _Drawn,
+                  sharex=None) -> list:
     """One signal in the grid cell `spec`: one axes, or two side by side when jsbsim-full needs its own scale."""
     present = [t for t in traces if signal in t.frame]
     peaks: dict[str, float] = {}
@@ -111,7 +112,7 @@ def _signal_panel(fig, spec, traces: Sequence[_Trace], signal: str, drawn: _Draw
     if needs_own_scale(peaks):
         groups = [[t for t in present if t.run.plant_model != "jsbsim-full"],
                   [t for t in present if t.run.plant_model == "jsbsim-full"]]
-    specs = [spec] if len(groups) == 1 else list(spec.subgridspec(1, 2, wspace=0.02))
+    specs = [spec] if len(groups) == 1 else layout.split(spec)
     axes = []
     for group, cell in zip(groups, specs):
         ax = fig.add_subplot(cell, sharex=sharex or (axes[0] if axes else None))
@@ -121,6 +122,7 @@ def _signal_panel(fig, spec, traces: Sequence[_Trace], signal: str, drawn: _Draw
         drawn.limits |= _draw_limits(ax, group, signal)
         ax.set_ylabel(axis_label(signal), fontsize=9)
         ax.tick_params(labelsize=8)
+        compact_ticks(ax)
         ax.grid(True, alpha=0.3)
         if len(groups) > 1:
             ax.set_title(", ".join(dict.fromkeys(t.run.plant_model for t in group)) + (" (own scale)" if axes else ""),
@@ -139,14 +141,16 @@ def signal_grid(runs: Sequence[RunResult], rows: Sequence[Sequence[str | None]],
 def _grid_figure(rows: Sequence[Sequence[str | None]], traces: Sequence[_Trace], title: str, width: float,
                  row_height: float = 2.1):
     columns = max(len(r) for r in rows)
-    fig = plt.figure(figsize=(width, row_height * len(rows) + 1.1), layout="constrained")
-    grid = fig.add_gridspec(len(rows), columns)
+    fig = plt.figure(figsize=(width, row_height * len(rows) + 1.1))
+    handles = [Line2D([], [], color=t.color, ls=t.style, lw=LINE_WIDTH, label=t.label) for t in traces]
+    layout = FixedGrid(fig, len(rows), columns, handles + [Line2D([], [], label="command"),
+                                                           Line2D([], [], label="control limit")], title)
     drawn, first, lowest = _Drawn(), None, {}
     for i, row in enumerate(rows):
         for j, signal in enumerate(row):
             if signal is None:
                 continue
-            axes = _signal_panel(fig, grid[i, j], traces, signal, drawn, sharex=first)
+            axes = _signal_panel(fig, layout, layout.grid[i, j], traces, signal, drawn, sharex=first)
             first = first or axes[0]
             for ax in axes:
                 ax.tick_params(labelbottom=False)
@@ -155,14 +159,11 @@ def _grid_figure(rows: Sequence[Sequence[str | None]], traces: Sequence[_Trace],
         for ax in axes:
             ax.tick_params(labelbottom=True)
             ax.set_xlabel("time $t$ (s)", fontsize=9)
-    handles = [Line2D([], [], color=t.color, ls=t.style, lw=LINE_WIDTH, label=t.label) for t in traces]
     if drawn.commands:
         handles.append(Line2D([], [], label="command", **{k: v for k, v in COMMAND_STYLE.items() if k != "zorder"}))
     if drawn.limits:
         handles.append(Line2D([], [], label="control limit", **{k: v for k, v in _LIMIT_STYLE.items() if k != "zorder"}))
-    legend_strip(fig, handles)
-    if title:
-        fig.suptitle(title, fontsize=11)
+    layout.legend(handles)
     return fig
 
 
@@ -195,22 +196,24 @@ def plot_errors(results: Sequence[RunResult], path: str | Path | None, title: st
     traces = _traces(results)
     groups = [[t for t in traces if t.run.plant_model != "jsbsim-full"], [t for t in traces if t.run.plant_model == "jsbsim-full"]]
     groups = [g for g in groups if g]
-    fig, axes = plt.subplots(len(outputs), len(groups), figsize=(6.5 * len(groups), 2.0 * len(outputs) + 1.1), sharex=True,
-                             squeeze=False, layout="constrained")
+    fig = plt.figure(figsize=(6.5 * len(groups), 2.0 * len(outputs) + 1.1))
+    handles = [Line2D([], [], color=t.color, ls=t.style, lw=LINE_WIDTH, label=t.label) for t in traces]
+    layout = FixedGrid(fig, len(outputs), len(groups), handles, title)
+    axes = layout.grid.subplots(sharex=True, squeeze=False)
     for j, group in enumerate(groups):
         for i, output in enumerate(outputs):
             ax = axes[i][j]
             for trace in group:
                 ax.plot(trace.frame["t_s"], trace.frame[f"{output}_err_deg"], ls=trace.style, color=trace.color, lw=LINE_WIDTH)
             ax.set_ylabel(axis_label(f"{output}_err_deg"), fontsize=9)
+            ax.tick_params(labelsize=8)
+            compact_ticks(ax)
             ax.grid(True, alpha=0.3)
         if len(groups) > 1:
             axes[0][j].set_title(", ".join(t.run.plant_model for t in group) + (" (own scale)" if j else ""), fontsize=9,
                                  loc="right")
         axes[-1][j].set_xlabel("time $t$ (s)", fontsize=9)
-    legend_strip(fig, [Line2D([], [], color=t.color, ls=t.style, lw=LINE_WIDTH, label=t.label) for t in traces])
-    if title:
-        fig.suptitle(title, fontsize=11)
+    layout.legend()
     if path is None:
         return fig
     save_figure(fig, path, formats)

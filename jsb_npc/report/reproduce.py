@@ -71,8 +71,9 @@ def _case_on(base: Scenario, plant: str) -> Scenario:
 
 def _run_case(case: str, plants: Sequence[str], out_dir: Path, overrides: Sequence[str] = (), history: tuple = (),
               figure_formats: Sequence[str] = ()) -> dict:
-    """Fly one case on every plant, save the runs (history thinned as `history` = (every, format) says) and the
-    figures, measure agreement (in a worker process). Figures and metrics use every row."""
+    """Fly one case on every plant, save the runs (history thinned as `history` = (every, format) says; no
+    history.png of their own: the case's two figures overlay them) and the figures, measure agreement (in a worker
+    process). Figures and metrics use every row."""
     every, history_format = history or (HISTORY_EVERY, HISTORY_FORMAT)
     base = load_case(case).with_overrides(list(overrides))
     plants = case_plants(base, plants)
@@ -80,7 +81,7 @@ def _run_case(case: str, plants: Sequence[str], out_dir: Path, overrides: Sequen
     for plant in plants:
         result = run_scenario(_case_on(base, plant))
         results.append(result)
-        result.save(out_dir, history_every=every, history_format=history_format)
+        result.save(out_dir, figure=False, history_every=every, history_format=history_format)  # the case figures show it
     errors_png, panels_png = _figure_names(base)
     figures = out_dir / "figures"
     plot_errors(results, figures / errors_png, title=f"{case}: tracking errors", formats=figure_formats)

@@ -16,12 +16,13 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.ticker import MaxNLocator, ScalarFormatter  # noqa: E402
 
 from ..atomic import write_bytes_atomic  # noqa: E402
 from ..units import unit_of  # noqa: E402
 
 __all__ = ["plt", "PLANT_COLORS", "COMMAND_COLOR", "FIGURE_SUFFIXES", "plant_color", "run_styles", "symbol", "axis_label",
-           "legend_strip", "needs_own_scale", "save_figure", "SPLIT_RATIO", "LINE_WIDTH"]
+           "legend_strip", "needs_own_scale", "save_figure", "SPLIT_RATIO", "LINE_WIDTH", "FixedGrid", "compact_ticks"]
 
 #: one colour per plant in every figure (state signals are told apart by panel, not by colour)
 PLANT_COLORS = {"paper": "#1f77b4", "jsbsim": "#d62728", "jsbsim-full": "#2ca02c", "jsbsim-aircraft": "#9467bd"}
@@ -83,14 +84,73 @@ def needs_own_scale(peaks: dict[str, float]) -> bool:
     return full is not None and bool(rest) and max(rest) > 0 and full > SPLIT_RATIO * max(rest)
 
 
-def legend_strip(fig, handles: Iterable[Line2D]) -> None:
-    """One legend for the figure, in a strip below the panels (outside every data area): one row when the
-    labels fit the figure's width, else as many columns as fit."""
-    handles = list(handles)
+def _legend_columns(fig, handles: Sequence[Line2D]) -> int:
+    """Legend columns: one row when the labels fit the figure's width, else as many columns as fit."""
     width_chars = fig.get_figwidth() * 72 / 9 * 1.6  # 9-pt text, about 0.6 em per character
     widest = max(len(h.get_label()) for h in handles) + 6
-    columns = len(handles) if sum(len(h.get_label()) + 6 for h in handles) <= width_chars else max(1, int(width_chars // widest))
-    fig.legend(handles=handles, loc="outside lower center", ncols=min(columns, len(handles)), fontsize=9, frameon=False)
+    fits = sum(len(h.get_label()) + 6 for h in handles) <= width_chars
+    return min(len(handles) if fits else max(1, int(width_chars // widest)), len(handles))
+
+
+def legend_strip(fig, handles: Iterable[Line2D]) -> None:
+    """One legend for the figure, in a strip below the panels (outside every data area; constrained layout)."""
+    handles = list(handles)
+    fig.legend(handles=handles, loc="outside lower center", ncols=_legend_columns(fig, handles), fontsize=9,
+               frameon=False)
+
+
+# -- the fixed layout of the signal grids: margins in inches instead of a layout engine ----------------------------
+#: left of every panel: its y tick labels (at most about 6 characters, `compact_ticks`) and its axis label
+Y_GUTTER_IN = 0.85
+#: above every panel: room for an offset text (x 10^-3) or a split panel's title
+ROW_GAP_IN = 0.3
+RIGHT_IN = 0.2
+#: below the lowest panels: their tick labels and the time label
+X_AXIS_IN = 0.5
+LEGEND_ROW_IN = 0.24
+TITLE_IN = 0.3  # per line of the title
+
+
+class FixedGrid:
+    """A figure's grid of panels placed by fixed margins (no layout engine: a constrained layout measures every
+    text of the figure twice before drawing it, which took 60 % of drawing a 19-panel figure), with the legend
+    strip below and the title above. `compact_ticks` keeps the tick labels within the gutter."""
+
+    def __init__(self, fig, n_rows: int, n_cols: int, handles: Sequence[Line2D], title: str = "") -> None:
+        self.fig, self.handles = fig, list(handles)
+        width, height = fig.get_size_inches()
+        self.columns = _legend_columns(fig, self.handles) if self.handles else 1
+        legend_rows = -(-len(self.handles) // self.columns) if self.handles else 0
+        top = TITLE_IN * (title.count("\n") + 1 if title else 0) + ROW_GAP_IN
+        bottom = X_AXIS_IN + legend_rows * LEGEND_ROW_IN + 0.1
+        axes_w = (width - Y_GUTTER_IN - RIGHT_IN - (n_cols - 1) * Y_GUTTER_IN) / n_cols
+        axes_h = (height - top - bottom - (n_rows - 1) * ROW_GAP_IN) / n_rows
+        self.grid = fig.add_gridspec(n_rows, n_cols, left=Y_GUTTER_IN / width, right=1 - RIGHT_IN / width,
+                                     bottom=bottom / height, top=1 - top / height, wspace=Y_GUTTER_IN / axes_w,
+                                     hspace=ROW_GAP_IN / axes_h)
+        self.axes_w = axes_w
+        if title:
+            fig.suptitle(title, fontsize=11, y=1 - 0.08 / height, va="top")
+
+    def split(self, spec) -> list:
+        """A cell as two panels side by side, each with room for its own y tick labels."""
+        half = (self.axes_w - Y_GUTTER_IN) / 2
+        return list(spec.subgridspec(1, 2, wspace=Y_GUTTER_IN / half))
+
+    def legend(self, handles: Sequence[Line2D] | None = None) -> None:
+        handles = list(handles) if handles is not None else self.handles
+        if handles:
+            self.fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.05 / self.fig.get_figheight()),
+                            ncols=min(self.columns, len(handles)), fontsize=9, frameon=False)
+
+
+def compact_ticks(ax) -> None:
+    """At most 6 y ticks with short labels: a power of ten moves into the axis's offset text below 1e-2 and from
+    1e4 up, so that the labels fit the fixed gutter."""
+    ax.yaxis.set_major_locator(MaxNLocator(nbins=5))
+    formatter = ScalarFormatter()
+    formatter.set_powerlimits((-2, 4))
+    ax.yaxis.set_major_formatter(formatter)
 
 
 def save_figure(fig, path: str | Path, formats: Sequence[str] = (), dpi: int = 90) -> Path:

@@ -7,6 +7,7 @@ it (they inherit the imported modules); the bar (tqdm) goes to stderr and shows 
 from __future__ import annotations
 
 import ctypes
+import gc
 import multiprocessing
 import os
 import signal
@@ -59,6 +60,10 @@ def run_in_processes(function: Callable[[T], R], items: Iterable[T], jobs: int |
             return
         methods = multiprocessing.get_all_start_methods()
         context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+        # the objects alive now (numba's, matplotlib's, ...: about 200,000) leave the collector's generations, so
+        # that the workers' collections do not walk them again and again (a fifth of drawing a figure) and the
+        # forked pages stay shared
+        gc.freeze()
         with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_die_with_parent) as pool:
             for result in pool.map(function, items):
                 yield result
