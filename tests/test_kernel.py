@@ -43,6 +43,10 @@ CONFIGURATIONS = {
     "jsbsim-full, actuator lags": ["plant.model=jsbsim-full", "plant.actuator_lag_s={elevator=0.05, rudder=0.03}"],
     "jsbsim, refresh, steady wind": ["plant.model=jsbsim", "plant.input_delay=refresh", "plant.wind_fps=[-10.0, 5.0, 2.0]"],
     "jsbsim-full, steady wind": ["plant.model=jsbsim-full", "plant.wind_fps=[-10.0, 5.0, 2.0]"],
+    "jsbsim-full, derivative scales": ["plant.model=jsbsim-full", "plant.derivative_scale.mbar_alpha=1.2",
+                                       "plant.derivative_scale.l_da=0.8", "plant.derivative_scale.z_alpha=0.9"],
+    "jsbsim-full, mass, inertia and CG offsets": ["plant.model=jsbsim-full", "plant.mass_scale=1.1",
+                                                  "plant.inertia_scale={ixx=1.2, izz=0.95}", "plant.cg_offset_in={aft=3.0}"],
 }
 EXACT = {
     "paper, exact limits": ["controller.limits_deg={elevator=15.0, rudder=10.0}", "controller.limit_mode=exact"],

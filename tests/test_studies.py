@@ -233,3 +233,22 @@ def test_bad_options_are_one_line_before_anything_is_written(tmp_path, capsys, a
     err = capsys.readouterr().err
     assert len(err.splitlines()) == 1 and words in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_a_study_varies_the_cg_and_the_mass_of_jsbsim_full(tmp_path):
+    """plant.cg_offset_in.aft as a grid axis and plant.mass_scale as a random variable: every run's scenario carries its
+    values (the CG the same at every sample, the mass the same at every grid point), a draw past the allowed range
+    refuses the study in one line, and a local cluster flies the 4 runs (0.2 s each) into one row per run."""
+    raw = {"name": "cg-mass", "base": "A1.2", "plant": "jsbsim-full", "samples": 2, "seed": 3, "set": ["duration_s=0.2"],
+           "grid": {"plant.cg_offset_in.aft": [0.0, 6.0]}, "random": {"plant.mass_scale": {"uniform": [0.8, 1.2]}}}
+    study = parse_study(raw)
+    by = {(r.grid_point, r.sample): r.scenario["plant"] for r in study.runs}
+    assert by[(1, 0)]["cg_offset_in"] == {"aft": 6.0} and "cg_offset_in" not in by[(0, 0)]
+    assert by[(0, 1)]["mass_scale"] == by[(1, 1)]["mass_scale"] != by[(0, 0)]["mass_scale"]
+    with pytest.raises(StudyError, match="plant.mass_scale: .* is out of range; allowed 0.5..2") as caught:
+        parse_study({**raw, "random": {"plant.mass_scale": {"normal": [1.0, 1.0]}}, "samples": 20})
+    assert "\n" not in str(caught.value)
+    folder, missing = run_study(study, tmp_path, workers=1, verbose=False, summary=False)
+    table = load_study(folder)
+    assert missing == 0 and len(table) == 4 and set(table["status"]) == {"ok"}
+    assert sorted(table["plant.cg_offset_in.aft"]) == [0.0, 0.0, 6.0, 6.0]

@@ -186,6 +186,245 @@
   </flight_control>
   <aerodynamics>
     <property value="0">npc/stall-model</property>
+    <!-- multipliers of the derivatives the coefficients come from (1 = nominal) -->
+    <property value="1">npc/scale/l_beta</property>
+    <property value="1">npc/scale/l_beta_alpha</property>
+    <property value="1">npc/scale/l_da</property>
+    <property value="1">npc/scale/l_alpha_da</property>
+    <property value="1">npc/scale/l_dr</property>
+    <property value="1">npc/scale/n_beta</property>
+    <property value="1">npc/scale/n_da</property>
+    <property value="1">npc/scale/n_alpha_da</property>
+    <property value="1">npc/scale/n_dr</property>
+    <property value="1">npc/scale/mbar_alpha</property>
+    <property value="1">npc/scale/mbar_de</property>
+    <property value="1">npc/scale/l_p</property>
+    <property value="1">npc/scale/l_q</property>
+    <property value="1">npc/scale/l_r</property>
+    <property value="1">npc/scale/l_r_alpha</property>
+    <property value="1">npc/scale/n_p</property>
+    <property value="1">npc/scale/n_p_alpha</property>
+    <property value="1">npc/scale/n_r</property>
+    <property value="1">npc/scale/n_q</property>
+    <property value="1">npc/scale/mbar_q</property>
+    <property value="1">npc/scale/m_alphadot</property>
+    <property value="1">npc/scale/z_alpha</property>
+    <property value="1">npc/scale/z_de</property>
+    <property value="1">npc/scale/y_beta</property>
+    <property value="1">npc/scale/y_da</property>
+    <property value="1">npc/scale/y_dr</property>
+    <function name="npc/coef/Cl_beta">
+      <description>Cl_beta = s(l_beta) x -0.02208258885814283</description>
+      <product>
+        <value>-0.02208258885814283</value>
+        <property>npc/scale/l_beta</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cl_beta_alpha">
+      <description>Cl_beta_alpha = s(l_beta_alpha) x -1.5128452266779733</description>
+      <product>
+        <value>-1.5128452266779733</value>
+        <property>npc/scale/l_beta_alpha</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cl_p">
+      <description>Cl_p = s(l_p) x -0.41961090725579925</description>
+      <product>
+        <value>-0.41961090725579925</value>
+        <property>npc/scale/l_p</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cl_q">
+      <description>Cl_q = s(l_q) x 0.02752177297100574</description>
+      <product>
+        <value>0.02752177297100574</value>
+        <property>npc/scale/l_q</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cl_r">
+      <description>Cl_r = s(l_r) x 0.013442912360597687</description>
+      <product>
+        <value>0.013442912360597687</value>
+        <property>npc/scale/l_r</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cl_r_alpha">
+      <description>Cl_r_alpha = s(l_r_alpha) x 0.8951272595667825</description>
+      <product>
+        <value>0.8951272595667825</value>
+        <property>npc/scale/l_r_alpha</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cl_da">
+      <description>Cl_da = s(l_da) x -0.10130581054741601</description>
+      <product>
+        <value>-0.10130581054741601</value>
+        <property>npc/scale/l_da</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cl_alpha_da">
+      <description>Cl_alpha_da = s(l_alpha_da) x 0.14036480405326024</description>
+      <product>
+        <value>0.14036480405326024</value>
+        <property>npc/scale/l_alpha_da</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cl_dr">
+      <description>Cl_dr = s(l_dr) x -0.016887985873494618</description>
+      <product>
+        <value>-0.016887985873494618</value>
+        <property>npc/scale/l_dr</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cm_alphadot">
+      <description>Cm_alphadot = s(m_alphadot) x -0.5741490444021368</description>
+      <product>
+        <value>-0.5741490444021368</value>
+        <property>npc/scale/m_alphadot</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cn_beta">
+      <description>Cn_beta = s(n_beta) x 0.07620283636236963</description>
+      <product>
+        <value>0.07620283636236963</value>
+        <property>npc/scale/n_beta</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cn_p">
+      <description>Cn_p = s(n_p) x 0.0012973477325783163</description>
+      <product>
+        <value>0.0012973477325783163</value>
+        <property>npc/scale/n_p</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cn_p_alpha">
+      <description>Cn_p_alpha = s(n_p_alpha) x -1.0236073610042917</description>
+      <product>
+        <value>-1.0236073610042917</value>
+        <property>npc/scale/n_p_alpha</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cn_q">
+      <description>Cn_q = s(n_q) x 0.0</description>
+      <product>
+        <value>0.0</value>
+        <property>npc/scale/n_q</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cn_r">
+      <description>Cn_r = s(n_r) x -0.15243835857795215</description>
+      <product>
+        <value>-0.15243835857795215</value>
+        <property>npc/scale/n_r</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cn_da">
+      <description>Cn_da = s(n_da) x -0.012377921038755279</description>
+      <product>
+        <value>-0.012377921038755279</value>
+        <property>npc/scale/n_da</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cn_alpha_da">
+      <description>Cn_alpha_da = s(n_alpha_da) x 0.015213687965115064</description>
+      <product>
+        <value>0.015213687965115064</value>
+        <property>npc/scale/n_alpha_da</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cn_dr">
+      <description>Cn_dr = s(n_dr) x -0.08749214545309106</description>
+      <product>
+        <value>-0.08749214545309106</value>
+        <property>npc/scale/n_dr</property>
+      </product>
+    </function>
+    <function name="npc/coef/CL_alpha">
+      <description>CL_alpha = s(z_alpha) x 3.7685970266813484</description>
+      <product>
+        <value>3.7685970266813484</value>
+        <property>npc/scale/z_alpha</property>
+      </product>
+    </function>
+    <function name="npc/coef/CL_de">
+      <description>CL_de = s(z_de) x 0.6331243004824666</description>
+      <product>
+        <value>0.6331243004824666</value>
+        <property>npc/scale/z_de</property>
+      </product>
+    </function>
+    <function name="npc/coef/CY_beta">
+      <description>CY_beta = s(y_beta) x -0.7386450172295443</description>
+      <product>
+        <value>-0.7386450172295443</value>
+        <property>npc/scale/y_beta</property>
+      </product>
+    </function>
+    <function name="npc/coef/CY_da">
+      <description>CY_da = s(y_da) x -0.026757038889437576</description>
+      <product>
+        <value>-0.026757038889437576</value>
+        <property>npc/scale/y_da</property>
+      </product>
+    </function>
+    <function name="npc/coef/CY_dr">
+      <description>CY_dr = s(y_dr) x 0.0</description>
+      <product>
+        <value>0.0</value>
+        <property>npc/scale/y_dr</property>
+      </product>
+    </function>
+    <function name="npc/coef/Cm_alpha">
+      <description>Cm_alpha = (s(mbar_alpha) mbar_alpha - s(m_alphadot) m_alphadot s(z_alpha) z_alpha) x 0.028521371883384255</description>
+      <product>
+        <difference>
+          <product>
+            <value>-22.95</value>
+            <property>npc/scale/mbar_alpha</property>
+          </product>
+          <product>
+            <value>0.173</value>
+            <property>npc/scale/m_alphadot</property>
+            <property>npc/scale/z_alpha</property>
+          </product>
+        </difference>
+        <value>0.028521371883384255</value>
+      </product>
+    </function>
+    <function name="npc/coef/Cm_q">
+      <description>Cm_q = (s(mbar_q) mbar_q - s(m_alphadot) m_alphadot) x 0.028521371883384255 x 116.36118406401017</description>
+      <product>
+        <difference>
+          <product>
+            <value>-0.987</value>
+            <property>npc/scale/mbar_q</property>
+          </product>
+          <product>
+            <value>-0.173</value>
+            <property>npc/scale/m_alphadot</property>
+          </product>
+        </difference>
+        <value>0.028521371883384255</value>
+        <value>116.36118406401017</value>
+      </product>
+    </function>
+    <function name="npc/coef/Cm_de">
+      <description>Cm_de = (s(mbar_de) mbar_de - s(m_alphadot) m_alphadot s(z_de) z_de) x 0.028521371883384255</description>
+      <product>
+        <difference>
+          <product>
+            <value>-28.37</value>
+            <property>npc/scale/mbar_de</property>
+          </product>
+          <product>
+            <value>0.029064</value>
+            <property>npc/scale/m_alphadot</property>
+            <property>npc/scale/z_de</property>
+          </product>
+        </difference>
+        <value>0.028521371883384255</value>
+      </product>
+    </function>
     <function name="npc/delta-alpha-rad">
       <description>alpha - alpha0 of FC1 (rad)</description>
       <difference>
@@ -226,21 +465,20 @@
       <sum>
         <value>0.12992785194589215</value>
         <product>
-          <value>3.7685970266813484</value>
+          <property>npc/coef/CL_alpha</property>
           <property>npc/delta-alpha-rad</property>
         </product>
         <product>
-          <value>0.6331243004824666</value>
+          <property>npc/coef/CL_de</property>
           <property>npc/elevator-pos-rad</property>
         </product>
       </sum>
     </function>
-    <function name="npc/CL-stall">
-      <description>saturating lift curve past stall (table) + CL_de dE</description>
-      <sum>
-        <table>
-          <independentVar lookup="row">aero/alpha-rad</independentVar>
-          <tableData>
+    <function name="npc/CL-stall-table">
+      <description>saturating lift curve past stall (table, nominal)</description>
+      <table>
+        <independentVar lookup="row">aero/alpha-rad</independentVar>
+        <tableData>
           -1.5707963267948966 -0.0
           -0.8726646259971648 -0.85
           -0.6108652381980153 -1.0
@@ -257,9 +495,24 @@
           0.8726646259971648 0.85
           1.5707963267948966 0.0
         </tableData>
-        </table>
+      </table>
+    </function>
+    <function name="npc/CL-stall">
+      <description>the table + (s(z_alpha) - 1)(table - CL_0) + CL_de dE</description>
+      <sum>
+        <property>npc/CL-stall-table</property>
         <product>
-          <value>0.6331243004824666</value>
+          <difference>
+            <property>npc/scale/z_alpha</property>
+            <value>1.0</value>
+          </difference>
+          <difference>
+            <property>npc/CL-stall-table</property>
+            <value>0.12992785194589215</value>
+          </difference>
+        </product>
+        <product>
+          <property>npc/coef/CL_de</property>
           <property>npc/elevator-pos-rad</property>
         </product>
       </sum>
@@ -303,11 +556,11 @@
           <property>aero/qbar-area</property>
           <sum>
             <product>
-              <value>-0.7386450172295443</value>
+              <property>npc/coef/CY_beta</property>
               <property>aero/beta-rad</property>
             </product>
             <product>
-              <value>-0.026757038889437576</value>
+              <property>npc/coef/CY_da</property>
               <property>npc/aileron-pos-rad</property>
             </product>
           </sum>
@@ -331,42 +584,42 @@
           <property>metrics/bw-ft</property>
           <sum>
             <product>
-              <value>-0.02208258885814283</value>
+              <property>npc/coef/Cl_beta</property>
               <property>aero/beta-rad</property>
             </product>
             <product>
-              <value>-1.5128452266779733</value>
+              <property>npc/coef/Cl_beta_alpha</property>
               <property>aero/beta-rad</property>
               <property>npc/delta-alpha-rad</property>
             </product>
             <product>
-              <value>-0.41961090725579925</value>
+              <property>npc/coef/Cl_p</property>
               <property>npc/p-hat</property>
             </product>
             <product>
-              <value>0.02752177297100574</value>
+              <property>npc/coef/Cl_q</property>
               <property>npc/q-hat</property>
             </product>
             <product>
-              <value>0.013442912360597687</value>
+              <property>npc/coef/Cl_r</property>
               <property>npc/r-hat</property>
             </product>
             <product>
-              <value>0.8951272595667825</value>
+              <property>npc/coef/Cl_r_alpha</property>
               <property>npc/r-hat</property>
               <property>npc/delta-alpha-rad</property>
             </product>
             <product>
-              <value>-0.10130581054741601</value>
+              <property>npc/coef/Cl_da</property>
               <property>npc/aileron-pos-rad</property>
             </product>
             <product>
-              <value>0.14036480405326024</value>
+              <property>npc/coef/Cl_alpha_da</property>
               <property>npc/delta-alpha-rad</property>
               <property>npc/aileron-pos-rad</property>
             </product>
             <product>
-              <value>-0.016887985873494618</value>
+              <property>npc/coef/Cl_dr</property>
               <property>npc/rudder-pos-rad</property>
             </product>
           </sum>
@@ -381,19 +634,19 @@
           <property>metrics/cbarw-ft</property>
           <sum>
             <product>
-              <value>-0.659499682059494</value>
+              <property>npc/coef/Cm_alpha</property>
               <property>npc/delta-alpha-rad</property>
             </product>
             <product>
-              <value>-2.7014874112331757</value>
+              <property>npc/coef/Cm_q</property>
               <property>npc/q-hat</property>
             </product>
             <product>
-              <value>-0.5741490444021368</value>
+              <property>npc/coef/Cm_alphadot</property>
               <property>npc/alphadot-hat</property>
             </product>
             <product>
-              <value>-0.80998026548403</value>
+              <property>npc/coef/Cm_de</property>
               <property>npc/elevator-pos-rad</property>
             </product>
           </sum>
@@ -408,33 +661,33 @@
           <property>metrics/bw-ft</property>
           <sum>
             <product>
-              <value>0.07620283636236963</value>
+              <property>npc/coef/Cn_beta</property>
               <property>aero/beta-rad</property>
             </product>
             <product>
-              <value>0.0012973477325783163</value>
+              <property>npc/coef/Cn_p</property>
               <property>npc/p-hat</property>
             </product>
             <product>
-              <value>-1.0236073610042917</value>
+              <property>npc/coef/Cn_p_alpha</property>
               <property>npc/p-hat</property>
               <property>npc/delta-alpha-rad</property>
             </product>
             <product>
-              <value>-0.15243835857795215</value>
+              <property>npc/coef/Cn_r</property>
               <property>npc/r-hat</property>
             </product>
             <product>
-              <value>-0.012377921038755279</value>
+              <property>npc/coef/Cn_da</property>
               <property>npc/aileron-pos-rad</property>
             </product>
             <product>
-              <value>0.015213687965115064</value>
+              <property>npc/coef/Cn_alpha_da</property>
               <property>npc/delta-alpha-rad</property>
               <property>npc/aileron-pos-rad</property>
             </product>
             <product>
-              <value>-0.08749214545309106</value>
+              <property>npc/coef/Cn_dr</property>
               <property>npc/rudder-pos-rad</property>
             </product>
           </sum>

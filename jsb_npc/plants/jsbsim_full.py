@@ -6,6 +6,9 @@ the surfaces move through JSBSim actuators with position and rate limits. No zer
 here: it would advance the rate-limited actuators a second time per frame (measured), so the surfaces
 respond one frame (1 ms) after the command, like a sampled servo. `lags` puts a first-order lag of time constant
 tau (s) before a control's actuator (JSBSim's <lag_filter>, c1 = 1/tau); without one the command goes straight in.
+`scales` multiplies the derivatives the aircraft's coefficients come from (properties npc/scale/<name>, set per run);
+`mass` flies a generated variant of the aircraft with other mass, inertias or CG (`aircraft.full_xml.MassOffsets`). The
+trim passed in must be the one of the same scales and mass (`plants.trim.trim_level_flight` takes both).
 """
 
 from __future__ import annotations
@@ -16,20 +19,25 @@ from typing import Mapping, Sequence
 
 from ..aircraft.airframe import Actuators, default_actuators
 from ..aircraft.flight_condition import FlightCondition
-from ..aircraft.full_xml import (COMMAND_PROPERTIES, FULL_AIRCRAFT, STALL_PROPERTY, THROTTLE_PROPERTIES,
+from ..aircraft.full_xml import (COMMAND_PROPERTIES, NOMINAL_MASS, STALL_PROPERTY, THROTTLE_PROPERTIES, MassOffsets,
                                  actuator_properties, lag_properties)
 from ..aircraft.model import CONTROL_NAMES
+from ..aircraft.paper_xml import scale_property
 from .base import ControlLimits, PlantError
+from .generated import full_aircraft
 from .jsbsim_plant import JSBSimPlant, refresh_derivatives
 from .options import THROTTLE_POLICIES
 
-__all__ = ["FullJSBSimPlant", "TrimPoint", "ACCELERATION_PROPERTIES", "THRUST_PROPERTIES"]
+__all__ = ["FullJSBSimPlant", "TrimPoint", "ACCELERATION_PROPERTIES", "THRUST_PROPERTIES", "MASS_PROPERTIES"]
 
 #: speed hold: throttle = trim + KP e + KI int(e), e = (V_ref - V) / V_ref
 SPEED_HOLD_KP = 5.0
 SPEED_HOLD_KI = 2.0  # 1/s
 ACCELERATION_PROPERTIES = ("accelerations/udot-ft_sec2", "accelerations/wdot-ft_sec2", "accelerations/qdot-rad_sec2")
 THRUST_PROPERTIES = ("propulsion/engine[0]/thrust-lbs", "propulsion/engine[1]/thrust-lbs")
+#: what the loaded aircraft's mass properties read back as (weight lbf, mass slug, inertias slug ft^2, CG in)
+MASS_PROPERTIES = ("inertia/weight-lbs", "inertia/mass-slugs", "inertia/ixx-slugs_ft2", "inertia/iyy-slugs_ft2",
+                   "inertia/izz-slugs_ft2", "inertia/cg-x-in", "inertia/cg-y-in", "inertia/cg-z-in")
 
 
 @dataclass(frozen=True)
@@ -70,20 +78,25 @@ def _lag_settings(lags: Mapping[str, float], zeros: Mapping[str, float]) -> dict
 class FullJSBSimPlant(JSBSimPlant):
     """jsbsim-full at flight condition `fc`, started at `trim`, with a throttle policy and its actuators."""
 
-    extra_properties = THROTTLE_PROPERTIES + ACCELERATION_PROPERTIES + THRUST_PROPERTIES
+    extra_properties = THROTTLE_PROPERTIES + ACCELERATION_PROPERTIES + THRUST_PROPERTIES + MASS_PROPERTIES
 
     def __init__(self, fc: FlightCondition, trim: TrimPoint, dt_s: float = 0.001, *, throttle: str = "trim",
                  stall: bool = False, actuators: Mapping[str, tuple[float, float, float]] | None = None,
-                 atmosphere: Mapping[str, float] | None = None, lags: Mapping[str, float] | None = None) -> None:
+                 atmosphere: Mapping[str, float] | None = None, lags: Mapping[str, float] | None = None,
+                 scales: Mapping[str, float] | None = None, mass: MassOffsets = NOMINAL_MASS) -> None:
         if throttle not in THROTTLE_POLICIES:
             raise PlantError(f"throttle {throttle!r}: allowed {', '.join(THROTTLE_POLICIES)}")
         self.actuators = dict(actuators or default_actuators())
         self.lags = dict(lags or {})
         trim_surfaces = dict(zip(CONTROL_NAMES, (0.0, 0.0, trim.elevator_rad)))
+        self.scales = dict(scales or {})
+        self.mass = mass
         settings = {STALL_PROPERTY: 1.0 if stall else 0.0, **_actuator_settings(self.actuators),
-                    **_lag_settings(self.lags, trim_surfaces)}
-        super().__init__(FULL_AIRCRAFT, fc, dt_s, model_name="jsbsim-full", control_properties=COMMAND_PROPERTIES,
-                         settings=settings, refresh_derivatives=False, atmosphere=atmosphere)
+                    **_lag_settings(self.lags, trim_surfaces),
+                    **{scale_property(name): value for name, value in self.scales.items()}}
+        aircraft, directory = full_aircraft(mass)
+        super().__init__(aircraft, fc, dt_s, model_name="jsbsim-full", control_properties=COMMAND_PROPERTIES,
+                         settings=settings, refresh_derivatives=False, aircraft_dir=directory, atmosphere=atmosphere)
         self.throttle_policy = throttle
         self.stall = bool(stall)
         self.trim = trim
@@ -116,6 +129,10 @@ class FullJSBSimPlant(JSBSimPlant):
         self._vt = self._air_nodes[0]
         self._set_throttle({"trim": self.trim.throttle, "idle": 0.0, "full": 1.0,
                             "speed-hold": self.trim.throttle}[self.throttle_policy])
+
+    def mass_properties(self) -> dict[str, float]:
+        """The loaded aircraft's MASS_PROPERTIES by name."""
+        return {name: self._extra_nodes[name].get_double_value() for name in MASS_PROPERTIES}
 
     def _set_throttle(self, value: float) -> None:
         for name in THROTTLE_PROPERTIES:

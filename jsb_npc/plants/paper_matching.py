@@ -3,19 +3,15 @@ generated for a user's own condition into a temporary folder of this process (re
 
 from __future__ import annotations
 
-import atexit
-import shutil
-import tempfile
 from pathlib import Path
 
 from ..aircraft.airframe import load_airframe
 from ..aircraft.data import SHIPPED_CONDITIONS, aircraft_models_dir
 from ..aircraft.flight_condition import FlightCondition, load_flight_condition
 from ..aircraft.paper_xml import aircraft_name, paper_matching_xml
+from .generated import generated_aircraft
 
 __all__ = ["paper_matching_aircraft"]
-
-_GENERATED: dict[tuple, tuple[str, Path]] = {}
 
 
 def paper_matching_aircraft(fc: FlightCondition) -> tuple[str, Path]:
@@ -23,11 +19,5 @@ def paper_matching_aircraft(fc: FlightCondition) -> tuple[str, Path]:
     shipped = aircraft_models_dir() / aircraft_name(fc) / f"{aircraft_name(fc)}.xml"
     if fc.name in SHIPPED_CONDITIONS and shipped.is_file() and load_flight_condition(fc.name).key == fc.key:
         return aircraft_name(fc), aircraft_models_dir()
-    if fc.key not in _GENERATED:
-        directory = Path(tempfile.mkdtemp(prefix="jsb-npc-aircraft-"))
-        atexit.register(shutil.rmtree, directory, True)
-        name = aircraft_name(fc)
-        (directory / name).mkdir()
-        (directory / name / f"{name}.xml").write_text(paper_matching_xml(fc, load_airframe()))
-        _GENERATED[fc.key] = (name, directory)
-    return _GENERATED[fc.key]
+    return generated_aircraft(("paper-matching", fc.key), aircraft_name(fc),
+                              lambda: paper_matching_xml(fc, load_airframe()))

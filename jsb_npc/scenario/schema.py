@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from ..aircraft.airframe import load_airframe
 from ..aircraft.flight_condition import DERIVATIVE_NAMES, UNSCALED, FlightConditionError, load_flight_condition, shipped_name
 from ..aircraft.model import CONTROL_NAMES, OUTPUT_NAMES, STATE_NAMES
 from ..control.law import LAWS, LIMIT_MODES, ControllerError, check_hurwitz
@@ -30,7 +31,7 @@ __all__ = [
     "Scenario", "PlantSpec", "ControllerSpec", "CommandSpec", "TimingSpec", "TrackingSpec", "ScenarioError",
     "INITIAL_KEYS", "TOP_KEYS", "SECTIONS", "parse_scenario", "load_scenario", "REFERENCE_GROUPS", "check_name",
     "history_row_bytes", "SCALABLE_DERIVATIVES", "TURBULENCE_SEVERITIES", "TURBULENCE_MODELS", "MAX_SEED",
-    "SENSOR_SIGNALS", "sensor_unit", "measured_columns", "GUST_FRAMES",
+    "SENSOR_SIGNALS", "sensor_unit", "measured_columns", "GUST_FRAMES", "INERTIA_AXES", "CG_AXES",
 ]
 
 #: [initial] keys: each state with its unit (deg, deg/s), in state order
@@ -54,6 +55,12 @@ _TURBULENCE_KEYS = ("severity", "model", "windspeed_20ft_fps")
 #: JSBSim's 1-cosine gust frames (atmosphere/cosine-gust/frame)
 GUST_FRAMES = {"body": 1, "wind": 2, "local": 3}
 _GUST_KEYS = ("start_s", "startup_s", "steady_s", "end_s", "magnitude_fps", "direction", "frame")
+#: plant.inertia_scale keys and plant.cg_offset_in keys (each the positive direction: JSBSim's structural x, y, z)
+INERTIA_AXES = ("ixx", "iyy", "izz")
+CG_AXES = ("aft", "right", "up")
+#: the allowed ranges of plant.mass_scale and each plant.inertia_scale, and of each CG offset (in: a quarter chord)
+MASS_SCALE_RANGE = (0.5, 2.0)
+MAX_CG_OFFSET_IN = 48.0
 #: the tables of a scenario
 SECTIONS = ("plant", "controller", "command", "initial", "timing", "tracking", "reference", "sensors")
 #: [sensors] signals: the seven states the law reads, and the air data V and qbar a scheduled law reads
@@ -63,9 +70,10 @@ MAX_SENSOR_DELAY = 10_000
 _PLANT_KEYS = ("model", "flight_condition", "kinematics", "input_delay", "departure_alpha_deg", "departure_beta_deg",
                "departure_theta_deg", "throttle", "speed_offset_pct", "stall", "actuator_limits_deg",
                "actuator_rates_dps", "aircraft", "aircraft_path", "controls", "settings", "derivative_scale", "turbulence",
-               "actuator_lag_s", "wind_fps", "gust")
+               "actuator_lag_s", "wind_fps", "gust", "mass_scale", "inertia_scale", "cg_offset_in")
 #: [plant] keys that only the full-nonlinear aircraft uses
-_FULL_ONLY = ("throttle", "stall", "actuator_limits_deg", "actuator_rates_dps", "actuator_lag_s")
+_FULL_ONLY = ("throttle", "stall", "actuator_limits_deg", "actuator_rates_dps", "actuator_lag_s", "mass_scale",
+              "inertia_scale", "cg_offset_in")
 #: [plant] keys that only the variable-speed plants use
 _VARIABLE_SPEED_ONLY = ("speed_offset_pct",)
 #: [plant] keys that only jsbsim-aircraft uses
@@ -109,8 +117,14 @@ class PlantSpec:
     controls: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     #: jsbsim-aircraft: properties set before the trim (e.g. an FCS mode switch)
     settings: Mapping[str, float] = field(default_factory=dict)
-    #: paper and jsbsim: a multiplier per derivative of the truth plant (the design model stays nominal)
+    #: paper, jsbsim and jsbsim-full: a multiplier per derivative of the truth plant (the design model stays nominal)
     derivative_scale: Mapping[str, float] = field(default_factory=dict)
+    #: jsbsim-full: the total weight (38,000 lbf) x mass_scale, the empty weight taking the change
+    mass_scale: float = 1.0
+    #: jsbsim-full: {ixx, iyy, izz} multipliers of the principal inertias, only those != 1
+    inertia_scale: Mapping[str, float] = field(default_factory=dict)
+    #: jsbsim-full: the CG moved {aft, right, up} (in) from the aerodynamic reference point, only those != 0
+    cg_offset_in: Mapping[str, float] = field(default_factory=dict)
     #: JSBSim plants: MIL-spec turbulence {severity, model, windspeed_20ft_fps}; empty = none
     turbulence: Mapping[str, Any] = field(default_factory=dict)
     #: JSBSim plants: a steady wind [north, east, down] (ft/s, where the air moves to), from t = 0 on
@@ -227,7 +241,8 @@ class Scenario:
 
     def _plant_dict(self) -> dict[str, Any]:
         skip = ("actuator_limits_deg", "actuator_rates_dps", "actuator_lag_s", "derivative_scale", "turbulence",
-                "wind_fps", "gust") + (_AIRCRAFT_ONLY if self.plant.model != "jsbsim-aircraft" else ())
+                "wind_fps", "gust", "mass_scale", "inertia_scale", "cg_offset_in") + (
+                    _AIRCRAFT_ONLY if self.plant.model != "jsbsim-aircraft" else ())
         plant = {k: v for k, v in vars(self.plant).items() if k not in skip}
         if self.plant.model == "jsbsim-aircraft":
             plant["controls"] = {k: dict(v) for k, v in self.plant.controls.items()}
@@ -244,6 +259,11 @@ class Scenario:
             plant["turbulence"] = dict(self.plant.turbulence)
         if any(self.plant.wind_fps):
             plant["wind_fps"] = list(self.plant.wind_fps)
+        if self.plant.mass_scale != 1.0:
+            plant["mass_scale"] = self.plant.mass_scale
+        for key in ("inertia_scale", "cg_offset_in"):
+            if getattr(self.plant, key):
+                plant[key] = dict(getattr(self.plant, key))
         if self.plant.gust:
             plant["gust"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.plant.gust.items()}
         return plant
@@ -348,8 +368,9 @@ def _derivative_scale(value: Any, model: str) -> dict[str, float]:
     raw = table("plant.derivative_scale", value, SCALABLE_DERIVATIVES)
     scale = {n: number(f"plant.derivative_scale.{n}", raw[n], nonnegative=True, magnitude=100.0)
              for n in SCALABLE_DERIVATIVES if n in raw}
-    if scale and model not in ("paper", "jsbsim"):
-        raise ScenarioError(f"plant.derivative_scale: applies to models 'paper' and 'jsbsim' only (model is {model!r})")
+    if scale and model not in ("paper", "jsbsim", "jsbsim-full"):
+        raise ScenarioError(f"plant.derivative_scale: applies to models 'paper', 'jsbsim' and 'jsbsim-full' only "
+                            f"(model is {model!r})")
     return {n: v for n, v in scale.items() if v != 1.0}  # 1.0 is nominal: the same run, the same id
 
 
@@ -377,6 +398,41 @@ def _wind(value: Any, model: str) -> tuple[float, float, float]:
     if any(wind) and model == "paper":
         raise ScenarioError("plant.wind_fps: applies to the JSBSim plants only (model is 'paper')")
     return wind
+
+
+def _mass_scale(value: Any) -> float:
+    lo, hi = MASS_SCALE_RANGE
+    scale = number("plant.mass_scale", value)
+    if not lo <= scale <= hi:
+        raise ScenarioError(f"plant.mass_scale: {scale:g} is out of range; allowed {lo:g}..{hi:g} (x the total weight)")
+    return scale
+
+
+def _inertia_scale(value: Any) -> dict[str, float]:
+    """plant.inertia_scale: {ixx, iyy, izz} multipliers, 1.0 dropped; the scaled inertias must be a rigid body's."""
+    lo, hi = MASS_SCALE_RANGE
+    raw = table("plant.inertia_scale", value, INERTIA_AXES)
+    scale = {}
+    for axis in INERTIA_AXES:
+        if axis in raw:
+            scale[axis] = number(f"plant.inertia_scale.{axis}", raw[axis])
+            if not lo <= scale[axis] <= hi:
+                raise ScenarioError(f"plant.inertia_scale.{axis}: {scale[axis]:g} is out of range; allowed {lo:g}..{hi:g}")
+    airframe = load_airframe()
+    inertia = [airframe[f"{axis}_slug_ft2"] * scale.get(axis, 1.0) for axis in INERTIA_AXES]
+    if any(2.0 * i > sum(inertia) for i in inertia):
+        shown = ", ".join(f"{i:,.0f}" for i in inertia)
+        raise ScenarioError(f"plant.inertia_scale: Ixx, Iyy, Izz = {shown} slug ft^2 is no rigid body's; each must be at "
+                            "most the sum of the other two")
+    return {axis: v for axis, v in scale.items() if v != 1.0}
+
+
+def _cg_offset(value: Any) -> dict[str, float]:
+    """plant.cg_offset_in: {aft, right, up} in inches, 0 dropped."""
+    raw = table("plant.cg_offset_in", value, CG_AXES)
+    offset = {axis: number(f"plant.cg_offset_in.{axis}", raw[axis], magnitude=MAX_CG_OFFSET_IN)
+              for axis in CG_AXES if axis in raw}
+    return {axis: v for axis, v in offset.items() if v != 0.0}
 
 
 def _gust(value: Any, model: str) -> dict[str, Any]:
@@ -422,6 +478,7 @@ def _plant(pt: dict) -> PlantSpec:
     default = PlantSpec()
     model = choice("plant.model", pt.get("model", default.model), PLANT_MODELS)
     aircraft, aircraft_path = _aircraft(pt, model)
+    wind = _wind(pt.get("wind_fps", [0.0, 0.0, 0.0]), model)
     plant = PlantSpec(
         model=model,
         flight_condition=_flight_condition("plant.flight_condition", pt.get("flight_condition", default.flight_condition)),
@@ -445,8 +502,11 @@ def _plant(pt: dict) -> PlantSpec:
         settings=_settings(pt.get("settings", {})),
         derivative_scale=_derivative_scale(pt.get("derivative_scale", {}), model),
         turbulence=_turbulence(pt.get("turbulence", {}), model),
-        wind_fps=_wind(pt.get("wind_fps", [0.0, 0.0, 0.0]), model),
+        wind_fps=wind,
         gust=_gust(pt.get("gust", {}), model),
+        mass_scale=_mass_scale(pt.get("mass_scale", default.mass_scale)),
+        inertia_scale=_inertia_scale(pt.get("inertia_scale", {})),
+        cg_offset_in=_cg_offset(pt.get("cg_offset_in", {})),
     )
     if not -50.0 < plant.speed_offset_pct < 100.0:
         raise ScenarioError(f"plant.speed_offset_pct: {plant.speed_offset_pct} outside -50..100 %")

@@ -10,6 +10,7 @@ from typing import Mapping
 
 from ..aircraft.airframe import default_actuators
 from ..aircraft.flight_condition import FlightCondition, load_flight_condition
+from ..aircraft.full_xml import MassOffsets
 from ..aircraft.model import CONTROL_NAMES, PaperAircraftModel, state_index
 from ..aircraft.outputs import output_map
 from ..control.command import CommandGenerator
@@ -18,14 +19,15 @@ from ..plants.base import ControlLimits, Plant
 from ..plants.paper import PaperPlant
 from ..runs.result import RunResult
 from ..aircraft.paper_xml import scale_property
-from ..scenario.schema import (GUST_FRAMES, INITIAL_KEYS, TURBULENCE_MODELS, TURBULENCE_SEVERITIES, Scenario, measured_columns,
-                               sensor_unit)
+from ..scenario.schema import (CG_AXES, GUST_FRAMES, INERTIA_AXES, INITIAL_KEYS, TURBULENCE_MODELS, TURBULENCE_SEVERITIES,
+                               Scenario, measured_columns, sensor_unit)
 from .departure import DepartureLimits, TrackingRule
 from .loop import Simulation
 from .sensors import SIGNALS, Sensors
 
-__all__ = ["plant_condition", "design_condition", "make_plant", "scaled_condition", "atmosphere_properties", "controller_settings", "initial_state", "make_sensors",
-           "build_simulation", "run_scenario"]
+__all__ = ["plant_condition", "design_condition", "make_plant", "scaled_condition", "atmosphere_properties",
+           "mass_offsets", "controller_settings", "initial_state", "make_sensors", "build_simulation",
+           "run_scenario"]
 
 
 def plant_condition(scenario: Scenario) -> FlightCondition:
@@ -55,6 +57,13 @@ def scaled_condition(fc: FlightCondition, scale: Mapping[str, float]) -> FlightC
         return fc
     derivatives = {k: v * scale.get(k, 1.0) for k, v in fc.derivatives.items()}
     return replace(fc, name=f"{fc.name}-scaled", derivatives=derivatives)
+
+
+def mass_offsets(scenario: Scenario) -> MassOffsets:
+    """jsbsim-full's plant.mass_scale, plant.inertia_scale and plant.cg_offset_in (in)."""
+    p = scenario.plant
+    return MassOffsets(p.mass_scale, tuple(p.inertia_scale.get(a, 1.0) for a in INERTIA_AXES),
+                       tuple(p.cg_offset_in.get(a, 0.0) for a in CG_AXES))
 
 
 def atmosphere_properties(scenario: Scenario) -> dict[str, float]:
@@ -108,10 +117,11 @@ def _make_plant(scenario: Scenario) -> Plant:
     from ..plants.jsbsim_full import FullJSBSimPlant
     from ..plants.trim import trim_level_flight
 
-    actuators = _actuators(scenario)
-    trim = trim_level_flight(fc, fc.V_fps * (1.0 + p.speed_offset_pct / 100.0), p.stall, actuators, dt)
+    actuators, mass = _actuators(scenario), mass_offsets(scenario)
+    trim = trim_level_flight(fc, fc.V_fps * (1.0 + p.speed_offset_pct / 100.0), p.stall, actuators, dt,
+                             p.derivative_scale, mass)
     return FullJSBSimPlant(fc, trim, dt, throttle=p.throttle, stall=p.stall, actuators=actuators, atmosphere=atmosphere,
-                           lags=p.actuator_lag_s)
+                           lags=p.actuator_lag_s, scales=p.derivative_scale, mass=mass)
 
 
 def _aircraft_plant(scenario: Scenario, fc: FlightCondition, atmosphere: Mapping[str, float]) -> Plant:
