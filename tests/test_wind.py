@@ -1,6 +1,8 @@
-"""plant.wind_fps on the JSBSim plants: the air mass starts to move at t = 0 (set after the initial condition), so
-at the first frame the air-relative velocity is the flight velocity minus the wind, with the signs of
-[north, east, down] (where the air moves to) on an aircraft heading north, wings level, theta = 0."""
+"""plant.wind_fps on the JSBSim plants. With plant.wind_start = "step" (the default) the air mass starts to move at
+t = 0 (set after the initial condition), so at the first frame the air-relative velocity is the flight velocity minus
+the wind, with the signs of [north, east, down] (where the air moves to) on an aircraft heading north, wings level,
+theta = 0. With "steady" the aircraft starts trimmed in the moving air mass: it flies as in calm air (to the Earth's
+rotation and curvature) while its ground velocity is the air-relative one plus the wind."""
 
 from __future__ import annotations
 
@@ -9,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from jsb_npc import ScenarioError, build_simulation, load_case
+from jsb_npc import ScenarioError, build_simulation, load_case, run_scenario
 from jsb_npc.sim.build import make_plant
 from jsb_npc.sim.compiled import supports
 
@@ -68,6 +70,103 @@ def test_wind_on_the_predicted_input_delay_path_flies_the_reference_loop():
         assert supports(simulation) == "steady wind with input_delay = predict"
     finally:
         simulation.plant.close()
+
+
+# -- plant.wind_start = "steady" ------------------------------------------------------------------
+STEADY = ("plant.wind_fps=[-20.0, 15.0, 0.0]", "plant.wind_start=steady")
+GROUND_VELOCITY = ("velocities/v-north-fps", "velocities/v-east-fps", "velocities/v-down-fps")
+WIND = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
+
+
+def _hold(model, *overrides, seconds=2.0):
+    """(the state and airspeed at t = 0, the wind JSBSim holds, then every 0.1 s: state + V, and the ground velocity NED,
+    and the trim state + V) of `model` reset at its trim and flown with u = 0."""
+    plant = make_plant(load_case("A1.2").with_overrides([f"plant.model={model}", *overrides]))
+    try:
+        plant.reset(plant.trim_state())
+        start = (*plant.state(), plant.air_data().V_fps)
+        wind = [plant.property(n) for n in WIND]
+        states, ground = [], []
+        for _ in range(round(seconds / 0.1)):
+            plant.step((0.0, 0.0, 0.0), 100)
+            states.append((*plant.state(), plant.air_data().V_fps))
+            ground.append([plant.property(n) for n in GROUND_VELOCITY])
+        return np.array(start), np.array(wind), np.array(states), np.array(ground), (*plant.trim_state(),
+                                                                                     plant.speed_altitude()[0])
+    finally:
+        plant.close()
+
+
+@pytest.mark.parametrize("model, rad, fps", [("jsbsim", 1e-6, 1e-3), ("jsbsim-full", 1e-5, 1e-2)])
+def test_trimmed_in_a_steady_wind_the_aircraft_flies_as_in_calm_air_and_drifts_with_it(model, rad, fps):
+    """A 20-ft/s wind to the south and 15 to the east (a headwind and a crosswind from the left) with wind_start =
+    "steady": at t = 0 JSBSim's alpha, beta and airspeed are the trim ones (1e-12 rad, 1e-9 ft/s) and its atmosphere
+    holds the wind (1e-9 ft/s); over 2 s of trimmed flight p, q, r, alpha, beta, phi, theta stay those of calm air
+    within `rad` and V within `fps` while the ground velocity differs from calm air's by the wind vector within `fps`.
+    Measured: jsbsim (non-rotating, nearly flat) 7e-8 rad, 4e-8 ft/s, 6e-5 ft/s; jsbsim-full (rotating WGS84 Earth:
+    Coriolis and the transport rate differ with the ground speed) 2.5e-6 rad, 4e-5 ft/s, 1.2e-3 ft/s (vertical)."""
+    start, wind, states, ground, trim = _hold(model, *STEADY)
+    _, calm_wind, calm_states, calm_ground, _ = _hold(model)
+    assert start[:7] == pytest.approx(trim[:7], abs=1e-12) and start[7] == pytest.approx(trim[7], abs=1e-9)
+    assert wind == pytest.approx([-20.0, 15.0, 0.0], abs=1e-9) and np.abs(calm_wind).max() < 1e-12
+    assert np.abs(states[:, :7] - calm_states[:, :7]).max() < rad
+    assert np.abs(states[:, 7] - calm_states[:, 7]).max() < fps
+    np.testing.assert_allclose(ground - calm_ground, np.broadcast_to([-20.0, 15.0, 0.0], ground.shape), atol=fps)
+
+
+def test_a_stepped_wind_is_what_the_steady_start_avoids():
+    """The same wind as a step (the default): at t = 0 the aircraft is trimmed in calm air, so the first frame sees
+    beta = asin(-15 / V) and the headwind in the airspeed (test above), and over 2 s the state leaves calm air's by far
+    more than the steady start's 1e-6 rad."""
+    _, _, states, _, _ = _hold("jsbsim", "plant.wind_fps=[-20.0, 15.0, 0.0]")
+    _, _, calm, _, _ = _hold("jsbsim")
+    assert np.degrees(np.abs(states[:, 4] - calm[:, 4]).max()) > 0.5  # beta
+
+
+@pytest.mark.parametrize("model, extra, angles_deg, controls_deg", [
+    ("jsbsim", ["plant.input_delay=refresh"], 1e-4, 1e-4),
+    ("jsbsim-full", ["command.schedule=[[0,[10,0,30]],[4,[0,0,0]]]"], 0.01, 0.02),
+])
+def test_closed_loop_in_a_steady_wind_tracks_as_in_calm_air(model, extra, angles_deg, controls_deg):
+    """10 s closed loop, trimmed in the steady wind against calm air: alpha, beta, phi, theta and the three controls
+    within the stated tolerance (deg). jsbsim (non-rotating, nearly flat planet), A1.2 itself: measured 4e-6 deg in the
+    angles, 5e-6 deg in the controls. jsbsim-full (rotating WGS84 Earth: Coriolis and the transport rate differ with the
+    ground speed, and the altitude, so the density, drifts by 0.03 ft) on a gentler maneuver that stays off the actuator
+    limits (A1.2 rides them there, where any difference grows): 0.002 deg, 0.006 deg in the elevator."""
+    base = load_case("A1.2").with_overrides([f"plant.model={model}", *extra])
+    calm, steady = run_scenario(base), run_scenario(base.with_overrides(list(STEADY)))
+    assert calm.status == steady.status == "ok"
+    for name in ("alpha", "beta", "phi", "theta"):
+        assert np.degrees(np.abs(steady.column(name) - calm.column(name)).max()) < angles_deg, name
+    for name in ("aileron", "rudder", "elevator"):
+        assert np.degrees(np.abs(steady.column(name) - calm.column(name)).max()) < controls_deg, name
+
+
+def test_steady_wind_on_the_predicted_input_delay_path_stays_within_1e_3_deg_of_the_refresh():
+    """The kernel flies the default predicted input delay in a steady wind (no wind step at t = 0 for its
+    zero-length step to move): alpha, beta, phi, theta within 1e-3 deg of the refreshed path over A1.2."""
+    base = load_case("A1.2").with_overrides(["plant.model=jsbsim", *STEADY])
+    simulation, _ = build_simulation(base)
+    try:
+        assert supports(simulation) == ""
+    finally:
+        simulation.plant.close()
+    predicted, refreshed = run_scenario(base), run_scenario(base.with_overrides(["plant.input_delay=refresh"]))
+    for state in ("alpha", "beta", "phi", "theta"):
+        assert np.degrees(np.abs(predicted.column(state) - refreshed.column(state)).max()) < 1e-3, state
+
+
+def test_wind_start_is_step_by_default_and_steady_takes_a_horizontal_wind():
+    jsbsim = load_case("A1.2").with_overrides(["plant.model=jsbsim"])
+    assert jsbsim.plant.wind_start == "step" and "wind_start" not in jsbsim.to_dict()["plant"]
+    assert jsbsim.with_overrides(["plant.wind_start=steady"]) == jsbsim  # no wind: the same run
+    steady = jsbsim.with_overrides(list(STEADY))
+    assert steady.to_dict()["plant"]["wind_start"] == "steady" and steady.with_overrides([]) == steady
+    with pytest.raises(ScenarioError, match=r"plant.wind_start: 'steady' takes a horizontal wind .* plant.wind_fps\[2\] "
+                                            "is 2, allowed 0"):
+        jsbsim.with_overrides(["plant.wind_fps=[1.0, 0, 2.0]", "plant.wind_start=steady"])
+    with pytest.raises(ScenarioError, match="plant.wind_start: 'gradual' is not allowed; allowed: step, steady"):
+        jsbsim.with_overrides(["plant.wind_start=gradual"])
 
 
 GUST = "plant.gust={start_s=0.2, startup_s=0.5, steady_s=1.0, end_s=0.5, magnitude_fps=10.0, direction=[0, 0, 2]}"

@@ -67,13 +67,14 @@ class JSBSimAircraftPlant(JSBSimPlant):
 
     def __init__(self, aircraft: str, aircraft_dir: Path, trim: AircraftTrim, dt_s: float = 0.001, *,
                  controls: Sequence[ControlChannel], settings: Mapping[str, float] | None = None,
-                 atmosphere: Mapping[str, float] | None = None) -> None:
+                 atmosphere: Mapping[str, float] | None = None, steady_wind_fps: Sequence[float] | None = None) -> None:
         if len(controls) != 3:
             raise PlantError(f"controls: need 3 channels (aileron, rudder, elevator), got {len(controls)}")
         self.channels = tuple(controls)
         super().__init__(aircraft, None, dt_s, model_name="jsbsim-aircraft",  # type: ignore[arg-type]
                          control_properties=tuple(c.property for c in self.channels), settings=settings,
-                         refresh_derivatives=False, aircraft_dir=aircraft_dir, atmosphere=atmosphere)
+                         refresh_derivatives=False, aircraft_dir=aircraft_dir, atmosphere=atmosphere,
+                         steady_wind_fps=steady_wind_fps)
         self.trim = trim
         self._probe_u: tuple[float, float, float] = (0.0, 0.0, 0.0)
 

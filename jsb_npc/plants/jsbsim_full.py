@@ -83,7 +83,8 @@ class FullJSBSimPlant(JSBSimPlant):
     def __init__(self, fc: FlightCondition, trim: TrimPoint, dt_s: float = 0.001, *, throttle: str = "trim",
                  stall: bool = False, actuators: Mapping[str, tuple[float, float, float]] | None = None,
                  atmosphere: Mapping[str, float] | None = None, lags: Mapping[str, float] | None = None,
-                 scales: Mapping[str, float] | None = None, mass: MassOffsets = NOMINAL_MASS) -> None:
+                 scales: Mapping[str, float] | None = None, mass: MassOffsets = NOMINAL_MASS,
+                 steady_wind_fps: Sequence[float] | None = None) -> None:
         if throttle not in THROTTLE_POLICIES:
             raise PlantError(f"throttle {throttle!r}: allowed {', '.join(THROTTLE_POLICIES)}")
         self.actuators = dict(actuators or default_actuators())
@@ -96,7 +97,8 @@ class FullJSBSimPlant(JSBSimPlant):
                     **{scale_property(name): value for name, value in self.scales.items()}}
         aircraft, directory = full_aircraft(mass)
         super().__init__(aircraft, fc, dt_s, model_name="jsbsim-full", control_properties=COMMAND_PROPERTIES,
-                         settings=settings, refresh_derivatives=False, aircraft_dir=directory, atmosphere=atmosphere)
+                         settings=settings, refresh_derivatives=False, aircraft_dir=directory, atmosphere=atmosphere,
+                         steady_wind_fps=steady_wind_fps)
         self.throttle_policy = throttle
         self.stall = bool(stall)
         self.trim = trim

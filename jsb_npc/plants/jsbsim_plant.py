@@ -8,7 +8,13 @@
   read and written through node handles;
 - the one-frame input delay of `run()` (it integrates with the derivatives of the previous frame) is
   removed by a zero-length step after each control change, which refreshes the derivatives;
-- phi is unwrapped across +-180 deg.
+- phi is unwrapped across +-180 deg;
+- `steady_wind_fps` (plant.wind_start = "steady"): the aircraft starts trimmed in a steady horizontal wind. The
+  wind goes into the initial condition (ic/vw-mag-fps, ic/vw-dir-deg, after the attitude) and the body velocities
+  written are the ground-relative ones, air-relative + wind: run_ic hands the wind to JSBSim's atmosphere and
+  evaluates the first derivatives in it, so airspeed, alpha and beta at t = 0 are the trim ones. (JSBSim 1.3's
+  initial condition carries no vertical wind, and its own ic/vt-fps and ic/alpha-rad assume the opposite sign of the
+  wind from its atmosphere's, which is why the ground velocity is computed here.)
 """
 
 from __future__ import annotations
@@ -42,6 +48,8 @@ _INTEGRATOR_PROPERTIES = ("simulation/integrator/rate/rotational", "simulation/i
                           "simulation/integrator/position/rotational", "simulation/integrator/position/translational")
 _IC = ("ic/h-sl-ft", "ic/phi-rad", "ic/theta-rad", "ic/psi-true-rad", "ic/u-fps", "ic/v-fps", "ic/w-fps",
        "ic/p-rad_sec", "ic/q-rad_sec", "ic/r-rad_sec")
+#: the initial condition's horizontal wind: magnitude (ft/s) and the direction the air moves to (deg from north)
+_IC_WIND = ("ic/vw-mag-fps", "ic/vw-dir-deg")
 _TWO_PI = 2.0 * math.pi
 #: (aircraft, folder, property names) already checked against the aircraft's catalogue in this process
 _CATALOGUE_CHECKED: set[tuple] = set()
@@ -55,6 +63,12 @@ def refresh_derivatives(fdm) -> None:
     fdm.resume_integration()
 
 
+def _wind_in_body(north: float, east: float, phi: float, theta: float) -> tuple[float, float, float]:
+    """A horizontal wind [north, east] (ft/s) in body axes at heading 0, roll phi and pitch theta (rad)."""
+    sp, cp, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
+    return ct * north, sp * st * north + cp * east, cp * st * north - sp * east
+
+
 class JSBSimPlant:
     """A JSBSim aircraft flown from the seven paper states; controls in rad on our own properties."""
 
@@ -62,7 +76,7 @@ class JSBSimPlant:
                  control_properties: Sequence[str] = CONTROL_PROPERTIES, settings: Mapping[str, float] | None = None,
                  integrators: Sequence[str] = DEFAULT_INTEGRATORS, refresh_derivatives: bool = True,
                  aircraft_dir: Path | None = None, input_delay: str = "refresh",
-                 atmosphere: Mapping[str, float] | None = None) -> None:
+                 atmosphere: Mapping[str, float] | None = None, steady_wind_fps: Sequence[float] | None = None) -> None:
         self.aircraft = aircraft
         self.fc = fc
         self.dt_s = float(dt_s)
@@ -71,6 +85,8 @@ class JSBSimPlant:
         self.settings = dict(settings or {})
         #: atmosphere/ properties (turbulence, its random seed) set after run_ic, before the first run()
         self.atmosphere = dict(atmosphere or {})
+        #: [north, east] (ft/s) of a wind the aircraft starts trimmed in (None: calm air at t = 0)
+        self.steady_wind_fps = (float(steady_wind_fps[0]), float(steady_wind_fps[1])) if steady_wind_fps else None
         #: the frame at whose start JSBSim's 1-cosine gust starts (atmosphere/cosine-gust/start), None for no gust
         self.gust_start_frame: int | None = None
         self._frames = 0
@@ -104,7 +120,8 @@ class JSBSimPlant:
         if not loaded:
             raise PlantError(f"JSBSim could not load aircraft {self.aircraft!r} from {self.aircraft_dir}")
         wanted = (STATE_PROPERTIES + AIR_DATA_PROPERTIES + _INTEGRATOR_PROPERTIES + _IC + self.control_properties
-                  + ("simulation/gravity-model",) + tuple(self.settings) + tuple(self.atmosphere) + self.extra_properties)
+                  + ("simulation/gravity-model",) + tuple(self.settings) + tuple(self.atmosphere) + self.extra_properties
+                  + (_IC_WIND if self.steady_wind_fps else ()))
         checked = (self.aircraft, str(self.aircraft_dir), wanted)
         if checked not in _CATALOGUE_CHECKED:  # once per aircraft and property list (trims reset hundreds of times)
             catalog = {entry.split(" (")[0] for entry in fdm.get_property_catalog()}
@@ -132,14 +149,16 @@ class JSBSimPlant:
         p, q, r, alpha, beta, phi, theta = (float(v) for v in x0)
         V, altitude = self.speed_altitude()
         self._before_ic(node)
-        ic = {
-            "ic/h-sl-ft": altitude, "ic/phi-rad": phi, "ic/theta-rad": theta, "ic/psi-true-rad": 0.0,
-            "ic/u-fps": V * math.cos(alpha) * math.cos(beta), "ic/v-fps": V * math.sin(beta),
-            "ic/w-fps": V * math.sin(alpha) * math.cos(beta),
-            "ic/p-rad_sec": p, "ic/q-rad_sec": q, "ic/r-rad_sec": r,
-        }
-        for name in _IC:  # this order: attitude, then body velocities, then rates
-            node(name).set_double_value(ic[name])
+        u, v, w = V * math.cos(alpha) * math.cos(beta), V * math.sin(beta), V * math.sin(alpha) * math.cos(beta)
+        ic = {"ic/h-sl-ft": altitude, "ic/phi-rad": phi, "ic/theta-rad": theta, "ic/psi-true-rad": 0.0}
+        if self.steady_wind_fps:  # the wind in the initial condition; the body velocities relative to the ground
+            north, east = self.steady_wind_fps
+            ic.update({"ic/vw-mag-fps": math.hypot(north, east), "ic/vw-dir-deg": math.degrees(math.atan2(east, north))})
+            du, dv, dw = _wind_in_body(north, east, phi, theta)
+            u, v, w = u + du, v + dv, w + dw
+        ic.update({"ic/u-fps": u, "ic/v-fps": v, "ic/w-fps": w, "ic/p-rad_sec": p, "ic/q-rad_sec": q, "ic/r-rad_sec": r})
+        for name, value in ic.items():  # this order: attitude, wind, then body velocities, then rates
+            node(name).set_double_value(value)
         if not fdm.run_ic():
             raise PlantError(f"JSBSim run_ic failed for {self.aircraft!r}")
         self.fdm = fdm

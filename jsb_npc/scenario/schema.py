@@ -31,7 +31,7 @@ __all__ = [
     "Scenario", "PlantSpec", "ControllerSpec", "CommandSpec", "TimingSpec", "TrackingSpec", "ScenarioError",
     "INITIAL_KEYS", "TOP_KEYS", "SECTIONS", "parse_scenario", "load_scenario", "REFERENCE_GROUPS", "check_name",
     "history_row_bytes", "SCALABLE_DERIVATIVES", "TURBULENCE_SEVERITIES", "TURBULENCE_MODELS", "MAX_SEED",
-    "SENSOR_SIGNALS", "sensor_unit", "measured_columns", "GUST_FRAMES", "INERTIA_AXES", "CG_AXES",
+    "SENSOR_SIGNALS", "sensor_unit", "measured_columns", "GUST_FRAMES", "WIND_STARTS", "INERTIA_AXES", "CG_AXES",
 ]
 
 #: [initial] keys: each state with its unit (deg, deg/s), in state order
@@ -55,6 +55,8 @@ _TURBULENCE_KEYS = ("severity", "model", "windspeed_20ft_fps")
 #: JSBSim's 1-cosine gust frames (atmosphere/cosine-gust/frame)
 GUST_FRAMES = {"body": 1, "wind": 2, "local": 3}
 _GUST_KEYS = ("start_s", "startup_s", "steady_s", "end_s", "magnitude_fps", "direction", "frame")
+#: plant.wind_start: the wind steps in at t = 0 on an aircraft trimmed in calm air, or the aircraft starts trimmed in it
+WIND_STARTS = ("step", "steady")
 #: plant.inertia_scale keys and plant.cg_offset_in keys (each the positive direction: JSBSim's structural x, y, z)
 INERTIA_AXES = ("ixx", "iyy", "izz")
 CG_AXES = ("aft", "right", "up")
@@ -70,7 +72,7 @@ MAX_SENSOR_DELAY = 10_000
 _PLANT_KEYS = ("model", "flight_condition", "kinematics", "input_delay", "departure_alpha_deg", "departure_beta_deg",
                "departure_theta_deg", "throttle", "speed_offset_pct", "stall", "actuator_limits_deg",
                "actuator_rates_dps", "aircraft", "aircraft_path", "controls", "settings", "derivative_scale", "turbulence",
-               "actuator_lag_s", "wind_fps", "gust", "mass_scale", "inertia_scale", "cg_offset_in")
+               "actuator_lag_s", "wind_fps", "gust", "wind_start", "mass_scale", "inertia_scale", "cg_offset_in")
 #: [plant] keys that only the full-nonlinear aircraft uses
 _FULL_ONLY = ("throttle", "stall", "actuator_limits_deg", "actuator_rates_dps", "actuator_lag_s", "mass_scale",
               "inertia_scale", "cg_offset_in")
@@ -129,6 +131,9 @@ class PlantSpec:
     turbulence: Mapping[str, Any] = field(default_factory=dict)
     #: JSBSim plants: a steady wind [north, east, down] (ft/s, where the air moves to), from t = 0 on
     wind_fps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    #: JSBSim plants: "step" (the wind starts at t = 0, the aircraft trimmed in calm air) or "steady" (trimmed in the
+    #: moving air mass; horizontal winds); "step" whenever there is no wind
+    wind_start: str = "step"
     #: JSBSim plants: a 1-cosine gust {start_s, startup_s, steady_s, end_s, magnitude_fps, direction, frame}; empty = none
     gust: Mapping[str, Any] = field(default_factory=dict)
 
@@ -241,7 +246,7 @@ class Scenario:
 
     def _plant_dict(self) -> dict[str, Any]:
         skip = ("actuator_limits_deg", "actuator_rates_dps", "actuator_lag_s", "derivative_scale", "turbulence",
-                "wind_fps", "gust", "mass_scale", "inertia_scale", "cg_offset_in") + (
+                "wind_fps", "gust", "wind_start", "mass_scale", "inertia_scale", "cg_offset_in") + (
                     _AIRCRAFT_ONLY if self.plant.model != "jsbsim-aircraft" else ())
         plant = {k: v for k, v in vars(self.plant).items() if k not in skip}
         if self.plant.model == "jsbsim-aircraft":
@@ -259,6 +264,8 @@ class Scenario:
             plant["turbulence"] = dict(self.plant.turbulence)
         if any(self.plant.wind_fps):
             plant["wind_fps"] = list(self.plant.wind_fps)
+        if self.plant.wind_start != "step":
+            plant["wind_start"] = self.plant.wind_start
         if self.plant.mass_scale != 1.0:
             plant["mass_scale"] = self.plant.mass_scale
         for key in ("inertia_scale", "cg_offset_in"):
@@ -400,6 +407,15 @@ def _wind(value: Any, model: str) -> tuple[float, float, float]:
     return wind
 
 
+def _wind_start(value: Any, wind: tuple[float, float, float]) -> str:
+    """plant.wind_start resolved: "step" without wind (the same run); "steady" only for a horizontal wind."""
+    start = choice("plant.wind_start", value, WIND_STARTS)
+    if start == "steady" and wind[2] != 0.0:
+        raise ScenarioError(f"plant.wind_start: 'steady' takes a horizontal wind (JSBSim's initial condition has no "
+                            f"vertical wind); plant.wind_fps[2] is {wind[2]:g}, allowed 0 (or wind_start = 'step')")
+    return start if any(wind) else "step"
+
+
 def _mass_scale(value: Any) -> float:
     lo, hi = MASS_SCALE_RANGE
     scale = number("plant.mass_scale", value)
@@ -503,6 +519,7 @@ def _plant(pt: dict) -> PlantSpec:
         derivative_scale=_derivative_scale(pt.get("derivative_scale", {}), model),
         turbulence=_turbulence(pt.get("turbulence", {}), model),
         wind_fps=wind,
+        wind_start=_wind_start(pt.get("wind_start", default.wind_start), wind),
         gust=_gust(pt.get("gust", {}), model),
         mass_scale=_mass_scale(pt.get("mass_scale", default.mass_scale)),
         inertia_scale=_inertia_scale(pt.get("inertia_scale", {})),

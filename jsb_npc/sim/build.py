@@ -26,7 +26,7 @@ from .loop import Simulation
 from .sensors import SIGNALS, Sensors
 
 __all__ = ["plant_condition", "design_condition", "make_plant", "scaled_condition", "atmosphere_properties",
-           "mass_offsets", "controller_settings", "initial_state", "make_sensors", "build_simulation",
+           "mass_offsets", "steady_wind", "controller_settings", "initial_state", "make_sensors", "build_simulation",
            "run_scenario"]
 
 
@@ -66,8 +66,15 @@ def mass_offsets(scenario: Scenario) -> MassOffsets:
                        tuple(p.cg_offset_in.get(a, 0.0) for a in CG_AXES))
 
 
+def steady_wind(scenario: Scenario) -> tuple[float, float] | None:
+    """[north, east] (ft/s) of a wind the aircraft starts trimmed in (plant.wind_start = "steady"), else None."""
+    p = scenario.plant
+    return (p.wind_fps[0], p.wind_fps[1]) if p.wind_start == "steady" else None
+
+
 def atmosphere_properties(scenario: Scenario) -> dict[str, float]:
-    """JSBSim atmosphere/ properties of plant.turbulence (with the run's seed) and plant.wind_fps ({} for calm air)."""
+    """JSBSim atmosphere/ properties of plant.turbulence (with the run's seed) and of a plant.wind_fps that steps in at
+    t = 0 ({} for calm air; a steady wind goes into the initial condition instead, `steady_wind`)."""
     t, wind = scenario.plant.turbulence, scenario.plant.wind_fps
     properties = {}
     if t:
@@ -75,7 +82,7 @@ def atmosphere_properties(scenario: Scenario) -> dict[str, float]:
                            "atmosphere/turbulence/milspec/severity": float(TURBULENCE_SEVERITIES[t["severity"]][0]),
                            "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps": float(t["windspeed_20ft_fps"]),
                            "atmosphere/randomseed": float(scenario.seed)})
-    if any(wind):
+    if any(wind) and scenario.plant.wind_start == "step":
         properties.update(zip(("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps"),
                               map(float, wind)))
     if scenario.plant.gust:
@@ -111,7 +118,7 @@ def _make_plant(scenario: Scenario) -> Plant:
         settings = {KINEMATICS_PROPERTY: 1.0 if p.kinematics == "paper" else 0.0,
                     **{scale_property(name): value for name, value in p.derivative_scale.items()}}
         return JSBSimPlant(aircraft, fc, dt, aircraft_dir=directory, input_delay=p.input_delay, settings=settings,
-                           atmosphere=atmosphere)
+                           atmosphere=atmosphere, steady_wind_fps=steady_wind(scenario))
     if p.model == "jsbsim-aircraft":
         return _aircraft_plant(scenario, fc, atmosphere)
     from ..plants.jsbsim_full import FullJSBSimPlant
@@ -121,7 +128,7 @@ def _make_plant(scenario: Scenario) -> Plant:
     trim = trim_level_flight(fc, fc.V_fps * (1.0 + p.speed_offset_pct / 100.0), p.stall, actuators, dt,
                              p.derivative_scale, mass)
     return FullJSBSimPlant(fc, trim, dt, throttle=p.throttle, stall=p.stall, actuators=actuators, atmosphere=atmosphere,
-                           lags=p.actuator_lag_s, scales=p.derivative_scale, mass=mass)
+                           lags=p.actuator_lag_s, scales=p.derivative_scale, mass=mass, steady_wind_fps=steady_wind(scenario))
 
 
 def _aircraft_plant(scenario: Scenario, fc: FlightCondition, atmosphere: Mapping[str, float]) -> Plant:
@@ -137,7 +144,8 @@ def _aircraft_plant(scenario: Scenario, fc: FlightCondition, atmosphere: Mapping
     settings = dict(p.settings)
     dt = scenario.timing.plant_dt_s
     trim = trim_aircraft(name, directory, channels, settings, fc.mach, fc.altitude_ft, dt, 1.0 + p.speed_offset_pct / 100.0)
-    return JSBSimAircraftPlant(name, directory, trim, dt, controls=channels, settings=settings, atmosphere=atmosphere)
+    return JSBSimAircraftPlant(name, directory, trim, dt, controls=channels, settings=settings, atmosphere=atmosphere,
+                               steady_wind_fps=steady_wind(scenario))
 
 
 def controller_settings(scenario: Scenario, plant_limits: ControlLimits = None) -> ControllerSettings:
