@@ -10,6 +10,7 @@ from typing import Mapping
 
 from ..aircraft.airframe import default_actuators
 from ..aircraft.flight_condition import FlightCondition, load_flight_condition
+from ..aircraft.full_xml import MassOffsets
 from ..aircraft.model import CONTROL_NAMES, PaperAircraftModel, state_index
 from ..aircraft.outputs import output_map
 from ..control.command import CommandGenerator
@@ -18,14 +19,15 @@ from ..plants.base import ControlLimits, Plant
 from ..plants.paper import PaperPlant
 from ..runs.result import RunResult
 from ..aircraft.paper_xml import scale_property
-from ..scenario.schema import (GUST_FRAMES, INITIAL_KEYS, TURBULENCE_MODELS, TURBULENCE_SEVERITIES, Scenario, measured_columns,
-                               sensor_unit)
+from ..scenario.schema import (CG_AXES, GUST_FRAMES, INERTIA_AXES, INITIAL_KEYS, TURBULENCE_MODELS, TURBULENCE_SEVERITIES,
+                               Scenario, measured_columns, sensor_unit)
 from .departure import DepartureLimits, TrackingRule
 from .loop import Simulation
 from .sensors import SIGNALS, Sensors
 
-__all__ = ["plant_condition", "design_condition", "make_plant", "scaled_condition", "atmosphere_properties", "controller_settings", "initial_state", "make_sensors",
-           "build_simulation", "run_scenario"]
+__all__ = ["plant_condition", "design_condition", "make_plant", "scaled_condition", "atmosphere_properties",
+           "mass_offsets", "steady_wind", "controller_settings", "initial_state", "make_sensors", "build_simulation",
+           "run_scenario"]
 
 
 def plant_condition(scenario: Scenario) -> FlightCondition:
@@ -57,8 +59,22 @@ def scaled_condition(fc: FlightCondition, scale: Mapping[str, float]) -> FlightC
     return replace(fc, name=f"{fc.name}-scaled", derivatives=derivatives)
 
 
+def mass_offsets(scenario: Scenario) -> MassOffsets:
+    """jsbsim-full's plant.mass_scale, plant.inertia_scale and plant.cg_offset_in (in)."""
+    p = scenario.plant
+    return MassOffsets(p.mass_scale, tuple(p.inertia_scale.get(a, 1.0) for a in INERTIA_AXES),
+                       tuple(p.cg_offset_in.get(a, 0.0) for a in CG_AXES))
+
+
+def steady_wind(scenario: Scenario) -> tuple[float, float] | None:
+    """[north, east] (ft/s) of a wind the aircraft starts trimmed in (plant.wind_start = "steady"), else None."""
+    p = scenario.plant
+    return (p.wind_fps[0], p.wind_fps[1]) if p.wind_start == "steady" else None
+
+
 def atmosphere_properties(scenario: Scenario) -> dict[str, float]:
-    """JSBSim atmosphere/ properties of plant.turbulence (with the run's seed) and plant.wind_fps ({} for calm air)."""
+    """JSBSim atmosphere/ properties of plant.turbulence (with the run's seed) and of a plant.wind_fps that steps in at
+    t = 0 ({} for calm air; a steady wind goes into the initial condition instead, `steady_wind`)."""
     t, wind = scenario.plant.turbulence, scenario.plant.wind_fps
     properties = {}
     if t:
@@ -66,7 +82,7 @@ def atmosphere_properties(scenario: Scenario) -> dict[str, float]:
                            "atmosphere/turbulence/milspec/severity": float(TURBULENCE_SEVERITIES[t["severity"]][0]),
                            "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps": float(t["windspeed_20ft_fps"]),
                            "atmosphere/randomseed": float(scenario.seed)})
-    if any(wind):
+    if any(wind) and scenario.plant.wind_start == "step":
         properties.update(zip(("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps"),
                               map(float, wind)))
     if scenario.plant.gust:
@@ -102,16 +118,17 @@ def _make_plant(scenario: Scenario) -> Plant:
         settings = {KINEMATICS_PROPERTY: 1.0 if p.kinematics == "paper" else 0.0,
                     **{scale_property(name): value for name, value in p.derivative_scale.items()}}
         return JSBSimPlant(aircraft, fc, dt, aircraft_dir=directory, input_delay=p.input_delay, settings=settings,
-                           atmosphere=atmosphere)
+                           atmosphere=atmosphere, steady_wind_fps=steady_wind(scenario))
     if p.model == "jsbsim-aircraft":
         return _aircraft_plant(scenario, fc, atmosphere)
     from ..plants.jsbsim_full import FullJSBSimPlant
     from ..plants.trim import trim_level_flight
 
-    actuators = _actuators(scenario)
-    trim = trim_level_flight(fc, fc.V_fps * (1.0 + p.speed_offset_pct / 100.0), p.stall, actuators, dt)
+    actuators, mass = _actuators(scenario), mass_offsets(scenario)
+    trim = trim_level_flight(fc, fc.V_fps * (1.0 + p.speed_offset_pct / 100.0), p.stall, actuators, dt,
+                             p.derivative_scale, mass)
     return FullJSBSimPlant(fc, trim, dt, throttle=p.throttle, stall=p.stall, actuators=actuators, atmosphere=atmosphere,
-                           lags=p.actuator_lag_s)
+                           lags=p.actuator_lag_s, scales=p.derivative_scale, mass=mass, steady_wind_fps=steady_wind(scenario))
 
 
 def _aircraft_plant(scenario: Scenario, fc: FlightCondition, atmosphere: Mapping[str, float]) -> Plant:
@@ -127,7 +144,8 @@ def _aircraft_plant(scenario: Scenario, fc: FlightCondition, atmosphere: Mapping
     settings = dict(p.settings)
     dt = scenario.timing.plant_dt_s
     trim = trim_aircraft(name, directory, channels, settings, fc.mach, fc.altitude_ft, dt, 1.0 + p.speed_offset_pct / 100.0)
-    return JSBSimAircraftPlant(name, directory, trim, dt, controls=channels, settings=settings, atmosphere=atmosphere)
+    return JSBSimAircraftPlant(name, directory, trim, dt, controls=channels, settings=settings, atmosphere=atmosphere,
+                               steady_wind_fps=steady_wind(scenario))
 
 
 def controller_settings(scenario: Scenario, plant_limits: ControlLimits = None) -> ControllerSettings:
