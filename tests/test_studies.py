@@ -95,9 +95,34 @@ def test_wilson_interval_and_rank_correlation():
     assert top["parameter"] == "plant.derivative_scale.l_beta" and top["metric"].endswith("_phi_deg") and top["rho"] == 1.0
 
 
+def test_the_worst_runs_are_kept_by_their_workers_not_flown_again(tmp_path, monkeypatch):
+    """--save-runs worst: the most severe runs' folders come from the workers that flew them (the client flies
+    none); their histories are those of the runs themselves; a resumed study, whose runs were flown by an earlier
+    invocation, flies only its worst runs again."""
+    import jsb_npc.studies.engine as engine
+    from jsb_npc.runs.folder import load_run
+    from jsb_npc.studies.summary import severity
+
+    flown_here = []
+    real = engine.fly_one
+    monkeypatch.setattr(engine, "fly_one", lambda scenario: flown_here.append(1) or real(scenario))
+    study = parse_study(_study())
+    outcome = run_study(study, tmp_path, workers=2, save_runs="worst", verbose=False, summary=False)
+    assert flown_here == [] and len(outcome.worst) == engine.WORST_KEPT
+    table = load_study(outcome.folder)
+    ranked = sorted(table.to_dict("records"), key=lambda row: (-severity(study, row), row["id"]))
+    assert [i for i, _ in outcome.worst] == [row["id"] for row in ranked[:engine.WORST_KEPT]]
+    run_id, result = outcome.worst[0]
+    scenario = next(r.scenario for r in study.runs if r.id == run_id)
+    np.testing.assert_array_equal(result.data, real(dict(scenario)).data)
+    assert load_run(outcome.folder / "worst" / run_id).status == result.status
+    again = run_study(study, tmp_path, workers=2, save_runs="worst", verbose=False, summary=False)
+    assert len(flown_here) == engine.WORST_KEPT and [i for i, _ in again.worst] == [i for i, _ in outcome.worst]
+
+
 def test_a_study_on_a_local_cluster_streams_resumes_and_reruns_bit_for_bit(tmp_path, capsys):
     study = parse_study(_study())
-    folder, missing = run_study(study, tmp_path, workers=2, verbose=True)
+    folder, missing, _ = run_study(study, tmp_path, workers=2, verbose=True)
     assert missing == 0
     table = load_study(folder)
     assert len(table) == 8 and table["id"].is_unique and set(table["id"]) == {r.id for r in study.runs}
@@ -248,7 +273,7 @@ def test_a_study_varies_the_cg_and_the_mass_of_jsbsim_full(tmp_path):
     with pytest.raises(StudyError, match="plant.mass_scale: .* is out of range; allowed 0.5..2") as caught:
         parse_study({**raw, "random": {"plant.mass_scale": {"normal": [1.0, 1.0]}}, "samples": 20})
     assert "\n" not in str(caught.value)
-    folder, missing = run_study(study, tmp_path, workers=1, verbose=False, summary=False)
+    folder, missing, _ = run_study(study, tmp_path, workers=1, verbose=False, summary=False)
     table = load_study(folder)
     assert missing == 0 and len(table) == 4 and set(table["status"]) == {"ok"}
     assert sorted(table["plant.cg_offset_in.aft"]) == [0.0, 0.0, 6.0, 6.0]

@@ -19,7 +19,7 @@ import os
 import time
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator, Sequence
+from typing import Iterator, NamedTuple, Sequence
 
 from tqdm import tqdm
 
@@ -31,7 +31,7 @@ from .spec import RunSpec, Study
 from .store import read_rows, stored_ids, write_part
 from .tasks import fly_batch, fly_one
 
-__all__ = ["run_study", "SAVE_RUNS", "batch_size", "check_scheduler", "check_workers", "WORST_KEPT"]
+__all__ = ["run_study", "StudyOutcome", "SAVE_RUNS", "batch_size", "check_scheduler", "check_workers", "WORST_KEPT"]
 
 SAVE_RUNS = ("none", "worst", "all")
 #: run folders kept by --save-runs worst
@@ -109,12 +109,22 @@ def _write_scenarios(study_dir: Path, runs: Sequence[RunSpec]) -> None:
                                                "flies it again, bit for bit"))
 
 
+class StudyOutcome(NamedTuple):
+    """What run_study did: the study folder, the runs not flown (lost batches), and the most severe runs' results
+    [(id, RunResult)], most severe first (as many as kept: `keep_worst`, or WORST_KEPT with --save-runs worst)."""
+
+    folder: Path
+    missing: int
+    worst: list
+
+
 def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler: str | None = None,
-              save_runs: str = "none", verbose: bool = True, summary: bool = True) -> tuple[Path, int]:
+              save_runs: str = "none", verbose: bool = True, summary: bool = True, keep_worst: int = 0) -> StudyOutcome:
     """Fly the study's missing runs and write its summary (unless `summary` is False: a caller that reports the
-    table its own way); returns (study folder, runs not flown)."""
+    table its own way). The most severe runs are kept by the workers that flew them (never flown again), except
+    those flown by an earlier, resumed invocation, which are flown once more for their histories."""
     from ..runs.folder import save_run
-    from .summary import severity, write_summary
+    from .summary import severity, severity_bounds, write_summary
 
     if save_runs not in SAVE_RUNS:
         raise UserError(f"--save-runs {save_runs!r}: allowed {', '.join(SAVE_RUNS)}")
@@ -133,7 +143,10 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     study_dir.mkdir(parents=True, exist_ok=True)
     write_text_atomic(study_dir / "study.toml", dumps_toml(dict(study.source), header=f"Study {study.name} as read"))
     _write_scenarios(study_dir, runs)
-    keep = save_runs == "all"
+    n_worst = WORST_KEPT if save_runs == "worst" else keep_worst
+    keep = "all" if save_runs == "all" else "worst" if n_worst else "none"
+    rule = (n_worst, tuple(study.outputs), severity_bounds(study))
+    kept: list[tuple] = []  # (severity, id, result), the most severe so far
     code = code_fingerprint()
     lost = 0
     flown = 0
@@ -144,7 +157,7 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
 
             size = batch_size(len(pending), used_workers, study.batch)
             batches = [pending[i:i + size] for i in range(0, len(pending), size)]
-            futures = {client.submit(fly_batch, [_item(r) for r in batch], keep, pure=False,
+            futures = {client.submit(fly_batch, [_item(r) for r in batch], keep, rule, pure=False,
                                      key=f"jsb-npc-{study.name}-{batch[0].id}-{len(batch)}"): batch for batch in batches}
             bar = tqdm(total=len(pending), desc=study.name, unit="run", disable=None if verbose else True,
                        dynamic_ncols=True)
@@ -164,8 +177,11 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                         row["pass"] = study.passes(row)
                         row["code"] = code
                     write_part(study_dir, rows)
-                    for result, row in zip(results, [r for r in rows if r["status"] != "error"]):
-                        save_run(result, study_dir / "run-folders", figure=False, folder=row["id"])
+                    if keep == "all":
+                        for _, run_id, result in results:
+                            save_run(result, study_dir / "run-folders", figure=False, folder=run_id)
+                    else:
+                        kept = sorted(kept + results, key=lambda k: (-k[0], k[1]))[:n_worst]
                     flown += len(rows)
                     failed += sum(not row["pass"] for row in rows)
                     bar.set_postfix(failed=failed, refresh=False)
@@ -174,20 +190,14 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                 bar.close()
                 for future in futures:
                     future.cancel()
-            table = read_rows(study_dir)
-            worst = _worst_ids(study, table, severity) if save_runs == "worst" else []
-            by_id = _by_id(runs)
-            results = client.gather([client.submit(fly_one, dict(by_id[i].scenario), pure=False) for i in worst])
-    else:
-        table = read_rows(study_dir)
-        worst = _worst_ids(study, table, severity) if save_runs == "worst" else []
-        by_id = _by_id(runs)
-        results = [fly_one(dict(by_id[i].scenario)) for i in worst]  # a handful, here
-    for run_id, result in zip(worst, results):
-        save_run(result, study_dir / "worst", folder=run_id)
-    wall = time.perf_counter() - started
+    table = read_rows(study_dir)
     ids = {r.id for r in runs}
     table = table[table["id"].isin(ids)].reset_index(drop=True)
+    worst = _worst_runs(study, table, severity, kept, n_worst)
+    if save_runs == "worst":
+        for run_id, result in worst:
+            save_run(result, study_dir / "worst", folder=run_id)
+    wall = time.perf_counter() - started
     paths = (write_summary(study, table, study_dir, wall_s=wall, workers=used_workers, flown=flown) if summary
              else {"markdown": study_dir / "runs"})
     if verbose:
@@ -197,16 +207,17 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
         missing = f"; {total - len(table)} not flown (rerun to resume)" if len(table) < total else ""
         print(f"study {study.name}: {len(table)} of {total} runs ({statuses}); {passed} passed; {flown} flown in "
               f"{wall:.1f} s{rate}{missing}; wrote {paths['markdown']}", flush=True)
-    return study_dir, total - len(table)
+    return StudyOutcome(study_dir, total - len(table), worst)
 
 
-def _by_id(runs: Sequence[RunSpec]) -> dict[str, RunSpec]:
-    return {r.id: r for r in runs}
-
-
-def _worst_ids(study: Study, table, severity) -> list[str]:
-    if table.empty or "status" not in table:
+def _worst_runs(study: Study, table, severity, kept: Sequence[tuple], n: int) -> list[tuple]:
+    """[(id, RunResult)] of the table's n most severe runs (ties: the smaller id first): the workers' results where
+    they kept them, else (a run of an earlier, resumed invocation) flown again here."""
+    if not n or table.empty or "status" not in table:
         return []
     ranked = sorted(((severity(study, row), row["id"]) for row in table.to_dict("records")
-                     if row["status"] != "error"), reverse=True)
-    return [i for _, i in ranked[:WORST_KEPT]]
+                     if row["status"] != "error"), key=lambda k: (-k[0], k[1]))[:n]
+    results = {run_id: result for _, run_id, result in kept}
+    scenarios = {r.id: r.scenario for r in study.runs}
+    return [(run_id, results[run_id] if run_id in results else fly_one(dict(scenarios[run_id])))
+            for _, run_id in ranked]

@@ -32,7 +32,6 @@ from .engine import run_study
 from .grid import ACTUATORS, QUICK_LEVELS, THROTTLES, GridPoint, full_grid, quick_grid
 from .spec import Study, parse_study
 from .store import read_rows
-from .tasks import fly_one
 
 __all__ = ["GridPoint", "full_grid", "quick_grid", "robustness", "robustness_study", "grid_table", "summarise",
            "findings", "STUDY_FILE"]
@@ -184,15 +183,14 @@ def robustness(out_dir: Path, case: str = "A1.2", quick: bool = False, extra: Se
     """
     started = time.perf_counter()
     study = robustness_study(case, quick, extra)  # every run resolved and validated before any is flown
-    study_dir, missing = run_study(study, Path(out_dir), workers=jobs, verbose=verbose, summary=False)
-    if missing:
-        raise UserError(f"robustness: {missing} of {len(study.runs)} runs not flown (a batch was lost); rerun to "
-                        "resume")
-    table = grid_table(study, read_rows(study_dir))
+    outcome = run_study(study, Path(out_dir), workers=jobs, verbose=verbose, summary=False, keep_worst=1)
+    if outcome.missing:
+        raise UserError(f"robustness: {outcome.missing} of {len(study.runs)} runs not flown (a batch was lost); rerun "
+                        "to resume")
+    table = grid_table(study, read_rows(outcome.folder))
     key = [f"e_max_{o}_deg" for o in study.outputs]
-    worst_index = max(range(len(table)), key=lambda i: (_severity(table.iloc[i], key), -i))
-    worst = _point(table.iloc[worst_index].to_dict())
-    worst_result = fly_one(study.runs[worst_index].scenario)  # its figure needs its history: one run again
+    worst_id, worst_result = outcome.worst[0]  # kept by the worker that flew it: its figure needs its history
+    worst = _point(table[table["id"] == worst_id].iloc[0].to_dict())
     with atomic_directory(Path(out_dir) / "robustness", owned=_TABLE_FILES) as out:
         paths = _write_tables(out, table, study.base, worst, worst_result, len(study.runs), started)
     final = Path(out_dir) / "robustness"
@@ -205,11 +203,6 @@ def robustness(out_dir: Path, case: str = "A1.2", quick: bool = False, extra: Se
               f"{worst.throttle}, {worst.actuators} actuators: max e_max {table[key].max(axis=1).max():.3g} deg; "
               f"{ok} tracked; wrote {paths['markdown']}")
     return paths
-
-
-def _severity(row: dict, key: Sequence[str]) -> float:
-    """How bad a run is: its worst peak error, plus 1e6 when it did not end `ok`."""
-    return max(row[k] for k in key) + 1e6 * (row["status"] != "ok")
 
 
 #: what the report folder holds (anything else a user put there is kept)

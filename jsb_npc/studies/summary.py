@@ -17,8 +17,9 @@ from ..report.document import Heading, Image, Paragraph, Table, literal, to_html
 from ..report.numbers import fmt
 from ..report.study_figures import plot_ecdf, plot_pass_heatmap, plot_sensitivity
 from .spec import Study
+from .tasks import severity as run_severity
 
-__all__ = ["wilson_interval", "pass_rates", "sensitivities", "severity", "worst_runs", "write_summary"]
+__all__ = ["wilson_interval", "pass_rates", "sensitivities", "severity", "severity_bounds", "worst_runs", "write_summary"]
 
 _Z95 = 1.959963984540054
 WORST_SHOWN = 10
@@ -88,11 +89,14 @@ def sensitivities(study: Study, table: pd.DataFrame) -> pd.DataFrame:
 
 
 def severity(study: Study, row: Mapping[str, Any]) -> float:
-    """How bad a run is: its largest e_max over its [pass] bound (or in deg without one), + 1e6 unless it ended ok."""
-    bounds = study.pass_rule.get("e_max_deg", (1.0,) * len(study.outputs))
-    ratios = [row.get(f"e_max_{o}_deg", math.nan) / b for o, b in zip(study.outputs, bounds)]
-    worst = max((r for r in ratios if np.isfinite(r)), default=0.0)
-    return worst + 1e6 * (row.get("status") != "ok")
+    """How bad a run is (tasks.severity): its largest e_max over its [pass] bound (or in deg without one), + 1e6
+    unless it ended ok."""
+    return run_severity(row, study.outputs, severity_bounds(study))
+
+
+def severity_bounds(study: Study) -> tuple[float, ...]:
+    """The e_max bound per output that severity divides by: the [pass] rule's, else 1 deg."""
+    return tuple(study.pass_rule.get("e_max_deg", (1.0,) * len(study.outputs)))
 
 
 def worst_runs(study: Study, table: pd.DataFrame, n: int = WORST_SHOWN) -> pd.DataFrame:

@@ -12,7 +12,7 @@ import math
 import warnings
 from typing import Any, Mapping, Sequence
 
-__all__ = ["fly_batch", "fly_one", "error_row"]
+__all__ = ["fly_batch", "fly_one", "error_row", "severity"]
 
 
 def error_row(exc: BaseException) -> dict[str, Any]:
@@ -31,13 +31,22 @@ def fly_one(scenario: Mapping[str, Any]):
         return run_scenario(parse_scenario(scenario))
 
 
-def fly_batch(items: Sequence[Mapping[str, Any]], keep: bool = False) -> tuple[list[dict], list]:
-    """Fly each item ({id, grid_point, sample, seed, parameters, scenario}); returns (rows, results), results only
-    when `keep` (else empty)."""
+def severity(row: Mapping[str, Any], outputs: Sequence[str], bounds: Sequence[float]) -> float:
+    """How bad a run is: its largest e_max over its bound per output (deg over deg), + 1e6 unless it ended ok."""
+    ratios = [row.get(f"e_max_{o}_deg", math.nan) / b for o, b in zip(outputs, bounds)]
+    worst = max((r for r in ratios if math.isfinite(r)), default=0.0)
+    return worst + 1e6 * (row.get("status") != "ok")
+
+
+def fly_batch(items: Sequence[Mapping[str, Any]], keep: str = "none", worst: tuple = ()) -> tuple[list[dict], list]:
+    """Fly each item ({id, grid_point, sample, seed, parameters, scenario}); returns (rows, kept runs as (severity,
+    id, RunResult)): every run that flew when `keep` is "all", the batch's `n` most severe when it is "worst" with
+    `worst` = (n, outputs, e_max bounds in deg), else none. Runs are kept here, in the worker, so that no run is
+    flown twice for its history."""
     from ..control import kernel  # noqa: F401 - loaded once per worker: its runs fly the compiled kernel
     from ..runs.metrics import metrics_row
 
-    rows, results = [], []
+    rows, kept = [], []
     for item in items:
         head = {"id": item["id"], "grid_point": item["grid_point"], "sample": item["sample"], "seed": item["seed"],
                 **item["parameters"]}
@@ -46,7 +55,11 @@ def fly_batch(items: Sequence[Mapping[str, Any]], keep: bool = False) -> tuple[l
         except Exception as exc:  # noqa: BLE001 - a run's failure is its row, the study goes on
             rows.append({**head, **error_row(exc)})
             continue
-        rows.append({**head, **metrics_row(result)})
-        if keep:
-            results.append(result)
-    return rows, results
+        row = {**head, **metrics_row(result)}
+        rows.append(row)
+        if keep == "all":
+            kept.append((0.0, item["id"], result))
+        elif keep == "worst":
+            n, outputs, bounds = worst
+            kept = sorted(kept + [(severity(row, outputs, bounds), item["id"], result)], key=lambda k: (-k[0], k[1]))[:n]
+    return rows, kept
