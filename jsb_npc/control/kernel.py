@@ -445,10 +445,11 @@ def paper_run(n_periods, n_sub, dt, period, x0, plant, air_const, commands, desi
 #: layout of the run's float state F (three outputs)
 X, AIR, U, U_PREV, PHI, PERIOD, H_, XS, Q_, K0, K1, LO, HI, LIM, SCHED = (
     0, 7, 12, 15, 18, 20, 21, 22, 25, 28, 31, 34, 37, 40, 43)
-DES, BASE, VEC, E, BIAS, XHAT, XMODEL, XNOW, PF, UNEW, EMEAS, RAW, TRIM, F_SIZE = (
-    47, 81, 110, 136, 139, 146, 153, 160, 167, 174, 177, 180, 193, 196)
+DES, BASE, VEC, E, BIAS, XHAT, XMODEL, XNOW, PF, UNEW, EMEAS, RAW, TRIM, HOLD, F_SIZE = (
+    47, 81, 110, 136, 139, 146, 153, 160, 167, 174, 177, 180, 193, 196, 202)
 #: the raw readings in F[RAW:RAW + 13]: the 7 states (phi not unwrapped), then V, qbar, Mach, h, fz, weight; the
-#: trim surface positions in F[TRIM:TRIM + 3] (jsbsim-full's commands are trim + u)
+#: trim surface positions in F[TRIM:TRIM + 3] (jsbsim-full's commands are trim + u); jsbsim-full's speed hold in
+#: F[HOLD:HOLD + 6]: reference speed (ft/s), trim throttle, KP, KI (1/s), the integral, the plant step (s)
 N_READINGS = 13
 #: layout of the run's int state I: output state indices, then (u changed, decoupling, limit mode)
 IDX, FLAGS = 0, 3
@@ -613,9 +614,28 @@ def _io_write(nodes, F, offset):
 
 
 @njit(cache=True)
-def jsbsim_step(k, n, F, I, M, combos, commands, history, nodes, full):
+def _speed_hold(nodes, F, V):
+    """FullJSBSimPlant.speed_hold_steps for one plant step at airspeed V (ft/s): the PI throttle (anti-windup)
+    written to the table's two throttle nodes."""
+    h = F[HOLD:HOLD + 6]
+    error = (h[0] - V) / h[0]
+    command = h[1] + h[2] * error + h[3] * h[4]
+    if 0.0 < command < 1.0:
+        h[4] += error * h[5]
+    if 0.0 > command:  # min(max(command, 0.0), 1.0) as Python evaluates it
+        command = 0.0
+    if 1.0 < command:
+        command = 1.0
+    first = 2 + N_READINGS + 3
+    for i in range(2):
+        _node_set(nodes[1], nodes[first + i], command)
+
+
+@njit(cache=True)
+def jsbsim_step(k, n, F, I, M, combos, commands, history, nodes, full, speed_hold):
     """One controller step of a JSBSim plant (refresh or no-delay handling): read, step_jsbsim, and write the
-    control for the next period: every period on jsbsim-full (`full`, trim + u), else at k = 0 and where it changed.
+    control for the next period: every period on jsbsim-full (`full`, trim + u), else at k = 0 and where it changed;
+    with `speed_hold` (one plant step per period, native nodes) also the speed hold's throttle for that step.
     Returns the stop code (0 to go on); I[FLAGS] = 1 where a paper-matching plant's control was written."""
     _io_read(nodes, F, N_READINGS)
     r = F[RAW:RAW + N_READINGS]
@@ -627,6 +647,8 @@ def jsbsim_step(k, n, F, I, M, combos, commands, history, nodes, full):
         I[FLAGS] = 1
     if full or I[FLAGS]:
         _io_write(nodes, F, full)
+    if speed_hold:
+        _speed_hold(nodes, F, r[7])
     return 0
 
 

@@ -15,9 +15,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..aircraft.flight_condition import DERIVATIVE_NAMES
+from ..aircraft.full_xml import THROTTLE_PROPERTIES
 from ..aircraft.outputs import AircraftOutputs, ScheduledAircraftOutputs
 from ..control.law import PredictiveController
-from ..plants.jsbsim_full import FullJSBSimPlant
+from ..plants.jsbsim_full import SPEED_HOLD_KI, SPEED_HOLD_KP, FullJSBSimPlant
 from ..plants.jsbsim_plant import JSBSimPlant, refresh_derivatives
 from ..plants.native_nodes import node_addresses
 from ..plants.paper import PaperPlant
@@ -161,7 +162,8 @@ class _NodeIO:
         a.F[TRIM:TRIM + 3] = plant.trim_surfaces if full else (0.0, 0.0, 0.0)
         readings = [*plant._state_nodes, *plant._air_nodes]
         controls = list(plant._control_nodes)
-        table = node_addresses(readings + controls)
+        throttles = [plant._extra_nodes[name] for name in THROTTLE_PROPERTIES] if full else []
+        table = node_addresses(readings + controls + throttles)
         self.native = table is not None
         self.table = table if table is not None else np.zeros(0, dtype=np.int64)
         getters = [h.get_double_value for h in readings]
@@ -195,7 +197,7 @@ def _direct(function, *args):
 
 
 def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands, history) -> tuple[int, int]:
-    from ..control.kernel import FLAGS, jsbsim_step
+    from ..control.kernel import FLAGS, HOLD, jsbsim_step
 
     io = _NodeIO(plant, x0, a)
     fdm = plant.fdm
@@ -205,11 +207,15 @@ def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands
     slow = not io.native
     refresh = plant.refresh_derivatives
     speed_hold = full and plant.throttle_policy == "speed-hold"
-    step = _direct(jsbsim_step, 0, n, F, I, M, combos, commands, history, table, full)
+    held = speed_hold and n_sub == 1 and not slow  # the kernel holds the speed: its one plant step per period
+    if held:
+        F[HOLD:HOLD + 6] = (plant._V_ref, plant.trim.throttle, SPEED_HOLD_KP, SPEED_HOLD_KI, plant._integral,
+                            plant.dt_s)
+    step = _direct(jsbsim_step, 0, n, F, I, M, combos, commands, history, table, full, held)
     for k in range(n + 1):
         if slow:
             io.read()
-        code = step(k, n, F, I, M, combos, commands, history, table, full)
+        code = step(k, n, F, I, M, combos, commands, history, table, full, held)
         if code:
             return k + 1, code
         if k == n:
@@ -218,7 +224,7 @@ def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands
             io.write(full)
         if refresh and I[FLAGS]:
             refresh_derivatives(fdm)
-        if speed_hold:
+        if speed_hold and not held:
             plant.speed_hold_steps(n_sub)
         else:
             for _ in range(n_sub):
@@ -241,7 +247,7 @@ def _run_jsbsim_predicted(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays
     slow = not io.native
     if slow:
         io.read()
-    code = jsbsim_step(0, n, F, I, M, combos, commands, history, table, False)  # u(0), written
+    code = jsbsim_step(0, n, F, I, M, combos, commands, history, table, False, False)  # u(0), written
     if code:
         return 1, code
     if slow:
