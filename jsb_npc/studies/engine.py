@@ -111,11 +111,14 @@ def _write_scenarios(study_dir: Path, runs: Sequence[RunSpec]) -> None:
 
 class StudyOutcome(NamedTuple):
     """What run_study did: the study folder, the runs not flown (lost batches), and the most severe runs' results
-    [(id, RunResult)], most severe first (as many as kept: `keep_worst`, or WORST_KEPT with --save-runs worst)."""
+    [(id, RunResult)], most severe first (as many as kept: `keep_worst`, or WORST_KEPT with --save-runs worst),
+    the runs flown now and the seconds from the first batch submitted to the last one stored (0 if none flew)."""
 
     folder: Path
     missing: int
     worst: list
+    flown: int = 0
+    flying_s: float = 0.0
 
 
 def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler: str | None = None,
@@ -151,10 +154,12 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     lost = 0
     flown = 0
     used_workers = workers or 0
+    flying_s = 0.0
     if pending:
         with _client(workers, scheduler) as (client, used_workers):
             from dask.distributed import as_completed
 
+            flying = time.perf_counter()
             size = batch_size(len(pending), used_workers, study.batch)
             batches = [pending[i:i + size] for i in range(0, len(pending), size)]
             futures = {client.submit(fly_batch, [_item(r) for r in batch], keep, rule, pure=False,
@@ -190,6 +195,7 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                 bar.close()
                 for future in futures:
                     future.cancel()
+            flying_s = time.perf_counter() - flying
     table = read_rows(study_dir)
     ids = {r.id for r in runs}
     table = table[table["id"].isin(ids)].reset_index(drop=True)
@@ -203,11 +209,12 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     if verbose:
         passed = int(table["pass"].sum()) if "pass" in table else 0
         statuses = ", ".join(f"{n} {s}" for s, n in table["status"].value_counts().items())
-        rate = f" ({flown / wall:.2f} runs/s on {used_workers} workers)" if flown else ""
+        rate = (f" ({flown / flying_s:.2f} runs/s on {used_workers} workers while flying, {flown / wall:.2f} end to "
+                "end)" if flown else "")
         missing = f"; {total - len(table)} not flown (rerun to resume)" if len(table) < total else ""
         print(f"study {study.name}: {len(table)} of {total} runs ({statuses}); {passed} passed; {flown} flown in "
               f"{wall:.1f} s{rate}{missing}; wrote {paths['markdown']}", flush=True)
-    return StudyOutcome(study_dir, total - len(table), worst)
+    return StudyOutcome(study_dir, total - len(table), worst, flown, flying_s)
 
 
 def _worst_runs(study: Study, table, severity, kept: Sequence[tuple], n: int) -> list[tuple]:
