@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import platform
 import subprocess
 from importlib import metadata
@@ -16,17 +17,24 @@ _PACKAGES = ("jsb-npc", "jsbsim", "numpy", "scipy", "pandas", "matplotlib")
 
 
 def package_versions() -> dict[str, str]:
-    """Installed versions of this package and its dependencies."""
+    """Installed versions of this package and its dependencies (read once per process: 24 ms a time)."""
+    return dict(_versions())
+
+
+@functools.lru_cache(maxsize=1)
+def _versions() -> tuple[tuple[str, str], ...]:
     versions = {"python": platform.python_version()}
     for name in _PACKAGES:
         try:
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             versions[name] = "not installed"
-    return versions
+    return tuple(versions.items())
 
 
+@functools.lru_cache(maxsize=1)
 def _git_revision() -> str | None:
+    """The checkout's HEAD (once per process), None outside a checkout."""
     here = Path(__file__).resolve().parent
     try:
         out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5)
