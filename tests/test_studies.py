@@ -122,7 +122,9 @@ def test_the_worst_runs_are_kept_by_their_workers_not_flown_again(tmp_path, monk
 
 def test_a_study_on_a_local_cluster_streams_resumes_and_reruns_bit_for_bit(tmp_path, capsys):
     study = parse_study(_study())
-    folder, missing, _ = run_study(study, tmp_path, workers=2, verbose=True)
+    outcome = run_study(study, tmp_path, workers=2, verbose=True)
+    folder, missing = outcome.folder, outcome.missing
+    assert outcome.flown == 8 and outcome.flying_s > 0
     assert missing == 0
     table = load_study(folder)
     assert len(table) == 8 and table["id"].is_unique and set(table["id"]) == {r.id for r in study.runs}
@@ -273,7 +275,8 @@ def test_a_study_varies_the_cg_and_the_mass_of_jsbsim_full(tmp_path):
     with pytest.raises(StudyError, match="plant.mass_scale: .* is out of range; allowed 0.5..2") as caught:
         parse_study({**raw, "random": {"plant.mass_scale": {"normal": [1.0, 1.0]}}, "samples": 20})
     assert "\n" not in str(caught.value)
-    folder, missing, _ = run_study(study, tmp_path, workers=1, verbose=False, summary=False)
+    outcome = run_study(study, tmp_path, workers=1, verbose=False, summary=False)
+    folder, missing = outcome.folder, outcome.missing
     table = load_study(folder)
     assert missing == 0 and len(table) == 4 and set(table["status"]) == {"ok"}
     assert sorted(table["plant.cg_offset_in.aft"]) == [0.0, 0.0, 6.0, 6.0]
