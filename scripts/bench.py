@@ -19,7 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from jsb_npc import build_simulation, load_case, run_scenario
+from jsb_npc import build_simulation, load_case, load_study, run_scenario
 
 
 def best_of(n: int, fn) -> float:
@@ -182,6 +182,10 @@ def bench_study(runs: int, bare_full_us: float) -> dict[str, float]:
             suffix = f"{workers}_worker{'s' if workers > 1 else ''}"
             out[f"study_runs_per_s_{suffix}"] = outcome.flown / outcome.flying_s  # batches in flight
             out[f"study_end_to_end_runs_per_s_{suffix}"] = len(study.runs) / (time.perf_counter() - start)
+            # the share of the workers' time spent in runs (the rest: Dask's scheduling and transfers, each
+            # worker's kernel load, the wait for the last batch)
+            busy = load_study(outcome.folder)["wall_s"].sum()
+            out[f"study_busy_fraction_{suffix}"] = busy / (outcome.flying_s * workers)
         start = time.perf_counter()
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                                dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},

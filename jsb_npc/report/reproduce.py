@@ -258,7 +258,11 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     compiling = warm_kernel()  # loaded once here, inherited by the forked workers
     if compiling and verbose:
         print(f"reproduce: compiled the step kernel in {compiling:.1f} s (once: cached in {kernel_cache_dir()})", flush=True)
-    outcomes = list(run_in_processes(work, cases, jobs, label="reproduce", progress=verbose))
+    # the aircraft cases first: they fly the reference loop (about 3 times a paper case), and a long case
+    # submitted last would keep one worker busy while the other waits; the report keeps the cases' order
+    order = sorted(range(len(cases)), key=lambda i: cases[i] not in AIRCRAFT_CASES)
+    flown = list(run_in_processes(work, [cases[i] for i in order], jobs, label="reproduce", progress=verbose))
+    outcomes = [outcome for _, outcome in sorted(zip(order, flown))]
     case_runs = [CaseRuns.of(o["base"], o["results"]) for o in outcomes]
     agreement = {o["case"]: o["agreement"] for o in outcomes if o["agreement"]}
     meta = run_metadata()

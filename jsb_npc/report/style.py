@@ -144,11 +144,24 @@ class FixedGrid:
                             ncols=min(self.columns, len(handles)), fontsize=9, frameon=False)
 
 
+_SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
+
+
+class _CompactFormatter(ScalarFormatter):
+    """Plain tick labels (mathtext would parse every label: a fifth of drawing a figure) with the power of ten
+    written as ×10⁻² in plain Unicode."""
+
+    def get_offset(self) -> str:
+        if self.orderOfMagnitude and not self.offset and self.locs is not None and len(self.locs):
+            return "×10" + str(self.orderOfMagnitude).translate(_SUPERSCRIPT)
+        return super().get_offset()
+
+
 def compact_ticks(ax) -> None:
     """At most 6 y ticks with short labels: a power of ten moves into the axis's offset text below 1e-2 and from
     1e4 up, so that the labels fit the fixed gutter."""
     ax.yaxis.set_major_locator(MaxNLocator(nbins=5))
-    formatter = ScalarFormatter()
+    formatter = _CompactFormatter()
     formatter.set_powerlimits((-2, 4))
     ax.yaxis.set_major_formatter(formatter)
 
