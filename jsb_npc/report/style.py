@@ -7,6 +7,7 @@ Only matplotlib's non-interactive Agg backend is used.
 from __future__ import annotations
 
 import io
+import re
 from collections import Counter
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -152,9 +153,9 @@ class _CompactFormatter(ScalarFormatter):
     written as ×10⁻² in plain Unicode."""
 
     def get_offset(self) -> str:
-        if self.orderOfMagnitude and not self.offset and self.locs is not None and len(self.locs):
-            return "×10" + str(self.orderOfMagnitude).translate(_SUPERSCRIPT)
-        return super().get_offset()
+        text = super().get_offset()  # '1e−2' for a power of ten alone (an offset as well is left as it is)
+        match = re.fullmatch(r"1e([−-]?\d+)", text)
+        return "×10" + match.group(1).replace("−", "-").translate(_SUPERSCRIPT) if match else text
 
 
 def compact_ticks(ax) -> None:
