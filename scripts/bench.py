@@ -125,12 +125,16 @@ def bench_single_runs(cold: bool) -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
         args = ("run", "A1.2", "--plant", "jsbsim", "--out", tmp)
         _cli(*args)
-        _PEAK_RSS_MB.clear()
-        out["single_run_wall_s"] = min(_cli(*args) for _ in range(3))
-        if _PEAK_RSS_MB:
-            out["peak_rss_mb"] = max(_PEAK_RSS_MB)  # one run's process, end to end
         reference = {**os.environ, "JSB_NPC_ENGINE": "reference"}
-        out["single_run_wall_s_reference_loop"] = min(_cli(*args, env=reference) for _ in range(3))
+        auto, ref, peaks = [], [], []
+        for _ in range(3):  # interleaved, so that a change of the machine's load falls on both
+            _PEAK_RSS_MB.clear()
+            auto.append(_cli(*args))
+            peaks += _PEAK_RSS_MB
+            ref.append(_cli(*args, env=reference))
+        out["single_run_wall_s"], out["single_run_wall_s_reference_loop"] = min(auto), min(ref)
+        if peaks:
+            out["peak_rss_mb"] = max(peaks)  # one run's process, end to end
         if cold:
             fresh = {**os.environ, "NUMBA_CACHE_DIR": os.path.join(tmp, "numba")}
             out["single_run_wall_s_first_after_install"] = _cli(*args, env=fresh)

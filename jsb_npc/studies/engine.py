@@ -3,7 +3,7 @@
 - Engine: `dask.distributed`. By default a LocalCluster of process workers (one thread each, as many as cores) on
   127.0.0.1 with no dashboard, started and closed by this process (its workers die with it); `--scheduler ADDRESS`
   uses a running cluster instead (`dask scheduler` / `dask worker`, dask-jobqueue, dask-kubernetes).
-- Batches: runs are grouped so that each task is long beside its scheduling cost and there are at least four
+- Batches: runs are grouped so that each task is long beside its scheduling cost and there are at least eight
   tasks per worker for balance (at most 32 runs a task; `batch` in the study file sets it).
 - Results: the client writes each finished batch as one Parquet part (temporary file, then rename), so a killed
   study loses only the batches in flight; a rerun skips the ids already stored. Dask retries the tasks of a worker
@@ -37,6 +37,9 @@ SAVE_RUNS = ("none", "worst", "all")
 #: run folders kept by --save-runs worst
 WORST_KEPT = 5
 _MAX_BATCH = 32
+#: tasks per worker: the last one decides when a study ends, so several keep the workers' loads even (a task of 10
+#: 10-s runs is about 1 s; Dask's own cost about 2 ms a task, measured)
+TASKS_PER_WORKER = 8
 
 
 def check_workers(workers: int | None) -> int | None:
@@ -54,10 +57,10 @@ def check_scheduler(address: str | None) -> str | None:
 
 
 def batch_size(pending: int, workers: int, fixed: int | None = None) -> int:
-    """Runs per task: `fixed`, else enough tasks for 4 per worker, at most 32 runs a task."""
+    """Runs per task: `fixed`, else enough tasks for TASKS_PER_WORKER per worker, at most 32 runs a task."""
     if fixed:
         return fixed
-    return max(1, min(_MAX_BATCH, math.ceil(pending / (4 * max(1, workers)))))
+    return max(1, min(_MAX_BATCH, math.ceil(pending / (TASKS_PER_WORKER * max(1, workers)))))
 
 
 @contextmanager
