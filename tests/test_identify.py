@@ -250,3 +250,30 @@ def test_identify_cli_errors_are_one_line(capsys):
     assert main(["identify", "nope", "--mach", "0.6", "--altitude-ft", "15000"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 2 and "NAME=PROPERTY" in err and "aircraft 'nope'" in err
+
+
+def test_aircraft_trims_are_kept_on_disk_and_an_edited_aircraft_trims_again(tmp_path, monkeypatch):
+    """A solved trim is read back bit for bit by a process that has not solved it (the in-memory cache emptied
+    here) without solving; a changed file of the aircraft's folder changes its key."""
+    import shutil
+
+    import jsb_npc.plants.aircraft_trim as aircraft_trim
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    name, directory = resolve_aircraft("f16")
+    copy = tmp_path / "aircraft"
+    shutil.copytree(directory / name, copy / name)
+    monkeypatch.setattr(aircraft_trim, "_CACHE", {})
+    solved = trim_aircraft(name, copy, default_control_map(name), {}, 0.6, 15000.0, 0.001)
+    monkeypatch.setattr(aircraft_trim, "_CACHE", {})
+    real = aircraft_trim._solve
+    monkeypatch.setattr(aircraft_trim, "_solve", lambda *a: pytest.fail("solved again"))
+    again = trim_aircraft(name, copy, default_control_map(name), {}, 0.6, 15000.0, 0.001)
+    assert again == solved and isinstance(again.controls, tuple)
+    with open(next(copy.glob(f"{name}/*.xml")), "a") as f:
+        f.write("\n<!-- edited -->\n")
+    monkeypatch.setattr(aircraft_trim, "_CACHE", {})
+    calls = []
+    monkeypatch.setattr(aircraft_trim, "_solve", lambda *a: calls.append(1) or real(*a))
+    trim_aircraft(name, copy, default_control_map(name), {}, 0.6, 15000.0, 0.001)
+    assert calls == [1]

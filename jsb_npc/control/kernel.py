@@ -19,8 +19,8 @@ import os
 from pathlib import Path
 
 __all__ = ["kernel_cache_dir", "STATUS_OK", "STATUS_DIVERGED", "STATUS_FAILED", "PARAMETER_NAMES", "design_parameters",
-           "law_step", "paper_run", "unwrap", "departure_code", "step_jsbsim", "measure_jsbsim", "predict_control",
-           "read_nodes", "jsbsim_step", "jsbsim_predict", "jsbsim_measure", "compiled_count"]
+           "law_step", "paper_run", "unwrap", "departure_code", "read_nodes", "jsbsim_step", "jsbsim_predict",
+           "jsbsim_measure", "compiled_count"]
 
 
 def kernel_cache_dir() -> Path:

@@ -4,22 +4,24 @@ mapped elevator and, when the aircraft has engines, the throttle, on u', w', q' 
 Each trial point is the plant's own reset there (a fresh FGFDMExec, engines at their steady state,
 derivatives refreshed), so a run starts exactly where the trim converged. The lateral accelerations
 v', p', r' at the trim (zero for a symmetric aircraft) are reported and checked too. Trims are cached per
-process, keyed by the aircraft, its control map and settings, the condition and the step.
+process and on disk (`plants.trim_cache`), keyed by the aircraft (and a hash of its files), its control map and
+settings, the condition and the step.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from ..aircraft.atmosphere import G0_FPS2, standard_atmosphere
 from .aircraft_files import ControlChannel
 from .base import PlantError
-from .jsbsim_aircraft import AircraftTrim, JSBSimAircraftPlant
+from .jsbsim_aircraft import AircraftTrim, JSBSimAircraftPlant, jsbsim
+from .trim_cache import cached_on_disk
 
 __all__ = ["AircraftTrimError", "trim_aircraft", "TRIM_TOLERANCE", "LATERAL_TOLERANCE"]
 
@@ -40,13 +42,28 @@ def trim_aircraft(aircraft: str, directory: Path, controls: Sequence[ControlChan
     key = (aircraft, str(directory), tuple(controls), tuple(sorted(settings.items())), float(mach), float(altitude_ft),
            float(dt_s), float(speed_factor))
     if key not in _CACHE:
-        _CACHE[key] = _solve(aircraft, Path(directory), tuple(controls), dict(settings), float(mach), float(altitude_ft),
-                             float(dt_s), float(speed_factor))
+        _CACHE[key] = cached_on_disk(
+            key + (_aircraft_digest(Path(directory), aircraft), jsbsim.__version__),
+            lambda: _solve(aircraft, Path(directory), tuple(controls), dict(settings), float(mach), float(altitude_ft),
+                           float(dt_s), float(speed_factor)),
+            lambda stored: AircraftTrim(**{**stored, "controls": tuple(stored["controls"])}))
     return _CACHE[key]
+
+
+def _aircraft_digest(directory: Path, aircraft: str) -> str:
+    """A hash of the aircraft's own files (its folder under `directory`): an edited aircraft trims again. Engines
+    and systems come from the jsbsim package, whose version is in the key."""
+    digest = hashlib.sha256()
+    folder = directory / aircraft
+    for path in sorted(p for p in folder.rglob("*") if p.is_file()) if folder.is_dir() else ():
+        digest.update(str(path.relative_to(folder)).encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()[:24]
 
 
 def _solve(aircraft: str, directory: Path, controls: tuple[ControlChannel, ...], settings: dict, mach: float,
            altitude_ft: float, dt_s: float, speed_factor: float) -> AircraftTrim:
+    from scipy.optimize import least_squares  # here: a run whose trim is cached skips importing it (0.45 s)
+
     V = mach * standard_atmosphere(altitude_ft).sound_speed_fps * speed_factor
     where = (f"{aircraft} at Mach {mach:g} x {speed_factor:g}, {altitude_ft:g} ft (V = {V:.1f} ft/s)" if speed_factor != 1.0
              else f"{aircraft} at Mach {mach:g}, {altitude_ft:g} ft (V = {V:.1f} ft/s)")

@@ -10,24 +10,17 @@ and a changed aircraft or code solves it again. The stored numbers are the solve
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
-import os
-from dataclasses import asdict
-from pathlib import Path
 from typing import Mapping
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from ..aircraft.atmosphere import G0_FPS2
 from ..aircraft.flight_condition import FlightCondition
 from ..aircraft.full_xml import NOMINAL_MASS, MassOffsets
-from ..atomic import write_text_atomic
-from ..fingerprint import code_fingerprint
 from .base import PlantError
 from .jsbsim_full import ACCELERATION_PROPERTIES, THRUST_PROPERTIES, FullJSBSimPlant, TrimPoint
+from .trim_cache import cached_on_disk, trim_cache_dir
 
 __all__ = ["TrimError", "trim_level_flight", "trim_cache_dir"]
 
@@ -36,12 +29,6 @@ _CACHE: dict[tuple, TrimPoint] = {}
 
 class TrimError(PlantError):
     """No level-flight trim at the requested condition."""
-
-
-def trim_cache_dir() -> Path:
-    """Where solved trims are kept across processes."""
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "jsb-npc" / "trim"
 
 
 def trim_level_flight(fc: FlightCondition, V_fps: float, stall: bool, actuators: Mapping[str, tuple[float, float, float]],
@@ -53,22 +40,16 @@ def trim_level_flight(fc: FlightCondition, V_fps: float, stall: bool, actuators:
            tuple(sorted(scales.items())), mass)
     if key in _CACHE:
         return _CACHE[key]
-    digest = hashlib.sha256(repr((key, code_fingerprint())).encode()).hexdigest()[:24]
-    path = trim_cache_dir() / f"{digest}.json"
-    try:
-        trim = TrimPoint(**json.loads(path.read_text()))
-    except (OSError, ValueError, TypeError):
-        trim = _solve(fc, float(V_fps), bool(stall), dict(actuators), float(dt_s), scales, mass)
-        try:
-            write_text_atomic(path, json.dumps(asdict(trim)))  # floats by repr: the same bits read back
-        except OSError:
-            pass  # a read-only cache: solve again next time
+    trim = cached_on_disk(key, lambda: _solve(fc, float(V_fps), bool(stall), dict(actuators), float(dt_s), scales, mass),
+                          lambda stored: TrimPoint(**stored))
     _CACHE[key] = trim
     return trim
 
 
 def _solve(fc: FlightCondition, V_fps: float, stall: bool, actuators: dict, dt_s: float, scales: dict,
            mass: MassOffsets) -> TrimPoint:
+    from scipy.optimize import least_squares  # here: a run whose trim is cached skips importing it (0.45 s)
+
     lo, hi = (math.radians(v) for v in actuators["elevator"][:2])
     thrust = [math.nan]
 

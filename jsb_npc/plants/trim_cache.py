@@ -1,0 +1,41 @@
+"""Solved trims kept on disk across processes (`$XDG_CACHE_HOME/jsb-npc/trim/`, one JSON file per trim, written
+atomically), keyed by everything the trim depends on and the package's code fingerprint: a trim is solved once per
+machine, and a changed aircraft or code solves it again. Floats are stored by repr: the same bits read back."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import asdict
+from pathlib import Path
+from typing import Callable, TypeVar
+
+from ..atomic import write_text_atomic
+from ..fingerprint import code_fingerprint
+
+__all__ = ["trim_cache_dir", "cached_on_disk"]
+
+T = TypeVar("T")
+
+
+def trim_cache_dir() -> Path:
+    """Where solved trims are kept across processes."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "jsb-npc" / "trim"
+
+
+def cached_on_disk(key: tuple, solve: Callable[[], T], load: Callable[[dict], T]) -> T:
+    """The trim stored for `key` (a dataclass rebuilt by `load` from its dict), else `solve()`, stored."""
+    digest = hashlib.sha256(repr((key, code_fingerprint())).encode()).hexdigest()[:24]
+    path = trim_cache_dir() / f"{digest}.json"
+    try:
+        return load(json.loads(path.read_text()))
+    except (OSError, ValueError, TypeError, KeyError):
+        pass  # not solved yet on this machine (or unreadable): solve it
+    value = solve()
+    try:
+        write_text_atomic(path, json.dumps(asdict(value)))
+    except (OSError, ValueError):
+        pass  # a read-only cache (or a value JSON cannot hold): solve again next time
+    return value
