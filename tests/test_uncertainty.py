@@ -275,3 +275,16 @@ def test_turbulent_runs_rerun_bit_for_bit_and_turbulence_is_refused_on_the_paper
     assert first.metrics["e_max_deg"] != run_scenario(_scenario("plant.model=jsbsim")).metrics["e_max_deg"]
     with pytest.raises(ScenarioError, match="plant.turbulence: applies to the JSBSim plants only"):
         _scenario("plant.turbulence.severity=light")
+
+
+def test_generated_aircraft_variants_are_bounded_and_the_oldest_removed(monkeypatch):
+    """A Monte Carlo over the mass must not leave a folder per run behind: past MAX_GENERATED variants the oldest
+    folder is removed, and asking for it again writes it again."""
+    import jsb_npc.plants.generated as generated
+
+    monkeypatch.setattr(generated, "_GENERATED", generated.OrderedDict())
+    monkeypatch.setattr(generated, "MAX_GENERATED", 3)
+    made = [generated.generated_aircraft(("t", i), "x", lambda: "<x/>")[1] for i in range(5)]
+    assert [d.is_dir() for d in made] == [False, False, True, True, True]
+    again = generated.generated_aircraft(("t", 0), "x", lambda: "<x/>")[1]
+    assert (again / "x" / "x.xml").read_text() == "<x/>" and not made[2].is_dir()

@@ -6,6 +6,7 @@ from __future__ import annotations
 import atexit
 import shutil
 import tempfile
+from collections import OrderedDict
 from pathlib import Path
 from typing import Callable, Hashable
 
@@ -14,20 +15,29 @@ from ..aircraft.data import aircraft_models_dir
 from ..aircraft.flight_condition import load_flight_condition
 from ..aircraft.full_xml import FULL_AIRCRAFT, MassOffsets, full_xml
 
-__all__ = ["generated_aircraft", "full_aircraft"]
+__all__ = ["generated_aircraft", "full_aircraft", "MAX_GENERATED"]
 
-_GENERATED: dict[Hashable, tuple[str, Path]] = {}
+_GENERATED: OrderedDict[Hashable, tuple[str, Path]] = OrderedDict()
+#: variants kept at once (26 KB each): a Monte Carlo over the mass of thousands of runs would otherwise leave a folder
+#: per run in the temporary directory until the worker exits. The oldest is removed (and written again if it is asked
+#: for again); a plant built from it earlier and reset after 256 newer variants would no longer find its file.
+MAX_GENERATED = 256
 
 
 def generated_aircraft(key: Hashable, name: str, text: Callable[[], str]) -> tuple[str, Path]:
     """(JSBSim model name, aircraft directory) of aircraft `name` whose file is `text()`, written once per `key` (the
-    content's identity) into a temporary folder of this process."""
-    if key not in _GENERATED:
-        directory = Path(tempfile.mkdtemp(prefix="jsb-npc-aircraft-"))
-        atexit.register(shutil.rmtree, directory, True)
-        (directory / name).mkdir()
-        (directory / name / f"{name}.xml").write_text(text())
-        _GENERATED[key] = (name, directory)
+    content's identity) into a temporary folder of this process (the MAX_GENERATED most recent kept)."""
+    if key in _GENERATED:
+        _GENERATED.move_to_end(key)
+        return _GENERATED[key]
+    directory = Path(tempfile.mkdtemp(prefix="jsb-npc-aircraft-"))
+    atexit.register(shutil.rmtree, directory, True)
+    (directory / name).mkdir()
+    (directory / name / f"{name}.xml").write_text(text())
+    _GENERATED[key] = (name, directory)
+    while len(_GENERATED) > MAX_GENERATED:
+        _, (_, oldest) = _GENERATED.popitem(last=False)
+        shutil.rmtree(oldest, ignore_errors=True)  # JSBSim read its file when the plant using it was built
     return _GENERATED[key]
 
 
