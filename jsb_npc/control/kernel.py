@@ -445,16 +445,21 @@ def paper_run(n_periods, n_sub, dt, period, x0, plant, air_const, commands, desi
 #: layout of the run's float state F (three outputs)
 X, AIR, U, U_PREV, PHI, PERIOD, H_, XS, Q_, K0, K1, LO, HI, LIM, SCHED = (
     0, 7, 12, 15, 18, 20, 21, 22, 25, 28, 31, 34, 37, 40, 43)
-DES, BASE, VEC, E, BIAS, XHAT, XMODEL, XNOW, PF, UNEW, EMEAS, RAW, TRIM, HOLD, F_SIZE = (
-    47, 81, 110, 136, 139, 146, 153, 160, 167, 174, 177, 180, 193, 196, 202)
+DES, BASE, VEC, E, BIAS, XHAT, XMODEL, XNOW, PF, UNEW, EMEAS, RAW, TRIM, HOLD, MATRICES, DT, F_SIZE = (
+    47, 81, 110, 136, 139, 146, 153, 160, 167, 174, 177, 180, 193, 196, 202, 238, 239)
 #: the raw readings in F[RAW:RAW + 13]: the 7 states (phi not unwrapped), then V, qbar, Mach, h, fz, weight; the
 #: trim surface positions in F[TRIM:TRIM + 3] (jsbsim-full's commands are trim + u); jsbsim-full's speed hold in
-#: F[HOLD:HOLD + 6]: reference speed (ft/s), trim throttle, KP, KI (1/s), the integral, the plant step (s)
+#: F[HOLD:HOLD + 6]: reference speed (ft/s), trim throttle, KP, KI (1/s), the integral, the plant step (s); the
+#: matrices M (4 x 3 x 3, below) in F[MATRICES:MATRICES + 36]; the plant step (s) in F[DT]
 N_READINGS = 13
 #: layout of the run's int state I: output state indices, then (u changed, decoupling, limit mode)
 IDX, FLAGS = 0, 3
 #: the run's matrices M: chain (3 x 2 used), D, H, R
 M_CHAIN, M_D, M_H, M_R = 0, 1, 2, 3
+#: a JSBSim run's int array J: I (6), the number of active sets n, the active sets (n x 3), then the node table
+#: (plants.native_nodes: getter, setter, nodes; empty where the Python handles read and write): few arguments per
+#: call, since numba unboxes each array argument on every call
+J_COMBOS = 6
 
 
 @njit(cache=True)
@@ -632,11 +637,20 @@ def _speed_hold(nodes, F, V):
 
 
 @njit(cache=True)
-def jsbsim_step(k, n, F, I, M, combos, commands, history, nodes, full, speed_hold):
+def _unpack(F, J):
+    """(I, M, combos, nodes) as views of a JSBSim run's F and J."""
+    n = J[J_COMBOS]
+    combos = J[J_COMBOS + 1:J_COMBOS + 1 + 3 * n].reshape((n, 3))
+    return J[0:J_COMBOS], F[MATRICES:MATRICES + 36].reshape((4, 3, 3)), combos, J[J_COMBOS + 1 + 3 * n:]
+
+
+@njit(cache=True)
+def jsbsim_step(k, n, F, J, commands, history, full, speed_hold):
     """One controller step of a JSBSim plant (refresh or no-delay handling): read, step_jsbsim, and write the
     control for the next period: every period on jsbsim-full (`full`, trim + u), else at k = 0 and where it changed;
     with `speed_hold` (one plant step per period, native nodes) also the speed hold's throttle for that step.
     Returns the stop code (0 to go on); I[FLAGS] = 1 where a paper-matching plant's control was written."""
+    I, M, combos, nodes = _unpack(F, J)
     _io_read(nodes, F, N_READINGS)
     r = F[RAW:RAW + N_READINGS]
     code = step_jsbsim(k, r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11], r[12], F, I, M,
@@ -653,23 +667,25 @@ def jsbsim_step(k, n, F, I, M, combos, commands, history, nodes, full, speed_hol
 
 
 @njit(cache=True)
-def jsbsim_predict(k, F, I, M, combos, commands, dt, nodes):
+def jsbsim_predict(k, F, J, commands):
     """predict_control from the 7 state readings, and u(k) written where it succeeded (True)."""
+    I, M, combos, nodes = _unpack(F, J)
     _io_read(nodes, F, 7)
     r = F[RAW:RAW + 7]
-    ok = predict_control(k, r[0], r[1], r[2], r[3], r[4], r[5], r[6], F, I, M, combos, commands, dt)
+    ok = predict_control(k, r[0], r[1], r[2], r[3], r[4], r[5], r[6], F, I, M, combos, commands, F[DT])
     if ok:
         _io_write(nodes, F, False)
     return ok
 
 
 @njit(cache=True)
-def jsbsim_measure(k, F, I, M, combos, commands, history, dt, predict_next, nodes):
+def jsbsim_measure(k, F, J, commands, history, predict_next):
     """measure_jsbsim from the 13 readings, and the next control written where it was predicted here."""
+    I, M, combos, nodes = _unpack(F, J)
     _io_read(nodes, F, N_READINGS)
     r = F[RAW:RAW + N_READINGS]
     code = measure_jsbsim(k, r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11], r[12], F, I, M,
-                          combos, commands, history, dt, predict_next)
+                          combos, commands, history, F[DT], predict_next)
     if code == 0 and predict_next:
         _io_write(nodes, F, False)
     return code

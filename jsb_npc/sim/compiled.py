@@ -120,7 +120,7 @@ class _Arrays:
         F[K.SCHED:K.SCHED + 4], F[K.DES:K.BASE], F[K.BASE:K.VEC] = self.sched, self.design, self.base
         self.F = F
         self.I = np.array([*self.index, 0, self.decoupling, self.limit_mode], dtype=np.int64)
-        self.M = np.zeros((4, 3, 3))
+        self.M = F[K.MATRICES:K.MATRICES + 36].reshape(4, 3, 3)  # a view: the kernel finds it in F
         self.M[K.M_R] = self.R
 
 
@@ -150,11 +150,12 @@ def run_kernel(simulation: "Simulation", x0, commands: np.ndarray, history: np.n
 
 class _NodeIO:
     """How a run reads its 13 properties and writes its 3 controls: from the kernel through the nodes' native
-    addresses (`table`; plants.native_nodes), or, where those cannot be verified, through the Python handles into
-    F[RAW:] and from F[U:] (`read`, `write`; an empty `table` tells the kernel so). The same numbers either way."""
+    addresses (the node table at the end of `J`; plants.native_nodes), or, where those cannot be verified, through
+    the Python handles into F[RAW:] and from F[U:] (`read`, `write`; an empty node table tells the kernel so). The
+    same numbers either way."""
 
     def __init__(self, plant: JSBSimPlant, x0, a: _Arrays) -> None:
-        from ..control.kernel import N_READINGS, PHI, RAW, TRIM, U
+        from ..control.kernel import DT, J_COMBOS, N_READINGS, PHI, RAW, TRIM, U
 
         plant.reset(x0)
         a.F[PHI] = a.F[PHI + 1] = float(x0[5])
@@ -165,7 +166,11 @@ class _NodeIO:
         throttles = [plant._extra_nodes[name] for name in THROTTLE_PROPERTIES] if full else []
         table = node_addresses(readings + controls + throttles)
         self.native = table is not None
-        self.table = table if table is not None else np.zeros(0, dtype=np.int64)
+        table = table if table is not None else np.zeros(0, dtype=np.int64)
+        #: the kernel's int array: I, the active sets, the node table (control.kernel's J layout); a.I a view of it
+        self.J = np.concatenate([a.I, [len(a.combos)], a.combos.ravel(), table]).astype(np.int64)
+        a.I = self.J[0:J_COMBOS]
+        a.F[DT] = plant.dt_s
         getters = [h.get_double_value for h in readings]
         setters = [h.set_double_value for h in controls]
         raw, u, trims = a.F[RAW:RAW + N_READINGS], a.F[U:U + 3], a.F[TRIM:TRIM + 3]
@@ -202,7 +207,7 @@ def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands
     io = _NodeIO(plant, x0, a)
     fdm = plant.fdm
     run = fdm.run
-    F, I, M, combos, table = a.F, a.I, a.M, a.combos, io.table
+    F, I, J = a.F, a.I, io.J
     full = isinstance(plant, FullJSBSimPlant)
     slow = not io.native
     refresh = plant.refresh_derivatives
@@ -211,11 +216,11 @@ def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands
     if held:
         F[HOLD:HOLD + 6] = (plant._V_ref, plant.trim.throttle, SPEED_HOLD_KP, SPEED_HOLD_KI, plant._integral,
                             plant.dt_s)
-    step = _direct(jsbsim_step, 0, n, F, I, M, combos, commands, history, table, full, held)
+    step = _direct(jsbsim_step, 0, n, F, J, commands, history, full, held)
     for k in range(n + 1):
         if slow:
             io.read()
-        code = step(k, n, F, I, M, combos, commands, history, table, full, held)
+        code = step(k, n, F, J, commands, history, full, held)
         if code:
             return k + 1, code
         if k == n:
@@ -243,19 +248,18 @@ def _run_jsbsim_predicted(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays
     io = _NodeIO(plant, x0, a)
     fdm = plant.fdm
     run = fdm.run
-    F, I, M, combos, table = a.F, a.I, a.M, a.combos, io.table
+    F, J = a.F, io.J
     slow = not io.native
     if slow:
         io.read()
-    code = jsbsim_step(0, n, F, I, M, combos, commands, history, table, False, False)  # u(0), written
+    code = jsbsim_step(0, n, F, J, commands, history, False, False)  # u(0), written
     if code:
         return 1, code
     if slow:
         io.write()
     refresh_derivatives(fdm)  # once, so that the first period already uses u(0)
-    dt = plant.dt_s
-    measure = _direct(jsbsim_measure, 1, F, I, M, combos, commands, history, dt, True, table)
-    predict = _direct(jsbsim_predict, 1, F, I, M, combos, commands, dt, table)
+    measure = _direct(jsbsim_measure, 1, F, J, commands, history, True)
+    predict = _direct(jsbsim_predict, 1, F, J, commands)
     n_state = 8  # t and the seven states: what a row keeps when the law fails there
 
     def failed(k: int) -> tuple[int, int]:
@@ -263,7 +267,7 @@ def _run_jsbsim_predicted(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays
         run()
         if slow:
             io.read()
-        measure(k, F, I, M, combos, commands, history, dt, False, table)
+        measure(k, F, J, commands, history, False)
         history[k, n_state:] = np.nan
         return k + 1, 2
 
@@ -274,7 +278,7 @@ def _run_jsbsim_predicted(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays
         """u(k) predicted from the readings now, and written (False where the law failed)."""
         if slow:
             io.read(7)
-        if not predict(k, F, I, M, combos, commands, dt, table):
+        if not predict(k, F, J, commands):
             return False
         if slow:
             io.write()
@@ -292,7 +296,7 @@ def _run_jsbsim_predicted(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays
         run()
         if slow:
             io.read()
-        code = measure(k, F, I, M, combos, commands, history, dt, next_in_step, table)
+        code = measure(k, F, J, commands, history, next_in_step)
         if code == 3:
             return failed(k + 1)
         if code:
