@@ -67,7 +67,7 @@ def test_wind_on_the_predicted_input_delay_path_flies_the_reference_loop():
     earlier than in the reference loop; so the reference flies it (refresh, none and jsbsim-full: kernel test)."""
     simulation, _ = build_simulation(load_case("A1.2").with_overrides(["plant.model=jsbsim", "plant.wind_fps=[0, 5, 0]"]))
     try:
-        assert supports(simulation) == "steady wind with input_delay = predict"
+        assert supports(simulation) == "a wind stepping in at t = 0 with input_delay = predict"
     finally:
         simulation.plant.close()
 

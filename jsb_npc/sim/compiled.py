@@ -48,7 +48,7 @@ def supports(simulation: "Simulation") -> str:
     wind = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
     if getattr(plant, "input_delay", "") == "predict" and any(getattr(plant, "atmosphere", {}).get(w) for w in wind):
         # the predicted path's zero-length step at t = 0 lets the wind act one frame earlier than the reference
-        return "steady wind with input_delay = predict"
+        return "a wind stepping in at t = 0 with input_delay = predict"
     return ""
 
 
