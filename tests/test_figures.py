@@ -173,3 +173,20 @@ def test_vector_copies_on_request(runs, tmp_path, suffix, magic):
     plot_errors([runs["paper"]], tmp_path / "e.png", formats=(suffix[1:],))
     assert (tmp_path / "e.png").read_bytes().startswith(b"\x89PNG")
     assert (tmp_path / f"e{suffix}").read_bytes().startswith(magic)
+
+
+def test_a_long_legend_grows_the_figure_instead_of_squeezing_its_panels():
+    """Eight compared runs with long labels (three differing settings) on one signal: the legend takes many rows,
+    and the figure grows so that the panel keeps at least MIN_PANEL_IN of height (it raised before)."""
+    from jsb_npc.report.figures import compare_figure
+    from jsb_npc.report.style import MIN_PANEL_IN
+    from jsb_npc.sim.build import run_scenario
+
+    runs = [run_scenario(load_case("A1.2").with_overrides(
+        ["duration_s=0.2", f"controller.h={0.01 * (i + 1)}", f"controller.law={'decoupling' if i % 2 else 'predictive'}",
+         f"controller.q0={1.0 + i}"])) for i in range(8)]
+    fig = compare_figure(runs, ["phi_deg"])
+    fig.canvas.draw()
+    assert len(fig.legends[0].get_texts()) >= 8  # the runs (and the command)
+    assert fig.axes[0].get_position().height * fig.get_figheight() >= MIN_PANEL_IN - 1e-9
+    plt.close(fig)

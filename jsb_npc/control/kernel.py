@@ -604,7 +604,7 @@ def read_nodes(nodes, out):
 def _io_read(nodes, F, count):
     """The first `count` readings into F[RAW:], from the nodes (a native table), or already there (an empty table:
     the caller read them through the Python handles)."""
-    if nodes.shape[0]:
+    if nodes.shape[0] >= 2 + count:
         read_nodes(nodes, F[RAW:RAW + count])
 
 
@@ -612,8 +612,8 @@ def _io_read(nodes, F, count):
 def _io_write(nodes, F, offset):
     """The controls F[U:U+3] (plus the trim surfaces F[TRIM:TRIM+3] when `offset`) into the table's last 3 nodes;
     nothing for an empty table (the caller writes them)."""
-    if nodes.shape[0]:
-        first = 2 + N_READINGS
+    first = 2 + N_READINGS
+    if nodes.shape[0] >= first + 3:
         for i in range(3):
             _node_set(nodes[1], nodes[first + i], F[TRIM + i] + F[U + i] if offset else F[U + i])
 
@@ -622,6 +622,9 @@ def _io_write(nodes, F, offset):
 def _speed_hold(nodes, F, V):
     """FullJSBSimPlant.speed_hold_steps for one plant step at airspeed V (ft/s): the PI throttle (anti-windup)
     written to the table's two throttle nodes."""
+    first = 2 + N_READINGS + 3
+    if nodes.shape[0] < first + 2:
+        return  # no throttle nodes in the table (the caller holds the speed)
     h = F[HOLD:HOLD + 6]
     error = (h[0] - V) / h[0]
     command = h[1] + h[2] * error + h[3] * h[4]
@@ -631,7 +634,6 @@ def _speed_hold(nodes, F, V):
         command = 0.0
     if 1.0 < command:
         command = 1.0
-    first = 2 + N_READINGS + 3
     for i in range(2):
         _node_set(nodes[1], nodes[first + i], command)
 

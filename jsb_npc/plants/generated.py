@@ -4,6 +4,7 @@ content: the paper-matching aircraft of a user's own flight condition, and jsbsi
 from __future__ import annotations
 
 import atexit
+import os
 import shutil
 import tempfile
 from collections import OrderedDict
@@ -17,7 +18,8 @@ from ..aircraft.full_xml import FULL_AIRCRAFT, MassOffsets, full_xml
 
 __all__ = ["generated_aircraft", "full_aircraft", "MAX_GENERATED"]
 
-_GENERATED: OrderedDict[Hashable, tuple[str, Path]] = OrderedDict()
+#: key -> (model name, directory, id of the process that wrote it)
+_GENERATED: OrderedDict[Hashable, tuple[str, Path, int]] = OrderedDict()
 #: variants kept at once (26 KB each): a Monte Carlo over the mass of thousands of runs would otherwise leave a folder
 #: per run in the temporary directory until the worker exits. The oldest is removed (and written again if it is asked
 #: for again); a plant built from it earlier and reset after 256 newer variants would no longer find its file.
@@ -29,16 +31,24 @@ def generated_aircraft(key: Hashable, name: str, text: Callable[[], str]) -> tup
     content's identity) into a temporary folder of this process (the MAX_GENERATED most recent kept)."""
     if key in _GENERATED:
         _GENERATED.move_to_end(key)
-        return _GENERATED[key]
+        return _GENERATED[key][:2]
     directory = Path(tempfile.mkdtemp(prefix="jsb-npc-aircraft-"))
-    atexit.register(shutil.rmtree, directory, True)
     (directory / name).mkdir()
     (directory / name / f"{name}.xml").write_text(text())
-    _GENERATED[key] = (name, directory)
+    _GENERATED[key] = (name, directory, os.getpid())
     while len(_GENERATED) > MAX_GENERATED:
-        _, (_, oldest) = _GENERATED.popitem(last=False)
-        shutil.rmtree(oldest, ignore_errors=True)  # JSBSim read its file when the plant using it was built
-    return _GENERATED[key]
+        _, (_, oldest, owner) = _GENERATED.popitem(last=False)
+        if owner == os.getpid():  # a forked worker leaves its parent's folders alone (the parent still uses them)
+            shutil.rmtree(oldest, ignore_errors=True)  # JSBSim read its file when the plant using it was built
+    return _GENERATED[key][:2]
+
+
+@atexit.register
+def _remove_generated() -> None:
+    """The folders this process wrote, at its exit."""
+    for _, directory, owner in _GENERATED.values():
+        if owner == os.getpid():
+            shutil.rmtree(directory, ignore_errors=True)
 
 
 def full_aircraft(mass: MassOffsets) -> tuple[str, Path]:

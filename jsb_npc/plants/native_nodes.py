@@ -81,17 +81,17 @@ def _find_offset(handle, vptr: int) -> int | None:
 
 
 _offset: int | None = None
-_offset_known = False
+_handle_type: type | None = None
 
 
 def _node_address(handle, vptr: int) -> int | None:
-    """The SGPropertyNode* inside a handle (the layout found once per process on the first handle), if the object
-    there has SGPropertyNode's virtual table."""
-    global _offset, _offset_known
-    if not _offset_known:
-        _offset, _offset_known = _find_offset(handle, vptr), True
-    if _offset is None:
-        return None
+    """The SGPropertyNode* inside a handle (the layout found once per process on the first handle), if the handle is
+    of that first handle's type and the object there has SGPropertyNode's virtual table."""
+    global _offset, _handle_type
+    if _handle_type is None:
+        _offset, _handle_type = _find_offset(handle, vptr), type(handle)
+    if _offset is None or type(handle) is not _handle_type:
+        return None  # no verified layout, or not a property handle (None for a missing property, ...)
     word = ctypes.c_void_p.from_address(id(handle) + _offset).value
     return word if word and ctypes.c_void_p.from_address(word).value == vptr else None
 

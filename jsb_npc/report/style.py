@@ -110,6 +110,8 @@ RIGHT_IN = 0.2
 X_AXIS_IN = 0.5
 LEGEND_ROW_IN = 0.24
 TITLE_IN = 0.3  # per line of the title
+#: the least height of a panel: a figure whose legend or title would squeeze its panels below it grows instead
+MIN_PANEL_IN = 1.2
 
 
 class FixedGrid:
@@ -124,6 +126,10 @@ class FixedGrid:
         legend_rows = -(-len(self.handles) // self.columns) if self.handles else 0
         top = TITLE_IN * (title.count("\n") + 1 if title else 0) + ROW_GAP_IN
         bottom = X_AXIS_IN + legend_rows * LEGEND_ROW_IN + 0.1
+        needed = top + bottom + n_rows * MIN_PANEL_IN + (n_rows - 1) * ROW_GAP_IN
+        if height < needed:  # a long legend or title: the figure grows, the panels keep their height
+            fig.set_figheight(needed)
+            height = needed
         axes_w = (width - Y_GUTTER_IN - RIGHT_IN - (n_cols - 1) * Y_GUTTER_IN) / n_cols
         axes_h = (height - top - bottom - (n_rows - 1) * ROW_GAP_IN) / n_rows
         self.grid = fig.add_gridspec(n_rows, n_cols, left=Y_GUTTER_IN / width, right=1 - RIGHT_IN / width,

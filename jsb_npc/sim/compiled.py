@@ -164,6 +164,9 @@ class _NodeIO:
         readings = [*plant._state_nodes, *plant._air_nodes]
         controls = list(plant._control_nodes)
         throttles = [plant._extra_nodes[name] for name in THROTTLE_PROPERTIES] if full else []
+        if (len(readings), len(controls), len(throttles)) not in ((N_READINGS, 3, 0), (N_READINGS, 3, 2)):
+            raise ValueError(f"the kernel's node table: 13 readings, 3 controls and 0 or 2 throttles, got "
+                             f"{len(readings)}, {len(controls)}, {len(throttles)}")  # the kernel indexes it blind
         table = node_addresses(readings + controls + throttles)
         self.native = table is not None
         table = table if table is not None else np.zeros(0, dtype=np.int64)
@@ -192,7 +195,8 @@ _ENTRY_POINTS: dict[tuple, object] = {}
 def _direct(function, *args):
     """`function`'s compiled entry point for these arguments' types: calls skip numba's type dispatch (the types
     of every later call are the same). Kept per function and argument kinds (numba's typeof is slow)."""
-    kinds = tuple((a.dtype.char, a.ndim, a.flags.c_contiguous) if isinstance(a, np.ndarray) else type(a) for a in args)
+    kinds = tuple((a.dtype.str, a.ndim, a.flags.c_contiguous, a.flags.f_contiguous, a.flags.writeable, a.flags.aligned)
+                  if isinstance(a, np.ndarray) else type(a) for a in args)  # what numba's signature tells apart
     entry = _ENTRY_POINTS.get((function, kinds))
     if entry is None:
         signature = tuple(function.typeof_pyval(value) for value in args)
@@ -217,24 +221,28 @@ def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands
         F[HOLD:HOLD + 6] = (plant._V_ref, plant.trim.throttle, SPEED_HOLD_KP, SPEED_HOLD_KI, plant._integral,
                             plant.dt_s)
     step = _direct(jsbsim_step, 0, n, F, J, commands, history, full, held)
-    for k in range(n + 1):
-        if slow:
-            io.read()
-        code = step(k, n, F, J, commands, history, full, held)
-        if code:
-            return k + 1, code
-        if k == n:
-            break
-        if slow and (full or I[FLAGS]):
-            io.write(full)
-        if refresh and I[FLAGS]:
-            refresh_derivatives(fdm)
-        if speed_hold and not held:
-            plant.speed_hold_steps(n_sub)
-        else:
-            for _ in range(n_sub):
-                run()
-    return n + 1, 0
+    try:
+        for k in range(n + 1):
+            if slow:
+                io.read()
+            code = step(k, n, F, J, commands, history, full, held)
+            if code:
+                return k + 1, code
+            if k == n:
+                break
+            if slow and (full or I[FLAGS]):
+                io.write(full)
+            if refresh and I[FLAGS]:
+                refresh_derivatives(fdm)
+            if speed_hold and not held:
+                plant.speed_hold_steps(n_sub)
+            else:
+                for _ in range(n_sub):
+                    run()
+        return n + 1, 0
+    finally:
+        if held:
+            plant._integral = float(F[HOLD + 4])  # the plant's speed hold goes on from where the kernel's ended
 
 
 def _run_jsbsim_predicted(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands, history) -> tuple[int, int]:
@@ -252,7 +260,7 @@ def _run_jsbsim_predicted(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays
     slow = not io.native
     if slow:
         io.read()
-    code = jsbsim_step(0, n, F, J, commands, history, False, False)  # u(0), written
+    code = jsbsim_step(0, n + 1, F, J, commands, history, False, False)  # u(0), written (even where n = 0)
     if code:
         return 1, code
     if slow:

@@ -17,6 +17,7 @@ import logging
 import math
 import os
 import time
+import uuid
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator, NamedTuple, Sequence
@@ -29,7 +30,7 @@ from ..toml_io import dumps_toml
 from ..atomic import write_text_atomic
 from .spec import RunSpec, Study
 from .store import read_rows, stored_ids, write_part
-from .tasks import fly_batch, fly_one
+from .tasks import fly_batch, fly_one, take_kept
 
 __all__ = ["run_study", "StudyOutcome", "SAVE_RUNS", "batch_size", "check_scheduler", "check_workers", "WORST_KEPT"]
 
@@ -130,7 +131,7 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     table its own way). The most severe runs are kept by the workers that flew them (never flown again), except
     those flown by an earlier, resumed invocation, which are flown once more for their histories."""
     from ..runs.folder import save_run
-    from .summary import severity, severity_bounds, write_summary
+    from .summary import by_severity, severity_bounds, write_summary
 
     if save_runs not in SAVE_RUNS:
         raise UserError(f"--save-runs {save_runs!r}: allowed {', '.join(SAVE_RUNS)}")
@@ -151,9 +152,10 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     _write_scenarios(study_dir, runs)
     n_worst = WORST_KEPT if save_runs == "worst" else keep_worst
     keep = "all" if save_runs == "all" else "worst" if n_worst else "none"
-    rule = (n_worst, tuple(study.outputs), severity_bounds(study))
-    kept: list[tuple] = []  # (severity, id, result), the most severe so far
     code = code_fingerprint()
+    token = f"{study.name}-{code}-{uuid.uuid4().hex}"  # this invocation's runs kept on the workers
+    rule = (n_worst, tuple(study.outputs), severity_bounds(study), token)
+    kept: dict[str, object] = {}  # id -> RunResult taken from the workers
     lost = 0
     flown = 0
     used_workers = workers or 0
@@ -185,11 +187,8 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                         row["pass"] = study.passes(row)
                         row["code"] = code
                     write_part(study_dir, rows)
-                    if keep == "all":
-                        for _, run_id, result in results:
-                            save_run(result, study_dir / "run-folders", figure=False, folder=run_id)
-                    else:
-                        kept = sorted(kept + results, key=lambda k: (-k[0], k[1]))[:n_worst]
+                    for _, run_id, result in results:  # keep = "all"
+                        save_run(result, study_dir / "run-folders", figure=False, folder=run_id)
                     flown += len(rows)
                     failed += sum(not row["pass"] for row in rows)
                     bar.set_postfix(failed=failed, refresh=False)
@@ -199,10 +198,16 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                 for future in futures:
                     future.cancel()
             flying_s = time.perf_counter() - flying
+            if keep == "worst":
+                winners = _ranked_ids(study, read_rows(study_dir), by_severity, n_worst)
+                for held in client.run(take_kept, token, winners).values():  # each worker's share, once
+                    kept.update(held)
     table = read_rows(study_dir)
     ids = {r.id for r in runs}
     table = table[table["id"].isin(ids)].reset_index(drop=True)
-    worst = _worst_runs(study, table, severity, kept, n_worst)
+    scenarios = {r.id: r.scenario for r in runs}
+    worst = [(run_id, kept[run_id] if run_id in kept else fly_one(dict(scenarios[run_id])))
+             for run_id in _ranked_ids(study, table, by_severity, n_worst)]
     if save_runs == "worst":
         for run_id, result in worst:
             save_run(result, study_dir / "worst", folder=run_id)
@@ -220,14 +225,11 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     return StudyOutcome(study_dir, total - len(table), worst, flown, flying_s)
 
 
-def _worst_runs(study: Study, table, severity, kept: Sequence[tuple], n: int) -> list[tuple]:
-    """[(id, RunResult)] of the table's n most severe runs (ties: the smaller id first): the workers' results where
-    they kept them, else (a run of an earlier, resumed invocation) flown again here."""
+def _ranked_ids(study: Study, table, by_severity, n: int) -> list[str]:
+    """The ids of the table's n most severe runs that flew (a run with status `error` has no history; ties: the
+    smaller id first, as the summary ranks them). Their results come from the workers that flew them (take_kept);
+    a run of an earlier, resumed invocation, or of a worker that died since, is flown again for its history."""
     if not n or table.empty or "status" not in table:
         return []
-    ranked = sorted(((severity(study, row), row["id"]) for row in table.to_dict("records")
-                     if row["status"] != "error"), key=lambda k: (-k[0], k[1]))[:n]
-    results = {run_id: result for _, run_id, result in kept}
-    scenarios = {r.id: r.scenario for r in study.runs}
-    return [(run_id, results[run_id] if run_id in results else fly_one(dict(scenarios[run_id])))
-            for _, run_id in ranked]
+    flew = table[(table["status"] != "error") & table["id"].isin({r.id for r in study.runs})].reset_index(drop=True)
+    return [flew["id"].iloc[i] for i in by_severity(study, flew)[:n]]

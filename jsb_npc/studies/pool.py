@@ -64,9 +64,12 @@ def run_in_processes(function: Callable[[T], R], items: Iterable[T], jobs: int |
         # that the workers' collections do not walk them again and again (a fifth of drawing a figure) and the
         # forked pages stay shared
         gc.freeze()
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_die_with_parent) as pool:
-            for result in pool.map(function, items):
-                yield result
-                bar.update()
+        try:
+            with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_die_with_parent) as pool:
+                for result in pool.map(function, items):
+                    yield result
+                    bar.update()
+        finally:
+            gc.unfreeze()  # this process's later garbage cycles among them are collected again
     finally:
         bar.close()

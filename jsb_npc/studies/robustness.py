@@ -189,6 +189,10 @@ def robustness(out_dir: Path, case: str = "A1.2", quick: bool = False, extra: Se
                         "to resume")
     table = grid_table(study, read_rows(outcome.folder))
     key = [f"e_max_{o}_deg" for o in study.outputs]
+    if not outcome.worst:  # every run failed to build (a trim that fails at every point): no grid to report
+        first = table.iloc[0].get("detail", "") if len(table) else ""
+        raise UserError(f"robustness: none of the {len(study.runs)} runs could be flown (the first: {str(first)[:200]}); "
+                        f"their rows are in {outcome.folder}")
     worst_id, worst_result = outcome.worst[0]  # kept by the worker that flew it: its figure needs its history
     worst = _point(table[table["id"] == worst_id].iloc[0].to_dict())
     with atomic_directory(Path(out_dir) / "robustness", owned=_TABLE_FILES) as out:

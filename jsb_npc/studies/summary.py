@@ -19,7 +19,7 @@ from ..report.study_figures import plot_ecdf, plot_pass_heatmap, plot_sensitivit
 from .spec import Study
 from .tasks import severity as run_severity
 
-__all__ = ["wilson_interval", "pass_rates", "sensitivities", "severity", "severity_bounds", "worst_runs", "write_summary"]
+__all__ = ["wilson_interval", "pass_rates", "sensitivities", "severity", "severity_bounds", "by_severity", "worst_runs", "write_summary"]
 
 _Z95 = 1.959963984540054
 WORST_SHOWN = 10
@@ -99,11 +99,18 @@ def severity_bounds(study: Study) -> tuple[float, ...]:
     return tuple(study.pass_rule.get("e_max_deg", (1.0,) * len(study.outputs)))
 
 
+def by_severity(study: Study, table: pd.DataFrame) -> list[int]:
+    """The table's row positions, most severe first, ties by the smaller id: the one ranking of the summary's worst
+    runs and of the runs whose folders `--save-runs worst` keeps."""
+    scores = [severity(study, row) for row in table.to_dict("records")]
+    ids = table["id"].tolist() if "id" in table else list(range(len(table)))
+    return sorted(range(len(table)), key=lambda i: (-scores[i], ids[i]))
+
+
 def worst_runs(study: Study, table: pd.DataFrame, n: int = WORST_SHOWN) -> pd.DataFrame:
     if table.empty:
         return table
-    scores = table.apply(lambda r: severity(study, r), axis=1)
-    return table.loc[scores.sort_values(ascending=False, kind="stable").index[:n]]
+    return table.iloc[by_severity(study, table)[:n]]
 
 
 def _parameters(study: Study) -> list[str]:

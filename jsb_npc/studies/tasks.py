@@ -12,7 +12,7 @@ import math
 import warnings
 from typing import Any, Mapping, Sequence
 
-__all__ = ["fly_batch", "fly_one", "error_row", "severity"]
+__all__ = ["fly_batch", "fly_one", "error_row", "severity", "take_kept"]
 
 
 def error_row(exc: BaseException) -> dict[str, Any]:
@@ -38,11 +38,17 @@ def severity(row: Mapping[str, Any], outputs: Sequence[str], bounds: Sequence[fl
     return worst + 1e6 * (row.get("status") != "ok")
 
 
+#: this worker process's most severe runs of each study flying now: token -> [(severity, id, RunResult)], the n most
+#: severe; the client takes them at the end (take_kept), so that only the study's worst histories cross the network
+_KEPT: dict[str, list] = {}
+_STUDIES_KEPT = 8  # tokens held at once: a study whose client died leaves at most n results behind until then
+
+
 def fly_batch(items: Sequence[Mapping[str, Any]], keep: str = "none", worst: tuple = ()) -> tuple[list[dict], list]:
-    """Fly each item ({id, grid_point, sample, seed, parameters, scenario}); returns (rows, kept runs as (severity,
-    id, RunResult)): every run that flew when `keep` is "all", the batch's `n` most severe when it is "worst" with
-    `worst` = (n, outputs, e_max bounds in deg), else none. Runs are kept here, in the worker, so that no run is
-    flown twice for its history."""
+    """Fly each item ({id, grid_point, sample, seed, parameters, scenario}); returns (rows, results as (severity, id,
+    RunResult)): every run that flew when `keep` is "all"; none when it is "worst" with `worst` = (n, outputs, e_max
+    bounds in deg, token): then this worker keeps its n most severe runs of the study `token` for take_kept, so that
+    no run is flown twice for its history."""
     from ..control import kernel  # noqa: F401 - loaded once per worker: its runs fly the compiled kernel
     from ..runs.metrics import metrics_row
 
@@ -60,6 +66,16 @@ def fly_batch(items: Sequence[Mapping[str, Any]], keep: str = "none", worst: tup
         if keep == "all":
             kept.append((0.0, item["id"], result))
         elif keep == "worst":
-            n, outputs, bounds = worst
-            kept = sorted(kept + [(severity(row, outputs, bounds), item["id"], result)], key=lambda k: (-k[0], k[1]))[:n]
+            n, outputs, bounds, token = worst
+            held = _KEPT.pop(token, [])  # re-inserted last: the most recent studies stay
+            _KEPT[token] = sorted(held + [(severity(row, outputs, bounds), item["id"], result)],
+                                  key=lambda k: (-k[0], k[1]))[:n]
+            while len(_KEPT) > _STUDIES_KEPT:
+                _KEPT.pop(next(iter(_KEPT)))
     return rows, kept
+
+
+def take_kept(token: str, ids: Sequence[str]) -> list[tuple[str, Any]]:
+    """[(id, RunResult)] of the runs among `ids` this worker kept for study `token` (which it then forgets)."""
+    wanted = set(ids)
+    return [(run_id, result) for _, run_id, result in _KEPT.pop(token, []) if run_id in wanted]
