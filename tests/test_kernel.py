@@ -167,3 +167,24 @@ def test_native_node_access_equals_the_python_handles_bit_for_bit(name, monkeypa
     fast, slow = runs
     assert fast.meta["engine"] == slow.meta["engine"] == "kernel" and fast.status == slow.status == "ok"
     np.testing.assert_array_equal(fast.data, slow.data)
+
+
+@pytest.mark.parametrize("overrides", [[], ["timing.control_dt_s=0.005"]])
+def test_kernel_flies_any_jsbsim_aircraft_bit_for_bit(overrides, monkeypatch):
+    """F16.1 (jsbsim-aircraft: the plant maps and writes its owned controls between the kernel's steps) against the
+    reference loop, and the kernel's native reads against the Python handles."""
+    import jsb_npc.sim.compiled as compiled
+
+    scenario = load_case("F16.1").with_overrides(["duration_s=3", *overrides])
+    runs = []
+    for engine in ("reference", "kernel", "kernel-handles"):
+        if engine == "kernel-handles":
+            monkeypatch.setattr(compiled, "node_addresses", lambda handles: None)
+        simulation, x0 = build_simulation(scenario)
+        runs.append(simulation.run(x0, engine=engine.split("-")[0]))
+        simulation.plant.close()
+    reference, kernel, handles = runs
+    assert kernel.meta["engine"] == handles.meta["engine"] == "kernel" and reference.meta["engine"] == "reference"
+    assert kernel.status == reference.status == handles.status == "ok"
+    np.testing.assert_array_equal(kernel.data, reference.data)
+    np.testing.assert_array_equal(handles.data, reference.data)

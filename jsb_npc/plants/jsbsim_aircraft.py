@@ -122,11 +122,16 @@ class JSBSimAircraftPlant(JSBSimPlant):
             refresh_derivatives(fdm)
 
     # -- flying ------------------------------------------------------------------------------
-    def step(self, u: Sequence[float], n_steps: int) -> None:
+    def apply_controls(self, u: Sequence[float]) -> None:
+        """Write the mapped properties for law controls u (rad) where u changed (the plant owns them: their WRITE
+        attribute is set for the write only). The compiled loop calls it between its steps."""
         if tuple(u) != self._u:
             for n, value in zip(self._control_nodes, self.property_values(u)):
                 self._own(n, value)
             self._u = tuple(u)
+
+    def step(self, u: Sequence[float], n_steps: int) -> None:
+        self.apply_controls(u)
         self._advance(n_steps)
         run = self.fdm.run
         for _ in range(n_steps):

@@ -18,6 +18,7 @@ from ..aircraft.flight_condition import DERIVATIVE_NAMES
 from ..aircraft.full_xml import THROTTLE_PROPERTIES
 from ..aircraft.outputs import AircraftOutputs, ScheduledAircraftOutputs
 from ..control.law import PredictiveController
+from ..plants.jsbsim_aircraft import JSBSimAircraftPlant
 from ..plants.jsbsim_full import SPEED_HOLD_KI, SPEED_HOLD_KP, FullJSBSimPlant
 from ..plants.jsbsim_plant import JSBSimPlant, refresh_derivatives
 from ..plants.native_nodes import node_addresses
@@ -39,7 +40,7 @@ def supports(simulation: "Simulation") -> str:
     if not controller._diagonal or (controller._R is not None and np.count_nonzero(
             np.array(controller._R) - np.diag(np.diag(controller._R)))):
         return "a full Q or R"
-    if type(plant) not in (PaperPlant, JSBSimPlant, FullJSBSimPlant):  # the kernel knows these plants' steps
+    if type(plant) not in (PaperPlant, JSBSimPlant, FullJSBSimPlant, JSBSimAircraftPlant):  # it knows their steps
         return f"plant {type(plant).__name__}"
     if getattr(simulation, "sensors", None) is not None:
         return "sensor models"
@@ -162,10 +163,12 @@ class _NodeIO:
         full = isinstance(plant, FullJSBSimPlant)
         a.F[TRIM:TRIM + 3] = plant.trim_surfaces if full else (0.0, 0.0, 0.0)
         readings = [*plant._state_nodes, *plant._air_nodes]
-        controls = list(plant._control_nodes)
+        # an aircraft's mapped controls are written by the plant (trim + scale u, clipped, owned properties)
+        controls = [] if isinstance(plant, JSBSimAircraftPlant) else list(plant._control_nodes)
         throttles = [plant._extra_nodes[name] for name in THROTTLE_PROPERTIES] if full else []
-        if (len(readings), len(controls), len(throttles)) not in ((N_READINGS, 3, 0), (N_READINGS, 3, 2)):
-            raise ValueError(f"the kernel's node table: 13 readings, 3 controls and 0 or 2 throttles, got "
+        if (len(readings), len(controls), len(throttles)) not in ((N_READINGS, 0, 0), (N_READINGS, 3, 0),
+                                                                   (N_READINGS, 3, 2)):
+            raise ValueError(f"the kernel's node table: 13 readings, 0 or 3 controls and 0 or 2 throttles, got "
                              f"{len(readings)}, {len(controls)}, {len(throttles)}")  # the kernel indexes it blind
         table = node_addresses(readings + controls + throttles)
         self.native = table is not None
@@ -206,7 +209,7 @@ def _direct(function, *args):
 
 
 def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands, history) -> tuple[int, int]:
-    from ..control.kernel import FLAGS, HOLD, jsbsim_step
+    from ..control.kernel import FLAGS, HOLD, U, jsbsim_step
 
     io = _NodeIO(plant, x0, a)
     fdm = plant.fdm
@@ -217,6 +220,8 @@ def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands
     refresh = plant.refresh_derivatives
     speed_hold = full and plant.throttle_policy == "speed-hold"
     held = speed_hold and n_sub == 1 and not slow  # the kernel holds the speed: its one plant step per period
+    aircraft = plant.apply_controls if isinstance(plant, JSBSimAircraftPlant) else None
+    u = F[U:U + 3]
     if held:
         F[HOLD:HOLD + 6] = (plant._V_ref, plant.trim.throttle, SPEED_HOLD_KP, SPEED_HOLD_KI, plant._integral,
                             plant.dt_s)
@@ -230,7 +235,9 @@ def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands
                 return k + 1, code
             if k == n:
                 break
-            if slow and (full or I[FLAGS]):
+            if aircraft is not None:
+                aircraft(u)  # the plant maps and writes them (the kernel's table has no control nodes)
+            elif slow and (full or I[FLAGS]):
                 io.write(full)
             if refresh and I[FLAGS]:
                 refresh_derivatives(fdm)
