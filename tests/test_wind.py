@@ -219,7 +219,7 @@ def test_a_gust_is_refused_where_it_cannot_start_on_time_and_flies_the_reference
     assert base.with_overrides(["plant.gust={magnitude_fps=0.0}"]) == base
     simulation, x0 = build_simulation(base.with_overrides(["duration_s=0.5", GUST.replace("start_s=0.2", "start_s=0.1")]))
     try:
-        assert supports(simulation) == "a 1-cosine gust"
+        assert supports(simulation) == "a 1-cosine gust with input_delay = predict"
         run = simulation.run(x0)
     finally:
         simulation.plant.close()

@@ -35,7 +35,7 @@ from ..aircraft.paper_xml import CONTROL_PROPERTIES, KINEMATICS_PROPERTY  # noqa
 from .base import AirData, ControlLimits, PlantError  # noqa: E402
 from .options import DEFAULT_INTEGRATORS, INPUT_DELAYS, INTEGRATORS  # noqa: E402
 
-__all__ = ["JSBSimPlant", "STATE_PROPERTY", "STATE_PROPERTIES", "AIR_DATA_PROPERTIES", "refresh_derivatives", "KINEMATICS_PROPERTY"]
+__all__ = ["JSBSimPlant", "GUST_START", "STATE_PROPERTY", "STATE_PROPERTIES", "AIR_DATA_PROPERTIES", "refresh_derivatives", "KINEMATICS_PROPERTY"]
 
 #: JSBSim's property of each state
 STATE_PROPERTY = {"p": "velocities/p-aero-rad_sec", "q": "velocities/q-aero-rad_sec", "r": "velocities/r-aero-rad_sec",
@@ -51,6 +51,8 @@ _IC = ("ic/h-sl-ft", "ic/phi-rad", "ic/theta-rad", "ic/psi-true-rad", "ic/u-fps"
 #: the initial condition's horizontal wind: magnitude (ft/s) and the direction the air moves to (deg from north)
 _IC_WIND = ("ic/vw-mag-fps", "ic/vw-dir-deg")
 _TWO_PI = 2.0 * math.pi
+#: JSBSim's switch that starts its 1-cosine gust
+GUST_START = "atmosphere/cosine-gust/start"
 #: (aircraft, folder, property names) already checked against the aircraft's catalogue in this process
 _CATALOGUE_CHECKED: set[tuple] = set()
 
@@ -195,7 +197,7 @@ class JSBSimPlant:
     def _advance(self, n_steps: int) -> None:
         """Count the frames of a step() call about to run, starting the gust at its frame."""
         if self.gust_start_frame is not None and self._frames == self.gust_start_frame:
-            self.fdm.get_property_manager().get_node("atmosphere/cosine-gust/start").set_double_value(1.0)
+            self.fdm.get_property_manager().get_node(GUST_START).set_double_value(1.0)
         self._frames += n_steps
 
     def _unwrap_phi(self) -> None:

@@ -20,7 +20,7 @@ from ..aircraft.outputs import AircraftOutputs, ScheduledAircraftOutputs
 from ..control.law import PredictiveController
 from ..plants.jsbsim_aircraft import JSBSimAircraftPlant
 from ..plants.jsbsim_full import SPEED_HOLD_KI, SPEED_HOLD_KP, FullJSBSimPlant
-from ..plants.jsbsim_plant import JSBSimPlant, refresh_derivatives
+from ..plants.jsbsim_plant import GUST_START, JSBSimPlant, refresh_derivatives
 from ..plants.native_nodes import node_addresses
 from ..plants.paper import PaperPlant
 
@@ -44,8 +44,11 @@ def supports(simulation: "Simulation") -> str:
         return f"plant {type(plant).__name__}"
     if getattr(simulation, "sensors", None) is not None:
         return "sensor models"
-    if getattr(plant, "gust_start_frame", None) is not None:
-        return "a 1-cosine gust"  # started by the plant's step(), which the kernel does not call
+    gust = getattr(plant, "gust_start_frame", None)
+    if gust is not None and getattr(plant, "input_delay", "") == "predict":
+        return "a 1-cosine gust with input_delay = predict"
+    if gust is not None and gust % simulation.n_sub:
+        return "a 1-cosine gust off a controller period"  # the loop starts it at a period's first frame
     wind = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
     if getattr(plant, "input_delay", "") == "predict" and any(getattr(plant, "atmosphere", {}).get(w) for w in wind):
         # the predicted path's zero-length step at t = 0 lets the wind act one frame earlier than the reference
@@ -222,6 +225,9 @@ def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands
     held = speed_hold and n_sub == 1 and not slow  # the kernel holds the speed: its one plant step per period
     aircraft = plant.apply_controls if isinstance(plant, JSBSimAircraftPlant) else None
     u = F[U:U + 3]
+    # the plant's step() starts a 1-cosine gust at its frame; here, before the runs of the period that begins there
+    gust_k = plant.gust_start_frame // n_sub if plant.gust_start_frame is not None else -1
+    gust = fdm.get_property_manager().get_node(GUST_START) if gust_k >= 0 else None
     if held:
         F[HOLD:HOLD + 6] = (plant._V_ref, plant.trim.throttle, SPEED_HOLD_KP, SPEED_HOLD_KI, plant._integral,
                             plant.dt_s)
@@ -241,6 +247,8 @@ def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands
                 io.write(full)
             if refresh and I[FLAGS]:
                 refresh_derivatives(fdm)
+            if k == gust_k:
+                gust.set_double_value(1.0)
             if speed_hold and not held:
                 plant.speed_hold_steps(n_sub)
             else:
