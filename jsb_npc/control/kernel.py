@@ -84,7 +84,7 @@ def _trig(x):
 
 @njit(cache=True)
 def _drift(x, d, f, trig):
-    p, q, r, alpha, beta, phi, theta = x[0], x[1], x[2], x[3], x[4], x[5], x[6]
+    p, q, r, alpha, beta = x[0], x[1], x[2], x[3], x[4]
     da = alpha - d[A0]
     sph, cph, _, cth, tth = trig
     gv = d[GV]
@@ -115,7 +115,7 @@ def _xdot(x, u, d, f):
 @njit(cache=True)
 def _gradient(k, x, d, g, trig):
     """d f_k / dx for output state index k (3 alpha, 4 beta, 5 phi, 6 theta); trig = _trig(x)."""
-    p, q, r, alpha, beta, phi, theta = x[0], x[1], x[2], x[3], x[4], x[5], x[6]
+    p, q, r, alpha, beta = x[0], x[1], x[2], x[3], x[4]
     sph, cph, sth, cth, tth = trig
     gv = d[GV]
     if k == 6:
@@ -445,21 +445,25 @@ def paper_run(n_periods, n_sub, dt, period, x0, plant, air_const, commands, desi
 #: layout of the run's float state F (three outputs)
 X, AIR, U, U_PREV, PHI, PERIOD, H_, XS, Q_, K0, K1, LO, HI, LIM, SCHED = (
     0, 7, 12, 15, 18, 20, 21, 22, 25, 28, 31, 34, 37, 40, 43)
-DES, BASE, VEC, E, BIAS, XHAT, XMODEL, XNOW, PF, UNEW, EMEAS, RAW, TRIM, HOLD, MATRICES, DT, F_SIZE = (
-    47, 81, 110, 136, 139, 146, 153, 160, 167, 174, 177, 180, 193, 196, 202, 238, 239)
+DES, BASE, VEC, E, BIAS, XHAT, XMODEL, XNOW, PF, UNEW, EMEAS, RAW, TRIM, HOLD, MATRICES, DT, SENSED, F_SIZE = (
+    47, 81, 110, 136, 139, 146, 153, 160, 167, 174, 177, 180, 193, 196, 202, 238, 239, 248)
 #: the raw readings in F[RAW:RAW + 13]: the 7 states (phi not unwrapped), then V, qbar, Mach, h, fz, weight; the
 #: trim surface positions in F[TRIM:TRIM + 3] (jsbsim-full's commands are trim + u); jsbsim-full's speed hold in
 #: F[HOLD:HOLD + 6]: reference speed (ft/s), trim throttle, KP, KI (1/s), the integral, the plant step (s); the
-#: matrices M (4 x 3 x 3, below) in F[MATRICES:MATRICES + 36]; the plant step (s) in F[DT]
+#: matrices M (4 x 3 x 3, below) in F[MATRICES:MATRICES + 36]; the plant step (s) in F[DT]; with sensor models the
+#: measured signals (sim.sensors.SIGNALS) in F[SENSED:SENSED + 9], and past F_SIZE the run's noise-plus-bias draws and
+#: its true signals, each (rows x 9)
 N_READINGS = 13
 #: layout of the run's int state I: output state indices, then (u changed, decoupling, limit mode)
 IDX, FLAGS = 0, 3
 #: the run's matrices M: chain (3 x 2 used), D, H, R
 M_CHAIN, M_D, M_H, M_R = 0, 1, 2, 3
-#: a JSBSim run's int array J: I (6), the number of active sets n, the active sets (n x 3), then the node table
-#: (plants.native_nodes: getter, setter, nodes; empty where the Python handles read and write): few arguments per
-#: call, since numba unboxes each array argument on every call
+#: a JSBSim run's int array J: I (6), the number of active sets n, the active sets (n x 3), the number of logged
+#: measured signals (-1: no sensor models), the sensors' delays in periods (9) and the logged signals' indices, then
+#: the node table (plants.native_nodes: getter, setter, nodes; empty where the Python handles read and write): few
+#: arguments per call, since numba unboxes each array argument on every call
 J_COMBOS = 6
+N_SIGNALS = 9
 
 
 @njit(cache=True)
@@ -496,18 +500,25 @@ def step_jsbsim(k, p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, f
                 history):
     """One controller step of a JSBSim plant from its 13 raw readings, the law at the measured state.
     Returns 0 to go on (F[U:U+3] holds the control, I[FLAGS] = 1 where it changed), else the stop code."""
-    x, air, u, u_prev = F[X:X + 7], F[AIR:AIR + 5], F[U:U + 3], F[U_PREV:U_PREV + 3]
     code = _measure(k, p, q_, r, alpha, beta, phi_raw, theta, V, qbar, mach, h_ft, fz, weight, F, history)
     if code:
         return code
+    return _law_and_row(k, F, I, M, combos, commands, history, F[X:X + 7], F[AIR], F[AIR + 1])
+
+
+@njit(cache=True)
+def _law_and_row(k, F, I, M, combos, commands, history, x_law, V_law, qbar_law):
+    """The law at the state it reads (x_law; V_law and qbar_law for the scheduled law), the history row of the true
+    state. Returns 0, or 2 where the law fails."""
+    x, air, u, u_prev = F[X:X + 7], F[AIR:AIR + 5], F[U:U + 3], F[U_PREV:U_PREV + 3]
     for i in range(3):
         u_prev[i] = u[i]
     t = k * F[PERIOD]
     cmd = commands[k]
     if F[SCHED] > 0.0:
-        _rescale(F[BASE:VEC], air[0], air[1], F[SCHED + 1], F[SCHED + 2], F[SCHED + 3], F[DES:BASE])
+        _rescale(F[BASE:VEC], V_law, qbar_law, F[SCHED + 1], F[SCHED + 2], F[SCHED + 3], F[DES:BASE])
     e = F[E:E + 3]
-    if not _law(F, I, M, combos, x, cmd, u, e):
+    if not _law(F, I, M, combos, x_law, cmd, u, e):
         history[k, 0] = t
         for i in range(7):
             history[k, 1 + i] = x[i]
@@ -640,10 +651,39 @@ def _speed_hold(nodes, F, V):
 
 @njit(cache=True)
 def _unpack(F, J):
-    """(I, M, combos, nodes) as views of a JSBSim run's F and J."""
+    """(I, M, combos, sensors, nodes) as views of a JSBSim run's F and J; sensors = (n logged, delays, logged)."""
     n = J[J_COMBOS]
     combos = J[J_COMBOS + 1:J_COMBOS + 1 + 3 * n].reshape((n, 3))
-    return J[0:J_COMBOS], F[MATRICES:MATRICES + 36].reshape((4, 3, 3)), combos, J[J_COMBOS + 1 + 3 * n:]
+    at = J_COMBOS + 1 + 3 * n
+    logged = J[at]
+    size = 1 + N_SIGNALS + logged if logged >= 0 else 1
+    return J[0:J_COMBOS], F[MATRICES:MATRICES + 36].reshape((4, 3, 3)), combos, J[at:at + size], J[at + size:]
+
+
+@njit(cache=True)
+def _sense(k, F, sensors, rows, out):
+    """Sensors.measure: the true signals at step k kept, out = truth(k - delay, at least 0) + draws[k] (9)."""
+    draws = F[F_SIZE:F_SIZE + rows * N_SIGNALS].reshape((rows, N_SIGNALS))
+    truth = F[F_SIZE + rows * N_SIGNALS:F_SIZE + 2 * rows * N_SIGNALS].reshape((rows, N_SIGNALS))
+    x, air = F[X:X + 7], F[AIR:AIR + 5]
+    for i in range(7):
+        truth[k, i] = x[i]
+    truth[k, 7], truth[k, 8] = air[0], air[1]
+    for i in range(N_SIGNALS):
+        j = k - sensors[1 + i]
+        out[i] = truth[j if j > 0 else 0, i] + draws[k, i]
+
+
+@njit(cache=True)
+def _log_sensed(k, F, I, commands, history, sensors, measured):
+    """The history row of a run with sensor models: the true errors (the law's are of the measured outputs) and the
+    logged measured signals after them (the reference loop's row)."""
+    x, cmd, index = F[X:X + 7], commands[k], I[IDX:IDX + 3]
+    m = index.shape[0]
+    for i in range(m):
+        history[k, 16 + m + i] = x[index[i]] - cmd[i, 0]
+    for j in range(sensors[0]):
+        history[k, 16 + 2 * m + j] = measured[sensors[1 + N_SIGNALS + j]]
 
 
 @njit(cache=True)
@@ -652,11 +692,21 @@ def jsbsim_step(k, n, F, J, commands, history, full, speed_hold):
     control for the next period: every period on jsbsim-full (`full`, trim + u), else at k = 0 and where it changed;
     with `speed_hold` (one plant step per period, native nodes) also the speed hold's throttle for that step.
     Returns the stop code (0 to go on); I[FLAGS] = 1 where a paper-matching plant's control was written."""
-    I, M, combos, nodes = _unpack(F, J)
+    I, M, combos, sensors, nodes = _unpack(F, J)
     _io_read(nodes, F, N_READINGS)
     r = F[RAW:RAW + N_READINGS]
-    code = step_jsbsim(k, r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11], r[12], F, I, M,
-                       combos, commands, history)
+    if sensors[0] < 0:
+        code = step_jsbsim(k, r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11], r[12], F, I,
+                           M, combos, commands, history)
+    else:  # the law reads the measured signals
+        code = _measure(k, r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11], r[12], F,
+                        history)
+        if code == 0:
+            measured = F[SENSED:SENSED + N_SIGNALS]
+            _sense(k, F, sensors, commands.shape[0], measured)
+            code = _law_and_row(k, F, I, M, combos, commands, history, measured[0:7], measured[7], measured[8])
+            if code == 0:
+                _log_sensed(k, F, I, commands, history, sensors, measured)
     if code or k == n:
         return code
     if k == 0:
@@ -671,7 +721,7 @@ def jsbsim_step(k, n, F, J, commands, history, full, speed_hold):
 @njit(cache=True)
 def jsbsim_predict(k, F, J, commands):
     """predict_control from the 7 state readings, and u(k) written where it succeeded (True)."""
-    I, M, combos, nodes = _unpack(F, J)
+    I, M, combos, _, nodes = _unpack(F, J)
     _io_read(nodes, F, 7)
     r = F[RAW:RAW + 7]
     ok = predict_control(k, r[0], r[1], r[2], r[3], r[4], r[5], r[6], F, I, M, combos, commands, F[DT])
@@ -683,7 +733,7 @@ def jsbsim_predict(k, F, J, commands):
 @njit(cache=True)
 def jsbsim_measure(k, F, J, commands, history, predict_next):
     """measure_jsbsim from the 13 readings, and the next control written where it was predicted here."""
-    I, M, combos, nodes = _unpack(F, J)
+    I, M, combos, _, nodes = _unpack(F, J)
     _io_read(nodes, F, N_READINGS)
     r = F[RAW:RAW + N_READINGS]
     code = measure_jsbsim(k, r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11], r[12], F, I, M,

@@ -42,8 +42,9 @@ def supports(simulation: "Simulation") -> str:
         return "a full Q or R"
     if type(plant) not in (PaperPlant, JSBSimPlant, FullJSBSimPlant, JSBSimAircraftPlant):  # it knows their steps
         return f"plant {type(plant).__name__}"
-    if getattr(simulation, "sensors", None) is not None:
-        return "sensor models"
+    if getattr(simulation, "sensors", None) is not None and (type(plant) is PaperPlant
+                                                             or getattr(plant, "input_delay", "") == "predict"):
+        return "sensor models on the paper plant or with input_delay = predict"
     gust = getattr(plant, "gust_start_frame", None)
     if gust is not None and getattr(plant, "input_delay", "") == "predict":
         return "a 1-cosine gust with input_delay = predict"
@@ -117,7 +118,17 @@ class _Arrays:
         self.q = np.array(controller._q_diag, dtype=float)
         departure = simulation.departure
         self.limits3 = np.array([departure.alpha_rad, departure.beta_rad, departure.theta_rad])
-        F = np.zeros(K.F_SIZE)
+        sensors = getattr(simulation, "sensors", None)
+        rows = simulation.n_periods + 1
+        # past F_SIZE, with sensor models: their draws (noise and bias) and the true signals, rows x 9 each
+        F = np.zeros(K.F_SIZE + (2 * rows * K.N_SIGNALS if sensors is not None else 0))
+        if sensors is not None:
+            sensors.reset(rows)  # the same draws as the reference loop's for the same seed
+            F[K.F_SIZE:K.F_SIZE + rows * K.N_SIGNALS] = sensors.draws.ravel()
+            F[K.F_SIZE + rows * K.N_SIGNALS:] = np.nan
+            self.sensed = np.array([len(sensors.measured), *sensors.delay, *sensors.logged_index], dtype=np.int64)
+        else:
+            self.sensed = np.array([-1], dtype=np.int64)
         F[K.PERIOD], F[K.H_] = controller.period_s, settings.h
         F[K.Q_:K.Q_ + 3], F[K.K0:K.K0 + 3], F[K.K1:K.K1 + 3] = self.q, self.k0, self.k1
         F[K.LO:K.LO + 3], F[K.HI:K.HI + 3], F[K.LIM:K.LIM + 3] = self.lo, self.hi, self.limits3
@@ -177,7 +188,7 @@ class _NodeIO:
         self.native = table is not None
         table = table if table is not None else np.zeros(0, dtype=np.int64)
         #: the kernel's int array: I, the active sets, the node table (control.kernel's J layout); a.I a view of it
-        self.J = np.concatenate([a.I, [len(a.combos)], a.combos.ravel(), table]).astype(np.int64)
+        self.J = np.concatenate([a.I, [len(a.combos)], a.combos.ravel(), a.sensed, table]).astype(np.int64)
         a.I = self.J[0:J_COMBOS]
         a.F[DT] = plant.dt_s
         getters = [h.get_double_value for h in readings]

@@ -1,5 +1,6 @@
 """Sensor models between the plant and the law: per signal a delay of whole controller periods, a bias and white
-noise, measured = truth(t_k - n T_c) + bias + sigma w_k (the reference loop only; `compiled.supports` refuses them).
+noise, measured = truth(t_k - n T_c) + bias + sigma w_k (the compiled loop has a twin for the JSBSim plants
+without the predicted input delay: `control.kernel._sense`).
 
 Before the first n periods the delayed signal holds its value at t = 0. The noise is drawn for every signal of
 SIGNALS in every period, whichever sigma is zero, from numpy's default_rng on SeedSequence(seed,
@@ -54,6 +55,16 @@ class Sensors:
         truth[k, 7], truth[k, 8] = V_fps, qbar_psf
         delayed = truth[np.maximum(k - self.delay, 0), np.arange(len(SIGNALS))]
         return delayed + self._draws[k]
+
+    @property
+    def draws(self) -> np.ndarray:
+        """This run's noise-plus-bias draws (rows x SIGNALS), after reset."""
+        return self._draws
+
+    @property
+    def logged_index(self) -> np.ndarray:
+        """The indices in SIGNALS of the signals the history keeps, in `measured` order."""
+        return self._logged
 
     def logged(self, measured: np.ndarray) -> np.ndarray:
         """The columns of `measured` the history keeps, in `self.measured` order."""
