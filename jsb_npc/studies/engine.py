@@ -200,7 +200,8 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
             flying_s = time.perf_counter() - flying
             if keep == "worst":
                 winners = _ranked_ids(study, read_rows(study_dir), by_severity, n_worst)
-                for held in client.run(take_kept, token, winners).values():  # each worker's share, once
+                # each worker's share, once; a worker that fails to answer has its runs flown again below
+                for held in client.run(take_kept, token, winners, on_error="ignore").values():
                     kept.update(held)
     table = read_rows(study_dir)
     ids = {r.id for r in runs}
