@@ -89,17 +89,16 @@ def test_perfect_sensors_are_the_nominal_run_bit_for_bit():
         np.testing.assert_array_equal(perfect.column(f"{state}_meas"), perfect.column(state))
 
 
-def test_sensor_models_fly_the_reference_loop_on_the_paper_plant_and_with_the_predicted_delay():
-    """...and the kernel on the JSBSim plants otherwise (its twin is tested bit for bit in test_kernel)."""
-    for overrides in ([], ["plant.model=jsbsim"]):
-        simulation, x0 = build_simulation(_scenario("sensors.theta.bias_deg=0.1", *overrides))
-        assert supports(simulation) == "sensor models on the paper plant or with input_delay = predict"
-        with pytest.raises(ValueError, match="does not cover sensor models"):
-            simulation.run(x0, engine="kernel")
-        assert simulation.run(x0).meta["engine"] == "reference"  # auto
-    simulation, x0 = build_simulation(_scenario("sensors.theta.bias_deg=0.1", "plant.model=jsbsim",
-                                                "plant.input_delay=refresh", duration=0.1))
-    assert supports(simulation) == "" and simulation.run(x0, engine="kernel").meta["engine"] == "kernel"
+def test_sensor_models_fly_the_reference_loop_with_the_predicted_delay():
+    """...and the kernel otherwise (its twin is tested bit for bit in test_kernel)."""
+    simulation, x0 = build_simulation(_scenario("sensors.theta.bias_deg=0.1", "plant.model=jsbsim"))
+    assert supports(simulation) == "sensor models with input_delay = predict"
+    with pytest.raises(ValueError, match="does not cover sensor models"):
+        simulation.run(x0, engine="kernel")
+    assert simulation.run(x0).meta["engine"] == "reference"  # auto
+    for overrides in ([], ["plant.model=jsbsim", "plant.input_delay=refresh"]):
+        simulation, x0 = build_simulation(_scenario("sensors.theta.bias_deg=0.1", *overrides, duration=0.1))
+        assert supports(simulation) == "" and simulation.run(x0, engine="kernel").meta["engine"] == "kernel"
 
 
 def test_measured_columns_export_with_units_and_read_back(tmp_path):

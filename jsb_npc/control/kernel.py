@@ -375,9 +375,9 @@ def _row(history, k, t, x, air, u, cmd, e):
 
 @njit(cache=True)
 def _step(k, period, x, air, commands, base, sched, d, index, k0, k1, x_s, h, q, R, decoupling, limit_mode,
-          lo, hi, combos, limits3, chain, D, H, vec, u, e, history):
-    """The loop body of Simulation.run after the state is read: departure, schedule, law, history row.
-    Returns 0 to go on, 10 + departure code to stop diverged, 2 to stop with the law failed."""
+          lo, hi, combos, limits3, chain, D, H, vec, u, e, history, draws, truth, sensors, measured):
+    """The loop body of Simulation.run after the state is read: departure, sensors (sensors[0] >= 0), schedule,
+    law, history row. Returns 0 to go on, 10 + departure code to stop diverged, 2 to stop with the law failed."""
     t = k * period
     code = departure_code(x, limits3[0], limits3[1], limits3[2])
     if code:
@@ -386,22 +386,31 @@ def _step(k, period, x, air, commands, base, sched, d, index, k0, k1, x_s, h, q,
             history[k, 1 + i] = x[i]
         return 10 + code
     cmd = commands[k]
+    x_law, V_law, qbar_law = x, air[0], air[1]
+    if sensors[0] >= 0:  # the law reads the measured signals
+        _sense_into(k, x, air[0], air[1], draws, truth, sensors, measured)
+        x_law, V_law, qbar_law = measured[0:7], measured[7], measured[8]
     if sched[0] > 0.0:
-        _rescale(base, air[0], air[1], sched[1], sched[2], sched[3], d)
-    if not law_step(x, cmd, d, index, k0, k1, x_s, h, q, R, decoupling, limit_mode, lo, hi, combos, period,
+        _rescale(base, V_law, qbar_law, sched[1], sched[2], sched[3], d)
+    if not law_step(x_law, cmd, d, index, k0, k1, x_s, h, q, R, decoupling, limit_mode, lo, hi, combos, period,
                     chain, D, H, vec, u, e):
         history[k, 0] = t
         for i in range(7):
             history[k, 1 + i] = x[i]
         return 2
     _row(history, k, t, x, air, u, cmd, e)
+    if sensors[0] >= 0:
+        _log_sensed(k, x, index, commands, history, sensors, measured)
     return 0
 
 
 @njit(cache=True)
 def paper_run(n_periods, n_sub, dt, period, x0, plant, air_const, commands, design, base, sched, index, k0, k1, h, q, R,
-              decoupling, limit_mode, lo, hi, combos, limits3, history):
-    """The whole closed loop on the paper plant (RK4 of Eq. 26, PaperPlant): returns (rows, code)."""
+              decoupling, limit_mode, lo, hi, combos, limits3, history, draws, sensors):
+    """The whole closed loop on the paper plant (RK4 of Eq. 26, PaperPlant): returns (rows, code). With sensor
+    models, `draws` (rows x 9) and `sensors` (the J layout's sensor part); else an empty draws and sensors = [-1]."""
+    truth = np.full(draws.shape, np.nan)
+    measured = np.empty(N_SIGNALS)
     x = x0.copy()
     d = design.copy()
     x_s = np.zeros(index.shape[0])
@@ -419,7 +428,8 @@ def paper_run(n_periods, n_sub, dt, period, x0, plant, air_const, commands, desi
         air[0], air[1], air[2], air[3] = air_const[0], air_const[1], air_const[2], air_const[3]
         air[4] = (plant[CT0] + lift_per_mV / plant[GV]) * math.cos(alpha)
         code = _step(k, period, x, air, commands, base, sched, d, index, k0, k1, x_s, h, q, R, decoupling,
-                     limit_mode, lo, hi, combos, limits3, chain, D, H, vec, u, e, history)
+                     limit_mode, lo, hi, combos, limits3, chain, D, H, vec, u, e, history, draws, truth, sensors,
+                     measured)
         if code:
             return k + 1, code
         if k < n_periods:
@@ -662,23 +672,28 @@ def _unpack(F, J):
 
 @njit(cache=True)
 def _sense(k, F, sensors, rows, out):
-    """Sensors.measure: the true signals at step k kept, out = truth(k - delay, at least 0) + draws[k] (9)."""
+    """_sense_into for a JSBSim run, whose draws and true signals live past F_SIZE."""
     draws = F[F_SIZE:F_SIZE + rows * N_SIGNALS].reshape((rows, N_SIGNALS))
     truth = F[F_SIZE + rows * N_SIGNALS:F_SIZE + 2 * rows * N_SIGNALS].reshape((rows, N_SIGNALS))
-    x, air = F[X:X + 7], F[AIR:AIR + 5]
+    _sense_into(k, F[X:X + 7], F[AIR], F[AIR + 1], draws, truth, sensors, out)
+
+
+@njit(cache=True)
+def _sense_into(k, x, V, qbar, draws, truth, sensors, out):
+    """Sensors.measure: the true signals at step k kept, out = truth(k - delay, at least 0) + draws[k] (9)."""
     for i in range(7):
         truth[k, i] = x[i]
-    truth[k, 7], truth[k, 8] = air[0], air[1]
+    truth[k, 7], truth[k, 8] = V, qbar
     for i in range(N_SIGNALS):
         j = k - sensors[1 + i]
         out[i] = truth[j if j > 0 else 0, i] + draws[k, i]
 
 
 @njit(cache=True)
-def _log_sensed(k, F, I, commands, history, sensors, measured):
+def _log_sensed(k, x, index, commands, history, sensors, measured):
     """The history row of a run with sensor models: the true errors (the law's are of the measured outputs) and the
     logged measured signals after them (the reference loop's row)."""
-    x, cmd, index = F[X:X + 7], commands[k], I[IDX:IDX + 3]
+    cmd = commands[k]
     m = index.shape[0]
     for i in range(m):
         history[k, 16 + m + i] = x[index[i]] - cmd[i, 0]
@@ -706,7 +721,7 @@ def jsbsim_step(k, n, F, J, commands, history, full, speed_hold):
             _sense(k, F, sensors, commands.shape[0], measured)
             code = _law_and_row(k, F, I, M, combos, commands, history, measured[0:7], measured[7], measured[8])
             if code == 0:
-                _log_sensed(k, F, I, commands, history, sensors, measured)
+                _log_sensed(k, F[X:X + 7], I[IDX:IDX + 3], commands, history, sensors, measured)
     if code or k == n:
         return code
     if k == 0:

@@ -42,9 +42,8 @@ def supports(simulation: "Simulation") -> str:
         return "a full Q or R"
     if type(plant) not in (PaperPlant, JSBSimPlant, FullJSBSimPlant, JSBSimAircraftPlant):  # it knows their steps
         return f"plant {type(plant).__name__}"
-    if getattr(simulation, "sensors", None) is not None and (type(plant) is PaperPlant
-                                                             or getattr(plant, "input_delay", "") == "predict"):
-        return "sensor models on the paper plant or with input_delay = predict"
+    if getattr(simulation, "sensors", None) is not None and getattr(plant, "input_delay", "") == "predict":
+        return "sensor models with input_delay = predict"
     gust = getattr(plant, "gust_start_frame", None)
     if gust is not None and getattr(plant, "input_delay", "") == "predict":
         return "a 1-cosine gust with input_delay = predict"
@@ -127,8 +126,10 @@ class _Arrays:
             F[K.F_SIZE:K.F_SIZE + rows * K.N_SIGNALS] = sensors.draws.ravel()
             F[K.F_SIZE + rows * K.N_SIGNALS:] = np.nan
             self.sensed = np.array([len(sensors.measured), *sensors.delay, *sensors.logged_index], dtype=np.int64)
+            self.draws = np.ascontiguousarray(sensors.draws)
         else:
             self.sensed = np.array([-1], dtype=np.int64)
+            self.draws = np.zeros((0, K.N_SIGNALS))
         F[K.PERIOD], F[K.H_] = controller.period_s, settings.h
         F[K.Q_:K.Q_ + 3], F[K.K0:K.K0 + 3], F[K.K1:K.K1 + 3] = self.q, self.k0, self.k1
         F[K.LO:K.LO + 3], F[K.HI:K.HI + 3], F[K.LIM:K.LIM + 3] = self.lo, self.hi, self.limits3
@@ -154,7 +155,7 @@ def run_kernel(simulation: "Simulation", x0, commands: np.ndarray, history: np.n
                                       _parameters(plant.model), np.array([fc.V_fps, fc.qbar_psf, fc.mach, fc.altitude_ft]),
                                       commands, a.design, a.base, a.sched, a.index, a.k0, a.k1,
                                       simulation.controller.settings.h, a.q, a.R, a.decoupling, a.limit_mode, a.lo, a.hi,
-                                      a.combos, a.limits3, history)
+                                      a.combos, a.limits3, history, a.draws, a.sensed)
     elif getattr(plant, "input_delay", "refresh") == "predict":
         rows, code = _run_jsbsim_predicted(plant, x0, n, n_sub, a, commands, history)
     else:
