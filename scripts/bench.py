@@ -143,8 +143,11 @@ def bench_single_runs(cold: bool) -> dict[str, float]:
 
 def bench_reproduce(bare_us: float, bare_full_us: float) -> dict[str, float]:
     """The default reproduce (2 processes) over its floor: the sum over its runs of steps x the bare step of their
-    JSBSim aircraft (0 for the paper plant, which has none; the F-16 counted at the paper-matching aircraft's)."""
-    bare = {"paper": 0.0, "jsbsim": bare_us, "jsbsim-full": bare_full_us, "jsbsim-aircraft": bare_us}
+    JSBSim aircraft (0 for the paper plant, which has none; the F-16's own bare step for jsbsim-aircraft)."""
+    f16, _ = build_simulation(load_case("F16.1"))
+    bare_f16_us = statistics.median(bare_block_s(f16.plant, 2000) / 2000 for _ in range(3)) * 1e6
+    f16.plant.close()
+    bare = {"paper": 0.0, "jsbsim": bare_us, "jsbsim-full": bare_full_us, "jsbsim-aircraft": bare_f16_us}
     with tempfile.TemporaryDirectory() as tmp:
         wall = _cli("reproduce", "--out", tmp)
         floor = 0.0
@@ -153,8 +156,8 @@ def bench_reproduce(bare_us: float, bare_full_us: float) -> dict[str, float]:
             steps = json.loads((meta_file.parent / "metrics.json").read_text())["steps"]
             floor += steps * bare[plant] * 1e-6
         size = sum(p.stat().st_size for p in Path(tmp).rglob("*") if p.is_file()) / 2**20
-    return {"reproduce_wall_s": wall, "reproduce_floor_s": floor, "reproduce_over_floor": wall / floor,
-            "reproduce_size_mb": size}
+    return {"f16_bare_run_us": bare_f16_us, "reproduce_wall_s": wall, "reproduce_floor_s": floor,
+            "reproduce_over_floor": wall / floor, "reproduce_size_mb": size}
 
 
 def bench_study(runs: int, bare_full_us: float) -> dict[str, float]:
