@@ -456,10 +456,10 @@ def paper_run(n_periods, n_sub, dt, period, x0, plant, air_const, commands, desi
 X, AIR, U, U_PREV, PHI, PERIOD, H_, XS, Q_, K0, K1, LO, HI, LIM, SCHED = (
     0, 7, 12, 15, 18, 20, 21, 22, 25, 28, 31, 34, 37, 40, 43)
 DES, BASE, VEC, E, BIAS, XHAT, XMODEL, XNOW, PF, UNEW, EMEAS, RAW, TRIM, HOLD, MATRICES, DT, SENSED, F_SIZE = (
-    47, 81, 110, 136, 139, 146, 153, 160, 167, 174, 177, 180, 193, 196, 202, 238, 239, 248)
+    47, 81, 110, 136, 139, 146, 153, 160, 167, 174, 177, 180, 193, 196, 201, 237, 238, 247)
 #: the raw readings in F[RAW:RAW + 13]: the 7 states (phi not unwrapped), then V, qbar, Mach, h, fz, weight; the
 #: trim surface positions in F[TRIM:TRIM + 3] (jsbsim-full's commands are trim + u); jsbsim-full's speed hold in
-#: F[HOLD:HOLD + 6]: reference speed (ft/s), trim throttle, KP, KI (1/s), the integral, the plant step (s); the
+#: F[HOLD:HOLD + 5]: reference speed (ft/s), trim throttle, KP, KI (1/s), the integral; the
 #: matrices M (4 x 3 x 3, below) in F[MATRICES:MATRICES + 36]; the plant step (s) in F[DT]; with sensor models the
 #: measured signals (sim.sensors.SIGNALS) in F[SENSED:SENSED + 9], and past F_SIZE the run's noise-plus-bias draws and
 #: its true signals, each (rows x 9)
@@ -646,11 +646,11 @@ def _speed_hold(nodes, F, V):
     first = 2 + N_READINGS + 3
     if nodes.shape[0] < first + 2:
         return  # no throttle nodes in the table (the caller holds the speed)
-    h = F[HOLD:HOLD + 6]
+    h = F[HOLD:HOLD + 5]
     error = (h[0] - V) / h[0]
     command = h[1] + h[2] * error + h[3] * h[4]
     if 0.0 < command < 1.0:
-        h[4] += error * h[5]
+        h[4] += error * F[DT]
     if 0.0 > command:  # min(max(command, 0.0), 1.0) as Python evaluates it
         command = 0.0
     if 1.0 < command:

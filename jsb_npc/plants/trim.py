@@ -20,9 +20,9 @@ from ..aircraft.flight_condition import FlightCondition
 from ..aircraft.full_xml import NOMINAL_MASS, MassOffsets
 from .base import PlantError
 from .jsbsim_full import ACCELERATION_PROPERTIES, THRUST_PROPERTIES, FullJSBSimPlant, TrimPoint
-from .trim_cache import cached_on_disk, trim_cache_dir
+from .trim_cache import cached_on_disk
 
-__all__ = ["TrimError", "trim_level_flight", "trim_cache_dir"]
+__all__ = ["TrimError", "trim_level_flight"]
 
 _CACHE: dict[tuple, TrimPoint] = {}
 

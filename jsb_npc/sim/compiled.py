@@ -241,8 +241,7 @@ def _run_jsbsim(plant: JSBSimPlant, x0, n: int, n_sub: int, a: _Arrays, commands
     gust_k = plant.gust_start_frame // n_sub if plant.gust_start_frame is not None else -1
     gust = fdm.get_property_manager().get_node(GUST_START) if gust_k >= 0 else None
     if held:
-        F[HOLD:HOLD + 6] = (plant._V_ref, plant.trim.throttle, SPEED_HOLD_KP, SPEED_HOLD_KI, plant._integral,
-                            plant.dt_s)
+        F[HOLD:HOLD + 5] = (plant._V_ref, plant.trim.throttle, SPEED_HOLD_KP, SPEED_HOLD_KI, plant._integral)
     step = _direct(jsbsim_step, 0, n, F, J, commands, history, full, held)
     try:
         for k in range(n + 1):

@@ -114,13 +114,15 @@ def _write_scenarios(study_dir: Path, runs: Sequence[RunSpec]) -> None:
 
 
 class StudyOutcome(NamedTuple):
-    """What run_study did: the study folder, the runs not flown (lost batches), and the most severe runs' results
-    [(id, RunResult)], most severe first (as many as kept: `keep_worst`, or WORST_KEPT with --save-runs worst),
-    the runs flown now and the seconds from the first batch submitted to the last one stored (0 if none flew)."""
+    """What run_study did: the study folder, the runs not flown (lost batches), the most severe runs' results
+    [(id, RunResult)], most severe first (as many as kept: `keep_worst`, or WORST_KEPT with --save-runs worst), the
+    table of the study's stored rows, the runs flown now and the seconds from the first batch submitted to the last
+    one stored (0 if none flew)."""
 
     folder: Path
     missing: int
     worst: list
+    table: object
     flown: int = 0
     flying_s: float = 0.0
 
@@ -187,7 +189,7 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                         row["pass"] = study.passes(row)
                         row["code"] = code
                     write_part(study_dir, rows)
-                    for _, run_id, result in results:  # keep = "all"
+                    for run_id, result in results:  # keep = "all"
                         save_run(result, study_dir / "run-folders", figure=False, folder=run_id)
                     flown += len(rows)
                     failed += sum(not row["pass"] for row in rows)
@@ -198,17 +200,16 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                 for future in futures:
                     future.cancel()
             flying_s = time.perf_counter() - flying
-            if keep == "worst":
-                winners = _ranked_ids(study, read_rows(study_dir), by_severity, n_worst)
-                # each worker's share, once; a worker that fails to answer has its runs flown again below
+            table = _study_table(study, study_dir)
+            winners = _ranked_ids(study, table, by_severity, n_worst)
+            if keep == "worst":  # each worker's share, once; a worker that fails to answer has its runs flown again
                 for held in client.run(take_kept, token, winners, on_error="ignore").values():
                     kept.update(held)
-    table = read_rows(study_dir)
-    ids = {r.id for r in runs}
-    table = table[table["id"].isin(ids)].reset_index(drop=True)
+    else:
+        table = _study_table(study, study_dir)
+        winners = _ranked_ids(study, table, by_severity, n_worst)
     scenarios = {r.id: r.scenario for r in runs}
-    worst = [(run_id, kept[run_id] if run_id in kept else fly_one(dict(scenarios[run_id])))
-             for run_id in _ranked_ids(study, table, by_severity, n_worst)]
+    worst = [(run_id, kept[run_id] if run_id in kept else fly_one(dict(scenarios[run_id]))) for run_id in winners]
     if save_runs == "worst":
         for run_id, result in worst:
             save_run(result, study_dir / "worst", folder=run_id)
@@ -223,7 +224,13 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
         missing = f"; {total - len(table)} not flown (rerun to resume)" if len(table) < total else ""
         print(f"study {study.name}: {len(table)} of {total} runs ({statuses}); {passed} passed; {flown} flown in "
               f"{wall:.1f} s{rate}{missing}; wrote {paths['markdown']}", flush=True)
-    return StudyOutcome(study_dir, total - len(table), worst, flown, flying_s)
+    return StudyOutcome(study_dir, total - len(table), worst, table, flown, flying_s)
+
+
+def _study_table(study: Study, study_dir: Path):
+    """The stored rows of this study's runs (a folder may hold rows of an earlier version of the study too)."""
+    table = read_rows(study_dir)
+    return table[table["id"].isin({r.id for r in study.runs})].reset_index(drop=True)
 
 
 def _ranked_ids(study: Study, table, by_severity, n: int) -> list[str]:
@@ -232,5 +239,5 @@ def _ranked_ids(study: Study, table, by_severity, n: int) -> list[str]:
     a run of an earlier, resumed invocation, or of a worker that died since, is flown again for its history."""
     if not n or table.empty or "status" not in table:
         return []
-    flew = table[(table["status"] != "error") & table["id"].isin({r.id for r in study.runs})].reset_index(drop=True)
+    flew = table[table["status"] != "error"].reset_index(drop=True)
     return [flew["id"].iloc[i] for i in by_severity(study, flew)[:n]]

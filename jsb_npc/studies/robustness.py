@@ -31,7 +31,6 @@ from ..toml_io import read_toml
 from .engine import run_study
 from .grid import ACTUATORS, QUICK_LEVELS, THROTTLES, GridPoint, full_grid, quick_grid
 from .spec import Study, parse_study
-from .store import read_rows
 
 __all__ = ["GridPoint", "full_grid", "quick_grid", "robustness", "robustness_study", "grid_table", "summarise",
            "findings", "STUDY_FILE"]
@@ -187,7 +186,7 @@ def robustness(out_dir: Path, case: str = "A1.2", quick: bool = False, extra: Se
     if outcome.missing:
         raise UserError(f"robustness: {outcome.missing} of {len(study.runs)} runs not flown (a batch was lost); rerun "
                         "to resume")
-    table = grid_table(study, read_rows(outcome.folder))
+    table = grid_table(study, outcome.table)
     key = [f"e_max_{o}_deg" for o in study.outputs]
     if not outcome.worst:  # every run failed to build (a trim that fails at every point): no grid to report
         first = table.iloc[0].get("detail", "") if len(table) else ""

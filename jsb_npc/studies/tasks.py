@@ -45,10 +45,10 @@ _STUDIES_KEPT = 8  # tokens held at once: a study whose client died leaves at mo
 
 
 def fly_batch(items: Sequence[Mapping[str, Any]], keep: str = "none", worst: tuple = ()) -> tuple[list[dict], list]:
-    """Fly each item ({id, grid_point, sample, seed, parameters, scenario}); returns (rows, results as (severity, id,
-    RunResult)): every run that flew when `keep` is "all"; none when it is "worst" with `worst` = (n, outputs, e_max
-    bounds in deg, token): then this worker keeps its n most severe runs of the study `token` for take_kept, so that
-    no run is flown twice for its history."""
+    """Fly each item ({id, grid_point, sample, seed, parameters, scenario}); returns (rows, [(id, RunResult)]): every
+    run that flew when `keep` is "all"; none when it is "worst" with `worst` = (n, outputs, e_max bounds in deg,
+    token): then this worker keeps its n most severe runs of the study `token` for take_kept, so that no run is
+    flown twice for its history."""
     from ..control import kernel  # noqa: F401 - loaded once per worker: its runs fly the compiled kernel
     from ..runs.metrics import metrics_row
 
@@ -64,7 +64,7 @@ def fly_batch(items: Sequence[Mapping[str, Any]], keep: str = "none", worst: tup
         row = {**head, **metrics_row(result)}
         rows.append(row)
         if keep == "all":
-            kept.append((0.0, item["id"], result))
+            kept.append((item["id"], result))
         elif keep == "worst":
             n, outputs, bounds, token = worst
             held = _KEPT.pop(token, [])  # re-inserted last: the most recent studies stay
