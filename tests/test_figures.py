@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 
 from jsb_npc import load_case, run_scenario
+from jsb_npc.report import kept_figures
 from jsb_npc.report.figures import compare_figure, plot_errors, plot_history
 from jsb_npc.report.study_figures import SERIES_STYLES, plot_speed_grid, plot_worst_case
 from jsb_npc.report.style import PLANT_COLORS, axis_label, needs_own_scale, plt
@@ -44,12 +45,29 @@ def _data_axes(fig):
     return [ax for ax in fig.axes if ax.get_visible() and ax.lines]
 
 
+def _check_labels_clear(fig, renderer, axes):
+    """The axis labels (placed at fixed distances, not measured) overlap no tick label, offset text or panel."""
+    panels = [ax.get_window_extent(renderer) for ax in axes]
+    for ax in axes:
+        for label, ticks in ((ax.yaxis.label, ax.get_yticklabels()), (ax.xaxis.label, ax.get_xticklabels())):
+            if not label.get_text():
+                continue
+            box = label.get_window_extent(renderer)
+            for tick in [t for t in ticks if t.get_visible() and t.get_text()] + [ax.yaxis.offsetText]:
+                if tick.get_text():
+                    assert not box.overlaps(tick.get_window_extent(renderer)), f"{label.get_text()} over {tick.get_text()}"
+            assert not any(box.overlaps(panel) for panel in panels), f"{label.get_text()} over a panel"
+            assert 0 <= box.x0 and box.x1 <= fig.bbox.x1 and 0 <= box.y0, f"{label.get_text()} outside the figure"
+
+
 def _check_reader_rules(fig):
-    """Every data axes has a label with a unit in parentheses; the lowest carry the time axis; no legend box
-    meets a data line or a data area; every run line has its plant's colour or is a command / limit."""
+    """Every data axes has a label with a unit in parentheses, clear of the tick labels and the other panels; the
+    lowest carry the time axis; no legend box meets a data line or a data area; every run line has its plant's
+    colour or is a command / limit."""
     renderer = _drawn(fig)
     axes = _data_axes(fig)
     assert axes
+    _check_labels_clear(fig, renderer, axes)
     for ax in axes:
         assert _UNIT.search(ax.get_ylabel()), ax.get_ylabel()
     assert any(ax.get_xlabel() == "time $t$ (s)" for ax in axes)
@@ -111,6 +129,32 @@ def test_error_figure_columns_per_scale(runs):
     _check_reader_rules(fig)
     assert len(_data_axes(fig)) == 6 and fig.axes[1].get_title(loc="right") == "jsbsim-full (own scale)"
     plt.close(fig)
+
+
+def test_a_kept_figure_draws_the_same_image_as_a_new_one(runs, tmp_path):
+    """A saved figure is drawn into the one kept from the figure before it (reproduce: one per layout and worker),
+    whatever that one showed: other runs, other panels split for a plant's own scale, other outputs (R1's alpha).
+    Every image must equal the one a new figure gives, byte for byte."""
+    r1 = run_scenario(load_case("R1").with_overrides(["duration_s=1.5"]))
+    sets = {"three plants, split": [runs["paper"], runs["jsbsim"], runs["full"]], "two runs": [runs["a11"], runs["paper"]],
+            "R1": [r1], "split errors only": [runs["paper"], runs["full"]]}
+    order = list(sets) + list(sets)[::-1]
+
+    def images(kept: bool) -> list[bytes]:
+        drawn = []
+        for name in order:
+            if not kept:
+                kept_figures.clear()
+            for kind, plot in (("history", plot_history), ("errors", plot_errors)):
+                path = tmp_path / f"{kind}.png"
+                plot(sets[name], path, title=name)
+                drawn.append(path.read_bytes())
+        return drawn
+
+    new, reused = images(kept=False), images(kept=True)
+    assert len(set(new)) == len(sets) * 2  # the sets do draw different images
+    assert [a == b for a, b in zip(new, reused)] == [True] * len(new)
+    kept_figures.clear()
 
 
 def test_compare_pairs_output_and_error_and_names_what_differs(runs):

@@ -16,13 +16,16 @@ from typing import Any, Sequence
 
 import numpy as np
 import pandas as pd
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from ..aircraft.model import CONTROL_NAMES
 from ..errors import UserError
 from ..runs.result import RunResult
-from .style import (COMMAND_STYLE, FIGURE_SUFFIXES, LINE_WIDTH, PLANT_COLORS, FixedGrid, axis_label, compact_ticks,
-                    needs_own_scale, plant_color, plt, run_styles, save_figure)
+from . import kept_figures
+from .style import (COMMAND_STYLE, FIGURE_SUFFIXES, LINE_WIDTH, PLANT_COLORS, TITLE_Y, FixedGrid, axis_label, compact_ticks,
+                    fixed_labels, needs_own_scale, plant_color, plt, run_styles, save_figure)
 
 __all__ = ["plot_history", "signal_grid", "history_rows", "plot_errors", "compare_runs", "compare_figure", "default_signals", "differing_settings",
            "CompareError", "PLANT_COLORS", "plant_color", "FIGURE_SUFFIXES", "plt", "PRIMARY_CONTROL"]
@@ -101,70 +104,134 @@ class _Drawn:
     limits: bool = False
 
 
-def _signal_panel(fig, layout: FixedGrid, spec, traces: Sequence[_Trace], signal: str, drawn: _Drawn,
-                  sharex=None) -> list:
-    """One signal in the grid cell `spec`: one axes, or two side by side when jsbsim-full needs its own scale."""
+def _groups(traces: Sequence[_Trace], signal: str) -> list[list[_Trace]]:
+    """The runs of one panel, or two groups side by side when jsbsim-full needs its own scale."""
     present = [t for t in traces if signal in t.frame]
     peaks: dict[str, float] = {}
     for trace in present:
         peaks[trace.run.plant_model] = max(peaks.get(trace.run.plant_model, 0.0), _peak(trace, signal))
-    groups = [present]
     if needs_own_scale(peaks):
-        groups = [[t for t in present if t.run.plant_model != "jsbsim-full"],
-                  [t for t in present if t.run.plant_model == "jsbsim-full"]]
-    specs = [spec] if len(groups) == 1 else layout.split(spec)
-    axes = []
-    for group, cell in zip(groups, specs):
-        ax = fig.add_subplot(cell, sharex=sharex or (axes[0] if axes else None))
-        for trace in group:
-            ax.plot(trace.frame["t_s"], trace.frame[signal], ls=trace.style, color=trace.color, lw=LINE_WIDTH)
-        drawn.commands |= _draw_commands(ax, group, signal)
-        drawn.limits |= _draw_limits(ax, group, signal)
-        ax.set_ylabel(axis_label(signal), fontsize=9)
-        ax.tick_params(labelsize=8)
-        compact_ticks(ax)
-        ax.grid(True, alpha=0.3)
-        if len(groups) > 1:
-            ax.set_title(", ".join(dict.fromkeys(t.run.plant_model for t in group)) + (" (own scale)" if axes else ""),
-                         fontsize=8, loc="right")
-        axes.append(ax)
-    return axes
+        return [[t for t in present if t.run.plant_model != "jsbsim-full"],
+                [t for t in present if t.run.plant_model == "jsbsim-full"]]
+    return [present]
+
+
+def _style_panel(ax) -> None:
+    ax.tick_params(labelsize=8)
+    compact_ticks(ax)
+    fixed_labels(ax)
+    ax.grid(True, alpha=0.3)
+
+
+def _draw_panel(ax, group: Sequence[_Trace], signal: str, drawn: _Drawn) -> None:
+    """The runs of `group`, their commands and the control limits of `signal` into `ax`, and its label."""
+    ax.set_ylabel(axis_label(signal), fontsize=9)
+    for trace in group:
+        ax.plot(trace.frame["t_s"], trace.frame[signal], ls=trace.style, color=trace.color, lw=LINE_WIDTH)
+    drawn.commands |= _draw_commands(ax, group, signal)
+    drawn.limits |= _draw_limits(ax, group, signal)
+
+
+@dataclass
+class _Built:
+    """A figure, its fixed layout and its panels (what a kept figure keeps)."""
+
+    fig: Any
+    layout: FixedGrid
+    panels: Any
+
+
+def _figure(key, size_in: tuple[float, float], n_rows: int, n_cols: int, handles: Sequence[Line2D], title: str,
+            panels, reuse: bool) -> _Built:
+    """The figure of a layout: the one kept for `key` (emptied) when `reuse`, else a new one whose panels are
+    `panels(fig, layout)`."""
+    kept = kept_figures.take(key) if reuse else None
+    if kept is not None:
+        kept_figures.empty(kept.fig)
+        kept.layout.set_title(title)
+        return kept
+    fig = Figure(figsize=size_in)
+    FigureCanvasAgg(fig)
+    layout = FixedGrid(fig, n_rows, n_cols, handles, title)
+    return _Built(fig, layout, panels(fig, layout))
+
+
+def _saved(key, built: _Built, path, formats) -> None:
+    """Save the figure of `built` to `path` (and `formats`) and keep it for the next figure of its layout."""
+    save_figure(built.fig, path, formats)
+    kept_figures.keep(key, built)
 
 
 def signal_grid(runs: Sequence[RunResult], rows: Sequence[Sequence[str | None]], title: str = "", width: float = 13.0,
                 row_height: float = 2.1, labels: Sequence[str] | None = None):
     """Signals of `runs` laid out as `rows` of exported column names (None leaves a cell empty): commands over
     outputs, control limits on controls, a shared time axis and one legend strip. Returns the figure."""
-    return _grid_figure(rows, _traces(runs, labels), title, width, row_height)
+    return _grid_figure(rows, _traces(runs, labels), title, width, row_height)[0].fig
+
+
+class _GridPanels:
+    """The axes of a signal grid, made when a cell first needs them: one panel per cell, or two side by side
+    (`FixedGrid.split`) where a plant needs its own scale. A kept figure keeps both kinds of a cell it has drawn,
+    the kind not drawn hidden. Every axes shares the time axis, which the lowest panel of each column labels.
+    `cells`: per row, True for a cell with a signal (which signal is the draw's: its label is set there)."""
+
+    def __init__(self, fig, layout: FixedGrid, cells: Sequence[Sequence[bool]]) -> None:
+        self.fig, self.layout = fig, layout
+        self.lowest = {j: max(i for i, row in enumerate(cells) if j < len(row) and row[j])
+                       for j in range(max(len(r) for r in cells))}
+        self.made: dict[tuple[int, int, int], list] = {}
+        self.first = None
+
+    def cell(self, i: int, j: int, n: int) -> list:
+        """The `n` axes (1 or 2) of cell (i, j), shown, and the cell's other kind hidden."""
+        if (i, j, n) not in self.made:
+            specs = [self.layout.grid[i, j]] if n == 1 else self.layout.split(self.layout.grid[i, j])
+            axes = []
+            for spec in specs:
+                ax = self.fig.add_subplot(spec, sharex=self.first)
+                self.first = self.first or ax
+                _style_panel(ax)
+                if i == self.lowest[j]:
+                    ax.set_xlabel("time $t$ (s)", fontsize=9)
+                else:
+                    ax.tick_params(labelbottom=False)
+                axes.append(ax)
+            self.made[i, j, n] = axes
+        for other in (1, 2):
+            for ax in self.made.get((i, j, other), ()):
+                ax.set_visible(other == n)
+        return self.made[i, j, n]
 
 
 def _grid_figure(rows: Sequence[Sequence[str | None]], traces: Sequence[_Trace], title: str, width: float,
-                 row_height: float = 2.1):
-    columns = max(len(r) for r in rows)
-    fig = plt.figure(figsize=(width, row_height * len(rows) + 1.1))
+                 row_height: float = 2.1, reuse: bool = False) -> tuple[_Built, tuple]:
+    """(the built figure, its layout key): the signal grid of `traces`; with `reuse`, drawn into a kept figure
+    of the same layout where there is one."""
     handles = [Line2D([], [], color=t.color, ls=t.style, lw=LINE_WIDTH, label=t.label) for t in traces]
-    layout = FixedGrid(fig, len(rows), columns, handles + [Line2D([], [], label="command"),
-                                                           Line2D([], [], label="control limit")], title)
-    drawn, first, lowest = _Drawn(), None, {}
+    placeholders = handles + [Line2D([], [], label="command"), Line2D([], [], label="control limit")]
+    size = (width, row_height * len(rows) + 1.1)
+    cells = tuple(tuple(signal is not None for signal in row) for row in rows)
+    key = ("grid", cells, FixedGrid.geometry(size, len(rows), [h.get_label() for h in placeholders], title))
+    built = _figure(key, size, len(rows), max(len(r) for r in rows), placeholders, title,
+                    lambda fig, layout: _GridPanels(fig, layout, cells), reuse)
+    drawn = _Drawn()
     for i, row in enumerate(rows):
         for j, signal in enumerate(row):
             if signal is None:
                 continue
-            axes = _signal_panel(fig, layout, layout.grid[i, j], traces, signal, drawn, sharex=first)
-            first = first or axes[0]
-            for ax in axes:
-                ax.tick_params(labelbottom=False)
-            lowest[j] = axes
-    for axes in lowest.values():  # the lowest panel of each column carries the time axis
-        for ax in axes:
-            ax.tick_params(labelbottom=True)
-            ax.set_xlabel("time $t$ (s)", fontsize=9)
+            groups = _groups(traces, signal)
+            axes = built.panels.cell(i, j, len(groups))
+            for ax, group in zip(axes, groups):
+                _draw_panel(ax, group, signal, drawn)
+                if len(groups) > 1:
+                    ax.set_title(", ".join(dict.fromkeys(t.run.plant_model for t in group))
+                                 + (" (own scale)" if ax is not axes[0] else ""), fontsize=8, loc="right", y=TITLE_Y)
     if drawn.commands:
         handles.append(Line2D([], [], label="command", **{k: v for k, v in COMMAND_STYLE.items() if k != "zorder"}))
     if drawn.limits:
         handles.append(Line2D([], [], label="control limit", **{k: v for k, v in _LIMIT_STYLE.items() if k != "zorder"}))
-    layout.legend(handles)
-    return fig
+    built.layout.legend(handles)
+    return built, key
 
 
 def history_rows(outputs: Sequence[str]) -> list[list[str]]:
@@ -179,11 +246,21 @@ def plot_history(results: Sequence[RunResult], path: str | Path | None = None, t
                  formats: Sequence[str] = ()):
     """The quantities of the paper's Fig. 2 (outputs, errors, controls, body rates, alpha) for one run or
     overlaid runs of one case; saved to `path` (and `formats`, e.g. ('svg',)) if given, else returned."""
-    fig = _grid_figure(history_rows(results[0].output_names), _traces(results), title, width=13.0)
-    if path is not None:
-        save_figure(fig, path, formats)
-        return None
-    return fig
+    built, key = _grid_figure(history_rows(results[0].output_names), _traces(results), title, width=13.0,
+                              reuse=path is not None)
+    if path is None:
+        return built.fig
+    _saved(key, built, path, formats)
+    return None
+
+
+def _error_axes(layout: FixedGrid, n_outputs: int, n_groups: int):
+    axes = layout.grid.subplots(sharex=True, squeeze=False)
+    for j in range(n_groups):
+        for i in range(n_outputs):
+            _style_panel(axes[i][j])
+        axes[-1][j].set_xlabel("time $t$ (s)", fontsize=9)
+    return axes
 
 
 def plot_errors(results: Sequence[RunResult], path: str | Path | None, title: str = "", formats: Sequence[str] = ()):
@@ -196,27 +273,23 @@ def plot_errors(results: Sequence[RunResult], path: str | Path | None, title: st
     traces = _traces(results)
     groups = [[t for t in traces if t.run.plant_model != "jsbsim-full"], [t for t in traces if t.run.plant_model == "jsbsim-full"]]
     groups = [g for g in groups if g]
-    fig = plt.figure(figsize=(6.5 * len(groups), 2.0 * len(outputs) + 1.1))
+    size = (6.5 * len(groups), 2.0 * len(outputs) + 1.1)
     handles = [Line2D([], [], color=t.color, ls=t.style, lw=LINE_WIDTH, label=t.label) for t in traces]
-    layout = FixedGrid(fig, len(outputs), len(groups), handles, title)
-    axes = layout.grid.subplots(sharex=True, squeeze=False)
+    key = ("errors", len(outputs), len(groups), FixedGrid.geometry(size, len(outputs), [h.get_label() for h in handles], title))
+    built = _figure(key, size, len(outputs), len(groups), handles, title,
+                    lambda fig, layout: _error_axes(layout, len(outputs), len(groups)), path is not None)
+    axes = built.panels
+    drawn = _Drawn()
     for j, group in enumerate(groups):
         for i, output in enumerate(outputs):
-            ax = axes[i][j]
-            for trace in group:
-                ax.plot(trace.frame["t_s"], trace.frame[f"{output}_err_deg"], ls=trace.style, color=trace.color, lw=LINE_WIDTH)
-            ax.set_ylabel(axis_label(f"{output}_err_deg"), fontsize=9)
-            ax.tick_params(labelsize=8)
-            compact_ticks(ax)
-            ax.grid(True, alpha=0.3)
+            _draw_panel(axes[i][j], group, f"{output}_err_deg", drawn)
         if len(groups) > 1:
             axes[0][j].set_title(", ".join(t.run.plant_model for t in group) + (" (own scale)" if j else ""), fontsize=9,
-                                 loc="right")
-        axes[-1][j].set_xlabel("time $t$ (s)", fontsize=9)
-    layout.legend()
+                                 loc="right", y=TITLE_Y)
+    built.layout.legend(handles)
     if path is None:
-        return fig
-    save_figure(fig, path, formats)
+        return built.fig
+    _saved(key, built, path, formats)
     return None
 
 
@@ -317,4 +390,4 @@ def compare_figure(runs: Sequence[RunResult], signals: Sequence[str] | None = No
     settings = differing_settings(runs)
     labels = [f"{run.label}: {s}" if s else run.label for run, s in zip(runs, settings)]
     rows = _compare_rows(signals)
-    return _grid_figure(rows, _traces(runs, labels), "", width=6.5 * max(len(r) for r in rows), row_height=2.2)
+    return _grid_figure(rows, _traces(runs, labels), "", width=6.5 * max(len(r) for r in rows), row_height=2.2)[0].fig

@@ -18,12 +18,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.ticker import MaxNLocator, ScalarFormatter  # noqa: E402
+from matplotlib.transforms import offset_copy  # noqa: E402
 
 from ..atomic import write_bytes_atomic  # noqa: E402
 from ..units import unit_of  # noqa: E402
 
 __all__ = ["plt", "PLANT_COLORS", "COMMAND_COLOR", "FIGURE_SUFFIXES", "plant_color", "run_styles", "symbol", "axis_label",
-           "legend_strip", "needs_own_scale", "save_figure", "SPLIT_RATIO", "LINE_WIDTH", "FixedGrid", "compact_ticks"]
+           "legend_strip", "needs_own_scale", "save_figure", "SPLIT_RATIO", "LINE_WIDTH", "FixedGrid", "compact_ticks",
+           "fixed_labels", "TITLE_Y"]
 
 #: one colour per plant in every figure (state signals are told apart by panel, not by colour)
 PLANT_COLORS = {"paper": "#1f77b4", "jsbsim": "#d62728", "jsbsim-full": "#2ca02c", "jsbsim-aircraft": "#9467bd"}
@@ -34,6 +36,9 @@ LINE_WIDTH = 1.4
 #: runs of the same plant: solid, dashed, dotted, dash-dot (patterns long enough to show between points)
 _RUN_STYLES = ("-", (0, (6, 2.5)), (0, (1.2, 1.8)), (0, (7, 2, 1.5, 2)))
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+#: panel titles at a fixed height (matplotlib would otherwise measure the panel's tick labels at every draw to lift a
+#: title above an offset text; FixedGrid leaves a row gap for either, the title on the right, the offset on the left)
+TITLE_Y = 1.0
 #: a plant whose peak in a panel is this many times the others' gets its own scale beside them
 SPLIT_RATIO = 20.0
 
@@ -87,10 +92,14 @@ def needs_own_scale(peaks: dict[str, float]) -> bool:
 
 def _legend_columns(fig, handles: Sequence[Line2D]) -> int:
     """Legend columns: one row when the labels fit the figure's width, else as many columns as fit."""
-    width_chars = fig.get_figwidth() * 72 / 9 * 1.6  # 9-pt text, about 0.6 em per character
-    widest = max(len(h.get_label()) for h in handles) + 6
-    fits = sum(len(h.get_label()) + 6 for h in handles) <= width_chars
-    return min(len(handles) if fits else max(1, int(width_chars // widest)), len(handles))
+    return _columns_for(fig.get_figwidth(), [h.get_label() for h in handles])
+
+
+def _columns_for(width_in: float, labels: Sequence[str]) -> int:
+    width_chars = width_in * 72 / 9 * 1.6  # 9-pt text, about 0.6 em per character
+    widest = max(len(label) for label in labels) + 6
+    fits = sum(len(label) + 6 for label in labels) <= width_chars
+    return min(len(labels) if fits else max(1, int(width_chars // widest)), len(labels))
 
 
 def legend_strip(fig, handles: Iterable[Line2D]) -> None:
@@ -112,6 +121,10 @@ LEGEND_ROW_IN = 0.24
 TITLE_IN = 0.3  # per line of the title
 #: the least height of a panel: a figure whose legend or title would squeeze its panels below it grows instead
 MIN_PANEL_IN = 1.2
+#: the axis labels' places, fixed like the margins: the y label's edge this far left of its panel (the widest
+#: tick labels with their ticks and pads take 0.44 in), the time label's top this far below it (0.21 in)
+Y_LABEL_IN = 0.56
+X_LABEL_IN = 0.26
 
 
 class FixedGrid:
@@ -121,23 +134,37 @@ class FixedGrid:
 
     def __init__(self, fig, n_rows: int, n_cols: int, handles: Sequence[Line2D], title: str = "") -> None:
         self.fig, self.handles = fig, list(handles)
-        width, height = fig.get_size_inches()
-        self.columns = _legend_columns(fig, self.handles) if self.handles else 1
-        legend_rows = -(-len(self.handles) // self.columns) if self.handles else 0
-        top = TITLE_IN * (title.count("\n") + 1 if title else 0) + ROW_GAP_IN
+        width, height, legend_rows, title_lines = self.geometry(
+            tuple(fig.get_size_inches()), n_rows, [h.get_label() for h in self.handles], title)
+        top = TITLE_IN * title_lines + ROW_GAP_IN
         bottom = X_AXIS_IN + legend_rows * LEGEND_ROW_IN + 0.1
-        needed = top + bottom + n_rows * MIN_PANEL_IN + (n_rows - 1) * ROW_GAP_IN
-        if height < needed:  # a long legend or title: the figure grows, the panels keep their height
-            fig.set_figheight(needed)
-            height = needed
+        if fig.get_figheight() != height:  # a long legend or title: the figure grows, the panels keep their height
+            fig.set_figheight(height)
         axes_w = (width - Y_GUTTER_IN - RIGHT_IN - (n_cols - 1) * Y_GUTTER_IN) / n_cols
         axes_h = (height - top - bottom - (n_rows - 1) * ROW_GAP_IN) / n_rows
         self.grid = fig.add_gridspec(n_rows, n_cols, left=Y_GUTTER_IN / width, right=1 - RIGHT_IN / width,
                                      bottom=bottom / height, top=1 - top / height, wspace=Y_GUTTER_IN / axes_w,
                                      hspace=ROW_GAP_IN / axes_h)
         self.axes_w = axes_w
+        self.set_title(title)
+
+    def set_title(self, title: str) -> None:
+        """The figure's title, above the panels (the room for it was left by its number of lines)."""
         if title:
-            fig.suptitle(title, fontsize=11, y=1 - 0.08 / height, va="top")
+            self.fig.suptitle(title, fontsize=11, y=1 - 0.08 / self.fig.get_figheight(), va="top")
+
+    @staticmethod
+    def geometry(size_in: tuple[float, float], n_rows: int, labels: Sequence[str], title: str
+                 ) -> tuple[float, float, int, int]:
+        """(width, height in inches, legend rows, title lines) of a grid of `n_rows` in a figure of
+        `size_in` with the legend `labels` and `title`: everything of the layout that is not the panels'."""
+        width, height = size_in
+        columns = _columns_for(width, labels) if labels else 1
+        legend_rows = -(-len(labels) // columns) if labels else 0
+        title_lines = title.count("\n") + 1 if title else 0
+        needed = (TITLE_IN * title_lines + ROW_GAP_IN + X_AXIS_IN + legend_rows * LEGEND_ROW_IN + 0.1
+                  + n_rows * MIN_PANEL_IN + (n_rows - 1) * ROW_GAP_IN)
+        return float(width), float(max(height, needed)), legend_rows, title_lines
 
     def split(self, spec) -> list:
         """A cell as two panels side by side, each with room for its own y tick labels."""
@@ -145,10 +172,21 @@ class FixedGrid:
         return list(spec.subgridspec(1, 2, wspace=Y_GUTTER_IN / half))
 
     def legend(self, handles: Sequence[Line2D] | None = None) -> None:
+        """The legend strip of `handles` (default: those the layout was made for; fewer or shorter ones take no
+        more rows than those did)."""
         handles = list(handles) if handles is not None else self.handles
         if handles:
             self.fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.05 / self.fig.get_figheight()),
-                            ncols=min(self.columns, len(handles)), fontsize=9, frameon=False)
+                            ncols=_legend_columns(self.fig, handles), fontsize=9, frameon=False)
+
+
+def fixed_labels(ax) -> None:
+    """Put `ax`'s axis labels at the fixed distances Y_LABEL_IN and X_LABEL_IN from the panel (matplotlib would
+    otherwise measure the tick labels of every panel at every draw to place them: a fifth of a 19-panel figure),
+    so that the labels of a column line up."""
+    fig = ax.get_figure()
+    ax.yaxis.set_label_coords(0.0, 0.5, transform=offset_copy(ax.transAxes, fig, x=-Y_LABEL_IN, y=0.0, units="inches"))
+    ax.xaxis.set_label_coords(0.5, 0.0, transform=offset_copy(ax.transAxes, fig, x=0.0, y=-X_LABEL_IN, units="inches"))
 
 
 _SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
