@@ -3,7 +3,10 @@ them in every format and read the exports back."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
+import pandas as pd
 import pytest
 
 from jsb_npc import load_case, load_run, run_scenario
@@ -140,6 +143,23 @@ def test_run_with_format_writes_the_export(tmp_path):
     frame, meta = read_export(tmp_path / "A1.2-paper" / "export.mat")
     history = load_run(tmp_path / "A1.2-paper").to_pandas()
     np.testing.assert_array_equal(frame.to_numpy(), history.to_numpy())
+
+
+def test_a_csv_history_holds_every_exported_value_bit_for_bit(flown, tmp_path):
+    """history.csv (pyarrow's writer) holds the shortest decimal that reads back as the same double: read back,
+    every exported value equals the run's bit for bit, NaN (a diverged run's empty fields), infinities, subnormal
+    and huge values included; the header is the plain column names."""
+    result = flown[1]
+    data = result.data.copy()
+    data[1, 1:5] = [np.nan, -1e-300, 5e-324, 1e300]
+    data[2, 1:4] = [np.inf, -np.inf, 0.1 + 0.2]
+    result = dataclasses.replace(result, data=data)
+    expected = result.to_pandas()
+    path = result.save(tmp_path, figure=False) / "history.csv"
+    assert path.read_text().splitlines()[0] == ",".join(expected.columns)
+    back = pd.read_csv(path, dtype=float)
+    assert list(back.columns) == list(expected.columns)
+    assert np.array_equal(back.to_numpy(), expected.to_numpy(), equal_nan=True)
 
 
 @pytest.mark.parametrize("fmt", ["csv", "parquet"])

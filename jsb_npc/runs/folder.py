@@ -89,6 +89,18 @@ def thinned(frame: pd.DataFrame, every: int) -> pd.DataFrame:
     return frame.iloc[rows]
 
 
+def write_history_csv(frame: pd.DataFrame, path: Path) -> None:
+    """`frame` as CSV, without its index: pyarrow's writer (the shortest decimal that reads back the same double,
+    as pandas writes; an empty field for NaN), about half of pandas' time; the header unquoted, as pandas writes
+    it (the exported names have no commas or quotes)."""
+    import pyarrow as pa
+    from pyarrow import csv
+
+    with open(path, "wb") as out:
+        out.write((",".join(frame.columns) + "\n").encode())
+        csv.write_csv(pa.Table.from_pandas(frame, preserve_index=False), out, csv.WriteOptions(include_header=False))
+
+
 def save_run(result: RunResult, out_dir: str | Path, figure: bool = True, folder: str | None = None,
              history_every: int = 1, history_format: str = "csv") -> Path:
     """Write `out_dir/<folder>/` atomically (default `<name>-<model>`); returns its path. The history keeps every
@@ -105,7 +117,7 @@ def save_run(result: RunResult, out_dir: str | Path, figure: bool = True, folder
         if history_format == "parquet":
             history.to_parquet(tmp / HISTORY_FILES["parquet"], index=False)
         else:
-            history.to_csv(tmp / HISTORY_FILE, index=False)
+            write_history_csv(history, tmp / HISTORY_FILE)
         (tmp / "metrics.json").write_text(json.dumps(result.metrics, indent=2) + "\n")
         (tmp / "scenario.toml").write_text(dumps_toml(result.scenario, header=f"Resolved scenario of run {result.name}"))
         (tmp / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
