@@ -69,19 +69,23 @@ def _case_on(base: Scenario, plant: str) -> Scenario:
     return base.for_plant(plant) if base.plant.model == "jsbsim-aircraft" else base.with_overrides([f"plant.model={plant}"])
 
 
+def _saving(history: tuple) -> dict:
+    every, history_format = history or (HISTORY_EVERY, HISTORY_FORMAT)
+    return {"figure": False, "history_every": every, "history_format": history_format}
+
+
 def _run_case(case: str, plants: Sequence[str], out_dir: Path, overrides: Sequence[str] = (), history: tuple = (),
               figure_formats: Sequence[str] = ()) -> dict:
     """Fly one case on every plant, save the runs (history thinned as `history` = (every, format) says; no
-    history.png of their own: the case's two figures overlay them) and the figures, measure agreement (in a worker
-    process). Figures and metrics use every row."""
-    every, history_format = history or (HISTORY_EVERY, HISTORY_FORMAT)
+    history.png of their own: the case's two figures overlay them) and the figures (in a worker process).
+    Figures and metrics use every row."""
     base = load_case(case).with_overrides(list(overrides))
     plants = case_plants(base, plants)
     results = []
     for plant in plants:
         result = run_scenario(_case_on(base, plant))
         results.append(result)
-        result.save(out_dir, figure=False, history_every=every, history_format=history_format)  # the case figures show it
+        result.save(out_dir, **_saving(history))  # the case figures show it
     errors_png, panels_png = _figure_names(base)
     figures = out_dir / "figures"
     plot_errors(results, figures / errors_png, title=f"{case}: tracking errors", formats=figure_formats)
@@ -93,15 +97,41 @@ def _run_case(case: str, plants: Sequence[str], out_dir: Path, overrides: Sequen
     if "paper" in by_model and "jsbsim-aircraft" in by_model:
         outcome["aircraft_agreement"] = {"difference": max_state_difference(by_model["paper"], by_model["jsbsim-aircraft"]),
                                          "gap": max_kinematic_gap(by_model["jsbsim-aircraft"])}
-    if "paper" in by_model and "jsbsim" in by_model:
-        check = run_scenario(base.with_overrides(["plant.model=jsbsim", "plant.kinematics=paper",
-                                                  f"name={case}-paper-kinematics"]))
-        check.save(out_dir, figure=False, history_every=every, history_format=history_format)
-        outcome["agreement"] = {
-            "jsbsim": max_state_difference(by_model["paper"], by_model["jsbsim"]),
-            "jsbsim, paper kinematics": max_state_difference(by_model["paper"], check),
-            "gap": max_kinematic_gap(by_model["jsbsim"]),
-        }
+    return outcome
+
+
+def _checks_kinematics(base: Scenario, plants: Sequence[str]) -> bool:
+    """True when the case flies on both the paper model and jsbsim: then jsbsim with the paper's kinematics is
+    flown too, to tell the kinematics' share of their difference from the rest."""
+    return {"paper", "jsbsim"} <= set(case_plants(base, plants))
+
+
+def _run_kinematics_check(case: str, out_dir: Path, overrides: Sequence[str] = (), history: tuple = ()):
+    """The case on jsbsim with the paper's kinematics, saved (a task of its own: it evens out the workers)."""
+    base = load_case(case).with_overrides(list(overrides))
+    check = run_scenario(base.with_overrides(["plant.model=jsbsim", "plant.kinematics=paper",
+                                              f"name={case}-paper-kinematics"]))
+    check.save(out_dir, **_saving(history))
+    return check
+
+
+def _task(item: tuple[str, str], plants: Sequence[str], out_dir: Path, overrides: Sequence[str], history: tuple,
+          figure_formats: Sequence[str]):
+    kind, case = item
+    if kind == "case":
+        return _run_case(case, plants, out_dir, overrides, history, figure_formats)
+    return _run_kinematics_check(case, out_dir, overrides, history)
+
+
+def _with_agreement(outcome: dict, check) -> dict:
+    """The outcome of a case with its agreement of the paper model, jsbsim and jsbsim with the paper's
+    kinematics (`check`)."""
+    by_model = {r.plant_model: r for r in outcome["results"]}
+    outcome["agreement"] = {
+        "jsbsim": max_state_difference(by_model["paper"], by_model["jsbsim"]),
+        "jsbsim, paper kinematics": max_state_difference(by_model["paper"], check),
+        "gap": max_kinematic_gap(by_model["jsbsim"]),
+    }
     return outcome
 
 
@@ -253,16 +283,19 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
             _case_on(base, plant)
     out_dir = Path(out_dir)
     (out_dir / "figures").mkdir(parents=True, exist_ok=True)
-    work = partial(_run_case, plants=plants, out_dir=out_dir, overrides=tuple(overrides),
+    work = partial(_task, plants=plants, out_dir=out_dir, overrides=tuple(overrides),
                    history=(history_every, history_format), figure_formats=figure_formats)
     compiling = warm_kernel()  # loaded once here, inherited by the forked workers
     if compiling and verbose:
         print(f"reproduce: compiled the step kernel in {compiling:.1f} s (once: cached in {kernel_cache_dir()})", flush=True)
-    # the aircraft cases first: they fly the reference loop (about 3 times a paper case), and a long case
-    # submitted last would keep one worker busy while the other waits; the report keeps the cases' order
-    order = sorted(range(len(cases)), key=lambda i: cases[i] not in AIRCRAFT_CASES)
-    flown = list(run_in_processes(work, [cases[i] for i in order], jobs, label="reproduce", progress=verbose))
-    outcomes = [outcome for _, outcome in sorted(zip(order, flown))]
+    # longest first, so that the workers end together: the aircraft cases (about 3 times a paper case), the paper
+    # cases, then the short kinematics checks; the report keeps the cases' order
+    order = sorted(cases, key=lambda c: c not in AIRCRAFT_CASES)
+    checked = [c for c in order if _checks_kinematics(load_case(c).with_overrides(list(overrides)), plants)]
+    items = [("case", c) for c in order] + [("check", c) for c in checked]
+    flown = dict(zip(items, run_in_processes(work, items, jobs, label="reproduce", progress=verbose)))
+    outcomes = [flown["case", c] if c not in checked else _with_agreement(flown["case", c], flown["check", c])
+                for c in cases]
     case_runs = [CaseRuns.of(o["base"], o["results"]) for o in outcomes]
     agreement = {o["case"]: o["agreement"] for o in outcomes if o["agreement"]}
     meta = run_metadata()
