@@ -1,7 +1,5 @@
 """`python -m jsb_npc` is the `jsb-npc` command."""
 
-import sys
+from .cli import console
 
-from .cli import main
-
-sys.exit(main())
+console()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import hashlib
 import os
 import sys
@@ -367,5 +368,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+def console() -> None:
+    """The `jsb-npc` command: `main()`, then the exit. The objects left at the end (numba's and matplotlib's,
+    about 200,000) are frozen first, so that the interpreter's last garbage collections skip them: they took
+    0.3-0.8 s of every command's wall time. Nothing is lost: files are closed and atexit handlers still run."""
+    code = main()
+    gc.freeze()
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    console()
