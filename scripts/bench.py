@@ -141,23 +141,39 @@ def bench_single_runs(cold: bool) -> dict[str, float]:
     return out
 
 
-def bench_reproduce(bare_us: float, bare_full_us: float) -> dict[str, float]:
+def bench_reproduce(rounds: int = 3) -> dict[str, float]:
     """The default reproduce (2 processes) over its floor: the sum over its runs of steps x the bare step of their
-    JSBSim aircraft (0 for the paper plant, which has none; the F-16's own bare step for jsbsim-aircraft)."""
-    f16, _ = build_simulation(load_case("F16.1"))
-    bare_f16_us = statistics.median(bare_block_s(f16.plant, 2000) / 2000 for _ in range(3)) * 1e6
-    f16.plant.close()
-    bare = {"paper": 0.0, "jsbsim": bare_us, "jsbsim-full": bare_full_us, "jsbsim-aircraft": bare_f16_us}
-    with tempfile.TemporaryDirectory() as tmp:
-        wall = _cli("reproduce", "--out", tmp)
-        floor = 0.0
-        for meta_file in Path(tmp).glob("*/meta.json"):
-            plant = json.loads(meta_file.read_text())["plant_model"]
-            steps = json.loads((meta_file.parent / "metrics.json").read_text())["steps"]
-            floor += steps * bare[plant] * 1e-6
-        size = sum(p.stat().st_size for p in Path(tmp).rglob("*") if p.is_file()) / 2**20
-    return {"f16_bare_run_us": bare_f16_us, "reproduce_wall_s": wall, "reproduce_floor_s": floor,
-            "reproduce_over_floor": wall / floor, "reproduce_size_mb": size}
+    JSBSim aircraft (0 for the paper plant, which has none; the F-16's own bare step for jsbsim-aircraft), the
+    bare steps timed just before and just after each of `rounds` reproduces (their mean); medians over the rounds."""
+    scenarios = {"jsbsim": load_case("A1.2").with_overrides(["plant.model=jsbsim"]),
+                 "jsbsim-full": load_case("A1.2").with_overrides(["plant.model=jsbsim-full"]),
+                 "jsbsim-aircraft": load_case("F16.1")}  # the F-16 as the case flies it
+    simulations = {p: build_simulation(scenario)[0] for p, scenario in scenarios.items()}
+    for simulation in simulations.values():
+        bare_block_s(simulation.plant, 5000)  # warm: the first block of a new aircraft is up to 1.5 times slower
+    walls, floors, ratios, bares, size = [], [], [], [], 0.0
+
+    def bare_steps() -> dict[str, float]:
+        return {p: statistics.median(bare_block_s(s.plant, 5000) / 5000 for _ in range(3)) for p, s in simulations.items()}
+
+    for _ in range(rounds):
+        before = bare_steps()
+        with tempfile.TemporaryDirectory() as tmp:
+            wall = _cli("reproduce", "--out", tmp, cwd=tmp)
+            after = bare_steps()
+            bare = {"paper": 0.0, **{p: (before[p] + after[p]) / 2 for p in before}}
+            floor = 0.0
+            for meta_file in Path(tmp).glob("*/meta.json"):
+                plant = json.loads(meta_file.read_text())["plant_model"]
+                steps = json.loads((meta_file.parent / "metrics.json").read_text())["steps"]
+                floor += steps * bare[plant]
+            size = sum(p.stat().st_size for p in Path(tmp).rglob("*") if p.is_file()) / 2**20
+        walls.append(wall), floors.append(floor), ratios.append(wall / floor), bares.append(bare)
+    for simulation in simulations.values():
+        simulation.plant.close()
+    return {"f16_bare_run_us": statistics.median(b["jsbsim-aircraft"] for b in bares) * 1e6,
+            "reproduce_wall_s": statistics.median(walls), "reproduce_floor_s": statistics.median(floors),
+            "reproduce_over_floor": statistics.median(ratios), "reproduce_size_mb": size}
 
 
 def bench_study(runs: int, bare_full_us: float) -> dict[str, float]:
@@ -217,7 +233,7 @@ def main() -> None:
     figures.update(bench_cosimulation())
     figures.update(bench_single_runs(cold=not args.quick))
     if not args.quick:
-        figures.update(bench_reproduce(figures["jsbsim_bare_run_us"], figures["jsbsim_full_bare_run_us"]))
+        figures.update(bench_reproduce())
         figures.update(bench_study(160, figures["jsbsim_full_bare_run_us"]))
     targets = {"cosim_over_bare_ratio": "<= 1.5", "cosim_over_bare_ratio_full": "<= 1.5",
                "paper_over_jsbsim_ratio": "<= 0.2", "full_runs_per_s_per_core": ">= 5", "reproduce_over_floor": "<= 4",
