@@ -7,6 +7,7 @@ controller step between reading its 13 properties through bound node getters and
 
 from __future__ import annotations
 
+import gc
 import itertools
 import math
 import time
@@ -65,13 +66,19 @@ def warm_kernel() -> float:
 
     before, started = kernel.compiled_count(), time.perf_counter()
     base = load_case("A1.2").with_overrides(["duration_s=0.003"])
-    for overrides in (["plant.model=paper"], ["plant.model=jsbsim"], ["plant.model=jsbsim", "plant.input_delay=refresh"],
-                      ["plant.model=jsbsim", "timing.control_dt_s=0.003"]):
-        simulation, x0 = build_simulation(base.with_overrides(overrides))
-        try:
-            simulation.run(x0, engine="kernel")
-        finally:
-            simulation.plant.close()
+    collecting = gc.isenabled()
+    gc.disable()  # numba's first load makes some 10^5 objects and no garbage: its collections took a quarter of it
+    try:
+        for overrides in (["plant.model=paper"], ["plant.model=jsbsim"], ["plant.model=jsbsim", "plant.input_delay=refresh"],
+                          ["plant.model=jsbsim", "timing.control_dt_s=0.003"]):
+            simulation, x0 = build_simulation(base.with_overrides(overrides))
+            try:
+                simulation.run(x0, engine="kernel")
+            finally:
+                simulation.plant.close()
+    finally:
+        if collecting:
+            gc.enable()
     return time.perf_counter() - started if kernel.compiled_count() > before else 0.0
 
 
