@@ -154,6 +154,11 @@ def test_a_kept_figure_draws_the_same_image_as_a_new_one(runs, tmp_path):
     new, reused = images(kept=False), images(kept=True)
     assert len(set(new)) == len(sets) * 2  # the sets do draw different images
     assert [a == b for a, b in zip(new, reused)] == [True] * len(new)
+    with plt.rc_context({"xtick.major.size": 9.0, "ytick.major.width": 2.0}):  # a figure kept under other settings
+        plot_history(sets["R1"], tmp_path / "other.png", title="R1")  # is not drawn into
+        kept_figures.clear()
+        plot_history(sets["R1"], tmp_path / "new.png", title="R1")
+    assert (tmp_path / "other.png").read_bytes() == (tmp_path / "new.png").read_bytes() != new[order.index("R1") * 2]
     kept_figures.clear()
 
 
