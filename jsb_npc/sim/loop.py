@@ -80,12 +80,14 @@ class Simulation:
             engine = os.environ.get("JSB_NPC_ENGINE", "auto")
         if engine not in ("auto", "kernel", "reference"):
             raise ValueError(f"engine {engine!r}: allowed auto, kernel, reference")
+        reason = "asked for" if engine == "reference" else ""
         if (engine == "auto" and "jsb_npc.control.kernel" not in sys.modules
                 and self.n_periods * self.n_sub < KERNEL_MIN_STEPS):
-            engine = "reference"  # loading the compiled kernel (about 1 s) would cost this run more than it saves
+            # loading the compiled kernel (about 1 s) would cost this run more than it saves
+            engine, reason = "reference", f"a run of under {KERNEL_MIN_STEPS:,} steps, the kernel not loaded"
 
         started = time.perf_counter()
-        reason = supports(self) if engine != "reference" else "asked for"
+        reason = reason or supports(self)
         if engine == "kernel" and reason:
             raise ValueError(f"the compiled kernel does not cover {reason}")
         self.controller.reset()
