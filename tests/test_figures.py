@@ -13,9 +13,9 @@ import pytest
 
 from jsb_npc import load_case, run_scenario
 from jsb_npc.report import kept_figures
-from jsb_npc.report.figures import compare_figure, plot_errors, plot_history
+from jsb_npc.report.figures import compare_figure, plot_errors, plot_history, signal_grid
 from jsb_npc.report.study_figures import SERIES_STYLES, plot_speed_grid, plot_worst_case
-from jsb_npc.report.style import PLANT_COLORS, axis_label, needs_own_scale, plt
+from jsb_npc.report.style import MAX_TICK_CHARS, PLANT_COLORS, axis_label, needs_own_scale, plt
 from jsb_npc.studies.robustness import _actuator_text
 
 _UNIT = re.compile(r"\((deg|deg/s|ft/s|lbf/ft\$\^2\$|g|s)\)$")
@@ -133,11 +133,15 @@ def test_error_figure_columns_per_scale(runs):
 
 def test_a_kept_figure_draws_the_same_image_as_a_new_one(runs, tmp_path):
     """A saved figure is drawn into the one kept from the figure before it (reproduce: one per layout and worker),
-    whatever that one showed: other runs, other panels split for a plant's own scale, other outputs (R1's alpha).
+    whatever that one showed: other runs, other panels split for a plant's own scale, other outputs (R1's alpha),
+    signals without a finite value.
     Every image must equal the one a new figure gives, byte for byte."""
     r1 = run_scenario(load_case("R1").with_overrides(["duration_s=1.5"]))
+    data = runs["a11"].data.copy()
+    data[:, runs["a11"].columns.index("V_fps")] = data[:, runs["a11"].columns.index("phi_err")] = np.nan
+    no_data = dataclasses.replace(runs["a11"], data=data)  # panels with no finite value: matplotlib keeps the view
     sets = {"three plants, split": [runs["paper"], runs["jsbsim"], runs["full"]], "two runs": [runs["a11"], runs["paper"]],
-            "R1": [r1], "split errors only": [runs["paper"], runs["full"]]}
+            "R1": [r1], "split errors only": [runs["paper"], runs["full"]], "NaN signals": [no_data]}
     order = list(sets) + list(sets)[::-1]
 
     def images(kept: bool) -> list[bytes]:
@@ -160,6 +164,31 @@ def test_a_kept_figure_draws_the_same_image_as_a_new_one(runs, tmp_path):
         plot_history(sets["R1"], tmp_path / "new.png", title="R1")
     assert (tmp_path / "other.png").read_bytes() == (tmp_path / "new.png").read_bytes() != new[order.index("R1") * 2]
     kept_figures.clear()
+
+
+def test_a_grid_column_without_signals_is_left_empty(runs):
+    fig = signal_grid([runs["paper"]], [["theta_deg", None], ["beta_deg", None]])
+    _check_reader_rules(fig)
+    assert [ax.get_ylabel() for ax in fig.axes] == [r"$\theta$ (deg)", r"$\beta$ (deg)"]
+
+
+@pytest.mark.parametrize(("low", "high", "offset"), [(-12.5, -12.4, "−12"), (-9990.0, -9980.0, "−9900"),
+                                                     (-123.4, -123.3, "−123"), (0.5, 0.5001, "×10⁻⁴ +0.5"),
+                                                     (0.0, 0.003, "×10⁻³"), (0.0, 3e5, "×10⁵")])
+def test_tick_labels_stay_short_with_their_offset_written_plainly(runs, low, high, offset):
+    """A narrow range away from zero (labels like −12.525) moves its common part into the offset text, so that
+    no label is longer than the gutter beside the fixed axis label allows; the offset reads as a reader writes
+    it."""
+    data = runs["paper"].data.copy()
+    data[:, runs["paper"].columns.index("V_fps")] = np.linspace(low, high, len(data))
+    fig = signal_grid([dataclasses.replace(runs["paper"], data=data)], [["V_fps"]], width=6.5)
+    renderer = _drawn(fig)
+    ax = fig.axes[0]
+    shown = [t.get_text() for t in ax.get_yticklabels() if t.get_visible() and t.get_text()
+             and ax.get_ylim()[0] <= t.get_position()[1] <= ax.get_ylim()[1]]
+    assert shown and max(map(len, shown)) <= MAX_TICK_CHARS, shown
+    assert ax.yaxis.offsetText.get_text() == offset
+    _check_labels_clear(fig, renderer, [ax])
 
 
 def test_compare_pairs_output_and_error_and_names_what_differs(runs):

@@ -141,19 +141,21 @@ class _Built:
     panels: Any
 
 
-def _figure(key, size_in: tuple[float, float], n_rows: int, n_cols: int, handles: Sequence[Line2D], title: str,
-            panels, reuse: bool) -> _Built:
-    """The figure of a layout: the one kept for `key` (emptied) when `reuse`, else a new one whose panels are
-    `panels(fig, layout)`."""
+def _figure(kind: str, cells, size_in: tuple[float, float], handles: Sequence[Line2D], title: str, panels,
+            reuse: bool) -> tuple[_Built, tuple]:
+    """(the figure, its layout key) of a grid of `cells` (per row, True where a panel goes): the one kept for the
+    key (emptied) when `reuse`, else a new one whose panels are `panels(fig, layout)`."""
+    geometry = FixedGrid.geometry(size_in, len(cells), [h.get_label() for h in handles], title)
+    key = (kind, cells, geometry)
     kept = kept_figures.take(key) if reuse else None
     if kept is not None:
         kept_figures.empty(kept.fig)
         kept.layout.set_title(title)
-        return kept
-    fig = Figure(figsize=size_in)
+        return kept, key
+    fig = Figure()
     FigureCanvasAgg(fig)
-    layout = FixedGrid(fig, n_rows, n_cols, handles, title)
-    return _Built(fig, layout, panels(fig, layout))
+    layout = FixedGrid(fig, len(cells), max(len(row) for row in cells), geometry, title)
+    return _Built(fig, layout, panels(fig, layout)), key
 
 
 def _saved(key, built: _Built, path, formats) -> None:
@@ -177,7 +179,7 @@ class _GridPanels:
 
     def __init__(self, fig, layout: FixedGrid, cells: Sequence[Sequence[bool]]) -> None:
         self.fig, self.layout = fig, layout
-        self.lowest = {j: max(i for i, row in enumerate(cells) if j < len(row) and row[j])
+        self.lowest = {j: max((i for i, row in enumerate(cells) if j < len(row) and row[j]), default=None)
                        for j in range(max(len(r) for r in cells))}
         self.made: dict[tuple[int, int, int], list] = {}
         self.first = None
@@ -209,11 +211,9 @@ def _grid_figure(rows: Sequence[Sequence[str | None]], traces: Sequence[_Trace],
     of the same layout where there is one."""
     handles = [Line2D([], [], color=t.color, ls=t.style, lw=LINE_WIDTH, label=t.label) for t in traces]
     placeholders = handles + [Line2D([], [], label="command"), Line2D([], [], label="control limit")]
-    size = (width, row_height * len(rows) + 1.1)
     cells = tuple(tuple(signal is not None for signal in row) for row in rows)
-    key = ("grid", cells, FixedGrid.geometry(size, len(rows), [h.get_label() for h in placeholders], title))
-    built = _figure(key, size, len(rows), max(len(r) for r in rows), placeholders, title,
-                    lambda fig, layout: _GridPanels(fig, layout, cells), reuse)
+    built, key = _figure("grid", cells, (width, row_height * len(rows) + 1.1), placeholders, title,
+                         lambda fig, layout: _GridPanels(fig, layout, cells), reuse)
     drawn = _Drawn()
     for i, row in enumerate(rows):
         for j, signal in enumerate(row):
@@ -273,11 +273,10 @@ def plot_errors(results: Sequence[RunResult], path: str | Path | None, title: st
     traces = _traces(results)
     groups = [[t for t in traces if t.run.plant_model != "jsbsim-full"], [t for t in traces if t.run.plant_model == "jsbsim-full"]]
     groups = [g for g in groups if g]
-    size = (6.5 * len(groups), 2.0 * len(outputs) + 1.1)
     handles = [Line2D([], [], color=t.color, ls=t.style, lw=LINE_WIDTH, label=t.label) for t in traces]
-    key = ("errors", len(outputs), len(groups), FixedGrid.geometry(size, len(outputs), [h.get_label() for h in handles], title))
-    built = _figure(key, size, len(outputs), len(groups), handles, title,
-                    lambda fig, layout: _error_axes(layout, len(outputs), len(groups)), path is not None)
+    cells = ((True,) * len(groups),) * len(outputs)
+    built, key = _figure("errors", cells, (6.5 * len(groups), 2.0 * len(outputs) + 1.1), handles, title,
+                         lambda fig, layout: _error_axes(layout, len(outputs), len(groups)), path is not None)
     axes = built.panels
     drawn = _Drawn()
     for j, group in enumerate(groups):

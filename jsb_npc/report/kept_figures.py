@@ -6,7 +6,7 @@ new one (tests/test_figures.py).
 A layout's key must name everything a figure's build fixes (the grid of panels, the figure's size, the legend's
 rows, the title's lines); what a draw sets (the lines, the axis labels, the split panels' titles, the legend, the
 title's text) is emptied by `empty` or set again by the draw. A figure is kept with the matplotlib settings
-(`rcParams`) it was built under and given out only under the same ones. It is taken out while it is drawn, so
+(`rcParams`) of its draw and given out only under the same ones. It is taken out while it is drawn, so
 two threads never draw into one.
 """
 
@@ -17,10 +17,11 @@ from collections import OrderedDict
 from typing import Any, Hashable
 
 import matplotlib
+from matplotlib.transforms import Bbox
 
 __all__ = ["take", "keep", "empty", "clear", "MAX_KEPT"]
 
-#: layouts kept per process (reproduce draws 2, a study's report 1 or 2)
+#: layouts kept per process (a reproduce worker keeps 3: the panels, the errors, the F-16's one-column errors)
 MAX_KEPT = 4
 _KEPT: OrderedDict[Hashable, tuple[Any, dict]] = OrderedDict()
 _LOCK = threading.Lock()
@@ -57,13 +58,15 @@ def clear() -> None:
 
 
 def empty(fig) -> None:
-    """Remove what a draw added to `fig`: every line, the axes' titles, the figure's legends; each axes' data
-    limits reset, as in a new axes."""
+    """Remove what a draw added to `fig`: every line, the axes' titles, the figure's legends; each axes' data and
+    view limits as in a new axes, and autoscaled (a panel whose new data are all NaN would keep the old view)."""
     for ax in fig.axes:
         for line in list(ax.lines):
             line.remove()
         for loc in ("left", "center", "right"):
             ax.set_title("", loc=loc)
         ax.relim()
+        ax.viewLim.set(Bbox.unit())
+        ax.set_autoscale_on(True)
     for legend in list(fig.legends):
         legend.remove()

@@ -7,7 +7,7 @@ Only matplotlib's non-interactive Agg backend is used.
 from __future__ import annotations
 
 import io
-import re
+import math
 from collections import Counter
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -25,7 +25,8 @@ from ..units import unit_of  # noqa: E402
 
 __all__ = ["plt", "PLANT_COLORS", "COMMAND_COLOR", "FIGURE_SUFFIXES", "plant_color", "run_styles", "symbol", "axis_label",
            "legend_strip", "needs_own_scale", "save_figure", "SPLIT_RATIO", "LINE_WIDTH", "FixedGrid", "compact_ticks",
-           "fixed_labels", "TITLE_Y"]
+           "fixed_labels", "TITLE_Y",
+           "MAX_TICK_CHARS"]
 
 #: one colour per plant in every figure (state signals are told apart by panel, not by colour)
 PLANT_COLORS = {"paper": "#1f77b4", "jsbsim": "#d62728", "jsbsim-full": "#2ca02c", "jsbsim-aircraft": "#9467bd"}
@@ -121,8 +122,8 @@ LEGEND_ROW_IN = 0.24
 TITLE_IN = 0.3  # per line of the title
 #: the least height of a panel: a figure whose legend or title would squeeze its panels below it grows instead
 MIN_PANEL_IN = 1.2
-#: the axis labels' places, fixed like the margins: the y label's edge this far left of its panel (the widest
-#: tick labels with their ticks and pads take 0.44 in), the time label's top this far below it (0.21 in)
+#: the axis labels' places, fixed like the margins: the y label's edge this far left of its panel (tick labels of
+#: MAX_TICK_CHARS with their ticks and pads take up to 0.5 in), the time label's top this far below it (0.21 in)
 Y_LABEL_IN = 0.56
 X_LABEL_IN = 0.26
 
@@ -132,14 +133,11 @@ class FixedGrid:
     text of the figure twice before drawing it, which took 60 % of drawing a 19-panel figure), with the legend
     strip below and the title above. `compact_ticks` keeps the tick labels within the gutter."""
 
-    def __init__(self, fig, n_rows: int, n_cols: int, handles: Sequence[Line2D], title: str = "") -> None:
-        self.fig, self.handles = fig, list(handles)
-        width, height, legend_rows, title_lines = self.geometry(
-            tuple(fig.get_size_inches()), n_rows, [h.get_label() for h in self.handles], title)
-        top = TITLE_IN * title_lines + ROW_GAP_IN
-        bottom = X_AXIS_IN + legend_rows * LEGEND_ROW_IN + 0.1
-        if fig.get_figheight() != height:  # a long legend or title: the figure grows, the panels keep their height
-            fig.set_figheight(height)
+    def __init__(self, fig, n_rows: int, n_cols: int, geometry: tuple[float, float, float, float], title: str = "") -> None:
+        """The grid of `fig`, whose size and margins are `geometry` (`FixedGrid.geometry`)."""
+        self.fig = fig
+        width, height, top, bottom = geometry
+        fig.set_size_inches(width, height)
         axes_w = (width - Y_GUTTER_IN - RIGHT_IN - (n_cols - 1) * Y_GUTTER_IN) / n_cols
         axes_h = (height - top - bottom - (n_rows - 1) * ROW_GAP_IN) / n_rows
         self.grid = fig.add_gridspec(n_rows, n_cols, left=Y_GUTTER_IN / width, right=1 - RIGHT_IN / width,
@@ -155,26 +153,26 @@ class FixedGrid:
 
     @staticmethod
     def geometry(size_in: tuple[float, float], n_rows: int, labels: Sequence[str], title: str
-                 ) -> tuple[float, float, int, int]:
-        """(width, height in inches, legend rows, title lines) of a grid of `n_rows` in a figure of
-        `size_in` with the legend `labels` and `title`: everything of the layout that is not the panels'."""
+                 ) -> tuple[float, float, float, float]:
+        """(width, height, top margin, bottom margin), inches, of a grid of `n_rows` in a figure of `size_in` with
+        the legend `labels` and `title`: everything of the layout that is not the panels'. A long legend or title
+        makes the figure taller, so that the panels keep at least MIN_PANEL_IN."""
         width, height = size_in
         columns = _columns_for(width, labels) if labels else 1
         legend_rows = -(-len(labels) // columns) if labels else 0
-        title_lines = title.count("\n") + 1 if title else 0
-        needed = (TITLE_IN * title_lines + ROW_GAP_IN + X_AXIS_IN + legend_rows * LEGEND_ROW_IN + 0.1
-                  + n_rows * MIN_PANEL_IN + (n_rows - 1) * ROW_GAP_IN)
-        return float(width), float(max(height, needed)), legend_rows, title_lines
+        top = TITLE_IN * (title.count("\n") + 1 if title else 0) + ROW_GAP_IN
+        bottom = X_AXIS_IN + legend_rows * LEGEND_ROW_IN + 0.1
+        needed = top + bottom + n_rows * MIN_PANEL_IN + (n_rows - 1) * ROW_GAP_IN
+        return float(width), float(max(height, needed)), top, bottom
 
     def split(self, spec) -> list:
         """A cell as two panels side by side, each with room for its own y tick labels."""
         half = (self.axes_w - Y_GUTTER_IN) / 2
         return list(spec.subgridspec(1, 2, wspace=Y_GUTTER_IN / half))
 
-    def legend(self, handles: Sequence[Line2D] | None = None) -> None:
-        """The legend strip of `handles` (default: those the layout was made for; fewer or shorter ones take no
-        more rows than those did)."""
-        handles = list(handles) if handles is not None else self.handles
+    def legend(self, handles: Sequence[Line2D]) -> None:
+        """The legend strip of `handles` (those the layout was made for, or fewer or shorter ones: they take no
+        more rows)."""
         if handles:
             self.fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.05 / self.fig.get_figheight()),
                             ncols=_legend_columns(self.fig, handles), fontsize=9, frameon=False)
@@ -192,14 +190,36 @@ def fixed_labels(ax) -> None:
 _SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
 
 
+#: the longest y tick label (sign and point included) that fits the gutter beside the fixed axis label
+MAX_TICK_CHARS = 6
+
+
 class _CompactFormatter(ScalarFormatter):
     """Plain tick labels (mathtext would parse every label: a fifth of drawing a figure) with the power of ten
-    written as ×10⁻² in plain Unicode."""
+    written as ×10⁻² in plain Unicode; labels longer than MAX_TICK_CHARS (−12.525: a narrow range away from zero)
+    move their common part into the offset text."""
+
+    def set_locs(self, locs) -> None:
+        self._ticks = list(locs)
+        super().set_locs(locs)
+        low, high = sorted(self.axis.get_view_interval()) if self.axis is not None else (-math.inf, math.inf)
+        if self.get_useOffset() and any(len(self(x)) > MAX_TICK_CHARS for x in locs if low <= x <= high):
+            threshold, self._offset_threshold = self._offset_threshold, 1  # an offset that saves any digit
+            try:
+                super().set_locs(locs)
+            finally:
+                self._offset_threshold = threshold
 
     def get_offset(self) -> str:
-        text = super().get_offset()  # '1e−2' for a power of ten alone (an offset as well is left as it is)
-        match = re.fullmatch(r"1e([−-]?\d+)", text)
-        return "×10" + match.group(1).replace("−", "-").translate(_SUPERSCRIPT) if match else text
+        """The axis's factor and offset as a reader writes them: ×10⁻³, −12, ×10⁻⁴ +0.5 (label x factor + offset)."""
+        if not getattr(self, "_ticks", None):
+            return ""
+        # the power of ten: a private attribute from matplotlib 3.11, public before
+        power = vars(self).get("_orderOfMagnitude", vars(self).get("orderOfMagnitude", 0))
+        parts = ["×10" + str(power).translate(_SUPERSCRIPT)] if power else []
+        if self.offset:
+            parts.append(f"{self.offset:+.12g}" if parts else f"{self.offset:.12g}")
+        return self.fix_minus(" ".join(parts))
 
 
 def compact_ticks(ax) -> None:
@@ -213,7 +233,7 @@ def compact_ticks(ax) -> None:
 
 def save_figure(fig, path: str | Path, formats: Sequence[str] = (), dpi: int = 90) -> Path:
     """Save `fig` to `path` (its suffix picks the format) and to the same name in each extra format
-    (e.g. ('svg', 'pdf')); closes the figure; returns `path`."""
+    (e.g. ('svg', 'pdf')); closes it if pyplot made it; returns `path`."""
     path = Path(path)
     for target in [path] + [path.with_suffix(f".{f.lstrip('.')}") for f in formats if f".{f.lstrip('.')}" != path.suffix]:
         buffer = io.BytesIO()
