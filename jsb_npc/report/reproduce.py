@@ -69,6 +69,11 @@ def _case_on(base: Scenario, plant: str) -> Scenario:
     return base.for_plant(plant) if base.plant.model == "jsbsim-aircraft" else base.with_overrides([f"plant.model={plant}"])
 
 
+def _base(case: str, overrides: Sequence[str]) -> Scenario:
+    """A shipped case with the overrides of every run."""
+    return load_case(case).with_overrides(list(overrides))
+
+
 def _saving(history: tuple) -> dict:
     every, history_format = history or (HISTORY_EVERY, HISTORY_FORMAT)
     return {"figure": False, "history_every": every, "history_format": history_format}
@@ -79,7 +84,7 @@ def _run_case(case: str, plants: Sequence[str], out_dir: Path, overrides: Sequen
     """Fly one case on every plant, save the runs (history thinned as `history` = (every, format) says; no
     history.png of their own: the case's two figures overlay them) and the figures (in a worker process).
     Figures and metrics use every row."""
-    base = load_case(case).with_overrides(list(overrides))
+    base = _base(case, overrides)
     plants = case_plants(base, plants)
     results = []
     for plant in plants:
@@ -108,7 +113,7 @@ def _checks_kinematics(base: Scenario, plants: Sequence[str]) -> bool:
 
 def _run_kinematics_check(case: str, out_dir: Path, overrides: Sequence[str] = (), history: tuple = ()):
     """The case on jsbsim with the paper's kinematics, saved (a task of its own: it evens out the workers)."""
-    base = load_case(case).with_overrides(list(overrides))
+    base = _base(case, overrides)
     check = run_scenario(base.with_overrides(["plant.model=jsbsim", "plant.kinematics=paper",
                                               f"name={case}-paper-kinematics"]))
     check.save(out_dir, **_saving(history))
@@ -277,8 +282,8 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     wrong = [f for f in figure_formats if f not in FIGURE_FORMATS]
     if wrong:
         raise UserError(f"--figure-formats: unknown {', '.join(wrong)}; allowed: {', '.join(FIGURE_FORMATS)}")
-    for case in cases:  # refuse bad input up front, before a run is flown
-        base = load_case(case).with_overrides(list(overrides))
+    bases = {case: _base(case, overrides) for case in cases}  # bad input refused up front, before a run is flown
+    for base in bases.values():
         for plant in case_plants(base, plants):
             _case_on(base, plant)
     out_dir = Path(out_dir)
@@ -291,7 +296,7 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     # longest first, so that the workers end together: the aircraft cases (about 3 times a paper case), the paper
     # cases, then the short kinematics checks; the report keeps the cases' order
     order = sorted(cases, key=lambda c: c not in AIRCRAFT_CASES)
-    checked = [c for c in order if _checks_kinematics(load_case(c).with_overrides(list(overrides)), plants)]
+    checked = [c for c in order if _checks_kinematics(bases[c], plants)]
     items = [("case", c) for c in order] + [("check", c) for c in checked]
     flown = dict(zip(items, run_in_processes(work, items, jobs, label="reproduce", progress=verbose)))
     outcomes = [flown["case", c] if c not in checked else _with_agreement(flown["case", c], flown["check", c])
