@@ -29,12 +29,12 @@ def kernel_cache_dir() -> Path:
     import hashlib
 
     from ..aircraft.flight_condition import DERIVATIVE_NAMES, QBAR_OVER_V_SCALED, QBAR_SCALED
+    from ..user_cache import user_cache_dir
 
     # the file, and the globals it compiles in from elsewhere (the derivatives' order and scaling classes)
     source = Path(__file__).read_bytes() + repr((DERIVATIVE_NAMES, QBAR_SCALED, QBAR_OVER_V_SCALED)).encode()
     version = hashlib.sha256(source).hexdigest()[:16]
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(base, "jsb-npc", "numba", version)))
+    return Path(os.environ.setdefault("NUMBA_CACHE_DIR", str(user_cache_dir() / "numba" / version)))
 
 
 kernel_cache_dir()

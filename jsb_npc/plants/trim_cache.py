@@ -6,13 +6,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from dataclasses import asdict
 from pathlib import Path
 from typing import Callable, TypeVar
 
 from ..atomic import write_text_atomic
 from ..fingerprint import code_fingerprint
+from ..user_cache import user_cache_dir
 
 __all__ = ["trim_cache_dir", "cached_on_disk"]
 
@@ -21,8 +21,7 @@ T = TypeVar("T")
 
 def trim_cache_dir() -> Path:
     """Where solved trims are kept across processes."""
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "jsb-npc" / "trim"
+    return user_cache_dir() / "trim"
 
 
 def cached_on_disk(key: tuple, solve: Callable[[], T], load: Callable[[dict], T]) -> T:

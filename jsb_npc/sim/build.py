@@ -72,6 +72,10 @@ def steady_wind(scenario: Scenario) -> tuple[float, float] | None:
     return (p.wind_fps[0], p.wind_fps[1]) if p.wind_start == "steady" else None
 
 
+#: JSBSim's steady wind (ft/s, where the air moves to): plant.wind_fps stepping in at t = 0
+WIND_PROPERTIES = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
+
+
 def atmosphere_properties(scenario: Scenario) -> dict[str, float]:
     """JSBSim atmosphere/ properties of plant.turbulence (with the run's seed) and of a plant.wind_fps that steps in at
     t = 0 ({} for calm air; a steady wind goes into the initial condition instead, `steady_wind`)."""
@@ -83,8 +87,7 @@ def atmosphere_properties(scenario: Scenario) -> dict[str, float]:
                            "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps": float(t["windspeed_20ft_fps"]),
                            "atmosphere/randomseed": float(scenario.seed)})
     if any(wind) and scenario.plant.wind_start == "step":
-        properties.update(zip(("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps"),
-                              map(float, wind)))
+        properties.update(zip(WIND_PROPERTIES, map(float, wind)))
     if scenario.plant.gust:
         g, gust = scenario.plant.gust, "atmosphere/cosine-gust/"
         properties.update({gust + "startup-duration-sec": g["startup_s"], gust + "steady-duration-sec": g["steady_s"],

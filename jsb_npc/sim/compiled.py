@@ -24,6 +24,7 @@ from ..plants.jsbsim_full import SPEED_HOLD_KI, SPEED_HOLD_KP, FullJSBSimPlant
 from ..plants.jsbsim_plant import GUST_START, JSBSimPlant, refresh_derivatives
 from ..plants.native_nodes import node_addresses
 from ..plants.paper import PaperPlant
+from .build import WIND_PROPERTIES
 
 if TYPE_CHECKING:
     from .loop import Simulation
@@ -50,8 +51,8 @@ def supports(simulation: "Simulation") -> str:
         return "a 1-cosine gust with input_delay = predict"
     if gust is not None and gust % simulation.n_sub:
         return "a 1-cosine gust off a controller period"  # the loop starts it at a period's first frame
-    wind = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
-    if getattr(plant, "input_delay", "") == "predict" and any(getattr(plant, "atmosphere", {}).get(w) for w in wind):
+    if getattr(plant, "input_delay", "") == "predict" and any(getattr(plant, "atmosphere", {}).get(w)
+                                                              for w in WIND_PROPERTIES):
         # the predicted path's zero-length step at t = 0 lets the wind act one frame earlier than the reference
         return "a wind stepping in at t = 0 with input_delay = predict"
     return ""

@@ -15,11 +15,12 @@ from typing import Sequence
 import numpy as np
 
 from ..aircraft.model import STATE_NAMES
+from ..scenario.schema import SENSOR_SIGNALS
 
 __all__ = ["Sensors", "SIGNALS", "SENSOR_STREAM"]
 
-#: the signals a sensor may measure, in the order of the noise draws: the seven states, then V and qbar
-SIGNALS = STATE_NAMES + ("V", "qbar")
+#: the signals a sensor may measure ([sensors] keys), in the order of the noise draws: the seven states, then V, qbar
+SIGNALS = SENSOR_SIGNALS
 #: the spawn key of the sensor noise's stream below the scenario's seed
 SENSOR_STREAM = 0x5E4503
 
