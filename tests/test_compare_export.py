@@ -147,9 +147,9 @@ def test_run_with_format_writes_the_export(tmp_path):
 
 def test_a_csv_history_holds_every_exported_value_bit_for_bit(flown, tmp_path):
     """history.csv (pyarrow's writer) holds the shortest decimal that reads back as the same double: read back,
-    every exported value equals the run's bit for bit, NaN (a diverged run's empty fields), infinities, subnormal
-    and huge values included; the header is the plain column names, and a column of whole numbers (the zero beta
-    command, whole degrees) reads back as floats with no dtype given."""
+    every exported value equals the run's bit for bit, NaN (a diverged run's empty fields, as pandas writes them),
+    infinities, subnormal and huge values included; the header is the plain column names, and whole numbers keep
+    their point (the zero beta command, whole degrees), so the columns read back as floats with no dtype given."""
     result = flown[1]
     data = result.data.copy()
     data[1, 1:5] = [np.nan, -1e-300, 5e-324, 1e300]
@@ -159,7 +159,9 @@ def test_a_csv_history_holds_every_exported_value_bit_for_bit(flown, tmp_path):
     expected = result.to_pandas()
     assert (expected["beta_cmd_deg"] == 0).all() and (expected["phi_deg"] == expected["phi_deg"].round()).all()
     path = result.save(tmp_path, figure=False) / "history.csv"
-    assert path.read_text().splitlines()[0] == ",".join(expected.columns)
+    lines = path.read_text().splitlines()
+    assert lines[0] == ",".join(expected.columns)
+    assert lines[2].split(",")[1] == "" and lines[1].split(",")[0] == "0.0"  # NaN an empty field; t = 0 as 0.0
     back = pd.read_csv(path)
     assert list(back.columns) == list(expected.columns) and set(back.dtypes) == {np.dtype(float)}
     assert np.array_equal(back.to_numpy(), expected.to_numpy(), equal_nan=True)

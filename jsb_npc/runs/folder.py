@@ -90,19 +90,18 @@ def thinned(frame: pd.DataFrame, every: int) -> pd.DataFrame:
 
 
 def write_history_csv(frame: pd.DataFrame, path: Path) -> None:
-    """`frame` as CSV, without its index, by pyarrow's writer (a third of pandas' time): the shortest decimal that
-    reads back as the same double, an empty field for NaN. A column of whole numbers (a zero command, a constant
-    altitude) is written as 0.0, not 0, as pandas writes it, so that any reader takes it as floats; the header is
-    the plain names (they have no commas or quotes)."""
+    """`frame` as CSV, without its index, as pandas writes it, in a third of pandas' time (pyarrow): each double as
+    the shortest decimal that reads back as the same double, a whole number with its point (0.0, so that any reader
+    takes the column as floats), NaN as an empty field; the header is the plain names (they have no commas or
+    quotes)."""
     import pyarrow as pa
-    from pyarrow import csv
+    from pyarrow import compute, csv
 
     columns = []
     for name in frame.columns:
-        values = frame[name].to_numpy()
-        if values.dtype.kind == "f" and values.size and bool(np.all(values == np.trunc(values))):
-            values = pa.array([repr(v) for v in values.tolist()])
-        columns.append(values)
+        text = compute.cast(pa.array(frame[name].to_numpy(), from_pandas=True), pa.string())  # NaN -> null
+        whole = compute.invert(compute.match_substring_regex(text, "[.eEn]"))  # no point, exponent or inf
+        columns.append(compute.if_else(whole, compute.binary_join_element_wise(text, ".0", ""), text))
     with open(path, "wb") as out:
         out.write((",".join(frame.columns) + "\n").encode())
         csv.write_csv(pa.table(columns, names=list(frame.columns)), out,
