@@ -97,7 +97,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     where = save_run(result, args.out, folder=folder, figure=not args.no_figure, history_every=args.history_every,
                      history_format=args.history_format)
     if args.format:
-        from .runs.folder import load_run
+        from .runs.reading import load_run
 
         export_run(load_run(where), args.format)
     print(result.summary_line(where))
@@ -106,7 +106,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from .report.figures import compare_runs
-    from .runs.folder import check_output_dir, load_run
+    from .runs.folder import check_output_dir
+    from .runs.reading import load_run
 
     check_output_dir(Path(args.out).parent, "--out's folder")
     runs = [load_run(d) for d in args.runs]
@@ -118,7 +119,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 def _cmd_export(args: argparse.Namespace) -> int:
     from .runs.export import export_run
-    from .runs.folder import check_output_dir, load_run
+    from .runs.folder import check_output_dir
+    from .runs.reading import load_run
 
     if args.out:
         check_output_dir(Path(args.out).parent, "--out's folder")

@@ -41,6 +41,6 @@ def random_states():
 def compiled_kernel():
     """Load (in a fresh environment: compile, once) the step kernel before any test, so that the subprocesses and
     Dask workers the tests start find numba's cache warm instead of each compiling it again."""
-    from jsb_npc.sim.compiled import warm_kernel
+    from jsb_npc.sim.warm import warm_up
 
-    warm_kernel()
+    warm_up()

@@ -139,7 +139,7 @@ def check(recipe: dict) -> str:
 def outcome(recipe: dict) -> tuple[str, int | None]:
     """(check's verdict, the exit code)."""
     from jsb_npc.cli import main
-    from jsb_npc.runs.folder import load_run
+    from jsb_npc.runs.reading import load_run
 
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)

@@ -12,7 +12,7 @@ from scipy.optimize import lsq_linear
 from jsb_npc.control.box_qp import solve_box_qp
 from jsb_npc.control.command import CommandGenerator
 from jsb_npc.control.law import ControllerError, ControllerFailure, ControllerSettings, PredictiveController, check_hurwitz
-from jsb_npc.control.linalg import SingularMatrixError, solve
+from jsb_npc.control.step import solve3
 from jsb_npc.aircraft.outputs import output_map
 from jsb_npc.aircraft.model import PaperAircraftModel
 from jsb_npc.plants import PaperPlant
@@ -228,13 +228,12 @@ def test_decoupling_law_reports_singular_D():
 
 def test_small_solver_matches_numpy():
     rng = np.random.default_rng(5)
-    for n in (2, 3, 4):
-        for _ in range(50):
-            A, b = rng.normal(size=(n, n)), rng.normal(size=n)
-            np.testing.assert_allclose(solve(A.tolist(), b.tolist()), np.linalg.solve(A, b), rtol=1e-8, atol=1e-10)
-    for n in (2, 3):
-        with pytest.raises(SingularMatrixError):
-            solve(np.ones((n, n)).tolist(), [1.0] * n)
+    out = np.empty(3)
+    for _ in range(50):
+        A, b = rng.normal(size=(3, 3)), rng.normal(size=3)
+        assert solve3(A, b, out)
+        np.testing.assert_allclose(out, np.linalg.solve(A, b), rtol=1e-8, atol=1e-10)
+    assert not solve3(np.ones((3, 3)), np.ones(3), out)
 
 
 def test_full_Q_and_R_match_numpy(model2, random_states):

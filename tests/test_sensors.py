@@ -11,7 +11,6 @@ import pytest
 
 from jsb_npc import ScenarioError, build_simulation, load_case, load_run, run_scenario
 from jsb_npc.aircraft.model import STATE_NAMES
-from jsb_npc.sim.compiled import supports
 from jsb_npc.sim.sensors import SIGNALS, Sensors
 
 
@@ -21,7 +20,7 @@ def _scenario(*overrides, duration=2):
 
 def _run(*overrides, duration=2):
     simulation, x0 = build_simulation(_scenario(*overrides, duration=duration))
-    return simulation.run(x0, engine="reference")
+    return simulation.run(x0, engine="python")
 
 
 @pytest.mark.parametrize("n", [1, 7])
@@ -83,22 +82,23 @@ def test_perfect_sensors_are_the_nominal_run_bit_for_bit():
     # the sensor path of the loop with zero noise, bias and delay flies the same history
     simulation, x0 = build_simulation(nominal)
     simulation.sensors = Sensors([0.0] * len(SIGNALS), [0.0] * len(SIGNALS), [0] * len(SIGNALS), seed=5)
-    perfect = simulation.run(x0, engine="reference")
+    perfect = simulation.run(x0, engine="python")
     np.testing.assert_array_equal(perfect.data[:, : len(reference.columns)], reference.data)
     for state in STATE_NAMES:
         np.testing.assert_array_equal(perfect.column(f"{state}_meas"), perfect.column(state))
 
 
-def test_sensor_models_fly_the_reference_loop_with_the_predicted_delay():
-    """...and the kernel otherwise (its twin is tested bit for bit in test_kernel)."""
-    simulation, x0 = build_simulation(_scenario("sensors.theta.bias_deg=0.1", "plant.model=jsbsim"))
-    assert supports(simulation) == "sensor models with input_delay = predict"
-    with pytest.raises(ValueError, match="does not cover sensor models"):
-        simulation.run(x0, engine="kernel")
-    assert simulation.run(x0).meta["engine"] == "reference"  # auto
-    for overrides in ([], ["plant.model=jsbsim", "plant.input_delay=refresh"]):
-        simulation, x0 = build_simulation(_scenario("sensors.theta.bias_deg=0.1", *overrides, duration=0.1))
-        assert supports(simulation) == "" and simulation.run(x0, engine="kernel").meta["engine"] == "kernel"
+def test_sensor_models_fly_refresh_for_the_predicted_delay_on_both_engines():
+    """The predictor reads the state one plant step before each period, which the sensor models do not give: a
+    scenario asking for both flies refresh, says so, and the same on both engines."""
+    scenario = _scenario("sensors.theta.bias_deg=0.1", "plant.model=jsbsim", duration=0.3)
+    runs = [build_simulation(scenario) for _ in range(2)]
+    compiled, python = (s.run(x0, engine=e) for (s, x0), e in zip(runs, ("compiled", "python")))
+    for run in (compiled, python):
+        assert run.meta["input_delay"] == "refresh" and "sensor models" in run.meta["input_delay_reason"]
+    np.testing.assert_array_equal(compiled.data, python.data)
+    refreshed = _run("sensors.theta.bias_deg=0.1", "plant.model=jsbsim", "plant.input_delay=refresh", duration=0.3)
+    np.testing.assert_array_equal(compiled.data, refreshed.data)
 
 
 def test_measured_columns_export_with_units_and_read_back(tmp_path):

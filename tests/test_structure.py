@@ -13,7 +13,7 @@ import jsb_npc
 
 PACKAGE = Path(jsb_npc.__file__).parent
 #: lower layers never import higher ones at module level (a function may hand off upward, as result.plot does)
-LAYERS = {"errors": 0, "units": 0, "timing": 0, "atomic": 0, "toml_io": 0, "fingerprint": 0, "aircraft": 1, "control": 2,
+LAYERS = {"errors": 0, "jit": 0, "user_cache": 0, "units": 0, "timing": 0, "atomic": 0, "toml_io": 0, "fingerprint": 0, "aircraft": 1, "control": 2,
           "plants": 3, "identify": 3.5, "scenario": 4, "runs": 5, "sim": 6, "report": 7, "studies": 7, "cli": 8, "__main__": 8,
           "__init__": 8}
 
@@ -40,6 +40,54 @@ def _module_level_imports(path: Path) -> list[str]:
         elif isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("jsb_npc."):
             targets.append(node.module.split(".")[1])
     return targets
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _all_imports(path: Path, modules: set[str]) -> set[str]:
+    """The package's modules `path` imports anywhere (in functions too), except under `if TYPE_CHECKING:`."""
+    tree = ast.parse(path.read_text())
+    typing_only = {id(n) for node in ast.walk(tree) if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.dump(node.test)
+                   for n in ast.walk(node)}
+    here = _module_name(path)
+    package = here if path.name == "__init__.py" else here.rsplit(".", 1)[0]
+    found = set()
+    for node in ast.walk(tree):
+        if id(node) in typing_only or not isinstance(node, (ast.Import, ast.ImportFrom)):
+            continue
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        else:
+            base = package.split(".")[: len(package.split(".")) - node.level + 1] if node.level else []
+            module = ".".join(base + ([node.module] if node.module else []))
+            targets = [f"{module}.{a.name}" for a in node.names] + [module]
+        for target in targets:
+            while target and target not in modules:
+                target = target.rpartition(".")[0]
+            if target and target != here and not here.startswith(target + "."):  # not its own package's __init__
+                found.add(target)
+    return found
+
+
+def test_no_import_cycles_counting_imports_inside_functions():
+    paths = {_module_name(p): p for p in _modules()}
+    graph = {name: _all_imports(path, set(paths)) for name, path in paths.items()}
+    state: dict[str, int] = {}  # 1 on the path, 2 done
+
+    def visit(name: str, path: list[str]) -> None:
+        state[name] = 1
+        for target in sorted(graph[name]):
+            assert state.get(target) != 1, "import cycle: " + " -> ".join(path[path.index(target):] + [target])
+            if target not in state:
+                visit(target, path + [target])
+        state[name] = 2
+
+    for name in sorted(graph):
+        if name not in state:
+            visit(name, [name])
 
 
 @pytest.mark.parametrize("path", _modules(), ids=lambda p: str(p.relative_to(PACKAGE)))

@@ -100,7 +100,7 @@ def test_the_worst_runs_are_kept_by_their_workers_not_flown_again(tmp_path, monk
     none); their histories are those of the runs themselves; a resumed study, whose runs were flown by an earlier
     invocation, flies only its worst runs again."""
     import jsb_npc.studies.engine as engine
-    from jsb_npc.runs.folder import load_run
+    from jsb_npc.runs.reading import load_run
     from jsb_npc.studies.summary import severity
 
     flown_here = []

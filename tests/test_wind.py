@@ -13,7 +13,6 @@ import pytest
 
 from jsb_npc import ScenarioError, build_simulation, load_case, run_scenario
 from jsb_npc.sim.build import make_plant
-from jsb_npc.sim.compiled import supports
 
 
 def _first_frame(*overrides):
@@ -62,14 +61,13 @@ def test_calm_air_is_the_nominal_scenario_and_wind_is_refused_on_the_paper_plant
         nominal.with_overrides(["plant.model=jsbsim", "plant.wind_fps=[0, 0, 1e4]"])
 
 
-def test_wind_on_the_predicted_input_delay_path_flies_the_reference_loop():
-    """The kernel's predicted path makes a zero-length step at t = 0, which lets a wind set after run_ic act one frame
-    earlier than in the reference loop; so the reference flies it (refresh, none and jsbsim-full: kernel test)."""
-    simulation, _ = build_simulation(load_case("A1.2").with_overrides(["plant.model=jsbsim", "plant.wind_fps=[0, 5, 0]"]))
-    try:
-        assert supports(simulation) == "a wind stepping in at t = 0 with input_delay = predict"
-    finally:
-        simulation.plant.close()
+def test_wind_stepping_in_on_the_predicted_input_delay_flies_refresh():
+    """The predicted path's zero-length step at t = 0 would let a wind set after run_ic act one frame earlier than
+    the refreshed path: a wind stepping in at t = 0 flies refresh, and the run says so."""
+    base = load_case("A1.2").with_overrides(["plant.model=jsbsim", "plant.wind_fps=[0, 5, 0]", "duration_s=0.2"])
+    run = run_scenario(base)
+    assert run.meta["input_delay"] == "refresh" and "wind" in run.meta["input_delay_reason"]
+    np.testing.assert_array_equal(run.data, run_scenario(base.with_overrides(["plant.input_delay=refresh"])).data)
 
 
 # -- plant.wind_start = "steady" ------------------------------------------------------------------
@@ -146,12 +144,8 @@ def test_steady_wind_on_the_predicted_input_delay_path_stays_within_1e_3_deg_of_
     """The kernel flies the default predicted input delay in a steady wind (no wind step at t = 0 for its
     zero-length step to move): alpha, beta, phi, theta within 1e-3 deg of the refreshed path over A1.2."""
     base = load_case("A1.2").with_overrides(["plant.model=jsbsim", *STEADY])
-    simulation, _ = build_simulation(base)
-    try:
-        assert supports(simulation) == ""
-    finally:
-        simulation.plant.close()
     predicted, refreshed = run_scenario(base), run_scenario(base.with_overrides(["plant.input_delay=refresh"]))
+    assert predicted.meta["input_delay"] == "predict"
     for state in ("alpha", "beta", "phi", "theta"):
         assert np.degrees(np.abs(predicted.column(state) - refreshed.column(state)).max()) < 1e-3, state
 
@@ -206,7 +200,7 @@ def test_a_one_minus_cosine_gust_has_its_profile_and_lowers_alpha_by_w_over_v():
     assert expected < 0 and alpha[k] - a0 == pytest.approx(expected, rel=0.1)
 
 
-def test_a_gust_is_refused_where_it_cannot_start_on_time_and_flies_the_reference_loop():
+def test_a_gust_is_refused_where_it_cannot_start_on_time_and_flies_refresh():
     base = load_case("A1.2").with_overrides(["plant.model=jsbsim"])
     with pytest.raises(ScenarioError, match="plant.gust.start_s: 0.0105 s is not a whole number of controller periods"):
         base.with_overrides(["timing.control_dt_s=0.01", GUST.replace("start_s=0.2", "start_s=0.0105")])
@@ -219,13 +213,13 @@ def test_a_gust_is_refused_where_it_cannot_start_on_time_and_flies_the_reference
     assert base.with_overrides(["plant.gust={magnitude_fps=0.0}"]) == base
     simulation, x0 = build_simulation(base.with_overrides(["duration_s=0.5", GUST.replace("start_s=0.2", "start_s=0.1")]))
     try:
-        assert supports(simulation) == "a 1-cosine gust with input_delay = predict"
         run = simulation.run(x0)
     finally:
         simulation.plant.close()
-    calm, x0 = build_simulation(base.with_overrides(["duration_s=0.5"]))
+    assert run.meta["input_delay"] == "refresh" and "gust" in run.meta["input_delay_reason"]
+    calm, x0 = build_simulation(base.with_overrides(["duration_s=0.5", "plant.input_delay=refresh"]))
     try:
-        quiet = calm.run(x0, engine="reference")
+        quiet = calm.run(x0)
     finally:
         calm.plant.close()
     rows = run.column("t") <= 0.1

@@ -5,7 +5,9 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from .model import OUTPUT_NAMES, PaperAircraftModel, state_index
+import numpy as np
+
+from .model import OUTPUT_NAMES, PaperAircraftModel, lie, state_index
 
 __all__ = ["AircraftOutputs", "ScheduledAircraftOutputs", "output_map"]
 
@@ -26,18 +28,12 @@ class AircraftOutputs:
         self.index = tuple(state_index(n) for n in names)
         self.relative_degrees = (2,) * len(names)
 
-    def lie(self, x: Sequence[float]) -> tuple[list[list[float]], list[float], list[list[float]]]:
-        """(chain, a, D): chain[i] = [c_i, L_f c_i], a_i = L_f^2 c_i, D_i = L_g L_f c_i."""
-        model = self.model
-        fx = model.drift(x)
-        f0, f1, f2, f3, f4, f5, f6 = fx
-        (la, lr, _), (_, _, me), (na, nr, _), (_, _, ze), (ya, yr, _) = model.input_rows(x)[:5]
-        chain, a, D = [], [], []
-        for name, k in zip(self.names, self.index):
-            g0, g1, g2, g3, g4, g5, g6 = model.drift_gradient(name, x)
-            chain.append([x[k], fx[k]])
-            a.append(g0 * f0 + g1 * f1 + g2 * f2 + g3 * f3 + g4 * f4 + g5 * f5 + g6 * f6)
-            D.append([g0 * la + g2 * na + g4 * ya, g0 * lr + g2 * nr + g4 * yr, g1 * me + g3 * ze])
+    def lie(self, x: Sequence[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(chain, a, D): chain[i] = [c_i, L_f c_i], a_i = L_f^2 c_i, D_i = L_g L_f c_i (model.lie)."""
+        m = len(self.index)
+        chain, a, D = np.empty((m, 2)), np.empty(m), np.empty((m, 3))
+        lie(np.asarray(x, dtype=float), self.model.parameters, np.array(self.index, dtype=np.int64), chain, a, D,
+            np.empty(7), np.empty(7))
         return chain, a, D
 
 

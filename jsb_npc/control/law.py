@@ -18,15 +18,17 @@ from typing import Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
+from ..aircraft.outputs import AircraftOutputs, ScheduledAircraftOutputs
 from ..errors import UserError
-from .box_qp import solve_box_qp
-from .linalg import SingularMatrixError, solve
+from .oracle import SingularLaw, minimise, predicted_free_s
+from .step import LIMIT_CODES, WORK_SIZE, active_sets, law_step
 
 __all__ = [
     "OutputMap",
     "ScheduledOutputMap",
     "ControllerSettings",
     "PredictiveController",
+    "CompiledLaw",
     "ControllerError",
     "ControllerFailure",
     "LAWS",
@@ -132,8 +134,43 @@ class ControllerSettings:
                     raise ControllerError(f"limits[{i}]=({low}, {high}): low must be below high")
 
 
+@dataclass(frozen=True)
+class CompiledLaw:
+    """The compiled law's arrays (control.step.law_step) for a controller it covers: three aircraft outputs
+    (their state indices), diagonal Q; R any (zero for the decoupling law)."""
+
+    index: np.ndarray
+    k0: np.ndarray
+    k1: np.ndarray
+    q: np.ndarray
+    R: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    combos: np.ndarray
+    decoupling: int
+    limit_mode: int
+
+
+def _compiled_law(output_map: OutputMap, settings: ControllerSettings, Q: np.ndarray, R: np.ndarray) -> CompiledLaw | str:
+    """The compiled law's arrays, or why it does not cover this controller."""
+    if type(output_map) not in (AircraftOutputs, ScheduledAircraftOutputs) or len(output_map.names) != 3:
+        return "an output map other than three aircraft outputs"
+    if np.count_nonzero(Q - np.diag(np.diag(Q))):
+        return "a full Q"
+    limits = settings.limits
+    lo = np.array([b[0] for b in limits] if limits else [-np.inf] * 3)
+    hi = np.array([b[1] for b in limits] if limits else [np.inf] * 3)
+    return CompiledLaw(index=np.array(output_map.index, dtype=np.int64), k0=np.array([k[0] for k in settings.gains]),
+                       k1=np.array([k[1] for k in settings.gains]), q=np.diag(Q).copy(), R=R.copy(), lo=lo, hi=hi,
+                       combos=active_sets(lo, hi), decoupling=int(settings.law == "decoupling"),
+                       limit_mode=LIMIT_CODES[None if limits is None else settings.limit_mode])
+
+
 class PredictiveController:
-    """Eq. (12) (or Eq. 19 for law='decoupling') with integral states; call `update` once per period."""
+    """Eq. (12) (or Eq. 19 for law='decoupling') with integral states; call `update` once per period.
+
+    Three aircraft outputs with a diagonal Q fly the compiled law (`control.step`, `compiled` is its arrays, and
+    `uncompiled_reason` is '' then); any other output map the general numpy law (`control.oracle`)."""
 
     def __init__(self, output_map: OutputMap, settings: ControllerSettings, period_s: float) -> None:
         settings.validate(output_map.relative_degrees)
@@ -142,135 +179,70 @@ class PredictiveController:
         self.period_s = float(period_s)
         self.m = len(output_map.relative_degrees)
         self.relative_degrees = tuple(output_map.relative_degrees)
-        self._Q = [list(map(float, row)) for row in settings.Q]
-        self._R = [list(map(float, row)) for row in settings.R] if settings.law == "predictive" else None
-        self._R_or_zero = self._R or [[0.0] * self.m for _ in range(self.m)]
-        Qa = np.array(self._Q)
-        self._diagonal = bool(np.all(Qa == np.diag(np.diag(Qa))))
-        self._q_diag = np.diag(Qa).tolist()
-        # s_i uses (k_1..k_r) with k_r = 1; z_i uses (k_0..k_r-1)
-        self._k_s = [list(row[1:]) + [1.0] for row in settings.gains]
-        self._k_z = [list(row) for row in settings.gains]
-        self._k0 = [row[0] for row in settings.gains]
-        if settings.limits is not None:
-            self._lo = [lo for lo, _ in settings.limits]
-            self._hi = [hi for _, hi in settings.limits]
-        self.x_s = [0.0] * self.m
+        self.Q = np.array(settings.Q, dtype=float)
+        #: R of the cost (zero for the decoupling law)
+        self.R = np.array(settings.R, dtype=float) if settings.law == "predictive" else np.zeros((self.m, self.m))
+        compiled = _compiled_law(output_map, settings, self.Q, self.R)
+        self.compiled: CompiledLaw | None = compiled if isinstance(compiled, CompiledLaw) else None
+        self.uncompiled_reason = "" if self.compiled else compiled
+        self._x_s = np.zeros(self.m)
+
+    @property
+    def x_s(self) -> np.ndarray:
+        """The integral states (rad s)."""
+        return self._x_s
+
+    @x_s.setter
+    def x_s(self, values: Sequence[float]) -> None:
+        self._x_s = np.array(values, dtype=float)
 
     def reset(self) -> None:
         """Zero the integral states."""
-        self.x_s = [0.0] * self.m
+        self._x_s = np.zeros(self.m)
 
-    def update(self, x: Sequence[float], command: Sequence[Sequence[float]]) -> tuple[list[float], list[float]]:
+    def update(self, x: Sequence[float], command: Sequence[Sequence[float]]) -> tuple[np.ndarray, np.ndarray]:
         """Control for state `x` and command derivatives; advances the integral states one period.
 
-        command[i] = [y_ci, y_ci', ..., y_ci^(r_i)]. Returns (u, e) with e_i = y_i - y_ci.
+        command[i] = [y_ci, y_ci', ..., y_ci^(r_i)]. Returns (u, e) with e_i = y_i - y_c_i.
         """
+        if self.compiled is not None:
+            return self._compiled_step(x, command, self._x_s)
         u, e = self.control(x, command)
-        period = self.period_s
-        self.x_s = [xs + period * ei for xs, ei in zip(self.x_s, e)]
+        self._x_s = self._x_s + self.period_s * e
         return u, e
 
-    def control(self, x: Sequence[float], command: Sequence[Sequence[float]]) -> tuple[list[float], list[float]]:
+    def control(self, x: Sequence[float], command: Sequence[Sequence[float]]) -> tuple[np.ndarray, np.ndarray]:
         """Control for state `x` without advancing the integral states. Returns (u, e)."""
-        w, e0, D, _ = self._predicted_free_s(x, command)
-        return self._minimise(D, w), e0
-
-    def sliding_variables(self, x: Sequence[float], command: Sequence[Sequence[float]]) -> list[float]:
-        """s_i of Eq. (13) at state `x` and the current integral states."""
-        return self._predicted_free_s(x, command)[3]
-
-    def _predicted_free_s(self, x: Sequence[float], command: Sequence[Sequence[float]]):
-        """w = s + h (a + z - Y_c) (the prediction s(t+h) at u = 0), e = y - y_c, D(x) and s."""
+        if self.compiled is not None:
+            return self._compiled_step(x, command, self._x_s.copy())
         chain, a, D = self.output_map.lie(x)
-        h = self.settings.h
-        w, e0, s_all = [], [], []
-        for i in range(self.m):
-            yc, ch, r = command[i], chain[i], self.relative_degrees[i]
-            k_s, k_z = self._k_s[i], self._k_z[i]
-            s = self._k0[i] * self.x_s[i]
-            z = 0.0
-            for j in range(r):
-                ej = ch[j] - yc[j]
-                s += k_s[j] * ej
-                z += k_z[j] * ej
-            w.append(s + h * (a[i] + z - yc[r]))
-            e0.append(ch[0] - yc[0])
-            s_all.append(s)
-        return w, e0, D, s_all
-
-    def _normal_equations(self, D: list[list[float]], w: list[float]) -> tuple[list[list[float]], list[float]]:
-        """H = R + h^2 D'QD and b = h D'Q w, so that J = 0.5 u'Hu + b'u + const (R = 0 for law 'decoupling')."""
-        m, h = self.m, self.settings.h
-        if m == 3 and self._diagonal:
-            return self._normal_equations3(D, w)
-        if self._diagonal:
-            QD = [[qi * v for v in row] for qi, row in zip(self._q_diag, D)]
-        else:
-            Q = self._Q
-            QD = [[sum(Q[i][k] * D[k][j] for k in range(m)) for j in range(m)] for i in range(m)]
-        h2 = h * h
-        H = [list(row) for row in self._R_or_zero]
-        b = [0.0] * m
-        for k in range(m):
-            Dk, QDk, wk = D[k], QD[k], w[k]
-            for i in range(m):
-                dki = h2 * Dk[i]
-                Hi = H[i]
-                for j in range(m):
-                    Hi[j] += dki * QDk[j]
-                b[i] += h * QDk[i] * wk
-        return H, b
-
-    def _normal_equations3(self, D: list[list[float]], w: list[float]) -> tuple[list[list[float]], list[float]]:
-        """The same for three outputs and a diagonal Q, written out (the hot path of the aircraft)."""
-        h = self.settings.h
-        h2 = h * h
-        q0, q1, q2 = self._q_diag
-        (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = D
-        R = self._R_or_zero
-        qa0, qa1, qa2 = q0 * a0, q0 * a1, q0 * a2
-        qb0, qb1, qb2 = q1 * b0, q1 * b1, q1 * b2
-        qc0, qc1, qc2 = q2 * c0, q2 * c1, q2 * c2
-        h01 = h2 * (qa0 * a1 + qb0 * b1 + qc0 * c1)
-        h02 = h2 * (qa0 * a2 + qb0 * b2 + qc0 * c2)
-        h12 = h2 * (qa1 * a2 + qb1 * b2 + qc1 * c2)
-        H = [[R[0][0] + h2 * (qa0 * a0 + qb0 * b0 + qc0 * c0), R[0][1] + h01, R[0][2] + h02],
-             [R[1][0] + h01, R[1][1] + h2 * (qa1 * a1 + qb1 * b1 + qc1 * c1), R[1][2] + h12],
-             [R[2][0] + h02, R[2][1] + h12, R[2][2] + h2 * (qa2 * a2 + qb2 * b2 + qc2 * c2)]]
-        w0, w1, w2 = w
-        b = [h * (qa0 * w0 + qb0 * w1 + qc0 * w2), h * (qa1 * w0 + qb1 * w1 + qc1 * w2),
-             h * (qa2 * w0 + qb2 * w1 + qc2 * w2)]
-        return H, b
-
-    def _minimise(self, D: list[list[float]], w: list[float]) -> list[float]:
-        """argmin over u of 0.5 (w + hDu)'Q(w + hDu) + 0.5 u'Ru, with the limit rule."""
-        h = self.settings.h
+        w, e, _ = predicted_free_s(chain, a, command, self._x_s, self.settings.gains, self.settings.h)
         try:
-            if self._R is None:
-                u = [-v / h for v in solve(D, w)]
-            else:
-                H, b = self._normal_equations(D, w)
-                u = [-v for v in solve(H, b)]
-        except SingularMatrixError:
-            raise ControllerFailure(f"{self.settings.law} law: D(x) is singular at this state") from None
-        if self.settings.limits is None:
-            return u
-        lo, hi = self._lo, self._hi
-        if all(l <= v <= hh for l, v, hh in zip(lo, u, hi)):
-            return u
-        if self.settings.limit_mode == "clip":
-            return [min(max(v, l), hh) for l, v, hh in zip(lo, u, hi)]
-        H, b = self._normal_equations(D, w)
-        try:
-            return solve_box_qp(np.array(H), np.array(b), lo, hi).tolist()
-        except RuntimeError as exc:  # no KKT point: H not positive definite to working precision
-            raise ControllerFailure(f"{self.settings.law} law: {exc}") from None
+            u = minimise(D, w, self.Q, self.R, self.settings.h, self.settings.law == "decoupling", self.settings.limits,
+                         self.settings.limit_mode)
+        except SingularLaw as exc:
+            raise ControllerFailure(f"{self.settings.law} law: D(x) is singular at this state ({exc})") from None
+        return u, e
+
+    def _compiled_step(self, x, command, x_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        c, m = self.compiled, self.m
+        u, e = np.empty(m), np.empty(m)
+        if not law_step(np.asarray(x, dtype=float), np.asarray(command, dtype=float)[:, :3],
+                        self.output_map.model.parameters, c.index, c.k0, c.k1, x_s, self.settings.h, c.q, c.R,
+                        c.decoupling, c.limit_mode, c.lo, c.hi, c.combos, self.period_s, np.empty((3, 2)),
+                        np.empty((3, 3)), np.empty((3, 3)), np.empty(WORK_SIZE), u, e):
+            raise ControllerFailure(f"{self.settings.law} law: D(x) is singular at this state")
+        return u, e
+
+    def sliding_variables(self, x: Sequence[float], command: Sequence[Sequence[float]]) -> np.ndarray:
+        """s_i of Eq. (13) at state `x` and the current integral states."""
+        chain, a, _ = self.output_map.lie(x)
+        return predicted_free_s(chain, a, command, self._x_s, self.settings.gains, self.settings.h)[2]
 
     def cost(self, x: Sequence[float], command: Sequence[Sequence[float]], u: Sequence[float]) -> float:
         """J(u) of Eq. (8) with the one-step prediction of Eq. (9), at the current integral state."""
-        w, _, D, _ = self._predicted_free_s(x, command)
-        s_pred = np.array(w) + self.settings.h * np.array(D) @ np.asarray(u, dtype=float)
-        R = np.array(self._R_or_zero)
+        chain, a, D = self.output_map.lie(x)
+        w, _, _ = predicted_free_s(chain, a, command, self._x_s, self.settings.gains, self.settings.h)
         uu = np.asarray(u, dtype=float)
-        return float(0.5 * (s_pred @ np.array(self._Q) @ s_pred + uu @ R @ uu))
+        s_pred = w + self.settings.h * np.asarray(D, dtype=float) @ uu
+        return float(0.5 * (s_pred @ self.Q @ s_pred + uu @ self.R @ uu))

@@ -14,13 +14,13 @@ time per frame, as on `jsbsim-full`): a control acts one plant step later, like 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Mapping, Sequence
 
 from .aircraft_files import ControlChannel
 from .base import ControlLimits, PlantError
-from .jsbsim_plant import JSBSimPlant, jsbsim, refresh_derivatives
+from .jsbsim_plant import JSBSimPlant, LoopIO, jsbsim, refresh_derivatives
 
 __all__ = ["JSBSimAircraftPlant", "AircraftTrim", "READOUT_PROPERTIES", "readout_rates"]
 
@@ -137,6 +137,10 @@ class JSBSimAircraftPlant(JSBSimPlant):
         for _ in range(n_steps):
             run()
         self._unwrap_phi()
+
+    def loop_io(self) -> LoopIO:
+        """The loop's adapter: the plant maps and writes its owned controls itself (apply_controls)."""
+        return replace(super().loop_io(), controls=(), apply_controls=self.apply_controls)
 
     def control_limits_rad(self) -> ControlLimits:
         """Each channel's bounds as bounds on u (deviation from trim, law rad), or None when unbounded."""

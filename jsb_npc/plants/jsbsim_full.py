@@ -14,8 +14,10 @@ trim passed in must be the one of the same scales and mass (`plants.trim.trim_le
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Mapping, Sequence
+
+import numpy as np
 
 from ..aircraft.airframe import Actuators, default_actuators
 from ..aircraft.flight_condition import FlightCondition
@@ -23,12 +25,13 @@ from ..aircraft.full_xml import (COMMAND_PROPERTIES, NOMINAL_MASS, STALL_PROPERT
                                  actuator_properties, lag_properties)
 from ..aircraft.model import CONTROL_NAMES
 from ..aircraft.paper_xml import scale_property
+from ..jit import jit
 from .base import ControlLimits, PlantError
 from .generated import full_aircraft
-from .jsbsim_plant import JSBSimPlant, refresh_derivatives
+from .jsbsim_plant import JSBSimPlant, LoopIO, refresh_derivatives
 from .options import THROTTLE_POLICIES
 
-__all__ = ["FullJSBSimPlant", "TrimPoint", "ACCELERATION_PROPERTIES", "THRUST_PROPERTIES", "MASS_PROPERTIES"]
+__all__ = ["FullJSBSimPlant", "TrimPoint", "speed_hold_throttle", "ACCELERATION_PROPERTIES", "THRUST_PROPERTIES", "MASS_PROPERTIES"]
 
 #: speed hold: throttle = trim + KP e + KI int(e), e = (V_ref - V) / V_ref
 SPEED_HOLD_KP = 5.0
@@ -38,6 +41,21 @@ THRUST_PROPERTIES = ("propulsion/engine[0]/thrust-lbs", "propulsion/engine[1]/th
 #: what the loaded aircraft's mass properties read back as (weight lbf, mass slug, inertias slug ft^2, CG in)
 MASS_PROPERTIES = ("inertia/weight-lbs", "inertia/mass-slugs", "inertia/ixx-slugs_ft2", "inertia/iyy-slugs_ft2",
                    "inertia/izz-slugs_ft2", "inertia/cg-x-in", "inertia/cg-y-in", "inertia/cg-z-in")
+
+
+@jit
+def speed_hold_throttle(V, hold, dt):
+    """The PI speed hold's throttle (0..1) at airspeed V (ft/s) for one plant step of dt (s); hold = (reference
+    speed ft/s, trim throttle, KP, KI 1/s, integral), the integral advanced only when not saturated (anti-windup)."""
+    error = (hold[0] - V) / hold[0]
+    command = hold[1] + hold[2] * error + hold[3] * hold[4]
+    if 0.0 < command < 1.0:
+        hold[4] += error * dt
+    if 0.0 > command:  # min(max(command, 0.0), 1.0) as Python evaluates it
+        command = 0.0
+    if 1.0 < command:
+        command = 1.0
+    return command
 
 
 @dataclass(frozen=True)
@@ -126,8 +144,8 @@ class FullJSBSimPlant(JSBSimPlant):
         propulsion.init_running(-1)
         propulsion.get_steady_state()
         refresh_derivatives(fdm)  # derivatives with the engines at their steady state, as in the trim
-        self._V_ref = self.trim.V_fps
-        self._integral = 0.0
+        #: the speed hold's (reference speed ft/s, trim throttle, KP, KI 1/s, integral): speed_hold_throttle
+        self.hold = np.array([self.trim.V_fps, self.trim.throttle, SPEED_HOLD_KP, SPEED_HOLD_KI, 0.0])
         self._vt = self._air_nodes[0]
         self._set_throttle({"trim": self.trim.throttle, "idle": 0.0, "full": 1.0,
                             "speed-hold": self.trim.throttle}[self.throttle_policy])
@@ -154,14 +172,17 @@ class FullJSBSimPlant(JSBSimPlant):
 
     def speed_hold_steps(self, n_steps: int) -> None:
         """`n_steps` plant steps under the PI speed hold, one throttle update per step (also the compiled loop's)."""
-        run = self.fdm.run
+        run, vt, hold, dt = self.fdm.run, self._vt.get_double_value, self.hold, self.dt_s
         for _ in range(n_steps):
-            error = (self._V_ref - self._vt.get_double_value()) / self._V_ref
-            command = self.trim.throttle + SPEED_HOLD_KP * error + SPEED_HOLD_KI * self._integral
-            if 0.0 < command < 1.0:  # integrate only when not saturated (anti-windup)
-                self._integral += error * self.dt_s
-            self._set_throttle(min(max(command, 0.0), 1.0))
+            self._set_throttle(speed_hold_throttle(vt(), hold, dt))
             run()
+
+    def loop_io(self) -> LoopIO:
+        """The loop's adapter: trim + u written every period; the speed hold's throttles where it holds the speed."""
+        held = self.throttle_policy == "speed-hold"
+        return replace(super().loop_io(), trim_surfaces=self.trim_surfaces, offset=True,
+                       throttles=tuple(self._extra_nodes[n] for n in THROTTLE_PROPERTIES) if held else (),
+                       hold=self.hold if held else None, hold_steps=self.speed_hold_steps if held else None)
 
     def control_limits_rad(self) -> ControlLimits:
         """Actuator position limits as bounds on u (deviation from trim), rad."""

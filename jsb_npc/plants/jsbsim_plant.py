@@ -22,20 +22,24 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-from typing import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping, Sequence
 
 os.environ["JSBSIM_DEBUG"] = "0"  # before the first FGFDMExec: no banner
 
 import jsbsim  # noqa: E402
+import numpy as np  # noqa: E402
 
 from ..aircraft.data import aircraft_models_dir  # noqa: E402
 from ..aircraft.flight_condition import FlightCondition  # noqa: E402
 from ..aircraft.model import STATE_NAMES  # noqa: E402
 from ..aircraft.paper_xml import CONTROL_PROPERTIES, KINEMATICS_PROPERTY  # noqa: E402
 from .base import AirData, ControlLimits, PlantError  # noqa: E402
+from ..jit import jit  # noqa: E402
 from .options import DEFAULT_INTEGRATORS, INPUT_DELAYS, INTEGRATORS  # noqa: E402
 
-__all__ = ["JSBSimPlant", "GUST_START", "STATE_PROPERTY", "STATE_PROPERTIES", "AIR_DATA_PROPERTIES", "refresh_derivatives", "KINEMATICS_PROPERTY"]
+__all__ = ["JSBSimPlant", "LoopIO", "GUST_START", "STATE_PROPERTY", "STATE_PROPERTIES", "AIR_DATA_PROPERTIES", "refresh_derivatives",
+           "KINEMATICS_PROPERTY", "unwrap", "WIND_PROPERTIES"]
 
 #: JSBSim's property of each state
 STATE_PROPERTY = {"p": "velocities/p-aero-rad_sec", "q": "velocities/q-aero-rad_sec", "r": "velocities/r-aero-rad_sec",
@@ -51,10 +55,25 @@ _IC = ("ic/h-sl-ft", "ic/phi-rad", "ic/theta-rad", "ic/psi-true-rad", "ic/u-fps"
 #: the initial condition's horizontal wind: magnitude (ft/s) and the direction the air moves to (deg from north)
 _IC_WIND = ("ic/vw-mag-fps", "ic/vw-dir-deg")
 _TWO_PI = 2.0 * math.pi
+#: JSBSim's steady wind (ft/s, where the air moves to), set in the atmosphere: it steps in at t = 0
+WIND_PROPERTIES = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
 #: JSBSim's switch that starts its 1-cosine gust
 GUST_START = "atmosphere/cosine-gust/start"
 #: (aircraft, folder, property names) already checked against the aircraft's catalogue in this process
 _CATALOGUE_CHECKED: set[tuple] = set()
+
+
+@jit
+def unwrap(raw, state):
+    """phi unwrapped across +-180 deg: state = (last raw phi, last unwrapped phi), both updated; returns the
+    unwrapped phi (rad). A non-finite phi (a diverged run) stays non-finite; the departure check reports it."""
+    jump = raw - state[0]
+    if math.isfinite(jump):
+        state[1] += jump - _TWO_PI * round(jump / _TWO_PI)
+    else:
+        state[1] = math.nan
+    state[0] = raw
+    return state[1]
 
 
 def refresh_derivatives(fdm) -> None:
@@ -69,6 +88,38 @@ def _wind_in_body(north: float, east: float, phi: float, theta: float) -> tuple[
     """A horizontal wind [north, east] (ft/s) in body axes at heading 0, roll phi and pitch theta (rad)."""
     sp, cp, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
     return ct * north, sp * st * north + cp * east, cp * st * north - sp * east
+
+
+@dataclass(frozen=True)
+class LoopIO:
+    """What the closed loop needs of a JSBSim plant to fly it step by step (the plant's I/O adapter)."""
+
+    fdm: Any
+    #: the 13 handles read each step: STATE_PROPERTIES (phi raw), then AIR_DATA_PROPERTIES
+    readings: tuple
+    #: the 3 handles the loop writes u to (empty: the plant writes its controls itself, `apply_controls`)
+    controls: tuple
+    #: what u = 0 commands (rad), written as trim + u every period where `offset`
+    trim_surfaces: tuple[float, float, float]
+    offset: bool
+    #: a zero-length step after each control change (input_delay = refresh)
+    refresh: bool
+    #: how the plant's input delay is handled: refresh, predict or none
+    input_delay: str
+    #: the plant's own writer of its controls (None: the loop writes `controls`)
+    apply_controls: Callable[[Sequence[float]], None] | None
+    #: the speed hold: its 2 throttle handles, its state array (the loop's copy goes back there) and the plant's own
+    #: steps under it (None: no speed hold)
+    throttles: tuple
+    hold: Any
+    hold_steps: Callable[[int], None] | None
+    #: a steady wind set in the atmosphere steps in at t = 0 (WIND_PROPERTIES)
+    wind_step: bool
+    #: the plant step at whose start JSBSim's 1-cosine gust starts (None: no gust)
+    gust_frame: int | None
+    gust_node: Any
+    #: (last raw phi, last unwrapped phi) after reset
+    phi_state: Any
 
 
 class JSBSimPlant:
@@ -167,8 +218,8 @@ class JSBSimPlant:
         for name, value in self.atmosphere.items():  # the turbulence seed: after run_ic, before the first run()
             node(name).set_double_value(value)
         self._after_ic(fdm, node)
-        self._phi_raw = phi
-        self._phi = phi
+        #: (last raw phi, last unwrapped phi) for `unwrap`
+        self.phi_state = np.array([phi, phi])
         self._unwrap_phi()
         self._u = None
         self._frames = 0
@@ -201,11 +252,7 @@ class JSBSimPlant:
         self._frames += n_steps
 
     def _unwrap_phi(self) -> None:
-        raw = self._phi_node.get_double_value()
-        jump = raw - self._phi_raw
-        # a non-finite phi (a diverged run) stays non-finite; the loop's departure check reports it
-        self._phi += jump - _TWO_PI * round(jump / _TWO_PI) if math.isfinite(jump) else math.nan
-        self._phi_raw = raw
+        unwrap(self._phi_node.get_double_value(), self.phi_state)
 
     def step(self, u: Sequence[float], n_steps: int) -> None:
         fdm = self.fdm
@@ -223,11 +270,21 @@ class JSBSimPlant:
 
     def state(self) -> tuple[float, ...]:
         p, q, r, alpha, beta, _, theta = (n.get_double_value() for n in self._state_nodes)
-        return (p, q, r, alpha, beta, self._phi, theta)
+        return (p, q, r, alpha, beta, float(self.phi_state[1]), theta)
 
     def air_data(self) -> AirData:
         V, qbar, mach, h, fz, weight = (n.get_double_value() for n in self._air_nodes)
         return AirData(V, qbar, mach, h, -fz / weight)
+
+    def loop_io(self) -> LoopIO:
+        """The loop's adapter to this plant, after `reset`."""
+        gust = self.gust_start_frame
+        return LoopIO(fdm=self.fdm, readings=(*self._state_nodes, *self._air_nodes), controls=tuple(self._control_nodes),
+                      trim_surfaces=(0.0, 0.0, 0.0), offset=False, refresh=self.refresh_derivatives,
+                      input_delay=self.input_delay, wind_step=any(self.atmosphere.get(w) for w in WIND_PROPERTIES),
+                      apply_controls=None, throttles=(), hold=None, hold_steps=None,
+                      gust_frame=gust, gust_node=self.fdm.get_property_manager().get_node(GUST_START) if gust is not None
+                      else None, phi_state=self.phi_state)
 
     def control_limits_rad(self) -> ControlLimits:
         """The paper-matching aircraft has no actuators: no bounds."""

@@ -3,7 +3,7 @@
 The jsbsim package's extension module exports the C++ methods `SGPropertyNode::getDoubleValue() const` and
 `SGPropertyNode::setDoubleValue(double)`, and each Python `FGPropertyNode` handle is a Cython object holding one
 `SGSharedPtr<SGPropertyNode>` (a raw pointer) after its object header. `node_addresses` returns the two methods'
-addresses and the nodes' C++ addresses for the compiled kernel (`control.kernel`), which calls them with the node as
+addresses and the nodes' C++ addresses for the compiled kernel (`sim.steps`), which calls them with the node as
 `this` (the Itanium C++ ABI). Nothing is taken on trust: the word of the handle that holds the pointer is found once
 per process as the one that points into readable memory at an object whose virtual table is `SGPropertyNode`'s;
 every node's address must point at that virtual table, and each node read natively must give the Python read's
@@ -22,8 +22,13 @@ import sys
 from typing import Sequence
 
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
-__all__ = ["node_addresses", "GETTER", "SETTER", "FIRST_NODE"]
+from ..jit import jit
+
+__all__ = ["node_addresses", "read_nodes", "node_get", "node_set", "GETTER", "SETTER", "FIRST_NODE"]
 
 #: layout of the array node_addresses returns: the getter's address, the setter's, then one address per node
 GETTER, SETTER, FIRST_NODE = 0, 1, 2
@@ -108,11 +113,37 @@ def node_addresses(handles: Sequence) -> np.ndarray | None:
     if any(a is None for a in addresses):
         return None
     table = np.array([getter, setter, *addresses], dtype=np.int64)
-    from ..control.kernel import read_nodes
-
     values = np.empty(len(addresses))
     read_nodes(table, values)
     python = [h.get_double_value() for h in handles]
     if any(not (v == p or (math.isnan(v) and math.isnan(p))) for v, p in zip(values, python)):
         return None
     return table
+
+
+@intrinsic
+def node_get(typingctx, method, node):
+    """double SGPropertyNode::getDoubleValue() const, called at address `method` on the node at address `node`."""
+    def codegen(context, builder, signature, args):
+        pointer = ir.IntType(8).as_pointer()
+        function = builder.inttoptr(args[0], ir.FunctionType(ir.DoubleType(), [pointer]).as_pointer())
+        return builder.call(function, [builder.inttoptr(args[1], pointer)])
+    return types.float64(types.int64, types.int64), codegen
+
+
+@intrinsic
+def node_set(typingctx, method, node, value):
+    """bool SGPropertyNode::setDoubleValue(double) at address `method` on the node at address `node`."""
+    def codegen(context, builder, signature, args):
+        pointer = ir.IntType(8).as_pointer()
+        function = builder.inttoptr(args[0], ir.FunctionType(ir.IntType(8), [pointer, ir.DoubleType()]).as_pointer())
+        builder.call(function, [builder.inttoptr(args[1], pointer), args[2]])
+        return context.get_dummy_value()
+    return types.none(types.int64, types.int64, types.float64), codegen
+
+
+@jit
+def read_nodes(nodes, out):
+    """out[i] = the value of node i of the table (plants.native_nodes layout: getter, setter, nodes...)."""
+    for i in range(out.shape[0]):
+        out[i] = node_get(nodes[GETTER], nodes[FIRST_NODE + i])

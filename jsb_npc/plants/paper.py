@@ -1,15 +1,48 @@
-"""The paper's model, Eq. (26), as a plant: classical RK4 with the control held over each step."""
+"""The paper's model, Eq. (26), as a plant: classical RK4 with the control held over each step (`rk4_steps`, the
+one implementation both loops fly)."""
 
 from __future__ import annotations
 
 import math
 from typing import Sequence
 
+import numpy as np
+
 from ..aircraft.flight_condition import FlightCondition
-from ..aircraft.model import PaperAircraftModel
+from ..aircraft.model import A0, CT0, GV, Z_ALPHA, Z_DE, PaperAircraftModel, xdot
+from ..jit import jit
 from .base import AirData, ControlLimits
 
-__all__ = ["PaperPlant"]
+__all__ = ["PaperPlant", "rk4_steps", "normal_load_factor"]
+
+
+@jit
+def rk4_steps(x, u, d, dt, n_steps, work):
+    """x advanced in place by `n_steps` RK4 steps of dt (s) of xdot(x, u) with parameters d; work (5 x 7)."""
+    k1_, k2_, k3_, k4_, tmp = work[0], work[1], work[2], work[3], work[4]
+    half = 0.5 * dt
+    sixth = dt / 6.0
+    for _ in range(n_steps):
+        xdot(x, u, d, k1_)
+        for i in range(7):
+            tmp[i] = x[i] + half * k1_[i]
+        xdot(tmp, u, d, k2_)
+        for i in range(7):
+            tmp[i] = x[i] + half * k2_[i]
+        xdot(tmp, u, d, k3_)
+        for i in range(7):
+            tmp[i] = x[i] + dt * k3_[i]
+        xdot(tmp, u, d, k4_)
+        for i in range(7):
+            x[i] = x[i] + sixth * (k1_[i] + 2.0 * (k2_[i] + k3_[i]) + k4_[i])
+
+
+@jit
+def normal_load_factor(alpha, elevator, d):
+    """n_z (g), the body-axis normal load factor, from the lift of the alpha' equation (L/W = cos theta0 -
+    (V/g)(z_alpha da + z_de dE); the model has no drag): L cos(alpha) / W."""
+    lift_per_mV = -(d[Z_ALPHA] * (alpha - d[A0]) + d[Z_DE] * elevator)
+    return (d[CT0] + lift_per_mV / d[GV]) * math.cos(alpha)
 
 
 class PaperPlant:
@@ -21,43 +54,28 @@ class PaperPlant:
         self.model = PaperAircraftModel(fc)
         self.fc = fc
         self.dt_s = float(dt_s)
-        self._x = self.model.trim_state()
-        self._u = (0.0, 0.0, 0.0)
+        self._work = np.empty((5, 7))
+        self.reset(self.model.trim_state())
 
     def reset(self, x0: Sequence[float]) -> None:
-        self._x = tuple(float(v) for v in x0)
-        self._u = (0.0, 0.0, 0.0)
+        self._x = np.array(x0, dtype=float)
+        self._u = np.zeros(3)
 
     def step(self, u: Sequence[float], n_steps: int) -> None:
-        xdot = self.model.xdot
-        dt = self.dt_s
-        half = 0.5 * dt
-        sixth = dt / 6.0
-        x = self._x
-        for _ in range(n_steps):
-            k1 = xdot(x, u)
-            k2 = xdot([xi + half * ki for xi, ki in zip(x, k1)], u)
-            k3 = xdot([xi + half * ki for xi, ki in zip(x, k2)], u)
-            k4 = xdot([xi + dt * ki for xi, ki in zip(x, k3)], u)
-            x = tuple([xi + sixth * (a + 2.0 * (b + c) + d) for xi, a, b, c, d in zip(x, k1, k2, k3, k4)])
-        self._x = x
-        self._u = tuple(u)
+        self._u = np.array(u, dtype=float)
+        rk4_steps(self._x, self._u, self.model.parameters, self.dt_s, n_steps, self._work)
 
     def state(self) -> tuple[float, ...]:
-        return self._x
+        return tuple(self._x.tolist())
 
     def trim_state(self) -> tuple[float, ...]:
         """x* = (0, 0, 0, alpha0, 0, 0, theta0) of the plant's flight condition."""
         return self.model.trim_state()
 
     def air_data(self) -> AirData:
-        """Constant V, qbar, Mach and altitude; n_z, the body-axis normal load factor, from the lift of the
-        alpha' equation (L/W = cos theta0 - (V/g)(z_alpha da + z_de dE); the model has no drag): L cos(alpha) / W."""
+        """Constant V, qbar, Mach and altitude; n_z from the lift (normal_load_factor)."""
         fc = self.fc
-        d = fc.derivatives
-        alpha = self._x[3]
-        lift_per_mV = -(d["z_alpha"] * (alpha - fc.alpha0_rad) + d["z_de"] * self._u[2])
-        nz = (math.cos(fc.theta0_rad) + lift_per_mV / fc.g_over_V) * math.cos(alpha)
+        nz = normal_load_factor(self._x[3], self._u[2], self.model.parameters)
         return AirData(fc.V_fps, fc.qbar_psf, fc.mach, fc.altitude_ft, nz)
 
     def control_limits_rad(self) -> ControlLimits:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 import pandas as pd
@@ -22,8 +22,9 @@ from matplotlib.lines import Line2D
 
 from ..aircraft.model import CONTROL_NAMES
 from ..errors import UserError
-from ..runs.result import RunResult
 from . import kept_figures
+if TYPE_CHECKING:
+    from ..runs.result import RunResult
 from .style import (COMMAND_STYLE, FIGURE_SUFFIXES, LINE_WIDTH, PLANT_COLORS, TITLE_Y, FixedGrid, axis_label, compact_ticks,
                     fixed_labels, needs_own_scale, plant_color, plt, run_styles, save_figure)
 

@@ -19,9 +19,9 @@ from ..runs.metrics import TRANSIENT_S
 from ..runs.meta import run_metadata
 from ..scenario.schema import Scenario, TimingSpec
 from ..scenario.shipped import AIRCRAFT_CASES, PAPER_CASES, load_case
-from ..control.kernel import kernel_cache_dir
+from ..jit import cache_dir
 from ..sim.build import run_scenario
-from ..sim.compiled import warm_kernel
+from ..sim.warm import warm_up
 from ..studies.pool import run_in_processes
 from .agreement import max_kinematic_gap, max_state_difference
 from .document import Block, Heading, Image, Paragraph, Table, contents, literal, to_html, to_markdown
@@ -290,9 +290,10 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     (out_dir / "figures").mkdir(parents=True, exist_ok=True)
     work = partial(_task, plants=plants, out_dir=out_dir, overrides=tuple(overrides),
                    history=(history_every, history_format), figure_formats=figure_formats)
-    compiling = warm_kernel()  # loaded once here, inherited by the forked workers
+    compiling = warm_up()  # loaded once here, inherited by the forked workers
     if compiling and verbose:
-        print(f"reproduce: compiled the step kernel in {compiling:.1f} s (once: cached in {kernel_cache_dir()})", flush=True)
+        print(f"reproduce: compiled the numeric core in {compiling:.1f} s (once: cached in "
+              f"{cache_dir() or 'memory only'})", flush=True)
     # longest first, so that the workers end together: the aircraft cases (about 3 times a paper case), the paper
     # cases, then the short kinematics checks; the report keeps the cases' order
     order = sorted(cases, key=lambda c: c not in AIRCRAFT_CASES)

@@ -11,32 +11,21 @@ import copy
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 import pandas as pd
 
 from ..aircraft.model import CONTROL_NAMES, STATE_NAMES
-from ..plants.base import AIR_DATA_FIELDS
 from ..units import export_factor, export_name, unit_of
+from .columns import FLOWN_KEYS, history_columns, measured_name
+from .folder import save_run
+from .metrics import run_metrics
 
-__all__ = ["RunResult", "history_columns", "measured_name"]
+__all__ = ["RunResult", "history_columns", "measured_name", "FLOWN_KEYS"]
 
 #: the leading exported columns, in order; per-output command/error pairs and air data follow
 _EXPORT_HEAD = ("t",) + STATE_NAMES + ("V_fps",) + CONTROL_NAMES
-
-
-def measured_name(signal: str) -> str:
-    """The internal column of a sensor's measured signal: theta -> theta_meas, V -> V_meas_fps, qbar -> qbar_meas_psf."""
-    return {"V": "V_meas_fps", "qbar": "qbar_meas_psf"}.get(signal, f"{signal}_meas")
-
-
-def history_columns(outputs: Sequence[str], measured: Sequence[str] = ()) -> tuple[str, ...]:
-    """A run's internal columns (s, rad, rad/s), in the order the loop logs them: time, states, air data,
-    controls, the command and the error of each output, then the measured signals (with [sensors] only)."""
-    return (("t",) + STATE_NAMES + AIR_DATA_FIELDS + CONTROL_NAMES
-            + tuple(f"{o}_cmd" for o in outputs) + tuple(f"{o}_err" for o in outputs)
-            + tuple(measured_name(s) for s in measured))
 
 
 @dataclass
@@ -91,8 +80,6 @@ class RunResult:
         """Peak |error| per output and |deflection| per control (deg), status and the rest of metrics.json."""
         if self.saved_metrics is not None:
             return copy.deepcopy(dict(self.saved_metrics))
-        from .metrics import run_metrics
-
         return run_metrics(self)
 
     def summary_line(self, where: str | Path | None = None) -> str:
@@ -103,9 +90,8 @@ class RunResult:
         status = m["status"] + (f" ({m['detail']})" if m["detail"] else "")
         at_limit = f"; at a control limit {m['t_at_limit_s']:.2f} s" if m["t_at_limit_s"] > 0 else ""
         line = f"{self.name} [{self.plant_model}]: e_max_deg {e}; u_max_deg {u}{at_limit}; status {status}"
-        if self.meta.get("kernel_compiled_s"):
-            line += (f"; compiled the step kernel in {self.meta['kernel_compiled_s']:.1f} s (once: cached in "
-                     f"{self.meta['kernel_cache']})")
+        if self.meta.get("compiled_s"):
+            line += f"; compiled the numeric core in {self.meta['compiled_s']:.1f} s (once: cached in {self.meta['cache']})"
         return line + (f"; wrote {where}" if where else "")
 
     def plot(self, path: str | Path | None = None, title: str | None = None):
@@ -116,6 +102,4 @@ class RunResult:
 
     def save(self, out_dir: str | Path, figure: bool = True, history_every: int = 1, history_format: str = "csv") -> Path:
         """Write the run folder `out_dir/<name>-<model>/` (see `runs.folder.save_run`); returns its path."""
-        from .folder import save_run
-
         return save_run(self, out_dir, figure=figure, history_every=history_every, history_format=history_format)

@@ -5,8 +5,7 @@ from __future__ import annotations
 import tomllib
 from typing import Any, Mapping, Sequence
 
-from .fields import ScenarioError
-from .schema import SECTIONS, TOP_KEYS
+from .fields import SECTIONS, TOP_KEYS, ScenarioError
 
 __all__ = ["apply_overrides", "parse_value", "set_key", "assign"]
 

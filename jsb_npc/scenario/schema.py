@@ -25,7 +25,8 @@ from ..plants.options import INPUT_DELAYS, KINEMATICS, PLANT_MODELS, THROTTLE_PO
 from ..timing import MAX_HISTORY_MB, MAX_PLANT_STEPS, TimingError, periods_in, steps_per_period
 from ..toml_io import read_toml_file
 from ..units import export_name
-from .fields import ScenarioError, boolean, choice, number, per_output, table, text, whole
+from .fields import SECTIONS, TOP_KEYS, ScenarioError, boolean, choice, number, per_output, table, text, whole
+from .overrides import apply_overrides
 
 __all__ = [
     "Scenario", "PlantSpec", "ControllerSpec", "CommandSpec", "TimingSpec", "TrackingSpec", "ScenarioError",
@@ -38,8 +39,6 @@ __all__ = [
 INITIAL_KEYS = tuple(export_name(s) for s in STATE_NAMES)
 #: [reference] group: how the report groups the paper's cases (nominal: plant and design model at one condition, q0 = 100)
 REFERENCE_GROUPS = ("nominal", "off-nominal", "low-weight", "slow-command", "initial-error", "remark-1")
-TOP_KEYS = ("name", "description", "duration_s", "seed", "outputs", "plant", "controller", "command", "initial",
-            "timing", "tracking", "reference", "sensors")
 #: the run's random seed (JSBSim's atmosphere/randomseed for turbulence): 0..2^31 - 1
 MAX_SEED = 2**31 - 1
 #: derivatives `plant.derivative_scale` may scale (the aerodynamic ones; not the inertia ratios i1-i3)
@@ -63,8 +62,6 @@ CG_AXES = ("aft", "right", "up")
 #: the allowed ranges of plant.mass_scale and each plant.inertia_scale, and of each CG offset (in: a quarter chord)
 MASS_SCALE_RANGE = (0.5, 2.0)
 MAX_CG_OFFSET_IN = 48.0
-#: the tables of a scenario
-SECTIONS = ("plant", "controller", "command", "initial", "timing", "tracking", "reference", "sensors")
 #: [sensors] signals: the seven states the law reads, and the air data V and qbar a scheduled law reads
 SENSOR_SIGNALS = STATE_NAMES + ("V", "qbar")
 #: the most whole controller periods a sensor may delay its signal
@@ -287,8 +284,6 @@ class Scenario:
 
     def with_overrides(self, assignments) -> "Scenario":
         """A new scenario with `section.key=value` assignments applied (values parsed as TOML)."""
-        from .overrides import apply_overrides
-
         return parse_scenario(apply_overrides(self.to_dict(), assignments))
 
 

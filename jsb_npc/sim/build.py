@@ -16,6 +16,7 @@ from ..aircraft.outputs import output_map
 from ..control.command import CommandGenerator
 from ..control.law import ControllerSettings, PredictiveController
 from ..plants.base import ControlLimits, Plant
+from ..plants.jsbsim_plant import WIND_PROPERTIES
 from ..plants.paper import PaperPlant
 from ..runs.result import RunResult
 from ..aircraft.paper_xml import scale_property
@@ -70,10 +71,6 @@ def steady_wind(scenario: Scenario) -> tuple[float, float] | None:
     """[north, east] (ft/s) of a wind the aircraft starts trimmed in (plant.wind_start = "steady"), else None."""
     p = scenario.plant
     return (p.wind_fps[0], p.wind_fps[1]) if p.wind_start == "steady" else None
-
-
-#: JSBSim's steady wind (ft/s, where the air moves to): plant.wind_fps stepping in at t = 0
-WIND_PROPERTIES = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
 
 
 def atmosphere_properties(scenario: Scenario) -> dict[str, float]:

@@ -10,10 +10,30 @@ from typing import Sequence
 import numpy as np
 
 from ..aircraft.model import STATE_INDEX
+from ..jit import jit
 
-__all__ = ["DepartureLimits", "TrackingRule"]
+__all__ = ["DepartureLimits", "TrackingRule", "departure_code", "DEPARTED"]
 
 _ALPHA, _BETA, _THETA = STATE_INDEX["alpha"], STATE_INDEX["beta"], STATE_INDEX["theta"]
+#: departure_code's codes past 0, and the state each one names (None: non-finite)
+DEPARTED = {1: None, 2: "alpha", 3: "beta", 4: "theta"}
+
+
+@jit
+def departure_code(x, alpha_lim, beta_lim, theta_lim):
+    """0 inside the limits; 1 a non-finite state; 2 alpha, 3 beta, 4 theta past its limit (rad)."""
+    total = 0.0
+    for i in range(x.shape[0]):
+        total += x[i]  # a NaN or an infinity anywhere propagates into the sum
+    if not math.isfinite(total):
+        return 1
+    if abs(x[_ALPHA]) > alpha_lim:
+        return 2
+    if abs(x[_BETA]) > beta_lim:
+        return 3
+    if abs(x[_THETA]) > theta_lim:
+        return 4
+    return 0
 
 
 @dataclass(frozen=True)
@@ -30,13 +50,15 @@ class DepartureLimits:
 
     def violation(self, x: Sequence[float]) -> str:
         """'' if x is inside the limits, else a short reason."""
-        if not math.isfinite(sum(x)):  # a NaN or an infinity anywhere propagates into the sum
+        x = np.asarray(x, dtype=float)
+        code = departure_code(x, self.alpha_rad, self.beta_rad, self.theta_rad)
+        if code == 0:
+            return ""
+        name = DEPARTED[code]
+        if name is None:
             return "non-finite state"
-        for index, limit, name in ((_ALPHA, self.alpha_rad, "alpha"), (_BETA, self.beta_rad, "beta"),
-                                   (_THETA, self.theta_rad, "theta")):
-            if abs(x[index]) > limit:
-                return f"|{name}| = {math.degrees(abs(x[index])):.1f} deg beyond {math.degrees(limit):.1f} deg"
-        return ""
+        limit = getattr(self, f"{name}_rad")
+        return f"|{name}| = {math.degrees(abs(x[STATE_INDEX[name]])):.1f} deg beyond {math.degrees(limit):.1f} deg"
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""The fixed-step closed loop: controller at period T_c (zero-order hold), plant at step dt.
+"""The fixed-step closed loop: controller at period T_c (zero-order hold), plant at step dt (`sim.drivers` fly it).
 
 One history row per controller step, from t = 0 to t = duration inclusive: the state read at
 t_k, the command at t_k, and the control computed at t_k and held over [t_k, t_k + T_c).
@@ -9,26 +9,30 @@ controller failure ends the run with a status, keeping the history up to that ro
 from __future__ import annotations
 
 import os
-import sys
 import time
 from typing import Any, Mapping, Protocol, Sequence
 
 import numpy as np
 
-from ..aircraft.model import STATE_NAMES, state_index
+from ..aircraft.model import STATE_NAMES
 from ..control.command import CommandGenerator
-from ..control.law import ControllerFailure, ControllerSettings, OutputMap, ScheduledOutputMap
+from ..control.law import ControllerSettings, OutputMap, ScheduledOutputMap
+from ..errors import UserError
+from ..jit import cache_dir
 from ..plants.base import Plant
+from ..plants.paper import PaperPlant
 from ..runs.result import RunResult, history_columns
 from ..timing import periods_in, steps_per_period
 from .departure import DepartureLimits, TrackingRule
+from .drivers import ENGINES, run_compiled_law, run_python_law
 from .sensors import Sensors
+from .steps import STOP_LAW, STOP_LAW_NEXT
 
-__all__ = ["Simulation", "Controller", "KERNEL_MIN_STEPS"]
+__all__ = ["Simulation", "Controller", "EngineError", "engine_setting"]
 
-#: a run of fewer plant steps, in a process that has not loaded the compiled kernel, flies the reference loop:
-#: loading the kernel costs about 1 s, and it saves about 15 us per step against the reference
-KERNEL_MIN_STEPS = 100_000
+
+class EngineError(UserError):
+    """An engine name that is not one of ENGINES."""
 
 
 class Controller(Protocol):
@@ -70,42 +74,32 @@ class Simulation:
             engine: str = "auto") -> RunResult:
         """Fly from state `x0` and return the logged result (status 'ok' or why it stopped).
 
-        engine: "auto" (the compiled kernel where it covers the configuration, else the reference), "kernel",
-        or "reference" (the readable loop below, the oracle of the kernel's tests). The environment variable
-        JSB_NPC_ENGINE=reference makes "auto" mean "reference" (for a user who wants the readable path).
+        engine: "compiled" (the default of "auto"), or "python" (the loop driven from Python: the same compiled
+        steps, the same history bit for bit, slower); JSB_NPC_ENGINE sets what "auto" means. A law the compiled
+        step does not cover is called from Python whatever the engine (`engine_reason` says why). The result's
+        meta records the engine, the reason, the plant's node access and the input-delay handling flown.
         """
-        from .compiled import run_kernel, supports
-
-        if engine == "auto":
-            engine = os.environ.get("JSB_NPC_ENGINE", "auto")
-        if engine not in ("auto", "kernel", "reference"):
-            raise ValueError(f"engine {engine!r}: allowed auto, kernel, reference")
-        reason = "asked for" if engine == "reference" else ""
-        if (engine == "auto" and "jsb_npc.control.kernel" not in sys.modules
-                and self.n_periods * self.n_sub < KERNEL_MIN_STEPS):
-            # loading the compiled kernel (about 1 s) would cost this run more than it saves
-            engine, reason = "reference", f"a run of under {KERNEL_MIN_STEPS:,} steps, the kernel not loaded"
-
+        asked = engine_setting(engine)
         started = time.perf_counter()
-        reason = reason or supports(self)
-        if engine == "kernel" and reason:
-            raise ValueError(f"the compiled kernel does not cover {reason}")
         self.controller.reset()
         period = self.controller.period_s
         times = np.arange(self.n_periods + 1) * period
         commands = self.command.evaluate(times, max(self.controller.relative_degrees))
         history = np.full((self.n_periods + 1, len(self.columns())), np.nan)
+        reason = getattr(self.controller, "uncompiled_reason", f"a law of its own ({type(self.controller).__name__})")
         if reason:
-            rows, status, detail = self._run_reference(x0, commands.tolist(), history)
-            meta = {"engine": "reference", "engine_reason": reason}
+            rows, status, detail = run_python_law(self, x0, commands.tolist(), history)
+            meta = {"engine": "python", "engine_reason": f"the compiled law does not cover {reason}",
+                    "node_access": "none" if isinstance(self.plant, PaperPlant) else "handles"}
+            delay = getattr(self.plant, "input_delay", None)
+            if delay is not None:
+                meta["input_delay"] = "refresh" if delay == "predict" else delay
         else:
-            rows, code, compiling = run_kernel(self, x0, commands, history)
+            rows, code, how = run_compiled_law(self, x0, commands, history, asked)
             status, detail = self._status(code, rows, history)
-            meta = {"engine": "kernel"}
-            if compiling:
-                from ..control.kernel import kernel_cache_dir
-
-                meta.update(kernel_compiled_s=round(compiling, 2), kernel_cache=str(kernel_cache_dir()))
+            meta = {"engine": asked, "engine_reason": "asked for" if engine != "auto" else "the default", **how}
+            if "compiled_s" in how:
+                meta["cache"] = str(cache_dir()) if cache_dir() else "in memory"
         m = len(self.controller.output_map.names)
         if status == "ok" and self.tracking is not None:
             first = self.columns().index(f"{self.controller.output_map.names[0]}_err")
@@ -128,60 +122,22 @@ class Simulation:
         )
 
     def _status(self, code: int, rows: int, history: np.ndarray) -> tuple[str, str]:
-        """Status and detail of the kernel's stop code, in the reference loop's words."""
+        """Status and detail of a stop code of `sim.steps`."""
         if code == 0:
             return "ok", ""
         t = (rows - 1) * self.controller.period_s
-        if code == 2:
+        if code in (STOP_LAW, STOP_LAW_NEXT):
             return "controller_failed", f"t = {t:.3f} s: {self.controller.settings.law} law: D(x) is singular at this state"
         x = tuple(history[rows - 1, 1: 1 + len(STATE_NAMES)])
         return "diverged", f"t = {t:.3f} s: {self.departure.violation(x)}"
 
-    def _run_reference(self, x0: Sequence[float], commands: list, history: np.ndarray) -> tuple[int, str, str]:
-        """The readable loop: (rows, status, detail)."""
-        plant, controller = self.plant, self.controller
-        plant.reset(x0)
-        period = controller.period_s
-        status, detail, rows = "ok", "", 0
-        n_sub, departure = self.n_sub, self.departure
-        update_air_data = controller.output_map.update_air_data if self.scheduled else None
-        n_x = len(STATE_NAMES)
-        sensors = self.sensors
-        if sensors is not None:
-            sensors.reset(self.n_periods + 1)
-            outputs = [state_index(o) for o in controller.output_map.names]
-        for k in range(self.n_periods + 1):
-            x = plant.state()
-            reason = departure.violation(x)
-            if reason:
-                history[k, : 1 + n_x] = (k * period, *x)
-                status, detail, rows = "diverged", f"t = {k * period:.3f} s: {reason}", k + 1
-                break
-            command = commands[k]
-            air = plant.air_data()
-            read_x, read_V, read_qbar = x, air.V_fps, air.qbar_psf
-            if sensors is not None:  # the law reads the measured signals; the history keeps the true ones too
-                measured = sensors.measure(k, x, air.V_fps, air.qbar_psf)
-                read_x, (read_V, read_qbar) = tuple(measured[:n_x].tolist()), measured[n_x:].tolist()
-            if update_air_data is not None:
-                update_air_data(read_V, read_qbar)
-            try:
-                u, e = controller.update(read_x, command)
-            except (ControllerFailure, ArithmeticError) as exc:  # singular D, or an overflow in the law
-                history[k, : 1 + n_x] = (k * period, *x)
-                status, detail, rows = "controller_failed", f"t = {k * period:.3f} s: {exc}", k + 1
-                break
-            if sensors is None:
-                history[k] = (k * period, *x, *air, *u, *[c[0] for c in command], *e)
-            else:  # the logged error is the true one (the law's e is of the measured outputs)
-                true_e = [x[i] - c[0] for i, c in zip(outputs, command)]
-                history[k] = (k * period, *x, *air, *u, *[c[0] for c in command], *true_e,
-                              *sensors.logged(measured))
-            rows = k + 1
-            if k < self.n_periods:
-                try:
-                    plant.step(u, n_sub)
-                except (ArithmeticError, ValueError) as exc:  # the plant's arithmetic blew up (math domain)
-                    status, detail = "diverged", f"t = {(k + 1) * period:.3f} s: {type(exc).__name__} in the plant"
-                    break
-        return rows, status, detail
+
+def engine_setting(engine: str = "auto") -> str:
+    """The engine a run flies: `engine`, or for "auto" JSB_NPC_ENGINE (default compiled). UserError naming the
+    bad value otherwise."""
+    source = "engine"
+    if engine == "auto":
+        engine, source = os.environ.get("JSB_NPC_ENGINE", "compiled"), "JSB_NPC_ENGINE"
+    if engine not in ENGINES:
+        raise EngineError(f"{source}={engine!r}: allowed {', '.join(ENGINES)}")
+    return engine

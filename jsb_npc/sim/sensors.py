@@ -1,6 +1,5 @@
 """Sensor models between the plant and the law: per signal a delay of whole controller periods, a bias and white
-noise, measured = truth(t_k - n T_c) + bias + sigma w_k (the compiled loop has a twin for the JSBSim plants
-without the predicted input delay: `control.kernel._sense`).
+noise, measured = truth(t_k - n T_c) + bias + sigma w_k (`sense_into`, which both loops fly).
 
 Before the first n periods the delayed signal holds its value at t = 0. The noise is drawn for every signal of
 SIGNALS in every period, whichever sigma is zero, from numpy's default_rng on SeedSequence(seed,
@@ -15,14 +14,27 @@ from typing import Sequence
 import numpy as np
 
 from ..aircraft.model import STATE_NAMES
+from ..jit import jit
 from ..scenario.schema import SENSOR_SIGNALS
 
-__all__ = ["Sensors", "SIGNALS", "SENSOR_STREAM"]
+__all__ = ["Sensors", "SIGNALS", "SENSOR_STREAM", "sense_into"]
 
 #: the signals a sensor may measure ([sensors] keys), in the order of the noise draws: the seven states, then V, qbar
 SIGNALS = SENSOR_SIGNALS
 #: the spawn key of the sensor noise's stream below the scenario's seed
 SENSOR_STREAM = 0x5E4503
+
+
+@jit
+def sense_into(k, x, V, qbar, draws, truth, delays, out):
+    """The measured signals at step k into out (9): the true state x, V and qbar kept in truth[k], and
+    out = truth(k - delay, at least 0) + draws[k] (noise plus bias)."""
+    for i in range(7):
+        truth[k, i] = x[i]
+    truth[k, 7], truth[k, 8] = V, qbar
+    for i in range(out.shape[0]):
+        j = k - delays[i]
+        out[i] = truth[j if j > 0 else 0, i] + draws[k, i]
 
 
 class Sensors:
@@ -51,11 +63,9 @@ class Sensors:
 
     def measure(self, k: int, x: Sequence[float], V_fps: float, qbar_psf: float) -> np.ndarray:
         """The measured SIGNALS at step k, given the true state and air data at step k."""
-        truth = self._truth
-        truth[k, :7] = x
-        truth[k, 7], truth[k, 8] = V_fps, qbar_psf
-        delayed = truth[np.maximum(k - self.delay, 0), np.arange(len(SIGNALS))]
-        return delayed + self._draws[k]
+        out = np.empty(len(SIGNALS))
+        sense_into(k, np.asarray(x, dtype=float), V_fps, qbar_psf, self._draws, self._truth, self.delay, out)
+        return out
 
     @property
     def draws(self) -> np.ndarray:

@@ -49,7 +49,6 @@ def fly_batch(items: Sequence[Mapping[str, Any]], keep: str = "none", worst: tup
     run that flew when `keep` is "all"; none when it is "worst" with `worst` = (n, outputs, e_max bounds in deg,
     token): then this worker keeps its n most severe runs of the study `token` for take_kept, so that no run is
     flown twice for its history."""
-    from ..control import kernel  # noqa: F401 - loaded once per worker: its runs fly the compiled kernel
     from ..runs.metrics import metrics_row
 
     rows, kept = [], []

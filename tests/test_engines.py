@@ -1,6 +1,7 @@
-"""The compiled step kernel against the readable reference loop (its oracle): the same numbers bit for bit
-wherever the arithmetic is the same, within 1e-12 rad for the exact limits (LAPACK in both, called differently),
-and the predicted input delay within 1e-3 deg of the refreshed one on every shipped case."""
+"""One numeric core, two drivers: the compiled engine and the Python one give the same history bit for bit on
+every plant (they fly the same compiled steps); the compiled law equals the general numpy law (the oracle) to
+1e-12; native node access reads what the Python handles read; the predicted input delay stays within 1e-3 deg of
+the refreshed one; and a run's record says how it was flown."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import numpy as np
 import pytest
 
 from jsb_npc import build_simulation, load_case
+from jsb_npc.control.law import PredictiveController
 from jsb_npc.scenario import PAPER_CASES
 
 CONFIGURATIONS = {
@@ -68,69 +70,106 @@ CONFIGURATIONS = {
     "jsbsim-full, mass, inertia and CG offsets": ["plant.model=jsbsim-full", "plant.mass_scale=1.1",
                                                   "plant.inertia_scale={ixx=1.2, izz=0.95}", "plant.cg_offset_in={aft=3.0}"],
 }
-EXACT = {
+CONFIGURATIONS.update({
     "paper, exact limits": ["controller.limits_deg={elevator=15.0, rudder=10.0}", "controller.limit_mode=exact"],
     "jsbsim-full, exact limits": ["plant.model=jsbsim-full", "controller.limit_mode=exact",
                                   "plant.actuator_limits_deg={elevator=[-12.0, 6.0], aileron=8.0}"],
+})
+
+
+
+
+def _fly(scenario, engine="compiled"):
+    simulation, x0 = build_simulation(scenario)
+    try:
+        return simulation.run(x0, engine=engine)
+    finally:
+        simulation.plant.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", CONFIGURATIONS)
+def test_the_engines_give_the_same_history_bit_for_bit(name):
+    scenario = load_case("A1.2").with_overrides(["duration_s=2", *CONFIGURATIONS[name]])
+    compiled, python = _fly(scenario, "compiled"), _fly(scenario, "python")
+    assert compiled.meta["engine"] == "compiled" and python.meta["engine"] == "python"
+    assert (compiled.status, compiled.detail) == (python.status, python.detail)
+    np.testing.assert_array_equal(compiled.data, python.data)
+    if scenario.plant.model != "paper":  # verifiable here, so used: the compiled engine reads JSBSim natively
+        assert (compiled.meta["node_access"], python.meta["node_access"]) == ("native", "handles")
+
+
+LAWS = {
+    "theta, beta, phi": [],
+    "alpha, beta, phi": ["outputs=['alpha','beta','phi']"],
+    "theta, alpha, phi": ["outputs=['theta','alpha','phi']"],
+    "decoupling": ["controller.law=decoupling"],
+    "weights per output": ["controller.q=[1,10,100]", "controller.r=[1,2,3]", "controller.k1=[8,10,12]"],
+    "clipped limits": ["controller.limits_deg={elevator=2.0, rudder=1.0, aileron=1.0}"],
+    "exact limits": ["controller.limits_deg={elevator=2.0, rudder=1.0, aileron=1.0}", "controller.limit_mode=exact"],
 }
 
 
-def _both(overrides, duration="3"):
-    scenario = load_case("A1.2").with_overrides([f"duration_s={duration}", *overrides])
-    runs = []
-    for engine in ("reference", "kernel"):
-        simulation, x0 = build_simulation(scenario)
-        try:
-            runs.append(simulation.run(x0, engine=engine))
-        finally:
-            simulation.plant.close()
-    return runs
+@pytest.mark.parametrize("name", LAWS)
+def test_the_compiled_law_equals_the_general_numpy_law(name, random_states):
+    """At random states, commands and integral states: u to 1e-12 relative, times cond(H) / 100 where H = R +
+    h^2 D'QD is worse conditioned (the compiled law solves by Cramer's rule, the oracle by LU), and e and the
+    advanced integral states (the same mathematics, other operations and order)."""
+    from jsb_npc.control.oracle import normal_equations
+
+    simulation, _ = build_simulation(load_case("A1.2").with_overrides(["duration_s=0.01", *LAWS[name]]))
+    compiled = simulation.controller
+    oracle = PredictiveController(compiled.output_map, compiled.settings, compiled.period_s)
+    oracle.compiled = None  # the general numpy path of the same controller
+    assert compiled.compiled is not None
+    rng = np.random.default_rng(3)
+    limited = 0
+    for x in random_states(40, seed=8):
+        x_s = rng.normal(0, 0.05, 3)
+        command = rng.normal(0, 0.3, (3, 3))
+        compiled.x_s, oracle.x_s = x_s, x_s
+        u, e = compiled.update(x, command)
+        u_ref, e_ref = oracle.update(x, command)
+        _, _, D = compiled.output_map.lie(x)
+        condition = np.linalg.cond(normal_equations(D, np.zeros(3), compiled.Q, compiled.R, compiled.settings.h)[0])
+        np.testing.assert_allclose(u, u_ref, rtol=1e-12 * max(1.0, condition / 100.0), atol=1e-12)
+        np.testing.assert_array_equal(e, e_ref)
+        np.testing.assert_allclose(compiled.x_s, oracle.x_s, rtol=1e-12, atol=1e-15)
+        limits = compiled.settings.limits
+        limited += bool(limits) and any(abs(v) >= hi - 1e-15 for v, (_, hi) in zip(np.abs(u), limits))
+    assert "limits" not in name or limited > 10  # the limits were active
 
 
-@pytest.mark.parametrize("name", CONFIGURATIONS)
-def test_kernel_equals_reference_bit_for_bit(name):
-    reference, kernel = _both(CONFIGURATIONS[name])
-    assert kernel.meta["engine"] == "kernel" and reference.meta["engine"] == "reference"
-    assert (kernel.status, kernel.detail) == (reference.status, reference.detail)
-    assert kernel.data.shape == reference.data.shape
-    np.testing.assert_array_equal(kernel.data, reference.data)
-
-
-@pytest.mark.parametrize("name", EXACT)
-def test_kernel_exact_limits_within_1e_12(name):
-    reference, kernel = _both(EXACT[name])
-    assert kernel.status == reference.status and kernel.data.shape == reference.data.shape
-    assert kernel.metrics["t_at_limit_s"] > 0.05  # the limits are active
-    np.testing.assert_allclose(kernel.data, reference.data, rtol=1e-12, atol=1e-12)  # rad; air data relative
-
-
-def test_configurations_the_kernel_does_not_cover_fly_the_reference():
+def test_a_law_the_compiled_step_does_not_cover_flies_the_python_law():
+    """A user's own output map (a subclass): the compiled law does not know its Lie derivatives, so the law is called
+    from Python; the run says so, and flies the same mathematics (the general law) within 1e-9 rad of the compiled
+    one."""
     from jsb_npc.aircraft.outputs import AircraftOutputs
-    from jsb_npc.sim.compiled import supports
 
-    simulation, x0 = build_simulation(load_case("A1.2").with_overrides(["duration_s=0.1"]))
-    assert supports(simulation) == ""
+    scenario = load_case("A1.2").with_overrides(["duration_s=1"])
+    simulation, x0 = build_simulation(scenario)
 
     class Custom(AircraftOutputs):
-        """A user's own output map (a subclass): the kernel does not know its Lie derivatives."""
+        """A user's own output map."""
 
-    simulation.controller.output_map = Custom(simulation.controller.output_map.model, ("theta", "beta", "phi"))
-    assert "output map" in supports(simulation)
+    controller = simulation.controller
+    simulation.controller = PredictiveController(Custom(controller.output_map.model, ("theta", "beta", "phi")),
+                                                 controller.settings, controller.period_s)
     result = simulation.run(x0)
-    assert result.meta["engine"] == "reference" and result.status == "ok"
+    assert result.meta["engine"] == "python" and "output map" in result.meta["engine_reason"]
+    assert result.status == "ok"
+    np.testing.assert_allclose(result.data, _fly(scenario).data, rtol=0, atol=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", PAPER_CASES)
 def test_predicted_input_delay_stays_within_1e_3_deg_of_the_refresh(case):
     """The default input-delay handling of the jsbsim plant (prediction) against the verification path (refresh):
     alpha, beta, phi, theta and every e_max within 1e-3 deg over the whole run."""
     base = load_case(case).with_overrides(["plant.model=jsbsim"])
     assert base.plant.input_delay == "predict"
-    runs = []
-    for overrides in ([], ["plant.input_delay=refresh"]):
-        simulation, x0 = build_simulation(base.with_overrides(overrides))
-        runs.append(simulation.run(x0))
-    predicted, refreshed = runs
+    predicted, refreshed = _fly(base), _fly(base.with_overrides(["plant.input_delay=refresh"]))
+    assert predicted.meta["input_delay"] == "predict" and refreshed.meta["input_delay"] == "refresh"
     assert predicted.status == refreshed.status and predicted.data.shape == refreshed.data.shape
     for state in ("alpha", "beta", "phi", "theta"):
         assert np.degrees(np.abs(predicted.column(state) - refreshed.column(state)).max()) < 1e-3, state
@@ -138,26 +177,18 @@ def test_predicted_input_delay_stays_within_1e_3_deg_of_the_refresh(case):
         assert abs(predicted.metrics["e_max_deg"][output] - value) < 1e-3, output
 
 
-NODE_IO = {
-    "jsbsim, predicted": ["plant.model=jsbsim"],
-    "jsbsim, predicted, 5-ms controller": ["plant.model=jsbsim", "timing.control_dt_s=0.005"],
-    "jsbsim, refresh": ["plant.model=jsbsim", "plant.input_delay=refresh"],
-    "jsbsim-full, speed hold": ["plant.model=jsbsim-full", "plant.throttle=speed-hold"],
-}
-
-
 def test_native_node_access_reads_what_the_python_handles_read():
     """The nodes' C++ addresses (plants.native_nodes) are found on this platform, and every value read natively
-    equals the handle's read; a control written natively is what the handle reads back."""
-    from jsb_npc.control.kernel import read_nodes
-    from jsb_npc.plants.native_nodes import FIRST_NODE, node_addresses
+    equals the handle's read."""
+    from jsb_npc.plants.native_nodes import FIRST_NODE, node_addresses, read_nodes
 
     simulation, x0 = build_simulation(load_case("A1.2").with_overrides(["plant.model=jsbsim-full"]))
     plant = simulation.plant
     plant.reset(x0)
     for _ in range(50):
         plant.fdm.run()
-    handles = [*plant._state_nodes, *plant._air_nodes, *plant._control_nodes]
+    io = plant.loop_io()
+    handles = [*io.readings, *io.controls]
     table = node_addresses(handles)
     assert table is not None and len(table) == FIRST_NODE + len(handles)
     values = np.empty(len(handles))
@@ -167,40 +198,10 @@ def test_native_node_access_reads_what_the_python_handles_read():
     plant.close()
 
 
-@pytest.mark.parametrize("name", NODE_IO)
-def test_native_node_access_equals_the_python_handles_bit_for_bit(name, monkeypatch):
-    """The kernel's native property reads and writes against the Python-handle path it falls back to."""
-    import jsb_npc.sim.compiled as compiled
-
-    scenario = load_case("A1.2").with_overrides(["duration_s=3", *NODE_IO[name]])
-    runs = []
-    for native in (True, False):
-        if not native:
-            monkeypatch.setattr(compiled, "node_addresses", lambda handles: None)
-        simulation, x0 = build_simulation(scenario)
-        runs.append(simulation.run(x0, engine="kernel"))
-        simulation.plant.close()
-    fast, slow = runs
-    assert fast.meta["engine"] == slow.meta["engine"] == "kernel" and fast.status == slow.status == "ok"
-    np.testing.assert_array_equal(fast.data, slow.data)
-
-
 @pytest.mark.parametrize("overrides", [[], ["timing.control_dt_s=0.005"]])
-def test_kernel_flies_any_jsbsim_aircraft_bit_for_bit(overrides, monkeypatch):
-    """F16.1 (jsbsim-aircraft: the plant maps and writes its owned controls between the kernel's steps) against the
-    reference loop, and the kernel's native reads against the Python handles."""
-    import jsb_npc.sim.compiled as compiled
-
-    scenario = load_case("F16.1").with_overrides(["duration_s=3", *overrides])
-    runs = []
-    for engine in ("reference", "kernel", "kernel-handles"):
-        if engine == "kernel-handles":
-            monkeypatch.setattr(compiled, "node_addresses", lambda handles: None)
-        simulation, x0 = build_simulation(scenario)
-        runs.append(simulation.run(x0, engine=engine.split("-")[0]))
-        simulation.plant.close()
-    reference, kernel, handles = runs
-    assert kernel.meta["engine"] == handles.meta["engine"] == "kernel" and reference.meta["engine"] == "reference"
-    assert kernel.status == reference.status == handles.status == "ok"
-    np.testing.assert_array_equal(kernel.data, reference.data)
-    np.testing.assert_array_equal(handles.data, reference.data)
+def test_any_jsbsim_aircraft_flies_the_same_on_both_engines(overrides):
+    """F16.1 (jsbsim-aircraft: the plant maps and writes its owned controls itself)."""
+    scenario = load_case("F16.1").with_overrides(["duration_s=2", *overrides])
+    compiled, python = _fly(scenario, "compiled"), _fly(scenario, "python")
+    assert compiled.status == python.status == "ok" and compiled.meta["node_access"] == "native"
+    np.testing.assert_array_equal(compiled.data, python.data)

@@ -1,0 +1,128 @@
+"""A run folder read back (`load_run`) into the RunResult that was saved (`runs.folder` writes it). A damaged
+folder (empty, truncated or ragged history, unreadable JSON or TOML, missing columns) is a RunFolderError naming
+the file and what is wrong."""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..atomic import is_temporary
+from ..units import export_factor, internal_name
+from .columns import history_columns
+from .folder import HISTORY_FILES, RUN_FILES, RunFolderError
+from .result import RunResult
+
+__all__ = ["load_run"]
+
+
+def _history_file(path: Path) -> Path | None:
+    for name in HISTORY_FILES.values():
+        if (path / name).is_file():
+            return path / name
+    return None
+
+
+def _nearby_runs(parent: Path) -> str:
+    runs = sorted({p.parent.name for name in HISTORY_FILES.values() for p in parent.glob(f"*/{name}")
+                   if not is_temporary(p.parent.name)})
+    return ", ".join(runs[:20]) + (", ..." if len(runs) > 20 else "") if runs else "none"
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
+        raise RunFolderError(f"{path}: not readable JSON ({type(exc).__name__})") from None
+    if not isinstance(data, dict):
+        raise RunFolderError(f"{path}: expected a JSON object")
+    return data
+
+
+def _read_toml(path: Path) -> dict:
+    try:
+        return tomllib.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
+        raise RunFolderError(f"{path}: not readable TOML ({type(exc).__name__})") from None
+
+
+def _read_history(path: Path, rows: int | None) -> pd.DataFrame:
+    try:
+        raw = path.read_bytes()
+        if path.suffix == ".parquet":
+            frame = pd.read_parquet(path).astype(float)
+            raw = b"\n"  # a Parquet file is checked by its reader, not by a trailing newline
+        else:
+            frame = pd.read_csv(path, dtype=float)
+    except pd.errors.EmptyDataError:
+        raise RunFolderError(f"{path}: empty") from None
+    except pd.errors.ParserError as exc:
+        raise RunFolderError(f"{path}: ragged rows ({str(exc).splitlines()[0][:120]})") from None
+    except (ValueError, TypeError, ImportError) as exc:
+        raise RunFolderError(f"{path}: not a readable table of numbers ({str(exc).splitlines()[0][:120]})") from None
+    except OSError as exc:
+        raise RunFolderError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    if "t_s" not in frame.columns:
+        raise RunFolderError(f"{path}: no t_s column; columns: {', '.join(map(str, frame.columns[:12]))}")
+    if not raw.endswith(b"\n"):
+        raise RunFolderError(f"{path}: truncated (the last row is incomplete)")
+    if rows is not None and len(frame) != rows:
+        raise RunFolderError(f"{path}: {len(frame)} rows, but the run logged {rows}: the history is truncated")
+    return frame
+
+
+def load_run(path: str | Path) -> RunResult:
+    """Read a run folder back; RunFolderError (naming the file and what is wrong) if it is not a whole one."""
+    path = Path(path)
+    try:
+        history = _history_file(path)
+        parent_exists = path.parent.is_dir()
+    except (OSError, ValueError):
+        history, parent_exists = None, False
+    if history is None:
+        if not parent_exists:
+            raise RunFolderError(f"{str(path)[:200]!r} is not a run folder: {str(path.parent)[:200]!r} does not exist")
+        raise RunFolderError(f"{str(path)[:200]!r} is not a run folder (no {' or '.join(HISTORY_FILES.values())}); "
+                             f"run folders in {str(path.parent)[:200]!r}: {_nearby_runs(path.parent)}")
+    for name in ("metrics.json", "scenario.toml", "meta.json"):
+        if not (path / name).is_file():
+            raise RunFolderError(f"{path}: no {name}; a run folder holds {', '.join(RUN_FILES[:4])}")
+    metrics = _read_json(path / "metrics.json")
+    meta = _read_json(path / "meta.json")
+    scenario = _read_toml(path / "scenario.toml")
+    steps, every = metrics.get("steps"), meta.get("history_every", 1)
+    rows = meta.get("history_rows") if every != 1 else (steps + 1 if isinstance(steps, int) else None)
+    frame = _read_history(history, rows if isinstance(rows, int) else None)
+    outputs = tuple(meta.get("outputs") or scenario.get("outputs", ()))
+    by_name = {internal_name(str(c)): str(c) for c in frame.columns}
+    logged = history_columns(outputs)
+    missing = [c for c in logged if c not in by_name]
+    if missing or not outputs:
+        raise RunFolderError(f"{history}: missing columns {missing[:6]} (outputs {list(outputs)})")
+    columns = tuple(c for c in logged if c in by_name) + tuple(c for c in by_name if c not in logged)
+    data = np.column_stack([frame[by_name[c]].to_numpy(dtype=float) / export_factor(c) for c in columns])
+    limits = meta.get("control_limits_rad")
+    try:
+        return RunResult(
+            columns=columns,
+            data=data,
+            output_names=outputs,
+            plant_model=str(meta.get("plant_model") or scenario.get("plant", {}).get("model", "?")),
+            status=str(metrics.get("status", "unknown")),
+            detail=str(metrics.get("detail", "")),
+            wall_s=float(metrics.get("wall_s", math.nan)),
+            name=str(meta.get("name") or scenario.get("name", path.name)),
+            scenario=scenario,
+            control_limits=tuple((float(lo), float(hi)) for lo, hi in limits) if limits else None,
+            meta=meta,
+            source=path,
+            # a thinned history cannot give the full-rate metrics again: keep the ones saved from every row
+            saved_metrics=metrics if every != 1 and metrics else None,
+        )
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise RunFolderError(f"{path}: metrics.json or meta.json has a value of the wrong kind ({exc})") from None

@@ -1,0 +1,298 @@
+"""The drivers of the closed loop: they sequence the compiled steps of `sim.steps` on one run's arrays; the
+arithmetic is all in those steps, so every driver gives the same history bit for bit.
+
+- engine "compiled": the paper plant's whole loop in one compiled call; a JSBSim plant read and written from the
+  compiled steps through its nodes' native addresses (`plants.native_nodes`), where they can be verified;
+- engine "python": the paper plant's loop as Python (`paper_run.py_func`) calling the same compiled steps; a
+  JSBSim plant read and written through the Python handles;
+- a law the compiled step does not cover (`PredictiveController.uncompiled_reason`, a user's own controller)
+  flies `run_python_law`: the same plant steps, departure rule and sensor models, the law called from Python.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..aircraft.model import STATE_NAMES, parameters, state_index
+from ..control.law import ControllerFailure
+from ..jit import compiled_count
+from ..plants.jsbsim_plant import LoopIO, refresh_derivatives
+from ..plants.native_nodes import node_addresses
+from ..plants.paper import PaperPlant
+from . import steps as S
+from .layout import F_SIZE, N_READINGS, N_SIGNALS
+
+if TYPE_CHECKING:
+    from .loop import Simulation
+
+__all__ = ["RunArrays", "run_compiled_law", "run_python_law", "input_delay_flown", "ENGINES"]
+
+ENGINES = ("compiled", "python")
+
+
+class RunArrays:
+    """Every array of one run of the compiled law: the float state F and the int state J (`sim.layout`), with
+    the law's settings, the design model, the departure limits and the sensor draws in place."""
+
+    def __init__(self, simulation: "Simulation") -> None:
+        controller = simulation.controller
+        law, settings, model = controller.compiled, controller.settings, controller.output_map.model
+        fc = model.fc
+        sensors = simulation.sensors
+        rows = simulation.n_periods + 1
+        F = np.zeros(F_SIZE + (2 * rows * N_SIGNALS if sensors is not None else 0))
+        if sensors is not None:
+            sensors.reset(rows)  # the draws of the run's seed
+            F[F_SIZE:F_SIZE + rows * N_SIGNALS] = sensors.draws.ravel()
+            F[F_SIZE + rows * N_SIGNALS:] = np.nan
+            sensed = [len(sensors.measured), *sensors.delay, *sensors.logged_index]
+        else:
+            sensed = [-1]
+        departure = simulation.departure
+        F[S.PERIOD], F[S.HORIZON] = controller.period_s, settings.h
+        F[S.QDIAG:S.QDIAG + 3], F[S.K0:S.K0 + 3], F[S.K1:S.K1 + 3] = law.q, law.k0, law.k1
+        F[S.LO:S.LO + 3], F[S.HI:S.HI + 3] = law.lo, law.hi
+        F[S.LIM:S.LIM + 3] = departure.alpha_rad, departure.beta_rad, departure.theta_rad
+        F[S.SCHED:S.SCHED + 4] = (1.0 if simulation.scheduled else 0.0, fc.qbar_psf, fc.V_fps, fc.g_fps2)
+        F[S.DES:S.DES + S.N_DES] = model.parameters
+        F[S.BASE:S.BASE + S.N_BASE] = parameters(fc)[:S.N_BASE]  # the design condition's own, which the schedule rescales
+        F[S.MATRICES:S.MATRICES + 36].reshape(4, 3, 3)[S.M_R] = law.R
+        self.F = F
+        self.head = np.array([*law.index, 0, law.decoupling, law.limit_mode, len(law.combos), *law.combos.ravel(),
+                              *sensed], dtype=np.int64)
+        self.J = self.head
+
+    def with_nodes(self, table: np.ndarray | None) -> None:
+        """J with the node table after its head (none: the driver reads and writes through the handles)."""
+        self.J = np.concatenate([self.head, table if table is not None else np.zeros(0, dtype=np.int64)])
+
+
+_ENTRY_POINTS: dict[tuple, object] = {}
+
+
+def _direct(function, *args):
+    """`function`'s compiled entry point for these arguments' types: calls skip numba's type dispatch (the types
+    of every later call are the same). Kept per function and argument kinds (numba's typeof is slow)."""
+    kinds = tuple((a.dtype.str, a.ndim, a.flags.c_contiguous, a.flags.f_contiguous, a.flags.writeable, a.flags.aligned)
+                  if isinstance(a, np.ndarray) else type(a) for a in args)  # what numba's signature tells apart
+    entry = _ENTRY_POINTS.get((function, kinds))
+    if entry is None:
+        signature = tuple(function.typeof_pyval(value) for value in args)
+        function.compile(signature)  # loaded from the cache where it is there
+        entry = _ENTRY_POINTS[(function, kinds)] = function.overloads[signature].entry_point
+    return entry
+
+
+def run_compiled_law(simulation: "Simulation", x0, commands: np.ndarray, history: np.ndarray,
+                     engine: str) -> tuple[int, int, dict]:
+    """Fly the loop of the compiled law into `history`: (rows, stop code, what the record says of how)."""
+    compiled_before, started = compiled_count(), time.perf_counter()
+    a = RunArrays(simulation)
+    plant = simulation.plant
+    n, n_sub = simulation.n_periods, simulation.n_sub
+    if isinstance(plant, PaperPlant):
+        a.with_nodes(None)
+        a.F[S.X:S.X + 7], a.F[S.DT] = x0, plant.dt_s
+        fc = plant.fc
+        run = S.paper_run if engine == "compiled" else S.paper_run.py_func
+        rows, code = run(n, n_sub, a.F, a.J, commands, history, plant.model.parameters,
+                         np.array([fc.V_fps, fc.qbar_psf, fc.mach, fc.altitude_ft]))
+        how = {"node_access": "none"}
+    else:
+        plant.reset(x0)
+        io = plant.loop_io()
+        delay, why = input_delay_flown(io, simulation.sensors is not None)
+        jsbsim = _JSBSimRun(io, a, engine, float(x0[5]), plant.dt_s)
+        rows, code = (jsbsim.predicted if delay == "predict" else jsbsim.stepped)(n, n_sub, commands, history)
+        how = {"node_access": "native" if jsbsim.native else "handles", "input_delay": delay}
+        if why:
+            how["input_delay_reason"] = why
+    if compiled_count() > compiled_before:
+        how["compiled_s"] = round(time.perf_counter() - started, 2)
+    return rows, int(code), how
+
+
+def input_delay_flown(io: LoopIO, sensors: bool) -> tuple[str, str]:
+    """How the plant's input delay is handled in this run, and why where that is not the one asked for: the
+    prediction reads the state one plant step before each period, which sensor models, a 1-cosine gust and a wind
+    stepping in at t = 0 do not allow for; those fly refresh."""
+    if io.input_delay != "predict":
+        return io.input_delay, ""
+    why = ("sensor models" if sensors else "a 1-cosine gust" if io.gust_frame is not None
+           else "a wind stepping in at t = 0" if io.wind_step else "")
+    return ("refresh", f"input_delay = predict with {why} flies refresh") if why else ("predict", "")
+
+
+class _JSBSimRun:
+    """One run of the compiled law on a JSBSim plant through its LoopIO: the readings and controls through the
+    native node table (engine compiled, where verified) or the Python handles into F[RAW:] and from F[U:]."""
+
+    def __init__(self, io: LoopIO, a: RunArrays, engine: str, phi0: float, dt_s: float) -> None:
+        self.io, self.a = io, a
+        F = a.F
+        F[S.PHI] = F[S.PHI + 1] = phi0
+        F[S.TRIM:S.TRIM + 3] = io.trim_surfaces
+        F[S.DT] = dt_s
+        if io.hold is not None:
+            F[S.HOLD:S.HOLD + 5] = io.hold
+        handles = [*io.readings, *io.controls, *io.throttles]
+        table = node_addresses(handles) if engine == "compiled" else None
+        self.native = table is not None
+        a.with_nodes(table)
+        getters = [h.get_double_value for h in io.readings]
+        setters = [h.set_double_value for h in io.controls]
+        raw, u, trims = F[S.RAW:S.RAW + N_READINGS], F[S.U:S.U + 3], F[S.TRIM:S.TRIM + 3]
+
+        def read(count: int = N_READINGS) -> None:
+            for i in range(count):
+                raw[i] = getters[i]()
+
+        def write(offset: bool = False) -> None:
+            if io.apply_controls is not None:
+                io.apply_controls(u)
+                return
+            for i in range(3):
+                setters[i](trims[i] + u[i] if offset else u[i])
+
+        self.read, self.write = read, write
+
+    def stepped(self, n: int, n_sub: int, commands, history) -> tuple[int, int]:
+        """refresh or none: u(k) from x(k), written before the period's runs (a zero-length step after a change)."""
+        io, F, J = self.io, self.a.F, self.a.J
+        run = io.fdm.run
+        handles = not self.native
+        hold = io.hold_steps is not None
+        held = hold and n_sub == 1 and self.native and len(io.throttles) == 2  # the compiled step holds the speed
+        gust_k = io.gust_frame // n_sub if io.gust_frame is not None else -1
+        step = _direct(S.jsbsim_step, 0, n, F, J, commands, history, io.offset, held)
+        try:
+            for k in range(n + 1):
+                if handles:
+                    self.read()
+                code = step(k, n, F, J, commands, history, io.offset, held)
+                if code:
+                    return k + 1, code
+                if k == n:
+                    break
+                changed = J[S.FLAGS]
+                if io.apply_controls is not None or (handles and (io.offset or changed)):
+                    self.write(io.offset)
+                if io.refresh and changed:
+                    refresh_derivatives(io.fdm)
+                if k == gust_k:
+                    io.gust_node.set_double_value(1.0)
+                if hold and not held:
+                    io.hold_steps(n_sub)
+                else:
+                    for _ in range(n_sub):
+                        run()
+            return n + 1, 0
+        finally:
+            if held:
+                io.hold[:] = F[S.HOLD:S.HOLD + 5]  # the plant's speed hold goes on from where the loop's ended
+
+    def predicted(self, n: int, n_sub: int, commands, history) -> tuple[int, int]:
+        """The input delay removed by prediction instead of a zero-length step per control change: u(k) computed
+        from the state predicted one plant step ahead (design model plus the last prediction's miss) and written
+        before the last run() of the period before, so JSBSim's derivatives at x(k) already use it. With one plant
+        step per period, one compiled call per step logs x(k) and computes and writes u(k+1) from its readings."""
+        io, F, J = self.io, self.a.F, self.a.J
+        run = io.fdm.run
+        handles = not self.native
+        if handles:
+            self.read()
+        code = S.jsbsim_step(0, n + 1, F, J, commands, history, False, False)  # u(0), written (even where n = 0)
+        if code:
+            return 1, code
+        if handles:
+            self.write()
+        refresh_derivatives(io.fdm)  # once, so that the first period already uses u(0)
+        measure = _direct(S.jsbsim_measure, 1, F, J, commands, history, True)
+        predict = _direct(S.jsbsim_predict, 1, F, J, commands)
+
+        def failed(k: int) -> tuple[int, int]:
+            """The law failed computing u(k): fly the period with the control in force, log x(k) alone, stop."""
+            run()
+            if handles:
+                self.read()
+            measure(k, F, J, commands, history, False)
+            history[k, 1 + len(STATE_NAMES):] = np.nan
+            return k + 1, S.STOP_LAW
+
+        def predicted(k: int) -> bool:
+            """u(k) predicted from the readings now, and written (False where the law failed)."""
+            if handles:
+                self.read(7)
+            if not predict(k, F, J, commands):
+                return False
+            if handles:
+                self.write()
+            return True
+
+        if n == 0:
+            return 1, 0
+        next_in_step = n_sub == 1  # one plant step per period: the step that logs x(k) also predicts u(k+1)
+        if next_in_step and not predicted(1):
+            return failed(1)
+        for k in range(1, n + 1):
+            if not next_in_step:
+                for _ in range(n_sub - 1):
+                    run()
+                if not predicted(k):
+                    return failed(k)
+            run()
+            if handles:
+                self.read()
+            code = measure(k, F, J, commands, history, next_in_step)
+            if code == S.STOP_LAW_NEXT:
+                return failed(k + 1)
+            if code:
+                return k + 1, code
+            if handles and next_in_step:
+                self.write()
+        return n + 1, 0
+
+
+def run_python_law(simulation: "Simulation", x0, commands: list, history: np.ndarray) -> tuple[int, str, str]:
+    """A law called from Python (one the compiled step does not cover): the plant's own steps (input delay
+    refreshed, predict flown as refresh), the departure rule and the sensor models. (rows, status, detail)."""
+    plant, controller = simulation.plant, simulation.controller
+    plant.reset(x0)
+    period = controller.period_s
+    n_x = len(STATE_NAMES)
+    sensors = simulation.sensors
+    update_air_data = controller.output_map.update_air_data if simulation.scheduled else None
+    if sensors is not None:
+        sensors.reset(simulation.n_periods + 1)
+        outputs = [state_index(o) for o in controller.output_map.names]
+    for k in range(simulation.n_periods + 1):
+        x = plant.state()
+        reason = simulation.departure.violation(x)
+        if reason:
+            history[k, : 1 + n_x] = (k * period, *x)
+            return k + 1, "diverged", f"t = {k * period:.3f} s: {reason}"
+        command, air = commands[k], plant.air_data()
+        read_x, read_V, read_qbar = x, air.V_fps, air.qbar_psf
+        if sensors is not None:  # the law reads the measured signals; the history keeps the true ones too
+            measured = sensors.measure(k, x, air.V_fps, air.qbar_psf)
+            read_x, (read_V, read_qbar) = tuple(measured[:n_x].tolist()), measured[n_x:].tolist()
+        if update_air_data is not None:
+            update_air_data(read_V, read_qbar)
+        try:
+            u, e = controller.update(read_x, command)
+        except (ControllerFailure, ArithmeticError) as exc:  # singular D, or an overflow in the law
+            history[k, : 1 + n_x] = (k * period, *x)
+            return k + 1, "controller_failed", f"t = {k * period:.3f} s: {exc}"
+        if sensors is not None:  # the logged error is the true one (the law's e is of the measured outputs)
+            e = [x[i] - c[0] for i, c in zip(outputs, command)]
+        history[k] = (k * period, *x, *air, *u, *[c[0] for c in command], *e,
+                      *(sensors.logged(measured) if sensors is not None else ()))
+        if k < simulation.n_periods:
+            try:
+                plant.step(u, simulation.n_sub)
+            except (ArithmeticError, ValueError) as exc:  # the plant's arithmetic blew up (math domain)
+                return k + 1, "diverged", f"t = {(k + 1) * period:.3f} s: {type(exc).__name__} in the plant"
+    return simulation.n_periods + 1, "ok", ""

@@ -1,0 +1,87 @@
+"""numba's compile cache is this package's own: in the user's cache folder, never inside the installed package,
+whatever was imported first; NUMBA_CACHE_DIR and other libraries' caches untouched; an unwritable folder means
+compiling in memory with one line saying so; a corrupted cache file is replaced, never a traceback. Each case runs
+in a fresh process on a small function jitted as the core's are, and the core's own functions are checked to use
+that cache."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import jsb_npc
+from jsb_npc import jit
+
+PACKAGE = Path(jsb_npc.__file__).parent
+
+PROGRAM = """
+import os, sys
+if {numba_first}:
+    import numba
+from jsb_npc.jit import jit, cache_dir
+
+@jit
+def twice(x):
+    return 2.0 * x
+
+assert twice(1.5) == 3.0
+print("cache", cache_dir())
+print("numba_cache_dir", os.environ.get("NUMBA_CACHE_DIR"))
+"""
+
+
+def _python(tmp_path: Path, env: dict, numba_first: bool = False) -> subprocess.CompletedProcess:
+    script = tmp_path / "user_program.py"
+    script.write_text(PROGRAM.format(numba_first=numba_first))
+    return subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120, cwd=tmp_path,
+                          env={**os.environ, **env})
+
+
+def _files(folder: Path) -> set[str]:
+    return {str(p.relative_to(folder)) for p in folder.rglob("*") if p.suffix in (".nbi", ".nbc")}
+
+
+def test_the_core_uses_this_package_cache():
+    assert jit.JITTED and all(isinstance(d._cache, jit._Cache) for d in jit.JITTED)  # none on numba's locators
+    assert all(d.stats.cache_path == str(jit.cache_dir()) for d in jit.JITTED)
+    assert not _files(PACKAGE)
+
+
+def test_numba_imported_first_and_a_user_numba_cache_dir_change_nothing(tmp_path):
+    before = _files(PACKAGE)
+    user_cache = tmp_path / "users-own-numba-cache"
+    out = _python(tmp_path, {"XDG_CACHE_HOME": str(tmp_path / "xdg"), "NUMBA_CACHE_DIR": str(user_cache)},
+                  numba_first=True)
+    assert out.returncode == 0, out.stderr
+    assert f"numba_cache_dir {user_cache}" in out.stdout  # the user's setting, untouched
+    ours = tmp_path / "xdg" / "jsb-npc" / "numba"
+    assert _files(ours) and not user_cache.exists() and _files(PACKAGE) == before
+    assert out.stderr.count("\n") == 1 and "compiling the numeric core" in out.stderr  # said once, before
+
+
+def test_an_unwritable_cache_folder_compiles_in_memory_with_one_line(tmp_path):
+    blocked = tmp_path / "not-a-folder"
+    blocked.write_text("a file where the cache folder would go")
+    before = _files(PACKAGE)
+    out = _python(tmp_path, {"XDG_CACHE_HOME": str(blocked)})
+    assert out.returncode == 0, out.stderr
+    assert "cache None" in out.stdout and _files(PACKAGE) == before and not _files(tmp_path)
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "cannot be written; compiling in memory" in lines[0]
+
+
+def test_a_corrupted_cache_file_is_replaced_without_a_traceback(tmp_path):
+    env = {"XDG_CACHE_HOME": str(tmp_path / "xdg")}
+    assert _python(tmp_path, env).returncode == 0
+    folder = tmp_path / "xdg" / "jsb-npc" / "numba"
+    for damage in (b"", os.urandom(300)):
+        files = [p for p in folder.rglob("*") if p.suffix in (".nbi", ".nbc") and "user_program" in p.name]
+        assert files
+        for p in files:
+            p.write_bytes(damage)
+        out = _python(tmp_path, env)
+        assert out.returncode == 0 and "Traceback" not in out.stderr, out.stderr
+        assert "compiling the numeric core" in out.stderr  # compiled again, the files written anew
+        assert _python(tmp_path, env).stderr == ""  # and read back from the cache
