@@ -13,15 +13,33 @@ The packages follow the data flow: scenario -> aircraft (design model) -> contro
 
 from __future__ import annotations
 
-from .aircraft import FlightCondition, PaperAircraftModel, derive_fc2, load_flight_condition, output_map
-from .control import CommandGenerator, ControllerError, ControllerSettings, PredictiveController
-from .errors import UserError
-from .plants import PaperPlant, Plant, PlantError
-from .runs import RunResult, load_run
-from .scenario import Scenario, ScenarioError, load_case, load_scenario, parse_scenario
-from .sim import DepartureLimits, Simulation, build_simulation, run_scenario
-from .studies.store import load_study
-from .timing import TimingError
+from importlib import import_module
+from typing import Any
+
+#: where each name of the public API lives (imported on first use: `import jsb_npc.jit` or the command line's
+#: `--help` does not load pandas, matplotlib, JSBSim and the compiled core)
+_WHERE = {
+    "FlightCondition": "aircraft", "PaperAircraftModel": "aircraft", "derive_fc2": "aircraft",
+    "load_flight_condition": "aircraft", "output_map": "aircraft", "CommandGenerator": "control",
+    "ControllerError": "control", "ControllerSettings": "control", "PredictiveController": "control",
+    "UserError": "errors", "PaperPlant": "plants", "Plant": "plants", "PlantError": "plants", "RunResult": "runs",
+    "load_run": "runs", "Scenario": "scenario", "ScenarioError": "scenario", "load_case": "scenario",
+    "load_scenario": "scenario", "parse_scenario": "scenario", "DepartureLimits": "sim", "Simulation": "sim",
+    "build_simulation": "sim", "run_scenario": "sim", "load_study": "studies.store", "TimingError": "timing",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _WHERE:
+        raise AttributeError(f"module 'jsb_npc' has no attribute {name!r}")
+    value = getattr(import_module(f".{_WHERE[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_WHERE])
+
 
 __all__ = [
     "CommandGenerator", "ControllerError", "ControllerSettings", "PredictiveController", "FlightCondition",

@@ -3,8 +3,10 @@
 Absolute times differ 2-3x between machines; the figures that mean something are ratios to the bare JSBSim
 step measured in the same run. Run it on an otherwise idle machine.
 
-    python scripts/bench.py            # everything (about 3 minutes)
-    python scripts/bench.py --quick    # no reproduce, no study, no cold-compile measurement
+    python scripts/bench.py                  # everything (about 4 minutes), written to bench.json
+    python scripts/bench.py --quick          # no reproduce, no study, no cold-compile measurement
+    python scripts/bench.py --out FILE.json  # where the figures go (the docs' performance page reads
+                                             # docs/bench.json)
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ def bare_block_s(plant, steps: int) -> float:
     return time.perf_counter() - start
 
 
-def ratio_to_bare(scenario, bare_plant, engine: str = "auto", rounds: int = 7) -> tuple[float, float]:
+def ratio_to_bare(scenario, bare_plant, engine: str = "compiled", rounds: int = 7) -> tuple[float, float]:
     """(median over `rounds` of Simulation.run's wall time over as many bare steps timed just before it, median
     bare step in s). Interleaving the two keeps a load change on a shared machine out of the ratio."""
     simulation, x0 = build_simulation(scenario)
@@ -75,21 +77,21 @@ def bench_cosimulation() -> dict[str, float]:
     refresh = per_call(lambda: refresh_derivatives(sim_j.plant.fdm), 5000)
     out = {"jsbsim_refresh_run_us": refresh * 1e6}
     for name, scenario, engine, plant in (
-            ("cosim_over_bare_ratio", jsbsim, "auto", sim_j.plant),
-            ("cosim_over_bare_ratio_refresh", jsbsim.with_overrides(["plant.input_delay=refresh"]), "auto", sim_j.plant),
-            ("cosim_over_bare_ratio_reference", jsbsim.with_overrides(["plant.input_delay=refresh"]), "reference",
+            ("cosim_over_bare_ratio", jsbsim, "compiled", sim_j.plant),
+            ("cosim_over_bare_ratio_python", jsbsim, "python", sim_j.plant),
+            ("cosim_over_bare_ratio_refresh", jsbsim.with_overrides(["plant.input_delay=refresh"]), "compiled",
              sim_j.plant),
-            ("cosim_over_bare_ratio_full", full, "auto", sim_f.plant),
-            ("cosim_over_bare_ratio_full_reference", full, "reference", sim_f.plant),
-            ("cosim_over_bare_ratio_control_10ms", jsbsim.with_overrides(["timing.control_dt_s=0.01"]), "auto",
+            ("cosim_over_bare_ratio_full", full, "compiled", sim_f.plant),
+            ("cosim_over_bare_ratio_full_python", full, "python", sim_f.plant),
+            ("cosim_over_bare_ratio_control_10ms", jsbsim.with_overrides(["timing.control_dt_s=0.01"]), "compiled",
              sim_j.plant)):
-        out[name], step = ratio_to_bare(scenario, plant, engine, rounds=3 if "reference" in name else 7)
+        out[name], step = ratio_to_bare(scenario, plant, engine, rounds=3 if "python" in name else 7)
         if name == "cosim_over_bare_ratio":
             bare = step
         elif name == "cosim_over_bare_ratio_full":
             bare_full = step
     out = {"jsbsim_bare_run_us": bare * 1e6, "jsbsim_full_bare_run_us": bare_full * 1e6, **out}
-    paper = best_of(3, lambda: run_scenario(load_case("A1.2")))  # end to end: build, (trim,) fly; the kernel loaded
+    paper = best_of(3, lambda: run_scenario(load_case("A1.2")))  # end to end: build, (trim,) fly; the core loaded
     jsb = best_of(3, lambda: run_scenario(jsbsim))
     out.update(paper_case_wall_s=paper, jsbsim_case_wall_s=jsb, paper_over_jsbsim_ratio=paper / jsb)
     runs = 5
@@ -119,24 +121,24 @@ def _cli(*args: str, env: dict | None = None, cwd: str | None = None) -> float:
 
 
 def bench_single_runs(cold: bool) -> dict[str, float]:
-    """A user's `jsb-npc run` end to end (import, build, run, save, figure), kernel against the reference loop,
-    and the peak memory of that process."""
+    """A user's `jsb-npc run` end to end (import, build, run, save, figure), the compiled engine against the
+    Python one, and the peak memory of that process."""
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         args = ("run", "A1.2", "--plant", "jsbsim", "--out", tmp)
         _cli(*args)
-        reference = {**os.environ, "JSB_NPC_ENGINE": "reference"}
+        python = {**os.environ, "JSB_NPC_ENGINE": "python"}
         auto, ref, peaks = [], [], []
         for _ in range(3):  # interleaved, so that a change of the machine's load falls on both
             _PEAK_RSS_MB.clear()
             auto.append(_cli(*args))
             peaks += _PEAK_RSS_MB
-            ref.append(_cli(*args, env=reference))
-        out["single_run_wall_s"], out["single_run_wall_s_reference_loop"] = min(auto), min(ref)
+            ref.append(_cli(*args, env=python))
+        out["single_run_wall_s"], out["single_run_wall_s_python_engine"] = min(auto), min(ref)
         if peaks:
             out["peak_rss_mb"] = max(peaks)  # one run's process, end to end
         if cold:
-            fresh = {**os.environ, "NUMBA_CACHE_DIR": os.path.join(tmp, "numba")}
+            fresh = {**os.environ, "XDG_CACHE_HOME": os.path.join(tmp, "cache")}  # no compiled core, no trims
             out["single_run_wall_s_first_after_install"] = _cli(*args, env=fresh)
     return out
 
@@ -179,7 +181,7 @@ def bench_reproduce(rounds: int = 3) -> dict[str, float]:
 def bench_study(runs: int, bare_full_us: float) -> dict[str, float]:
     """A study of `runs` 10-s jsbsim-full runs (a grid over the initial speed and the throttle policy) on a
     LocalCluster of 1 and of 2 workers: runs per second while its batches fly (first submitted to last stored: the
-    workers' kernel load included) and end to end (cluster start and close, summary and its figures included), and
+    workers' load of the core included) and end to end (cluster start and close, summary and its figures included), and
     the cost of starting and closing the cluster alone."""
     import logging
 
@@ -206,7 +208,7 @@ def bench_study(runs: int, bare_full_us: float) -> dict[str, float]:
             out[f"study_runs_per_s_{suffix}"] = outcome.flown / outcome.flying_s  # batches in flight
             out[f"study_end_to_end_runs_per_s_{suffix}"] = len(study.runs) / (time.perf_counter() - start)
             # the share of the workers' time spent in runs (the rest: Dask's scheduling and transfers, each
-            # worker's kernel load, the wait for the last batch)
+            # worker's load of the core, the wait for the last batch)
             busy = load_study(outcome.folder)["wall_s"].sum()
             out[f"study_busy_fraction_{suffix}"] = busy / (outcome.flying_s * workers)
         start = time.perf_counter()
@@ -226,21 +228,34 @@ def bench_study(runs: int, bare_full_us: float) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="skip the reproduce timing and the cold compile")
+    parser.add_argument("--out", default="bench.json", help="the JSON file of the figures (default bench.json)")
     args = parser.parse_args()
-    from jsb_npc.sim.compiled import warm_kernel
+    from jsb_npc.sim.warm import warm_up
 
-    figures = {"kernel_compile_or_load_s": best_of(1, warm_kernel)}  # as a batch does: runs below use the kernel
+    figures = {"core_compile_or_load_s": best_of(1, warm_up)}  # as a batch does
     figures.update(bench_cosimulation())
     figures.update(bench_single_runs(cold=not args.quick))
     if not args.quick:
         figures.update(bench_reproduce())
         figures.update(bench_study(160, figures["jsbsim_full_bare_run_us"]))
-    targets = {"cosim_over_bare_ratio": "<= 1.5", "cosim_over_bare_ratio_full": "<= 1.5",
+    if "study_runs_per_s_2_workers" in figures:
+        figures["study_over_limit_2_workers"] = (figures["study_runs_per_s_2_workers"]
+                                                 / figures["study_runs_per_s_limit_2_cores"])
+    targets = {"cosim_over_bare_ratio": "<= 1.4", "cosim_over_bare_ratio_full": "<= 1.4",
                "paper_over_jsbsim_ratio": "<= 0.2", "full_runs_per_s_per_core": ">= 5", "reproduce_over_floor": "<= 4",
-               "peak_rss_mb": "<= 231", "study_runs_per_s_2_workers": ">= 8", "study_scaling_1_to_2": ">= 1.8"}
+               "peak_rss_mb": "<= 231", "study_over_limit_2_workers": ">= 0.6",
+               "study_end_to_end_scaling_1_to_2": ">= 1.8"}
     for name, value in figures.items():
         target = f" (target {targets[name]})" if name in targets else ""
         print(f"{name}: {value:.3f}{target}" if value < 100 else f"{name}: {value:.0f}{target}")
+    record = {"measured_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "quick": args.quick,
+              "machine": {"cores": os.cpu_count(), "python": sys.version.split()[0]},
+              "figures": {name: round(value, 4) for name, value in figures.items()}, "targets": targets}
+    target = Path(args.out)
+    partial = target.with_name(target.name + ".tmp")
+    partial.write_text(json.dumps(record, indent=1) + "\n")
+    partial.replace(target)
+    print(f"wrote {target}")
 
 
 if __name__ == "__main__":

@@ -131,6 +131,7 @@ def test_error_figure_columns_per_scale(runs):
     plt.close(fig)
 
 
+@pytest.mark.slow
 def test_a_kept_figure_draws_the_same_image_as_a_new_one(runs, tmp_path):
     """A saved figure is drawn into the one kept from the figure before it (reproduce: one per layout and worker),
     whatever that one showed: other runs, other panels split for a plant's own scale, other outputs (R1's alpha),
@@ -144,20 +145,21 @@ def test_a_kept_figure_draws_the_same_image_as_a_new_one(runs, tmp_path):
             "R1": [r1], "split errors only": [runs["paper"], runs["full"]], "NaN signals": [no_data]}
     order = list(sets) + list(sets)[::-1]
 
-    def images(kept: bool) -> list[bytes]:
-        drawn = []
-        for name in order:
-            if not kept:
-                kept_figures.clear()
-            for kind, plot in (("history", plot_history), ("errors", plot_errors)):
-                path = tmp_path / f"{kind}.png"
-                plot(sets[name], path, title=name)
-                drawn.append(path.read_bytes())
-        return drawn
+    def image(name: str, kind: str) -> bytes:
+        path = tmp_path / f"{kind}.png"
+        (plot_history if kind == "history" else plot_errors)(sets[name], path, title=name)
+        return path.read_bytes()
 
-    new, reused = images(kept=False), images(kept=True)
-    assert len(set(new)) == len(sets) * 2  # the sets do draw different images
-    assert [a == b for a, b in zip(new, reused)] == [True] * len(new)
+    fresh = {}
+    for name in sets:  # each set drawn into a new figure
+        for kind in ("history", "errors"):
+            kept_figures.clear()
+            fresh[name, kind] = image(name, kind)
+    assert len(set(fresh.values())) == len(sets) * 2  # the sets do draw different images
+    kept_figures.clear()
+    reused = {(i, name, kind): image(name, kind) for i, name in enumerate(order) for kind in ("history", "errors")}
+    assert [img == fresh[name, kind] for (_, name, kind), img in reused.items()] == [True] * len(reused)
+    new = [fresh[name, kind] for name in order for kind in ("history", "errors")]
     with plt.rc_context({"xtick.major.size": 9.0, "ytick.major.width": 2.0}):  # a figure kept under other settings
         plot_history(sets["R1"], tmp_path / "other.png", title="R1")  # is not drawn into
         kept_figures.clear()
@@ -205,6 +207,7 @@ def test_compare_pairs_output_and_error_and_names_what_differs(runs):
     plt.close(fig)
 
 
+@pytest.mark.slow
 def test_speed_grid_shares_y_per_row_and_keeps_coinciding_lines_visible(tmp_path):
     rows = [dict(speed_offset_pct=s, throttle=t, design_fc=fc, variant=v, actuators="unlimited", status="ok",
                  e_max_theta_deg=e, e_max_beta_deg=e / 2, e_max_phi_deg=e * 2)

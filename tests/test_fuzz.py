@@ -4,6 +4,8 @@ campaigns."""
 
 from __future__ import annotations
 
+import pytest
+
 import importlib.util
 from pathlib import Path
 
@@ -16,5 +18,6 @@ _spec.loader.exec_module(fuzzing)
 
 @settings(max_examples=80, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
 @given(fuzzing.command_line())
+@pytest.mark.slow
 def test_every_promise_holds_for_hostile_input(recipe):
     assert fuzzing.check(recipe) == "", recipe

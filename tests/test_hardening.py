@@ -177,6 +177,7 @@ def test_json_of_a_run_reads_back(saved):
     assert np.isfinite(load_run(saved).data).all()
 
 
+@pytest.mark.slow
 def test_robustness_resumes_from_the_study_it_streams(tmp_path, capsys):
     """A rerun of the grid flies nothing already stored (the study's Parquet parts) and gives the same table; a
     part lost (as when a study is killed before a batch lands) is flown again, alone."""

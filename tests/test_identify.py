@@ -182,6 +182,7 @@ def test_f16_rerun_is_bit_identical(f16_run):
     assert np.array_equal(again.data, f16_run.data)
 
 
+@pytest.mark.slow
 def test_f16_run_is_silent_and_writes_only_its_run_folder(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "jsb_npc.cli", "run", "F16.1", "--out", "out", "--set", "duration_s=0.5",
                            "--name", "F16.1"],

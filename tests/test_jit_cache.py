@@ -6,6 +6,8 @@ that cache."""
 
 from __future__ import annotations
 
+import pytest
+
 import os
 import subprocess
 import sys
@@ -72,6 +74,7 @@ def test_an_unwritable_cache_folder_compiles_in_memory_with_one_line(tmp_path):
     assert len(lines) == 1 and "cannot be written; compiling in memory" in lines[0]
 
 
+@pytest.mark.slow
 def test_a_corrupted_cache_file_is_replaced_without_a_traceback(tmp_path):
     env = {"XDG_CACHE_HOME": str(tmp_path / "xdg")}
     assert _python(tmp_path, env).returncode == 0

@@ -143,6 +143,7 @@ def test_unknown_property_is_refused():
         JSBSimPlant("npc_fc9", fc)
 
 
+@pytest.mark.slow
 def test_jsbsim_run_is_silent_and_writes_only_its_run_folder(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "jsb_npc.cli", "run", "A1.2", "--plant", "jsbsim", "--out", "out",
                            "--set", "duration_s=1"], cwd=tmp_path, capture_output=True, text=True)

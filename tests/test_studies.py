@@ -95,6 +95,7 @@ def test_wilson_interval_and_rank_correlation():
     assert top["parameter"] == "plant.derivative_scale.l_beta" and top["metric"].endswith("_phi_deg") and top["rho"] == 1.0
 
 
+@pytest.mark.slow
 def test_the_worst_runs_are_kept_by_their_workers_not_flown_again(tmp_path, monkeypatch):
     """--save-runs worst: the most severe runs' folders come from the workers that flew them (the client flies
     none); their histories are those of the runs themselves; a resumed study, whose runs were flown by an earlier
@@ -120,6 +121,7 @@ def test_the_worst_runs_are_kept_by_their_workers_not_flown_again(tmp_path, monk
     assert len(flown_here) == engine.WORST_KEPT and [i for i, _ in again.worst] == [i for i, _ in outcome.worst]
 
 
+@pytest.mark.slow
 def test_a_study_on_a_local_cluster_streams_resumes_and_reruns_bit_for_bit(tmp_path, capsys):
     study = parse_study(_study())
     outcome = run_study(study, tmp_path, workers=2, verbose=True)
@@ -177,6 +179,7 @@ def _write(tmp_path, runs: int) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_a_killed_client_takes_its_workers_and_the_rerun_resumes(tmp_path):
     study = _write(tmp_path, 16)
     client = subprocess.Popen(JSB_NPC + ["study", str(study), "--out", str(tmp_path), "--workers", "2"],
@@ -206,6 +209,7 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+@pytest.mark.slow
 def test_a_scheduler_and_two_worker_processes_one_killed_mid_study(tmp_path):
     """As a user would: `dask scheduler` and two `dask worker` processes; one worker is killed after the first
     batches are stored; the study finishes on the other with every run stored once."""
@@ -262,6 +266,7 @@ def test_bad_options_are_one_line_before_anything_is_written(tmp_path, capsys, a
     assert sorted(p.name for p in tmp_path.iterdir()) == before
 
 
+@pytest.mark.slow
 def test_a_study_varies_the_cg_and_the_mass_of_jsbsim_full(tmp_path):
     """plant.cg_offset_in.aft as a grid axis and plant.mass_scale as a random variable: every run's scenario carries its
     values (the CG the same at every sample, the mass the same at every grid point), a draw past the allowed range
