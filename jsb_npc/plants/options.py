@@ -14,7 +14,7 @@ THROTTLE_POLICIES = ("trim", "idle", "full", "speed-hold")
 #: JSBSim integrator codes
 INTEGRATORS = {"none": 0, "euler": 1, "trapezoidal": 2, "ab2": 3, "ab3": 4, "ab4": 5, "ab5": 9}
 #: (rate rotational, rate translational, position rotational, position translational): the most
-#: accurate set in the doublet study against RK4 of the paper model (README, "Integrators")
+#: accurate set in the doublet study against RK4 of the paper model (docs/plants.md, "Integrators")
 DEFAULT_INTEGRATORS = ("ab2", "euler", "ab2", "ab2")
 #: how the jsbsim plant removes run()'s one-frame input delay: predict (default), refresh (the verification
 #: path: a zero-length step after each control change), none (the delay accepted)
