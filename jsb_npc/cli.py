@@ -340,12 +340,20 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())[:2000]
 
 
+#: the commands that fly runs (their engine is checked first)
+_FLYING = (_cmd_run, _cmd_reproduce, _cmd_identify, _cmd_robustness, _cmd_study)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point. Exit 0: done (a run ended `ok`; reproduce and robustness wrote their report); 1: a run ended
     otherwise (diverged, controller_failed, tracking_lost; its history is written); 2: bad input, one line on
     stderr, nothing written."""
     args = _parser().parse_args(argv)
     try:
+        if args.func in _FLYING:
+            from .sim.loop import engine_setting
+
+            engine_setting()  # a bad JSB_NPC_ENGINE is one line before anything is written
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # numerical and font warnings: the outcome is in the status
             import numpy as np

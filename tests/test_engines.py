@@ -205,3 +205,21 @@ def test_any_jsbsim_aircraft_flies_the_same_on_both_engines(overrides):
     compiled, python = _fly(scenario, "compiled"), _fly(scenario, "python")
     assert compiled.status == python.status == "ok" and compiled.meta["node_access"] == "native"
     np.testing.assert_array_equal(compiled.data, python.data)
+
+
+@pytest.mark.parametrize("value", ["garbage", "kernel", " compiled"])
+def test_a_bad_engine_setting_is_one_line_before_anything_is_written(value, tmp_path, monkeypatch, capsys):
+    from jsb_npc.cli import main
+
+    monkeypatch.setenv("JSB_NPC_ENGINE", value)
+    assert main(["run", "A1.2", "--set", "duration_s=0.1", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"JSB_NPC_ENGINE={value!r}: allowed compiled, python" in err
+    assert not (tmp_path / "out").exists()
+    with pytest.raises(Exception, match="allowed compiled, python"):
+        _fly(load_case("A1.2").with_overrides(["duration_s=0.1"]), engine="auto")
+
+
+def test_an_empty_engine_setting_means_the_default(monkeypatch):
+    monkeypatch.setenv("JSB_NPC_ENGINE", "")
+    assert _fly(load_case("A1.2").with_overrides(["duration_s=0.1"]), engine="auto").meta["engine"] == "compiled"

@@ -133,11 +133,11 @@ class Simulation:
 
 
 def engine_setting(engine: str = "auto") -> str:
-    """The engine a run flies: `engine`, or for "auto" JSB_NPC_ENGINE (default compiled). UserError naming the
-    bad value otherwise."""
+    """The engine a run flies: `engine`, or for "auto" JSB_NPC_ENGINE (unset or empty: compiled). UserError naming
+    the bad value otherwise."""
     source = "engine"
     if engine == "auto":
-        engine, source = os.environ.get("JSB_NPC_ENGINE", "compiled"), "JSB_NPC_ENGINE"
+        engine, source = os.environ.get("JSB_NPC_ENGINE") or "compiled", "JSB_NPC_ENGINE"
     if engine not in ENGINES:
         raise EngineError(f"{source}={engine!r}: allowed {', '.join(ENGINES)}")
     return engine
