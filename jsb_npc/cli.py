@@ -224,7 +224,7 @@ def _history_options(parser: argparse.ArgumentParser, every: int, fmt: str) -> N
                         help=f"keep every N-th row of each run's history file (default {every}"
                              + (": all rows" if every == 1 else "") + "); metrics and figures always use every row")
     parser.add_argument("--history-format", choices=HISTORY_FORMATS, default=fmt,
-                        help=f"history file of each run folder: history.csv or history.parquet (needs pyarrow; default {fmt})")
+                        help=f"history file of each run folder: history.csv or history.parquet (default {fmt})")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -267,7 +267,7 @@ def _parser() -> argparse.ArgumentParser:
                          description="Export a saved run's history with its units, resolved scenario, metrics and "
                                      "package versions.")
     exp.add_argument("run", metavar="RUN_DIR", help="a run folder written by run or reproduce")
-    exp.add_argument("--format", choices=FORMATS, default="csv")
+    exp.add_argument("--format", choices=FORMATS, default="csv", help="the file's format (default csv)")
     exp.add_argument("--layout", choices=LAYOUTS, default="wide", help="wide (a column per signal) or long (t_s, signal, value, unit)")
     exp.add_argument("--out", help="output file (default: RUN_DIR/export[-long].<format>)")
     exp.set_defaults(func=_cmd_export)
@@ -288,10 +288,16 @@ def _parser() -> argparse.ArgumentParser:
     _history_options(rep, COMPACT_HISTORY_EVERY, "csv")
     rep.set_defaults(func=_cmd_reproduce)
 
-    ide = sub.add_parser("identify", help="identify the paper's 7-state model from a JSBSim aircraft; write a flight-condition file")
+    ide = sub.add_parser("identify", help="identify the paper's 7-state model from a JSBSim aircraft; write a flight-condition file",
+                         description="Trim a JSBSim aircraft in level flight at MACH and ALTITUDE_FT, probe it with "
+                                     "zero-length steps and write the paper's 7-state model there (its derivatives, "
+                                     "trim and control map) as a flight-condition file for --plant jsbsim-aircraft "
+                                     "and controller.flight_condition. Give --case to take the control map and "
+                                     "settings of the scenario that will fly it (F16.1 maps the aileron with scale "
+                                     "-1), or --control for each control.")
     ide.add_argument("aircraft", metavar="AIRCRAFT", help="a JSBSim aircraft name (e.g. f16) or the path of an aircraft folder")
-    ide.add_argument("--mach", type=float, required=True)
-    ide.add_argument("--altitude-ft", type=float, required=True)
+    ide.add_argument("--mach", type=float, required=True, help="the flight condition's Mach number")
+    ide.add_argument("--altitude-ft", type=float, required=True, help="the flight condition's altitude (ft)")
     ide.add_argument("--aircraft-path", help="a folder holding aircraft folders NAME/NAME.xml, searched first")
     ide.add_argument("--out", help="flight-condition file to write (default ./<aircraft>-M<mach>-<altitude>ft.toml)")
     ide.add_argument("--name", help="the condition's name (default <aircraft>-M<mach>-<altitude>ft)")
@@ -312,7 +318,7 @@ def _parser() -> argparse.ArgumentParser:
     rob.add_argument("--out", default="results", help="output folder (default ./results); writes OUT/robustness/")
     rob.add_argument("--case", default="A1.2", help="the maneuver (a shipped case or a TOML file; default A1.2)")
     rob.add_argument("--quick", action="store_true",
-                     help=f"a {grid_size(quick=True)}-run subset instead of the {grid_size()}-run grid")
+                     help=f"a subset of {grid_size(quick=True)} runs instead of the grid of {grid_size()}")
     rob.add_argument("--jobs", type=int, help="worker processes of the local Dask cluster (default: the number of cores)")
     rob.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key for every run")
     rob.set_defaults(func=_cmd_robustness)
@@ -323,7 +329,7 @@ def _parser() -> argparse.ArgumentParser:
                                      "by default a local one of process workers on 127.0.0.1, or --scheduler ADDRESS. "
                                      "Results stream to OUT/<study>/runs/*.parquet as batches finish; a rerun skips the "
                                      "runs already there. Writes summary.md and a self-contained summary.html (pass rate "
-                                     "with 95 %% Wilson intervals, worst runs, rank correlations, figures) and each run's "
+                                     "with 95 % Wilson intervals, worst runs, rank correlations, figures) and each run's "
                                      "scenario in scenarios/<id>.toml. Exit 0 once every run is stored, 1 if some were "
                                      "lost (rerun to resume), 2 for bad input.")
     stu.add_argument("study", metavar="STUDY.toml", help="the study file")
@@ -331,7 +337,7 @@ def _parser() -> argparse.ArgumentParser:
     stu.add_argument("--workers", type=int, help="local worker processes (default: the number of cores)")
     stu.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
     stu.add_argument("--save-runs", choices=("none", "worst", "all"), default="none",
-                     help="keep run folders: none (default), the 5 worst (flown again, bit for bit), or all")
+                     help="keep run folders: none (default), the 5 worst (kept by the workers that flew them), or all")
     stu.set_defaults(func=_cmd_study)
     return parser
 

@@ -4,6 +4,7 @@ subprocesses check what only a process shows: exit codes and a quiet JSBSim, see
 
 from __future__ import annotations
 
+import argparse
 import json
 import re
 import subprocess
@@ -195,3 +196,18 @@ def test_help_says_what_each_command_does(capsys, argv, words):
     for word in words:
         assert word in out, word
     assert "`" not in out and "80-run" not in out
+
+
+def test_every_help_text_is_there_and_plain():
+    """Every option of every subcommand says what it does; no doubled percent sign, no optional pyarrow (a
+    dependency), no "a 8-run"."""
+    from jsb_npc.cli import _parser
+
+    parser = _parser()
+    subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for name, sub in subparsers.choices.items():
+        for action in sub._actions:
+            assert action.help, (name, action.dest)
+        text = sub.format_help()
+        for bad in ("%%", "pyarrow", "a 8-run", "flown again"):
+            assert bad not in text, (name, bad)

@@ -271,3 +271,21 @@ def test_a_long_legend_grows_the_figure_instead_of_squeezing_its_panels():
     assert len(fig.legends[0].get_texts()) >= 8  # the runs (and the command)
     assert fig.axes[0].get_position().height * fig.get_figheight() >= MIN_PANEL_IN - 1e-9
     plt.close(fig)
+
+
+def test_runs_that_did_not_end_ok_are_named_by_their_status():
+    """A tracking_lost run flew its whole duration: the speed grid's marker, the robustness table and the report
+    summary name the status instead of calling it stopped early."""
+    import pandas as pd
+
+    from jsb_npc.report.study_figures import SERIES_STYLES, plot_speed_grid
+    from jsb_npc.studies.robustness import not_ok_counts
+
+    variant, fc = next(iter(SERIES_STYLES))
+    table = pd.DataFrame({"throttle": "trim", "variant": variant, "design_fc": fc, "speed_offset_pct": [-10.0, 0.0, 10.0],
+                          "e_max_theta_deg": [0.5, 0.1, 3.0], "status": ["ok", "ok", "tracking_lost"]})
+    fig = plot_speed_grid(table, ["theta"], ["trim"], None, "t")
+    labels = [t.get_text() for legend in fig.legends for t in legend.get_texts()]
+    assert "run ended tracking_lost" in labels and not any("early" in label for label in labels)
+    assert not_ok_counts(pd.Series(["ok", "diverged", "tracking_lost", "tracking_lost"])) == "2 tracking_lost, 1 diverged"
+    assert not_ok_counts(pd.Series(["ok"])) == ""

@@ -33,11 +33,12 @@ SERIES_STYLES = {
 def plot_speed_grid(table: pd.DataFrame, outputs: Sequence[str], throttles: Sequence[str], path: Path | None, title: str,
                     formats: Sequence[str] = ()):
     """e_max per output (rows) against the initial speed offset, one column per throttle policy, log scale
-    shared along each row; x marks runs that stopped early. Saved to `path` (and `formats`), or returned."""
+    shared along each row; x marks runs that did not end ok (the legend names their statuses). Saved to `path` (and
+    `formats`), or returned."""
     throttles = [t for t in throttles if t in set(table["throttle"])]
     fig, axes = plt.subplots(len(outputs), len(throttles), figsize=(max(6.5, 3.6 * len(throttles) + 0.8), 2.5 * len(outputs) + 1.4),
                              sharex=True, sharey="row", squeeze=False, layout="constrained")
-    stopped = False
+    not_ok: set[str] = set()
     for j, throttle in enumerate(throttles):
         for i, output in enumerate(outputs):
             ax = axes[i][j]
@@ -47,7 +48,7 @@ def plot_speed_grid(table: pd.DataFrame, outputs: Sequence[str], throttles: Sequ
                 ax.plot(group["speed_offset_pct"], group[column], **SERIES_STYLES.get((variant, fc), dict(color="0.5")))
                 bad = group[group["status"] != "ok"]
                 ax.plot(bad["speed_offset_pct"], bad[column], "x", color="#d62728", ms=9, mew=2, zorder=4)
-                stopped |= not bad.empty
+                not_ok |= set(bad["status"])
             ax.set_yscale("log")
             ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
             ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
@@ -61,8 +62,9 @@ def plot_speed_grid(table: pd.DataFrame, outputs: Sequence[str], throttles: Sequ
                 ax.set_xlabel("initial speed offset (%)", fontsize=9)
     handles = [Line2D([], [], label=f"{variant} law, design {fc}", **style) for (variant, fc), style in SERIES_STYLES.items()
                if ((table["variant"] == variant) & (table["design_fc"] == fc)).any()]
-    if stopped:
-        handles.append(Line2D([], [], color="#d62728", ls="none", marker="x", ms=9, mew=2, label="run stopped early"))
+    if not_ok:
+        handles.append(Line2D([], [], color="#d62728", ls="none", marker="x", ms=9, mew=2,
+                              label="run ended " + " or ".join(sorted(not_ok))))
     legend_strip(fig, handles)
     fig.suptitle(f"Peak tracking error against initial speed, {title}\n(all runs on jsbsim-full; log scale shared along "
                  "each row)", fontsize=11)

@@ -219,7 +219,7 @@ def _full_aircraft(cases: Sequence[CaseRuns]) -> list[str]:
     tracking = {c.name for c in _tracking(full)}
     worst = max(tracking, key=lambda k: max(m[k]["e_max_deg"].values()))
     limit = [v["t_at_limit_s"] for v in m.values()]
-    stopped = [k for k, c in zip(m, full) if c.runs["jsbsim-full"].status != "ok"]
+    not_ok = [f"{k} {c.runs['jsbsim-full'].status}" for k, c in zip(m, full) if c.runs["jsbsim-full"].status != "ok"]
     paper = {c.name: c.metrics["paper"] for c in full if "paper" in c.metrics}
     text = (f"On the full-nonlinear aircraft the speed is free: the maneuvers cost up to {-loss:.0f} % of the speed "
             f"({lossy}) at up to {fmt(nz)} g; "
@@ -228,7 +228,8 @@ def _full_aircraft(cases: Sequence[CaseRuns]) -> list[str]:
             + f" and the peak tracking error reaches {fmt(max(m[worst]['e_max_deg'].values()))} deg "
             f"({worst}" + (f", against {fmt(max(paper[worst]['e_max_deg'].values()))} deg on the paper model)"
                           if worst in paper else ")"))
-    text += f"; {len(stopped)} run{'s' if len(stopped) != 1 else ''} stopped early ({', '.join(stopped)})." if stopped else "."
+    text += (f"; {len(not_ok)} run{'s' if len(not_ok) != 1 else ''} did not end ok ({', '.join(not_ok)})." if not_ok
+             else ".")
     return [text + " The robustness study (its own section) separates the actuators from the speed loss."]
 
 

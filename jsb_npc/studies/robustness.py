@@ -70,7 +70,7 @@ def summarise(table: pd.DataFrame, outputs: Sequence[str]) -> pd.DataFrame:
     grouped = table.groupby(["actuators", "variant", "design_fc"])
     summary = grouped[columns].agg(["mean", "max"])
     summary.columns = [f"{c}_{stat}" for c, stat in summary.columns]
-    summary["stopped_early"] = grouped["status"].apply(lambda s: int((s != "ok").sum()))
+    summary["not_ok"] = grouped["status"].apply(not_ok_counts)
     summary["runs"] = grouped.size()
     return summary.reset_index()
 
@@ -78,13 +78,19 @@ def summarise(table: pd.DataFrame, outputs: Sequence[str]) -> pd.DataFrame:
 _SYMBOL = {"theta": "θ", "beta": "β", "phi": "φ", "alpha": "α"}
 
 
+def not_ok_counts(statuses: pd.Series) -> str:
+    """How many runs ended with each status other than ok, by name: "2 tracking_lost, 1 diverged" ('' for none)."""
+    counts = statuses[statuses != "ok"].value_counts()
+    return ", ".join(f"{n} {status}" for status, n in counts.items())
+
+
 def _summary_table(summary: pd.DataFrame, outputs: Sequence[str]) -> Table:
     """The summary in a table that fits a laptop screen: mean / worst in one cell per output."""
     header = ["actuators", "law", "design", *(f"peak e_{_SYMBOL.get(o, o)} mean / worst (deg)" for o in outputs),
-              "stopped early", "runs"]
+              "not ok (status)", "runs"]
     rows = [[r["actuators"], r["variant"], r["design_fc"],
              *(f"{fmt(r[f'e_max_{o}_deg_mean'])} / {fmt(r[f'e_max_{o}_deg_max'])}" for o in outputs),
-             str(r["stopped_early"]), str(r["runs"])] for _, r in summary.iterrows()]
+             r["not_ok"] or "0", str(r["runs"])] for _, r in summary.iterrows()]
     return Table(header, rows)
 
 
@@ -152,12 +158,12 @@ def findings(table: pd.DataFrame, outputs: Sequence[str]) -> list[str]:
                 text.append(f"Throttle matters {than} than scheduling: the fixed law's mean peak {name} error ranges from "
                             f"{fmt(throttles.min(), 2)} deg ({throttles.idxmin()}) to {fmt(throttles.max(), 2)} deg "
                             f"({throttles.idxmax()}).")
-        stopped = int((runs["status"] != "ok").sum())
+        not_ok = not_ok_counts(runs["status"])
         if actuators == "plausible":
             text.append("With the plausible actuators the peak errors are "
                         + ", ".join(f"{_range(runs[k])} deg in {_SYMBOL.get(o, o)}" for k, o in zip(key, outputs))
                         + f", with {_range(runs['t_at_limit_s'])} s of each run at a control limit"
-                        + (f" and {stopped} of {len(runs)} runs stopped early" if stopped else "")
+                        + (f" and of its {len(runs)} runs {not_ok}" if not_ok else "")
                         + ": the actuators, not the law, limit this maneuver.")
     return text
 
