@@ -183,7 +183,7 @@ def test_reproduce_writes_a_complete_report(tmp_path, capsys):
     (["--help"], ["examples:", "jsb-npc reproduce", "exit status 2"]),
     (["reproduce", "--help"], ["report.html", "--history-every N", "default 10", "--figure-formats", "--cases", "--jobs",
                                "time left"]),
-    (["robustness", "--help"], ["160-run grid", "8-run subset", "robustness.html"]),
+    (["robustness", "--help"], ["160-run grid", "subset of 8 runs", "robustness.html"]),
     (["run", "--help"], ["a shipped case (A1.1", "--history-format", "default 1: all rows"]),
     (["compare", "--help"], ["run folders written by run or reproduce", "scenario keys in which the runs differ"]),
     (["export", "--help"], ["a run folder written by run or reproduce"]),
