@@ -226,3 +226,28 @@ def test_workers_die_with_their_parent(tmp_path):
         alive = [pid for pid in workers if os.path.exists(f"/proc/{pid}") and "Z" not in
                  open(f"/proc/{pid}/stat").read().split()[2]]
     assert alive == []
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_the_progress_bar_ends_full_when_zip_stops_at_the_last_item(jobs, monkeypatch):
+    """reproduce zips its items with the pool's results, so the last result is never asked past: the bar must count
+    it before yielding it (it ended at 16/17), in the unit it is given."""
+    import jsb_npc.studies.pool as pool
+
+    bars = []
+
+    class Bar:
+        def __init__(self, total, unit, **_):
+            self.total, self.unit, self.n = total, unit, 0
+            bars.append(self)
+
+        def update(self):
+            self.n += 1
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(pool, "tqdm", Bar)
+    items = list(range(5))
+    assert dict(zip(items, pool.run_in_processes(abs, items, jobs=jobs, unit="task"))) == {i: i for i in items}
+    assert (bars[0].n, bars[0].total, bars[0].unit) == (5, 5, "task")

@@ -299,7 +299,8 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     order = sorted(cases, key=lambda c: c not in AIRCRAFT_CASES)
     checked = [c for c in order if _checks_kinematics(bases[c], plants)]
     items = [("case", c) for c in order] + [("check", c) for c in checked]
-    flown = dict(zip(items, run_in_processes(work, items, jobs, label="reproduce", progress=verbose)))
+    flown = dict(zip(items, run_in_processes(work, items, jobs, label="reproduce", progress=verbose,
+                                                 unit="task")))
     outcomes = [flown["case", c] if c not in checked else _with_agreement(flown["case", c], flown["check", c])
                 for c in cases]
     case_runs = [CaseRuns.of(o["base"], o["results"]) for o in outcomes]

@@ -45,18 +45,21 @@ def _die_with_parent() -> None:
 
 
 def run_in_processes(function: Callable[[T], R], items: Iterable[T], jobs: int | None = None, label: str = "",
-                     progress: bool = True) -> Iterator[R]:
-    """Yield function(item) for each item, in order, computed in `jobs` processes (in this one if jobs == 1)."""
+                     progress: bool = True, unit: str = "run") -> Iterator[R]:
+    """Yield function(item) for each item, in order, computed in `jobs` processes (in this one if jobs == 1); the
+    bar counts each item as a `unit` when its result is ready (before it is yielded: a consumer that stops after the
+    last item, as zip does, still sees the bar full)."""
     items = list(items)
     workers = worker_count(jobs)
     # on a terminal only (disable=None): a pipe or a log file gets the summary line alone
-    bar = tqdm(total=len(items), desc=label, unit="run", disable=None if progress else True, leave=True,
+    bar = tqdm(total=len(items), desc=label, unit=unit, disable=None if progress else True, leave=True,
                dynamic_ncols=True)
     try:
         if workers == 1:
             for item in items:
-                yield function(item)
+                result = function(item)
                 bar.update()
+                yield result
             return
         methods = multiprocessing.get_all_start_methods()
         context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
@@ -67,8 +70,8 @@ def run_in_processes(function: Callable[[T], R], items: Iterable[T], jobs: int |
         try:
             with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_die_with_parent) as pool:
                 for result in pool.map(function, items):
-                    yield result
                     bar.update()
+                    yield result
         finally:
             gc.unfreeze()  # this process's later garbage cycles among them are collected again
     finally:
