@@ -285,3 +285,10 @@ def test_a_study_varies_the_cg_and_the_mass_of_jsbsim_full(tmp_path):
     table = load_study(folder)
     assert missing == 0 and len(table) == 4 and set(table["status"]) == {"ok"}
     assert sorted(table["plant.cg_offset_in.aft"]) == [0.0, 0.0, 6.0, 6.0]
+
+
+def test_the_summary_prints_varied_values_to_four_significant_digits():
+    from jsb_npc.studies.summary import parameter_text
+
+    assert parameter_text(1.0123456789012345) == "1.012" and parameter_text(np.float64(0.000123456)) == "0.0001235"
+    assert parameter_text(True) == "True" and parameter_text("speed-hold") == "speed-hold" and parameter_text(3) == "3"

@@ -19,7 +19,8 @@ from ..report.study_figures import plot_ecdf, plot_pass_heatmap, plot_sensitivit
 from .spec import Study
 from .tasks import severity as run_severity
 
-__all__ = ["wilson_interval", "pass_rates", "sensitivities", "severity", "severity_bounds", "by_severity", "worst_runs", "write_summary"]
+__all__ = ["wilson_interval", "pass_rates", "sensitivities", "severity", "severity_bounds", "by_severity", "worst_runs",
+           "parameter_text", "write_summary"]
 
 _Z95 = 1.959963984540054
 WORST_SHOWN = 10
@@ -107,6 +108,14 @@ def by_severity(study: Study, table: pd.DataFrame) -> list[int]:
     return sorted(range(len(table)), key=lambda i: (-scores[i], ids[i]))
 
 
+def parameter_text(value) -> str:
+    """A varied value as the summary prints it: a number to 4 significant digits (the exact value is in the
+    Parquet table and the run's scenario file), anything else as it is."""
+    if isinstance(value, float) or (hasattr(value, "dtype") and getattr(value.dtype, "kind", "") == "f"):
+        return fmt(float(value), 4)
+    return str(value)
+
+
 def worst_runs(study: Study, table: pd.DataFrame, n: int = WORST_SHOWN) -> pd.DataFrame:
     if table.empty:
         return table
@@ -154,7 +163,7 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
                Paragraph("Ranked by the largest e_max over its pass bound; runs that did not end ok first. Each run's "
                          "scenario is `scenarios/<id>.toml` (`jsb-npc run` on it flies the run again, bit for bit)."),
                Table(["id", *parameters, "status", *(f"e_max {o} (deg)" for o in outputs)],
-                     [[f"`{r['id']}`", *(literal(str(r.get(p, ""))) for p in parameters), str(r["status"]),
+                     [[f"`{r['id']}`", *(literal(parameter_text(r.get(p, ""))) for p in parameters), str(r["status"]),
                        *(fmt(r.get(f"e_max_{o}_deg", math.nan)) for o in outputs)] for _, r in worst.iterrows()])]
     sens = sensitivities(study, table) if study.random else pd.DataFrame()
     if not sens.empty:
