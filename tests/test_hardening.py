@@ -83,10 +83,29 @@ def _damage(folder, how):
         (folder / "meta.json").write_bytes(b"\xff\xfe{")
     elif how == "no meta":
         (folder / "meta.json").unlink()
+    elif how in ("a short row", "a row of one field"):
+        lines = text.splitlines()
+        short = ",".join(lines[5].split(",")[:5]) if how == "a short row" else "1.0"
+        history.write_text("\n".join(lines[:5] + [short] + lines[6:]) + "\n")
+    elif how.startswith("t_s"):
+        lines = text.splitlines()
+        first = {"t_s infinite": "1e999", "t_s NaN": "", "t_s not increasing": "0.0"}[how]
+        lines[4] = first + lines[4][lines[4].index(","):]
+        history.write_text("\n".join(lines) + "\n")
+    elif how == "200,000 columns":
+        history.write_text(",".join(f"c{i}" for i in range(200_000)) + "\n" + "1.0\n")
+    elif how == "a sparse 1-GiB metrics.json":
+        with open(folder / "metrics.json", "r+b") as handle:
+            handle.truncate(2**30)
+    elif how == "a sparse 2-GiB history":
+        with open(history, "r+b") as handle:
+            handle.truncate(2**31)
 
 
 DAMAGES = ["empty history", "ragged rows", "truncated mid-row", "truncated rows", "text row", "no t_s column",
-           "bad metrics", "metrics not an object", "bad scenario", "bad meta", "no meta"]
+           "bad metrics", "metrics not an object", "bad scenario", "bad meta", "no meta", "a short row", "a row of one field",
+           "t_s infinite", "t_s NaN", "t_s not increasing", "200,000 columns", "a sparse 1-GiB metrics.json",
+           "a sparse 2-GiB history"]
 
 
 @pytest.mark.parametrize("how", DAMAGES)
@@ -96,6 +115,11 @@ def test_a_damaged_run_folder_is_one_line_naming_the_file(tmp_path, capsys, how)
     with pytest.raises(RunFolderError) as info:
         load_run(folder)
     assert str(folder) in str(info.value) and "\n" not in str(info.value)
+    words = {"a short row": "ragged rows", "a row of one field": "ragged rows", "t_s infinite": "finite and increasing",
+             "t_s NaN": "finite and increasing", "t_s not increasing": "finite and increasing",
+             "200,000 columns": "more than 1000 columns", "a sparse 1-GiB metrics.json": "1024 MiB, larger than",
+             "a sparse 2-GiB history": "2048 MiB, larger than"}.get(how, "")
+    assert words in str(info.value)
     assert main(["export", str(folder), "--format", "json"]) == 2
     one_error_line(capsys)
     assert not (folder / "export.json").exists()

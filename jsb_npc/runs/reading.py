@@ -34,9 +34,27 @@ def _nearby_runs(parent: Path) -> str:
     return ", ".join(runs[:20]) + (", ..." if len(runs) > 20 else "") if runs else "none"
 
 
+#: what a run folder's files may weigh: a larger one is refused before it is read (not a history of this tool)
+MAX_SMALL_FILE = 16 * 2**20
+MAX_HISTORY_FILE = 2**30
+#: a history has a column per signal: some tens
+MAX_COLUMNS = 1000
+
+
+def _size_checked(path: Path, limit: int) -> Path:
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise RunFolderError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    if size > limit:
+        raise RunFolderError(f"{path}: {size / 2**20:.0f} MiB, larger than a run folder's file can be "
+                             f"({limit / 2**20:.0f} MiB)")
+    return path
+
+
 def _read_json(path: Path) -> dict:
     try:
-        data = json.loads(path.read_text())
+        data = json.loads(_size_checked(path, MAX_SMALL_FILE).read_text())
     except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise RunFolderError(f"{path}: not readable JSON ({type(exc).__name__})") from None
     if not isinstance(data, dict):
@@ -46,12 +64,15 @@ def _read_json(path: Path) -> dict:
 
 def _read_toml(path: Path) -> dict:
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(_size_checked(path, MAX_SMALL_FILE).read_text())
     except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise RunFolderError(f"{path}: not readable TOML ({type(exc).__name__})") from None
 
 
 def _read_history(path: Path, rows: int | None) -> pd.DataFrame:
+    _size_checked(path, MAX_HISTORY_FILE)
+    if path.suffix != ".parquet":
+        _check_csv_shape(path)
     try:
         raw = path.read_bytes()
         if path.suffix == ".parquet":
@@ -73,7 +94,29 @@ def _read_history(path: Path, rows: int | None) -> pd.DataFrame:
         raise RunFolderError(f"{path}: truncated (the last row is incomplete)")
     if rows is not None and len(frame) != rows:
         raise RunFolderError(f"{path}: {len(frame)} rows, but the run logged {rows}: the history is truncated")
+    t = frame["t_s"].to_numpy()
+    if len(t) and not (np.all(np.isfinite(t)) and np.all(np.diff(t) > 0)):
+        raise RunFolderError(f"{path}: t_s must be finite and increasing (row {_first_bad_time(t) + 2} is not)")
     return frame
+
+
+def _first_bad_time(t: np.ndarray) -> int:
+    bad = ~np.isfinite(t)
+    bad[1:] |= ~(np.diff(t) > 0)
+    return int(np.argmax(bad))
+
+
+def _check_csv_shape(path: Path) -> None:
+    """RunFolderError unless the header has at most MAX_COLUMNS names and every row as many fields as it."""
+    with open(path, "rb") as handle:
+        header = handle.readline(2**20)
+        fields = header.count(b",") + 1
+        if fields > MAX_COLUMNS or not header.endswith(b"\n") and len(header) >= 2**20:
+            raise RunFolderError(f"{path}: a header of more than {MAX_COLUMNS} columns is not a history")
+        for number, line in enumerate(handle, start=2):
+            if line.strip() and line.count(b",") + 1 != fields:
+                raise RunFolderError(f"{path}: ragged rows (line {number} has {line.count(b',') + 1} fields, the "
+                                     f"header {fields})")
 
 
 def load_run(path: str | Path) -> RunResult:
