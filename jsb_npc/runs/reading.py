@@ -53,8 +53,9 @@ def _size_checked(path: Path, limit: int) -> Path:
 
 
 def _read_json(path: Path) -> dict:
+    _size_checked(path, MAX_SMALL_FILE)
     try:
-        data = json.loads(_size_checked(path, MAX_SMALL_FILE).read_text())
+        data = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise RunFolderError(f"{path}: not readable JSON ({type(exc).__name__})") from None
     if not isinstance(data, dict):
@@ -63,8 +64,9 @@ def _read_json(path: Path) -> dict:
 
 
 def _read_toml(path: Path) -> dict:
+    _size_checked(path, MAX_SMALL_FILE)
     try:
-        return tomllib.loads(_size_checked(path, MAX_SMALL_FILE).read_text())
+        return tomllib.loads(path.read_text())
     except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise RunFolderError(f"{path}: not readable TOML ({type(exc).__name__})") from None
 
