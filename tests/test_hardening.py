@@ -275,3 +275,39 @@ def test_the_progress_bar_ends_full_when_zip_stops_at_the_last_item(jobs, monkey
     items = list(range(5))
     assert dict(zip(items, pool.run_in_processes(abs, items, jobs=jobs, unit="task"))) == {i: i for i in items}
     assert (bars[0].n, bars[0].total, bars[0].unit) == (5, 5, "task")
+
+
+@pytest.mark.parametrize("damage", ["not a number", "NaN", "infinity", "a plausible wrong value", "random bytes", "empty"])
+def test_a_damaged_trim_cache_entry_is_solved_again_never_used(damage, tmp_path, monkeypatch):
+    import dataclasses
+    import json
+
+    from jsb_npc.plants.trim_cache import cached_on_disk, trim_cache_dir
+
+    @dataclasses.dataclass(frozen=True)
+    class Trim:
+        alpha_rad: float
+        throttle: float
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    solved = []
+
+    def solve():
+        solved.append(1)
+        return Trim(0.0164, 0.61)
+
+    def load(data):
+        return Trim(**data)
+
+    assert cached_on_disk(("FC2", 1.0), solve, load) == Trim(0.0164, 0.61) and len(solved) == 1
+    assert cached_on_disk(("FC2", 1.0), solve, load) == Trim(0.0164, 0.61) and len(solved) == 1  # from the disk
+    (entry,) = trim_cache_dir().glob("*.json")
+    data = json.loads(entry.read_text())
+    value = {"not a number": "x", "NaN": float("nan"), "infinity": float("inf"), "a plausible wrong value": 0.02}
+    if damage in value:
+        data["value"]["alpha_rad"] = value[damage]
+        entry.write_text(json.dumps(data))
+    else:
+        entry.write_bytes(b"" if damage == "empty" else bytes(range(256)))
+    assert cached_on_disk(("FC2", 1.0), solve, load) == Trim(0.0164, 0.61) and len(solved) == 2  # solved again
+    assert cached_on_disk(("FC2", 1.0), solve, load) == Trim(0.0164, 0.61) and len(solved) == 2  # and replaced

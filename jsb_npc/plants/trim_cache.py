@@ -1,6 +1,8 @@
 """Solved trims kept on disk across processes (`$XDG_CACHE_HOME/jsb-npc/trim/`, one JSON file per trim, written
 atomically), keyed by everything the trim depends on and the package's code fingerprint: a trim is solved once per
-machine, and a changed aircraft or code solves it again. Floats are stored by repr: the same bits read back."""
+machine, and a changed aircraft or code solves it again. Floats are stored by repr: the same bits read back. Each
+entry carries the sha256 of its key and value: an entry that does not match (edited, damaged, another key's) is
+solved again and replaced, never used."""
 
 from __future__ import annotations
 
@@ -26,15 +28,23 @@ def trim_cache_dir() -> Path:
 
 def cached_on_disk(key: tuple, solve: Callable[[], T], load: Callable[[dict], T]) -> T:
     """The trim stored for `key` (a dataclass rebuilt by `load` from its dict), else `solve()`, stored."""
-    digest = hashlib.sha256(repr((key, code_fingerprint())).encode()).hexdigest()[:24]
-    path = trim_cache_dir() / f"{digest}.json"
+    digest = hashlib.sha256(repr((key, code_fingerprint())).encode()).hexdigest()
+    path = trim_cache_dir() / f"{digest[:24]}.json"
     try:
-        return load(json.loads(path.read_text()))
-    except (OSError, ValueError, TypeError, KeyError):
-        pass  # not solved yet on this machine (or unreadable): solve it
+        if path.stat().st_size < 2**20:
+            entry = json.loads(path.read_text())
+            if entry["sha256"] == _checksum(digest, entry["value"]):
+                return load(entry["value"])
+    except (OSError, ValueError, TypeError, KeyError, AttributeError):
+        pass  # not solved yet on this machine, or unreadable: solve it
     value = solve()
+    data = asdict(value)
     try:
-        write_text_atomic(path, json.dumps(asdict(value)))
+        write_text_atomic(path, json.dumps({"value": data, "sha256": _checksum(digest, data)}))
     except (OSError, ValueError):
         pass  # a read-only cache (or a value JSON cannot hold): solve again next time
     return value
+
+
+def _checksum(digest: str, value) -> str:
+    return hashlib.sha256((digest + json.dumps(value, sort_keys=True)).encode()).hexdigest()
