@@ -14,7 +14,7 @@ from typing import Sequence
 from .errors import UserError
 from .plants.options import PLANT_MODELS
 from .runs.export import FORMATS, LAYOUTS
-from .runs.folder import COMPACT_HISTORY_EVERY, HISTORY_FORMATS
+from .runs.folder import CREATED, COMPACT_HISTORY_EVERY, HISTORY_FORMATS, remove_created_if_empty
 from .scenario import AIRCRAFT_CASES, PAPER_CASES, Scenario, case_names, load_case
 
 __all__ = ["main", "resolve_scenario", "run_folder_name"]
@@ -355,6 +355,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     otherwise (diverged, controller_failed, tracking_lost; its history is written); 2: bad input, one line on
     stderr, nothing written."""
     args = _parser().parse_args(argv)
+    CREATED.clear()  # the folders this command creates
     try:
         if args.func in _FLYING:
             from .sim.loop import engine_setting
@@ -370,6 +371,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return code
     except UserError as exc:
         print(f"jsb-npc: error: {_one_line(exc)}", file=sys.stderr)
+        remove_created_if_empty()  # nothing left behind by a command that wrote nothing
         return 2
     except BrokenPipeError:  # the reader went away (`jsb-npc cases | head -1`): stop quietly
         devnull = os.open(os.devnull, os.O_WRONLY)

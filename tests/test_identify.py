@@ -278,3 +278,28 @@ def test_aircraft_trims_are_kept_on_disk_and_an_edited_aircraft_trims_again(tmp_
     monkeypatch.setattr(aircraft_trim, "_solve", lambda *a: calls.append(1) or real(*a))
     trim_aircraft(name, copy, default_control_map(name), {}, 0.6, 15000.0, 0.001)
     assert calls == [1]
+
+
+MALFORMED = {"unclosed": b'<?xml version="1.0"?>\n<fdm_config name="bad"><metrics', "empty": b"",
+             "binary": bytes(range(1, 200)),
+             "entities": b'<?xml version="1.0"?>\n<!DOCTYPE x [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;">]>\n'
+                         b'<fdm_config name="bad">&b;</fdm_config>'}
+
+
+@pytest.mark.parametrize("content", MALFORMED)
+def test_a_malformed_aircraft_file_is_one_line_naming_it(content, tmp_path, capsys):
+    from jsb_npc.cli import main
+
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "bad.xml").write_bytes(MALFORMED[content])
+    identify = ["identify", "bad", "--aircraft-path", str(tmp_path), "--mach", "0.5", "--altitude-ft", "10000", "--out",
+                str(tmp_path / "x.toml")]
+    for argv in (identify, ["run", "F16.1", "--set", "plant.aircraft=bad", "--set", f"plant.aircraft_path='{tmp_path}'",
+                            "--out", str(tmp_path / "out")]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "JSBSim could not load aircraft 'bad'" in err, err
+    assert not (tmp_path / "x.toml").exists() and not (tmp_path / "out").exists()
+    if content == "binary":  # and JSBSim's own parse messages do not reach the user's terminal
+        done = subprocess.run([sys.executable, "-m", "jsb_npc", *identify], capture_output=True, text=True, timeout=120)
+        assert done.returncode == 2 and done.stdout == "" and done.stderr.count("\n") == 1, (done.stdout, done.stderr)

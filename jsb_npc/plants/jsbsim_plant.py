@@ -19,8 +19,11 @@
 
 from __future__ import annotations
 
+import ctypes
 import math
 import os
+import sys
+from contextlib import contextmanager
 from pathlib import Path
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
@@ -61,6 +64,37 @@ WIND_PROPERTIES = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atm
 GUST_START = "atmosphere/cosine-gust/start"
 #: (aircraft, folder, property names) already checked against the aircraft's catalogue in this process
 _CATALOGUE_CHECKED: set[tuple] = set()
+
+
+_LIBC = ctypes.CDLL(None)
+
+
+def _flush_cpp_stdout() -> None:
+    """std::cout.flush() and fflush(NULL): what JSBSim's C++ code has buffered for stdout is written now."""
+    try:
+        cxx = ctypes.CDLL("libstdc++.so.6")  # the one JSBSim's extension uses, already loaded
+        cout = ctypes.c_void_p.in_dll(cxx, "_ZSt4cout")
+        flush = cxx._ZNSo5flushEv
+        flush.argtypes = [ctypes.c_void_p]
+        flush(ctypes.addressof(cout))
+    except (OSError, ValueError, AttributeError):
+        pass  # another C++ runtime: stdio's buffer at least
+    _LIBC.fflush(None)
+
+
+@contextmanager
+def _stdout_silenced():
+    """File descriptor 1 on /dev/null meanwhile (what JSBSim's C++ code prints there)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 1)
+        yield
+    finally:
+        _flush_cpp_stdout()  # what C++ left in its buffers goes to /dev/null too
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 @jit
@@ -168,8 +202,13 @@ class JSBSimPlant:
         fdm.set_debug_level(0)
         fdm.disable_output()
         fdm.set_dt(self.dt_s)
-        loaded = fdm.load_model_with_paths(self.aircraft, str(self.aircraft_dir), os.path.join(root, "engine"),
-                                           os.path.join(root, "systems"))
+        try:
+            with _stdout_silenced():  # JSBSim prints a malformed file's parse errors; the error below says it once
+                loaded = fdm.load_model_with_paths(self.aircraft, str(self.aircraft_dir), os.path.join(root, "engine"),
+                                                   os.path.join(root, "systems"))
+        except jsbsim.BaseError as exc:  # a malformed file: JSBSim's parser throws
+            detail = " ".join(str(exc).split())[:300]
+            raise PlantError(f"JSBSim could not load aircraft {self.aircraft!r} from {self.aircraft_dir}: {detail}") from None
         if not loaded:
             raise PlantError(f"JSBSim could not load aircraft {self.aircraft!r} from {self.aircraft_dir}")
         wanted = (STATE_PROPERTIES + AIR_DATA_PROPERTIES + _INTEGRATOR_PROPERTIES + _IC + self.control_properties

@@ -28,7 +28,7 @@ if TYPE_CHECKING:
 
 __all__ = ["RunFolderError", "run_directory_name", "save_run", "HISTORY_FILE", "HISTORY_FILES",
            "HISTORY_FORMATS", "COMPACT_HISTORY_EVERY", "check_history_options", "thinned", "RUN_FILES",
-           "check_output_dir"]
+           "check_output_dir", "remove_created_if_empty", "CREATED"]
 
 HISTORY_FILE = "history.csv"
 #: the history's file per format; `jsb-npc run` writes csv unless told otherwise
@@ -49,12 +49,18 @@ def run_directory_name(name: str, plant_model: str) -> str:
     return f"{name}-{plant_model}"
 
 
+#: the folders check_output_dir created in this process, outermost first (remove_created_if_empty undoes them)
+CREATED: list[Path] = []
+
+
 def check_output_dir(path: str | Path, what: str = "--out") -> Path:
     """Create `path` if needed and prove it is a writable directory (before any run); RunFolderError otherwise."""
     path = Path(path)
     shown = str(path)[:200]
     try:
+        missing = [p for p in (path, *path.parents) if not p.exists()][::-1]
         path.mkdir(parents=True, exist_ok=True)
+        CREATED.extend(missing)
         probe = path / f".jsb-npc-probe.{id(path)}.tmp"
         probe.write_bytes(b"")
         probe.unlink()
@@ -63,6 +69,15 @@ def check_output_dir(path: str | Path, what: str = "--out") -> Path:
     except OSError as exc:
         raise RunFolderError(f"{what} {shown!r} cannot be written: {exc.strerror or exc}") from None
     return path
+
+
+def remove_created_if_empty() -> None:
+    """Remove the folders check_output_dir created that are still empty (a command that stopped on bad input)."""
+    while CREATED:
+        try:
+            CREATED.pop().rmdir()
+        except OSError:
+            pass  # something was written there, or it is gone
 
 
 def check_history_options(every: int = 1, fmt: str = "csv") -> None:
