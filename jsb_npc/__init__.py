@@ -16,8 +16,8 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
-#: where each name of the public API lives (imported on first use: `import jsb_npc.jit` or the command line's
-#: `--help` does not load pandas, matplotlib, JSBSim and the compiled core)
+#: where each name of the public API lives (imported on first use: `import jsb_npc` or `import jsb_npc.jit` loads
+#: neither pandas, matplotlib, JSBSim nor the compiled core)
 _WHERE = {
     "FlightCondition": "aircraft", "PaperAircraftModel": "aircraft", "derive_fc2": "aircraft",
     "load_flight_condition": "aircraft", "output_map": "aircraft", "CommandGenerator": "control",

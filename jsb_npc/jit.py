@@ -1,11 +1,15 @@
 """`jit`: numba's `njit` for the package's numeric core, with a compile cache scoped to this package.
 
-The compiled code of the functions decorated here is cached in `user_cache_dir()/numba/<version>` (the version a
-hash of the core's sources), never inside the installed package and without touching `NUMBA_CACHE_DIR` or any
-other library's cache: each function gets a cache of its own whose locator is this package's folder, whatever was
-imported first. Where that folder cannot be written, the core compiles in memory (one line on stderr says so). A
-cache file that cannot be read (truncated, random bytes) is removed and the function compiled again: never a
-traceback. Every decorated function stays callable as plain Python through its `py_func`.
+The compiled code of the functions decorated here is cached in `user_cache_dir()/numba/<version>`, never inside the
+installed package and without touching `NUMBA_CACHE_DIR` or any other library's cache: each function gets a cache
+of its own whose locator is this package's folder, whatever was imported first. The version is a hash of every
+function jitted so far (its bytecode, its constants and the values of the module globals it reads, which numba
+compiles in), taken when a function is first compiled or loaded: numba's own index does not see a change in a
+callee or in a global constant, this folder does. A folder that cannot be written is still read where it can be
+(a read-only install of a filled cache); where it cannot be created the core compiles in memory, and one line on
+stderr says so. A cache file that cannot be read (truncated, random bytes) is removed and the function compiled
+again: never a traceback. Every decorated function stays callable as plain Python through its `py_func`; with
+NUMBA_DISABLE_JIT=1 the functions are plain Python.
 """
 
 from __future__ import annotations
@@ -16,30 +20,46 @@ import sys
 import tempfile
 from pathlib import Path
 
-from numba import njit
-from numba.core.caching import CompileResultCacheImpl, FunctionCache, _CacheLocator
+from numba import config, njit
+from numba.core.caching import CompileResultCacheImpl, FunctionCache, NullCache, _CacheLocator
 
 from .user_cache import user_cache_dir
 
-__all__ = ["jit", "cache_dir", "compiled_count", "JITTED"]
+__all__ = ["jit", "cache_dir", "compiled_count", "JITTED", "DISABLED"]
 
-#: modules that compile globals of theirs into the core without jitting anything
-CONSTANT_MODULES = ("aircraft/flight_condition.py", "sim/layout.py", "runs/columns.py")
-#: every function jitted in this process (compiled_count reads their statistics)
+#: every function jitted in this process (their code versions the cache folder; compiled_count reads their stats)
 JITTED: list = []
+#: NUMBA_DISABLE_JIT=1: the core runs as plain Python (slowly), nothing is compiled or cached
+DISABLED = bool(config.DISABLE_JIT)
+_FOLDERS: dict[int, Path | None] = {}
+_said: set[str] = set()
+
+
+def _say(what: str, text: str) -> None:
+    """One line on stderr, once per process and kind."""
+    if what not in _said:
+        _said.add(what)
+        print(f"jsb-npc: {text}", file=sys.stderr, flush=True)
 
 
 def _version() -> str:
-    """A hash of every module that jits (or compiles constants into) the core."""
-    root = Path(__file__).resolve().parent
+    """A hash of every function jitted so far: bytecode, constants, and the values of the globals it reads."""
     digest = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
-        source = path.read_bytes()
-        name = path.relative_to(root).as_posix()
-        if b"jit import jit" in source or name in CONSTANT_MODULES:
-            digest.update(name.encode())
-            digest.update(source)
+    for dispatcher in JITTED:
+        function = dispatcher.py_func
+        code = function.__code__
+        digest.update(f"{function.__module__}.{function.__qualname__}".encode())
+        digest.update(code.co_code)
+        digest.update(repr(code.co_consts).encode())
+        for name in code.co_names:
+            value = function.__globals__.get(name)
+            if isinstance(value, (bool, int, float, str, tuple)):
+                digest.update(f"{name}={value!r}".encode())
     return digest.hexdigest()[:16]
+
+
+def _readable_folder(path: Path) -> bool:
+    return path.is_dir() and os.access(path, os.R_OK | os.X_OK)
 
 
 def _writable(path: Path) -> bool:
@@ -51,43 +71,42 @@ def _writable(path: Path) -> bool:
         return False
 
 
-def _find_cache_dir() -> Path | None:
-    path = user_cache_dir() / "numba" / _version()
-    if _writable(path):
-        return path
-    print(f"jsb-npc: cache folder {path} cannot be written; compiling in memory (about 30 s per process)",
-          file=sys.stderr, flush=True)
-    return None
-
-
-_CACHE_DIR = _find_cache_dir()
-
-
 def cache_dir() -> Path | None:
-    """Where the compiled core is cached (None: compiled in memory, the folder could not be written)."""
-    return _CACHE_DIR
+    """Where the compiled core is cached for the functions jitted so far (None: compiled in memory only)."""
+    count = len(JITTED)
+    if count not in _FOLDERS:
+        path = user_cache_dir() / "numba" / _version()
+        if DISABLED:
+            _FOLDERS[count] = None
+        elif _writable(path) or _readable_folder(path):
+            _FOLDERS[count] = path
+        else:
+            _say("unwritable", f"cache folder {path} cannot be written; compiling in memory (about 30 s per process)")
+            _FOLDERS[count] = None
+    return _FOLDERS[count]
 
 
 class _Locator(_CacheLocator):
-    """Every function of the core cached in the one folder of this version (the version already keys the
-    sources, so the source stamp is the version)."""
+    """Every function of the core cached in the folder of its version (the version already keys the code, so the
+    source stamp is the version)."""
 
-    def __init__(self, py_func) -> None:
+    def __init__(self, py_func, folder: Path) -> None:
         #: the module and line: functions of the same name in two modules never share a file
         self._where = f"{py_func.__module__.replace('.', '_')}-{py_func.__code__.co_firstlineno}"
+        self._folder = folder
 
     def get_cache_path(self) -> str:
-        return str(_CACHE_DIR)
+        return str(self._folder)
 
     def get_source_stamp(self):
-        return _CACHE_DIR.name
+        return self._folder.name
 
     def get_disambiguator(self) -> str:
         return self._where
 
     @classmethod
     def from_function(cls, py_func, py_file):
-        return cls(py_func)
+        return cls(py_func, cache_dir())
 
 
 class _Impl(CompileResultCacheImpl):
@@ -106,18 +125,22 @@ class _Cache(FunctionCache):
             self._remove_files()
             loaded = None
         if loaded is None:
-            _say_compiling()
+            _say("compiling", f"compiling the numeric core (once: about 30 s, cached in {self._cache_path})")
         return loaded
 
     def save_overload(self, sig, data):
         try:
             super().save_overload(sig, data)
-        except Exception:  # noqa: BLE001 - a corrupted index met while saving, or a full disk: keep it in memory
+        except Exception:  # noqa: BLE001 - a corrupted index met while saving, a read-only or full disk: in memory
             self._remove_files()
 
     def _remove_files(self) -> None:
         prefix = self._cache_file._index_name.removesuffix(".nbi")
-        for name in os.listdir(self._cache_path):
+        try:
+            names = os.listdir(self._cache_path)
+        except OSError:
+            return
+        for name in names:
             if name.startswith(prefix):
                 try:
                     os.remove(os.path.join(self._cache_path, name))
@@ -125,27 +148,31 @@ class _Cache(FunctionCache):
                     pass
 
 
-_said = False
+class _LazyCache:
+    """The function's cache, made when numba first asks for it (the first compile or load), so that the version
+    covers every function jitted by then: its callees among them."""
 
+    def __init__(self, function) -> None:
+        self._function = function
+        self._real = None
 
-def _say_compiling() -> None:
-    """One line, before the first function compiles in this process."""
-    global _said
-    if not _said:
-        _said = True
-        print(f"jsb-npc: compiling the numeric core (once: about 30 s, cached in {_CACHE_DIR})", file=sys.stderr,
-              flush=True)
+    def __getattr__(self, name: str):
+        if self._real is None:
+            self._real = NullCache() if cache_dir() is None else _Cache(self._function)
+        return getattr(self._real, name)
 
 
 def jit(function):
     """`numba.njit(function)` cached in this package's folder (or in memory only); `.py_func` is the Python."""
     dispatcher = njit(cache=False)(function)
-    if _CACHE_DIR is not None:
-        dispatcher._cache = _Cache(function)
+    if DISABLED:  # numba hands the function back as it is
+        function.py_func = function
+        return function
+    dispatcher._cache = _LazyCache(function)
     JITTED.append(dispatcher)
     return dispatcher
 
 
 def compiled_count() -> int:
     """How many signatures the core compiled (not loaded from the cache) in this process."""
-    return sum(sum(d.stats.cache_misses.values()) for d in JITTED)
+    return sum(sum(d._cache_misses.values()) for d in JITTED)

@@ -46,8 +46,10 @@ def _files(folder: Path) -> set[str]:
 
 
 def test_the_core_uses_this_package_cache():
-    assert jit.JITTED and all(isinstance(d._cache, jit._Cache) for d in jit.JITTED)  # none on numba's locators
-    assert all(d.stats.cache_path == str(jit.cache_dir()) for d in jit.JITTED)
+    assert jit.JITTED and all(isinstance(d._cache, jit._LazyCache) for d in jit.JITTED)  # none on numba's locators
+    made = [d._cache._real for d in jit.JITTED if d._cache._real is not None]  # those compiled or loaded so far
+    assert made and all(isinstance(c, jit._Cache) for c in made)
+    assert {Path(c.cache_path).parent for c in made} == {jit.user_cache_dir() / "numba"}  # the user's cache
     assert not _files(PACKAGE)
 
 
@@ -88,3 +90,19 @@ def test_a_corrupted_cache_file_is_replaced_without_a_traceback(tmp_path):
         assert out.returncode == 0 and "Traceback" not in out.stderr, out.stderr
         assert "compiling the numeric core" in out.stderr  # compiled again, the files written anew
         assert _python(tmp_path, env).stderr == ""  # and read back from the cache
+
+
+def test_a_changed_global_constant_is_compiled_anew_not_loaded_stale(tmp_path):
+    """numba compiles a global's value in and its own index does not see it change: the cache folder's version
+    covers it, so the second program computes with its own constant."""
+    env = {"XDG_CACHE_HOME": str(tmp_path / "xdg")}
+    results = []
+    for scale in (2.0, 3.0):
+        script = tmp_path / "user_program.py"
+        script.write_text(f"from jsb_npc.jit import jit\nSCALE = {scale}\n\n@jit\ndef scaled(x):\n    return SCALE * x\n\n"
+                          "print(scaled(1.5))\n")
+        out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120, cwd=tmp_path,
+                             env={**os.environ, **env})
+        assert out.returncode == 0, out.stderr
+        results.append(float(out.stdout))
+    assert results == [3.0, 4.5]

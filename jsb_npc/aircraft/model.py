@@ -18,7 +18,8 @@ import numpy as np
 from ..jit import jit
 from .flight_condition import DERIVATIVE_NAMES, QBAR_OVER_V_SCALED, QBAR_SCALED, FlightCondition
 
-__all__ = ["PaperAircraftModel", "STATE_NAMES", "STATE_INDEX", "state_index", "CONTROL_NAMES", "OUTPUT_NAMES",
+__all__ = ["PaperAircraftModel", "STATE_NAMES", "STATE_INDEX", "state_index", "as_state", "as_controls", "CONTROL_NAMES",
+           "OUTPUT_NAMES",
            "PARAMETER_NAMES", "parameters", "drift", "xdot", "input_matrix", "gradient", "lie", "rescale"]
 
 #: the state vector, in this order everywhere (plants, loop, history columns, [initial] keys)
@@ -44,7 +45,6 @@ GV, A0, SA0, CA0, CT0 = (_I[n] for n in ("g_over_V", "alpha0", "sin_alpha0", "co
 N_DERIVATIVES = len(DERIVATIVE_NAMES)
 #: DERIVATIVE_NAMES are ordered by scaling class: qbar, then qbar/V, then unscaled
 N_QBAR, N_QBAR_OVER_V = len(QBAR_SCALED), len(QBAR_SCALED) + len(QBAR_OVER_V_SCALED)
-_TWO_PI = 2.0 * math.pi
 
 
 def state_index(name: str) -> int:
@@ -53,6 +53,26 @@ def state_index(name: str) -> int:
         return STATE_INDEX[name]
     except KeyError:
         raise ValueError(f"unknown state {name!r}; states: {', '.join(STATE_NAMES)}") from None
+
+
+def _vector(values, names: Sequence[str], what: str) -> np.ndarray:
+    try:
+        out = np.array(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what}: expected {len(names)} numbers ({', '.join(names)})") from None
+    if out.shape != (len(names),):
+        raise ValueError(f"{what}: expected {len(names)} numbers ({', '.join(names)}), got shape {out.shape}")
+    return out
+
+
+def as_state(x, what: str = "x") -> np.ndarray:
+    """x as a new float array of the 7 states (the compiled functions index it unchecked); ValueError otherwise."""
+    return _vector(x, STATE_NAMES, what)
+
+
+def as_controls(u, what: str = "u") -> np.ndarray:
+    """u as a new float array of the 3 controls (rad); ValueError otherwise."""
+    return _vector(u, CONTROL_NAMES, what)
 
 
 def parameters(fc: FlightCondition, derivatives: dict[str, float] | None = None, g_over_V: float | None = None):
@@ -206,7 +226,7 @@ class PaperAircraftModel:
     def f(self, x: Sequence[float]) -> np.ndarray:
         """f(x) of Eq. (26)."""
         out = np.empty(7)
-        drift(np.asarray(x, dtype=float), self.parameters, out)
+        drift(as_state(x), self.parameters, out)
         return out
 
     drift = f
@@ -214,20 +234,20 @@ class PaperAircraftModel:
     def g(self, x: Sequence[float]) -> np.ndarray:
         """g(x) of Eq. (26) as a 7 x 3 array."""
         out = np.empty((7, 3))
-        input_matrix(np.asarray(x, dtype=float), self.parameters, out)
+        input_matrix(as_state(x), self.parameters, out)
         return out
 
     def xdot(self, x: Sequence[float], u: Sequence[float]) -> np.ndarray:
         """f(x) + g(x) u, the full model including the small control forces."""
         out = np.empty(7)
-        xdot(np.asarray(x, dtype=float), np.asarray(u, dtype=float), self.parameters, out)
+        xdot(as_state(x), as_controls(u), self.parameters, out)
         return out
 
     def drift_gradient(self, name: str, x: Sequence[float]) -> np.ndarray:
         """d f_name / dx (7 entries) for an output state name in OUTPUT_NAMES."""
         if name not in OUTPUT_NAMES:
             raise ValueError(f"unknown output {name!r}; allowed: {', '.join(OUTPUT_NAMES)}")
-        x = np.asarray(x, dtype=float)
+        x = as_state(x)
         out = np.empty(7)
         gradient(STATE_INDEX[name], x, self.parameters, out, trig(x))
         return out

@@ -7,7 +7,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .model import OUTPUT_NAMES, PaperAircraftModel, lie, state_index
+from .model import OUTPUT_NAMES, PaperAircraftModel, as_state, lie, state_index
 
 __all__ = ["AircraftOutputs", "ScheduledAircraftOutputs", "output_map"]
 
@@ -32,7 +32,7 @@ class AircraftOutputs:
         """(chain, a, D): chain[i] = [c_i, L_f c_i], a_i = L_f^2 c_i, D_i = L_g L_f c_i (model.lie)."""
         m = len(self.index)
         chain, a, D = np.empty((m, 2)), np.empty(m), np.empty((m, 3))
-        lie(np.asarray(x, dtype=float), self.model.parameters, np.array(self.index, dtype=np.int64), chain, a, D,
+        lie(as_state(x), self.model.parameters, np.array(self.index, dtype=np.int64), chain, a, D,
             np.empty(7), np.empty(7))
         return chain, a, D
 

@@ -1,4 +1,5 @@
-"""The control law (Eq. 12 and the Eq. 19 baseline), its small dense algebra, and the command generator."""
+"""The control law (Eq. 12 and the Eq. 19 baseline): compiled for the aircraft outputs, in numpy for any output map;
+the command generator."""
 
 from .command import CommandGenerator
 from .law import (LAWS, LIMIT_MODES, ControllerError, ControllerFailure, ControllerSettings, OutputMap,

@@ -18,6 +18,7 @@ from typing import Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
+from ..aircraft.model import as_state
 from ..aircraft.outputs import AircraftOutputs, ScheduledAircraftOutputs
 from ..errors import UserError
 from .oracle import SingularLaw, minimise, predicted_free_s
@@ -54,7 +55,7 @@ class OutputMap(Protocol):
     names: tuple[str, ...]
     relative_degrees: tuple[int, ...]
 
-    def lie(self, x: Sequence[float]) -> tuple[list[list[float]], list[float], list[list[float]]]:
+    def lie(self, x: Sequence[float]) -> tuple[Sequence[Sequence[float]], Sequence[float], Sequence[Sequence[float]]]:
         """(chain, a, D): chain[i][j] = L_f^j c_i (j < r_i), a_i = L_f^r_i c_i, D_i = L_g L_f^(r_i-1) c_i."""
         ...
 
@@ -189,12 +190,15 @@ class PredictiveController:
 
     @property
     def x_s(self) -> np.ndarray:
-        """The integral states (rad s)."""
-        return self._x_s
+        """The integral states (rad s), a copy."""
+        return self._x_s.copy()
 
     @x_s.setter
     def x_s(self, values: Sequence[float]) -> None:
-        self._x_s = np.array(values, dtype=float)
+        values = np.array(values, dtype=float)
+        if values.shape != (self.m,):
+            raise ControllerError(f"x_s: expected {self.m} integral states, got shape {values.shape}")
+        self._x_s = values
 
     def reset(self) -> None:
         """Zero the integral states."""
@@ -227,7 +231,10 @@ class PredictiveController:
     def _compiled_step(self, x, command, x_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         c, m = self.compiled, self.m
         u, e = np.empty(m), np.empty(m)
-        if not law_step(np.asarray(x, dtype=float), np.asarray(command, dtype=float)[:, :3],
+        command = np.asarray(command, dtype=float)
+        if command.ndim != 2 or command.shape[0] != m or command.shape[1] < 3:
+            raise ControllerError(f"command: expected {m} rows of (y_c, y_c', y_c''), got shape {command.shape}")
+        if not law_step(as_state(x), np.ascontiguousarray(command[:, :3]),
                         self.output_map.model.parameters, c.index, c.k0, c.k1, x_s, self.settings.h, c.q, c.R,
                         c.decoupling, c.limit_mode, c.lo, c.hi, c.combos, self.period_s, np.empty((3, 2)),
                         np.empty((3, 3)), np.empty((3, 3)), np.empty(WORK_SIZE), u, e):

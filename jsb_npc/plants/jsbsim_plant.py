@@ -152,8 +152,9 @@ class LoopIO:
     #: the plant step at whose start JSBSim's 1-cosine gust starts (None: no gust)
     gust_frame: int | None
     gust_node: Any
-    #: (last raw phi, last unwrapped phi) after reset
-    phi_state: Any
+    #: the plant's own state taken back after the loop: resume(phi unwrapping state, speed hold state or None,
+    #: plant steps flown)
+    resume: Callable[[Any, Any, int], None]
 
 
 class JSBSimPlant:
@@ -323,7 +324,16 @@ class JSBSimPlant:
                       input_delay=self.input_delay, wind_step=any(self.atmosphere.get(w) for w in WIND_PROPERTIES),
                       apply_controls=None, throttles=(), hold=None, hold_steps=None,
                       gust_frame=gust, gust_node=self.fdm.get_property_manager().get_node(GUST_START) if gust is not None
-                      else None, phi_state=self.phi_state)
+                      else None, resume=self.resume_after_loop)
+
+    def resume_after_loop(self, phi_state: Sequence[float], hold: Sequence[float] | None, frames: int) -> None:
+        """Take back what a loop flown on this plant's nodes changed: phi's unwrapping (last raw, last unwrapped),
+        the speed hold's state, the plant steps flown (the gust's frame counter), so that state() and step() go on
+        from there."""
+        self.phi_state[:] = phi_state
+        if hold is not None:
+            self.hold[:] = hold
+        self._frames += frames
 
     def control_limits_rad(self) -> ControlLimits:
         """The paper-matching aircraft has no actuators: no bounds."""

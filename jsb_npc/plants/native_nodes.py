@@ -26,7 +26,7 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from ..jit import jit
+from ..jit import DISABLED, jit
 
 __all__ = ["node_addresses", "read_nodes", "node_get", "node_set", "GETTER", "SETTER", "FIRST_NODE"]
 
@@ -105,7 +105,7 @@ def node_addresses(handles: Sequence) -> np.ndarray | None:
     """[getter, setter, node addresses...] (int64) for these JSBSim property handles, or None where native access
     cannot be verified here (the caller then reads and writes through the handles)."""
     methods = _library_methods()
-    if methods is None or not sys.platform.startswith("linux") or _WORD != 8:
+    if DISABLED or methods is None or not sys.platform.startswith("linux") or _WORD != 8:
         return None
     getter, setter, vtable = methods
     vptr = vtable + 2 * _WORD  # Itanium ABI: past offset-to-top and the type info

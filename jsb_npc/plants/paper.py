@@ -9,7 +9,7 @@ from typing import Sequence
 import numpy as np
 
 from ..aircraft.flight_condition import FlightCondition
-from ..aircraft.model import A0, CT0, GV, Z_ALPHA, Z_DE, PaperAircraftModel, xdot
+from ..aircraft.model import A0, CT0, GV, Z_ALPHA, Z_DE, PaperAircraftModel, as_controls, as_state, xdot
 from ..jit import jit
 from .base import AirData, ControlLimits
 
@@ -58,12 +58,14 @@ class PaperPlant:
         self.reset(self.model.trim_state())
 
     def reset(self, x0: Sequence[float]) -> None:
-        self._x = np.array(x0, dtype=float)
+        self._x = as_state(x0, "x0")
         self._u = np.zeros(3)
 
     def step(self, u: Sequence[float], n_steps: int) -> None:
-        self._u = np.array(u, dtype=float)
-        rk4_steps(self._x, self._u, self.model.parameters, self.dt_s, n_steps, self._work)
+        self._u = as_controls(u)
+        if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 0:
+            raise ValueError(f"n_steps {n_steps!r}: expected a whole number >= 0")
+        rk4_steps(self._x, self._u, self.model.parameters, self.dt_s, int(n_steps), self._work)
 
     def state(self) -> tuple[float, ...]:
         return tuple(self._x.tolist())

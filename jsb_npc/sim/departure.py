@@ -9,7 +9,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..aircraft.model import STATE_INDEX
+from ..aircraft.model import STATE_INDEX, as_state
 from ..jit import jit
 
 __all__ = ["DepartureLimits", "TrackingRule", "departure_code", "DEPARTED"]
@@ -50,7 +50,7 @@ class DepartureLimits:
 
     def violation(self, x: Sequence[float]) -> str:
         """'' if x is inside the limits, else a short reason."""
-        x = np.asarray(x, dtype=float)
+        x = as_state(x)
         code = departure_code(x, self.alpha_rad, self.beta_rad, self.theta_rad)
         if code == 0:
             return ""

@@ -18,8 +18,10 @@ import numpy as np
 
 from ..aircraft.model import STATE_NAMES, parameters, state_index
 from ..control.law import ControllerFailure
-from ..jit import compiled_count
-from ..plants.jsbsim_plant import LoopIO, refresh_derivatives
+from ..jit import DISABLED, compiled_count
+from ..plants.jsbsim_aircraft import JSBSimAircraftPlant
+from ..plants.jsbsim_full import FullJSBSimPlant
+from ..plants.jsbsim_plant import JSBSimPlant, LoopIO, refresh_derivatives
 from ..plants.native_nodes import node_addresses
 from ..plants.paper import PaperPlant
 from . import steps as S
@@ -28,9 +30,22 @@ from .layout import F_SIZE, N_READINGS, N_SIGNALS
 if TYPE_CHECKING:
     from .loop import Simulation
 
-__all__ = ["RunArrays", "run_compiled_law", "run_python_law", "input_delay_flown", "ENGINES"]
+__all__ = ["RunArrays", "run_compiled_law", "run_python_law", "input_delay_flown", "uncompiled_plant", "ENGINES"]
 
 ENGINES = ("compiled", "python")
+
+
+#: the plants whose steps sim.steps and the drivers fly (a subclass that changes step() is flown as it says)
+_STEPS = {PaperPlant: PaperPlant.step, JSBSimPlant: JSBSimPlant.step, FullJSBSimPlant: FullJSBSimPlant.step,
+          JSBSimAircraftPlant: JSBSimAircraftPlant.step}
+
+
+def uncompiled_plant(plant) -> str:
+    """'' where the compiled steps fly this plant, else why its own step() is called from Python."""
+    known = next((base for base in type(plant).__mro__ if base in _STEPS), None)  # the nearest one
+    if known is None or getattr(type(plant), "step", None) is not _STEPS[known]:
+        return f"plant {type(plant).__name__} with a step() of its own"
+    return ""
 
 
 class RunArrays:
@@ -76,6 +91,8 @@ _ENTRY_POINTS: dict[tuple, object] = {}
 def _direct(function, *args):
     """`function`'s compiled entry point for these arguments' types: calls skip numba's type dispatch (the types
     of every later call are the same). Kept per function and argument kinds (numba's typeof is slow)."""
+    if DISABLED:
+        return function
     kinds = tuple((a.dtype.str, a.ndim, a.flags.c_contiguous, a.flags.f_contiguous, a.flags.writeable, a.flags.aligned)
                   if isinstance(a, np.ndarray) else type(a) for a in args)  # what numba's signature tells apart
     entry = _ENTRY_POINTS.get((function, kinds))
@@ -101,12 +118,17 @@ def run_compiled_law(simulation: "Simulation", x0, commands: np.ndarray, history
         rows, code = run(n, n_sub, a.F, a.J, commands, history, plant.model.parameters,
                          np.array([fc.V_fps, fc.qbar_psf, fc.mach, fc.altitude_ft]))
         how = {"node_access": "none"}
+        plant.reset(a.F[S.X:S.X + 7])  # the plant where the run left it (state(), air_data())
+        plant.step(a.F[S.U:S.U + 3], 0)
     else:
         plant.reset(x0)
         io = plant.loop_io()
         delay, why = input_delay_flown(io, simulation.sensors is not None)
         jsbsim = _JSBSimRun(io, a, engine, float(x0[5]), plant.dt_s)
-        rows, code = (jsbsim.predicted if delay == "predict" else jsbsim.stepped)(n, n_sub, commands, history)
+        try:
+            rows, code = (jsbsim.predicted if delay == "predict" else jsbsim.stepped)(n, n_sub, commands, history)
+        finally:  # the plant goes on from where the loop left it: unwrapped phi, speed hold, frames flown
+            io.resume(a.F[S.PHI:S.PHI + 2], a.F[S.HOLD:S.HOLD + 5] if jsbsim.held else None, jsbsim.frames())
         how = {"node_access": "native" if jsbsim.native else "handles", "input_delay": delay}
         if why:
             how["input_delay_reason"] = why
@@ -141,6 +163,8 @@ class _JSBSimRun:
         handles = [*io.readings, *io.controls, *io.throttles]
         table = node_addresses(handles) if engine == "compiled" else None
         self.native = table is not None
+        self.held = False
+        self._frames0 = io.fdm.get_sim_time()
         a.with_nodes(table)
         getters = [h.get_double_value for h in io.readings]
         setters = [h.set_double_value for h in io.controls]
@@ -159,40 +183,41 @@ class _JSBSimRun:
 
         self.read, self.write = read, write
 
+    def frames(self) -> int:
+        """Plant steps flown since the start of the run."""
+        return round((self.io.fdm.get_sim_time() - self._frames0) / self.a.F[S.DT])
+
     def stepped(self, n: int, n_sub: int, commands, history) -> tuple[int, int]:
         """refresh or none: u(k) from x(k), written before the period's runs (a zero-length step after a change)."""
         io, F, J = self.io, self.a.F, self.a.J
         run = io.fdm.run
         handles = not self.native
         hold = io.hold_steps is not None
-        held = hold and n_sub == 1 and self.native and len(io.throttles) == 2  # the compiled step holds the speed
+        held = self.held = hold and n_sub == 1 and self.native and len(io.throttles) == 2  # the compiled step holds it
         gust_k = io.gust_frame // n_sub if io.gust_frame is not None else -1
         step = _direct(S.jsbsim_step, 0, n, F, J, commands, history, io.offset, held)
-        try:
-            for k in range(n + 1):
-                if handles:
-                    self.read()
-                code = step(k, n, F, J, commands, history, io.offset, held)
-                if code:
-                    return k + 1, code
-                if k == n:
-                    break
-                changed = J[S.FLAGS]
-                if io.apply_controls is not None or (handles and (io.offset or changed)):
-                    self.write(io.offset)
-                if io.refresh and changed:
-                    refresh_derivatives(io.fdm)
-                if k == gust_k:
-                    io.gust_node.set_double_value(1.0)
-                if hold and not held:
-                    io.hold_steps(n_sub)
-                else:
-                    for _ in range(n_sub):
-                        run()
-            return n + 1, 0
-        finally:
-            if held:
-                io.hold[:] = F[S.HOLD:S.HOLD + 5]  # the plant's speed hold goes on from where the loop's ended
+        flags = S.FLAGS
+        for k in range(n + 1):
+            if handles:
+                self.read()
+            code = step(k, n, F, J, commands, history, io.offset, held)
+            if code:
+                return k + 1, code
+            if k == n:
+                break
+            changed = J[flags]
+            if io.apply_controls is not None or (handles and (io.offset or changed)):
+                self.write(io.offset)
+            if io.refresh and changed:
+                refresh_derivatives(io.fdm)
+            if k == gust_k:
+                io.gust_node.set_double_value(1.0)
+            if hold and not held:
+                io.hold_steps(n_sub)
+            else:
+                for _ in range(n_sub):
+                    run()
+        return n + 1, 0
 
     def predicted(self, n: int, n_sub: int, commands, history) -> tuple[int, int]:
         """The input delay removed by prediction instead of a zero-length step per control change: u(k) computed

@@ -24,7 +24,7 @@ from ..plants.paper import PaperPlant
 from ..runs.result import RunResult, history_columns
 from ..timing import periods_in, steps_per_period
 from .departure import DepartureLimits, TrackingRule
-from .drivers import ENGINES, run_compiled_law, run_python_law
+from .drivers import ENGINES, run_compiled_law, run_python_law, uncompiled_plant
 from .sensors import Sensors
 from .steps import STOP_LAW, STOP_LAW_NEXT
 
@@ -46,7 +46,7 @@ class Controller(Protocol):
     def reset(self) -> None:
         """Zero the internal (integral) states."""
 
-    def update(self, x: Sequence[float], command: Sequence[Sequence[float]]) -> tuple[list[float], list[float]]:
+    def update(self, x: Sequence[float], command: Sequence[Sequence[float]]) -> tuple[Sequence[float], Sequence[float]]:
         """(u, e) at state x and command derivatives; advances the internal states one period."""
 
 
@@ -86,14 +86,16 @@ class Simulation:
         times = np.arange(self.n_periods + 1) * period
         commands = self.command.evaluate(times, max(self.controller.relative_degrees))
         history = np.full((self.n_periods + 1, len(self.columns())), np.nan)
-        reason = getattr(self.controller, "uncompiled_reason", f"a law of its own ({type(self.controller).__name__})")
+        reason = self._uncompiled()
         if reason:
             rows, status, detail = run_python_law(self, x0, commands.tolist(), history)
-            meta = {"engine": "python", "engine_reason": f"the compiled law does not cover {reason}",
+            meta = {"engine": "python", "engine_reason": f"the compiled loop does not cover {reason}",
                     "node_access": "none" if isinstance(self.plant, PaperPlant) else "handles"}
             delay = getattr(self.plant, "input_delay", None)
             if delay is not None:
                 meta["input_delay"] = "refresh" if delay == "predict" else delay
+            if delay == "predict":
+                meta["input_delay_reason"] = "input_delay = predict with a law called from Python flies refresh"
         else:
             rows, code, how = run_compiled_law(self, x0, commands, history, asked)
             status, detail = self._status(code, rows, history)
@@ -120,6 +122,15 @@ class Simulation:
             control_limits=self.controller.settings.limits,
             meta=meta,
         )
+
+    def _uncompiled(self) -> str:
+        """'' where the compiled steps fly this loop, else why the law or the plant is called from Python."""
+        controller = self.controller
+        if not hasattr(controller, "compiled"):
+            return f"a law of its own ({type(controller).__name__})"
+        if controller.compiled is None:
+            return controller.uncompiled_reason or "a controller whose compiled law is switched off"
+        return uncompiled_plant(self.plant)
 
     def _status(self, code: int, rows: int, history: np.ndarray) -> tuple[str, str]:
         """Status and detail of a stop code of `sim.steps`."""

@@ -13,7 +13,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..aircraft.model import STATE_NAMES
+from ..aircraft.model import STATE_NAMES, as_state
 from ..jit import jit
 from ..scenario.schema import SENSOR_SIGNALS
 
@@ -63,8 +63,10 @@ class Sensors:
 
     def measure(self, k: int, x: Sequence[float], V_fps: float, qbar_psf: float) -> np.ndarray:
         """The measured SIGNALS at step k, given the true state and air data at step k."""
+        if not (isinstance(k, (int, np.integer)) and 0 <= k < len(self._draws)):
+            raise ValueError(f"step {k!r}: expected 0..{len(self._draws) - 1} (the rows given to reset)")
         out = np.empty(len(SIGNALS))
-        sense_into(k, np.asarray(x, dtype=float), V_fps, qbar_psf, self._draws, self._truth, self.delay, out)
+        sense_into(int(k), as_state(x), float(V_fps), float(qbar_psf), self._draws, self._truth, self.delay, out)
         return out
 
     @property

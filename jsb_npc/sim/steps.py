@@ -290,9 +290,3 @@ def jsbsim_measure(k, F, J, commands, history, predict_next):
             return STOP_LAW_NEXT
         io_write(nodes, F, False)
     return 0
-
-
-def entry_points() -> tuple:
-    """The functions the drivers call from Python (warm_up loads them)."""
-    return (paper_run, jsbsim_step, jsbsim_predict, jsbsim_measure, read_nodes)
-
