@@ -195,25 +195,31 @@ class _JSBSimRun:
         hold = io.hold_steps is not None
         held = self.held = hold and n_sub == 1 and self.native and len(io.throttles) == 2  # the compiled step holds it
         gust_k = io.gust_frame // n_sub if io.gust_frame is not None else -1
-        step = _direct(S.jsbsim_step, 0, n, F, J, commands, history, io.offset, held)
+        offset, refresh, apply = io.offset, io.refresh, io.apply_controls
+        step = _direct(S.jsbsim_step, 0, n, F, J, commands, history, offset, held)
         flags = S.FLAGS
-        for k in range(n + 1):
+        python_steps = hold and not held
+        writes = apply is not None or handles
+        for k in range(n + 1):  # the hot loop: locals only
             if handles:
                 self.read()
-            code = step(k, n, F, J, commands, history, io.offset, held)
+            code = step(k, n, F, J, commands, history, offset, held)
             if code:
                 return k + 1, code
             if k == n:
                 break
-            changed = J[flags]
-            if io.apply_controls is not None or (handles and (io.offset or changed)):
-                self.write(io.offset)
-            if io.refresh and changed:
-                refresh_derivatives(io.fdm)
+            if writes or refresh:
+                changed = J[flags]
+                if apply is not None or (handles and (offset or changed)):
+                    self.write(offset)
+                if refresh and changed:
+                    refresh_derivatives(io.fdm)
             if k == gust_k:
                 io.gust_node.set_double_value(1.0)
-            if hold and not held:
+            if python_steps:
                 io.hold_steps(n_sub)
+            elif n_sub == 1:
+                run()
             else:
                 for _ in range(n_sub):
                     run()
@@ -262,7 +268,8 @@ class _JSBSimRun:
         next_in_step = n_sub == 1  # one plant step per period: the step that logs x(k) also predicts u(k+1)
         if next_in_step and not predicted(1):
             return failed(1)
-        for k in range(1, n + 1):
+        law_next, write_next = S.STOP_LAW_NEXT, handles and next_in_step
+        for k in range(1, n + 1):  # the hot loop: locals only
             if not next_in_step:
                 for _ in range(n_sub - 1):
                     run()
@@ -272,11 +279,9 @@ class _JSBSimRun:
             if handles:
                 self.read()
             code = measure(k, F, J, commands, history, next_in_step)
-            if code == S.STOP_LAW_NEXT:
-                return failed(k + 1)
             if code:
-                return k + 1, code
-            if handles and next_in_step:
+                return failed(k + 1) if code == law_next else (k + 1, code)
+            if write_next:
                 self.write()
         return n + 1, 0
 
