@@ -301,5 +301,6 @@ def test_a_malformed_aircraft_file_is_one_line_naming_it(content, tmp_path, caps
         assert err.count("\n") == 1 and "JSBSim could not load aircraft 'bad'" in err, err
     assert not (tmp_path / "x.toml").exists() and not (tmp_path / "out").exists()
     if content == "binary":  # and JSBSim's own parse messages do not reach the user's terminal
-        done = subprocess.run([sys.executable, "-m", "jsb_npc", *identify], capture_output=True, text=True, timeout=120)
+        done = subprocess.run([sys.executable, "-m", "jsb_npc", *identify], capture_output=True, text=True, timeout=120,
+                              cwd=tmp_path)  # outside the checkout: the installed package
         assert done.returncode == 2 and done.stdout == "" and done.stderr.count("\n") == 1, (done.stdout, done.stderr)

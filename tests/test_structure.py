@@ -134,13 +134,13 @@ def test_no_eval_exec_pickle_or_shell():
                 assert not (isinstance(node.value, ast.Constant) and node.value.value), path.name
 
 
-def test_the_public_api_resolves_lazily():
+def test_the_public_api_resolves_lazily(tmp_path):
     """`import jsb_npc` loads nothing heavy; every name of its __all__ is there on first use."""
     import subprocess
     import sys
 
     probe = ("import sys, jsb_npc; heavy = [m for m in ('pandas', 'matplotlib', 'jsbsim', 'numba') if m in sys.modules];"
              "print(heavy); [getattr(jsb_npc, n) for n in jsb_npc.__all__]")
-    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert out.returncode == 0 and out.stdout.strip() == "[]", out.stderr
     assert set(jsb_npc._WHERE) == set(jsb_npc.__all__)
