@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import gc
-import hashlib
 import os
 import sys
 import warnings
@@ -17,7 +16,7 @@ from .runs.export import FORMATS, LAYOUTS
 from .runs.folder import CREATED, COMPACT_HISTORY_EVERY, HISTORY_FORMATS, remove_created_if_empty
 from .scenario import AIRCRAFT_CASES, PAPER_CASES, Scenario, case_names, load_case
 
-__all__ = ["main", "resolve_scenario", "run_folder_name"]
+__all__ = ["main", "resolve_scenario"]
 
 _DESCRIPTION = """\
 Fly the nonlinear predictive flight controller (Eq. 12 of the paper) against the paper's 7-state aircraft
@@ -50,20 +49,6 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"jsb-npc: error: {self.prog.removeprefix('jsb-npc').strip() or 'jsb-npc'}: {message}\n")
 
 
-def run_folder_name(base: Scenario, scenario: Scenario, name: str | None = None) -> str:
-    """`<name>-<model>`, or `<name>-<model>-<hash>` when overrides changed more than the plant model, so that a
-    variant never replaces the nominal run; `name` (--name) chooses the first part and drops the hash."""
-    if name is not None:
-        return f"{name}-{scenario.plant.model}"
-    varied = {**scenario.to_dict(), "plant": {**scenario.to_dict()["plant"], "model": base.plant.model}}
-    if varied == base.to_dict():
-        return f"{scenario.name}-{scenario.plant.model}"
-    from .toml_io import dumps_toml
-
-    digest = hashlib.sha256(dumps_toml(scenario.to_dict()).encode()).hexdigest()[:8]
-    return f"{scenario.name}-{scenario.plant.model}-{digest}"
-
-
 def resolve_scenario(case_or_file: str | Scenario, overrides: Sequence[str] = (), plant: str | None = None) -> Scenario:
     """A shipped case by name, a scenario file, or an already loaded Scenario, with overrides applied."""
     scenario = case_or_file if isinstance(case_or_file, Scenario) else load_case(case_or_file)
@@ -78,13 +63,16 @@ def _cmd_cases(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .runs.folder import check_output_dir, save_run
+    from .runs.folder import check_output_dir, run_folder_name, save_run
     from .scenario.schema import check_name
     from .sim.build import run_scenario
 
     base = load_case(args.case)
     scenario = resolve_scenario(base, args.set or (), args.plant)
-    folder = run_folder_name(base, scenario, None if args.name is None else check_name("--name", args.name))
+    if args.name is not None:  # the user's name: that folder, replaced
+        folder = f"{check_name('--name', args.name)}-{scenario.plant.model}"
+    else:
+        folder = run_folder_name(args.out, scenario.to_dict(), resolve_scenario(base, (), args.plant).to_dict())
     if args.format:
         from .runs.export import export_run, require_format
 

@@ -15,6 +15,7 @@ import pytest
 
 from jsb_npc.aircraft.data import aircraft_models_dir
 from jsb_npc.cli import main
+from jsb_npc.toml_io import dumps_toml
 
 
 def test_cases_lists_every_paper_case(capsys):
@@ -211,3 +212,30 @@ def test_every_help_text_is_there_and_plain():
         text = sub.format_help()
         for bad in ("%%", "pyarrow", "a 8-run", "flown again"):
             assert bad not in text, (name, bad)
+
+
+def test_a_variant_never_replaces_another_runs_folder(tmp_path, capsys):
+    """The folder rule, the same for the API and the command line: a variant of a shipped case (RunResult.save
+    of q0 = 10) gets a hash folder beside the nominal run; a change of plant alone does not; two different
+    scenario files of the same name get two folders; the same file run again replaces its own."""
+    from jsb_npc import load_case, run_scenario
+
+    out = tmp_path / "results"
+    nominal = run_scenario(load_case("A1.2").with_overrides(["duration_s=0.2"]))
+    first = nominal.save(out, figure=False)
+    variant = run_scenario(load_case("A1.2").with_overrides(["duration_s=0.2", "controller.q0=10"]))
+    second = variant.save(out, figure=False)
+    assert first != second and first.name.startswith("A1.2-paper-") and second.name.startswith("A1.2-paper-")
+    assert nominal.save(out, figure=False) == first  # the same run again: its own folder
+    assert main(["run", "F16.1", "--plant", "paper", "--out", str(out), "--no-figure"]) in (0, 1)
+    assert (out / "F16.1-paper").is_dir()  # only the plant changed: no hash
+    files = []
+    for h in (0.1, 0.05):
+        path = tmp_path / f"mine-{h:g}.toml"
+        path.write_text(dumps_toml({**load_case("A1.2").to_dict(), "name": "mine", "duration_s": 0.2,
+                                    "controller": {**load_case("A1.2").to_dict()["controller"], "h": h}}))
+        files.append(path)
+    for path in (*files, files[0]):
+        assert main(["run", str(path), "--out", str(out), "--no-figure"]) == 0
+    assert len(list(out.glob("mine-paper*"))) == 2
+    capsys.readouterr()

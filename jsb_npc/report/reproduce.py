@@ -90,7 +90,7 @@ def _run_case(case: str, plants: Sequence[str], out_dir: Path, overrides: Sequen
     for plant in plants:
         result = run_scenario(_case_on(base, plant))
         results.append(result)
-        result.save(out_dir, **_saving(history))  # the case figures show it
+        result.save(out_dir, folder=run_directory_name(result.name, result.plant_model), **_saving(history))
     errors_png, panels_png = _figure_names(base)
     figures = out_dir / "figures"
     plot_errors(results, figures / errors_png, title=f"{case}: tracking errors", formats=figure_formats)
@@ -116,7 +116,7 @@ def _run_kinematics_check(case: str, out_dir: Path, overrides: Sequence[str] = (
     base = _base(case, overrides)
     check = run_scenario(base.with_overrides(["plant.model=jsbsim", "plant.kinematics=paper",
                                               f"name={case}-paper-kinematics"]))
-    check.save(out_dir, **_saving(history))
+    check.save(out_dir, folder=run_directory_name(check.name, check.plant_model), **_saving(history))
     return check
 
 

@@ -11,9 +11,11 @@ Replacing a folder is one atomic step and keeps any file a user added to it.
 
 from __future__ import annotations
 
+import hashlib
 import json
+import tomllib
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Mapping
 
 import pandas as pd
 
@@ -26,7 +28,7 @@ from .meta import run_metadata
 if TYPE_CHECKING:
     from .result import RunResult
 
-__all__ = ["RunFolderError", "run_directory_name", "save_run", "HISTORY_FILE", "HISTORY_FILES",
+__all__ = ["RunFolderError", "run_directory_name", "run_folder_name", "save_run", "HISTORY_FILE", "HISTORY_FILES",
            "HISTORY_FORMATS", "COMPACT_HISTORY_EVERY", "check_history_options", "thinned", "RUN_FILES",
            "check_output_dir", "remove_created_if_empty", "CREATED"]
 
@@ -45,8 +47,35 @@ class RunFolderError(UserError):
 
 
 def run_directory_name(name: str, plant_model: str) -> str:
-    """`<name>-<model>`, the folder a run writes to."""
+    """`<name>-<model>`, the folder of a run that is its case as shipped (or as named)."""
     return f"{name}-{plant_model}"
+
+
+def _normalised(scenario: Mapping) -> dict:
+    """A scenario's dict as its scenario.toml reads back."""
+    return tomllib.loads(dumps_toml(dict(scenario)))
+
+
+def run_folder_name(out_dir: str | Path, scenario: Mapping, base: Mapping | None = None) -> str:
+    """The folder in `out_dir` of a run of `scenario` (a resolved scenario's dict): `<name>-<model>` where it is
+    `base` (what it was made from, on its plant; by default the shipped case of its name, where there is one) or
+    where that folder already holds this same scenario; `<name>-<model>-<hash>` otherwise, so that a variant never
+    replaces another run's folder (a changed weight, another file of the same name)."""
+    plain = run_directory_name(scenario["name"], scenario["plant"]["model"])
+    mine = _normalised(scenario)
+    if base is None:
+        from ..scenario.shipped import case_names, load_case
+
+        if scenario["name"] in case_names():
+            base = load_case(scenario["name"]).for_plant(scenario["plant"]["model"]).to_dict()
+    path = Path(out_dir) / plain / "scenario.toml"
+    try:
+        saved = tomllib.loads(path.read_text()) if path.stat().st_size < 2**20 else {}
+    except (OSError, ValueError):
+        saved = None  # no run there (or not one of ours)
+    if saved == mine or (saved is None and (base is None or _normalised(base) == mine)):
+        return plain
+    return f"{plain}-{hashlib.sha256(dumps_toml(dict(scenario)).encode()).hexdigest()[:8]}"
 
 
 #: the folders check_output_dir created in this process, outermost first (remove_created_if_empty undoes them)
@@ -122,7 +151,10 @@ def save_run(result: RunResult, out_dir: str | Path, figure: bool = True, folder
     """Write `out_dir/<folder>/` atomically (default `<name>-<model>`); returns its path. The history keeps every
     `history_every`-th row (default: all) as csv or parquet; the metrics and the figure use every row."""
     check_history_options(history_every, history_format)
-    target = Path(out_dir) / (folder or run_directory_name(result.name, result.plant_model))
+    if folder is None:
+        folder = (run_folder_name(out_dir, result.scenario) if result.scenario
+                  else run_directory_name(result.name, result.plant_model))
+    target = Path(out_dir) / folder
     history = thinned(result.to_pandas(), history_every)
     meta = {**run_metadata(), "outputs": list(result.output_names), "plant_model": result.plant_model,
             "name": result.name,

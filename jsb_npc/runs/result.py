@@ -100,6 +100,9 @@ class RunResult:
 
         return plot_history([self], path=path, title=title or self.label)
 
-    def save(self, out_dir: str | Path, figure: bool = True, history_every: int = 1, history_format: str = "csv") -> Path:
-        """Write the run folder `out_dir/<name>-<model>/` (see `runs.folder.save_run`); returns its path."""
-        return save_run(self, out_dir, figure=figure, history_every=history_every, history_format=history_format)
+    def save(self, out_dir: str | Path, figure: bool = True, history_every: int = 1, history_format: str = "csv",
+             folder: str | None = None) -> Path:
+        """Write the run folder `out_dir/<name>-<model>/`, `<name>-<model>-<hash>/` for a variant of its shipped case
+        or of the run already there (`runs.folder.run_folder_name`), or `folder`; returns its path."""
+        return save_run(self, out_dir, figure=figure, history_every=history_every, history_format=history_format,
+                        folder=folder)
