@@ -227,14 +227,14 @@ def _parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run one scenario (a shipped case name or a TOML file)",
                          description="Run one scenario and write OUT/<name>-<plant>/ (OUT/<name>-<plant>-<hash>/ when --set "
-                                     "changed it): history.csv, metrics.json, scenario.toml (reruns bit for bit), "
+                                     "changed more than the plant, or that folder holds another scenario): history.csv, metrics.json, scenario.toml (reruns bit for bit), "
                                      "meta.json and history.png. Exit 0 when the run ended ok, 1 otherwise, 2 for bad input.")
     run.add_argument("case", metavar="CASE_OR_FILE",
                      help=f"a shipped case ({', '.join(PAPER_CASES + AIRCRAFT_CASES)}) or the path of a scenario TOML file")
     run.add_argument("--plant", choices=PLANT_MODELS, help="override plant.model")
     run.add_argument("--out", default="results", help="output folder (default ./results)")
     run.add_argument("--name", help="the run folder's name: OUT/NAME-MODEL/ (default: the scenario's name, with a short "
-                                    "hash of the resolved scenario when --set changed it)")
+                                    "hash of the resolved scenario for a variant)")
     run.add_argument("--set", action="append", metavar="KEY=VALUE",
                      help="override a scenario key, value in TOML (repeatable), e.g. controller.q0=10")
     run.add_argument("--no-figure", action="store_true", help="skip history.png (faster batches of runs)")
