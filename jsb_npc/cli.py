@@ -33,11 +33,11 @@ examples:
   jsb-npc run my.toml --set controller.q0=10      your own scenario file, one key changed
   jsb-npc reproduce                               every case on every plant -> results/report.html
   jsb-npc reproduce --cases A1.2 --plants paper,jsbsim --jobs 2
-  jsb-npc robustness --quick                      8-run subset of the speed-robustness grid
+  jsb-npc robustness --quick                      a subset of 8 runs of the speed-robustness grid
   jsb-npc study my-study.toml --workers 2         your own grid x Monte Carlo study, on Dask
   jsb-npc compare results/A1.1-paper results/A1.2-paper --out q0.svg
   jsb-npc export results/A1.2-jsbsim --format mat
-  jsb-npc identify f16 --mach 0.6 --altitude-ft 15000    a design model from a JSBSim aircraft
+  jsb-npc identify f16 --mach 0.6 --altitude-ft 15000 --case F16.1    F16.1's design model from JSBSim's F-16
 
 jsb-npc COMMAND --help shows the options of one command."""
 

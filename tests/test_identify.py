@@ -304,3 +304,20 @@ def test_a_malformed_aircraft_file_is_one_line_naming_it(content, tmp_path, caps
         done = subprocess.run([sys.executable, "-m", "jsb_npc", *identify], capture_output=True, text=True, timeout=120,
                               cwd=tmp_path)  # outside the checkout: the installed package
         assert done.returncode == 2 and done.stdout == "" and done.stderr.count("\n") == 1, (done.stdout, done.stderr)
+
+
+def test_a_design_model_identified_with_another_control_map_is_refused(tmp_path, capsys):
+    """identify without --case F16.1 maps the aileron with scale +1 where F16.1 maps -1: flying F16.1 on such a
+    file diverged with no warning. The recorded map must be the plant's."""
+    from jsb_npc.aircraft.data import aircraft_models_dir
+    from jsb_npc.cli import main
+
+    text = (aircraft_models_dir() / "f16.toml").read_text()
+    recorded = "aileron = fcs/aileron-pos-rad = trim + -1 u"
+    assert recorded in text
+    other = tmp_path / "f16-plus.toml"
+    other.write_text(text.replace(recorded, "aileron = fcs/aileron-pos-rad = trim + 1 u"))
+    assert main(["run", "F16.1", "--set", f"controller.flight_condition='{other}'", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "was identified with the controls" in err and "trim + 1 u" in err
+    assert not (tmp_path / "out").exists()

@@ -14,7 +14,8 @@ from ..aircraft.atmosphere import standard_atmosphere
 from ..aircraft.flight_condition import DERIVATIVE_NAMES, FlightCondition, flight_condition_from_dict
 from ..aircraft.model import CONTROL_NAMES
 from ..errors import UserError
-from ..plants.aircraft_files import ControlChannel, aircraft_label, default_control_map, resolve_aircraft
+from ..plants.aircraft_files import (ControlChannel, aircraft_label, control_map_text, default_control_map,
+                                     resolve_aircraft)
 from ..plants.aircraft_trim import TRIM_TOLERANCE, trim_aircraft
 from ..plants.jsbsim_aircraft import AircraftTrim, JSBSimAircraftPlant
 from ..plants.jsbsim_plant import jsbsim
@@ -119,9 +120,7 @@ def identify_aircraft(aircraft: str, mach: float, altitude_ft: float, *, aircraf
         "steps": f"angles {', '.join(f'{math.degrees(s):g}' for s in STEPS['angle'])} deg; rates "
                  f"{', '.join(f'{math.degrees(s):g}' for s in STEPS['rate'])} deg/s; controls "
                  f"{', '.join(f'{math.degrees(s):g}' for s in STEPS['control'])} deg of the law's u; {probes} probes",
-        "controls": "; ".join(f"{c} = {ch.property} = trim + {ch.scale:g} u" + (
-            f" within [{ch.low:g}, {ch.high:g}]" if math.isfinite(ch.low) or math.isfinite(ch.high) else "")
-            for c, ch in zip(CONTROL_NAMES, channels)),
+        "controls": control_map_text(channels),
         "settings": ", ".join(f"{k} = {v:g}" for k, v in settings.items()) or "none",
         "inertia": f"Ixx {inertia['ixx']:.6g}, Iyy {inertia['iyy']:.6g}, Izz {inertia['izz']:.6g}, Ixz {inertia['ixz']:.6g} "
                    f"slug ft^2, mass {inertia['mass']:.6g} slug" + ("; the 7-state model has no Ixz products in its "

@@ -19,7 +19,8 @@ from ..aircraft.data import aircraft_models_dir
 from ..aircraft.model import CONTROL_NAMES
 from .base import PlantError
 
-__all__ = ["jsbsim_root", "resolve_aircraft", "ControlChannel", "default_control_map", "check_property_name",
+__all__ = ["jsbsim_root", "resolve_aircraft", "ControlChannel", "default_control_map", "control_map_text",
+           "check_property_name",
            "aircraft_label", "STANDARD_SURFACES"]
 
 _PROPERTY = re.compile(r"[A-Za-z_/][A-Za-z0-9_/\-.\[\]]{0,199}")
@@ -99,6 +100,13 @@ class ControlChannel:
         if math.isfinite(self.high):
             out["max"] = self.high
         return out
+
+
+def control_map_text(channels) -> str:
+    """The control map as `identify` records it in a flight-condition file's provenance (and `run` compares)."""
+    return "; ".join(f"{c} = {ch.property} = trim + {ch.scale:g} u" + (
+        f" within [{ch.low:g}, {ch.high:g}]" if math.isfinite(ch.low) or math.isfinite(ch.high) else "")
+        for c, ch in zip(CONTROL_NAMES, channels))
 
 
 def default_control_map(name: str, overrides: Mapping[str, ControlChannel] | None = None) -> tuple[ControlChannel, ...]:

@@ -15,7 +15,7 @@ from ..aircraft.model import CONTROL_NAMES, PaperAircraftModel, state_index
 from ..aircraft.outputs import output_map
 from ..control.command import CommandGenerator
 from ..control.law import ControllerSettings, PredictiveController
-from ..plants.base import ControlLimits, Plant
+from ..plants.base import ControlLimits, Plant, PlantError
 from ..plants.jsbsim_plant import WIND_PROPERTIES
 from ..plants.paper import PaperPlant
 from ..runs.result import RunResult
@@ -134,13 +134,19 @@ def _make_plant(scenario: Scenario) -> Plant:
 def _aircraft_plant(scenario: Scenario, fc: FlightCondition, atmosphere: Mapping[str, float]) -> Plant:
     """jsbsim-aircraft: plant.aircraft with its control map and settings, trimmed in level flight at the plant
     flight condition's Mach and altitude (times 1 + speed_offset_pct / 100)."""
-    from ..plants.aircraft_files import default_control_map, resolve_aircraft
+    from ..plants.aircraft_files import control_map_text, default_control_map, resolve_aircraft
     from ..plants.aircraft_trim import trim_aircraft
     from ..plants.jsbsim_aircraft import JSBSimAircraftPlant
 
     p = scenario.plant
     name, directory = resolve_aircraft(p.aircraft, p.aircraft_path or None)
     channels = default_control_map(name, p.control_channels())
+    design = design_condition(scenario)
+    recorded, flown = design.provenance.get("controls"), control_map_text(channels)
+    if recorded is not None and recorded != flown:  # the design model's D(x) is of another control map
+        raise PlantError(f"controller.flight_condition {design.name!r} was identified with the controls {recorded!r}, "
+                         f"but the plant maps {flown!r}: identify it with the scenario's map (--case, or the same "
+                         "--control), or set [plant.controls] to the recorded one")
     settings = dict(p.settings)
     dt = scenario.timing.plant_dt_s
     trim = trim_aircraft(name, directory, channels, settings, fc.mach, fc.altitude_ft, dt, 1.0 + p.speed_offset_pct / 100.0)
