@@ -25,6 +25,7 @@ from ..errors import UserError
 from ..report.document import Heading, Image, Paragraph, Table, to_html, to_markdown
 from ..report.numbers import fixed, fmt, no_negative_zero
 from ..report.study_figures import plot_speed_grid, plot_worst_case
+from ..runs.folder import run_directory_name
 from ..runs.result import RunResult
 from ..scenario.schema import Scenario
 from ..toml_io import read_toml
@@ -222,7 +223,7 @@ def _write_tables(out: Path, table: pd.DataFrame, base: Scenario, worst: GridPoi
                   n_points: int, started: float) -> dict[str, Path]:
     """The csv, md, html, json and figures of the study, and the worst run's folder, into `out`."""
     outputs = base.outputs
-    worst_dir = worst_result.save(out)
+    worst_dir = worst_result.save(out, folder=run_directory_name(worst_result.name, worst_result.plant_model))
     levels = [a for a in ACTUATORS if a in set(table["actuators"])]
     paths = {"csv": out / "robustness.csv", "markdown": out / "robustness.md", "html": out / "robustness.html",
              "worst_figure": out / "worst_case.png",
