@@ -320,7 +320,8 @@ def _parser() -> argparse.ArgumentParser:
                                      "with 95 % Wilson intervals, worst runs, rank correlations, figures) and each run's "
                                      "scenario in scenarios/<id>.toml. Exit 0 once every run is stored, 1 if some were "
                                      "lost (rerun to resume), 2 for bad input.")
-    stu.add_argument("study", metavar="STUDY.toml", help="the study file")
+    stu.add_argument("study", metavar="STUDY.toml", help="the study file, or a shipped study by name (example: 40 runs of "
+                                                         "A1.2 on jsbsim under derivative errors and turbulence; robustness)")
     stu.add_argument("--out", default="results", help="output folder (default ./results); writes OUT/<study>/")
     stu.add_argument("--workers", type=int, help="local worker processes (default: the number of cores)")
     stu.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster, e.g. tcp://10.0.0.5:8786")

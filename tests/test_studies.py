@@ -292,3 +292,42 @@ def test_the_summary_prints_varied_values_to_four_significant_digits():
 
     assert parameter_text(1.0123456789012345) == "1.012" and parameter_text(np.float64(0.000123456)) == "0.0001235"
     assert parameter_text(True) == "True" and parameter_text("speed-hold") == "speed-hold" and parameter_text(3) == "3"
+
+
+def test_the_documented_study_file_is_valid_as_written(tmp_path):
+    """The study file of docs/studies.md parses and resolves every run (it used a key its plant refused)."""
+    import re
+
+    text = (Path(__file__).parents[1] / "docs" / "studies.md").read_text()
+    block = re.search(r"```toml\n(name = \"a12-uncertain\".*?)```", text, re.S).group(1)
+    (tmp_path / "s.toml").write_text(block)
+    from jsb_npc.studies.spec import load_study_file
+
+    study = load_study_file(tmp_path / "s.toml")
+    assert len(study.runs) == 6 * 50 and study.base.plant.model == "jsbsim-full"
+
+
+@pytest.mark.slow
+def test_the_shipped_example_study_fills_every_section(tmp_path, capsys):
+    """`jsb-npc study example` as the README writes it: every section of the summary, both figures of the random
+    parameters, some runs passing and some not."""
+    from jsb_npc.cli import main
+
+    assert main(["study", "example", "--out", str(tmp_path), "--workers", "2"]) == 0
+    text = (tmp_path / "example" / "summary.md").read_text()
+    for heading in ("## Pass rate per grid point", "## Worst runs", "## Sensitivity to the random parameters",
+                    "## Figures", "e_max against the most influential parameters"):
+        assert heading in text, heading
+    table = load_study(tmp_path / "example")
+    assert len(table) == 40 and 0 < table["pass"].sum() < 40
+    capsys.readouterr()
+
+
+def test_a_summary_says_why_a_section_is_missing(tmp_path):
+    from jsb_npc.studies.summary import write_summary
+
+    study = parse_study(_study(random={}))
+    table = pd.DataFrame({"id": ["a"], "status": ["diverged"], "pass": [False], "grid_point": [0],
+                          "controller.scheduled": [False], **{f"e_max_{o}_deg": [9.0] for o in study.outputs}})
+    paths = write_summary(study, table, tmp_path, flown=1, wall_s=1.0, workers=1)
+    assert "None: the study has no [random] keys." in paths["markdown"].read_text()

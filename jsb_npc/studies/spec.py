@@ -19,6 +19,7 @@ import json
 import math
 import zlib
 from dataclasses import dataclass, field
+from importlib.resources import files
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -30,9 +31,9 @@ from ..scenario.fields import ScenarioError, choice, number, per_output, table, 
 from ..scenario.overrides import apply_overrides, set_key
 from ..scenario.schema import MAX_SEED, Scenario, check_name, parse_scenario
 from ..scenario.shipped import load_case
-from ..toml_io import dumps_toml, read_toml_file
+from ..toml_io import dumps_toml, read_toml, read_toml_file
 
-__all__ = ["Study", "RunSpec", "StudyError", "parse_study", "load_study_file", "run_id", "DISTRIBUTIONS",
+__all__ = ["shipped_studies", "Study", "RunSpec", "StudyError", "parse_study", "load_study_file", "run_id", "DISTRIBUTIONS",
            "MAX_RUNS", "column_value", "grid_labels"]
 
 _TOP = ("name", "description", "base", "plant", "samples", "seed", "set", "batch", "grid", "random", "pass")
@@ -240,8 +241,17 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
                  batch=batch, grid=grid, random=random, pass_rule=pass_rule, runs=tuple(runs), source=dict(raw))
 
 
+def shipped_studies() -> list[str]:
+    """The names of the study files shipped with the package (`jsb-npc study NAME` flies one)."""
+    return sorted(p.name.removesuffix(".toml") for p in files("jsb_npc.studies.shipped").iterdir()
+                  if p.name.endswith(".toml"))
+
+
 def load_study_file(path: str | Path) -> Study:
-    """Read and validate a study file."""
+    """Read and validate a study file, or a shipped study by name (where no such file exists)."""
+    if not Path(path).exists() and str(path) in shipped_studies():
+        shipped = files("jsb_npc.studies.shipped") / f"{path}.toml"
+        return parse_study(read_toml(shipped), None)
     return parse_study(read_toml_file(path, "study file", StudyError), Path(path).resolve().parent)
 
 

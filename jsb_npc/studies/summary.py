@@ -166,14 +166,22 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
                      [[f"`{r['id']}`", *(literal(parameter_text(r.get(p, ""))) for p in parameters), str(r["status"]),
                        *(fmt(r.get(f"e_max_{o}_deg", math.nan)) for o in outputs)] for _, r in worst.iterrows()])]
     sens = sensitivities(study, table) if study.random else pd.DataFrame()
-    if not sens.empty:
+    if sens.empty:  # say why the section is not there
+        ok = int((table["status"] == "ok").sum()) if n else 0
+        why = ("the study has no [random] keys" if not study.random else
+               f"{ok} of {n} runs ended ok, too few with differing values for a rank correlation (they use the runs "
+               "that ended ok only)")
+        blocks += [Heading(2, "Sensitivity to the random parameters"), Paragraph(f"None: {why}.")]
+    else:
         blocks += [Heading(2, "Sensitivity to the random parameters"),
                    Paragraph("Spearman rank correlation over the runs that ended ok (a choice ranked by its position in "
                              "the list), largest |rho| first."),
                    Table(["parameter", "metric", "rho", "p-value", "runs"],
                          [[literal(r["parameter"]), literal(r["metric"]), fmt(r["rho"], 2), fmt(r["p_value"], 2), str(r["runs"])]
                           for _, r in sens.head(30).iterrows()])]
-    if n:
+    if not n:
+        blocks += [Heading(2, "Figures"), Paragraph("None: no run is stored yet.")]
+    else:
         plot_ecdf(table, outputs, figures / "ecdf_e_max.png", study.pass_rule.get("e_max_deg"))
         blocks += [Heading(2, "Figures"), Image("figures/ecdf_e_max.png", "Distribution (ECDF) of e_max per output")]
         top = [p for p in dict.fromkeys(sens["parameter"])][:2] if not sens.empty else []
