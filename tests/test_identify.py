@@ -321,3 +321,11 @@ def test_a_design_model_identified_with_another_control_map_is_refused(tmp_path,
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "was identified with the controls" in err and "trim + 1 u" in err
     assert not (tmp_path / "out").exists()
+
+
+def test_an_aircraft_without_the_default_surfaces_gets_a_hint_to_map_them(tmp_path, capsys):
+    from jsb_npc.cli import main
+
+    assert main(["identify", "c172p", "--mach", "0.2", "--altitude-ft", "5000", "--out", str(tmp_path / "c.toml")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--control NAME=PROPERTY" in err and "fcs/left-aileron-pos-rad" in err

@@ -220,7 +220,12 @@ class JSBSimPlant:
             catalog = {entry.split(" (")[0] for entry in fdm.get_property_catalog()}
             unknown = [name for name in wanted if name.replace("[0]", "") not in catalog]  # the catalogue omits [0]
             if unknown:
-                raise PlantError(f"JSBSim aircraft {self.aircraft!r} has no properties {unknown}")
+                hint = ""
+                if set(unknown) & set(self.control_properties):  # the default map names surfaces it does not have
+                    surfaces = sorted(n for n in catalog if n.startswith("fcs/") and n.endswith("-pos-rad"))[:8]
+                    hint = (f"; map the law's controls to its own (--control NAME=PROPERTY for identify, [plant.controls] "
+                            f"in a scenario), e.g. of {', '.join(surfaces) or 'its fcs/ properties'}")
+                raise PlantError(f"JSBSim aircraft {self.aircraft!r} has no properties {unknown}{hint}")
             _CATALOGUE_CHECKED.add(checked)
         manager = fdm.get_property_manager()
         node = manager.get_node
