@@ -302,11 +302,13 @@ def _parser() -> argparse.ArgumentParser:
                                      "OUT/robustness/: robustness.html and .md (findings, summary, every run), "
                                      "robustness.csv, the figures and the worst run's folder. It is the shipped study "
                                      "robustness.toml on the study engine (Dask): the runs stream to OUT/robustness-runs/ "
-                                     "and a rerun resumes. Exit 0 once written.")
+                                     "and a rerun resumes; --quick writes OUT/robustness-quick/ instead. Exit 0 once "
+                                     "written.")
     rob.add_argument("--out", default="results", help="output folder (default ./results); writes OUT/robustness/")
     rob.add_argument("--case", default="A1.2", help="the maneuver (a shipped case or a TOML file; default A1.2)")
     rob.add_argument("--quick", action="store_true",
-                     help=f"a subset of {grid_size(quick=True)} runs instead of the grid of {grid_size()}")
+                     help=f"a subset of {grid_size(quick=True)} runs instead of the grid of {grid_size()}, into "
+                          "OUT/robustness-quick/")
     rob.add_argument("--jobs", type=int, help="worker processes of the local Dask cluster (default: the number of cores)")
     rob.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key for every run")
     rob.set_defaults(func=_cmd_robustness)

@@ -210,7 +210,7 @@ def test_robustness_resumes_from_the_study_it_streams(tmp_path, capsys):
     from jsb_npc.studies.robustness import robustness
 
     def table():
-        return pd.read_csv(tmp_path / "robustness" / "robustness.csv").drop(columns="wall_s")
+        return pd.read_csv(tmp_path / "robustness-quick" / "robustness.csv").drop(columns="wall_s")
 
     robustness(tmp_path, quick=True, extra=["duration_s=0.5"], jobs=1, verbose=False)
     before = table()

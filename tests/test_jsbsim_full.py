@@ -178,6 +178,7 @@ def test_robustness_is_the_shipped_study_and_gives_todays_numbers(tmp_path):
 
     extra = ["duration_s=5"]
     paths = robustness(tmp_path, quick=True, extra=extra, jobs=1, verbose=False)
+    assert paths["csv"].parent == tmp_path / "robustness-quick"  # never the full grid's report folder
     table = pd.read_csv(paths["csv"])
     points = quick_grid()
     assert len(table) == len(points) == 8

@@ -180,7 +180,8 @@ def _actuator_text(actuators: str) -> str:
 def robustness(out_dir: Path, case: str = "A1.2", quick: bool = False, extra: Sequence[str] = (),
                jobs: int | None = None, verbose: bool = True) -> dict[str, Path]:
     """Run the grid (the shipped study, on Dask) and write robustness.csv / .md / .html and figures under
-    out_dir/robustness/; returns the paths.
+    out_dir/robustness/ (out_dir/robustness-quick/ for the quick subset, which never replaces the grid's report);
+    returns the paths.
 
     The runs stream to the study's Parquet dataset (out_dir/robustness-runs/, or robustness-quick-runs/) as they
     finish; a rerun skips the runs already there (same resolved scenario). The grid's report is this module's
@@ -201,9 +202,9 @@ def robustness(out_dir: Path, case: str = "A1.2", quick: bool = False, extra: Se
                         f"their rows are in {outcome.folder}")
     worst_id, worst_result = outcome.worst[0]  # kept by the worker that flew it: its figure needs its history
     worst = _point(table[table["id"] == worst_id].iloc[0].to_dict())
-    with atomic_directory(Path(out_dir) / "robustness", owned=_TABLE_FILES) as out:
+    final = Path(out_dir) / ("robustness-quick" if quick else "robustness")
+    with atomic_directory(final, owned=_TABLE_FILES) as out:
         paths = _write_tables(out, table, study.base, worst, worst_result, len(study.runs), started)
-    final = Path(out_dir) / "robustness"
     paths = {name: final / path.relative_to(out) for name, path in paths.items()}
     if verbose:
         ok = int((table["status"] == "ok").sum())
