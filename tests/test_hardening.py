@@ -222,6 +222,10 @@ def test_robustness_resumes_from_the_study_it_streams(tmp_path, capsys):
     out = capsys.readouterr().out
     assert f"resumed: {8 - lost} of 8 done, {lost} to go" in out
     pd.testing.assert_frame_equal(table(), before)
+    import re
+
+    printed = re.search(r"robustness: 8 runs \([^)]*\) in ([\d.]+) s", out).group(1)
+    assert f"in {printed} s." in (tmp_path / "robustness-quick" / "robustness.md").read_text()  # the same duration
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 

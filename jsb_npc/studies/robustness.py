@@ -203,13 +203,14 @@ def robustness(out_dir: Path, case: str = "A1.2", quick: bool = False, extra: Se
     worst_id, worst_result = outcome.worst[0]  # kept by the worker that flew it: its figure needs its history
     worst = _point(table[table["id"] == worst_id].iloc[0].to_dict())
     final = Path(out_dir) / ("robustness-quick" if quick else "robustness")
+    wall = time.perf_counter() - started  # the runs' time, as the report and the line below both say
     with atomic_directory(final, owned=_TABLE_FILES) as out:
-        paths = _write_tables(out, table, study.base, worst, worst_result, len(study.runs), started)
+        paths = _write_tables(out, table, study.base, worst, worst_result, len(study.runs), wall)
     paths = {name: final / path.relative_to(out) for name, path in paths.items()}
     if verbose:
         ok = int((table["status"] == "ok").sum())
         statuses = ", ".join(f"{n} {s}" for s, n in table["status"].value_counts().items())
-        print(f"robustness: {len(table)} runs ({statuses}) in {time.perf_counter() - started:.1f} s; worst "
+        print(f"robustness: {len(table)} runs ({statuses}) in {wall:.1f} s; worst "
               f"{worst.variant} law, design {worst.design_fc}, speed {worst.speed_offset_pct:+g} %, throttle "
               f"{worst.throttle}, {worst.actuators} actuators: max e_max {table[key].max(axis=1).max():.3g} deg; "
               f"{ok} tracked; wrote {paths['markdown']}")
@@ -221,7 +222,7 @@ _TABLE_FILES = ("robustness.csv", "robustness.md", "robustness.html", "robustnes
 
 
 def _write_tables(out: Path, table: pd.DataFrame, base: Scenario, worst: GridPoint, worst_result: RunResult,
-                  n_points: int, started: float) -> dict[str, Path]:
+                  n_points: int, wall: float) -> dict[str, Path]:
     """The csv, md, html, json and figures of the study, and the worst run's folder, into `out`."""
     outputs = base.outputs
     worst_dir = worst_result.save(out, folder=run_directory_name(worst_result.name, worst_result.plant_model))
@@ -232,7 +233,6 @@ def _write_tables(out: Path, table: pd.DataFrame, base: Scenario, worst: GridPoi
     paths["csv"].write_text(no_negative_zero(table).to_csv(index=False))
     summary = summarise(table, outputs)
     found = findings(table, outputs)
-    wall = time.perf_counter() - started
     worst_title = (f"Worst case: speed {worst.speed_offset_pct:+g} %, throttle {worst.throttle}, design {worst.design_fc}, "
                    f"{worst.variant} law ({worst_result.status})\n{_actuator_text(worst.actuators)}")
     blocks = [
