@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import gc
 import os
 import sys
@@ -136,11 +137,18 @@ def _control_option(text: str):
 
 
 def _setting_option(text: str) -> tuple[str, float]:
+    """PROPERTY=NUMBER, the number finite and within the scenario's +-1e9 (as [plant.settings] takes them)."""
+    from .scenario.fields import MAX_MAGNITUDE
+
     name, _, value = text.partition("=")
     try:
-        return name.strip(), float(value)
+        number = float(value)
     except ValueError:
-        raise UserError(f"--setting {text[:100]!r}: expected PROPERTY=NUMBER, e.g. fcs/fbw-override=1") from None
+        number = math.nan
+    if not name.strip() or not (math.isfinite(number) and abs(number) <= MAX_MAGNITUDE):
+        raise UserError(f"--setting {text[:100]!r}: expected PROPERTY=NUMBER with a finite number within "
+                        f"+-{MAX_MAGNITUDE:g}, e.g. fcs/fbw-override=1")
+    return name.strip(), number
 
 
 def _cmd_identify(args: argparse.Namespace) -> int:

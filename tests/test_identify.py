@@ -329,3 +329,13 @@ def test_an_aircraft_without_the_default_surfaces_gets_a_hint_to_map_them(tmp_pa
     assert main(["identify", "c172p", "--mach", "0.2", "--altitude-ft", "5000", "--out", str(tmp_path / "c.toml")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--control NAME=PROPERTY" in err and "fcs/left-aileron-pos-rad" in err
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "1e308", "-1e10", "x", ""])
+def test_a_setting_that_is_not_a_plausible_number_is_refused(value, tmp_path, capsys):
+    from jsb_npc.cli import main
+
+    assert main(["identify", "f16", "--mach", "0.6", "--altitude-ft", "15000", "--setting", f"fcs/fbw-override={value}",
+                 "--out", str(tmp_path / "f.toml")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "finite number within +-1e+09" in err and not (tmp_path / "f.toml").exists()
