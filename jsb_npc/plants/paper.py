@@ -67,6 +67,10 @@ class PaperPlant:
             raise ValueError(f"n_steps {n_steps!r}: expected a whole number >= 0")
         rk4_steps(self._x, self._u, self.model.parameters, self.dt_s, int(n_steps), self._work)
 
+    def resume_after_loop(self, x: Sequence[float], u: Sequence[float]) -> None:
+        """Take back where a compiled loop left this plant: its state and the control of its last step."""
+        self._x, self._u = as_state(x), as_controls(u)
+
     def state(self) -> tuple[float, ...]:
         return tuple(self._x.tolist())
 

@@ -118,8 +118,7 @@ def run_compiled_law(simulation: "Simulation", x0, commands: np.ndarray, history
         rows, code = run(n, n_sub, a.F, a.J, commands, history, plant.model.parameters,
                          np.array([fc.V_fps, fc.qbar_psf, fc.mach, fc.altitude_ft]))
         how = {"node_access": "none"}
-        plant.reset(a.F[S.X:S.X + 7])  # the plant where the run left it (state(), air_data())
-        plant.step(a.F[S.U:S.U + 3], 0)
+        plant.resume_after_loop(a.F[S.X:S.X + 7], a.F[S.U:S.U + 3])  # state() and air_data() go on from there
     else:
         plant.reset(x0)
         io = plant.loop_io()

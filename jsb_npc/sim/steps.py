@@ -123,13 +123,13 @@ def departed(k, F, history):
 
 
 @jit
-def controller_step(k, F, J, commands, history):
+def controller_step(k, F, J, combos, sensors, M, commands, history):
     """One controller step at the true state F[X] and air data F[AIR]: departure, the sensor models (the law then
-    reads the measured signals), the law, the history row. Returns the stop code (0 to go on)."""
+    reads the measured signals), the law, the history row; combos, sensors and M as `unpack` gives them (once per
+    call from Python). Returns the stop code (0 to go on)."""
     code = departed(k, F, history)
     if code:
         return code
-    combos, sensors, _, M = unpack(F, J)
     if sensors[0] < 0:
         return law_and_row(k, F, J, M, combos, commands, history, F[X:X + 7], F[AIR], F[AIR + 1])
     rows = commands.shape[0]
@@ -152,11 +152,12 @@ def paper_run(n_periods, n_sub, F, J, commands, history, plant, air_const):
     """The whole closed loop on the paper plant (RK4 of Eq. 26 with parameters `plant`, from F[X]; V, qbar, Mach,
     h constant): returns (rows, stop code)."""
     x, u, air = F[X:X + 7], F[U:U + 3], F[AIR:AIR + 5]
+    combos, sensors, _, M = unpack(F, J)
     work = np.empty((5, 7))
     for k in range(n_periods + 1):
         air[0], air[1], air[2], air[3] = air_const[0], air_const[1], air_const[2], air_const[3]
         air[4] = normal_load_factor(x[3], u[2], plant)  # with the control of the last step
-        code = controller_step(k, F, J, commands, history)
+        code = controller_step(k, F, J, combos, sensors, M, commands, history)
         if code:
             return k + 1, code
         if k < n_periods:
@@ -213,11 +214,11 @@ def jsbsim_step(k, n, F, J, commands, history, full, speed_hold):
     control for the next period: every period on jsbsim-full (`full`, trim + u), else at k = 0 and where it changed;
     with `speed_hold` also the speed hold's throttle for the period's one plant step. Returns the stop code;
     J[FLAGS] = 1 where the control is to be written."""
-    _, _, nodes, _ = unpack(F, J)
+    combos, sensors, nodes, M = unpack(F, J)
     io_read(nodes, F, N_READINGS)
     read_state(F, F[X:X + 7])
     read_air(F)
-    code = controller_step(k, F, J, commands, history)
+    code = controller_step(k, F, J, combos, sensors, M, commands, history)
     if code or k == n:
         return code
     if k == 0:
@@ -230,11 +231,10 @@ def jsbsim_step(k, n, F, J, commands, history, full, speed_hold):
 
 
 @jit
-def predicted_law(k, F, J, commands, dt, xr):
+def predicted_law(k, F, J, combos, M, commands, dt, xr):
     """u(k) from the state predicted one plant step of dt ahead of xr: x_hat = xr + dt f_design(xr, u_now) + bias,
     the bias being what the design model's step missed last time; the law at x_hat and the command at t_k.
     Returns False where the law fails."""
-    combos, _, _, M = unpack(F, J)
     u = F[U:U + 3]
     f = F[PF:PF + 7]
     xdot(xr, u, F[DES:DES + N_DES], f)
@@ -254,11 +254,11 @@ def predicted_law(k, F, J, commands, dt, xr):
 def jsbsim_predict(k, F, J, commands):
     """The input-delay predictor's control u(k) from the 7 state readings one plant step before t_k, written where
     it succeeded (True)."""
-    _, _, nodes, _ = unpack(F, J)
+    combos, _, nodes, M = unpack(F, J)
     io_read(nodes, F, 7)
     xr = F[XNOW:XNOW + 7]
     read_state(F, xr)
-    ok = predicted_law(k, F, J, commands, F[DT], xr)
+    ok = predicted_law(k, F, J, combos, M, commands, F[DT], xr)
     if ok:
         io_write(nodes, F, False)
     return ok
@@ -269,7 +269,7 @@ def jsbsim_measure(k, F, J, commands, history, predict_next):
     """The input-delay predictor's step at t_k: log the state read, the control in force (computed a step ahead
     from the prediction) and the error; keep the prediction's miss as the next bias; then, if predict_next, compute
     and write the next control from these same readings. Returns 0, the stop code, or STOP_LAW_NEXT."""
-    _, _, nodes, _ = unpack(F, J)
+    combos, _, nodes, M = unpack(F, J)
     io_read(nodes, F, N_READINGS)
     x, air = F[X:X + 7], F[AIR:AIR + 5]
     read_state(F, x)
@@ -286,7 +286,7 @@ def jsbsim_measure(k, F, J, commands, history, predict_next):
         bias[i] = x[i] - x_model[i]  # what the design model's own step missed
     row(history, k, k * F[PERIOD], x, air, F[U:U + 3], cmd, e)
     if predict_next and k + 1 < commands.shape[0]:
-        if not predicted_law(k + 1, F, J, commands, F[DT], x):
+        if not predicted_law(k + 1, F, J, combos, M, commands, F[DT], x):
             return STOP_LAW_NEXT
         io_write(nodes, F, False)
     return 0
