@@ -51,8 +51,12 @@ class _Parser(argparse.ArgumentParser):
 
 
 def resolve_scenario(case_or_file: str | Scenario, overrides: Sequence[str] = (), plant: str | None = None) -> Scenario:
-    """A shipped case by name, a scenario file, or an already loaded Scenario, with overrides applied."""
+    """A shipped case by name, a scenario file, or an already loaded Scenario, on `plant` (--plant) and then with
+    the overrides (--set) applied, so that a key only that plant takes can be set (--plant jsbsim-full --set
+    plant.speed_offset_pct=-10); --plant wins over a --set plant.model."""
     scenario = case_or_file if isinstance(case_or_file, Scenario) else load_case(case_or_file)
+    if plant and plant != scenario.plant.model:
+        scenario = scenario.for_plant(plant)
     scenario = scenario.with_overrides(list(overrides)) if overrides else scenario
     return scenario.for_plant(plant) if plant and plant != scenario.plant.model else scenario
 

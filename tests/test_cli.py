@@ -239,3 +239,37 @@ def test_a_variant_never_replaces_another_runs_folder(tmp_path, capsys):
         assert main(["run", str(path), "--out", str(out), "--no-figure"]) == 0
     assert len(list(out.glob("mine-paper*"))) == 2
     capsys.readouterr()
+
+
+#: the README's commands this test flies as written (study example: test_studies; robustness: 160 runs; identify:
+#: test_identify)
+README_FLOWN = ("cases", "run", "compare", "export")
+
+
+@pytest.mark.slow
+def test_the_readme_commands_run_as_written(tmp_path, monkeypatch, capsys):
+    """Every `jsb-npc cases|run|compare|export` line of the README's Use block, in an empty folder, in order: exit 0
+    (a run that ends ok) and what the comments say it writes."""
+    import shlex
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "README.md").read_text()
+    block = re.search(r"## Use\n\n```bash\n(.*?)```", text, re.S).group(1)
+    commands = [shlex.split(line.split("#")[0]) for line in block.splitlines() if line.startswith("jsb-npc ")]
+    flown = [c[1:] for c in commands if c[1] in README_FLOWN]
+    assert len(flown) >= 6
+    monkeypatch.chdir(tmp_path)
+    for argv in flown:
+        assert main(argv) == 0, argv
+    assert (tmp_path / "results" / "A1.2-paper").is_dir() and (tmp_path / "results" / "A1.2-jsbsim").is_dir()
+    assert (tmp_path / "cmp.png").is_file() and (tmp_path / "results" / "A1.2-jsbsim" / "export.parquet").is_file()
+    assert list((tmp_path / "results").glob("A1.2-jsbsim-full-*"))  # the variant, beside the others
+    capsys.readouterr()
+
+
+def test_plant_first_then_set_so_a_key_only_that_plant_takes_can_be_set():
+    from jsb_npc.cli import resolve_scenario
+
+    scenario = resolve_scenario("A1.2", ["plant.speed_offset_pct=-10"], "jsbsim-full")
+    assert scenario.plant.model == "jsbsim-full" and scenario.plant.speed_offset_pct == -10
+    assert resolve_scenario("A1.2", ["plant.model=jsbsim"], "paper").plant.model == "paper"  # --plant wins
