@@ -36,21 +36,42 @@ def is_temporary(name: str) -> bool:
     return name.startswith(".") and name.endswith(_TMP_SUFFIX)
 
 
-def write_bytes_atomic(path: str | Path, data: bytes) -> None:
-    """Write `data` to `path` so that readers see the old file or the whole new one."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=_TMP_SUFFIX, dir=path.parent)
+@contextmanager
+def _naming(target: Path, tmp: Path | None = None) -> Iterator[None]:
+    """An OSError in the block names what is being written: `target` for a temporary file or folder of it and for
+    an error that names no file (a full disk's write), the place in `target` for a file inside the temporary
+    folder `tmp`; any other file's error is left as it is."""
     try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp creates 0600; give the file ordinary permissions
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        yield
+    except OSError as exc:
+        name = str(exc.filename) if exc.filename else ""
+        if exc.errno is None or name == str(target):
+            raise
+        if tmp is not None and name.startswith(str(tmp)):
+            name = str(target / Path(name).relative_to(tmp))
+        elif not name or is_temporary(Path(name).name):
+            name = str(target)
+        else:
+            raise
+        raise OSError(exc.errno, exc.strerror, name) from exc
+
+
+def write_bytes_atomic(path: str | Path, data: bytes) -> None:
+    """Write `data` to `path` so that readers see the old file or the whole new one; an OSError names `path`."""
+    path = Path(path)
+    with _naming(path):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=_TMP_SUFFIX, dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as handle:
+                handle.write(data)
+                handle.flush()
+                os.fsync(handle.fileno())
+            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp creates 0600; give the file ordinary permissions
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
 
 
 def write_text_atomic(path: str | Path, text: str) -> None:
@@ -131,34 +152,41 @@ def atomic_directory(target: str | Path, owned: Iterable[str] = ()) -> Iterator[
     at other times) are kept: carried into the new folder.
     """
     target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    _remove_stale(target)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.", suffix=_TMP_SUFFIX, dir=target.parent))
-    os.chmod(tmp, 0o777 & ~_umask())
+    with _naming(target):
+        target.parent.mkdir(parents=True, exist_ok=True)
+        _remove_stale(target)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.{os.getpid()}.", suffix=_TMP_SUFFIX, dir=target.parent))
+        os.chmod(tmp, 0o777 & ~_umask())
     try:
-        yield tmp
-        written = [p.name for p in tmp.iterdir()] + list(owned)
-        while True:
-            if not target.exists():
-                try:
-                    os.rename(tmp, target)  # fails if another writer created target meanwhile: then exchange
-                    return
-                except OSError as exc:
-                    if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
-                        raise
-            if target.is_dir():
-                _carry_over(target, tmp, written)
-            if exchange_paths(tmp, target):
-                shutil.rmtree(tmp, ignore_errors=True)  # tmp now holds the old folder
-                return
-            if not target.exists():
-                continue
-            # no atomic exchange on this system: two renames (a reader may briefly see no folder)
-            old = target.with_name(f".{target.name}.{os.getpid()}.old{_TMP_SUFFIX}")
-            os.replace(target, old)
-            os.rename(tmp, target)
-            shutil.rmtree(old, ignore_errors=True)
-            return
+        with _naming(target, tmp):
+            yield tmp
+            _move_into_place(tmp, target, [p.name for p in tmp.iterdir()] + list(owned))
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+def _move_into_place(tmp: Path, target: Path, written: list[str]) -> None:
+    """Rename the finished temporary folder to `target`, or exchange the two (what the writer did not write
+    carried over first)."""
+    while True:
+        if not target.exists():
+            try:
+                os.rename(tmp, target)  # fails if another writer created target meanwhile: then exchange
+                return
+            except OSError as exc:
+                if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+                    raise
+        if target.is_dir():
+            _carry_over(target, tmp, written)
+        if exchange_paths(tmp, target):
+            shutil.rmtree(tmp, ignore_errors=True)  # tmp now holds the old folder
+            return
+        if not target.exists():
+            continue
+        # no atomic exchange on this system: two renames (a reader may briefly see no folder)
+        old = target.with_name(f".{target.name}.{os.getpid()}.old{_TMP_SUFFIX}")
+        os.replace(target, old)
+        os.rename(tmp, target)
+        shutil.rmtree(old, ignore_errors=True)
+        return
