@@ -18,14 +18,18 @@ def _state(name: str) -> str:
     return name.removesuffix("_meas")
 
 
-def export_name(name: str) -> str:
+def export_name(name: str, surfaces: bool = False) -> str:
     """Column name at the user's edge: degrees for angles, deg/s for rates, unit suffix always (also for a
-    sensor's measured state: theta_meas -> theta_meas_deg, p_meas -> p_meas_dps)."""
+    sensor's measured state: theta_meas -> theta_meas_deg, p_meas -> p_meas_dps). In a history that logs the
+    surface positions (`surfaces`), a control is the law's command: elevator -> elevator_cmd_deg, beside
+    elevator_pos -> elevator_pos_deg."""
     if name == "t":
         return "t_s"
     if _state(name) in ANGLE_RATE_STATES:
         return f"{name}_dps"
-    if _state(name) in ANGLE_STATES or name in _ANGLE_CONTROLS or name.endswith(("_cmd", "_err")):
+    if surfaces and name in _ANGLE_CONTROLS:
+        return f"{name}_cmd_deg"
+    if _state(name) in ANGLE_STATES or name in _ANGLE_CONTROLS or name.endswith(("_cmd", "_err", "_pos")):
         return f"{name}_deg"
     return name  # already carries its unit: V_fps, qbar_psf, mach, h_ft, nz_g, V_meas_fps, qbar_meas_psf
 
@@ -37,7 +41,10 @@ def internal_name(exported: str) -> str:
     base, _, suffix = exported.rpartition("_")
     if suffix == "dps" and _state(base) in ANGLE_RATE_STATES:
         return base
-    if suffix == "deg" and (_state(base) in ANGLE_STATES or base in _ANGLE_CONTROLS or base.endswith(("_cmd", "_err"))):
+    if suffix == "deg" and base.removesuffix("_cmd") in _ANGLE_CONTROLS:
+        return base.removesuffix("_cmd")  # a control's command beside its surface position
+    if suffix == "deg" and (_state(base) in ANGLE_STATES or base in _ANGLE_CONTROLS
+                            or base.endswith(("_cmd", "_err", "_pos"))):
         return base
     return exported
 

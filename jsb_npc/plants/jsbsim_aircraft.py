@@ -18,7 +18,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Mapping, Sequence
 
-from .aircraft_files import ControlChannel
+from .aircraft_files import STANDARD_SURFACES, ControlChannel
 from .base import ControlLimits, PlantError
 from .jsbsim_plant import JSBSimPlant, LoopIO, jsbsim, refresh_derivatives
 
@@ -62,6 +62,11 @@ def readout_rates(values: Sequence[float]) -> dict[str, float]:
             "betadot": (vdot * uw2 - v * (u * udot + w * wdot)) / (V2 * math.sqrt(uw2))}
 
 
+def _is_surface(name: str) -> bool:
+    """True for a surface position property (JSBSim's fcs/<surface>-pos-rad, -pos-deg, -pos-norm)."""
+    return "-pos" in name.rsplit("/", 1)[-1]
+
+
 class JSBSimAircraftPlant(JSBSimPlant):
     """A JSBSim aircraft started at `trim`, the law's controls on `controls` (aileron, rudder, elevator)."""
 
@@ -77,6 +82,11 @@ class JSBSimAircraftPlant(JSBSimPlant):
                          steady_wind_fps=steady_wind_fps)
         self.trim = trim
         self._probe_u: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        #: a channel on a pilot command (not a surface position, `-pos` in its name) moves its surface through the
+        #: aircraft's FCS: then the surfaces are logged beside the law's controls
+        self.logs_surfaces = any(not _is_surface(c.property) for c in self.channels)
+        self._surfaces: tuple = ()
+        self._surface_zero: tuple[float, ...] = (0.0, 0.0, 0.0)
 
     # -- construction ------------------------------------------------------------------------
     def _new_fdm(self):
@@ -88,6 +98,9 @@ class JSBSimAircraftPlant(JSBSimPlant):
         self._inertia_nodes = [node(n) for n in _INERTIA]
         for n in self._control_nodes:  # the plant owns the mapped properties: the aircraft's FCS cannot write them
             n.set_attribute(_WRITE, False)
+        if self.logs_surfaces:  # each channel's surface: its own property, else JSBSim's standard one where it is
+            self._surfaces = tuple(n if _is_surface(c.property) else (node(s, False) or n)
+                                   for c, n, s in zip(self.channels, self._control_nodes, STANDARD_SURFACES))
         return fdm, node
 
     @staticmethod
@@ -120,6 +133,19 @@ class JSBSimAircraftPlant(JSBSimPlant):
             propulsion.get_steady_state()
         for _ in range(PROBE_REFRESHES):
             refresh_derivatives(fdm)
+        self._surface_zero = tuple(n.get_double_value() for n in self._surfaces) or (0.0, 0.0, 0.0)
+
+    def surface_readout(self) -> tuple[tuple, tuple[float, ...], tuple[float, ...]]:
+        """Where a channel drives a pilot command: each surface's deviation from its position at the start, in the
+        law's sign (the channel's scale's); a channel on a surface position reads (property - trim) / scale (= u
+        within its bounds), and so does one whose aircraft has no fcs/<control>-pos-rad."""
+        if not self.logs_surfaces:
+            return super().surface_readout()
+        gains = tuple(1.0 / c.scale if n is own else math.copysign(1.0, c.scale)
+                      for c, n, own in zip(self.channels, self._surfaces, self._control_nodes))
+        zeros = tuple(t if n is own else z for t, z, n, own in zip(self.trim.controls, self._surface_zero,
+                                                                     self._surfaces, self._control_nodes))
+        return self._surfaces, zeros, gains
 
     # -- flying ------------------------------------------------------------------------------
     def apply_controls(self, u: Sequence[float]) -> None:

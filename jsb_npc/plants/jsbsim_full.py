@@ -21,7 +21,7 @@ import numpy as np
 
 from ..aircraft.airframe import Actuators, default_actuators
 from ..aircraft.flight_condition import FlightCondition
-from ..aircraft.full_xml import (COMMAND_PROPERTIES, NOMINAL_MASS, STALL_PROPERTY, THROTTLE_PROPERTIES, MassOffsets,
+from ..aircraft.full_xml import (COMMAND_PROPERTIES, NOMINAL_MASS, POSITION_PROPERTIES, STALL_PROPERTY, THROTTLE_PROPERTIES, MassOffsets,
                                  actuator_properties, lag_properties)
 from ..aircraft.model import CONTROL_NAMES
 from ..aircraft.paper_xml import scale_property
@@ -96,7 +96,9 @@ def _lag_settings(lags: Mapping[str, float], zeros: Mapping[str, float]) -> dict
 class FullJSBSimPlant(JSBSimPlant):
     """jsbsim-full at flight condition `fc`, started at `trim`, with a throttle policy and its actuators."""
 
-    extra_properties = THROTTLE_PROPERTIES + ACCELERATION_PROPERTIES + THRUST_PROPERTIES + MASS_PROPERTIES
+    extra_properties = (THROTTLE_PROPERTIES + ACCELERATION_PROPERTIES + THRUST_PROPERTIES + MASS_PROPERTIES
+                        + POSITION_PROPERTIES)
+    logs_surfaces = True
 
     def __init__(self, fc: FlightCondition, trim: TrimPoint, dt_s: float = 0.001, *, throttle: str = "trim",
                  stall: bool = False, actuators: Mapping[str, tuple[float, float, float]] | None = None,
@@ -133,6 +135,10 @@ class FullJSBSimPlant(JSBSimPlant):
     def trim_surfaces(self) -> tuple[float, float, float]:
         """Aileron, rudder and elevator at trim (rad): u = 0 holds them."""
         return (0.0, 0.0, self.trim.elevator_rad)  # also the zeros of the actuator lags (__init__)
+
+    def surface_readout(self) -> tuple[tuple, tuple[float, ...], tuple[float, ...]]:
+        """The actuators' outputs (npc/<control>-pos-rad) less the trim surfaces."""
+        return tuple(self._extra_nodes[n] for n in POSITION_PROPERTIES), self.trim_surfaces, (1.0, 1.0, 1.0)
 
     def _before_ic(self, node) -> None:
         for n, value in zip(self._control_nodes, self.trim_surfaces):

@@ -155,6 +155,11 @@ class LoopIO:
     #: the plant's own state taken back after the loop: resume(phi unwrapping state, speed hold state or None,
     #: plant steps flown)
     resume: Callable[[Any, Any, int], None]
+    #: the surface positions logged beside the law's controls (`JSBSimPlant.surface_readout`): 3 handles (none:
+    #: the surfaces are the controls), and position = gain (reading - zero), law rad
+    surfaces: tuple = ()
+    surface_zero: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    surface_gain: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
 
 class JSBSimPlant:
@@ -195,6 +200,8 @@ class JSBSimPlant:
 
     #: further properties a subclass reads or writes (checked against the catalogue too)
     extra_properties: tuple[str, ...] = ()
+    #: whether the surfaces can differ from the law's controls (actuators, an FCS): their positions are logged
+    logs_surfaces: bool = False
 
     # -- construction ------------------------------------------------------------------------
     def _new_fdm(self):
@@ -329,7 +336,21 @@ class JSBSimPlant:
                       input_delay=self.input_delay, wind_step=any(self.atmosphere.get(w) for w in WIND_PROPERTIES),
                       apply_controls=None, throttles=(), hold=None, hold_steps=None,
                       gust_frame=gust, gust_node=self.fdm.get_property_manager().get_node(GUST_START) if gust is not None
-                      else None, resume=self.resume_after_loop)
+                      else None, resume=self.resume_after_loop, **self._surface_io())
+
+    def surface_readout(self) -> tuple[tuple, tuple[float, ...], tuple[float, ...]]:
+        """(handles, zero, gain) of the surface positions where `logs_surfaces`: position = gain (reading - zero), in
+        the law's rad (the deviation from trim, like u); no handles here (the controls are the surfaces)."""
+        return (), (0.0, 0.0, 0.0), (1.0, 1.0, 1.0)
+
+    def surface_positions(self) -> tuple[float, ...]:
+        """The surface positions now (law rad), as the loop logs them; () where `logs_surfaces` is False."""
+        handles, zero, gain = self.surface_readout()
+        return tuple(g * (h.get_double_value() - z) for h, z, g in zip(handles, zero, gain))
+
+    def _surface_io(self) -> dict[str, tuple]:
+        handles, zero, gain = self.surface_readout()
+        return {"surfaces": tuple(handles), "surface_zero": tuple(zero), "surface_gain": tuple(gain)}
 
     def resume_after_loop(self, phi_state: Sequence[float], hold: Sequence[float] | None, frames: int) -> None:
         """Take back what a loop flown on this plant's nodes changed: phi's unwrapping (last raw, last unwrapped),

@@ -8,7 +8,7 @@ from typing import Sequence
 from ..aircraft.model import CONTROL_NAMES, STATE_NAMES
 from ..plants.base import AIR_DATA_FIELDS
 
-__all__ = ["history_columns", "measured_name", "FLOWN_KEYS", "STATE_COLUMNS", "AIR_COLUMNS", "CONTROL_COLUMNS",
+__all__ = ["history_columns", "measured_name", "surface_name", "FLOWN_KEYS", "STATE_COLUMNS", "AIR_COLUMNS", "CONTROL_COLUMNS",
            "COMMAND_COLUMNS"]
 
 STATE_COLUMNS = 1
@@ -25,9 +25,15 @@ def measured_name(signal: str) -> str:
     return {"V": "V_meas_fps", "qbar": "qbar_meas_psf"}.get(signal, f"{signal}_meas")
 
 
-def history_columns(outputs: Sequence[str], measured: Sequence[str] = ()) -> tuple[str, ...]:
+def surface_name(control: str) -> str:
+    """The internal column of a control's surface position (beside the law's control): elevator -> elevator_pos."""
+    return f"{control}_pos"
+
+
+def history_columns(outputs: Sequence[str], measured: Sequence[str] = (), surfaces: bool = False) -> tuple[str, ...]:
     """A run's internal columns (s, rad, rad/s), in the order the loop logs them: time, states, air data,
-    controls, the command and the error of each output, then the measured signals (with [sensors] only)."""
+    the law's controls, the command and the error of each output, the measured signals (with [sensors] only),
+    then the surface positions (on plants whose surfaces can differ from the controls)."""
     return (("t",) + STATE_NAMES + AIR_DATA_FIELDS + CONTROL_NAMES
             + tuple(f"{o}_cmd" for o in outputs) + tuple(f"{o}_err" for o in outputs)
-            + tuple(measured_name(s) for s in measured))
+            + tuple(measured_name(s) for s in measured) + (tuple(map(surface_name, CONTROL_NAMES)) if surfaces else ()))

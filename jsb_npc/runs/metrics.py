@@ -14,7 +14,7 @@ if TYPE_CHECKING:
     from .result import RunResult
 
 __all__ = ["run_metrics", "peak_deg", "peak_from_deg", "time_at_limit_s", "speed_change_pct", "peak_load_factor_g",
-           "TRANSIENT_S", "metrics_row"]
+           "TRANSIENT_S", "metrics_row", "surface_peaks_deg"]
 
 _DEG = math.degrees(1.0)
 #: the initial transient is over by then: `e_max_from_1s_deg` is the peak error from this time on (s)
@@ -64,9 +64,18 @@ def peak_load_factor_g(result: "RunResult") -> float:
     return float(nz.max()) if nz.size else math.nan
 
 
+def surface_peaks_deg(result: "RunResult") -> dict[str, float]:
+    """Peak |surface position| per control (deg) where the history logs the surfaces, else NaN."""
+    return {c: peak_deg(result.column(f"{c}_pos")) if result.logs_surfaces else math.nan for c in CONTROL_NAMES}
+
+
 def run_metrics(result: "RunResult") -> dict[str, Any]:
     """The metrics of `metrics.json`: peak |error| per output and |deflection| per control (deg) over the whole
-    run (t = 0 included), peak |error| from t = 1 s (after the initial transient), rms errors, status, steps, time at a control limit, speed change, peak load factor."""
+    run (t = 0 included), peak |error| from t = 1 s (after the initial transient), rms errors, status, steps, time
+    at a control limit, speed change, peak load factor. u_max_deg and t_at_limit_s measure the law's controls (the
+    commands, which its limits bound); where the plant's surfaces can differ (actuators, an FCS), surface_max_deg
+    gives the peak surface positions."""
+    surfaces = {"surface_max_deg": surface_peaks_deg(result)} if result.logs_surfaces else {}
     return {
         "e_max_deg": {o: peak_deg(result.column(f"{o}_err")) for o in result.output_names},
         "e_max_from_1s_deg": {o: peak_from_deg(result, f"{o}_err", TRANSIENT_S) for o in result.output_names},
@@ -80,18 +89,21 @@ def run_metrics(result: "RunResult") -> dict[str, Any]:
         "speed_change_pct": speed_change_pct(result),
         "nz_max_g": peak_load_factor_g(result),
         "wall_s": result.wall_s,
+        **surfaces,
     }
 
 
 def metrics_row(result: "RunResult") -> dict[str, Any]:
     """The metrics of a run as one flat table row, units in every name: status, detail, t_end_s, steps,
-    e_max_<o>_deg, e_max_from_1s_<o>_deg, e_rms_<o>_deg, u_max_<c>_deg, t_at_limit_s, speed_change_pct (lowest
+    e_max_<o>_deg, e_max_from_1s_<o>_deg, e_rms_<o>_deg, u_max_<c>_deg, surface_max_<c>_deg (NaN where the surfaces
+    are the controls), t_at_limit_s, speed_change_pct (lowest
     speed), V0_fps, V_min_fps, V_end_fps, dV_end_pct, qbar_min_psf, nz_max_g, wall_s. The one flattening for studies."""
     m = run_metrics(result)
     row: dict[str, Any] = {"status": m["status"], "detail": m["detail"], "t_end_s": m["t_end_s"], "steps": m["steps"]}
     for key in ("e_max_deg", "e_max_from_1s_deg", "e_rms_deg"):
         row.update({f"{key[:-4]}_{o}_deg": v for o, v in m[key].items()})
     row.update({f"u_max_{c}_deg": v for c, v in m["u_max_deg"].items()})
+    row.update({f"surface_max_{c}_deg": v for c, v in surface_peaks_deg(result).items()})
     V = _finite(result.column("V_fps"))
     qbar = _finite(result.column("qbar_psf"))
     row.update({

@@ -18,7 +18,7 @@ import pandas as pd
 
 from ..aircraft.model import CONTROL_NAMES, STATE_NAMES
 from ..units import export_factor, export_name, unit_of
-from .columns import FLOWN_KEYS, history_columns, measured_name
+from .columns import FLOWN_KEYS, history_columns, measured_name, surface_name
 from .folder import save_run
 from .metrics import run_metrics
 
@@ -61,19 +61,29 @@ class RunResult:
 
     def export_columns(self) -> list[str]:
         """Internal names in export order."""
-        order = list(_EXPORT_HEAD)
+        order = list(_EXPORT_HEAD) + ([surface_name(c) for c in CONTROL_NAMES] if self.logs_surfaces else [])
         for o in self.output_names:
             order += [f"{o}_cmd", f"{o}_err"]
         return order + [c for c in self.columns if c not in order]
 
+    @property
+    def logs_surfaces(self) -> bool:
+        """True where the history has the surface positions beside the law's controls (commands)."""
+        return surface_name(CONTROL_NAMES[0]) in self.columns
+
+    def export_name(self, column: str) -> str:
+        """An internal column's exported name in this history (a control is `<control>_cmd_deg` beside its
+        `<control>_pos_deg` where the surfaces are logged)."""
+        return export_name(column, self.logs_surfaces)
+
     def to_pandas(self) -> pd.DataFrame:
         """History with unit-suffixed columns, angles in degrees, one row per logged step (no negative zeros:
         x * factor + 0.0 changes no other value)."""
-        return pd.DataFrame({export_name(c): self.column(c) * export_factor(c) + 0.0 for c in self.export_columns()})
+        return pd.DataFrame({self.export_name(c): self.column(c) * export_factor(c) + 0.0 for c in self.export_columns()})
 
     def units(self) -> dict[str, str]:
         """Unit of every exported column."""
-        return {export_name(c): unit_of(export_name(c)) for c in self.export_columns()}
+        return {self.export_name(c): unit_of(self.export_name(c)) for c in self.export_columns()}
 
     @property
     def metrics(self) -> dict[str, Any]:

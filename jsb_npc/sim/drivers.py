@@ -25,7 +25,7 @@ from ..plants.jsbsim_plant import JSBSimPlant, LoopIO, refresh_derivatives
 from ..plants.native_nodes import node_addresses
 from ..plants.paper import PaperPlant
 from . import steps as S
-from .layout import F_SIZE, N_READINGS, N_SIGNALS
+from .layout import F_SIZE, N_SIGNALS, N_SURFACES
 
 if TYPE_CHECKING:
     from .loop import Simulation
@@ -76,8 +76,9 @@ class RunArrays:
         F[S.BASE:S.BASE + S.N_BASE] = parameters(fc)[:S.N_BASE]  # the design condition's own, which the schedule rescales
         F[S.MATRICES:S.MATRICES + 36].reshape(4, 3, 3)[S.M_R] = law.R
         self.F = F
-        self.head = np.array([*law.index, 0, law.decoupling, law.limit_mode, len(law.combos), *law.combos.ravel(),
-                              *sensed], dtype=np.int64)
+        logs = bool(getattr(simulation.plant, "logs_surfaces", False))
+        self.head = np.array([*law.index, 0, law.decoupling, law.limit_mode, logs, len(law.combos),
+                              *law.combos.ravel(), *sensed], dtype=np.int64)
         self.J = self.head
 
     def with_nodes(self, table: np.ndarray | None) -> None:
@@ -159,17 +160,19 @@ class _JSBSimRun:
         F[S.DT] = dt_s
         if io.hold is not None:
             F[S.HOLD:S.HOLD + 5] = io.hold
-        handles = [*io.readings, *io.controls, *io.throttles]
+        F[S.SURFACE:S.SURFACE + 6] = (*io.surface_zero, *io.surface_gain)
+        surfaces = io.surfaces or io.readings[:N_SURFACES]  # none logged: the table reads any three
+        handles = [*io.readings, *surfaces, *io.controls, *io.throttles]
         table = node_addresses(handles) if engine == "compiled" else None
         self.native = table is not None
         self.held = False
         self._frames0 = io.fdm.get_sim_time()
         a.with_nodes(table)
-        getters = [h.get_double_value for h in io.readings]
+        getters = [h.get_double_value for h in (*io.readings, *io.surfaces)]
         setters = [h.set_double_value for h in io.controls]
-        raw, u, trims = F[S.RAW:S.RAW + N_READINGS], F[S.U:S.U + 3], F[S.TRIM:S.TRIM + 3]
+        raw, u, trims = F[S.RAW:S.RAW + len(getters)], F[S.U:S.U + 3], F[S.TRIM:S.TRIM + 3]
 
-        def read(count: int = N_READINGS) -> None:
+        def read(count: int = len(getters)) -> None:
             for i in range(count):
                 raw[i] = getters[i]()
 
@@ -294,6 +297,7 @@ def run_python_law(simulation: "Simulation", x0, commands: list, history: np.nda
     n_x = len(STATE_NAMES)
     sensors = simulation.sensors
     update_air_data = controller.output_map.update_air_data if simulation.scheduled else None
+    surfaces = plant.surface_positions if getattr(plant, "logs_surfaces", False) else tuple
     if sensors is not None:
         sensors.reset(simulation.n_periods + 1)
         outputs = [state_index(o) for o in controller.output_map.names]
@@ -318,7 +322,7 @@ def run_python_law(simulation: "Simulation", x0, commands: list, history: np.nda
         if sensors is not None:  # the logged error is the true one (the law's e is of the measured outputs)
             e = [x[i] - c[0] for i, c in zip(outputs, command)]
         history[k] = (k * period, *x, *air, *u, *[c[0] for c in command], *e,
-                      *(sensors.logged(measured) if sensors is not None else ()))
+                      *(sensors.logged(measured) if sensors is not None else ()), *surfaces())
         if k < simulation.n_periods:
             try:
                 plant.step(u, simulation.n_sub)

@@ -9,10 +9,13 @@ from ..control.step import WORK_SIZE
 from ..runs.columns import AIR_COLUMNS, COMMAND_COLUMNS, CONTROL_COLUMNS, STATE_COLUMNS
 from .sensors import SIGNALS
 
-__all__ = ["FLOAT_FIELDS", "INT_FIELDS", "offsets", "N_READINGS", "N_SIGNALS", "F_SIZE", "J_SIZE", "HISTORY"]
+__all__ = ["FLOAT_FIELDS", "INT_FIELDS", "offsets", "N_READINGS", "N_SURFACES", "N_SIGNALS", "F_SIZE", "J_SIZE",
+           "HISTORY"]
 
 #: readings of a JSBSim plant per step: the 7 states (phi not unwrapped), then V, qbar, Mach, h, fz, weight
 N_READINGS = 13
+#: then the 3 surface positions (read where the plant logs them: `JSBSimPlant.surface_readout`)
+N_SURFACES = 3
 N_SIGNALS = len(SIGNALS)
 
 #: the float state F: (name, size, what); past F_SIZE, with sensor models, the run's noise-plus-bias draws and its
@@ -44,7 +47,8 @@ FLOAT_FIELDS = (
     ("PF", 7, "predictor: xdot work space"),
     ("UNEW", 3, "predictor: the next control"),
     ("EMEAS", 3, "predictor: the logged errors"),
-    ("RAW", N_READINGS, "a JSBSim plant's readings"),
+    ("RAW", N_READINGS + N_SURFACES, "a JSBSim plant's readings, then its surface positions"),
+    ("SURFACE", 6, "surface positions: zero (3), gain (3); position = gain (reading - zero)"),
     ("TRIM", 3, "trim surface positions (rad): jsbsim-full commands trim + u"),
     ("HOLD", 5, "speed hold: reference speed, trim throttle, KP, KI, integral"),
     ("MATRICES", 36, "the law's matrices chain, D, H, R (4 x 3 x 3)"),
@@ -54,7 +58,7 @@ FLOAT_FIELDS = (
 #: the int state J: then the active sets (n x 3), the sensors' part and the node table follow
 INT_FIELDS = (
     ("IDX", 3, "the outputs' state indices"),
-    ("FLAGS", 3, "u changed this step, decoupling law, limit mode (control.step.LIMIT_CODES)"),
+    ("FLAGS", 4, "u changed this step, decoupling law, limit mode (control.step.LIMIT_CODES), surfaces logged"),
     ("N_COMBOS", 1, "the number of active sets of the exact limits"),
 )
 #: the history's column groups (runs.result.history_columns)

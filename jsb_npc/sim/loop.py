@@ -68,7 +68,8 @@ class Simulation:
         self.scheduled = isinstance(controller.output_map, ScheduledOutputMap)
 
     def columns(self) -> tuple[str, ...]:
-        return history_columns(self.controller.output_map.names, self.sensors.measured if self.sensors else ())
+        return history_columns(self.controller.output_map.names, self.sensors.measured if self.sensors else (),
+                               bool(getattr(self.plant, "logs_surfaces", False)))
 
     def run(self, x0: Sequence[float], name: str = "run", scenario: Mapping[str, Any] | None = None,
             engine: str = "auto") -> RunResult:

@@ -22,21 +22,22 @@ from ..plants.jsbsim_plant import unwrap
 from ..plants.native_nodes import FIRST_NODE, SETTER, node_set, read_nodes
 from ..plants.paper import normal_load_factor, rk4_steps
 from .departure import departure_code
-from .layout import F_OFFSETS, F_SIZE, FLOAT_FIELDS, HISTORY, INT_FIELDS, J_OFFSETS, J_SIZE, N_READINGS, N_SIGNALS
+from .layout import (F_OFFSETS, F_SIZE, FLOAT_FIELDS, HISTORY, INT_FIELDS, J_OFFSETS, J_SIZE, N_READINGS, N_SIGNALS,
+                     N_SURFACES)
 from .sensors import sense_into
 
 __all__ = ["paper_run", "jsbsim_step", "jsbsim_predict", "jsbsim_measure", "controller_step", "STOP_LAW",
            "STOP_LAW_NEXT", "STOP_DEPARTED"]
 
 (X, AIR, U, U_PREV, PHI, PERIOD, HORIZON, XS, QDIAG, K0, K1, LO, HI, LIM, SCHED, DES, BASE, VEC, E, BIAS, XHAT, XMODEL,
- XNOW, PF, UNEW, EMEAS, RAW, TRIM, HOLD, MATRICES, DT, SENSED) = (F_OFFSETS[name] for name, _, _ in FLOAT_FIELDS)
+ XNOW, PF, UNEW, EMEAS, RAW, SURFACE, TRIM, HOLD, MATRICES, DT, SENSED) = (F_OFFSETS[name] for name, _, _ in FLOAT_FIELDS)
 IDX, FLAGS, N_COMBOS = (J_OFFSETS[name] for name, _, _ in INT_FIELDS)
 N_DES, N_BASE = len(PARAMETER_NAMES), len(DERIVATIVE_NAMES)
 H_STATE, H_AIR, H_U, H_CMD = HISTORY["STATE"], HISTORY["AIR"], HISTORY["U"], HISTORY["CMD"]
 #: the law's matrices in F[MATRICES:]: chain (3 x 2 used), D, H, R
 M_CHAIN, M_D, M_H, M_R = 0, 1, 2, 3
-#: the node table's controls and throttles, after the readings
-NODE_CONTROLS = FIRST_NODE + N_READINGS
+#: the node table's controls and throttles, after the readings and the surfaces
+NODE_CONTROLS = FIRST_NODE + N_READINGS + N_SURFACES
 NODE_THROTTLES = NODE_CONTROLS + 3
 STOP_LAW, STOP_LAW_NEXT, STOP_DEPARTED = 2, 3, 10
 
@@ -76,6 +77,16 @@ def row(history, k, t, x, air, u, cmd, e):
     for i in range(m):
         out[H_CMD + i] = cmd[i, 0]
         out[H_CMD + m + i] = e[i]
+
+
+@jit
+def surfaces_row(k, F, J, sensors, history):
+    """The surface positions of F[RAW + N_READINGS:] into row k after its measured signals, where logged."""
+    if J[FLAGS + 3]:
+        at = H_CMD + 6 + max(sensors[0], 0)
+        raw = F[RAW + N_READINGS:RAW + N_READINGS + N_SURFACES]
+        for i in range(N_SURFACES):
+            history[k, at + i] = F[SURFACE + 3 + i] * (raw[i] - F[SURFACE + i])
 
 
 @jit
@@ -215,10 +226,12 @@ def jsbsim_step(k, n, F, J, commands, history, full, speed_hold):
     with `speed_hold` also the speed hold's throttle for the period's one plant step. Returns the stop code;
     J[FLAGS] = 1 where the control is to be written."""
     combos, sensors, nodes, M = unpack(F, J)
-    io_read(nodes, F, N_READINGS)
+    io_read(nodes, F, N_READINGS + N_SURFACES)
     read_state(F, F[X:X + 7])
     read_air(F)
     code = controller_step(k, F, J, combos, sensors, M, commands, history)
+    if code == 0:
+        surfaces_row(k, F, J, sensors, history)
     if code or k == n:
         return code
     if k == 0:
@@ -269,8 +282,8 @@ def jsbsim_measure(k, F, J, commands, history, predict_next):
     """The input-delay predictor's step at t_k: log the state read, the control in force (computed a step ahead
     from the prediction) and the error; keep the prediction's miss as the next bias; then, if predict_next, compute
     and write the next control from these same readings. Returns 0, the stop code, or STOP_LAW_NEXT."""
-    combos, _, nodes, M = unpack(F, J)
-    io_read(nodes, F, N_READINGS)
+    combos, sensors, nodes, M = unpack(F, J)
+    io_read(nodes, F, N_READINGS + N_SURFACES)
     x, air = F[X:X + 7], F[AIR:AIR + 5]
     read_state(F, x)
     read_air(F)
@@ -285,6 +298,7 @@ def jsbsim_measure(k, F, J, commands, history, predict_next):
     for i in range(7):
         bias[i] = x[i] - x_model[i]  # what the design model's own step missed
     row(history, k, k * F[PERIOD], x, air, F[U:U + 3], cmd, e)
+    surfaces_row(k, F, J, sensors, history)
     if predict_next and k + 1 < commands.shape[0]:
         if not predicted_law(k + 1, F, J, combos, M, commands, F[DT], x):
             return STOP_LAW_NEXT
