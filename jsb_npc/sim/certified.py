@@ -1,0 +1,64 @@
+"""The Sec. IV certificate of a flown run (`analysis.certificate`): its truth plant from the scenario, its inputs
+from the run's history, its law and its commands, and the result with the certificate's columns and metrics."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from ..aircraft.model import CONTROL_NAMES, STATE_NAMES
+from ..analysis.certificate import CERTIFICATE_COLUMNS, CertificateInputs, Truth, certificate_columns, scheduled_design
+from ..errors import UserError
+from ..runs.result import RunResult
+from ..scenario.schema import Scenario
+from .loop import Simulation
+
+__all__ = ["truth_of", "certify", "certificate_inputs", "CertificateError"]
+
+
+class CertificateError(UserError):
+    """A run whose certificate cannot be computed (a plant without a closed-form truth, a law it does not cover)."""
+
+
+def truth_of(scenario: Scenario) -> Truth:
+    """The truth plant in closed form: the paper model with plant.derivative_scale, or the paper-matching JSBSim
+    aircraft with them (its exact kinematics unless plant.kinematics = "paper")."""
+    from .build import plant_condition, scaled_condition
+
+    p = scenario.plant
+    if p.model not in ("paper", "jsbsim"):
+        raise CertificateError(f"analysis.certificate: plant.model {p.model!r} has no closed-form a(x), D(x); "
+                               "allowed paper and jsbsim")
+    return Truth(scaled_condition(plant_condition(scenario), p.derivative_scale),
+                 exact=p.model == "jsbsim" and p.kinematics != "paper")
+
+
+def certificate_inputs(result: RunResult, simulation: Simulation) -> CertificateInputs:
+    """What the certificate reads of a run flown by `simulation`: its history, its law, the commands' derivatives
+    on the loop's grid."""
+    controller = simulation.controller
+    law = getattr(controller, "compiled", None)
+    if law is None:
+        raise CertificateError("analysis.certificate: covers the predictive and decoupling laws of three outputs "
+                               f"of relative degree 2 ({getattr(controller, 'uncompiled_reason', '') or 'not this law'})")
+    rows = len(result.column("t"))
+    model = controller.output_map.model
+    design = model.parameters
+    if simulation.scheduled:
+        fc = model.fc
+        design = scheduled_design(design, result.column("V_fps"), result.column("qbar_psf"), fc.qbar_psf, fc.V_fps,
+                                  fc.g_fps2)
+    return CertificateInputs(
+        states=np.column_stack([result.column(n) for n in STATE_NAMES]),
+        errors=np.column_stack([result.column(f"{o}_err") for o in result.output_names]),
+        commands=np.asarray(simulation.command.evaluate(np.arange(rows) * controller.period_s, 2), dtype=float),
+        controls=np.column_stack([result.column(c) for c in CONTROL_NAMES]), index=np.asarray(law.index),
+        k0=np.asarray(law.k0), k1=np.asarray(law.k1), h=controller.settings.h, period_s=controller.period_s,
+        design=design)
+
+
+def certify(result: RunResult, simulation: Simulation, truth: Truth) -> RunResult:
+    """`result` with the columns beta0_norm, s_norm, s_bound (rad/s) appended (metrics: `certificate`)."""
+    columns = certificate_columns(certificate_inputs(result, simulation), truth)
+    return replace(result, columns=result.columns + CERTIFICATE_COLUMNS, data=np.column_stack([result.data, columns]))

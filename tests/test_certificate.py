@@ -1,0 +1,133 @@
+"""The Sec. IV robustness certificate along a run (`analysis.certificate`): the Lie derivatives it uses checked by
+finite differences, beta_0 at trim against a hand computation, Eq. (19)'s control reproduced from the history,
+zero terms on the nominal plant, and the bound's verdict against the run's outcome."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from jsb_npc import load_case
+from jsb_npc.aircraft.flight_condition import load_flight_condition
+from jsb_npc.aircraft.model import parameters
+from jsb_npc.analysis.certificate import (Truth, certificate_columns, certificate_metrics, certificate_terms,
+                                          exact_model, lie_by_differences, lie_rows, paper_model, truth_lie)
+from jsb_npc.sim.build import build_simulation
+from jsb_npc.sim.certified import certificate_inputs, certify, truth_of
+
+THETA_BETA_PHI = np.array([6, 4, 5])
+
+
+def _fly(case: str, plant: str = "paper", *overrides: str):
+    scenario = load_case(case).for_plant(plant).with_overrides(list(overrides))
+    simulation, x0 = build_simulation(scenario)
+    try:
+        return simulation.run(x0, name=case, scenario=scenario.to_dict()), simulation, truth_of(scenario)
+    finally:
+        simulation.plant.close()
+
+
+def _states(n: int, seed: int = 3) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    scale = np.radians([40, 20, 20, 15, 10, 60, 30])
+    return rng.uniform(-1, 1, (n, 7)) * scale + np.array([0, 0, 0, 0.1, 0, 0, 0.05])
+
+
+def test_the_compiled_lie_derivatives_equal_central_differences_of_the_model():
+    """a = grad(L_f c) . f and D = grad(L_f c) . g by differences of Eq. (26) against the compiled `lie`."""
+    d = parameters(load_flight_condition("FC2"))
+    X = _states(50)
+    L1, A, D = lie_rows(X, d, THETA_BETA_PHI)
+    L1d, Ad, Dd = lie_by_differences(X, THETA_BETA_PHI, lambda states: paper_model(states, d))
+    assert np.array_equal(L1, L1d)
+    assert np.allclose(Ad, A, rtol=1e-6, atol=1e-8) and np.allclose(Dd, D, rtol=1e-6, atol=1e-8)
+
+
+def test_the_exact_kinematics_change_only_beta_and_vanish_at_wings_level_trim():
+    """theta' and phi' are exact in Eq. (26): their terms do not change; beta's first derivative gains the gap."""
+    fc = load_flight_condition("FC1")
+    X = _states(20)
+    paper = truth_lie(X, Truth(fc), THETA_BETA_PHI)
+    exact = truth_lie(X, Truth(fc, exact=True), THETA_BETA_PHI)
+    for got, want in zip(exact, paper):
+        assert np.allclose(got[:, [0, 2]], want[:, [0, 2]], rtol=1e-6, atol=1e-8)
+    assert not np.allclose(exact[0][:, 1], paper[0][:, 1])
+    trim = np.array([[0, 0, 0, fc.alpha0_rad, 0, 0, fc.theta0_rad]])
+    f_exact, _ = exact_model(trim, Truth(fc, exact=True))
+    f_paper, _ = paper_model(trim, parameters(fc))
+    assert np.allclose(f_exact, f_paper, atol=1e-15)
+
+
+def _hand_D(fc, x) -> np.ndarray:
+    """D = L_g L_f c of (theta, beta, phi) at a wings-level state with no rates, from Eq. (26) by hand:
+    theta' = q cos(phi) - r sin(phi); beta' = y_b beta + p (sin(a0) + da) - r cos(a0) + (g/V) cos(theta) sin(phi);
+    phi' = p + tan(theta) (q sin(phi) + r cos(phi))."""
+    d = fc.derivatives
+    da = x[3] - fc.alpha0_rad
+    l = np.array([d["l_da"] + d["l_alpha_da"] * da, d["l_dr"], 0.0])
+    n = np.array([d["n_da"] + d["n_alpha_da"] * da, d["n_dr"], 0.0])
+    theta = np.array([0.0, 0.0, d["mbar_de"]])
+    beta = (math.sin(fc.alpha0_rad) + da) * l - math.cos(fc.alpha0_rad) * n + d["y_beta"] * np.array([d["y_da"], d["y_dr"], 0.0])
+    phi = l + math.tan(x[6]) * n
+    return np.array([theta, beta, phi])
+
+
+@pytest.mark.parametrize("case", ["A1.3", "A2.2"])
+def test_beta0_at_the_initial_trim_equals_the_hand_computation(case):
+    result, simulation, truth = _fly(case, "paper", "duration_s=0.01")
+    terms = certificate_terms(certificate_inputs(result, simulation), truth)
+    x = np.array([result.column(n)[0] for n in ("p", "q", "r", "alpha", "beta", "phi", "theta")])
+    design = simulation.controller.output_map.model.fc
+    D_star, D = _hand_D(design, x), _hand_D(truth.fc, x)
+    beta0 = (D - D_star) @ np.linalg.inv(D_star)
+    assert np.allclose(terms["beta0"][0], beta0, rtol=1e-10, atol=1e-13)
+    assert terms["beta0_norm"][0] == pytest.approx(np.linalg.svd(beta0, compute_uv=False)[0], rel=1e-12)
+    assert 0.1 < terms["beta0_norm"][0] < 1.0  # FC1 against FC2: a certified pair (0.24 and 0.32 measured)
+
+
+def test_on_the_nominal_plant_beta0_and_the_paper_etas_are_zero():
+    result, simulation, truth = _fly("A1.2", "paper", "duration_s=2")
+    terms = certificate_terms(certificate_inputs(result, simulation), truth)
+    for name in ("beta0_norm", "eta1", "eta2"):
+        assert np.all(terms[name] == 0.0), name
+
+
+def test_the_decoupling_law_is_eq19_so_its_eta_law_vanishes():
+    """u_19 rebuilt from the history (s*, a*, z*, Y_c as the law computes them) equals the decoupling law's u
+    (Eq. 19, no limits on the paper plant), also off-nominal: eta_law = D (u - u_19) is zero to rounding."""
+    result, simulation, truth = _fly("A1.3", "paper", "controller.law=decoupling", "duration_s=3")
+    inputs = certificate_inputs(result, simulation)
+    terms = certificate_terms(inputs, truth)
+    assert np.allclose(terms["u19"], inputs.controls, rtol=1e-9, atol=1e-12)
+
+
+def test_a_certified_off_nominal_run_stays_inside_its_bound_after_entry():
+    """A1.3 (plant FC1, law FC2): gamma_0 about 0.24 < 1, the run ends ok and ||s|| never leaves the bound."""
+    result, simulation, truth = _fly("A1.3")
+    certified = certify(result, simulation, truth)
+    m = certificate_metrics(certified.column("t"), certified.data[:, -3:])
+    assert result.status == "ok" and 0.1 < m["gamma0_max"] < 1.0 and m["mu"] == pytest.approx(1 / (1 - m["gamma0_max"]))
+    assert m["t_s_outside_bound"] == 0.0 and m["s_norm_max"] <= m["s_bound_max"] < math.inf
+
+
+def test_a_run_past_gamma0_one_loses_tracking():
+    """Half the aileron's roll power (l_da x 0.5) puts gamma_0 above 1 within the maneuver; the run loses track."""
+    result, simulation, truth = _fly("A1.2", "paper", "plant.derivative_scale.l_da=0.5")
+    columns = certificate_columns(certificate_inputs(result, simulation), truth)
+    m = certificate_metrics(result.column("t"), columns)
+    assert m["gamma0_max"] > 1.0 and m["mu"] == math.inf and m["s_bound_max"] == math.inf
+    assert result.status in ("tracking_lost", "diverged")
+
+
+def test_the_jsbsim_truth_adds_the_exact_kinematics():
+    """On the paper-matching aircraft the truth carries JSBSim's exact kinematics: nominal, beta0 is zero at trim
+    but not along the roll; with plant.kinematics = "paper" it is the paper model's, zero throughout."""
+    result, simulation, truth = _fly("A1.2", "jsbsim", "duration_s=2")
+    assert truth.exact
+    gamma = certificate_columns(certificate_inputs(result, simulation), truth)[:, 0]
+    assert gamma[0] < 1e-6 and 0.01 < gamma.max() < 1.0
+    result, simulation, truth = _fly("A1.2", "jsbsim", "duration_s=0.5", "plant.kinematics=paper")
+    assert not truth.exact
+    assert np.all(certificate_columns(certificate_inputs(result, simulation), truth)[:, 0] == 0.0)
