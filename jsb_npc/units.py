@@ -9,6 +9,8 @@ __all__ = ["export_name", "export_factor", "internal_name", "unit_of", "ANGLE_RA
 ANGLE_RATE_STATES = ("p", "q", "r")
 ANGLE_STATES = ("alpha", "beta", "phi", "theta")
 _ANGLE_CONTROLS = ("aileron", "rudder", "elevator")
+#: rate-valued signals beside the states: the certificate's ||s|| and its bound (rad/s inside)
+_RATE_SIGNALS = ("s_norm", "s_bound")
 _DEG = math.degrees(1.0)
 _UNITS = {"s": "s", "dps": "deg/s", "deg": "deg", "fps": "ft/s", "psf": "lbf/ft^2", "ft": "ft", "g": "g"}
 
@@ -25,7 +27,7 @@ def export_name(name: str, surfaces: bool = False) -> str:
     elevator_pos -> elevator_pos_deg."""
     if name == "t":
         return "t_s"
-    if _state(name) in ANGLE_RATE_STATES:
+    if _state(name) in ANGLE_RATE_STATES or name in _RATE_SIGNALS:
         return f"{name}_dps"
     if surfaces and name in _ANGLE_CONTROLS:
         return f"{name}_cmd_deg"
@@ -39,7 +41,7 @@ def internal_name(exported: str) -> str:
     if exported == "t_s":
         return "t"
     base, _, suffix = exported.rpartition("_")
-    if suffix == "dps" and _state(base) in ANGLE_RATE_STATES:
+    if suffix == "dps" and (_state(base) in ANGLE_RATE_STATES or base in _RATE_SIGNALS):
         return base
     if suffix == "deg" and base.removesuffix("_cmd") in _ANGLE_CONTROLS:
         return base.removesuffix("_cmd")  # a control's command beside its surface position

@@ -36,10 +36,13 @@ from ..aircraft.model import drift, input_matrix, lie, parameters, rescale
 from ..jit import jit
 
 __all__ = ["Truth", "CertificateInputs", "certificate_terms", "certificate_columns", "certificate_metrics", "truth_lie",
-           "lie_rows", "lie_by_differences", "paper_model", "exact_model", "scheduled_design", "CERTIFICATE_COLUMNS"]
+           "lie_rows", "lie_by_differences", "paper_model", "exact_model", "scheduled_design", "CERTIFICATE_COLUMNS",
+           "CERTIFICATE_METRICS"]
 
 #: the history columns the certificate adds (internal: s in rad/s; exported s_norm_dps, s_bound_dps)
 CERTIFICATE_COLUMNS = ("beta0_norm", "s_norm", "s_bound")
+#: the certificate's metrics (metrics.json `certificate`; ||s|| and its bound in deg/s there, `s_unit`)
+CERTIFICATE_METRICS = ("gamma0_max", "mu", "s_bound_max", "s_norm_max", "t_s_outside_bound")
 #: the central-difference step of the exact kinematics' gradients (rad, rad/s): truncation ~ step^2, round-off
 #: ~ 1e-16 / step, both below 1e-9 of the terms
 _STEP = 1e-6

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..aircraft.model import CONTROL_NAMES
+from ..analysis.certificate import CERTIFICATE_COLUMNS, CERTIFICATE_METRICS, certificate_metrics
 
 if TYPE_CHECKING:
     from .result import RunResult
@@ -76,6 +77,9 @@ def run_metrics(result: "RunResult") -> dict[str, Any]:
     commands, which its limits bound); where the plant's surfaces can differ (actuators, an FCS), surface_max_deg
     gives the peak surface positions."""
     surfaces = {"surface_max_deg": surface_peaks_deg(result)} if result.logs_surfaces else {}
+    if "beta0_norm" in result.columns:  # the Sec. IV certificate (analysis.certificate)
+        surfaces["certificate"] = certificate_metrics(result.column("t"), np.column_stack(
+            [result.column(c) for c in CERTIFICATE_COLUMNS]))
     return {
         "e_max_deg": {o: peak_deg(result.column(f"{o}_err")) for o in result.output_names},
         "e_max_from_1s_deg": {o: peak_from_deg(result, f"{o}_err", TRANSIENT_S) for o in result.output_names},
@@ -96,7 +100,8 @@ def run_metrics(result: "RunResult") -> dict[str, Any]:
 def metrics_row(result: "RunResult") -> dict[str, Any]:
     """The metrics of a run as one flat table row, units in every name: status, detail, t_end_s, steps,
     e_max_<o>_deg, e_max_from_1s_<o>_deg, e_rms_<o>_deg, u_max_<c>_deg, surface_max_<c>_deg (NaN where the surfaces
-    are the controls), t_at_limit_s, speed_change_pct (lowest
+    are the controls), certificate_gamma0_max, _mu, _s_bound_max, _s_norm_max, _t_s_outside_bound (NaN without
+    analysis.certificate), t_at_limit_s, speed_change_pct (lowest
     speed), V0_fps, V_min_fps, V_end_fps, dV_end_pct, qbar_min_psf, nz_max_g, wall_s. The one flattening for studies."""
     m = run_metrics(result)
     row: dict[str, Any] = {"status": m["status"], "detail": m["detail"], "t_end_s": m["t_end_s"], "steps": m["steps"]}
@@ -104,6 +109,8 @@ def metrics_row(result: "RunResult") -> dict[str, Any]:
         row.update({f"{key[:-4]}_{o}_deg": v for o, v in m[key].items()})
     row.update({f"u_max_{c}_deg": v for c, v in m["u_max_deg"].items()})
     row.update({f"surface_max_{c}_deg": v for c, v in surface_peaks_deg(result).items()})
+    certificate = m.get("certificate", {})
+    row.update({f"certificate_{k}": certificate.get(k, math.nan) for k in CERTIFICATE_METRICS})
     V = _finite(result.column("V_fps"))
     qbar = _finite(result.column("qbar_psf"))
     row.update({
