@@ -214,7 +214,7 @@ def test_aircraft_plant_checks_every_property_against_the_catalogue():
     ("plant.controls={flap = {property = \"fcs/flap-pos-rad\"}}", "unknown key 'plant.controls.flap'"),
     ("plant.controls={rudder = {property = \"fcs/rudder-pos-rad\", scale = 0.0}}", "scale must be a finite non-zero"),
     ("plant.controls={rudder = {property = \"fcs/rudder pos\"}}", "is not a JSBSim property name"),
-    ("plant.kinematics=paper", "plant.kinematics: applies to model 'jsbsim' only"),
+    ("plant.kinematics=paper", "plant.kinematics: applies to models 'paper' and 'jsbsim' only"),
 ])
 def test_aircraft_keys_are_validated_at_parse_time(override, message):
     with pytest.raises(ScenarioError, match=re.escape(message) if "(" not in message else message):

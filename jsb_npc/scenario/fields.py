@@ -7,12 +7,8 @@ from typing import Any, Mapping, Sequence
 
 from ..errors import UserError
 
-__all__ = ["ScenarioError", "TOP_KEYS", "SECTIONS", "number", "whole", "text", "choice", "boolean", "table", "per_output", "MAX_MAGNITUDE"]
+__all__ = ["ScenarioError", "number", "whole", "text", "choice", "boolean", "table", "per_output", "MAX_MAGNITUDE"]
 
-#: the tables of a scenario
-SECTIONS = ("plant", "controller", "command", "initial", "timing", "tracking", "reference", "sensors")
-#: the keys of a scenario file's top level
-TOP_KEYS = ("name", "description", "duration_s", "seed", "outputs", *SECTIONS)
 #: numbers in a scenario are finite and within +-1e9 (gains, weights, angles, times)
 MAX_MAGNITUDE = 1e9
 _MAX_TEXT = 2000

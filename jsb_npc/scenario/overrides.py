@@ -5,12 +5,11 @@ from __future__ import annotations
 import tomllib
 from typing import Any, Mapping, Sequence
 
-from .fields import SECTIONS, TOP_KEYS, ScenarioError
+from .fields import ScenarioError
+from .table import EXCLUSIVE, SECTIONS, TOP_KEYS
 
 __all__ = ["apply_overrides", "parse_value", "set_key", "assign"]
 
-#: setting one of an exclusive pair removes the other
-_EXCLUSIVE = {"q0": ("q",), "q": ("q0",), "r0": ("r",), "r": ("r0",), "k": ("k1", "k0"), "k1": ("k",), "k0": ("k",)}
 _MAX_VALUE = 100_000
 
 
@@ -29,7 +28,7 @@ def parse_value(text: str) -> Any:
 def apply_overrides(raw: Mapping[str, Any], assignments: Sequence[str]) -> dict[str, Any]:
     """Apply `section.key=value` (or top-level `key=value`) assignments to a copy of `raw`.
 
-    An assignment to one of an exclusive pair (q0/q, r0/r, k1,k0/k) removes the other.
+    An assignment to one of an exclusive pair (q0/q, r0/r, k1,k0/k: `Key.excludes`) removes the other.
     """
     data = {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in raw.items()}
     for assignment in assignments:
@@ -59,8 +58,8 @@ def set_key(data: dict[str, Any], key: str, value: Any, what: str = "--set") -> 
     table = data.get(section, {})
     if not isinstance(table, Mapping):
         raise ScenarioError(f"{what} {shown!r}: {section} is not a table")
-    if section == "controller" and len(parts) == 2:
-        table = {k: v for k, v in table.items() if k not in _EXCLUSIVE.get(name, ())}
+    if len(parts) == 2:
+        table = {k: v for k, v in table.items() if k not in EXCLUSIVE[section].get(name, ())}
     data[section] = dict(table)
     assign(data, parts, value, shown, what)
 
