@@ -1,4 +1,5 @@
-"""MkDocs hook: the performance page's table of figures, read from docs/bench.json (written by scripts/bench.py)."""
+"""MkDocs hooks: the performance page's table of figures, read from docs/bench.json (written by scripts/bench.py),
+and the scenario page's key reference, rendered from the scenario schema's table (jsb_npc.scenario.reference)."""
 
 from __future__ import annotations
 
@@ -8,9 +9,14 @@ from pathlib import Path
 __all__ = ["on_page_markdown"]
 
 PLACEHOLDER = "<!-- bench.json -->"
+SCENARIO_KEYS = "<!-- scenario-keys -->"
 
 
 def on_page_markdown(markdown: str, page, config, files) -> str:
+    if SCENARIO_KEYS in markdown:
+        from jsb_npc.scenario.reference import markdown as scenario_keys
+
+        markdown = markdown.replace(SCENARIO_KEYS, scenario_keys())
     if PLACEHOLDER not in markdown:
         return markdown
     path = Path(config["docs_dir"]) / "bench.json"

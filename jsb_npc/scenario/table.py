@@ -363,7 +363,7 @@ PLANT = Section("plant", (
         "the jsbsim package) or the path of an aircraft folder", models=_AIRCRAFT, parse=_aircraft,
         allowed="required on jsbsim-aircraft", write="model"),
     Key("aircraft_path", "text", "", "a folder of aircraft folders NAME/NAME.xml, searched first", models=_AIRCRAFT,
-        parse=_aircraft_path, write="model"),
+        parse=_aircraft_path, allowed="a folder (made absolute)", write="model"),
     Key("controls", "table", {}, "per control {property, scale, min, max}: property = trim + scale u within [min, max]",
         models=_AIRCRAFT, parse=_controls, allowed=_PER_CONTROL, write="model"),
     Key("settings", "table", {}, "JSBSim properties set before the trim (e.g. an FCS mode switch)", models=_AIRCRAFT,
