@@ -119,7 +119,7 @@ def test_a_plant_with_errors_1000_times_larger_gets_its_own_scale(runs):
     assert {line.get_color() for line in error_axes[1].lines} == {PLANT_COLORS["jsbsim-full"]}
     assert sum(ax.get_ylabel() == r"$\theta$ (deg)" for ax in fig.axes) == 1  # theta itself shares one scale
     limits = [line for ax in fig.axes if ax.get_ylabel() == r"elevator $\delta_e$ (deg)" for line in ax.lines
-              if line.get_color() == "0.45"]
+              if line.get_label().startswith("control limit")]
     assert limits, "the law's elevator limits are drawn"
     plt.close(fig)
 
@@ -239,7 +239,7 @@ def test_worst_case_draws_speed_errors_and_surfaces_with_limits(runs):
     labels = [ax.get_ylabel() for ax in fig.axes]
     assert labels[:3] == ["airspeed $V$ (ft/s)", r"dynamic pressure $\bar{q}$ (lbf/ft$^2$)", "load factor $n_z$ (g)"]
     assert {r"elevator $\delta_e$ (deg)", r"rudder $\delta_r$ (deg)", r"aileron $\delta_a$ (deg)"} <= set(labels)
-    assert any(line.get_color() == "0.45" for ax in fig.axes[-3:] for line in ax.lines)  # the limits
+    assert any(line.get_label().startswith("control limit") for ax in fig.axes[-3:] for line in ax.lines)  # the limits
     assert "actuators (aileron -25/+25 deg at 100 deg/s" in fig.get_suptitle()
     plt.close(fig)
 
@@ -289,3 +289,72 @@ def test_runs_that_did_not_end_ok_are_named_by_their_status():
     assert "run ended tracking_lost" in labels and not any("early" in label for label in labels)
     assert not_ok_counts(pd.Series(["ok", "diverged", "tracking_lost", "tracking_lost"])) == "2 tracking_lost, 1 diverged"
     assert not_ok_counts(pd.Series(["ok"])) == ""
+
+
+def _run_lines(ax):
+    """The lines of runs in `ax` (not commands, not limits)."""
+    return [line for line in ax.lines if line.get_color() != "k" and not line.get_label().startswith("control limit")]
+
+
+def test_data_stay_clear_of_the_frame(runs):
+    """Issue 22: peaks touched the frame (matplotlib's 5 % margin): every line keeps off the top and bottom by
+    at least 10 % of its panel's half-height."""
+    for fig in (plot_errors([runs["paper"], runs["jsbsim"], runs["full"]], None),
+                plot_history([runs["paper"], runs["jsbsim"], runs["full"]])):
+        _drawn(fig)
+        for ax in _data_axes(fig):
+            low, high = ax.get_ylim()
+            centre, half = (low + high) / 2, (high - low) / 2
+            peak = max(np.nanmax(np.abs(np.asarray(line.get_ydata(), float) - centre)) for line in ax.lines)
+            assert peak < 0.88 * half, (ax.get_ylabel(), peak / half)
+        plt.close(fig)
+
+
+def test_error_panels_split_together_and_outputs_keep_one_scale(runs):
+    """Issue 22: only the panels whose ratio passed 20 were split (one output panel, some error panels). Now
+    every error panel splits off jsbsim-full when one needs it, and no output panel splits (its command shares
+    its scale)."""
+    paper = runs["paper"]
+    data = paper.data.copy()
+    for column in ("phi_err", "beta"):  # only e_phi and beta dwarf the other plants'
+        data[:, paper.columns.index(column)] *= 1000.0
+    full = dataclasses.replace(paper, data=data, plant_model="jsbsim-full")
+    fig = plot_history([paper, runs["jsbsim"], full])
+    _check_reader_rules(fig)
+    labels = [ax.get_ylabel() for ax in _data_axes(fig)]
+    for output in paper.output_names:
+        assert labels.count(axis_label(f"{output}_err_deg")) == 2, output
+        assert labels.count(axis_label(f"{output}_deg")) == 1, output
+    plt.close(fig)
+
+
+def test_limit_lines_are_drawn_in_their_plants_colour_and_named_by_it(runs):
+    """Issue 22: the grey 'control limit' lines did not say whose limits they were."""
+    fig = plot_history([runs["paper"], runs["full"]])
+    _check_reader_rules(fig)
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "control limit (jsbsim-full)" in legend and "control limit" not in legend
+    limits = [line for ax in fig.axes for line in ax.lines if line.get_label().startswith("control limit")]
+    assert limits and {line.get_color() for line in limits} == {PLANT_COLORS["jsbsim-full"]}
+    plt.close(fig)
+    shared = dataclasses.replace(runs["jsbsim"], control_limits=runs["full"].control_limits)
+    fig = plot_history([shared, runs["full"]], plant_names={"jsbsim": "JSBSim model"})
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "control limit (JSBSim model, jsbsim-full)" in legend and "A1.2 [JSBSim model]" in legend
+    plt.close(fig)
+
+
+def test_the_command_is_dashed_like_no_run_in_compare(runs):
+    """Issue 22: the second run of a plant was dashed like the command."""
+    third = dataclasses.replace(runs["paper"], name="A1.2b")
+    fig = compare_figure([runs["a11"], runs["paper"], third], ["theta_deg"])
+    ax = fig.axes[0]
+    commands = [line for line in ax.lines if line.get_color() == "k"]
+    assert commands
+    command = commands[0]._unscaled_dash_pattern
+    patterns = [line._unscaled_dash_pattern for line in _run_lines(ax)]
+    assert len(patterns) == 3 and len(set(patterns)) == 3
+    dashed = [p for p in patterns if p[1] is not None and len(p[1]) == 2 and p[1][0] >= 3]  # plain dashes
+    assert command not in patterns and not dashed, (command, patterns)
+    plt.close(fig)
+

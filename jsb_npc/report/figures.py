@@ -3,8 +3,9 @@ quantities for one run or an overlay (`plot_history`), the tracking errors in th
 3-6 (`plot_errors`), and the overlay of saved runs (`jsb-npc compare`).
 
 One signal per panel, each output beside its tracking error, its command drawn over it; colour = plant,
-line style = run; one legend in a strip above the panels; a plant whose values in a panel are 20 times
-the others' (jsbsim-full's errors) is drawn beside them on its own scale.
+line style = run; one legend in a strip below the panels; where jsbsim-full's tracking errors are 20 times
+the others' in some error panel, every error panel draws it beside them on its own scale (the outputs,
+with their commands, keep one scale). Control limits are drawn in their plant's colour and named by it.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -25,8 +26,9 @@ from ..errors import UserError
 from . import kept_figures
 if TYPE_CHECKING:
     from ..runs.result import RunResult
-from .style import (COMMAND_STYLE, FIGURE_SUFFIXES, LINE_WIDTH, PLANT_COLORS, TITLE_Y, FixedGrid, axis_label, compact_ticks,
-                    fixed_labels, needs_own_scale, plant_color, plt, run_styles, save_figure)
+from .style import (COMMAND_STYLE, FIGURE_SUFFIXES, LIMIT_STYLE, LINE_WIDTH, PLANT_COLORS, SHARED_LIMIT_COLOR, TITLE_Y,
+                    Y_MARGIN, FixedGrid, axis_label, compact_ticks, fixed_labels, needs_own_scale, plant_color, plt,
+                    run_styles, save_figure)
 
 __all__ = ["plot_history", "signal_grid", "history_rows", "plot_errors", "compare_runs", "compare_figure", "default_signals", "differing_settings",
            "CompareError", "PLANT_COLORS", "plant_color", "FIGURE_SUFFIXES", "plt", "PRIMARY_CONTROL"]
@@ -34,18 +36,19 @@ __all__ = ["plot_history", "signal_grid", "history_rows", "plot_errors", "compar
 #: the control that mainly moves each output (the row of the output in the history figure)
 PRIMARY_CONTROL = {"theta": "elevator", "alpha": "elevator", "beta": "rudder", "phi": "aileron"}
 _MAX_POINTS = 2000  # lines are decimated to about this many points (1 kHz logs are smooth at 200 Hz)
-_LIMIT_STYLE = dict(color="0.45", lw=0.9, ls=(0, (6, 2, 1, 2)), zorder=4)
 
 
 @dataclass
 class _Trace:
-    """One run as drawn: its history (exported units, decimated), colour, line style and legend text."""
+    """One run as drawn: its history (exported units, decimated), colour, line style, legend text and the name
+    of its plant in the legend (`jsbsim-full`, or what the caller calls it: F16.1's 'identified F-16 model')."""
 
     run: RunResult
     frame: pd.DataFrame
     color: str
     style: Any
     label: str
+    plant: str
 
 
 def _frame(result: RunResult) -> pd.DataFrame:
@@ -54,10 +57,15 @@ def _frame(result: RunResult) -> pd.DataFrame:
     return frame.iloc[::stride] if stride > 1 else frame
 
 
-def _traces(runs: Sequence[RunResult], labels: Sequence[str] | None = None) -> list[_Trace]:
+def _traces(runs: Sequence[RunResult], labels: Sequence[str] | None = None,
+            plant_names: Mapping[str, str] | None = None) -> list[_Trace]:
+    """The runs as drawn; `plant_names` renames plants in the legend (plant model -> name), `labels` replaces
+    each run's legend text (default: 'name [plant]')."""
+    names = [(plant_names or {}).get(r.plant_model, r.plant_model) for r in runs]
     styles = run_styles([r.plant_model for r in runs])
-    labels = labels or [r.label for r in runs]
-    return [_Trace(r, _frame(r), plant_color(r.plant_model), s, text) for r, s, text in zip(runs, styles, labels)]
+    labels = labels or [f"{r.name} [{name}]" for r, name in zip(runs, names)]
+    return [_Trace(r, _frame(r), plant_color(r.plant_model), s, text, name)
+            for r, s, text, name in zip(runs, styles, labels, names)]
 
 
 def _peak(trace: _Trace, signal: str) -> float:
@@ -81,40 +89,47 @@ def _draw_commands(ax, traces: Sequence[_Trace], signal: str) -> bool:
     return bool(drawn)
 
 
-def _draw_limits(ax, traces: Sequence[_Trace], signal: str) -> bool:
-    """The law's bounds on a control, where they are within 1.5 times the plotted deflections."""
+@dataclass(frozen=True)
+class _Limit:
+    """A control limit as drawn: its value (deg) and the plants (legend names, colours) whose limit it is."""
+
+    value: float
+    plants: tuple[str, ...]
+    colors: tuple[str, ...]
+
+    @property
+    def color(self) -> str:
+        """The plant's colour; grey for a limit several plants share."""
+        return self.colors[0] if len(set(self.colors)) == 1 else SHARED_LIMIT_COLOR
+
+    @property
+    def label(self) -> str:
+        """'control limit (jsbsim-full)'; 'control limit (paper, jsbsim)' for a shared one."""
+        return f"control limit ({', '.join(self.plants)})"
+
+
+def _limits(traces: Sequence[_Trace], signal: str) -> list[_Limit]:
+    """The law's bounds on a control (deg), where they are within 1.5 times the plotted deflections, each once
+    with the plants whose bound it is."""
     name = signal.removesuffix("_deg")
     if name not in CONTROL_NAMES:
-        return False
-    index, drawn = CONTROL_NAMES.index(name), set()
+        return []
+    index = CONTROL_NAMES.index(name)
     scale = 1.5 * max((_peak(t, signal) for t in traces), default=0.0)
+    owners: dict[float, dict[str, str]] = {}
     for trace in traces:
         for bound in (trace.run.control_limits or ())[index:index + 1]:
             for value in (math.degrees(b) for b in bound):
-                if abs(value) <= scale and round(value, 6) not in drawn:
-                    ax.axhline(value, **_LIMIT_STYLE)
-                    drawn.add(round(value, 6))
-    return bool(drawn)
+                if abs(value) <= scale:
+                    owners.setdefault(round(value, 6), {}).setdefault(trace.plant, trace.color)
+    return [_Limit(value, tuple(plants), tuple(plants.values())) for value, plants in owners.items()]
 
 
-@dataclass
-class _Drawn:
-    """What a figure drew, for its legend."""
-
-    commands: bool = False
-    limits: bool = False
-
-
-def _groups(traces: Sequence[_Trace], signal: str) -> list[list[_Trace]]:
-    """The runs of one panel, or two groups side by side when jsbsim-full needs its own scale."""
-    present = [t for t in traces if signal in t.frame]
-    peaks: dict[str, float] = {}
-    for trace in present:
-        peaks[trace.run.plant_model] = max(peaks.get(trace.run.plant_model, 0.0), _peak(trace, signal))
-    if needs_own_scale(peaks):
-        return [[t for t in present if t.run.plant_model != "jsbsim-full"],
-                [t for t in present if t.run.plant_model == "jsbsim-full"]]
-    return [present]
+def _limit_handles(limits: Sequence[_Limit]) -> list[Line2D]:
+    """One legend entry per set of plants whose limits a figure draws."""
+    kinds = {(limit.plants, limit.color): limit for limit in limits}
+    style = {k: v for k, v in LIMIT_STYLE.items() if k != "zorder"}
+    return [Line2D([], [], color=limit.color, label=limit.label, **style) for limit in kinds.values()]
 
 
 def _style_panel(ax) -> None:
@@ -122,15 +137,23 @@ def _style_panel(ax) -> None:
     compact_ticks(ax)
     fixed_labels(ax)
     ax.grid(True, alpha=0.3)
+    ax.margins(y=Y_MARGIN)
 
 
-def _draw_panel(ax, group: Sequence[_Trace], signal: str, drawn: _Drawn) -> None:
-    """The runs of `group`, their commands and the control limits of `signal` into `ax`, and its label."""
+def _draw_panel(ax, group: Sequence[_Trace], signal: str, limits: Sequence[_Limit] = ()) -> bool:
+    """The runs of `group`, their commands and `limits` (deg) into `ax`, and its label; True if a command was
+    drawn."""
     ax.set_ylabel(axis_label(signal), fontsize=9)
     for trace in group:
         ax.plot(trace.frame["t_s"], trace.frame[signal], ls=trace.style, color=trace.color, lw=LINE_WIDTH)
-    drawn.commands |= _draw_commands(ax, group, signal)
-    drawn.limits |= _draw_limits(ax, group, signal)
+    for limit in limits:
+        ax.axhline(limit.value, color=limit.color, label=limit.label, **LIMIT_STYLE)
+    return _draw_commands(ax, group, signal)
+
+
+def _group_title(group: Sequence[_Trace], own: bool) -> str:
+    """The title of one of a split panel's halves: its plants, '(own scale)' on jsbsim-full's."""
+    return ", ".join(dict.fromkeys(t.plant for t in group)) + (" (own scale)" if own else "")
 
 
 @dataclass
@@ -206,32 +229,52 @@ class _GridPanels:
         return self.made[i, j, n]
 
 
+def _splits_errors(traces: Sequence[_Trace], signals: Sequence[str]) -> bool:
+    """True when jsbsim-full's tracking errors dwarf the other plants' in any of the error `signals`: then every
+    error panel draws it on its own scale, so that the error column reads alike."""
+    for signal in (s for s in signals if s.endswith("_err_deg")):
+        peaks: dict[str, float] = {}
+        for trace in (t for t in traces if signal in t.frame):
+            peaks[trace.run.plant_model] = max(peaks.get(trace.run.plant_model, 0.0), _peak(trace, signal))
+        if needs_own_scale(peaks):
+            return True
+    return False
+
+
+def _groups(traces: Sequence[_Trace], signal: str, split: bool) -> list[list[_Trace]]:
+    """The runs of one panel, or, for a tracking error when `split`, two groups side by side: the other plants
+    and jsbsim-full on its own scale."""
+    present = [t for t in traces if signal in t.frame]
+    full = [t for t in present if t.run.plant_model == "jsbsim-full"]
+    if split and signal.endswith("_err_deg") and full and len(full) < len(present):
+        return [[t for t in present if t.run.plant_model != "jsbsim-full"], full]
+    return [present]
+
+
+def _command_handle() -> Line2D:
+    return Line2D([], [], label="command", **{k: v for k, v in COMMAND_STYLE.items() if k != "zorder"})
+
+
 def _grid_figure(rows: Sequence[Sequence[str | None]], traces: Sequence[_Trace], title: str, width: float,
                  row_height: float = 2.1, reuse: bool = False) -> tuple[_Built, tuple]:
     """(the built figure, its layout key): the signal grid of `traces`; with `reuse`, drawn into a kept figure
     of the same layout where there is one."""
+    split = _splits_errors(traces, [s for row in rows for s in row if s])
+    plan = {(i, j): [(group, _limits(group, signal)) for group in _groups(traces, signal, split)]
+            for i, row in enumerate(rows) for j, signal in enumerate(row) if signal is not None}
     handles = [Line2D([], [], color=t.color, ls=t.style, lw=LINE_WIDTH, label=t.label) for t in traces]
-    placeholders = handles + [Line2D([], [], label="command"), Line2D([], [], label="control limit")]
+    limits = _limit_handles([limit for cell in plan.values() for _, cell_limits in cell for limit in cell_limits])
     cells = tuple(tuple(signal is not None for signal in row) for row in rows)
-    built, key = _figure("grid", cells, (width, row_height * len(rows) + 1.1), placeholders, title,
-                         lambda fig, layout: _GridPanels(fig, layout, cells), reuse)
-    drawn = _Drawn()
-    for i, row in enumerate(rows):
-        for j, signal in enumerate(row):
-            if signal is None:
-                continue
-            groups = _groups(traces, signal)
-            axes = built.panels.cell(i, j, len(groups))
-            for ax, group in zip(axes, groups):
-                _draw_panel(ax, group, signal, drawn)
-                if len(groups) > 1:
-                    ax.set_title(", ".join(dict.fromkeys(t.run.plant_model for t in group))
-                                 + (" (own scale)" if ax is not axes[0] else ""), fontsize=8, loc="right", y=TITLE_Y)
-    if drawn.commands:
-        handles.append(Line2D([], [], label="command", **{k: v for k, v in COMMAND_STYLE.items() if k != "zorder"}))
-    if drawn.limits:
-        handles.append(Line2D([], [], label="control limit", **{k: v for k, v in _LIMIT_STYLE.items() if k != "zorder"}))
-    built.layout.legend(handles)
+    built, key = _figure("grid", cells, (width, row_height * len(rows) + 1.1), handles + [_command_handle()] + limits,
+                         title, lambda fig, layout: _GridPanels(fig, layout, cells), reuse)
+    commands = False
+    for (i, j), groups in plan.items():
+        axes = built.panels.cell(i, j, len(groups))
+        for ax, (group, cell_limits) in zip(axes, groups):
+            commands |= _draw_panel(ax, group, rows[i][j], cell_limits)
+            if len(groups) > 1:
+                ax.set_title(_group_title(group, ax is not axes[0]), fontsize=8, loc="right", y=TITLE_Y)
+    built.layout.legend(handles + ([_command_handle()] if commands else []) + limits)
     return built, key
 
 
@@ -244,11 +287,12 @@ def history_rows(outputs: Sequence[str]) -> list[list[str]]:
 
 
 def plot_history(results: Sequence[RunResult], path: str | Path | None = None, title: str = "",
-                 formats: Sequence[str] = ()):
+                 formats: Sequence[str] = (), plant_names: Mapping[str, str] | None = None):
     """The quantities of the paper's Fig. 2 (outputs, errors, controls, body rates, alpha) for one run or
-    overlaid runs of one case; saved to `path` (and `formats`, e.g. ('svg',)) if given, else returned."""
-    built, key = _grid_figure(history_rows(results[0].output_names), _traces(results), title, width=13.0,
-                              reuse=path is not None)
+    overlaid runs of one case; saved to `path` (and `formats`, e.g. ('svg',)) if given, else returned.
+    `plant_names` renames plants in the legend (F16.1's `paper` plant flies the identified F-16 model)."""
+    built, key = _grid_figure(history_rows(results[0].output_names), _traces(results, plant_names=plant_names), title,
+                              width=13.0, reuse=path is not None)
     if path is None:
         return built.fig
     _saved(key, built, path, formats)
@@ -264,14 +308,15 @@ def _error_axes(layout: FixedGrid, n_outputs: int, n_groups: int):
     return axes
 
 
-def plot_errors(results: Sequence[RunResult], path: str | Path | None, title: str = "", formats: Sequence[str] = ()):
+def plot_errors(results: Sequence[RunResult], path: str | Path | None, title: str = "", formats: Sequence[str] = (),
+                plant_names: Mapping[str, str] | None = None):
     """Tracking errors, one row per output (the layout of the paper's Figs. 1 and 3-6).
 
     The constant-speed plants share the left column; jsbsim-full, whose errors can be a thousand times
-    larger, gets a right column on its own scale.
+    larger, gets a right column on its own scale. `plant_names` renames plants in the legend.
     """
     outputs = results[0].output_names
-    traces = _traces(results)
+    traces = _traces(results, plant_names=plant_names)
     groups = [[t for t in traces if t.run.plant_model != "jsbsim-full"], [t for t in traces if t.run.plant_model == "jsbsim-full"]]
     groups = [g for g in groups if g]
     handles = [Line2D([], [], color=t.color, ls=t.style, lw=LINE_WIDTH, label=t.label) for t in traces]
@@ -279,13 +324,11 @@ def plot_errors(results: Sequence[RunResult], path: str | Path | None, title: st
     built, key = _figure("errors", cells, (6.5 * len(groups), 2.0 * len(outputs) + 1.1), handles, title,
                          lambda fig, layout: _error_axes(layout, len(outputs), len(groups)), path is not None)
     axes = built.panels
-    drawn = _Drawn()
     for j, group in enumerate(groups):
         for i, output in enumerate(outputs):
-            _draw_panel(axes[i][j], group, f"{output}_err_deg", drawn)
+            _draw_panel(axes[i][j], group, f"{output}_err_deg")
         if len(groups) > 1:
-            axes[0][j].set_title(", ".join(t.run.plant_model for t in group) + (" (own scale)" if j else ""), fontsize=9,
-                                 loc="right", y=TITLE_Y)
+            axes[0][j].set_title(_group_title(group, j > 0), fontsize=9, loc="right", y=TITLE_Y)
     built.layout.legend(handles)
     if path is None:
         return built.fig

@@ -23,19 +23,25 @@ from matplotlib.transforms import offset_copy  # noqa: E402
 from ..atomic import write_bytes_atomic  # noqa: E402
 from ..units import unit_of  # noqa: E402
 
-__all__ = ["plt", "PLANT_COLORS", "COMMAND_COLOR", "FIGURE_SUFFIXES", "plant_color", "run_styles", "symbol", "axis_label",
+__all__ = ["plt", "PLANT_COLORS", "COMMAND_COLOR", "COMMAND_STYLE", "LIMIT_STYLE", "SHARED_LIMIT_COLOR", "Y_MARGIN", "FIGURE_SUFFIXES", "plant_color", "run_styles", "symbol", "axis_label",
            "legend_strip", "needs_own_scale", "save_figure", "SPLIT_RATIO", "LINE_WIDTH", "FixedGrid", "compact_ticks",
            "fixed_labels", "TITLE_Y",
            "MAX_TICK_CHARS"]
 
 #: one colour per plant in every figure (state signals are told apart by panel, not by colour)
 PLANT_COLORS = {"paper": "#1f77b4", "jsbsim": "#d62728", "jsbsim-full": "#2ca02c", "jsbsim-aircraft": "#9467bd"}
-#: commands: thin, black, dashed, drawn above the runs
+#: commands: thin, black, dashed, drawn above the runs (no run is dashed: dashes mark reference lines)
 COMMAND_COLOR = "k"
 COMMAND_STYLE = dict(color=COMMAND_COLOR, lw=0.9, ls=(0, (4, 2.5)), zorder=5)
+#: control limits: thin long dashes in the colour of the plant whose limits they are (grey when shared)
+LIMIT_STYLE = dict(lw=0.9, ls=(0, (10, 3)), zorder=4)
+SHARED_LIMIT_COLOR = "0.45"
 LINE_WIDTH = 1.4
-#: runs of the same plant: solid, dashed, dotted, dash-dot (patterns long enough to show between points)
-_RUN_STYLES = ("-", (0, (6, 2.5)), (0, (1.2, 1.8)), (0, (7, 2, 1.5, 2)))
+#: runs of the same plant: solid, dotted, dash-dot, dash-dot-dot (patterns long enough to show between points;
+#: none a plain dash like the commands' and the limits')
+_RUN_STYLES = ("-", (0, (1.2, 1.8)), (0, (7, 2, 1.5, 2)), (0, (7, 2, 1.5, 2, 1.5, 2)))
+#: the room between the data and the panel's frame, a fraction of the data's range above and below
+Y_MARGIN = 0.1
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 #: panel titles at a fixed height (matplotlib would otherwise measure the panel's tick labels at every draw to lift a
 #: title above an offset text; FixedGrid leaves a row gap for either, the title on the right, the offset on the left)
@@ -57,7 +63,7 @@ def plant_color(model: str) -> str:
 
 
 def run_styles(plants: Sequence[str]) -> list[str | tuple]:
-    """One line style per run: the first run of each plant solid, further runs of that plant dashed, dotted, ..."""
+    """One line style per run: the first run of each plant solid, further runs of that plant dotted, dash-dot, ..."""
     seen: Counter[str] = Counter()
     styles = []
     for plant in plants:
