@@ -358,3 +358,36 @@ def test_the_command_is_dashed_like_no_run_in_compare(runs):
     assert command not in patterns and not dashed, (command, patterns)
     plt.close(fig)
 
+
+def test_the_ecdf_names_its_pass_bound():
+    from jsb_npc.report.study_figures import PASS_BOUND_LABEL, plot_ecdf
+
+    table = pd.DataFrame({"e_max_theta_deg": [0.1, 0.5, 2.0], "e_max_beta_deg": [0.2, 0.3, 0.4]})
+    fig = plot_ecdf(table, ("theta", "beta"), None, (1.0, 0.5))
+    labels = [t.get_text() for legend in fig.legends for t in legend.get_texts()]
+    assert labels == [PASS_BOUND_LABEL] and "pass bound" in PASS_BOUND_LABEL
+    assert all(line.get_label() == PASS_BOUND_LABEL for ax in fig.axes for line in ax.lines if line.get_xdata()[0] ==
+               line.get_xdata()[-1])
+    plt.close(fig)
+
+
+def test_heat_map_axes_carry_their_units():
+    from jsb_npc.report.study_figures import grid_axis_label, plot_pass_heatmap
+
+    rates = pd.DataFrame([dict(**{"plant.speed_offset_pct": s, "plant.throttle": t}, passed=1, runs=2)
+                          for s in (-10.0, 0.0) for t in ("trim", "idle")])
+    fig = plot_pass_heatmap(rates, ["plant.speed_offset_pct", "plant.throttle"], None)
+    ax = fig.axes[0]
+    assert ax.get_ylabel() == "plant.speed_offset_pct (%)" and ax.get_xlabel() == "plant.throttle"
+    plt.close(fig)
+    assert grid_axis_label("controller.q0", [1.0, 100.0]) == "controller.q0 (-)"
+    assert grid_axis_label("duration_s", [5, 10]) == "duration_s (s)"
+    assert grid_axis_label("controller.scheduled", [False, True]) == "controller.scheduled"
+
+
+def test_worst_case_orders_the_controls_as_every_table(runs):
+    """Issue 22: the worst case's controls were ordered by output (elevator, rudder, aileron)."""
+    fig = plot_worst_case(runs["full"], "Worst case", None)
+    labels = [ax.get_ylabel() for ax in fig.axes if ax.get_visible()]
+    assert labels[-3:] == [axis_label(f"{c}_deg") for c in ("aileron", "rudder", "elevator")]
+    plt.close(fig)

@@ -13,10 +13,16 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from ..aircraft.model import CONTROL_NAMES
 from ..runs.result import RunResult
-from .figures import PRIMARY_CONTROL, signal_grid
+from ..units import unit_of
+from .figures import signal_grid
 from .style import axis_label, legend_strip, plt, save_figure
 
-__all__ = ["plot_speed_grid", "plot_worst_case", "SERIES_STYLES", "plot_ecdf", "plot_sensitivity", "plot_pass_heatmap"]
+__all__ = ["plot_speed_grid", "plot_worst_case", "SERIES_STYLES", "plot_ecdf", "plot_sensitivity", "plot_pass_heatmap",
+           "grid_axis_label", "PASS_BOUND_LABEL"]
+
+#: the legend text of the ECDF's pass-bound lines
+PASS_BOUND_LABEL = "pass bound (the study's [pass] e_max_deg)"
+_BOUND_STYLE = dict(color="#d62728", ls=(0, (4, 2.5)), lw=1.0)
 
 #: colour = controller variant (not a plant colour: every run of the study is on jsbsim-full), marker and line
 #: = design condition. Design FC1 is drawn under FC2 as a wide translucent line with open squares, so where the
@@ -72,17 +78,17 @@ def plot_speed_grid(table: pd.DataFrame, outputs: Sequence[str], throttles: Sequ
 
 
 def plot_worst_case(result: RunResult, title: str, path: Path | None, formats: Sequence[str] = ()):
-    """The worst run: airspeed, dynamic pressure and load factor; each output's error; the control surfaces
-    (each output's main control below its error) with the limits the law applied. Saved or returned."""
-    outputs = result.output_names
-    rows = [["V_fps", "qbar_psf", "nz_g"], [f"{o}_err_deg" for o in outputs],
-            [f"{PRIMARY_CONTROL.get(o, CONTROL_NAMES[i])}_deg" for i, o in enumerate(outputs)]]
+    """The worst run: airspeed, dynamic pressure and load factor; each output's error; the control surfaces in
+    the order of every table (aileron, rudder, elevator) with the limits the law applied. Saved or returned."""
+    rows = [["V_fps", "qbar_psf", "nz_g"], [f"{o}_err_deg" for o in result.output_names],
+            [f"{c}_deg" for c in CONTROL_NAMES]]
     fig = signal_grid([result], rows, title, width=12.0, row_height=2.3)
     return fig if path is None else save_figure(fig, path, formats)
 
 
-def plot_ecdf(table: pd.DataFrame, outputs: Sequence[str], path: Path, bounds: Sequence[float] | None = None) -> Path:
-    """The empirical distribution of e_max per output over a study's runs (log x), the pass bound dashed."""
+def plot_ecdf(table: pd.DataFrame, outputs: Sequence[str], path: Path | None, bounds: Sequence[float] | None = None):
+    """The empirical distribution of e_max per output over a study's runs (log x), the pass bound dashed and named
+    in the legend. Saved to `path`, or returned."""
     fig, axes = plt.subplots(1, len(outputs), figsize=(3.6 * len(outputs) + 0.6, 3.2), squeeze=False, layout="constrained")
     for j, output in enumerate(outputs):
         ax = axes[0][j]
@@ -92,14 +98,16 @@ def plot_ecdf(table: pd.DataFrame, outputs: Sequence[str], path: Path, bounds: S
             if values.min() > 0:
                 ax.set_xscale("log")
         if bounds is not None:
-            ax.axvline(bounds[j], color="#d62728", ls=(0, (4, 2.5)), lw=1.0, label="pass bound")
+            ax.axvline(bounds[j], label=PASS_BOUND_LABEL, **_BOUND_STYLE)
         ax.set_xlabel(axis_label(f"{output}_err_deg", prefix="peak "), fontsize=9)
         ax.set_ylim(0, 1.02)
         ax.grid(True, which="both", alpha=0.25)
         if j == 0:
             ax.set_ylabel("fraction of runs", fontsize=9)
+    if bounds is not None:
+        legend_strip(fig, [Line2D([], [], label=PASS_BOUND_LABEL, **_BOUND_STYLE)])
     fig.suptitle(f"Distribution of the peak tracking error ({len(table)} runs)", fontsize=11)
-    return save_figure(fig, path)
+    return fig if path is None else save_figure(fig, path)
 
 
 def plot_sensitivity(table: pd.DataFrame, outputs: Sequence[str], parameters: Sequence[str], path: Path) -> Path | None:
@@ -137,8 +145,19 @@ def plot_sensitivity(table: pd.DataFrame, outputs: Sequence[str], parameters: Se
     return save_figure(fig, path)
 
 
-def plot_pass_heatmap(rates: pd.DataFrame, axes_names: Sequence[str], path: Path) -> Path | None:
-    """Pass rate over the first two grid axes (the others pooled), each cell annotated in %."""
+def grid_axis_label(key: str, levels: Sequence) -> str:
+    """A grid axis's label with the unit of its numbers: 'plant.speed_offset_pct (%)', 'controller.q0 (-)'
+    (a number without a unit suffix); named levels (design_fc: FC1, FC2) keep the key alone."""
+    if not all(isinstance(v, (int, float, np.number)) and not isinstance(v, bool) for v in levels):
+        return key
+    name = key.rsplit(".", 1)[-1]
+    unit = "%" if name.endswith("_pct") else unit_of(name)
+    return f"{key} ({unit.replace('^2', '$^2$')})"
+
+
+def plot_pass_heatmap(rates: pd.DataFrame, axes_names: Sequence[str], path: Path | None):
+    """Pass rate over the first two grid axes (the others pooled), each cell annotated in %, the axes labelled
+    with their units. Saved to `path` (None without grid axes), or returned."""
     if not axes_names:
         return None
     rows_axis = axes_names[0]
@@ -162,9 +181,9 @@ def plot_pass_heatmap(rates: pd.DataFrame, axes_names: Sequence[str], path: Path
                 ax.text(j, i, f"{grid[i, j]:.0f}", ha="center", va="center", fontsize=9)
     ax.set_yticks(range(len(row_levels)), [str(v) for v in row_levels], fontsize=8)
     ax.set_xticks(range(len(col_levels)), [str(v) for v in col_levels], fontsize=8)
-    ax.set_ylabel(rows_axis, fontsize=9)
+    ax.set_ylabel(grid_axis_label(rows_axis, row_levels), fontsize=9)
     if cols_axis:
-        ax.set_xlabel(cols_axis, fontsize=9)
+        ax.set_xlabel(grid_axis_label(cols_axis, col_levels), fontsize=9)
     fig.colorbar(image, ax=ax, label="pass rate (%)")
     fig.suptitle("Pass rate over the grid" + (" (other axes pooled)" if len(axes_names) > 2 else ""), fontsize=11)
-    return save_figure(fig, path)
+    return fig if path is None else save_figure(fig, path)
