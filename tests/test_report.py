@@ -11,7 +11,8 @@ import pytest
 from jsb_npc import load_case
 from jsb_npc.report.document import Heading, Paragraph, anchor, contents, to_html, to_markdown
 from jsb_npc.report.numbers import fixed, fmt, verbatim
-from jsb_npc.report.summary import CaseRuns, case_table, overview_table, summary_sentences
+from jsb_npc.report.summary import (PRINTED, CaseRuns, case_table, figure_plant_names, overview_table,
+                                    summary_sentences)
 
 
 @pytest.mark.parametrize("value, text", [(20.97, "20.97"), (1.229, "1.229"), (3.0, "3"), (0.007, "0.007"),
@@ -65,10 +66,10 @@ def test_summary_states_the_largest_differences_with_numbers(cases):
 def test_tables_quote_the_paper_and_leave_cells_empty(cases):
     overview = overview_table(cases)
     rows = {tuple(r[:2]): r for r in overview.rows}
-    assert rows[("[A1.2](#a12)", "printed")][2:5] == ["0.016", "0.048", "0.007"]
-    assert rows[("[A1.2](#a12)", "printed")][8:11] == ["9.47", "20.97", "17.49"]
-    assert rows[("[R1](#r1)", "printed")][2:] == [""] * 12  # the paper prints nothing for R1
-    printed = [r for r in overview.rows if r[1] == "printed"]
+    assert rows[("[A1.2](#a12)", PRINTED)][2:5] == ["0.016", "0.048", "0.007"]
+    assert rows[("[A1.2](#a12)", PRINTED)][8:11] == ["9.47", "20.97", "17.49"]
+    assert rows[("[R1](#r1)", PRINTED)][2:] == [""] * 12  # the paper prints nothing for R1
+    printed = [r for r in overview.rows if r[1] == PRINTED]
     assert all(r[5:8] == ["", "", ""] and r[-3:] == ["", "", ""] for r in printed)  # no printed speed, n_z, t >= 1 s
     assert "e_max θ / α, t ≥ 1 s" in overview.header and "min speed change (%)" in overview.header
     a14 = {r[0]: r for r in case_table(cases[2]).rows}
@@ -83,3 +84,28 @@ def test_contents_link_to_the_html_ids(tmp_path):
     page = to_html([toc, *blocks], tmp_path, "t")
     assert '<h2 id="a13b">' in page and '<a href="#a13b">A1.3b</a>' in page
     assert "- [A1.3b](#a13b)" in to_markdown([toc]) and anchor("Trim of `jsbsim-full`") == "trim-of-jsbsim-full"
+
+
+def test_the_printed_values_and_our_run_of_the_paper_model_are_told_apart(cases):
+    """Issue 22: the row `paper` (our run of the paper's model) sat under `printed` with nothing to tell them
+    apart."""
+    overview = overview_table(cases)
+    page = to_markdown([overview])
+    assert overview.header[1] == "values"
+    assert "| [A1.2](#a12) | printed in the paper | 0.016 |" in page
+    labels = [r[1] for r in overview.rows]
+    assert labels[:3] == ["printed in the paper", "this run on `paper` (paper model)", "this run on `jsbsim`"]
+    assert "printed" not in " ".join(label for label in labels if label != PRINTED)
+    assert case_table(cases[0]).header[1:3] == ["printed in the paper", "this run on `paper` (paper model)"]
+
+
+def test_f16_paper_plant_is_called_the_identified_f16_model():
+    """Issue 22: F16.1's '[paper]' meant the model identified from the F-16."""
+    f16 = _case("F16.1", paper=_metrics((0.004, 0.01, 0.011), (15.3, 6.87, 5.0)),
+                **{"jsbsim-aircraft": _metrics((0.043, 0.021, 0.084), (15.3, 7.24, 5.29))})
+    assert [r[1] for r in overview_table([f16]).rows] == [
+        "printed in the paper", "this run on `paper` (identified F-16 model)", "this run on `jsbsim-aircraft`"]
+    assert case_table(f16).header[2] == "this run on `paper` (identified F-16 model)"
+    assert figure_plant_names(load_case("F16.1")) == {"paper": "identified F-16 model"}
+    assert figure_plant_names(load_case("A1.2")) == {}  # a paper case keeps its plants' names in the figures
+

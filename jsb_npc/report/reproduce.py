@@ -27,7 +27,7 @@ from .agreement import max_kinematic_gap, max_state_difference
 from .document import Block, Heading, Image, Paragraph, Table, contents, literal, to_html, to_markdown
 from .figures import plot_errors, plot_history
 from .numbers import fixed, fmt
-from .summary import SYMBOL, CaseRuns, case_table, overview_table, summary_sentences
+from .summary import PRINTED, SYMBOL, CaseRuns, case_table, figure_plant_names, overview_table, summary_sentences
 
 __all__ = ["reproduce", "DEFAULT_PLANTS", "RECONSTRUCTION_NOTE", "HISTORY_EVERY", "HISTORY_FORMAT", "case_plants"]
 
@@ -93,9 +93,12 @@ def _run_case(case: str, plants: Sequence[str], out_dir: Path, overrides: Sequen
         result.save(out_dir, folder=run_directory_name(result.name, result.plant_model), **_saving(history))
     errors_png, panels_png = _figure_names(base)
     figures = out_dir / "figures"
-    plot_errors(results, figures / errors_png, title=f"{case}: tracking errors", formats=figure_formats)
-    plot_history(results, figures / panels_png, title=f"{case}: " + ", ".join(r.plant_model for r in results),
-                 formats=figure_formats)
+    names = figure_plant_names(base)
+    plot_errors(results, figures / errors_png, title=f"{case}: tracking errors", formats=figure_formats,
+                plant_names=names)
+    plot_history(results, figures / panels_png, title=f"{case}: " + ", ".join(names.get(r.plant_model, r.plant_model)
+                                                                              for r in results),
+                 formats=figure_formats, plant_names=names)
     outcome = {"case": base.name, "base": base, "results": results, "agreement": {},
                "figures": (errors_png, panels_png)}
     by_model = {r.plant_model: r for r in results}
@@ -162,8 +165,9 @@ def _aircraft_blocks(base: Scenario, agreement: dict) -> list[Block]:
         Paragraph(f"The plant is the JSBSim aircraft `{base.plant.aircraft}` (its own engines and FCS, speed free), trimmed "
                   f"in level flight at Mach {fc.mach:g}, {fc.altitude_ft:g} ft; the controller's design model is "
                   f"`{fc.name}`, identified from that aircraft ({p.get('aircraft', '?')}): {p.get('trim', '')}. "
-                  f"Controls: {p.get('controls', '')}; settings: {p.get('settings', 'none')}. The `paper` column flies "
-                  "the identified model itself (constant speed)."),
+                  f"Controls: {p.get('controls', '')}; settings: {p.get('settings', 'none')}. The column of the `paper` "
+                  f"plant flies this identified model itself (constant speed): the figures call it the "
+                  f"{figure_plant_names(base)['paper']}."),
         Paragraph("Identified derivatives beside FC1's (rad, s), with the fit over three step sizes:")]
     rows = []
     for name in DERIVATIVE_NAMES:
@@ -202,9 +206,11 @@ def _case_blocks(outcome: dict, case_runs: CaseRuns) -> list[Block]:
     panels_caption = (f"{case}: the quantities of the paper's Fig. 2, one per panel: each output with its command "
                       "beside its error and its main control; body rates; the other attitude angle, airspeed and load "
                       "factor" + (" (this is Fig. 2's case)" if n == 2 else ""))
+    names = figure_plant_names(base)
     blocks += [Image(f"figures/{errors_png}", errors_caption), Image(f"figures/{panels_png}", panels_caption),
-               Paragraph("Run folders: " + ", ".join(f"[{r.plant_model}]({run_directory_name(r.name, r.plant_model)}/)"
-                                                     for r in results))]
+               Paragraph("Run folders: " + ", ".join(
+                   f"[{r.plant_model}" + (f" ({names[r.plant_model]})" if r.plant_model in names else "")
+                   + f"]({run_directory_name(r.name, r.plant_model)}/)" for r in results))]
     return blocks
 
 
@@ -308,8 +314,14 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     meta = run_metadata()
     sections: list[Block] = [
         Heading(2, "Overview"),
-        Paragraph(f"Every case on every plant; the paper's printed values in the first row of each case, 'printed' "
-                  f"(an empty cell where the paper prints none). Peak absolute values in deg: e_max over the whole run "
+        Paragraph(f"Every case on every plant. Two kinds of row: each case's first row, '{PRINTED}', quotes the "
+                  "maxima e_m and u_m the paper publishes for it, verbatim (an empty cell where it prints none); the "
+                  "rows 'this run on `plant`' are this report's simulations. 'this run on `paper` (paper model)' is our "
+                  "run of the paper's own model on the reconstructed aircraft data, so its difference from the printed "
+                  "row measures the reconstruction, not the plant"
+                  + "".join(f"; {c.name}'s `paper` plant flies the {figure_plant_names(c.scenario)['paper']}"
+                            for c in case_runs if figure_plant_names(c.scenario))
+                  + ". Peak absolute values in deg: e_max over the whole run "
                   f"(t = 0 included), e_max from t = {TRANSIENT_S:g} s after the initial transient, u_max of the "
                   "controls (δa aileron, δr rudder, δe elevator). Outputs are (θ, β, φ) except R1 (α, β, φ). Speed "
                   "change: the lowest airspeed in % of the initial one."),

@@ -14,11 +14,38 @@ from ..scenario.schema import Scenario
 from .document import Table, anchor
 from .numbers import fixed, fmt, verbatim
 
-__all__ = ["CaseRuns", "overview_table", "case_table", "summary_sentences", "SYMBOL"]
+__all__ = ["CaseRuns", "overview_table", "case_table", "summary_sentences", "SYMBOL", "PRINTED", "plant_name",
+           "run_label", "figure_plant_names"]
 
 SYMBOL = {"theta": "θ", "beta": "β", "phi": "φ", "alpha": "α", "aileron": "δa", "rudder": "δr", "elevator": "δe"}
 _WORDS = {"theta": "pitch-attitude", "beta": "sideslip", "phi": "roll-angle", "alpha": "angle-of-attack"}
-_PLANT_WORDS = {"paper": "the paper model", "jsbsim": "JSBSim", "jsbsim-full": "jsbsim-full"}
+#: the label of the paper's own numbers in every table (the rows of this report's runs are `run_label`'s)
+PRINTED = "printed in the paper"
+#: how a reader calls a JSBSim aircraft (`plant.aircraft`)
+_AIRCRAFT_TITLES = {"f16": "F-16"}
+
+
+def plant_name(case: Scenario, plant: str) -> str:
+    """What `plant` flies in `case`, for a reader: 'paper model' (our run of the paper's model on the
+    reconstructed data), 'identified F-16 model' (the paper plant of an aircraft case such as F16.1: the model
+    identified from the aircraft), 'JSBSim' (the paper's derivatives), else the plant's name."""
+    if plant == "paper" and case.plant.model == "jsbsim-aircraft":
+        aircraft = str(case.plant.aircraft)
+        return f"identified {_AIRCRAFT_TITLES.get(aircraft, aircraft)} model"
+    return {"paper": "paper model", "jsbsim": "JSBSim"}.get(plant, plant)
+
+
+def run_label(case: Scenario, plant: str) -> str:
+    """A table's label of this report's run of `case` on `plant`: 'this run on `paper` (paper model)',
+    'this run on `jsbsim-full`'."""
+    name = plant_name(case, plant)
+    return f"this run on `{plant}`" + (f" ({name})" if plant == "paper" else "")
+
+
+def figure_plant_names(case: Scenario) -> dict[str, str]:
+    """The plants a case's figures rename in their legends: an aircraft case's `paper` plant is the identified
+    model; the others keep the plant's name."""
+    return {"paper": plant_name(case, "paper")} if case.plant.model == "jsbsim-aircraft" else {}
 
 
 @dataclass
@@ -56,18 +83,19 @@ def _position_names(cases: Sequence[CaseRuns]) -> list[str]:
 
 def overview_table(cases: Sequence[CaseRuns]) -> Table:
     """Every case x plant: e_max, e_max after the transient, u_max, status, speed change, peak load factor; the
-    paper's printed values in the row above each case's runs (empty where the paper prints nothing)."""
+    paper's printed values ('printed in the paper') in the row above each case's runs ('this run on `paper`
+    (paper model)', ...), empty where the paper prints nothing."""
     outputs = _position_names(cases)
-    header = (["case", "plant"] + [f"e_max {o}" for o in outputs] + [f"e_max {o}, t ≥ {TRANSIENT_S:g} s" for o in outputs]
+    header = (["case", "values"] + [f"e_max {o}" for o in outputs] + [f"e_max {o}, t ≥ {TRANSIENT_S:g} s" for o in outputs]
               + [f"u_max {SYMBOL[c]}" for c in CONTROL_NAMES] + ["status", "min speed change (%)", "peak n_z (g)"])
     rows, starts = [], []
     blank = [""] * len(outputs)
     for case in cases:
         starts.append(len(rows))
-        rows.append([f"[{case.name}](#{anchor(case.name)})", "printed",
+        rows.append([f"[{case.name}](#{anchor(case.name)})", PRINTED,
                      *(verbatim(v) for v in case.printed("e")), *blank, *(verbatim(v) for v in case.printed("u")), "", "", ""])
         for plant, m in case.metrics.items():
-            rows.append(["", f"`{plant}`", *(fmt(m["e_max_deg"][o]) for o in case.scenario.outputs),
+            rows.append(["", run_label(case.scenario, plant), *(fmt(m["e_max_deg"][o]) for o in case.scenario.outputs),
                          *(fmt(m["e_max_from_1s_deg"][o]) for o in case.scenario.outputs),
                          *(fmt(m["u_max_deg"][c]) for c in CONTROL_NAMES), case.runs[plant].status,
                          fixed(m["speed_change_pct"], 1), fmt(m["nz_max_g"])])
@@ -90,7 +118,7 @@ def case_table(case: CaseRuns) -> Table:
     rows.append(["peak load factor n_z (g)", ""] + [fmt(m["nz_max_g"]) for m in metrics])
     rows.append(["time at a control limit (s)", ""] + [fixed(m["t_at_limit_s"], 2) for m in metrics])
     rows.append(["status", ""] + [case.runs[p].status for p in plants])
-    return Table(["quantity", "printed in the paper"] + [f"plant `{p}`" for p in plants], rows)
+    return Table(["quantity", PRINTED] + [run_label(case.scenario, p) for p in plants], rows)
 
 
 def _pct(ours: float, theirs: float) -> float:
