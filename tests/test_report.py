@@ -4,6 +4,7 @@ no runs)."""
 
 from __future__ import annotations
 
+import re
 from types import SimpleNamespace
 
 import pytest
@@ -55,10 +56,10 @@ def cases():
 
 def test_summary_states_the_largest_differences_with_numbers(cases):
     text = " ".join(summary_sentences(cases, {}))
-    assert "elevator peak: twice the paper's in A1.1 (24.4 against 12.24 deg)" in text
-    assert "18-41 % above the paper's in the other cases" in text  # 30.2/25.55 and 24.7/17.49
-    assert "A2.1's aileron peak goes from 10.9 deg (paper model) to 19.6 deg (JSBSim, +80 %)" in text
-    assert "sideslip error changes most (A2.1, 0.024 to 0.26 deg)" in text
+    assert "elevator peak: twice the printed value in A1.1 (24.4 against 12.24 deg printed)" in text
+    assert "18-41 % above the printed values in the other cases" in text  # 30.2/25.55 and 24.7/17.49
+    assert "A2.1's aileron peak goes from 10.9 deg on the paper model to 19.6 deg on JSBSim (+80 %)" in text
+    assert "sideslip error β changes most: in A2.1 from 0.024 deg on the paper model to 0.264 deg on JSBSim" in text
     assert "barely" not in text
     assert "A1.4's e_max is its initial error; from t = 1 s on its peak errors are 0.22 deg in θ" in text
 
@@ -109,3 +110,33 @@ def test_f16_paper_plant_is_called_the_identified_f16_model():
     assert figure_plant_names(load_case("F16.1")) == {"paper": "identified F-16 model"}
     assert figure_plant_names(load_case("A1.2")) == {}  # a paper case keeps its plants' names in the figures
 
+
+def _sentences(text: str) -> list[str]:
+    return re.split(r"(?<=\.)\s+(?=[A-Z])", text)
+
+
+def test_summary_compares_one_output_across_two_named_plants_per_sentence(cases):
+    """Issue 22: 'changes by at most 0.0054 deg in θ (A1.1, 1.2 to 1.2 deg)'; each comparison of the paper
+    model with JSBSim is now a sentence of its own, naming one output, both plants and the unit, its two values
+    at enough decimals to differ."""
+    cases[0].metrics["jsbsim"]["e_max_deg"]["theta"] = 1.1854
+    paragraph = next(t for t in summary_sentences(cases, {}) if t.startswith("From the paper model to JSBSim"))
+    sentences = _sentences(paragraph)
+    assert len(sentences) == 3  # theta, beta, phi (R1, the only case with alpha, has no JSBSim run here)
+    for sentence in sentences:
+        assert len({ch for ch in sentence if ch in "θβφα"}) == 1, sentence
+        assert "deg on the paper model" in sentence and "deg on JSBSim" in sentence, sentence
+        shown = re.search(r"from ([\d.]+) deg on the paper model to ([\d.]+) deg", sentence).groups()
+        assert shown[0] != shown[1], sentence
+    assert ("The peak of the pitch-attitude error θ changes by at most 0.005 deg: in A1.1 from 1.180 deg on the "
+            "paper model to 1.185 deg on JSBSim.") in sentences
+
+
+def test_full_aircraft_sentence_compares_the_same_output_on_both_plants(cases):
+    """Issue 22: jsbsim-full's largest peak error (φ) was set against the paper model's largest (β)."""
+    cases[0].metrics["jsbsim-full"] = _metrics((4.53, 6.27, 6.57), (25.0, 30.0, 24.6), dv=-37.6)
+    cases[0].runs["jsbsim-full"] = SimpleNamespace(status="tracking_lost")
+    text = summary_sentences(cases, {})[-1]
+    assert "roll-angle error φ in A1.1: 6.57 deg on jsbsim-full, against 0.876 deg on the paper model." in text
+    assert "1.54" not in text  # the paper model's beta peak, the largest of its outputs
+    assert "1 run did not end ok (A1.1 tracking_lost)." in text

@@ -4,6 +4,7 @@ runs of this report, the printed values quoted verbatim)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
@@ -129,21 +130,37 @@ def _signed_pct(value: float) -> str:
     return f"{'+' if value >= 0 else '-'}{abs(value):.0f} %"
 
 
-def _relative(ours: float, theirs: float) -> str:
-    """'twice the paper's', '1.6 times the paper's', '41 % below the paper's'."""
-    ratio = ours / theirs
+def _relative(ours: float, printed: float) -> str:
+    """'twice the printed value', '1.6 times the printed value', '41 % below the printed value'."""
+    ratio = ours / printed
     if ratio >= 1.5:
-        return "twice the paper's" if round(ratio, 1) == 2.0 else f"{ratio:.1f} times the paper's"
-    return f"{abs(_pct(ours, theirs)):.0f} % {'above' if ratio >= 1 else 'below'} the paper's"
+        return "twice the printed value" if round(ratio, 1) == 2.0 else f"{ratio:.1f} times the printed value"
+    return f"{abs(_pct(ours, printed)):.0f} % {'above' if ratio >= 1 else 'below'} the printed value"
 
 
 def _pct_span(lo: float, hi: float) -> str:
-    """'18-41 % above the paper's', '4 % below to 34 % above the paper's'."""
+    """'18-41 % above the printed values', '4 % below to 34 % above the printed values'."""
     if lo >= 0 or hi <= 0:
         a, b = sorted((abs(lo), abs(hi)))
         word = "above" if lo >= 0 else "below"
-        return f"{a:.0f} % {word} the paper's" if f"{a:.0f}" == f"{b:.0f}" else f"{a:.0f}-{b:.0f} % {word} the paper's"
-    return f"from {abs(lo):.0f} % below to {hi:.0f} % above the paper's"
+        span = f"{a:.0f}" if f"{a:.0f}" == f"{b:.0f}" else f"{a:.0f}-{b:.0f}"
+        return f"{span} % {word} the printed values"
+    return f"from {abs(lo):.0f} % below to {hi:.0f} % above the printed values"
+
+
+def _pair(a: float, b: float) -> tuple[str, str, str]:
+    """(a, b, |b - a|) in deg at one number of decimals: enough for 3 significant digits of the larger and for
+    the difference to show (1.180, 1.185, 0.005, not 1.2 to 1.2)."""
+    big, diff = max(abs(a), abs(b)), abs(b - a)
+    decimals = max(0, 2 - math.floor(math.log10(big))) if big > 0 else 0
+    while diff > 0 and decimals < 9 and abs(abs(round(b, decimals) - round(a, decimals)) - diff) > 0.25 * diff:
+        decimals += 1
+    return fixed(a, decimals), fixed(b, decimals), fixed(diff, decimals)
+
+
+def _output_name(output: str) -> str:
+    """'the pitch-attitude error θ'."""
+    return f"the {_WORDS.get(output, output)} error {SYMBOL.get(output, output)}"
 
 
 def _tracking(cases: Sequence[CaseRuns]) -> list[CaseRuns]:
@@ -153,7 +170,7 @@ def _tracking(cases: Sequence[CaseRuns]) -> list[CaseRuns]:
 
 def _against_printed(cases: Sequence[CaseRuns]) -> list[str]:
     """Paper model against the printed peaks: per control the largest difference and the range of the others;
-    the tracking error furthest from its printed value."""
+    the tracking errors furthest below and above their printed values (one comparison per sentence)."""
     text = []
     with_print = [c for c in cases if "paper" in c.metrics and c.scenario.reference.get("u_max_deg")]
     if not with_print:
@@ -168,9 +185,10 @@ def _against_printed(cases: Sequence[CaseRuns]) -> list[str]:
     for k, (control, pairs) in enumerate(controls):
         pairs = sorted(pairs, key=lambda t: -abs(_pct(t[1], t[2])))
         (case, ours, printed), rest = pairs[0], pairs[1:]
-        lead = ("Against the printed peaks, the paper model's largest difference is in the" if k == 0 else "The")
+        lead = ("Against the printed peaks, the paper model's largest difference is in the" if k == 0
+                else "On the paper model, the")
         sentence = (f"{lead} {control} peak: {_relative(ours, printed)} in {case} ({fmt(ours)} against "
-                    f"{verbatim(printed)} deg)")
+                    f"{verbatim(printed)} deg printed)")
         if rest:
             others = [_pct(o, p) for _, o, p in rest]
             sentence += f", {_pct_span(min(others), max(others))} in the other cases with a printed value"
@@ -179,37 +197,45 @@ def _against_printed(cases: Sequence[CaseRuns]) -> list[str]:
               if c.scenario.reference.get("group") != "initial-error" for i, o in enumerate(c.scenario.outputs)
               if c.printed("e")[i]]
     if errors:
-        smaller = min(errors, key=lambda t: t[2] / t[3])
-        larger = max(errors, key=lambda t: t[2] / t[3])
         initial = [c.name for c in with_print if c.scenario.reference.get("group") == "initial-error"]
         aside = f" ({', '.join(initial)}: initial errors, left out)" if initial else ""
-        text.append(f"Of the printed peak errors{aside}, ours is furthest below "
-                    f"in {smaller[0]} {SYMBOL.get(smaller[1], smaller[1])} ({fmt(smaller[2])} against {verbatim(smaller[3])}"
-                    f" deg) and furthest above in {larger[0]} {SYMBOL.get(larger[1], larger[1])} ({fmt(larger[2])} "
-                    f"against {verbatim(larger[3])} deg): the reconstructed data set the numbers, not only the law.")
+        for k, (case, output, ours, printed) in enumerate((min(errors, key=lambda t: t[2] / t[3]),
+                                                          max(errors, key=lambda t: t[2] / t[3]))):
+            where = "below" if k == 0 else "above"
+            lead = f"Of the printed peak errors{aside}, the paper model's" if k == 0 else "It"
+            text.append(f"{lead} is furthest {where} its printed value in {case}'s {_output_name(output)[4:]}: {fmt(ours)} deg "
+                        f"against {verbatim(printed)} deg printed.")
+        text.append("The reconstructed data set the numbers, not only the law.")
     return [" ".join(text)] if text else []
 
 
 def _jsbsim_changes(cases: Sequence[CaseRuns], agreement: Mapping[str, dict]) -> list[str]:
-    """Paper model -> JSBSim: the largest change of each quantity, with its numbers."""
+    """Paper model -> JSBSim: per output the largest change of its peak error, per control the changes of
+    10 % or more, one sentence each with both plants' values."""
     both = [c for c in _tracking(cases) if {"paper", "jsbsim"} <= set(c.metrics)]
     if not both:
         return []
-    changes = []  # (abs change, text)
-    by_output: dict[str, tuple[float, str]] = {}
+    by_output: dict[str, tuple[float, str, float, float]] = {}  # output -> (change, case, paper, jsbsim)
     for c in both:
         a, b = c.metrics["paper"], c.metrics["jsbsim"]
         for o in c.scenario.outputs:
             d = abs(b["e_max_deg"][o] - a["e_max_deg"][o])
-            if d > by_output.get(o, (-1.0, ""))[0]:
-                by_output[o] = (d, f"{c.name}, {fmt(a['e_max_deg'][o], 2)} to {fmt(b['e_max_deg'][o], 2)} deg")
-    grown = max(by_output, key=lambda o: by_output[o][0])
-    text = [f"On JSBSim with the paper's derivatives the {_WORDS.get(grown, grown)} error changes most ("
-            f"{by_output[grown][1]})."]
-    others = [o for o in by_output if o != grown]
-    if others:
-        text[-1] += (" The other peak errors change by at most " + ", ".join(
-            f"{fmt(by_output[o][0], 2)} deg in {SYMBOL.get(o, o)} ({by_output[o][1]})" for o in others) + ".")
+            if d > by_output.get(o, (-1.0,))[0]:
+                by_output[o] = (d, c.name, a["e_max_deg"][o], b["e_max_deg"][o])
+    order = sorted(by_output, key=lambda o: -by_output[o][0])
+    sentences = []
+    for k, o in enumerate(order):
+        _, case, a, b = by_output[o]
+        shown_a, shown_b, change = _pair(a, b)
+        if k == 0:
+            sentences.append(f"From the paper model to JSBSim (the same derivatives, exact kinematics) the peak of "
+                             f"{_output_name(o)} changes most: in {case} from {shown_a} deg on the paper model to "
+                             f"{shown_b} deg on JSBSim.")
+        else:
+            sentences.append(f"The peak of {_output_name(o)} changes by at most {change} deg: in {case} from "
+                             f"{shown_a} deg on the paper model to {shown_b} deg on JSBSim.")
+    text = [" ".join(sentences)]
+    changes = []
     for c in both:
         a, b = c.metrics["paper"], c.metrics["jsbsim"]
         for control in CONTROL_NAMES:
@@ -218,11 +244,10 @@ def _jsbsim_changes(cases: Sequence[CaseRuns], agreement: Mapping[str, dict]) ->
     changes.sort(reverse=True)
     top = [ch for ch in changes if ch[0] >= 10.0][:3]
     if top:
-        text.append("The control peaks move more: " + "; ".join(
-            f"{case}'s {control} peak goes from {fmt(a)} deg (paper model) to {fmt(b)} deg (JSBSim, "
-            f"{_signed_pct(_pct(b, a))})" for _, case, control, a, b in top) + ".")
+        text.append(" ".join(f"{case}'s {control} peak goes from {fmt(a)} deg on the paper model to {fmt(b)} deg on "
+                             f"JSBSim ({_signed_pct(_pct(b, a))})." for _, case, control, a, b in top))
     else:
-        text.append(f"No control peak changes by more than {changes[0][0]:.0f} %.")
+        text.append(f"No control peak changes by more than {changes[0][0]:.0f} % from the paper model to JSBSim.")
     if agreement:
         residual = max(max(v for k, v in a["jsbsim, paper kinematics"].items() if k in ("alpha", "beta", "phi", "theta"))
                        for a in agreement.values())
@@ -237,6 +262,8 @@ def _jsbsim_changes(cases: Sequence[CaseRuns], agreement: Mapping[str, dict]) ->
 
 
 def _full_aircraft(cases: Sequence[CaseRuns]) -> list[str]:
+    """jsbsim-full: speed loss, load factor, saturation, its largest peak error beside the paper model's peak of
+    the same output in the same case, the runs that did not end ok."""
     full = [c for c in cases if "jsbsim-full" in c.metrics]
     if not full:
         return []
@@ -246,19 +273,20 @@ def _full_aircraft(cases: Sequence[CaseRuns]) -> list[str]:
     nz = max(v["nz_max_g"] for v in m.values())
     tracking = {c.name for c in _tracking(full)}
     worst = max(tracking, key=lambda k: max(m[k]["e_max_deg"].values()))
+    output = max(m[worst]["e_max_deg"], key=m[worst]["e_max_deg"].get)
     limit = [v["t_at_limit_s"] for v in m.values()]
     not_ok = [f"{k} {c.runs['jsbsim-full'].status}" for k, c in zip(m, full) if c.runs["jsbsim-full"].status != "ok"]
     paper = {c.name: c.metrics["paper"] for c in full if "paper" in c.metrics}
-    text = (f"On the full-nonlinear aircraft the speed is free: the maneuvers cost up to {-loss:.0f} % of the speed "
-            f"({lossy}) at up to {fmt(nz)} g; "
-            + (f"the plausible actuators saturate ({fixed(min(limit), 1)}-{fixed(max(limit), 1)} s of each run at a limit)"
-               if max(limit) > 0 else "the controls stay within the actuator limits")
-            + f" and the peak tracking error reaches {fmt(max(m[worst]['e_max_deg'].values()))} deg "
-            f"({worst}" + (f", against {fmt(max(paper[worst]['e_max_deg'].values()))} deg on the paper model)"
-                          if worst in paper else ")"))
-    text += (f"; {len(not_ok)} run{'s' if len(not_ok) != 1 else ''} did not end ok ({', '.join(not_ok)})." if not_ok
-             else ".")
-    return [text + " The robustness study (its own section) separates the actuators from the speed loss."]
+    text = [f"On the full-nonlinear aircraft (`jsbsim-full`) the speed is free: the maneuvers cost up to {-loss:.0f} % "
+            f"of the speed ({lossy}) at up to {fmt(nz)} g.",
+            (f"Its plausible actuators saturate ({fixed(min(limit), 1)}-{fixed(max(limit), 1)} s of each run at a limit)."
+             if max(limit) > 0 else "Its controls stay within the actuator limits."),
+            f"Its largest peak tracking error is that of {_output_name(output)} in {worst}: "
+            f"{fmt(m[worst]['e_max_deg'][output])} deg on jsbsim-full"
+            + (f", against {fmt(paper[worst]['e_max_deg'][output])} deg on the paper model." if worst in paper else ".")]
+    if not_ok:
+        text.append(f"{len(not_ok)} run{'s' if len(not_ok) != 1 else ''} did not end ok ({', '.join(not_ok)}).")
+    return [" ".join(text) + " The robustness study (its own section) separates the actuators from the speed loss."]
 
 
 def summary_sentences(cases: Sequence[CaseRuns], agreement: Mapping[str, dict]) -> list[str]:
