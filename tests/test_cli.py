@@ -158,11 +158,12 @@ def test_reproduce_writes_a_complete_report(tmp_path, capsys):
     assert "reconstruction" in text and "## Summary" in text and "Level-flight trim of `jsbsim-full`" in text
     assert text.index("## Overview") < text.index("## Summary") < text.index("## A1.4")
     assert "- [A1.4](#a14)\n- [R1](#r1)\n" in text  # contents
-    assert "| [A1.4](#a14) | printed | 3 | 0.5 | 2 |  |  |  | 9.49 | 20.93 | 17.57 |  |  |  |" in text
-    assert "| [R1](#r1) | printed |" + "  |" * 12 in text
+    assert "| [A1.4](#a14) | printed in the paper | 3 | 0.5 | 2 |  |  |  | 9.49 | 20.93 | 17.57 |  |  |  |" in text
+    assert "| [R1](#r1) | printed in the paper |" + "  |" * 12 in text
     assert "| e_max θ (deg) | 3 |" in text and "| e_max θ, t ≥ 1 s (deg) |  |" in text
     assert re.search(r"\| -0(\.0*)? \|", text) is None
-    assert "plant `jsbsim`" in text and "max \\|paper - jsbsim, paper kinematics\\|" in text
+    assert "| this run on `paper` (paper model) |" in text and "this run on `jsbsim`" in text
+    assert "max \\|paper - jsbsim, paper kinematics\\|" in text
     assert "## Robustness to speed" in text and "Scheduling helps." in text
     assert "[robustness/robustness.html](robustness/robustness.html)" in text
     assert (tmp_path / "R1-paper-kinematics-jsbsim" / "history.csv").is_file()

@@ -23,7 +23,8 @@ from matplotlib.transforms import offset_copy  # noqa: E402
 from ..atomic import write_bytes_atomic  # noqa: E402
 from ..units import unit_of  # noqa: E402
 
-__all__ = ["plt", "PLANT_COLORS", "COMMAND_COLOR", "COMMAND_STYLE", "LIMIT_STYLE", "SHARED_LIMIT_COLOR", "Y_MARGIN", "FIGURE_SUFFIXES", "plant_color", "run_styles", "symbol", "axis_label",
+__all__ = ["plt", "PLANT_COLORS", "COMMAND_COLOR", "COMMAND_STYLE", "LIMIT_STYLE", "SHARED_LIMIT_COLOR", "Y_MARGIN",
+           "FIGURE_SUFFIXES", "plant_color", "run_styles", "symbol", "axis_label",
            "legend_strip", "needs_own_scale", "save_figure", "SPLIT_RATIO", "LINE_WIDTH", "FixedGrid", "compact_ticks",
            "fixed_labels", "TITLE_Y",
            "MAX_TICK_CHARS"]

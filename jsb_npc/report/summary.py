@@ -203,7 +203,8 @@ def _against_printed(cases: Sequence[CaseRuns]) -> list[str]:
                                                           max(errors, key=lambda t: t[2] / t[3]))):
             where = "below" if k == 0 else "above"
             lead = f"Of the printed peak errors{aside}, the paper model's" if k == 0 else "It"
-            text.append(f"{lead} is furthest {where} its printed value in {case}'s {_output_name(output)[4:]}: {fmt(ours)} deg "
+            text.append(f"{lead} is furthest {where} its printed value in {case}'s {_output_name(output)[4:]}: "
+                        f"{fmt(ours)} deg "
                         f"against {verbatim(printed)} deg printed.")
         text.append("The reconstructed data set the numbers, not only the law.")
     return [" ".join(text)] if text else []
@@ -279,11 +280,13 @@ def _full_aircraft(cases: Sequence[CaseRuns]) -> list[str]:
     paper = {c.name: c.metrics["paper"] for c in full if "paper" in c.metrics}
     text = [f"On the full-nonlinear aircraft (`jsbsim-full`) the speed is free: the maneuvers cost up to {-loss:.0f} % "
             f"of the speed ({lossy}) at up to {fmt(nz)} g.",
-            (f"Its plausible actuators saturate ({fixed(min(limit), 1)}-{fixed(max(limit), 1)} s of each run at a limit)."
+            (f"Its plausible actuators saturate ({fixed(min(limit), 1)}-{fixed(max(limit), 1)} s of each run at a "
+             "limit)."
              if max(limit) > 0 else "Its controls stay within the actuator limits."),
             f"Its largest peak tracking error is that of {_output_name(output)} in {worst}: "
             f"{fmt(m[worst]['e_max_deg'][output])} deg on jsbsim-full"
-            + (f", against {fmt(paper[worst]['e_max_deg'][output])} deg on the paper model." if worst in paper else ".")]
+            + (f", against {fmt(paper[worst]['e_max_deg'][output])} deg on the paper model." if worst in paper
+               else ".")]
     if not_ok:
         text.append(f"{len(not_ok)} run{'s' if len(not_ok) != 1 else ''} did not end ok ({', '.join(not_ok)}).")
     return [" ".join(text) + " The robustness study (its own section) separates the actuators from the speed loss."]
