@@ -4,6 +4,7 @@ no runs)."""
 
 from __future__ import annotations
 
+import re
 from types import SimpleNamespace
 
 import pytest
@@ -11,7 +12,8 @@ import pytest
 from jsb_npc import load_case
 from jsb_npc.report.document import Heading, Paragraph, anchor, contents, to_html, to_markdown
 from jsb_npc.report.numbers import fixed, fmt, verbatim
-from jsb_npc.report.summary import CaseRuns, case_table, overview_table, summary_sentences
+from jsb_npc.report.summary import (PRINTED, CaseRuns, case_table, figure_plant_names, overview_table,
+                                    summary_sentences)
 
 
 @pytest.mark.parametrize("value, text", [(20.97, "20.97"), (1.229, "1.229"), (3.0, "3"), (0.007, "0.007"),
@@ -54,10 +56,10 @@ def cases():
 
 def test_summary_states_the_largest_differences_with_numbers(cases):
     text = " ".join(summary_sentences(cases, {}))
-    assert "elevator peak: twice the paper's in A1.1 (24.4 against 12.24 deg)" in text
-    assert "18-41 % above the paper's in the other cases" in text  # 30.2/25.55 and 24.7/17.49
-    assert "A2.1's aileron peak goes from 10.9 deg (paper model) to 19.6 deg (JSBSim, +80 %)" in text
-    assert "sideslip error changes most (A2.1, 0.024 to 0.26 deg)" in text
+    assert "elevator peak: twice the printed value in A1.1 (24.4 against 12.24 deg printed)" in text
+    assert "18-41 % above the printed values in the other cases" in text  # 30.2/25.55 and 24.7/17.49
+    assert "A2.1's aileron peak goes from 10.9 deg on the paper model to 19.6 deg on JSBSim (+80 %)" in text
+    assert "sideslip error β changes most: in A2.1 from 0.024 deg on the paper model to 0.264 deg on JSBSim" in text
     assert "barely" not in text
     assert "A1.4's e_max is its initial error; from t = 1 s on its peak errors are 0.22 deg in θ" in text
 
@@ -65,10 +67,10 @@ def test_summary_states_the_largest_differences_with_numbers(cases):
 def test_tables_quote_the_paper_and_leave_cells_empty(cases):
     overview = overview_table(cases)
     rows = {tuple(r[:2]): r for r in overview.rows}
-    assert rows[("[A1.2](#a12)", "printed")][2:5] == ["0.016", "0.048", "0.007"]
-    assert rows[("[A1.2](#a12)", "printed")][8:11] == ["9.47", "20.97", "17.49"]
-    assert rows[("[R1](#r1)", "printed")][2:] == [""] * 12  # the paper prints nothing for R1
-    printed = [r for r in overview.rows if r[1] == "printed"]
+    assert rows[("[A1.2](#a12)", PRINTED)][2:5] == ["0.016", "0.048", "0.007"]
+    assert rows[("[A1.2](#a12)", PRINTED)][8:11] == ["9.47", "20.97", "17.49"]
+    assert rows[("[R1](#r1)", PRINTED)][2:] == [""] * 12  # the paper prints nothing for R1
+    printed = [r for r in overview.rows if r[1] == PRINTED]
     assert all(r[5:8] == ["", "", ""] and r[-3:] == ["", "", ""] for r in printed)  # no printed speed, n_z, t >= 1 s
     assert "e_max θ / α, t ≥ 1 s" in overview.header and "min speed change (%)" in overview.header
     a14 = {r[0]: r for r in case_table(cases[2]).rows}
@@ -83,3 +85,58 @@ def test_contents_link_to_the_html_ids(tmp_path):
     page = to_html([toc, *blocks], tmp_path, "t")
     assert '<h2 id="a13b">' in page and '<a href="#a13b">A1.3b</a>' in page
     assert "- [A1.3b](#a13b)" in to_markdown([toc]) and anchor("Trim of `jsbsim-full`") == "trim-of-jsbsim-full"
+
+
+def test_the_printed_values_and_our_run_of_the_paper_model_are_told_apart(cases):
+    """Issue 22: the row `paper` (our run of the paper's model) sat under `printed` with nothing to tell them
+    apart."""
+    overview = overview_table(cases)
+    page = to_markdown([overview])
+    assert overview.header[1] == "values"
+    assert "| [A1.2](#a12) | printed in the paper | 0.016 |" in page
+    labels = [r[1] for r in overview.rows]
+    assert labels[:3] == ["printed in the paper", "this run on `paper` (paper model)", "this run on `jsbsim`"]
+    assert "printed" not in " ".join(label for label in labels if label != PRINTED)
+    assert case_table(cases[0]).header[1:3] == ["printed in the paper", "this run on `paper` (paper model)"]
+
+
+def test_f16_paper_plant_is_called_the_identified_f16_model():
+    """Issue 22: F16.1's '[paper]' meant the model identified from the F-16."""
+    f16 = _case("F16.1", paper=_metrics((0.004, 0.01, 0.011), (15.3, 6.87, 5.0)),
+                **{"jsbsim-aircraft": _metrics((0.043, 0.021, 0.084), (15.3, 7.24, 5.29))})
+    assert [r[1] for r in overview_table([f16]).rows] == [
+        "printed in the paper", "this run on `paper` (identified F-16 model)", "this run on `jsbsim-aircraft`"]
+    assert case_table(f16).header[2] == "this run on `paper` (identified F-16 model)"
+    assert figure_plant_names(load_case("F16.1")) == {"paper": "identified F-16 model"}
+    assert figure_plant_names(load_case("A1.2")) == {}  # a paper case keeps its plants' names in the figures
+
+
+def _sentences(text: str) -> list[str]:
+    return re.split(r"(?<=\.)\s+(?=[A-Z])", text)
+
+
+def test_summary_compares_one_output_across_two_named_plants_per_sentence(cases):
+    """Issue 22: 'changes by at most 0.0054 deg in θ (A1.1, 1.2 to 1.2 deg)'; each comparison of the paper
+    model with JSBSim is now a sentence of its own, naming one output, both plants and the unit, its two values
+    at enough decimals to differ."""
+    cases[0].metrics["jsbsim"]["e_max_deg"]["theta"] = 1.1854
+    paragraph = next(t for t in summary_sentences(cases, {}) if t.startswith("From the paper model to JSBSim"))
+    sentences = _sentences(paragraph)
+    assert len(sentences) == 3  # theta, beta, phi (R1, the only case with alpha, has no JSBSim run here)
+    for sentence in sentences:
+        assert len({ch for ch in sentence if ch in "θβφα"}) == 1, sentence
+        assert "deg on the paper model" in sentence and "deg on JSBSim" in sentence, sentence
+        shown = re.search(r"from ([\d.]+) deg on the paper model to ([\d.]+) deg", sentence).groups()
+        assert shown[0] != shown[1], sentence
+    assert ("The peak of the pitch-attitude error θ changes by at most 0.005 deg: in A1.1 from 1.180 deg on the "
+            "paper model to 1.185 deg on JSBSim.") in sentences
+
+
+def test_full_aircraft_sentence_compares_the_same_output_on_both_plants(cases):
+    """Issue 22: jsbsim-full's largest peak error (φ) was set against the paper model's largest (β)."""
+    cases[0].metrics["jsbsim-full"] = _metrics((4.53, 6.27, 6.57), (25.0, 30.0, 24.6), dv=-37.6)
+    cases[0].runs["jsbsim-full"] = SimpleNamespace(status="tracking_lost")
+    text = summary_sentences(cases, {})[-1]
+    assert "roll-angle error φ in A1.1: 6.57 deg on jsbsim-full, against 0.876 deg on the paper model." in text
+    assert "1.54" not in text  # the paper model's beta peak, the largest of its outputs
+    assert "1 run did not end ok (A1.1 tracking_lost)." in text
