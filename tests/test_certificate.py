@@ -131,3 +131,59 @@ def test_the_jsbsim_truth_adds_the_exact_kinematics():
     result, simulation, truth = _fly("A1.2", "jsbsim", "duration_s=0.5", "plant.kinematics=paper")
     assert not truth.exact
     assert np.all(certificate_columns(certificate_inputs(result, simulation), truth)[:, 0] == 0.0)
+
+
+def test_the_cli_writes_the_certificate_columns_and_metrics(tmp_path, capsys):
+    """`jsb-npc run A1.3 --plant paper --set analysis.certificate=true`: the columns in deg/s, the metrics, read back."""
+    import json
+
+    from jsb_npc import load_run
+    from jsb_npc.cli import main
+
+    code = main(["run", "A1.3", "--plant", "paper", "--set", "analysis.certificate=true", "--set", "duration_s=2",
+                 "--out", str(tmp_path), "--no-figure"])
+    assert code == 0 and "certificate gamma_0 0.24" in capsys.readouterr().out
+    folder = next(tmp_path.iterdir())
+    header = (folder / "history.csv").read_text().splitlines()[0].split(",")
+    assert header[-3:] == ["beta0_norm", "s_norm_dps", "s_bound_dps"]
+    metrics = json.loads((folder / "metrics.json").read_text())["certificate"]
+    assert metrics["s_unit"] == "deg/s" and 0.2 < metrics["gamma0_max"] < 0.3
+    back = load_run(folder)
+    assert np.nanmax(back.column("s_norm")) * math.degrees(1) == pytest.approx(metrics["s_norm_max"], rel=1e-12)
+
+
+def test_the_certificate_is_refused_where_the_truth_has_no_closed_form(capsys):
+    from jsb_npc.cli import main
+
+    assert main(["run", "A1.3", "--plant", "jsbsim-full", "--set", "analysis.certificate=true"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == ("jsb-npc: error: analysis.certificate: applies to models 'paper' and 'jsbsim' only "
+                   "(model is 'jsbsim-full')")
+
+
+def test_every_certified_run_passes_and_a_study_summary_relates_the_two(tmp_path):
+    """Sec. IV's claim on real runs: across aileron-power errors, every run with gamma0_max < 1 ends ok; the study
+    summary counts the pass rates per verdict and how often they agree."""
+    from jsb_npc.runs.metrics import metrics_row
+    from jsb_npc.sim.build import run_scenario
+    from jsb_npc.studies.spec import parse_study
+    from jsb_npc.studies.summary import certificate_rates, write_summary
+
+    rows = []
+    for scale in (0.4, 0.6, 0.8, 1.0, 1.3, 1.8):
+        result = run_scenario(load_case("A1.2").with_overrides(
+            ["duration_s=3", "analysis.certificate=true", f"plant.derivative_scale.l_da={scale}"]))
+        rows.append({"id": f"r{scale}", "grid_point": 0, **metrics_row(result), "pass": result.status == "ok"})
+    import pandas as pd
+
+    table = pd.DataFrame(rows)
+    certified = table["certificate_gamma0_max"] < 1
+    assert certified.any() and (~certified).any()
+    assert table["pass"][certified].all()  # the sufficient condition holds on every certified run
+    rates, (agreeing, runs) = certificate_rates(table)
+    assert runs == 6 and agreeing == int((certified == table["pass"]).sum())
+    assert rates["runs"].tolist() == [int(certified.sum()), int((~certified).sum())]
+    study = parse_study({"name": "t", "base": "A1.2", "samples": 6, "seed": 1, "set": ["duration_s=3"],
+                         "random": {"plant.derivative_scale.l_da": {"uniform": [0.4, 1.8]}}})
+    text = write_summary(study, table, tmp_path, flown=6, wall_s=1.0, workers=1)["markdown"].read_text()
+    assert "## Robustness certificate against the outcome" in text and f"in {agreeing} of 6 runs" in text

@@ -102,3 +102,19 @@ def test_a_channel_on_a_pilot_command_logs_its_surface_through_the_fcs():
         assert elevator == -(surface - zero[2]) and abs(elevator) > math.radians(0.5)
     finally:
         plant.close()
+
+
+def test_the_history_figure_draws_the_surface_as_the_run_and_the_command_thin(full_run):
+    """The elevator panel: the run's line is the surface position; the law's command is the thin dashed line."""
+    from jsb_npc.report.figures import plot_history
+    from jsb_npc.report.style import COMMAND_STYLE
+
+    figure = plot_history([full_run])
+    panel = next(ax for ax in figure.axes if "elevator" in ax.get_ylabel())
+    lines = [line for line in panel.get_lines() if len(line.get_xdata()) > 2]
+    surface, command = np.degrees(full_run.column("elevator_pos")), np.degrees(full_run.column("elevator"))
+    command_line = next(line for line in lines if line.get_color() == COMMAND_STYLE["color"])
+    run_line = next(line for line in lines if line is not command_line)
+    assert np.allclose(run_line.get_ydata(), surface[:len(run_line.get_ydata())])
+    assert np.allclose(command_line.get_ydata(), command[:len(command_line.get_ydata())])
+    assert command_line.get_linewidth() < run_line.get_linewidth()

@@ -52,7 +52,12 @@ class _Trace:
 
 
 def _frame(result: RunResult) -> pd.DataFrame:
+    """The history as drawn: exported units, decimated; where the surfaces are logged, a control's panel
+    (`elevator_deg`) draws the surface position, and its command (`elevator_cmd_deg`) is drawn thin like the
+    outputs' commands."""
     frame = result.to_pandas()
+    if result.logs_surfaces:
+        frame = frame.assign(**{f"{c}_deg": frame[f"{c}_pos_deg"] for c in CONTROL_NAMES})
     stride = max(1, len(frame) // _MAX_POINTS)
     return frame.iloc[::stride] if stride > 1 else frame
 

@@ -25,11 +25,12 @@ from ..sim.warm import warm_up
 from ..studies.pool import run_in_processes
 from .agreement import max_kinematic_gap, max_state_difference
 from .document import Block, Heading, Image, Paragraph, Table, contents, literal, to_html, to_markdown
+from .certificate_figures import plot_certificate
 from .figures import plot_errors, plot_history
 from .numbers import fixed, fmt
 from .summary import PRINTED, SYMBOL, CaseRuns, case_table, figure_plant_names, overview_table, summary_sentences
 
-__all__ = ["reproduce", "DEFAULT_PLANTS", "RECONSTRUCTION_NOTE", "HISTORY_EVERY", "HISTORY_FORMAT", "case_plants"]
+__all__ = ["reproduce", "off_nominal", "CERTIFIED_PLANTS", "DEFAULT_PLANTS", "RECONSTRUCTION_NOTE", "HISTORY_EVERY", "HISTORY_FORMAT", "case_plants"]
 
 DEFAULT_PLANTS = PLANT_MODELS
 #: reproduce keeps every 10th row of each 1-kHz history (100 Hz) as CSV: a tenth of the full-rate size
@@ -64,9 +65,23 @@ def case_plants(case: Scenario, plants: Sequence[str]) -> tuple[str, ...]:
     return tuple(p for p in plants if p != "jsbsim-aircraft")
 
 
+#: the plants with a closed-form truth, where the certificate is computed (analysis.certificate)
+CERTIFIED_PLANTS = ("paper", "jsbsim")
+
+
+def off_nominal(base: Scenario) -> bool:
+    """A case whose truth differs from its design model (another flight condition, or scaled derivatives): the
+    report shows its Sec. IV certificate."""
+    return base.plant.flight_condition != base.controller.flight_condition or bool(base.plant.derivative_scale)
+
+
 def _case_on(base: Scenario, plant: str) -> Scenario:
-    """`base` on `plant` (an aircraft case leaves its aircraft keys behind off its aircraft)."""
-    return base.for_plant(plant) if base.plant.model == "jsbsim-aircraft" else base.with_overrides([f"plant.model={plant}"])
+    """`base` on `plant` (an aircraft case leaves its aircraft keys behind off its aircraft), with the certificate
+    where the case is off-nominal and the plant has a closed-form truth."""
+    if base.plant.model == "jsbsim-aircraft":
+        return base.for_plant(plant)
+    certified = off_nominal(base) and plant in CERTIFIED_PLANTS
+    return base.with_overrides([f"plant.model={plant}"] + (["analysis.certificate=true"] if certified else []))
 
 
 def _base(case: str, overrides: Sequence[str]) -> Scenario:
@@ -101,6 +116,11 @@ def _run_case(case: str, plants: Sequence[str], out_dir: Path, overrides: Sequen
                  formats=figure_formats, plant_names=names)
     outcome = {"case": base.name, "base": base, "results": results, "agreement": {},
                "figures": (errors_png, panels_png)}
+    certified = [r for r in results if "beta0_norm" in r.columns]
+    if certified:
+        outcome["certificate"] = f"{case}-certificate.png"
+        plot_certificate(certified, figures / outcome["certificate"], title=f"{case}: the Sec. IV certificate",
+                         formats=figure_formats, plant_names=names)
     by_model = {r.plant_model: r for r in results}
     if "paper" in by_model and "jsbsim-aircraft" in by_model:
         outcome["aircraft_agreement"] = {"difference": max_state_difference(by_model["paper"], by_model["jsbsim-aircraft"]),
@@ -202,6 +222,8 @@ def _case_blocks(outcome: dict, case_runs: CaseRuns) -> list[Block]:
         blocks += _agreement_blocks(outcome["agreement"])
     if "aircraft_agreement" in outcome:
         blocks += _aircraft_blocks(base, outcome["aircraft_agreement"])
+    if "certificate" in outcome:
+        blocks += _certificate_blocks(outcome)
     errors_caption = f"{case}: tracking errors" + (f" (the layout of the paper's Fig. {n})" if n and n != 2 else "")
     panels_caption = (f"{case}: the quantities of the paper's Fig. 2, one per panel: each output with its command "
                       "beside its error and its main control; body rates; the other attitude angle, airspeed and load "
@@ -212,6 +234,26 @@ def _case_blocks(outcome: dict, case_runs: CaseRuns) -> list[Block]:
                    f"[{r.plant_model}" + (f" ({names[r.plant_model]})" if r.plant_model in names else "")
                    + f"]({run_directory_name(r.name, r.plant_model)}/)" for r in results))]
     return blocks
+
+
+def _certificate_blocks(outcome: dict) -> list[Block]:
+    """An off-nominal case's Sec. IV certificate on the plants with a closed-form truth: a table and a figure."""
+    rows = []
+    for r in outcome["results"]:
+        c = r.metrics.get("certificate")
+        if c:
+            verdict = "certified (gamma_0 < 1)" if c["gamma0_max"] < 1 else "not certified (gamma_0 >= 1)"
+            rows.append([f"`{r.plant_model}`", fixed(c["gamma0_max"], 3), fmt(c["mu"]), fmt(c["s_norm_max"]),
+                         fmt(c["s_bound_max"]), fixed(c["t_s_outside_bound"], 3), verdict, r.status])
+    return [Paragraph("The Sec. IV robustness certificate along the run (`analysis.certificate`; derivation in the "
+                      "documentation's theory page): gamma_0, the largest ||beta_0|| = ||Delta D (D*)^-1|| along the "
+                      "run, must stay below 1; then W = s's/2 decreases outside the ball of radius "
+                      "mu (h sup||eta_1|| + sup||eta_2||), mu = 1/(1 - gamma_0), whose eta_1 here also counts the law's "
+                      "difference from Eq. (19) (R > 0, limits) and the control held over each period. ||s|| and "
+                      "the bound in deg/s; 'outside' is the time ||s|| spent outside the bound after first entering it."),
+            Table(["plant", "gamma_0", "mu", "max ||s||", "max bound", "outside (s)", "verdict", "status"], rows),
+            Image(f"figures/{outcome['certificate']}", f"{outcome['case']}: ||s|| against its bound (top) and "
+                  "||beta_0(x(t))|| against 1 (bottom)")]
 
 
 def _robustness_blocks(out_dir: Path) -> list[Block]:

@@ -99,6 +99,10 @@ class RunResult:
         u = ", ".join(f"{k} {v:.3g}" for k, v in m["u_max_deg"].items())
         status = m["status"] + (f" ({m['detail']})" if m["detail"] else "")
         at_limit = f"; at a control limit {m['t_at_limit_s']:.2f} s" if m["t_at_limit_s"] > 0 else ""
+        if "certificate" in m:
+            c = m["certificate"]
+            at_limit += (f"; certificate gamma_0 {c['gamma0_max']:.3g} ({'< 1' if c['gamma0_max'] < 1 else 'not < 1'}), "
+                         f"||s|| outside its bound {c['t_s_outside_bound']:.3g} s")
         line = f"{self.name} [{self.plant_model}]: e_max_deg {e}; u_max_deg {u}{at_limit}; status {status}"
         if self.meta.get("compiled_s"):
             line += f"; compiled the numeric core in {self.meta['compiled_s']:.1f} s (once: cached in {self.meta['cache']})"

@@ -23,12 +23,13 @@ from ..toml_io import read_toml_file
 from .fields import ScenarioError, number, per_output
 from .keys import check_models, to_toml
 from .overrides import apply_overrides
-from .table import (CG_AXES, COMMAND, CONTROLLER, GUST_FRAMES, INERTIA_AXES, INITIAL, INITIAL_KEYS, MAX_SEED, PLANT,
+from .table import (ANALYSIS, CG_AXES, COMMAND, CONTROLLER, GUST_FRAMES, INERTIA_AXES, INITIAL, INITIAL_KEYS, MAX_SEED, PLANT,
                     REFERENCE, REFERENCE_GROUPS, SCALABLE_DERIVATIVES, SECTIONS, SENSOR_SIGNALS, SENSORS, TIMING, TOP,
                     TOP_KEYS, TRACKING, TURBULENCE_MODELS, TURBULENCE_SEVERITIES, WIND_STARTS, check_name, sensor_unit)
 
 __all__ = [
-    "Scenario", "PlantSpec", "ControllerSpec", "CommandSpec", "TimingSpec", "TrackingSpec", "ScenarioError",
+    "Scenario", "PlantSpec", "ControllerSpec", "CommandSpec", "TimingSpec", "TrackingSpec", "AnalysisSpec",
+    "ScenarioError",
     "INITIAL_KEYS", "TOP_KEYS", "SECTIONS", "parse_scenario", "load_scenario", "REFERENCE_GROUPS", "check_name",
     "history_row_bytes", "SCALABLE_DERIVATIVES", "TURBULENCE_SEVERITIES", "TURBULENCE_MODELS", "MAX_SEED",
     "SENSOR_SIGNALS", "sensor_unit", "measured_columns", "GUST_FRAMES", "WIND_STARTS", "INERTIA_AXES", "CG_AXES",
@@ -115,6 +116,13 @@ class TrackingSpec:
 
 
 @dataclass(frozen=True)
+class AnalysisSpec:
+    """[analysis]: what is computed along a run beside its history (`sim.certified`)."""
+
+    certificate: bool = ANALYSIS.default("certificate")
+
+
+@dataclass(frozen=True)
 class Scenario:
     """One validated, resolved scenario."""
 
@@ -133,6 +141,7 @@ class Scenario:
     seed: int = TOP.default("seed")
     #: [sensors]: per signal {noise_<unit>, bias_<unit>, delay_periods}, only the non-zero ones; empty = perfect sensors
     sensors: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    analysis: AnalysisSpec = AnalysisSpec()
 
     @property
     def plant_steps_per_period(self) -> int:
@@ -169,6 +178,8 @@ class Scenario:
             data["seed"] = self.seed
         if self.sensors:
             data["sensors"] = {k: dict(v) for k, v in self.sensors.items()}
+        if self.analysis != AnalysisSpec():  # written where set: the resolved scenarios of other runs are unchanged
+            data["analysis"] = dict(vars(self.analysis))
         if self.reference:
             data["reference"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.reference.items()}
         return data
@@ -283,8 +294,10 @@ def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
     command = CommandSpec(**COMMAND.read(raw.get("command", {}), {"m": m}))
     initial = INITIAL.read(raw.get("initial", {}))
     sensors = {k: v for k, v in SENSORS.read(raw.get("sensors", {}), {"scheduled": controller.scheduled}).items() if v}
-    timing = _timing(TimingSpec(**TIMING.read(raw.get("timing", {}))), top["duration_s"], m,
-                     len(measured_columns(sensors, controller.scheduled)))
+    analysis = _analysis(raw.get("analysis", {}), plant["model"])
+    extra = (len(measured_columns(sensors, controller.scheduled)) + 3 * (plant["model"] in SURFACE_PLANTS)
+             + 3 * analysis.certificate)  # the measured signals, the surface positions, the certificate
+    timing = _timing(TimingSpec(**TIMING.read(raw.get("timing", {}))), top["duration_s"], m, extra)
     if plant["gust"]:
         periods = plant["gust"]["start_s"] / timing.control_dt_s
         if abs(periods - round(periods)) > 1e-9 * max(1.0, periods):
@@ -292,7 +305,17 @@ def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
                                 f"periods (timing.control_dt_s = {timing.control_dt_s})")
     return Scenario(**top, plant=PlantSpec(**plant), controller=controller, command=command, initial=initial,
                     timing=timing, tracking=TrackingSpec(**TRACKING.read(raw.get("tracking", {}))),
-                    reference=REFERENCE.read(raw.get("reference", {}), {"m": m}), sensors=sensors)
+                    reference=REFERENCE.read(raw.get("reference", {}), {"m": m}), sensors=sensors, analysis=analysis)
+
+
+#: the plant models whose histories may log surface positions beside the commands (runs.columns)
+SURFACE_PLANTS = ("jsbsim-full", "jsbsim-aircraft")
+
+
+def _analysis(raw: Any, model: str) -> AnalysisSpec:
+    values = ANALYSIS.read(raw)
+    check_models(ANALYSIS, values, model)
+    return AnalysisSpec(**values)
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -26,7 +26,8 @@ from .fields import ScenarioError, choice, number, per_output, table, text, whol
 from .keys import JSBSIM_PLANTS, Key, Reading, Section
 
 __all__ = [
-    "TOP", "PLANT", "CONTROLLER", "COMMAND", "INITIAL", "TIMING", "TRACKING", "REFERENCE", "SENSORS", "SECTION_TABLES",
+    "TOP", "PLANT", "CONTROLLER", "COMMAND", "INITIAL", "TIMING", "TRACKING", "REFERENCE", "SENSORS", "ANALYSIS",
+    "SECTION_TABLES",
     "SECTIONS", "TOP_KEYS", "EXCLUSIVE", "INITIAL_KEYS", "REFERENCE_GROUPS", "MAX_SEED", "SCALABLE_DERIVATIVES",
     "TURBULENCE_SEVERITIES", "TURBULENCE_MODELS", "GUST_FRAMES", "WIND_STARTS", "INERTIA_AXES", "CG_AXES",
     "MASS_SCALE_RANGE", "MAX_CG_OFFSET_IN", "SENSOR_SIGNALS", "MAX_SENSOR_DELAY", "sensor_unit", "check_name",
@@ -335,7 +336,7 @@ TOP = Section("", (
     Key("seed", "whole", 0, "the run's random seed: JSBSim's turbulence, the sensor noise", bounds=(0, MAX_SEED)),
     Key("outputs", "list", ("theta", "beta", "phi"), "the controlled outputs, in the order of the command's values",
         parse=_outputs, allowed=f"{len(CONTROL_NAMES)} different of {', '.join(OUTPUT_NAMES)}"),
-), tables=("plant", "controller", "command", "initial", "timing", "tracking", "reference", "sensors"))
+), tables=("plant", "controller", "command", "initial", "timing", "tracking", "reference", "sensors", "analysis"))
 
 #: [plant]: which plant, at which flight condition, with which departure limits, disturbances and variations
 PLANT = Section("plant", (
@@ -469,8 +470,14 @@ SENSORS = Section("sensors", tuple(
                 f"delay_periods 0..{MAX_SENSOR_DELAY}")
     for s in SENSOR_SIGNALS))
 
+#: [analysis]: what is computed along a run beside its history
+ANALYSIS = Section("analysis", (
+    Key("certificate", "boolean", False, "the Sec. IV robustness certificate: history columns beta0_norm, s_norm_dps, "
+        "s_bound_dps and metrics certificate.*, from the truth's closed-form a(x), D(x)", models=("paper", "jsbsim")),
+))
+
 #: every section in file order (TOP first)
-SECTION_TABLES = (TOP, PLANT, CONTROLLER, COMMAND, INITIAL, TIMING, TRACKING, REFERENCE, SENSORS)
+SECTION_TABLES = (TOP, PLANT, CONTROLLER, COMMAND, INITIAL, TIMING, TRACKING, REFERENCE, SENSORS, ANALYSIS)
 #: the tables of a scenario
 SECTIONS = TOP.tables
 #: the keys of a scenario file's top level

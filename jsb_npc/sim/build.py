@@ -24,6 +24,7 @@ from ..scenario.schema import (CG_AXES, GUST_FRAMES, INERTIA_AXES, INITIAL_KEYS,
                                Scenario, measured_columns, sensor_unit)
 from .departure import DepartureLimits, TrackingRule
 from .loop import Simulation
+from .certified import certify, truth_of
 from .sensors import SIGNALS, Sensors
 
 __all__ = ["plant_condition", "design_condition", "make_plant", "scaled_condition", "atmosphere_properties",
@@ -214,9 +215,11 @@ def build_simulation(scenario: Scenario) -> tuple[Simulation, tuple[float, ...]]
 
 
 def run_scenario(scenario: Scenario) -> RunResult:
-    """Fly one scenario and return its result."""
+    """Fly one scenario and return its result (with [analysis] certificate, its columns and metrics)."""
+    truth = truth_of(scenario) if scenario.analysis.certificate else None
     simulation, x0 = build_simulation(scenario)
     try:
-        return simulation.run(x0, name=scenario.name, scenario=scenario.to_dict())
+        result = simulation.run(x0, name=scenario.name, scenario=scenario.to_dict())
     finally:
         simulation.plant.close()
+    return certify(result, simulation, truth) if truth is not None else result

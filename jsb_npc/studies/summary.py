@@ -19,7 +19,7 @@ from ..report.study_figures import plot_ecdf, plot_pass_heatmap, plot_sensitivit
 from .spec import Study
 from .tasks import severity as run_severity
 
-__all__ = ["wilson_interval", "pass_rates", "sensitivities", "severity", "severity_bounds", "by_severity", "worst_runs",
+__all__ = ["wilson_interval", "pass_rates", "certificate_rates", "sensitivities", "severity", "severity_bounds", "by_severity", "worst_runs",
            "parameter_text", "write_summary"]
 
 _Z95 = 1.959963984540054
@@ -122,6 +122,40 @@ def worst_runs(study: Study, table: pd.DataFrame, n: int = WORST_SHOWN) -> pd.Da
     return table.iloc[by_severity(study, table)[:n]]
 
 
+def certificate_rates(table: pd.DataFrame) -> tuple[pd.DataFrame, tuple[int, int]]:
+    """The pass rate of the runs with the Sec. IV certificate (analysis.certificate) split by gamma0_max < 1 and
+    >= 1, each with its 95 % Wilson interval; and (agreeing, runs): how often the verdict gamma0_max < 1 equals
+    `pass`. Runs without a certificate are left out."""
+    gamma = pd.to_numeric(table.get("certificate_gamma0_max", pd.Series(dtype=float)), errors="coerce")
+    known = table[gamma.notna()] if len(gamma) else table.iloc[0:0]
+    rows = []
+    certified = gamma[gamma.notna()] < 1.0
+    for label, members in (("gamma0_max < 1", certified), ("gamma0_max >= 1", ~certified)):
+        runs, passed = int(members.sum()), int(known["pass"][members].sum()) if len(known) else 0
+        lo, hi = wilson_interval(passed, runs)
+        rows.append({"certificate": label, "runs": runs, "passed": passed,
+                     "pass_rate": passed / runs if runs else math.nan, "pass_rate_lo": lo, "pass_rate_hi": hi})
+    agreeing = int((certified == known["pass"].astype(bool)).sum()) if len(known) else 0
+    return pd.DataFrame(rows), (agreeing, len(known))
+
+
+def _certificate_blocks(table: pd.DataFrame) -> list:
+    """The certificate against the outcome, where the runs carry it."""
+    rates, (agreeing, runs) = certificate_rates(table)
+    if not runs:
+        return []
+    lo, hi = wilson_interval(agreeing, runs)
+    return [Heading(2, "Robustness certificate against the outcome"),
+            Paragraph("The paper's Sec. IV condition gamma_0 = max ||Delta D (D*)^-1|| < 1 along each run "
+                      f"(`analysis.certificate`), against the pass rule. The verdict 'gamma0_max < 1' equals the pass "
+                      f"in {agreeing} of {runs} runs ({fmt(100 * agreeing / runs)} %, 95 % Wilson interval "
+                      f"{fmt(100 * lo)}-{fmt(100 * hi)} %). The condition is sufficient, not necessary: a run with "
+                      "gamma0_max >= 1 may still pass."),
+            Table(["certificate", "runs", "passed", "pass rate (%)", "95 % interval (%)"],
+                  [[r["certificate"], str(r["runs"]), str(r["passed"]), fmt(100 * r["pass_rate"]),
+                    f"{fmt(100 * r['pass_rate_lo'])}-{fmt(100 * r['pass_rate_hi'])}"] for _, r in rates.iterrows()])]
+
+
 def _parameters(study: Study) -> list[str]:
     return list(study.grid) + list(study.random)
 
@@ -165,6 +199,7 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
                Table(["id", *parameters, "status", *(f"e_max {o} (deg)" for o in outputs)],
                      [[f"`{r['id']}`", *(literal(parameter_text(r.get(p, ""))) for p in parameters), str(r["status"]),
                        *(fmt(r.get(f"e_max_{o}_deg", math.nan)) for o in outputs)] for _, r in worst.iterrows()])]
+    blocks += _certificate_blocks(table)
     sens = sensitivities(study, table) if study.random else pd.DataFrame()
     if sens.empty:  # say why the section is not there
         ok = int((table["status"] == "ok").sum()) if n else 0
