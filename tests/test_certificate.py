@@ -15,7 +15,8 @@ from jsb_npc.aircraft.model import parameters
 from jsb_npc.analysis.certificate import (Truth, certificate_columns, certificate_metrics, certificate_terms,
                                           exact_model, lie_by_differences, lie_rows, paper_model, truth_lie)
 from jsb_npc.sim.build import build_simulation
-from jsb_npc.sim.certified import certificate_inputs, certify, truth_of
+from jsb_npc.sim.build import truth_of
+from jsb_npc.sim.certified import certificate_inputs, certify
 
 THETA_BETA_PHI = np.array([6, 4, 5])
 

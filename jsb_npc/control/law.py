@@ -37,7 +37,8 @@ __all__ = [
     "check_hurwitz",
 ]
 
-LAWS = ("predictive", "decoupling")
+#: the laws: Eq. (12), its R = 0 limit Eq. (19), and incremental NDI (`control.indi`)
+LAWS = ("predictive", "decoupling", "indi")
 LIMIT_MODES = ("clip", "exact")
 
 
@@ -175,6 +176,9 @@ class PredictiveController:
 
     def __init__(self, output_map: OutputMap, settings: ControllerSettings, period_s: float) -> None:
         settings.validate(output_map.relative_degrees)
+        if settings.law not in ("predictive", "decoupling"):
+            raise ControllerError(f"law={settings.law!r}: PredictiveController flies predictive and decoupling "
+                                  "(indi: control.indi.IndiController)")
         self.output_map = output_map
         self.settings = settings
         self.period_s = float(period_s)

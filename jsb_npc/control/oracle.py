@@ -10,7 +10,7 @@ import numpy as np
 
 from .box_qp import solve_box_qp
 
-__all__ = ["predicted_free_s", "normal_equations", "minimise", "SingularLaw", "SINGULAR_RCOND"]
+__all__ = ["predicted_free_s", "normal_equations", "minimise", "checked_solve", "SingularLaw", "SINGULAR_RCOND"]
 
 #: a matrix whose reciprocal condition number is below this is singular for the law
 SINGULAR_RCOND = 1e-12
@@ -40,7 +40,8 @@ def normal_equations(D, w, Q, R, h: float) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(R, dtype=float) + h * h * D.T @ Q @ D, h * D.T @ Q @ w
 
 
-def _solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+def checked_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A^-1 b; SingularLaw where A is not finite or is singular to working precision."""
     if not np.all(np.isfinite(A)) or np.linalg.cond(A) * SINGULAR_RCOND > 1.0:
         raise SingularLaw("singular to working precision")
     return np.linalg.solve(A, b)
@@ -52,9 +53,9 @@ def minimise(D, w, Q, R, h: float, decoupling: bool, limits: Sequence[tuple[floa
     (Eq. 19: D u = -w / h). Raises SingularLaw where D (or H) is singular."""
     D = np.asarray(D, dtype=float)
     if decoupling:
-        u = -_solve(D, np.asarray(w)) / h
+        u = -checked_solve(D, np.asarray(w)) / h
     else:
-        u = -_solve(*normal_equations(D, w, Q, R, h))
+        u = -checked_solve(*normal_equations(D, w, Q, R, h))
     if limits is None:
         return u
     lo, hi = np.array([b[0] for b in limits]), np.array([b[1] for b in limits])

@@ -49,6 +49,9 @@ STATE_PROPERTY = {"p": "velocities/p-aero-rad_sec", "q": "velocities/q-aero-rad_
                   "alpha": "aero/alpha-rad", "beta": "aero/beta-rad", "phi": "attitude/phi-rad",
                   "theta": "attitude/theta-rad"}
 STATE_PROPERTIES = tuple(STATE_PROPERTY[name] for name in STATE_NAMES)
+#: what the INDI law measures: body angular accelerations (rad/s^2), alpha' and beta' (rad/s)
+RATE_PROPERTIES = ("accelerations/pdot-rad_sec2", "accelerations/qdot-rad_sec2", "accelerations/rdot-rad_sec2",
+                   "aero/alphadot-rad_sec", "aero/betadot-rad_sec")
 AIR_DATA_PROPERTIES = ("velocities/vt-fps", "aero/qbar-psf", "velocities/mach", "position/h-sl-ft",
                        "forces/fbz-total-lbs", "inertia/weight-lbs")
 _INTEGRATOR_PROPERTIES = ("simulation/integrator/rate/rotational", "simulation/integrator/rate/translational",
@@ -219,7 +222,7 @@ class JSBSimPlant:
             raise PlantError(f"JSBSim could not load aircraft {self.aircraft!r} from {self.aircraft_dir}: {detail}") from None
         if not loaded:
             raise PlantError(f"JSBSim could not load aircraft {self.aircraft!r} from {self.aircraft_dir}")
-        wanted = (STATE_PROPERTIES + AIR_DATA_PROPERTIES + _INTEGRATOR_PROPERTIES + _IC + self.control_properties
+        wanted = (STATE_PROPERTIES + AIR_DATA_PROPERTIES + RATE_PROPERTIES + _INTEGRATOR_PROPERTIES + _IC + self.control_properties
                   + ("simulation/gravity-model",) + tuple(self.settings) + tuple(self.atmosphere) + self.extra_properties
                   + (_IC_WIND if self.steady_wind_fps else ()))
         checked = (self.aircraft, str(self.aircraft_dir), wanted)
@@ -241,6 +244,7 @@ class JSBSimPlant:
         self._air_nodes = [node(n) for n in AIR_DATA_PROPERTIES]
         self._control_nodes = [node(n) for n in self.control_properties]
         self._extra_nodes = {n: node(n) for n in self.extra_properties}
+        self._rate_nodes = [node(n) for n in RATE_PROPERTIES]
         for name, code in zip(_INTEGRATOR_PROPERTIES, self.integrators):
             node(name).set_double_value(INTEGRATORS[code])
         for name, value in self.settings.items():
@@ -337,6 +341,15 @@ class JSBSimPlant:
                       apply_controls=None, throttles=(), hold=None, hold_steps=None,
                       gust_frame=gust, gust_node=self.fdm.get_property_manager().get_node(GUST_START) if gust is not None
                       else None, resume=self.resume_after_loop, **self._surface_io())
+
+    def state_derivative(self) -> np.ndarray:
+        """dx/dt as JSBSim computed it in its last frame: the body angular accelerations, alpha' and beta', and phi',
+        theta' by the Euler kinematics of the state read now (rad/s, rad/s^2; the INDI law's measurement)."""
+        pdot, qdot, rdot, alphadot, betadot = (n.get_double_value() for n in self._rate_nodes)
+        p, q, r, _, _, phi, theta = self.state()
+        return np.array([pdot, qdot, rdot, alphadot, betadot,
+                         p + math.tan(theta) * (q * math.sin(phi) + r * math.cos(phi)),
+                         q * math.cos(phi) - r * math.sin(phi)])
 
     def surface_readout(self) -> tuple[tuple, tuple[float, ...], tuple[float, ...]]:
         """(handles, zero, gain) of the surface positions where `logs_surfaces`: position = gain (reading - zero), in

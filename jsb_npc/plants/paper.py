@@ -74,6 +74,13 @@ class PaperPlant:
     def state(self) -> tuple[float, ...]:
         return tuple(self._x.tolist())
 
+    def state_derivative(self) -> np.ndarray:
+        """dx/dt now (rad/s, rad/s^2) with the control of the last step: what ideal rate and acceleration sensors
+        read (the INDI law's measurement)."""
+        f = np.empty(7)
+        xdot(self._x, self._u, self.model.parameters, f)
+        return f
+
     def trim_state(self) -> tuple[float, ...]:
         """x* = (0, 0, 0, alpha0, 0, 0, theta0) of the plant's flight condition."""
         return self.model.trim_state()

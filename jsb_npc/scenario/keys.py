@@ -110,9 +110,9 @@ class Section:
         return f"{self.name}.{key.name}" if self.name else key.name
 
     def default(self, name: str) -> Any:
-        """A dataclass field with the key's default (a fresh dict for a table)."""
+        """A dataclass field with the key's default (a fresh copy of a table's)."""
         value = self[name].default
-        return field(default_factory=dict) if isinstance(value, Mapping) else field(default=value)
+        return field(default_factory=lambda: dict(value)) if isinstance(value, Mapping) else field(default=value)
 
     def read(self, value: Any, outer: Mapping[str, Any] | None = None) -> dict[str, Any]:
         """The section's keys checked and resolved, in table order; keys without a default or parse of their

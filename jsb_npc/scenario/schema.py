@@ -86,6 +86,8 @@ class ControllerSpec:
     limits_deg: Mapping[str, tuple[float, float]] = CONTROLLER.default("limits_deg")
     limit_mode: str = CONTROLLER.default("limit_mode")
     scheduled: bool = CONTROLLER.default("scheduled")
+    #: law = indi: {filter_hz, synchronised}
+    indi: Mapping[str, Any] = CONTROLLER.default("indi")
 
 
 @dataclass(frozen=True)
@@ -159,6 +161,8 @@ class Scenario:
             "flight_condition": c.flight_condition, "law": c.law, "h": c.h, "q": list(c.q), "r": list(c.r),
             "k": [list(row) for row in c.k], "limit_mode": c.limit_mode, "scheduled": c.scheduled,
         }
+        if c.law == "indi":  # written for the INDI law only: other runs' scenarios and ids are unchanged
+            controller["indi"] = dict(c.indi)
         if c.limits_deg:
             controller["limits_deg"] = {name: list(pair) for name, pair in c.limits_deg.items()}
         data: dict[str, Any] = {

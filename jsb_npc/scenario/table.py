@@ -22,7 +22,7 @@ from ..plants.base import PlantError
 from ..plants.options import INPUT_DELAYS, KINEMATICS, PLANT_MODELS, THROTTLE_POLICIES
 from ..timing import MAX_HISTORY_MB, MAX_PLANT_STEPS
 from ..units import export_name
-from .fields import ScenarioError, choice, number, per_output, table, text, whole
+from .fields import ScenarioError, boolean, choice, number, per_output, table, text, whole
 from .keys import JSBSIM_PLANTS, Key, Reading, Section
 
 __all__ = [
@@ -308,6 +308,19 @@ def _per_output(where: str, value: Any, reading: Reading) -> list[float]:
     return list(per_output(where, value, reading.outer["m"], positive=False))
 
 
+def _indi(where: str, value: Any, reading: Reading) -> dict[str, Any]:
+    """[controller.indi] resolved: filter_hz (Hz, 0 = none) and synchronised; only with law = "indi"."""
+    entry = table(where, value, ("filter_hz", "synchronised"))
+    resolved = {"filter_hz": number(f"{where}.filter_hz", entry.get("filter_hz", 0.0), nonnegative=True, magnitude=1e4),
+                "synchronised": boolean(f"{where}.synchronised", entry.get("synchronised", True))}
+    if resolved != _INDI_DEFAULT and reading.values.get("law") != "indi":
+        raise ScenarioError(f"{where}: applies to controller.law = 'indi' only (law is {reading.values.get('law')!r})")
+    return resolved
+
+
+_INDI_DEFAULT = {"filter_hz": 0.0, "synchronised": True}
+
+
 def _sensor(where: str, value: Any, reading: Reading) -> dict[str, float]:
     """One [sensors] signal resolved: only its non-zero keys ({} = a perfect sensor)."""
     signal = where.rsplit(".", 1)[1]
@@ -402,7 +415,8 @@ PLANT = Section("plant", (
 #: [controller]: the design flight condition and the law's settings
 CONTROLLER = Section("controller", (
     Key("flight_condition", "text", "FC2", "the design model's flight condition", parse=_flight_condition, allowed=_FC),
-    Key("law", "choice", "predictive", "predictive (Eq. 12) or decoupling (Eq. 19, R = 0)", choices=LAWS),
+    Key("law", "choice", "predictive", "predictive (Eq. 12), decoupling (Eq. 19, R = 0) or indi (incremental NDI: "
+        "measured accelerations and actuator positions, no a(x))", choices=LAWS),
     Key("h", "number", 0.1, "the prediction horizon", "s", positive=True),
     Key("q0", "number or list", 100.0, "Q = q0 I (a list: one per output)", allowed="> 0", excludes=("q",)),
     Key("q", "list", None, "Q's diagonal, instead of q0", allowed="one number > 0 per output", excludes=("q0",)),
@@ -418,6 +432,9 @@ CONTROLLER = Section("controller", (
     Key("limit_mode", "choice", "clip", "clip the law's controls, or minimise exactly within the limits",
         choices=LIMIT_MODES),
     Key("scheduled", "boolean", False, "rescale the design model to the measured V, qbar every step"),
+    Key("indi", "table", _INDI_DEFAULT, "law = indi: a second-order Butterworth low-pass "
+        "of the measured accelerations (filter_hz, 0 = none), and of the actuator positions alike where synchronised",
+        "Hz", parse=_indi, allowed="filter_hz >= 0 (below the controller's Nyquist frequency), synchronised true/false"),
 ))
 
 #: [command]: the (D + lambda_c)^order generator and the y* schedule

@@ -14,22 +14,24 @@ from ..aircraft.full_xml import MassOffsets
 from ..aircraft.model import CONTROL_NAMES, PaperAircraftModel, state_index
 from ..aircraft.outputs import output_map
 from ..control.command import CommandGenerator
+from ..control.indi import IndiController, IndiSettings
 from ..control.law import ControllerSettings, PredictiveController
 from ..plants.base import ControlLimits, Plant, PlantError
 from ..plants.jsbsim_plant import WIND_PROPERTIES
 from ..plants.paper import PaperPlant
 from ..runs.result import RunResult
 from ..aircraft.paper_xml import scale_property
+from ..analysis.certificate import Truth
 from ..scenario.schema import (CG_AXES, GUST_FRAMES, INERTIA_AXES, INITIAL_KEYS, TURBULENCE_MODELS, TURBULENCE_SEVERITIES,
                                Scenario, measured_columns, sensor_unit)
 from .departure import DepartureLimits, TrackingRule
 from .loop import Simulation
-from .certified import certify, truth_of
+from .certified import CertificateError, certify
 from .sensors import SIGNALS, Sensors
 
 __all__ = ["plant_condition", "design_condition", "make_plant", "scaled_condition", "atmosphere_properties",
            "mass_offsets", "steady_wind", "controller_settings", "initial_state", "make_sensors", "build_simulation",
-           "run_scenario"]
+           "run_scenario", "truth_of"]
 
 
 def plant_condition(scenario: Scenario) -> FlightCondition:
@@ -197,9 +199,11 @@ def build_simulation(scenario: Scenario) -> tuple[Simulation, tuple[float, ...]]
     """The closed loop of a scenario and its initial state."""
     design = PaperAircraftModel(design_condition(scenario))
     plant = make_plant(scenario)
-    controller = PredictiveController(output_map(design, scenario.outputs, scheduled=scenario.controller.scheduled),
-                                      controller_settings(scenario, plant.control_limits_rad()),
-                                      scenario.timing.control_dt_s)
+    outputs = output_map(design, scenario.outputs, scheduled=scenario.controller.scheduled)
+    settings = controller_settings(scenario, plant.control_limits_rad())
+    controller = (IndiController(outputs, settings, scenario.timing.control_dt_s, IndiSettings(**scenario.controller.indi))
+                  if scenario.controller.law == "indi" else
+                  PredictiveController(outputs, settings, scenario.timing.control_dt_s))
     trim = plant.trim_state()
     command = CommandGenerator(
         lambda_c=scenario.command.lambda_c,
@@ -212,6 +216,17 @@ def build_simulation(scenario: Scenario) -> tuple[Simulation, tuple[float, ...]]
     tracking = TrackingRule(math.radians(scenario.tracking.lost_error_deg), scenario.tracking.from_s)
     return (Simulation(plant, controller, command, scenario.duration_s, departure, tracking, make_sensors(scenario)),
             initial_state(scenario, plant))
+
+
+def truth_of(scenario: Scenario) -> Truth:
+    """The truth plant in closed form: the paper model with plant.derivative_scale, or the paper-matching JSBSim
+    aircraft with them (its exact kinematics unless plant.kinematics = "paper")."""
+    p = scenario.plant
+    if p.model not in ("paper", "jsbsim"):
+        raise CertificateError(f"analysis.certificate: plant.model {p.model!r} has no closed-form a(x), D(x); "
+                               "allowed paper and jsbsim")
+    return Truth(scaled_condition(plant_condition(scenario), p.derivative_scale),
+                 exact=p.model == "jsbsim" and p.kinematics != "paper")
 
 
 def run_scenario(scenario: Scenario) -> RunResult:

@@ -1,5 +1,5 @@
-"""The Sec. IV certificate of a flown run (`analysis.certificate`): its truth plant from the scenario, its inputs
-from the run's history, its law and its commands, and the result with the certificate's columns and metrics."""
+"""The Sec. IV certificate of a flown run (`analysis.certificate`): its inputs from the run's history, its law and
+its commands, and the result with the certificate's columns and metrics (the truth: `sim.build.truth_of`)."""
 
 from __future__ import annotations
 
@@ -11,27 +11,13 @@ from ..aircraft.model import CONTROL_NAMES, STATE_NAMES
 from ..analysis.certificate import CERTIFICATE_COLUMNS, CertificateInputs, Truth, certificate_columns, scheduled_design
 from ..errors import UserError
 from ..runs.result import RunResult
-from ..scenario.schema import Scenario
 from .loop import Simulation
 
-__all__ = ["truth_of", "certify", "certificate_inputs", "CertificateError"]
+__all__ = ["certify", "certificate_inputs", "CertificateError"]
 
 
 class CertificateError(UserError):
     """A run whose certificate cannot be computed (a plant without a closed-form truth, a law it does not cover)."""
-
-
-def truth_of(scenario: Scenario) -> Truth:
-    """The truth plant in closed form: the paper model with plant.derivative_scale, or the paper-matching JSBSim
-    aircraft with them (its exact kinematics unless plant.kinematics = "paper")."""
-    from .build import plant_condition, scaled_condition
-
-    p = scenario.plant
-    if p.model not in ("paper", "jsbsim"):
-        raise CertificateError(f"analysis.certificate: plant.model {p.model!r} has no closed-form a(x), D(x); "
-                               "allowed paper and jsbsim")
-    return Truth(scaled_condition(plant_condition(scenario), p.derivative_scale),
-                 exact=p.model == "jsbsim" and p.kinematics != "paper")
 
 
 def certificate_inputs(result: RunResult, simulation: Simulation) -> CertificateInputs:

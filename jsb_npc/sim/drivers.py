@@ -297,7 +297,10 @@ def run_python_law(simulation: "Simulation", x0, commands: list, history: np.nda
     n_x = len(STATE_NAMES)
     sensors = simulation.sensors
     update_air_data = controller.output_map.update_air_data if simulation.scheduled else None
-    surfaces = plant.surface_positions if getattr(plant, "logs_surfaces", False) else tuple
+    logs_surfaces = getattr(plant, "logs_surfaces", False)
+    surfaces = plant.surface_positions if logs_surfaces else tuple
+    observe = getattr(controller, "observe", None)  # a law that measures the plant's rates and actuators (INDI)
+    u = np.zeros(len(controller.relative_degrees))  # the control in force: trim at the start
     if sensors is not None:
         sensors.reset(simulation.n_periods + 1)
         outputs = [state_index(o) for o in controller.output_map.names]
@@ -314,6 +317,8 @@ def run_python_law(simulation: "Simulation", x0, commands: list, history: np.nda
             read_x, (read_V, read_qbar) = tuple(measured[:n_x].tolist()), measured[n_x:].tolist()
         if update_air_data is not None:
             update_air_data(read_V, read_qbar)
+        if observe is not None:
+            observe(plant.state_derivative(), plant.surface_positions() if logs_surfaces else u)
         try:
             u, e = controller.update(read_x, command)
         except (ControllerFailure, ArithmeticError) as exc:  # singular D, or an overflow in the law
