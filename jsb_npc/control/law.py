@@ -109,8 +109,8 @@ class ControllerSettings:
         m = len(relative_degrees)
         if not (isinstance(self.h, (int, float)) and math.isfinite(self.h) and self.h > 0.0):
             raise ControllerError(f"h={self.h}: must be a positive number of seconds")
-        if self.law not in LAWS:
-            raise ControllerError(f"law={self.law!r}: allowed {', '.join(LAWS)}")
+        if not (isinstance(self.law, str) and self.law):
+            raise ControllerError(f"law={self.law!r}: a law's name, e.g. {', '.join(LAWS)}")
         if self.limit_mode not in LIMIT_MODES:
             raise ControllerError(f"limit_mode={self.limit_mode!r}: allowed {', '.join(LIMIT_MODES)}")
         Q = np.array(self.Q, dtype=float)

@@ -17,6 +17,7 @@ from ..aircraft.data import SHIPPED_CONDITIONS
 from ..aircraft.flight_condition import DERIVATIVE_NAMES, UNSCALED, FlightConditionError, load_flight_condition, shipped_name
 from ..aircraft.model import CONTROL_NAMES, OUTPUT_NAMES, STATE_NAMES
 from ..control.law import LAWS, LIMIT_MODES
+from ..control.plugins import registered_laws
 from ..plants.aircraft_files import ControlChannel, check_property_name, resolve_aircraft
 from ..plants.base import PlantError
 from ..plants.options import INPUT_DELAYS, KINEMATICS, PLANT_MODELS, THROTTLE_POLICIES
@@ -308,6 +309,16 @@ def _per_output(where: str, value: Any, reading: Reading) -> list[float]:
     return list(per_output(where, value, reading.outer["m"], positive=False))
 
 
+def _law(where: str, value: Any, reading: Reading) -> str:
+    """A built-in law or one an installed package registers (`control.plugins`)."""
+    name = text(where, value, 100)
+    if name not in LAWS and name not in registered_laws():
+        raise ScenarioError(f"{where}: {name!r} is not a law; allowed {', '.join(LAWS)}"
+                            + (f", or an installed one: {', '.join(registered_laws())}" if registered_laws() else
+                               " (no package registers one in the entry points jsb_npc.laws)"))
+    return name
+
+
 def _indi(where: str, value: Any, reading: Reading) -> dict[str, Any]:
     """[controller.indi] resolved: filter_hz (Hz, 0 = none) and synchronised; only with law = "indi"."""
     entry = table(where, value, ("filter_hz", "synchronised"))
@@ -415,8 +426,10 @@ PLANT = Section("plant", (
 #: [controller]: the design flight condition and the law's settings
 CONTROLLER = Section("controller", (
     Key("flight_condition", "text", "FC2", "the design model's flight condition", parse=_flight_condition, allowed=_FC),
-    Key("law", "choice", "predictive", "predictive (Eq. 12), decoupling (Eq. 19, R = 0) or indi (incremental NDI: "
-        "measured accelerations and actuator positions, no a(x))", choices=LAWS),
+    Key("law", "choice", "predictive", "predictive (Eq. 12), decoupling (Eq. 19, R = 0), indi (incremental NDI: "
+        "measured accelerations and actuator positions, no a(x)), or a law an installed package registers "
+        "(entry points jsb_npc.laws)", choices=LAWS, parse=_law,
+        allowed=f"{', '.join(LAWS)} or an installed package's law"),
     Key("h", "number", 0.1, "the prediction horizon", "s", positive=True),
     Key("q0", "number or list", 100.0, "Q = q0 I (a list: one per output)", allowed="> 0", excludes=("q",)),
     Key("q", "list", None, "Q's diagonal, instead of q0", allowed="one number > 0 per output", excludes=("q0",)),

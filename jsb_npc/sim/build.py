@@ -16,6 +16,7 @@ from ..aircraft.outputs import output_map
 from ..control.command import CommandGenerator
 from ..control.indi import IndiController, IndiSettings
 from ..control.law import ControllerSettings, PredictiveController
+from ..control.plugins import law_class
 from ..plants.base import ControlLimits, Plant, PlantError
 from ..plants.jsbsim_plant import WIND_PROPERTIES
 from ..plants.paper import PaperPlant
@@ -195,15 +196,23 @@ def make_sensors(scenario: Scenario) -> Sensors | None:
     return Sensors(noise, bias, delay, scenario.seed, measured_columns(scenario.sensors, scenario.controller.scheduled))
 
 
+def _controller(law: str, outputs, settings: ControllerSettings, scenario: Scenario):
+    """The law named by controller.law: Eq. (12)/(19), INDI, or an installed package's (`control.plugins`)."""
+    period = scenario.timing.control_dt_s
+    if law in ("predictive", "decoupling"):
+        return PredictiveController(outputs, settings, period)
+    if law == "indi":
+        return IndiController(outputs, settings, period, IndiSettings(**scenario.controller.indi))
+    return law_class(law)(outputs, settings, period)
+
+
 def build_simulation(scenario: Scenario) -> tuple[Simulation, tuple[float, ...]]:
     """The closed loop of a scenario and its initial state."""
     design = PaperAircraftModel(design_condition(scenario))
     plant = make_plant(scenario)
     outputs = output_map(design, scenario.outputs, scheduled=scenario.controller.scheduled)
     settings = controller_settings(scenario, plant.control_limits_rad())
-    controller = (IndiController(outputs, settings, scenario.timing.control_dt_s, IndiSettings(**scenario.controller.indi))
-                  if scenario.controller.law == "indi" else
-                  PredictiveController(outputs, settings, scenario.timing.control_dt_s))
+    controller = _controller(scenario.controller.law, outputs, settings, scenario)
     trim = plant.trim_state()
     command = CommandGenerator(
         lambda_c=scenario.command.lambda_c,
