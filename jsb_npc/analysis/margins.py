@@ -1,0 +1,430 @@
+"""Loop-at-a-time stability margins of the closed loop (law, integral states, hold and plant), by python-control.
+
+At an operating point (the trim, or the state of a run at time T with the command frozen there) the pieces are
+linearised by central differences:
+
+- the plant x' = f(x, u): A_p = df/dx, B_p = df/du from its rates (the paper model), or from one plant step
+  x_k+1 = F(x_k, u_k) of dt (JSBSim plants), turned into continuous time exactly for a held input by the matrix
+  logarithm, logm([[A_d, B_d], [0, I]]) / dt = [[A_p, B_p], [0, 0]]; it outputs the states the law reads;
+- the law as a static map u = K(x, x_s) of the measured states and its integral states x_s' = e(x): a system with
+  the states x_s, inputs x and outputs u (A = 0, B = de/dx, C = dK/dx_s, D = dK/dx);
+- the sample-and-hold of the controller period T_c: a delay of T_c/2 per actuator (the zero-order hold's phase
+  lag is w T_c/2 at every frequency below the Nyquist frequency; its gain sinc(w T_c/2) is left out), as a Pade
+  approximant (control.pade).
+
+The command filter is driven by y* alone, not by any loop signal, so it lies outside every loop: its state is
+frozen at the operating point and it enters only there.
+
+Breaking loop i at an actuator input: M = K H P (u at the plant -> u at the law's output), the other channels
+closed (u_j = returned u_j), the return T_i from the injected u_i to the returned u_i; with negative feedback
+(python-control's convention, closed loop L/(1+L)) the loop transfer is L_i = -T_i. At a sensor output the same
+with M = P H K (what the law reads -> what the plant outputs).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import control as ct
+import numpy as np
+from scipy.linalg import logm
+
+from ..errors import UserError
+
+__all__ = ["LinearLoop", "LoopMargins", "MarginsResult", "MARGIN_COLUMNS", "REQUIRED_GAIN_DB", "REQUIRED_PHASE_DEG",
+           "DEFAULT_OMEGA", "central_jacobian", "plant_from_rates", "plant_from_step", "law_system", "hold_system",
+           "loop_margins", "margins_rows", "multi_loop_disk_margins", "requirement_holds", "smallest_margins",
+           "double_integrator_loop", "scenario_margins", "point_label", "MarginsError", "slycot_available"]
+
+#: the columns of margins.csv, in order
+MARGIN_COLUMNS = ("t_s", "loop", "gain_margin_low_db", "gain_margin_high_db", "phase_margin_deg", "crossover_rad_s",
+                  "delay_margin_s", "disk_gain_margin_db", "disk_phase_margin_deg")
+#: MIL-F-9490D: gain margin 6 dB (down and up), phase margin 45 deg
+REQUIRED_GAIN_DB = 6.0
+REQUIRED_PHASE_DEG = 45.0
+#: the disk margins' frequency grid (rad/s)
+DEFAULT_OMEGA = np.logspace(-3, 4, 3000)
+#: gain margins beyond this factor (100 dB) are round-off, not margins
+_NOISE_GAIN = 1e5
+#: a closed-loop pole with a real part above this (1/s) makes the operating point unstable
+_UNSTABLE = 1e-7
+
+
+class MarginsError(UserError):
+    """An operating point the margins cannot be taken at (a --at outside the run, a run that stopped before it)."""
+
+
+def slycot_available() -> bool:
+    """True where slycot (SLICOT's ab13md, multi-loop disk margins) imports."""
+    try:
+        import slycot  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def central_jacobian(fun: Callable[[np.ndarray], np.ndarray], x0: Sequence[float], step: float | Sequence[float]) -> np.ndarray:
+    """d fun / dx at x0 by central differences of `step` (one per component, or one for all)."""
+    x0 = np.asarray(x0, dtype=float)
+    steps = np.broadcast_to(np.asarray(step, dtype=float), x0.shape)
+    columns = []
+    for j in range(x0.size):
+        dx = np.zeros_like(x0)
+        dx[j] = steps[j]
+        columns.append((np.asarray(fun(x0 + dx), dtype=float) - np.asarray(fun(x0 - dx), dtype=float)) / (2 * steps[j]))
+    return np.column_stack(columns)
+
+
+def _plant(A: np.ndarray, B: np.ndarray, state_names: Sequence[str], control_names: Sequence[str]) -> ct.StateSpace:
+    """The plant with all states measured (the law reads the state)."""
+    n = A.shape[0]
+    return ct.ss(A, B, np.eye(n), np.zeros((n, B.shape[1])), inputs=[f"u_{c}" for c in control_names],
+                 outputs=list(state_names), states=[f"x_{s}" for s in state_names])
+
+
+def plant_from_rates(rates: Callable[[np.ndarray, np.ndarray], np.ndarray], x: Sequence[float], u: Sequence[float],
+                     state_names: Sequence[str], control_names: Sequence[str], step: float = 1e-6) -> ct.StateSpace:
+    """The plant x' = rates(x, u) linearised at (x, u) (rad, rad/s; step in the same units)."""
+    x, u = np.asarray(x, dtype=float), np.asarray(u, dtype=float)
+    A = central_jacobian(lambda v: rates(v, u), x, step)
+    B = central_jacobian(lambda v: rates(x, v), u, step)
+    return _plant(A, B, state_names, control_names)
+
+
+def plant_from_step(step_map: Callable[[np.ndarray, np.ndarray], np.ndarray], x: Sequence[float], u: Sequence[float],
+                    dt_s: float, state_names: Sequence[str], control_names: Sequence[str],
+                    step: float = 1e-5) -> ct.StateSpace:
+    """The plant of a one-step map x_k+1 = step_map(x_k, u_k) of dt_s (s), linearised at (x, u) and turned into
+    the continuous-time system whose exact discretisation with a held input it is (block matrix logarithm)."""
+    x, u = np.asarray(x, dtype=float), np.asarray(u, dtype=float)
+    A_d = central_jacobian(lambda v: step_map(v, u), x, step)
+    B_d = central_jacobian(lambda v: step_map(x, v), u, step)
+    n, m = B_d.shape
+    block = np.block([[A_d, B_d], [np.zeros((m, n)), np.eye(m)]])
+    continuous = np.real(logm(block)) / dt_s
+    return _plant(continuous[:n, :n], continuous[:n, n:], state_names, control_names)
+
+
+def law_system(law: Callable[[np.ndarray, np.ndarray], np.ndarray], error: Callable[[np.ndarray], np.ndarray],
+               x: Sequence[float], x_s: Sequence[float], state_names: Sequence[str], control_names: Sequence[str],
+               step: float = 1e-6) -> ct.StateSpace:
+    """The law u = law(x, x_s) with x_s' = error(x), linearised at (x, x_s): inputs the measured states, states
+    x_s, outputs the controls."""
+    x, x_s = np.asarray(x, dtype=float), np.asarray(x_s, dtype=float)
+    K_x = central_jacobian(lambda v: law(v, x_s), x, step)
+    K_s = central_jacobian(lambda v: law(x, v), x_s, step)
+    E_x = central_jacobian(error, x, step)
+    return ct.ss(np.zeros((x_s.size, x_s.size)), E_x, K_s, K_x, inputs=list(state_names),
+                 outputs=[f"c_{c}" for c in control_names], states=[f"x_s{i}" for i in range(x_s.size)])
+
+
+def hold_system(period_s: float, control_names: Sequence[str], order: int = 2) -> ct.StateSpace:
+    """The controller's sample-and-hold as a delay of period_s / 2 per actuator (Pade approximant of `order`);
+    the identity for period_s = 0."""
+    names = dict(inputs=[f"c_{c}" for c in control_names], outputs=[f"u_{c}" for c in control_names])
+    m = len(control_names)
+    if period_s <= 0.0:
+        return ct.ss([], [], [], np.eye(m), **names)
+    one = ct.ss(ct.tf(*ct.pade(period_s / 2.0, order)))
+    A = np.kron(np.eye(m), one.A)
+    return ct.ss(A, np.kron(np.eye(m), one.B), np.kron(np.eye(m), one.C), np.kron(np.eye(m), one.D), **names)
+
+
+def _return_ratio(M: ct.StateSpace, i: int) -> ct.StateSpace:
+    """L_i = -(the return from channel i's injection to channel i of M, the other channels of M closed)."""
+    n = M.ninputs
+    others = np.eye(n)
+    others[i, i] = 0.0
+    closed = ct.feedback(M, ct.ss([], [], [], others), sign=1)
+    return -ct.ss(closed.A, closed.B[:, [i]], closed.C[[i], :], closed.D[[i]][:, [i]])
+
+
+@dataclass(frozen=True)
+class LinearLoop:
+    """The loop at one operating point: plant (controls -> measured states), law (measured states -> controls,
+    states x_s) and hold (law's controls -> plant's controls), as python-control systems."""
+
+    plant: ct.StateSpace
+    law: ct.StateSpace
+    hold: ct.StateSpace
+    state_names: tuple[str, ...]
+    control_names: tuple[str, ...]
+
+    def input_return(self) -> ct.StateSpace:
+        """M = K H P: from the controls at the plant to the law's controls (all loops broken)."""
+        return self.law * self.plant * self.hold
+
+    def output_return(self) -> ct.StateSpace:
+        """M = P H K: from the states the law reads to the plant's states (all loops broken)."""
+        return self.plant * self.hold * self.law
+
+    def broken_loops(self) -> dict[str, ct.StateSpace]:
+        """Loop name ('input:<control>', 'output:<state>') -> L_i, negative-feedback convention."""
+        loops = {}
+        for kind, M, names in (("input", self.input_return(), self.control_names),
+                               ("output", self.output_return(), self.state_names)):
+            for i, name in enumerate(names):
+                loops[f"{kind}:{name}"] = _return_ratio(M, i)
+        return loops
+
+    def closed_loop_poles(self) -> np.ndarray:
+        """The poles of the loop with every channel closed (1/s)."""
+        M = self.input_return()
+        return np.linalg.eigvals(ct.feedback(M, ct.ss([], [], [], np.eye(M.ninputs)), sign=1).A)
+
+    def stable(self) -> bool:
+        """True where every closed-loop pole has a negative real part."""
+        poles = self.closed_loop_poles()
+        return not poles.size or float(np.max(poles.real)) < _UNSTABLE
+
+
+@dataclass(frozen=True)
+class LoopMargins:
+    """Classical and disk margins of one broken loop. Gain margins as the factors (> 1) the loop gain may be
+    lowered (low) or raised (high) by before instability (inf where no limit); phase margin in rad at the
+    crossover (rad/s) where it is smallest; delay margin (s) the smallest phase margin / frequency over all
+    crossovers; the disk margin's gain (a factor, symmetric in dB) and phase (rad) margins."""
+
+    gain_low: float
+    gain_high: float
+    phase_rad: float
+    crossover_rad_s: float
+    delay_s: float
+    disk_gain: float
+    disk_phase_rad: float
+
+    def row(self, t_s: float, loop: str) -> dict[str, float | str]:
+        """The margins.csv row: dB and degrees."""
+        return {"t_s": t_s, "loop": loop, "gain_margin_low_db": _db(self.gain_low),
+                "gain_margin_high_db": _db(self.gain_high), "phase_margin_deg": math.degrees(self.phase_rad),
+                "crossover_rad_s": self.crossover_rad_s, "delay_margin_s": self.delay_s,
+                "disk_gain_margin_db": _db(self.disk_gain), "disk_phase_margin_deg": math.degrees(self.disk_phase_rad)}
+
+
+def _db(factor: float) -> float:
+    return math.inf if math.isinf(factor) else float("nan") if math.isnan(factor) else 20.0 * math.log10(factor)
+
+
+_UNSTABLE_MARGINS = LoopMargins(*(float("nan"),) * 7)
+
+
+def loop_margins(L: ct.StateSpace, omega: np.ndarray = DEFAULT_OMEGA) -> LoopMargins:
+    """The margins of the SISO loop transfer L (negative feedback) whose closed loop L/(1+L) is stable.
+
+    From control.stability_margins(returnall=True): every phase crossover's gain margin gm (gm > 1: an increase
+    limit, gm < 1: a reduction limit 1/gm; beyond 100 dB either way taken as none: there |L| is the round-off of
+    modes the break leaves uncontrollable), every gain crossover's phase margin pm (the margin is the smallest
+    |pm|: a phase lead reaches -1 too), the delay margin min (pm mod 2 pi) / w; from control.disk_margins (skew 0,
+    balanced) the disk margin over `omega` (rad/s)."""
+    tf = ct.tf(L)
+    gm, pm, _, _, wgc, _ = (np.atleast_1d(np.asarray(v, dtype=float)) for v in ct.stability_margins(tf, returnall=True))
+    gm = gm[np.isfinite(gm) & (gm > 1.0 / _NOISE_GAIN) & (gm < _NOISE_GAIN)]
+    up, down = gm[gm > 1.0], gm[gm < 1.0]
+    gain_high = float(up.min()) if up.size else math.inf
+    gain_low = float(1.0 / down.max()) if down.size else math.inf
+    keep = np.isfinite(pm) & np.isfinite(wgc) & (wgc > 0.0)
+    pm, wgc = np.radians(pm[keep]), wgc[keep]
+    if pm.size:  # a rotation either way reaches -1 at |pm|; a delay only lags: pm mod 2 pi
+        k = int(np.argmin(np.abs(pm)))
+        phase, crossover = float(abs(pm[k])), float(wgc[k])
+        delay = float(np.min(np.mod(pm, 2 * math.pi) / wgc))
+    else:
+        phase, crossover, delay = math.inf, float("nan"), math.inf
+    _, disk_db, disk_deg = ct.disk_margins(L, np.asarray(omega, dtype=float))
+    return LoopMargins(gain_low, gain_high, phase, crossover, delay, 10.0 ** (float(disk_db) / 20.0),
+                       math.radians(float(disk_deg)))
+
+
+def margins_rows(loop: LinearLoop, t_s: float, omega: np.ndarray = DEFAULT_OMEGA) -> list[dict[str, float | str]]:
+    """The margins.csv rows of every broken loop at one operating point (all NaN where the closed loop is
+    unstable there: margins of an unstable loop mean nothing)."""
+    stable = loop.stable()
+    return [(loop_margins(L, omega) if stable else _UNSTABLE_MARGINS).row(t_s, name)
+            for name, L in loop.broken_loops().items()]
+
+
+def multi_loop_disk_margins(loop: LinearLoop, omega: np.ndarray = DEFAULT_OMEGA) -> dict[str, tuple[float, float]] | None:
+    """Disk margins of all inputs at once and of all outputs at once (simultaneous, independent perturbations in
+    every channel: control.disk_margins of the MIMO loop, SLICOT's ab13md): {'inputs': (gain dB, phase deg),
+    'outputs': ...}; None without slycot."""
+    if not slycot_available():
+        return None
+    out = {}
+    for kind, M in (("inputs", loop.input_return()), ("outputs", loop.output_return())):
+        _, gain_db, phase_deg = ct.disk_margins(-M, np.asarray(omega, dtype=float))
+        out[kind] = (float(gain_db), float(phase_deg))
+    return out
+
+
+def smallest_margins(rows: Sequence[dict]) -> dict[str, tuple[float, str]]:
+    """Per margin column the smallest value over `rows` and the 't_s loop' it occurs at (NaN rows: unstable)."""
+    out = {}
+    for column in ("gain_margin_low_db", "gain_margin_high_db", "phase_margin_deg", "delay_margin_s",
+                   "disk_gain_margin_db", "disk_phase_margin_deg"):
+        values = [(float(r[column]), f"{r['loop']} at t = {r['t_s']:g} s") for r in rows]
+        nan = [v for v in values if math.isnan(v[0])]
+        out[column] = nan[0] if nan else min(values, key=lambda v: v[0]) if values else (math.inf, "")
+    return out
+
+
+def requirement_holds(rows: Sequence[dict], gain_db: float = REQUIRED_GAIN_DB, phase_deg: float = REQUIRED_PHASE_DEG) -> bool:
+    """True where every loop has both gain margins >= gain_db and a phase margin >= phase_deg (MIL-F-9490D)."""
+    return all(r["gain_margin_low_db"] >= gain_db and r["gain_margin_high_db"] >= gain_db
+               and r["phase_margin_deg"] >= phase_deg for r in rows)
+
+
+def double_integrator_loop(k1: float, k0: float, h: float, channels: int = 3, period_s: float = 0.0,
+                           law: str = "decoupling", r: float = 1.0, q: float = 1.0) -> LinearLoop:
+    """The loop of y_i'' = u_i (a double integrator per channel) under the harness's law (control.law with a
+    general output map: chain (y_i, y_i'), a = 0, D = I), linearised at rest: the closed-form test case."""
+    from ..control.law import ControllerSettings, PredictiveController
+
+    class DoubleIntegrators:
+        names = tuple(f"y{i + 1}" for i in range(channels))
+        relative_degrees = (2,) * channels
+
+        def lie(self, x):
+            x = np.asarray(x, dtype=float)
+            return x.reshape(channels, 2), np.zeros(channels), np.eye(channels)
+
+    eye = tuple(tuple(float(i == j) for j in range(channels)) for i in range(channels))
+    settings = ControllerSettings(h=h, Q=tuple(tuple(q * v for v in row) for row in eye),
+                                  R=tuple(tuple(r * v for v in row) for row in eye), gains=((k0, k1),) * channels, law=law)
+    controller = PredictiveController(DoubleIntegrators(), settings, period_s or 1e-3)
+    command = np.zeros((channels, 3))
+    states = tuple(n for i in range(channels) for n in (f"y{i + 1}", f"y{i + 1}_dot"))
+    controls = tuple(f"u{i + 1}" for i in range(channels))
+    A = np.kron(np.eye(channels), [[0.0, 1.0], [0.0, 0.0]])
+    B = np.kron(np.eye(channels), [[0.0], [1.0]])
+    law_map, error = _controller_maps(controller, command)
+    return LinearLoop(_plant(A, B, states, controls),
+                      law_system(law_map, error, np.zeros(2 * channels), np.zeros(channels), states, controls),
+                      hold_system(period_s, controls), states, controls)
+
+
+def _controller_maps(controller, command: np.ndarray) -> tuple[Callable, Callable]:
+    """(u(x, x_s), e(x)) of a controller with `x_s` and `control(x, command) -> (u, e)` (PredictiveController), the
+    command frozen."""
+
+    def law(x, x_s):
+        controller.x_s = x_s
+        return controller.control(x, command)[0]
+
+    def error(x):
+        return controller.control(x, command)[1]
+
+    return law, error
+
+
+@dataclass(frozen=True)
+class MarginsResult:
+    """The margins of a scenario: rows (MARGIN_COLUMNS) per operating point and loop; per point (labelled 'trim'
+    or 't = T s') its time (s), linear loop, stability and multi-loop disk margins (None without slycot); how the
+    loop was modelled."""
+
+    name: str
+    point_rows: dict[str, list[dict]]
+    times: dict[str, float]
+    loops: dict[str, LinearLoop]
+    multi_loop: dict[str, dict | None]
+    stable: dict[str, bool]
+    notes: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def rows(self) -> list[dict]:
+        """Every point's rows, in order."""
+        return [row for rows in self.point_rows.values() for row in rows]
+
+
+def point_label(t: float | None) -> str:
+    """'trim' for None, else 't = T s'."""
+    return "trim" if t is None else f"t = {t:g} s"
+
+
+def _operating_points(scenario, times: Sequence[float | None]):
+    """(t, x, x_s, command, air) per requested time (None: the trim with the command at its initial value)."""
+    from ..aircraft.model import STATE_NAMES
+    from ..sim.build import build_simulation
+
+    simulation, x0 = build_simulation(scenario)
+    controller = simulation.controller
+    period = controller.period_s
+    m = len(controller.output_map.names)
+    trim = simulation.plant.trim_state()
+    points = {}
+    flown = [t for t in times if t is not None]
+    if None in times:
+        points[None] = (0.0, np.asarray(trim, dtype=float), np.zeros(m),
+                        simulation.command.evaluate([0.0], 2)[0], _air(simulation.plant, trim))
+    if flown:
+        for t in flown:
+            if not (math.isfinite(t) and 0.0 <= t <= scenario.duration_s):
+                raise MarginsError(f"--at {t:g}: outside the run (0 to {scenario.duration_s:g} s)")
+        steps = [int(round(t / period)) for t in flown]
+        result = simulation.run(x0, name=scenario.name)
+        rows = len(result.column("t"))
+        for t, k in zip(flown, steps):
+            if k >= rows:
+                raise MarginsError(f"--at {t:g}: the run stopped ({result.status}) at t = {(rows - 1) * period:g} s")
+            x = np.array([result.column(n)[k] for n in STATE_NAMES])
+            errors = np.column_stack([result.column(f"{o}_err") for o in controller.output_map.names])
+            x_s = period * errors[:k].sum(axis=0)
+            air = (result.column("V_fps")[k], result.column("qbar_psf")[k])
+            points[t] = (k * period, x, x_s, simulation.command.evaluate([k * period], 2)[0], air)
+    return simulation, points
+
+
+def _air(plant, x) -> tuple[float, float]:
+    plant.reset(x)
+    air = plant.air_data()
+    return air.V_fps, air.qbar_psf
+
+
+def scenario_margins(scenario, times: Sequence[float | None] = (None,), omega: np.ndarray = DEFAULT_OMEGA,
+                     pade_order: int = 2) -> MarginsResult:
+    """The margins of `scenario`'s loop at the trim (None in `times`) and at frozen points t (s) of its run."""
+    from ..aircraft.model import CONTROL_NAMES, STATE_NAMES
+    from ..plants.paper import PaperPlant
+
+    simulation, points = _operating_points(scenario, times)
+    controller, plant = simulation.controller, simulation.plant
+    scheduled = hasattr(controller.output_map, "update_air_data")
+    loops, rows, multi, stable, stamps = {}, {}, {}, {}, {}
+    try:
+        for key in times:
+            t, x, x_s, command, (V, qbar) = points[key]
+            if scheduled:  # the design model at the operating point's air data, frozen
+                controller.output_map.update_air_data(V, qbar)
+            law_map, error = _controller_maps(controller, command)
+            controller.x_s = x_s
+            u = controller.control(x, command)[0]
+            if isinstance(plant, PaperPlant):
+                linear_plant = plant_from_rates(plant.model.xdot, x, u, STATE_NAMES, CONTROL_NAMES)
+            else:
+                linear_plant = plant_from_step(_step_map(plant), x, u, plant.dt_s, STATE_NAMES, CONTROL_NAMES)
+            loop = LinearLoop(linear_plant, law_system(law_map, error, x, x_s, STATE_NAMES, CONTROL_NAMES),
+                              hold_system(controller.period_s, CONTROL_NAMES, pade_order), STATE_NAMES, CONTROL_NAMES)
+            label = point_label(key)
+            stamps[label], loops[label], stable[label] = t, loop, loop.stable()
+            rows[label] = margins_rows(loop, t, omega)
+            multi[label] = multi_loop_disk_margins(loop, omega) if stable[label] else None
+    finally:
+        plant.close()
+    notes = {"plant": "rates (central differences)" if isinstance(plant, PaperPlant) else
+             f"one plant step of {plant.dt_s:g} s (central differences, block matrix logarithm)",
+             "hold": f"delay T_c/2 = {controller.period_s / 2:g} s per actuator, Pade order {pade_order}",
+             "law": scenario.controller.law}
+    return MarginsResult(scenario.name, rows, stamps, loops, multi, stable, notes)
+
+
+def _step_map(plant) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """x -> the state after one plant step from a fresh plant at x with u held."""
+
+    def step(x, u):
+        plant.reset(x)
+        plant.step(u, 1)
+        return np.asarray(plant.state(), dtype=float)
+
+    return step
