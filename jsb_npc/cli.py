@@ -1,4 +1,5 @@
-"""Command line of jsb-npc: cases, run, identify, reproduce, robustness, study, compare, export (argument parsing only)."""
+"""Command line of jsb-npc: cases, run, margins, identify, reproduce, robustness, study, compare, export (argument
+parsing only)."""
 
 from __future__ import annotations
 
@@ -32,6 +33,7 @@ examples:
   jsb-npc cases                                   list the shipped paper cases
   jsb-npc run A1.2 --plant jsbsim                 one case on JSBSim -> results/A1.2-jsbsim/
   jsb-npc run my.toml --set controller.q0=10      your own scenario file, one key changed
+  jsb-npc margins A1.2 --law decoupling --at 2    loop-at-a-time margins at trim and t = 2 s -> results/A1.2-margins/
   jsb-npc reproduce                               every case on every plant -> results/report.html
   jsb-npc reproduce --cases A1.2 --plants paper,jsbsim --jobs 2
   jsb-npc robustness --quick                      a subset of 8 runs of the speed-robustness grid
@@ -95,6 +97,29 @@ def _cmd_run(args: argparse.Namespace) -> int:
         export_run(load_run(where), args.format)
     print(result.summary_line(where))
     return 0 if result.status == "ok" else 1
+
+
+def _cmd_margins(args: argparse.Namespace) -> int:
+    from .analysis.margins import scenario_margins
+    from .report.margins import summary_line, write_margins
+    from .runs.folder import check_output_dir
+
+    overrides = list(args.set or ()) + ([f'controller.law="{args.law}"'] if args.law else [])
+    scenario = resolve_scenario(args.case, overrides, args.plant)
+    check_output_dir(args.out)
+    result = scenario_margins(scenario, (None, *(args.at or ())))
+    print(summary_line(result, write_margins(result, args.out)))
+    return 0
+
+
+def _at_option(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a time in seconds") from None
+    if not math.isfinite(value) or value < 0.0:
+        raise argparse.ArgumentTypeError(f"{text!r}: a time in seconds, 0 or more")
+    return value
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
@@ -254,6 +279,28 @@ def _parser() -> argparse.ArgumentParser:
     _history_options(run, 1, "csv")
     run.set_defaults(func=_cmd_run)
 
+    from .control.law import LAWS
+
+    mar = sub.add_parser("margins", help="loop-at-a-time stability margins (python-control) at trim and along a run",
+                         description="Linearise the closed loop (the law, its integral states, the controller's hold "
+                                     "as a delay of half its period, and the plant; JSBSim plants by finite differences "
+                                     "of one plant step) at the trim and at frozen points T of the case's run, break it "
+                                     "at each actuator input and each sensor output in turn (the other loops closed) "
+                                     "and write OUT/<name>-margins/: margins.csv (gain margins down and up in dB, inf "
+                                     "where none, phase margin, crossover, delay margin, disk margins), margins.md, a "
+                                     "self-contained margins.html and Nichols and Bode figures with the MIL-F-9490D "
+                                     "6 dB / 45 deg requirement. Exit 0 once written.")
+    mar.add_argument("case", metavar="CASE_OR_FILE",
+                     help=f"a shipped case ({', '.join(PAPER_CASES + AIRCRAFT_CASES)}) or the path of a scenario TOML file")
+    mar.add_argument("--plant", choices=PLANT_MODELS, help="override plant.model")
+    mar.add_argument("--law", choices=LAWS, help="override controller.law")
+    mar.add_argument("--at", nargs="+", action="extend", type=_at_option, metavar="T",
+                     help="also at these times (s) of the case's run, the command frozen there (repeatable)")
+    mar.add_argument("--set", action="append", metavar="KEY=VALUE",
+                     help="override a scenario key, value in TOML (repeatable), e.g. controller.q0=10")
+    mar.add_argument("--out", default="results", help="output folder (default ./results); writes OUT/<name>-margins/")
+    mar.set_defaults(func=_cmd_margins)
+
     cmp_ = sub.add_parser("compare", help="overlay saved runs (no re-simulation)",
                           description="Overlay saved runs in one figure: each output with its command beside its "
                                       "error, then the controls, alpha and airspeed; colour = plant, line style = run, "
@@ -350,7 +397,7 @@ def _one_line(text: str) -> str:
 
 
 #: the commands that fly runs (their engine is checked first)
-_FLYING = (_cmd_run, _cmd_reproduce, _cmd_identify, _cmd_robustness, _cmd_study)
+_FLYING = (_cmd_run, _cmd_margins, _cmd_reproduce, _cmd_identify, _cmd_robustness, _cmd_study)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,176 @@
+"""The margins folder of `jsb-npc margins`: margins.csv, margins.md, a self-contained margins.html, and per
+operating point a Nichols and a Bode figure with a panel per broken loop and the MIL-F-9490D requirement drawn."""
+
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+import control as ct
+import numpy as np
+import pandas as pd
+
+from ..analysis.margins import (MARGIN_COLUMNS, REQUIRED_GAIN_DB, REQUIRED_PHASE_DEG, MarginsResult, requirement_holds,
+                                smallest_margins)
+from ..atomic import atomic_directory
+from .document import Block, Bullets, Heading, Image, Paragraph, Table, to_html, to_markdown
+from .numbers import fmt
+from .style import plt, save_figure
+
+__all__ = ["write_margins", "summary_line", "plot_nichols", "plot_bode", "MARGIN_FILES"]
+
+#: the files the margins folder is written with (figures besides)
+MARGIN_FILES = ("margins.csv", "margins.md", "margins.html")
+_REQUIREMENT = dict(color="#d62728", lw=2.0, zorder=6)
+#: the figures' frequency grid (rad/s)
+_OMEGA = np.logspace(-2, 3, 800)
+
+
+def summary_line(result: MarginsResult, where: Path | None = None) -> str:
+    """One line: the smallest margins, and whether MIL-F-9490D's 6 dB / 45 deg holds in every loop."""
+    small = smallest_margins(result.rows)
+    holds = requirement_holds(result.rows)
+    gain = min(small["gain_margin_low_db"], small["gain_margin_high_db"], key=lambda v: v[0])
+    phase, delay = small["phase_margin_deg"], small["delay_margin_s"]
+    unstable = [f"{t:g}" for t, ok in result.stable.items() if not ok]
+    text = (f"margins {result.name}: smallest gain margin {fmt(gain[0])} dB ({gain[1]}), phase margin "
+            f"{fmt(phase[0])} deg ({phase[1]}), delay margin {fmt(delay[0])} s ({delay[1]}); "
+            f"MIL-F-9490D {REQUIRED_GAIN_DB:g} dB / {REQUIRED_PHASE_DEG:g} deg "
+            + ("holds" if holds else "does not hold")
+            + (f"; closed loop unstable at t = {', '.join(unstable)} s" if unstable else ""))
+    return text + (f"; wrote {where}" if where is not None else "")
+
+
+def _frequency_response(L, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(gain dB, phase deg unwrapped, shifted so that it starts within (-360, 0]) of L over omega."""
+    response = np.asarray(ct.tf(L)(1j * omega)).reshape(-1)  # polynomials: far faster than the state space here
+    gain = 20.0 * np.log10(np.maximum(np.abs(response), 1e-300))
+    phase = np.degrees(np.unwrap(np.angle(response)))
+    phase -= 360.0 * np.ceil(phase[0] / 360.0)
+    return gain, phase
+
+
+def _panels(n: int, title: str, width_in: float = 12.0):
+    cols = min(n, 5)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(width_in, 2.7 * rows + 0.6), squeeze=False)
+    fig.suptitle(title, fontsize=10)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    return fig, list(axes.flat[:n])
+
+
+def plot_nichols(loops: dict, title: str, path: Path) -> Path:
+    """Nichols chart (gain dB against phase deg) of each broken loop, with the requirement: the curve must cross
+    -180 deg outside +-6 dB (red vertical bar) and 0 dB outside -180 +- 45 deg (red horizontal bar)."""
+    fig, axes = _panels(len(loops), title)
+    for ax, (name, L) in zip(axes, loops.items()):
+        gain, phase = _frequency_response(L, _OMEGA)
+        for k in range(-1, 2):  # the curve wrapped into the window -360 .. 0 deg
+            ax.plot(phase + 360.0 * k, gain, lw=1.2, color="#1f77b4")
+        ax.plot([-180.0, -180.0], [-REQUIRED_GAIN_DB, REQUIRED_GAIN_DB], **_REQUIREMENT)
+        ax.plot([-180.0 - REQUIRED_PHASE_DEG, -180.0 + REQUIRED_PHASE_DEG], [0.0, 0.0], **_REQUIREMENT)
+        ax.add_patch(plt.Rectangle((-180.0 - REQUIRED_PHASE_DEG, -REQUIRED_GAIN_DB), 2 * REQUIRED_PHASE_DEG,
+                                   2 * REQUIRED_GAIN_DB, color="#d62728", alpha=0.12, lw=0))
+        ax.set_xlim(-360.0, 0.0)
+        ax.set_ylim(-40.0, 40.0)
+        ax.set_xticks([-360, -270, -180, -90, 0])
+        ax.grid(True, lw=0.4, alpha=0.5)
+        ax.set_title(name, fontsize=9)
+        ax.set_xlabel("phase (deg)", fontsize=8)
+        ax.set_ylabel("gain (dB)", fontsize=8)
+        ax.tick_params(labelsize=7)
+    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.08, top=0.9, wspace=0.35, hspace=0.45)
+    return save_figure(fig, path)
+
+
+def plot_bode(loops: dict, title: str, path: Path) -> Path:
+    """Bode diagram of each broken loop: gain with 0 and +-6 dB, phase with -180 and -180 +- 45 deg."""
+    n = len(loops)
+    cols = min(n, 5)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(2 * rows, cols, figsize=(12.0, 4.4 * rows + 0.6), squeeze=False, sharex=True)
+    fig.suptitle(title, fontsize=10)
+    for index, (name, L) in enumerate(loops.items()):
+        top, bottom = axes[2 * (index // cols), index % cols], axes[2 * (index // cols) + 1, index % cols]
+        gain, phase = _frequency_response(L, _OMEGA)
+        top.semilogx(_OMEGA, gain, lw=1.2, color="#1f77b4")
+        bottom.semilogx(_OMEGA, phase, lw=1.2, color="#1f77b4")
+        for level, style in ((0.0, dict(color="k", lw=0.7)), (REQUIRED_GAIN_DB, dict(_REQUIREMENT, lw=1.0, ls="--")),
+                             (-REQUIRED_GAIN_DB, dict(_REQUIREMENT, lw=1.0, ls="--"))):
+            top.axhline(level, **style)
+        for offset in range(-1, 1):
+            centre = -180.0 + 360.0 * offset
+            bottom.axhline(centre, color="k", lw=0.7)
+            for side in (-1.0, 1.0):
+                bottom.axhline(centre + side * REQUIRED_PHASE_DEG, **dict(_REQUIREMENT, lw=1.0, ls="--"))
+        low, high = np.min(phase), np.max(phase)
+        bottom.set_ylim(min(low, -225.0) - 10.0, max(high, -135.0) + 10.0)
+        top.set_ylim(max(np.min(gain), -80.0) - 5.0, min(np.max(gain), 80.0) + 5.0)
+        top.set_title(name, fontsize=9)
+        top.set_ylabel("gain (dB)", fontsize=8)
+        bottom.set_ylabel("phase (deg)", fontsize=8)
+        bottom.set_xlabel("frequency (rad/s)", fontsize=8)
+        for ax in (top, bottom):
+            ax.grid(True, lw=0.3, alpha=0.5)
+            ax.tick_params(labelsize=7)
+    for index in range(n, rows * cols):
+        axes[2 * (index // cols), index % cols].set_visible(False)
+        axes[2 * (index // cols) + 1, index % cols].set_visible(False)
+    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.06, top=0.92, wspace=0.35, hspace=0.3)
+    return save_figure(fig, path)
+
+
+def _table(frame: pd.DataFrame) -> Table:
+    header = ["loop", "GM low (dB)", "GM high (dB)", "PM (deg)", "crossover (rad/s)", "delay margin (s)",
+              "disk GM (dB)", "disk PM (deg)"]
+    rows = [[r.loop, fmt(r.gain_margin_low_db), fmt(r.gain_margin_high_db), fmt(r.phase_margin_deg),
+             fmt(r.crossover_rad_s), fmt(r.delay_margin_s), fmt(r.disk_gain_margin_db), fmt(r.disk_phase_margin_deg)]
+            for r in frame.itertuples()]
+    return Table(header, rows)
+
+
+def _blocks(result: MarginsResult, figures: dict[float, tuple[str, str]]) -> list[Block]:
+    blocks: list[Block] = [Heading(1, f"Stability margins: {result.name}"), Paragraph(summary_line(result)),
+                           Bullets([f"law: `{result.notes.get('law', '')}`",
+                                    f"plant linearised from its {result.notes.get('plant', '')}",
+                                    f"sample-and-hold: {result.notes.get('hold', '')}",
+                                    "each loop broken at one actuator input or one sensor output (a state the law reads), "
+                                    "every other loop closed; negative-feedback convention, L/(1+L)",
+                                    "gain margins: how far (dB) the loop gain may be lowered (low) or raised (high) "
+                                    "before instability, `inf` where no limit; MIL-F-9490D asks 6 dB both ways and "
+                                    "45 deg"])]
+    for label, rows in result.point_rows.items():
+        blocks += [Heading(2, f"Operating point: {label}"), _table(pd.DataFrame(rows, columns=MARGIN_COLUMNS))]
+        if not result.stable[label]:
+            blocks.append(Paragraph("The closed loop is unstable at this point: no margins (NaN)."))
+        multi = result.multi_loop.get(label)
+        blocks.append(Paragraph(
+            "Multi-loop disk margins (every input, or every output, perturbed at once): "
+            + ("; ".join(f"{kind} {fmt(g)} dB, {fmt(p)} deg" for kind, (g, p) in multi.items()) if multi else
+               "not computed (needs slycot: pip install slycot)" if result.stable[label] else "none")))
+        nichols, bode = figures[label]
+        blocks += [Image(nichols, f"Nichols charts of the broken loops, {label} (red: the requirement)"),
+                   Image(bode, f"Bode diagrams of the broken loops, {label} (red dashed: 6 dB, 45 deg)")]
+    return blocks
+
+
+def write_margins(result: MarginsResult, out_dir: str | Path) -> Path:
+    """Write OUT/<name>-margins/ (margins.csv, .md, .html, the figures); returns the folder."""
+    target = Path(out_dir) / f"{result.name}-margins"
+    frame = pd.DataFrame(result.rows, columns=MARGIN_COLUMNS)
+    with atomic_directory(target, owned=MARGIN_FILES) as folder:
+        figures = {}
+        for label, loop in result.loops.items():
+            tag = label.replace("t = ", "t").replace(" s", "s")
+            loops = loop.broken_loops()
+            title = f"{result.name} ({result.notes.get('law', '')}), {label}"
+            figures[label] = (plot_nichols(loops, title, folder / f"nichols-{tag}.png").name,
+                              plot_bode(loops, title, folder / f"bode-{tag}.png").name)
+        buffer = io.StringIO()
+        frame.to_csv(buffer, index=False, na_rep="nan")
+        (folder / "margins.csv").write_text(buffer.getvalue())
+        blocks = _blocks(result, figures)
+        (folder / "margins.md").write_text(to_markdown(blocks))
+        (folder / "margins.html").write_text(to_html(blocks, folder, f"Stability margins: {result.name}"))
+    return target
