@@ -1,0 +1,174 @@
+"""Stability margins (`analysis.margins`, `jsb-npc margins`): the double integrator's closed form, a delay equal
+to the delay margin leaves a neutral oscillation at the crossover, R -> 0 gives NDI's margins, the paper model's
+NDI margins beside the closed form, and the command's files and errors."""
+
+from __future__ import annotations
+
+import math
+
+import control as ct
+import numpy as np
+import pandas as pd
+import pytest
+
+from jsb_npc.analysis.margins import (MARGIN_COLUMNS, double_integrator_loop, loop_margins, requirement_holds,
+                                      scenario_margins)
+from jsb_npc.cli import main, resolve_scenario
+from jsb_npc.control.law import ControllerSettings, PredictiveController
+
+K1, K0, H = 10.0, 5.0, 0.1
+
+
+def closed_form(k1: float = K1, k0: float = K0, h: float = H) -> ct.TransferFunction:
+    """The broken loop of y'' = u under NDI (Eq. 19, D = I, a = 0). With x_s = e/s the law is
+    u = -(1/h)(e' + k1 e + k0 x_s) - (k1 e' + k0 e), so with e = y = u/s^2 (the loop broken at u)
+    L(s) = [(1 + h k1) s^2 + (k1 + h k0) s + k0] / (h s^3), and 1 + L = (h s + 1)(s^2 + k1 s + k0) / (h s^3):
+    the closed loop has the poles -1/h and the roots of the error dynamics."""
+    return ct.tf([1.0 + h * k1, k1 + h * k0, k0], [h, 0.0, 0.0, 0.0])
+
+
+def closed_form_sensor(k1: float = K1, k0: float = K0, h: float = H) -> ct.TransferFunction:
+    """Broken at the sensor of y (y' closed): u = -c0(s) y - c1 y', c1 = 1/h + k1, c0 = (k1 + k0/s)/h + k0, so
+    L = c0 / (s^2 + c1 s) = [(k1/h + k0) s + k0/h] / (s^2 (s + c1))."""
+    return ct.tf([k1 / h + k0, k0 / h], [1.0, 1.0 / h + k1, 0.0, 0.0])
+
+
+def test_the_double_integrators_margins_are_the_closed_forms():
+    loops = double_integrator_loop(K1, K0, H).broken_loops()
+    for name, reference in (("input:u1", closed_form()), ("input:u3", closed_form()),
+                            ("output:y2", closed_form_sensor())):
+        gm, pm, _, _, wc, _ = ct.stability_margins(reference)
+        got = loop_margins(loops[name])
+        assert got.phase_rad == pytest.approx(math.radians(pm), abs=1e-6), name
+        assert got.crossover_rad_s == pytest.approx(wc, rel=1e-6), name
+        assert got.delay_s == pytest.approx(math.radians(pm) / wc, rel=1e-6), name
+        if math.isfinite(gm):  # a reduction margin: L crosses -180 deg above 0 dB
+            assert gm < 1.0 and got.gain_low == pytest.approx(1.0 / gm, rel=1e-6), name
+        assert math.isinf(got.gain_high), name
+    # the numbers themselves (k1 = 10, k0 = 5, h = 0.1): 32.46 dB down, 75.57 deg at 20.53 rad/s
+    got = loop_margins(loops["input:u2"])
+    assert 20 * math.log10(got.gain_low) == pytest.approx(20 * math.log10(42.0), abs=1e-6)
+    assert math.degrees(got.phase_rad) == pytest.approx(75.5726556, abs=1e-6)
+    assert got.crossover_rad_s == pytest.approx(20.5287431, abs=1e-6)
+
+
+def _simulate_with_delay(delay_s: float, period_s: float, duration_s: float = 6.0) -> tuple[np.ndarray, np.ndarray]:
+    """y'' = u under the harness's NDI law sampled at period_s (zero-order hold) with a pure delay of delay_s
+    between the law and the plant, from y = 0.01: (t, y) at the periods. The plant is integrated exactly: over a
+    period the delayed control switches once, at delay mod period."""
+    settings = ControllerSettings(h=H, Q=((1.0,),), R=((1.0,),), gains=((K0, K1),), law="decoupling")
+
+    class One:
+        names, relative_degrees = ("y",), (2,)
+
+        def lie(self, x):
+            return np.asarray(x, dtype=float).reshape(1, 2), np.zeros(1), np.eye(1)
+
+    law = PredictiveController(One(), settings, period_s)
+    command = np.zeros((1, 3))
+    n_delay, split = divmod(delay_s, period_s)
+    n_delay = int(n_delay)
+    sent = [0.0] * (n_delay + 2)  # the controls sent, oldest first: delayed by n_delay and n_delay + 1 periods
+    x = np.array([0.01, 0.0])
+    times, ys = [], []
+    for k in range(int(round(duration_s / period_s))):
+        times.append(k * period_s)
+        ys.append(x[0])
+        sent.append(float(law.update(x, command)[0][0]))
+        sent.pop(0)
+        for u, span in ((sent[-2 - n_delay], split), (sent[-1 - n_delay], period_s - split)):
+            x = np.array([x[0] + x[1] * span + 0.5 * u * span * span, x[1] + u * span])
+    return np.array(times), np.array(ys)
+
+
+def _peaks(t: np.ndarray, y: np.ndarray, after_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Times and values of the local maxima of |y| after after_s."""
+    a = np.abs(y)
+    inside = (a[1:-1] > a[:-2]) & (a[1:-1] >= a[2:]) & (t[1:-1] > after_s)
+    return t[1:-1][inside], a[1:-1][inside]
+
+
+def test_a_delay_equal_to_the_delay_margin_oscillates_at_the_crossover():
+    """Tolerance: over 3 s (about 10 periods of the oscillation) the envelope's growth rate stays within
+    +-0.03 1/s (under 0.15 % of the crossover, 20.5 rad/s: the amplitude changes by under 10 %), and its frequency
+    within 0.5 % of the crossover; 10 % less or more delay decays or grows ten times faster than that."""
+    period = 1e-3
+    margins = loop_margins(double_integrator_loop(K1, K0, H, channels=1, period_s=period).broken_loops()["input:u1"])
+    rates = {}
+    for factor in (0.9, 1.0, 1.1):
+        t, y = _simulate_with_delay(factor * margins.delay_s, period)
+        peak_t, peak = _peaks(t, y, after_s=3.0)
+        rates[factor] = np.polyfit(peak_t, np.log(peak), 1)[0]
+        if factor == 1.0:
+            omega = math.pi / np.mean(np.diff(peak_t))  # |y| peaks twice a cycle
+            assert omega == pytest.approx(margins.crossover_rad_s, rel=5e-3)
+    assert abs(rates[1.0]) < 0.03, rates
+    assert rates[0.9] < -0.3 and rates[1.1] > 0.3, rates
+
+
+def test_as_r_goes_to_zero_the_predictive_margins_approach_ndis():
+    ndi = loop_margins(double_integrator_loop(K1, K0, H).broken_loops()["input:u1"])
+    gaps = []
+    for r in (1e-1, 1e-3, 1e-5):
+        got = loop_margins(double_integrator_loop(K1, K0, H, law="predictive", r=r, q=100.0).broken_loops()["input:u1"])
+        gaps.append(abs(math.degrees(got.phase_rad - ndi.phase_rad)) + abs(math.log(got.gain_low / ndi.gain_low)))
+    # the gap (deg + log of the gain margin) falls in proportion to r: 1.4, 0.014, 0.00014
+    assert gaps[0] > 50 * gaps[1] > 2500 * gaps[2] and gaps[2] < 1e-3, gaps
+
+
+@pytest.mark.slow
+def test_paper_model_margins_ndi_beside_the_closed_form_and_r_to_zero():
+    """A1.2 at trim: at an actuator the break also breaks the inversion, so the plant's own dynamics enter and
+    NDI's margins differ from the double integrator's (75.57 deg at 20.53 rad/s, 32.5 dB down): measured values,
+    held out. And the predictive law (q0 = 100) approaches them as r0 -> 0."""
+    def rows(*overrides):
+        result = scenario_margins(resolve_scenario("A1.2", list(overrides)))
+        return pd.DataFrame(result.rows).set_index("loop")
+
+    ndi = rows('controller.law="decoupling"')
+    expected = {"input:aileron": (84.73, 14.09), "input:rudder": (77.15, 20.26), "input:elevator": (83.40, 19.82)}
+    for loop, (pm, wc) in expected.items():
+        assert ndi.loc[loop, "phase_margin_deg"] == pytest.approx(pm, abs=0.05), loop
+        assert ndi.loc[loop, "crossover_rad_s"] == pytest.approx(wc, abs=0.05), loop
+        assert math.isinf(ndi.loc[loop, "gain_margin_low_db"]), loop  # no reduction limit, unlike the closed form
+    gaps = [float((rows(f"controller.r0={r}")["phase_margin_deg"] - ndi["phase_margin_deg"]).abs().max())
+            for r in (1e-2, 1e-5)]
+    assert gaps[1] < gaps[0] and gaps[1] < 1e-2, gaps
+
+
+def test_margins_command_writes_the_csv_and_figures(tmp_path, capsys):
+    assert main(["margins", "A1.2", "--law", "decoupling", "--out", str(tmp_path)]) == 0
+    line = capsys.readouterr().out.strip()
+    assert line.startswith("margins A1.2: smallest gain margin") and "MIL-F-9490D 6 dB / 45 deg holds" in line
+    folder = tmp_path / "A1.2-margins"
+    frame = pd.read_csv(folder / "margins.csv")
+    assert tuple(frame.columns) == MARGIN_COLUMNS
+    assert list(frame["loop"][:3]) == ["input:aileron", "input:rudder", "input:elevator"]
+    assert "output:theta" in set(frame["loop"])
+    assert requirement_holds(frame.to_dict("records"))
+    for name in ("margins.md", "margins.html", "nichols-trim.png", "bode-trim.png"):
+        assert (folder / name).is_file(), name
+    assert "data:image/png;base64" in (folder / "margins.html").read_text()
+
+
+def _exit_code(argv) -> int:
+    """main's return value, or the status argparse exits with."""
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return exc.code
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["margins", "A9"], "A9"),
+    (["margins", "A1.2", "--plant", "nonsense"], "--plant"),
+    (["margins", "A1.2", "--at", "-1"], "--at"),
+    (["margins", "A1.2", "--at", "soon"], "--at"),
+    (["margins", "A1.2", "--at", "99"], "--at 99"),
+    (["margins", "A1.2", "--law", "pid"], "--law"),
+])
+def test_margins_command_bad_input_is_one_line(tmp_path, capsys, argv, says):
+    assert _exit_code(argv + ["--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert says in err and "\n" not in err and err.startswith("jsb-npc: error:")
+    assert not (tmp_path / "A1.2-margins").exists()
