@@ -28,6 +28,7 @@ nav:
   - Plants: plants.md
   - Scenarios: scenarios.md
   - Studies: studies.md
+  - Stability margins: margins.md
   - Identify: identify.md
   - Outputs: outputs.md
   - Performance: performance.md
