@@ -172,3 +172,13 @@ def test_margins_command_bad_input_is_one_line(tmp_path, capsys, argv, says):
     err = capsys.readouterr().err.strip()
     assert says in err and "\n" not in err and err.startswith("jsb-npc: error:")
     assert not (tmp_path / "A1.2-margins").exists()
+
+
+def test_a_law_with_states_of_its_own_is_refused_in_one_line(capsys, tmp_path):
+    """INDI's increment on the measured signals is a state the static linearisation does not have."""
+    from jsb_npc.cli import main
+
+    assert main(["margins", "A1.2", "--law", "indi", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "controller.law = 'indi' is not linearised" in err
+    assert not any(tmp_path.iterdir())

@@ -33,7 +33,10 @@ from scipy.linalg import logm
 
 from ..errors import UserError
 
-__all__ = ["LinearLoop", "LoopMargins", "MarginsResult", "MARGIN_COLUMNS", "REQUIRED_GAIN_DB", "REQUIRED_PHASE_DEG",
+#: the laws a static map u = K(x, x_s) describes, which the margins linearise
+LINEARISED_LAWS = ("predictive", "decoupling")
+
+__all__ = ["LINEARISED_LAWS", "LinearLoop", "LoopMargins", "MarginsResult", "MARGIN_COLUMNS", "REQUIRED_GAIN_DB", "REQUIRED_PHASE_DEG",
            "DEFAULT_OMEGA", "central_jacobian", "plant_from_rates", "plant_from_step", "law_system", "hold_system",
            "loop_margins", "margins_rows", "multi_loop_disk_margins", "requirement_holds", "smallest_margins",
            "double_integrator_loop", "scenario_margins", "point_label", "MarginsError", "slycot_available"]
@@ -388,6 +391,10 @@ def scenario_margins(scenario, times: Sequence[float | None] = (None,), omega: n
     from ..aircraft.model import CONTROL_NAMES, STATE_NAMES
     from ..plants.paper import PaperPlant
 
+    if scenario.controller.law not in LINEARISED_LAWS:
+        raise UserError(f"margins: controller.law = {scenario.controller.law!r} is not linearised (its increment on the "
+                        f"measured accelerations and positions is a state of its own); allowed "
+                        f"{', '.join(LINEARISED_LAWS)}")
     simulation, points = _operating_points(scenario, times)
     controller, plant = simulation.controller, simulation.plant
     scheduled = hasattr(controller.output_map, "update_air_data")
