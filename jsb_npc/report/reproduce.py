@@ -27,6 +27,7 @@ from .agreement import max_kinematic_gap, max_state_difference
 from .document import Block, Heading, Image, Paragraph, Table, contents, literal, to_html, to_markdown
 from .certificate_figures import plot_certificate
 from .figures import plot_errors, plot_history
+from .laws import laws_blocks
 from .numbers import fixed, fmt
 from .summary import PRINTED, SYMBOL, CaseRuns, case_table, figure_plant_names, overview_table, summary_sentences
 
@@ -375,6 +376,8 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     for outcome, runs in zip(outcomes, case_runs):
         sections += _case_blocks(outcome, runs)
     sections += _robustness_blocks(out_dir)
+    if "A1.2" in cases:  # the laws' margins are A1.2's, at its trim on the paper model
+        sections += laws_blocks(out_dir, "A1.2")
     sections += _aircraft_data_blocks(outcomes)
     blocks: list[Block] = [
         Heading(1, "jsb-npc: the paper's maneuvers"),

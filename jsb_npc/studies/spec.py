@@ -198,10 +198,10 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
         if not isinstance(overrides, list) or not all(isinstance(s, str) for s in overrides):
             raise StudyError("set: expected a list of \"key=value\" strings (the --set syntax)")
         base = load_case(base_name)
+        if "plant" in raw:  # the plant first, then the keys set on it (as `run --plant ... --set ...`)
+            base = base.for_plant(choice("plant", raw["plant"], PLANT_MODELS))
         if overrides:
             base = parse_scenario(apply_overrides(base.to_dict(), overrides))
-        if "plant" in raw:
-            base = base.for_plant(choice("plant", raw["plant"], PLANT_MODELS))
         samples = whole("samples", raw.get("samples", 1), 1, MAX_RUNS)
         seed = whole("seed", raw.get("seed", 0), 0, MAX_SEED)
         batch = whole("batch", raw["batch"], 1, 10_000) if "batch" in raw else None

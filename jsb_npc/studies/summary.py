@@ -34,7 +34,7 @@ def wilson_interval(passed: int, n: int, z: float = _Z95) -> tuple[float, float]
     denominator = 1.0 + z * z / n
     centre = (p + z * z / (2 * n)) / denominator
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denominator
-    return max(0.0, centre - half), min(1.0, centre + half)
+    return (0.0 if passed <= 0 else max(0.0, centre - half)), (1.0 if passed >= n else min(1.0, centre + half))
 
 
 def pass_rates(study: Study, table: pd.DataFrame) -> pd.DataFrame:
