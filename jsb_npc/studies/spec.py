@@ -30,17 +30,23 @@ from ..plants.options import PLANT_MODELS
 from ..scenario.fields import ScenarioError, choice, number, per_output, table, text, whole
 from ..scenario.overrides import apply_overrides, set_key
 from ..scenario.schema import MAX_SEED, Scenario, check_name, parse_scenario
-from ..scenario.shipped import load_case
+from ..scenario.shipped import case_names, load_case
 from ..toml_io import dumps_toml, read_toml, read_toml_file
 
 __all__ = ["shipped_studies", "Study", "RunSpec", "StudyError", "parse_study", "load_study_file", "run_id", "DISTRIBUTIONS",
-           "MAX_RUNS", "column_value", "grid_labels"]
+           "MAX_RUNS", "column_value", "column_kind", "grid_labels", "RESERVED_COLUMNS", "is_reserved_column"]
 
 _TOP = ("name", "description", "base", "plant", "samples", "seed", "set", "batch", "grid", "random", "pass")
 _PASS = ("e_max_deg", "e_max_from_1s_deg")
 #: a distribution per random variable: normal = [mean, std], uniform = [low, high], choice = [values...]
 DISTRIBUTIONS = ("normal", "uniform", "choice")
 MAX_RUNS = 1_000_000
+#: the results table's own columns (engine and tasks.fly_batch write them): a grid axis may not take their names
+RESERVED_COLUMNS = ("id", "grid_point", "sample", "seed", "status", "detail", "pass", "code", "wall_s", "t_end_s",
+                    "steps", "t_at_limit_s", "speed_change_pct", "V0_fps", "V_min_fps", "V_end_fps", "dV_end_pct",
+                    "qbar_min_psf", "nz_max_g")
+#: the per-output and per-control metric columns (runs.metrics.metrics_row) start so
+_RESERVED_PREFIXES = ("e_max_", "e_rms_", "u_max_", "surface_max_", "certificate_")
 
 
 class StudyError(UserError):
@@ -52,11 +58,34 @@ def run_id(scenario: Mapping[str, Any]) -> str:
     return hashlib.sha256(dumps_toml(dict(scenario)).encode()).hexdigest()[:16]
 
 
-def column_value(value: Any) -> Any:
-    """A parameter value as a table cell: a scalar as it is, a list or table as compact JSON text."""
-    if isinstance(value, (bool, int, float, str)):
-        return value
-    return json.dumps(value, sort_keys=True, separators=(",", ":"))
+def is_reserved_column(name: str) -> bool:
+    """True for a column name the results table uses itself (RESERVED_COLUMNS, or a metric's name)."""
+    return name in RESERVED_COLUMNS or name.startswith(_RESERVED_PREFIXES)
+
+
+def column_kind(values: Sequence[Any]) -> str:
+    """The one type a column of these values is stored as: "bool", "int", "float" (ints and floats mixed), "str",
+    or "json" (lists, tables, or values of different kinds: every cell its compact JSON text)."""
+    if all(isinstance(v, bool) for v in values):
+        return "bool"
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in values):
+        return "int"
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+        return "float"
+    if all(isinstance(v, str) for v in values):
+        return "str"
+    return "json"
+
+
+def column_value(value: Any, kind: str | None = None) -> Any:
+    """A parameter value as a table cell of a column of `kind` (column_kind; by default the value's own): a scalar
+    as it is (an int as a float in a "float" column), anything else, and every value of a "json" column, as
+    compact JSON text."""
+    if kind is None:
+        kind = column_kind([value])
+    if kind == "json":
+        return json.dumps(value, sort_keys=True, separators=(",", ":"), default=str)
+    return float(value) if kind == "float" else value
 
 
 @dataclass(frozen=True)
@@ -152,6 +181,19 @@ def _grid(raw: Any) -> dict[str, tuple[tuple[Any, Mapping[str, Any]], ...]]:
     return grid
 
 
+def _check_axis_names(grid: Mapping[str, tuple], random: Mapping[str, tuple]) -> None:
+    """Refuse an axis whose name is a column the results table uses itself (it would replace that column) or a
+    random key's (two columns of one name). A key axis over the scenario's own `seed` is that column, so allowed."""
+    for axis, levels in grid.items():
+        key_axis = all(tuple(assign) == (axis,) and assign[axis] is label for label, assign in levels)
+        if is_reserved_column(axis) and not (axis == "seed" and key_axis):
+            raise StudyError(f"grid.{axis!r}: a column of the results table ({', '.join(RESERVED_COLUMNS[:8])}, and the "
+                             "metrics e_max_*, e_rms_*, u_max_*, surface_max_*, certificate_*, ...); name the axis "
+                             "otherwise")
+        if axis in random:
+            raise StudyError(f"grid.{axis!r}: also the name of a random key; name the axis otherwise")
+
+
 def _draw(kind: str, params: tuple, rng: np.random.Generator) -> Any:
     if kind == "normal":
         return float(rng.normal(params[0], params[1]))
@@ -182,6 +224,14 @@ def _resolve(base: dict, assignments: Mapping[str, Any], where: str) -> Scenario
         raise StudyError(f"{where}: {exc}") from None
 
 
+def _base_path(base: str, folder: Path | None) -> str:
+    """`base` as load_case takes it: a shipped case name as it is, a relative file path from the study file's
+    `folder` (never from the current folder), an absolute one as it is."""
+    if folder is None or Path(base).is_absolute() or base.lower() in {c.lower() for c in case_names()}:
+        return base
+    return str(folder / base)
+
+
 def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
     """Validate a study's TOML data and resolve every run (relative paths from `folder`)."""
     try:
@@ -191,13 +241,14 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
                              "(a case name or a scenario file)")
         name = check_name("name", raw["name"])
         description = text("description", raw.get("description", ""))
-        base_name = text("base", raw["base"], max_length=4096)
-        if folder is not None and not Path(base_name).is_absolute() and (folder / base_name).is_file():
-            base_name = str(folder / base_name)
+        base_name = _base_path(text("base", raw["base"], max_length=4096), folder)
         overrides = raw.get("set", [])
         if not isinstance(overrides, list) or not all(isinstance(s, str) for s in overrides):
             raise StudyError("set: expected a list of \"key=value\" strings (the --set syntax)")
-        base = load_case(base_name)
+        try:
+            base = load_case(base_name)
+        except ScenarioError as exc:
+            raise StudyError(f"base {str(raw['base'])[:200]!r}: {exc}") from None
         if overrides:
             base = parse_scenario(apply_overrides(base.to_dict(), overrides))
         if "plant" in raw:
@@ -218,14 +269,17 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
     both = sorted(set(grid_keys) & set(random))
     if both:
         raise StudyError(f"random.{both[0]!r}: also a grid axis; vary a key one way")
-    points = list(itertools.product(*grid.values())) if grid else [()]
-    if len(points) * samples > MAX_RUNS:
-        raise StudyError(f"{len(points)} grid points x {samples} samples = {len(points) * samples:,} runs; allowed at "
+    _check_axis_names(grid, random)
+    n_points = math.prod(len(levels) for levels in grid.values())  # before building any of them
+    if n_points * samples > MAX_RUNS:
+        raise StudyError(f"{n_points:,} grid points x {samples} samples = {n_points * samples:,} runs; allowed at "
                          f"most {MAX_RUNS:,}")
+    kinds = {axis: column_kind([label for label, _ in levels]) for axis, levels in grid.items()}
+    kinds.update({key: "float" if kind != "choice" else column_kind(params) for key, (kind, params) in random.items()})
     base_dict = base.to_dict()
     axes = list(grid)
     runs, draws = [], [(_seed_of(seed, j), _draws(seed, j, random)) for j in range(samples)]
-    for i, point in enumerate(points):
+    for i, point in enumerate(itertools.product(*grid.values())):
         fixed: dict[str, Any] = {}
         for _, assign in point:
             fixed.update(assign)
@@ -234,8 +288,8 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
             values.setdefault("seed", run_seed)
             shown = ", ".join(f"{k}={column_value(v)}" for k, v in values.items())[:300]
             scenario = _resolve(base_dict, values, f"study run ({shown})").to_dict()
-            parameters = {axis: column_value(label) for axis, (label, _) in zip(axes, point)}
-            parameters.update({k: column_value(v) for k, v in drawn.items()})
+            parameters = {axis: column_value(label, kinds[axis]) for axis, (label, _) in zip(axes, point)}
+            parameters.update({k: column_value(v, kinds[k]) for k, v in drawn.items()})
             runs.append(RunSpec(run_id(scenario), i, j, int(values["seed"]), parameters, scenario))
     return Study(name=name, description=description, base=base, samples=samples, seed=seed, overrides=tuple(overrides),
                  batch=batch, grid=grid, random=random, pass_rule=pass_rule, runs=tuple(runs), source=dict(raw))
