@@ -5,6 +5,7 @@ from __future__ import annotations
 from importlib.resources import as_file, files
 from pathlib import Path
 
+from ..toml_io import regular_file_size
 from .fields import ScenarioError
 from .schema import Scenario, load_scenario
 
@@ -35,11 +36,7 @@ def load_case(case_or_file: str | Path) -> Scenario:
         with as_file(_CASES / f"{shipped}.toml") as path:
             return load_scenario(path)
     path = Path(case_or_file)
-    try:
-        exists = path.is_file()
-    except (OSError, ValueError):
-        exists = False
-    if not exists:
+    if regular_file_size(path)[0] is None:  # a folder, a device, a pipe: never opened
         raise ScenarioError(f"{str(case_or_file)[:200]!r} is neither a shipped case ({', '.join(case_names())}) "
                             "nor a scenario file")
     return load_scenario(path)
