@@ -331,7 +331,8 @@ def _parser() -> argparse.ArgumentParser:
                                      "by default a local one of process workers on 127.0.0.1, or --scheduler ADDRESS. "
                                      "Results stream to OUT/<study>/runs/*.parquet as batches finish; a rerun skips the "
                                      "runs already there. Writes summary.md and a self-contained summary.html (pass rate "
-                                     "with 95 % Wilson intervals, worst runs, rank correlations, figures) and each run's "
+                                     "with 95 % Wilson and Clopper-Pearson intervals, the reliability it demonstrates, worst runs, rank "
+                                     "correlations, figures) and each run's "
                                      "scenario in scenarios/<id>.toml. Exit 0 once every run is stored, 1 if some were "
                                      "lost (rerun to resume), 2 for bad input.")
     stu.add_argument("study", metavar="STUDY.toml", help="the study file, or a shipped study by name (example: 40 runs of "

@@ -92,7 +92,8 @@ def plot_ecdf(table: pd.DataFrame, outputs: Sequence[str], path: Path | None, bo
     fig, axes = plt.subplots(1, len(outputs), figsize=(3.6 * len(outputs) + 0.6, 3.2), squeeze=False, layout="constrained")
     for j, output in enumerate(outputs):
         ax = axes[0][j]
-        values = np.sort(pd.to_numeric(table.get(f"e_max_{output}_deg"), errors="coerce").dropna().to_numpy())
+        column = table.get(f"e_max_{output}_deg", pd.Series(dtype=float))  # a table without it: no curve
+        values = np.sort(pd.to_numeric(column, errors="coerce").dropna().to_numpy())
         if values.size:
             ax.step(values, np.arange(1, values.size + 1) / values.size, where="post", color="#333333", lw=1.4)
             if values.min() > 0:

@@ -45,8 +45,11 @@ def read_rows(study_dir: Path) -> pd.DataFrame:
             frames.append(pd.read_parquet(part))
         except (OSError, ValueError) as exc:  # not ours, or damaged: leave it out, say so
             raise UserError(f"{part}: not a readable Parquet part ({type(exc).__name__}); remove it to go on") from None
-    if not frames:
-        return pd.DataFrame({"id": pd.Series(dtype=str)})
+    if not frames:  # the columns every stored row has, so that an empty study reads as one
+        return pd.DataFrame({"id": pd.Series(dtype=str), "grid_point": pd.Series(dtype="int64"),
+                             "sample": pd.Series(dtype="int64"), "seed": pd.Series(dtype="int64"),
+                             "status": pd.Series(dtype=str), "detail": pd.Series(dtype=str),
+                             "pass": pd.Series(dtype=bool)})
     table = pd.concat(frames, ignore_index=True, sort=False)
     return table.drop_duplicates("id", keep="first").reset_index(drop=True)
 

@@ -1,5 +1,5 @@
-"""What a study reports: pass rate per grid point with its 95 % Wilson interval, the worst runs, the rank
-correlation of each metric with each random parameter, and the figures (ECDF of e_max per output, e_max against
+"""What a study reports: the pass rate with its 95 % Wilson and Clopper-Pearson intervals and the reliability it
+demonstrates, the pass rate per grid point with its 95 % Wilson interval, the worst runs, the rank correlation of each metric with each random parameter, and the figures (ECDF of e_max per output, e_max against
 the most influential parameters, a heat map of the pass rate over the grid), in summary.md and a self-contained
 summary.html from one document model."""
 
@@ -19,11 +19,14 @@ from ..report.study_figures import plot_ecdf, plot_pass_heatmap, plot_sensitivit
 from .spec import Study
 from .tasks import severity as run_severity
 
-__all__ = ["wilson_interval", "pass_rates", "certificate_rates", "sensitivities", "severity", "severity_bounds", "by_severity", "worst_runs",
+__all__ = ["wilson_interval", "clopper_pearson_interval", "demonstrated_reliability", "runs_for_reliability",
+           "RELIABILITY_TARGETS", "pass_rates", "certificate_rates", "sensitivities", "severity", "severity_bounds", "by_severity", "worst_runs",
            "parameter_text", "write_summary"]
 
 _Z95 = 1.959963984540054
 WORST_SHOWN = 10
+#: the reliabilities whose zero-failure demonstration the summary sizes (fractions)
+RELIABILITY_TARGETS = (0.99, 0.999)
 
 
 def wilson_interval(passed: int, n: int, z: float = _Z95) -> tuple[float, float]:
@@ -35,6 +38,64 @@ def wilson_interval(passed: int, n: int, z: float = _Z95) -> tuple[float, float]
     centre = (p + z * z / (2 * n)) / denominator
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denominator
     return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def clopper_pearson_interval(passed: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """The Clopper-Pearson (exact, two-sided) interval of a proportion passed/n: the beta quantiles
+    B((1-C)/2; k, n-k+1) and B((1+C)/2; k+1, n-k), 0 and 1 at the ends; (0, 1) for n = 0."""
+    from scipy.stats import beta
+
+    if n <= 0:
+        return 0.0, 1.0
+    tail = (1.0 - confidence) / 2.0
+    lo = float(beta.ppf(tail, passed, n - passed + 1)) if passed > 0 else 0.0
+    hi = float(beta.ppf(1.0 - tail, passed + 1, n - passed)) if passed < n else 1.0
+    return lo, hi
+
+
+def demonstrated_reliability(passed: int, n: int, confidence: float = 0.95) -> float:
+    """The reliability (fraction) demonstrated at `confidence` by `passed` of `n` runs: the one-sided
+    Clopper-Pearson lower bound B(1-C; k, n-k+1); with zero failures (1-C)^(1/n) (299 runs: 0.99 at 95 %);
+    0 for n = 0 or no run passed."""
+    from scipy.stats import beta
+
+    if n <= 0 or passed <= 0:
+        return 0.0
+    if passed == n:
+        return (1.0 - confidence) ** (1.0 / n)
+    return float(beta.ppf(1.0 - confidence, passed, n - passed + 1))
+
+
+def runs_for_reliability(reliability: float, confidence: float = 0.95) -> int:
+    """Runs that must all pass to demonstrate `reliability` (fraction) at `confidence`: the least n with
+    R^n <= 1-C, n = ceil(ln(1-C)/ln(R)) (0.99: 299, 0.999: 2,995 at 95 %)."""
+    n = math.ceil(math.log(1.0 - confidence) / math.log(reliability))
+    return n - 1 if n > 1 and reliability ** (n - 1) <= 1.0 - confidence else n  # a ratio a rounding above a whole n
+
+
+def _reliability_blocks(passed: int, n: int) -> list:
+    """The pass rate with both 95 % intervals, the reliability it demonstrates and the runs that would demonstrate
+    RELIABILITY_TARGETS (the zero-failure plan)."""
+    needed = ", ".join(f"{fmt(100 * r, 4)} %: {runs_for_reliability(r):,} runs" for r in RELIABILITY_TARGETS)
+    plan = (f"Runs that must all pass to demonstrate a reliability at 95 % confidence (n = ln(0.05)/ln(R), rounded up): "
+            f"{needed}.")
+    if not n:
+        return [Heading(2, "Reliability"), Paragraph(f"None: no run is stored yet. {plan}")]
+    wilson, exact = wilson_interval(passed, n), clopper_pearson_interval(passed, n)
+    failed = n - passed
+    shown = demonstrated_reliability(passed, n)
+    how = (f"no run failed, so R = 0.05^(1/n) = 0.05^(1/{n})" if not failed else
+           f"{failed} of {n} runs failed: the one-sided 95 % Clopper-Pearson lower bound of the pass rate")
+    rows = [["pass rate", f"{passed} of {n} ({fmt(100 * passed / n)} %)"],
+            ["95 % Wilson interval", f"{fmt(100 * wilson[0])}-{fmt(100 * wilson[1])} %"],
+            ["95 % Clopper-Pearson (exact) interval", f"{fmt(100 * exact[0])}-{fmt(100 * exact[1])} %"],
+            ["reliability demonstrated at 95 % confidence", f"{fmt(100 * shown, 4)} %"],
+            *([f"runs needed for {fmt(100 * r, 4)} % (zero failures)", f"{runs_for_reliability(r):,}"]
+              for r in RELIABILITY_TARGETS)]
+    return [Heading(2, "Reliability"),
+            Paragraph(f"Every stored run counts as a trial that passes or not. Reliability demonstrated at 95 % "
+                      f"confidence: {fmt(100 * shown, 4)} % ({how}). {plan}"),
+            Table(["statistic", "value"], rows)]
 
 
 def pass_rates(study: Study, table: pd.DataFrame) -> pd.DataFrame:
@@ -156,6 +217,21 @@ def _certificate_blocks(table: pd.DataFrame) -> list:
                     f"{fmt(100 * r['pass_rate_lo'])}-{fmt(100 * r['pass_rate_hi'])}"] for _, r in rates.iterrows()])]
 
 
+def _why_no_ecdf(table: pd.DataFrame, outputs) -> str:
+    """Why the figures cannot be drawn ("" when they can): no run stored, or no run with a finite e_max (every run
+    ended `error`, say), with the first reason a run gave."""
+    if table.empty:
+        return "no run is stored yet"
+    columns = [f"e_max_{o}_deg" for o in outputs if f"e_max_{o}_deg" in table]
+    if columns and np.isfinite(table[columns].apply(pd.to_numeric, errors="coerce").to_numpy(float)).any():
+        return ""
+    statuses = ", ".join(f"{count} {status}" for status, count in table["status"].value_counts().items())
+    details = table["detail"].dropna().astype(str) if "detail" in table else pd.Series(dtype=str)
+    details = details[details != ""]
+    reason = f"; the first reason given: {literal(details.iloc[0][:200])}" if len(details) else ""
+    return f"none of the {len(table)} stored runs has a tracking error to plot ({statuses}){reason}"
+
+
 def _parameters(study: Study) -> list[str]:
     return list(study.grid) + list(study.random)
 
@@ -181,10 +257,13 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
                   + (f" and {literal(rule)}" if rule else "") + f". Passed: {passed} of {n} ({fmt(100 * passed / n if n else math.nan)} %, "
                   f"95 % Wilson interval {fmt(100 * lo)}-{fmt(100 * hi)} %)."),
     ]
-    if study.grid:
+    blocks += _reliability_blocks(passed, n)
+    if study.grid and not n:
+        blocks += [Heading(2, "Pass rate per grid point"), Paragraph("None: no run is stored yet.")]
+    elif study.grid:
         rates = pass_rates(study, table)
         blocks += [Heading(2, "Pass rate per grid point"),
-                   Table(list(study.grid) + ["runs", "passed", "pass rate (%)", "95 % interval (%)",
+                   Table([literal(a) for a in study.grid] + ["runs", "passed", "pass rate (%)", "95 % interval (%)",
                                              *(f"worst e_max {o} (deg)" for o in outputs)],
                          [[literal(str(r[a])) for a in study.grid] + [str(r["runs"]), str(r["passed"]),
                           fmt(100 * r["pass_rate"]), f"{fmt(100 * r['pass_rate_lo'])}-{fmt(100 * r['pass_rate_hi'])}",
@@ -196,7 +275,7 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
     blocks += [Heading(2, "Worst runs"),
                Paragraph("Ranked by the largest e_max over its pass bound; runs that did not end ok first. Each run's "
                          "scenario is `scenarios/<id>.toml` (`jsb-npc run` on it flies the run again, bit for bit)."),
-               Table(["id", *parameters, "status", *(f"e_max {o} (deg)" for o in outputs)],
+               Table(["id", *(literal(p) for p in parameters), "status", *(f"e_max {o} (deg)" for o in outputs)],
                      [[f"`{r['id']}`", *(literal(parameter_text(r.get(p, ""))) for p in parameters), str(r["status"]),
                        *(fmt(r.get(f"e_max_{o}_deg", math.nan)) for o in outputs)] for _, r in worst.iterrows()])]
     blocks += _certificate_blocks(table)
@@ -214,8 +293,9 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
                    Table(["parameter", "metric", "rho", "p-value", "runs"],
                          [[literal(r["parameter"]), literal(r["metric"]), fmt(r["rho"], 2), fmt(r["p_value"], 2), str(r["runs"])]
                           for _, r in sens.head(30).iterrows()])]
-    if not n:
-        blocks += [Heading(2, "Figures"), Paragraph("None: no run is stored yet.")]
+    missing = _why_no_ecdf(table, outputs)
+    if missing:
+        blocks += [Heading(2, "Figures"), Paragraph(f"None: {missing}.")]
     else:
         plot_ecdf(table, outputs, figures / "ecdf_e_max.png", study.pass_rule.get("e_max_deg"))
         blocks += [Heading(2, "Figures"), Image("figures/ecdf_e_max.png", "Distribution (ECDF) of e_max per output")]
