@@ -19,7 +19,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterable, Iterator
 
-__all__ = ["write_text_atomic", "write_bytes_atomic", "atomic_directory", "exchange_paths", "is_temporary"]
+__all__ = ["write_text_atomic", "write_bytes_atomic", "atomic_directory", "exchange_paths", "is_temporary",
+           "remove_stale_temporaries"]
 
 _RENAME_EXCHANGE = 2
 _TMP_SUFFIX = ".tmp"
@@ -116,12 +117,36 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def _writer_gone(pid: str) -> bool:
+    return pid.isdigit() and not _alive(int(pid))
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        path.unlink(missing_ok=True)
+
+
 def _remove_stale(target: Path) -> None:
     """Remove temporary folders of `target` whose writer is no longer running."""
     for path in target.parent.glob(f".{target.name}.*{_TMP_SUFFIX}"):
         parts = path.name[len(target.name) + 2:].split(".")
-        if parts and parts[0].isdigit() and not _alive(int(parts[0])):
+        if parts and _writer_gone(parts[0]):
             shutil.rmtree(path, ignore_errors=True)
+
+
+def remove_stale_temporaries(folder: str | Path) -> int:
+    """Remove every temporary file and folder in `folder` (`.<name>.<pid>.<random>.tmp`, `.<name>.<pid>.old.tmp`)
+    whose writer is no longer running, whatever its target; returns how many. A live writer's are left alone."""
+    folder = Path(folder)
+    removed = 0
+    for path in folder.glob(f".*{_TMP_SUFFIX}") if folder.is_dir() else ():
+        parts = path.name[: -len(_TMP_SUFFIX)].split(".")
+        if len(parts) >= 4 and _writer_gone(parts[-2]):
+            _remove(path)
+            removed += 1
+    return removed
 
 
 def _carry_over(old: Path, new: Path, written: Iterable[str]) -> None:

@@ -9,16 +9,23 @@
   study loses only the batches in flight; a rerun skips the ids already stored. Dask retries the tasks of a worker
   that died elsewhere; the client writes each batch once, and reading dedupes by id anyway.
 - Each run's resolved scenario is written to `scenarios/<id>.toml` first: `jsb-npc run` on it flies the same run.
+- Nothing is written before the cluster answers: `--scheduler` is checked for its form (tcp://HOST:PORT, ...), then
+  asked who it is with a bounded timeout (CONNECT_TIMEOUT_S), so a wrong address is one line, never a hang.
+- `--save-runs all`: a run's folder is written before its row, so a stored row always has its folder; a rerun
+  flies again the stored runs whose folder is missing (a kill between the two) and removes dead writers' `.tmp`.
 """
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import math
 import os
+import re
 import time
 import uuid
-from contextlib import contextmanager
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Iterator, NamedTuple, Sequence
 
@@ -27,12 +34,13 @@ from tqdm import tqdm
 from ..errors import UserError
 from ..runs.meta import code_fingerprint
 from ..toml_io import dumps_toml
-from ..atomic import write_text_atomic
+from ..atomic import remove_stale_temporaries, write_text_atomic
 from .spec import RunSpec, Study
 from .store import read_rows, stored_ids, write_part
 from .tasks import fly_batch, fly_one, take_kept
 
-__all__ = ["run_study", "StudyOutcome", "SAVE_RUNS", "batch_size", "check_scheduler", "check_workers", "WORST_KEPT"]
+__all__ = ["run_study", "StudyOutcome", "SAVE_RUNS", "batch_size", "check_scheduler", "check_workers", "WORST_KEPT",
+           "SCHEDULER_SCHEMES", "CONNECT_TIMEOUT_S", "WORKERS_TIMEOUT_S"]
 
 SAVE_RUNS = ("none", "worst", "all")
 #: run folders kept by --save-runs worst
@@ -41,6 +49,13 @@ _MAX_BATCH = 32
 #: tasks per worker: the last one decides when a study ends, so several keep the workers' loads even (a task of 10
 #: 10-s runs is about 1 s; Dask's own cost about 2 ms a task, measured)
 TASKS_PER_WORKER = 8
+#: the --scheduler transports a client on another machine can reach (inproc:// is within one process; ucx:// needs
+#: an extra package)
+SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss")
+#: seconds to reach the scheduler and have it answer as one; seconds to wait for its first worker
+CONNECT_TIMEOUT_S = 10.0
+WORKERS_TIMEOUT_S = 60.0
+_HOST_PORT = re.compile(r"(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9](?:[A-Za-z0-9.-]{0,251}[A-Za-z0-9])?):([0-9]{1,5})")
 
 
 def check_workers(workers: int | None) -> int | None:
@@ -50,11 +65,65 @@ def check_workers(workers: int | None) -> int | None:
 
 
 def check_scheduler(address: str | None) -> str | None:
+    """`address` if it has a form a Dask client can connect with: SCHEME://HOST:PORT, SCHEME one of
+    SCHEDULER_SCHEMES (tls and wss only with Dask's TLS settings), PORT 1..65535; UserError in one line otherwise."""
     if address is None:
         return None
+    expected = (f"expected a scheduler address {'|'.join(SCHEDULER_SCHEMES)}://HOST:PORT such as "
+                "tcp://10.0.0.5:8786")
     if not isinstance(address, str) or "://" not in address or len(address) > 300 or any(c.isspace() for c in address):
-        raise UserError(f"--scheduler {str(address)[:80]!r}: expected a scheduler address such as tcp://10.0.0.5:8786")
+        raise UserError(f"--scheduler {str(address)[:80]!r}: {expected}")
+    scheme, rest = address.split("://", 1)
+    where = f"--scheduler {address[:80]!r}"
+    if scheme not in SCHEDULER_SCHEMES:
+        raise UserError(f"{where}: the transport {scheme[:20]}:// is not allowed; {expected}")
+    match = _HOST_PORT.fullmatch(rest)
+    if match is None or not 1 <= int(match.group(2)) <= 65535:
+        raise UserError(f"{where}: {expected} (PORT 1..65535)")
+    if scheme in ("tls", "wss") and _client_security()["ssl_context"] is None:
+        raise UserError(f"{where}: {scheme}:// needs Dask's TLS settings (distributed.comm.tls.ca-file, "
+                        ".client.cert, .client.key in the Dask configuration); none are set")
     return address
+
+
+def _client_security() -> dict:
+    """The connection arguments of a client under Dask's configuration (its TLS context, None without)."""
+    from distributed.security import Security
+
+    return Security().get_connection_args("client")
+
+
+async def _identity(address: str, timeout: float) -> object:
+    """Connect to `address` and ask it who it is (the scheduler's `identity`), each step within `timeout` s."""
+    from distributed.comm import connect
+
+    comm = await asyncio.wait_for(connect(address, timeout=timeout, **_client_security()), timeout)
+    try:
+        await asyncio.wait_for(comm.write({"op": "identity", "reply": True}), timeout)
+        return await asyncio.wait_for(comm.read(), timeout)
+    finally:
+        comm.abort()
+
+
+def _check_reachable(address: str, timeout: float) -> None:
+    """UserError in one line unless a Dask scheduler answers at `address` within `timeout` s (its own event loop,
+    in a thread: the caller's may be running)."""
+    from distributed.comm.core import CommClosedError
+
+    where = f"--scheduler {address[:200]}"
+    with ThreadPoolExecutor(1) as pool:
+        try:
+            reply = pool.submit(asyncio.run, _identity(address, timeout)).result()
+        except (TimeoutError, asyncio.TimeoutError):
+            raise UserError(f"{where}: something listens there but did not answer as a Dask scheduler within "
+                            f"{timeout:g} s") from None
+        except CommClosedError:
+            raise UserError(f"{where}: the listener there closed the connection; not a Dask scheduler") from None
+        except (OSError, ValueError, TypeError) as exc:
+            raise UserError(f"{where}: cannot connect within {timeout:g} s ({type(exc).__name__}: "
+                            f"{' '.join(str(exc).split())[:160]})") from None
+    if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
+        raise UserError(f"{where}: answered, but not as a Dask scheduler")
 
 
 def batch_size(pending: int, workers: int, fixed: int | None = None) -> int:
@@ -64,30 +133,43 @@ def batch_size(pending: int, workers: int, fixed: int | None = None) -> int:
     return max(1, min(_MAX_BATCH, math.ceil(pending / (TASKS_PER_WORKER * max(1, workers)))))
 
 
+def _local_cluster(n: int):
+    """A LocalCluster of `n` process workers (one thread each) on 127.0.0.1, no dashboard."""
+    from dask.distributed import LocalCluster
+
+    # no dashboard; the scheduler's small HTTP server (health checks) on a free loopback port, not 8787
+    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                        dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
+                        silence_logs=logging.ERROR)
+
+
 @contextmanager
 def _client(workers: int | None, scheduler: str | None) -> Iterator[tuple[object, int]]:
-    """(client, worker threads) of a LocalCluster on 127.0.0.1 or of the cluster at `scheduler`."""
-    from dask.distributed import Client, LocalCluster
+    """(client, worker threads) of a LocalCluster on 127.0.0.1 or of the cluster at `scheduler` (which must answer
+    within CONNECT_TIMEOUT_S and have a worker within WORKERS_TIMEOUT_S: UserError in one line otherwise)."""
+    from dask.distributed import Client
 
     for name in ("distributed", "distributed.worker", "distributed.nanny", "distributed.scheduler", "tornado"):
         logging.getLogger(name).setLevel(logging.ERROR)
     if scheduler:
+        _check_reachable(scheduler, CONNECT_TIMEOUT_S)
         try:
-            client = Client(scheduler, timeout="20s", set_as_default=False)
+            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s", set_as_default=False)
         except (OSError, TimeoutError) as exc:
             raise UserError(f"--scheduler {scheduler[:200]}: cannot connect ({type(exc).__name__}: "
                             f"{' '.join(str(exc).split())[:160]})") from None
         try:
-            client.wait_for_workers(1, timeout=60)
+            try:
+                client.wait_for_workers(1, timeout=WORKERS_TIMEOUT_S)
+            except (TimeoutError, asyncio.TimeoutError):
+                raise UserError(f"--scheduler {scheduler[:200]}: no worker joined within {WORKERS_TIMEOUT_S:g} s; "
+                                f"start one (dask worker {scheduler[:200]})") from None
             yield client, max(1, sum(client.nthreads().values()))
         finally:
             client.close()
         return
     n = workers or os.cpu_count() or 1
-    # no dashboard; the scheduler's small HTTP server (health checks) on a free loopback port, not 8787
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
-                           silence_logs=logging.ERROR)
+    cluster = _local_cluster(n)
     try:
         client = Client(cluster, set_as_default=False)
         try:
@@ -145,13 +227,13 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     study_dir = Path(out_dir) / study.name
     done = stored_ids(study_dir)
     runs = study.runs
-    pending = [r for r in runs if r.id not in done]
+    refold = _without_folder(study_dir, runs, done) if save_runs == "all" else set()
+    pending = [r for r in runs if r.id not in done or r.id in refold]
     total = len(runs)
-    if verbose and len(pending) < total:
-        print(f"study {study.name}: resumed: {total - len(pending)} of {total} done, {len(pending)} to go", flush=True)
-    study_dir.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(study_dir / "study.toml", dumps_toml(dict(study.source), header=f"Study {study.name} as read"))
-    _write_scenarios(study_dir, runs)
+    if verbose and len(pending) < total + len(refold):
+        again = f" ({len(refold)} stored without their run folder, flown again for it)" if refold else ""
+        print(f"study {study.name}: resumed: {total - len(pending) + len(refold)} of {total} done, "
+              f"{len(pending) - len(refold)} to go{again}", flush=True)
     n_worst = WORST_KEPT if save_runs == "worst" else keep_worst
     keep = "all" if save_runs == "all" else "worst" if n_worst else "none"
     code = code_fingerprint()
@@ -162,8 +244,15 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     flown = 0
     used_workers = workers or 0
     flying_s = 0.0
-    if pending:
-        with _client(workers, scheduler) as (client, used_workers):
+    with ExitStack() as stack:
+        if pending:  # the cluster first: nothing is written for a scheduler that does not answer
+            client, used_workers = stack.enter_context(_client(workers, scheduler))
+        study_dir.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(study_dir / "study.toml", dumps_toml(dict(study.source), header=f"Study {study.name} as read"))
+        _write_scenarios(study_dir, runs)
+        for folder in ("run-folders", "worst"):  # the temporary folders of writers killed meanwhile
+            remove_stale_temporaries(study_dir / folder)
+        if pending:
             from dask.distributed import as_completed
 
             flying = time.perf_counter()
@@ -185,12 +274,14 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                             tqdm.write(f"study {study.name}: a batch of {len(batch)} runs was lost "
                                        f"({type(exc).__name__}); a rerun flies it again")
                         continue
+                    for run_id, result in results:  # keep = "all": each folder before its row
+                        save_run(result, study_dir / "run-folders", figure=False, folder=run_id)
                     for row in rows:
                         row["pass"] = study.passes(row)
                         row["code"] = code
-                    write_part(study_dir, rows)
-                    for run_id, result in results:  # keep = "all"
-                        save_run(result, study_dir / "run-folders", figure=False, folder=run_id)
+                    new_rows = [row for row in rows if row["id"] not in done]  # not those flown for their folder
+                    if new_rows:
+                        write_part(study_dir, new_rows)
                     flown += len(rows)
                     failed += sum(not row["pass"] for row in rows)
                     bar.set_postfix(failed=failed, refresh=False)
@@ -200,14 +291,11 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                 for future in futures:
                     future.cancel()
             flying_s = time.perf_counter() - flying
-            table = _study_table(study, study_dir)
-            winners = _ranked_ids(study, table, by_severity, n_worst)
-            if keep == "worst":  # each worker's share, once; a worker that fails to answer has its runs flown again
-                for held in client.run(take_kept, token, winners, on_error="ignore").values():
-                    kept.update(held)
-    else:
         table = _study_table(study, study_dir)
         winners = _ranked_ids(study, table, by_severity, n_worst)
+        if pending and keep == "worst":  # each worker's share, once; a worker that fails to answer: flown again
+            for held in client.run(take_kept, token, winners, on_error="ignore").values():
+                kept.update(held)
     scenarios = {r.id: r.scenario for r in runs}
     worst = [(run_id, kept[run_id] if run_id in kept else fly_one(dict(scenarios[run_id]))) for run_id in winners]
     if save_runs == "worst":
@@ -218,13 +306,19 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
              else {"markdown": study_dir / "runs"})
     if verbose:
         passed = int(table["pass"].sum()) if "pass" in table else 0
-        statuses = ", ".join(f"{n} {s}" for s, n in table["status"].value_counts().items())
+        statuses = ", ".join(f"{n} {s}" for s, n in table["status"].value_counts().items()) or "none stored"
         rate = (f" ({flown / flying_s:.2f} runs/s on {used_workers} workers while flying, {flown / wall:.2f} end to "
                 "end)" if flown else "")
         missing = f"; {total - len(table)} not flown (rerun to resume)" if len(table) < total else ""
         print(f"study {study.name}: {len(table)} of {total} runs ({statuses}); {passed} passed; {flown} flown in "
               f"{wall:.1f} s{rate}{missing}; wrote {paths['markdown']}", flush=True)
     return StudyOutcome(study_dir, total - len(table), worst, table, flown, flying_s)
+
+
+def _without_folder(study_dir: Path, runs: Sequence[RunSpec], done: set[str]) -> set[str]:
+    """Ids of this study's stored runs whose run folder (`run-folders/<id>/`) is missing."""
+    folder = study_dir / "run-folders"
+    return {r.id for r in runs if r.id in done and not (folder / r.id).is_dir()}
 
 
 def _study_table(study: Study, study_dir: Path):
