@@ -1,0 +1,320 @@
+"""The breaks of issue 21, each a one-line error or a correct result: the run cap before the grid is built, reserved
+axis names, summaries of studies whose runs all ended `error` or were all lost, columns typed consistently, run
+folders before rows under --save-runs all, --scheduler addresses and listeners that are not Dask, nothing written
+for an unreachable scheduler, non-regular and huge study files, escaped axis names, a relative base; and the
+reliability statistics of every summary.
+
+The engine tests fly on an in-process Dask cluster (threads, inproc://: no port opened)."""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+import jsb_npc.studies.engine as engine
+from jsb_npc import load_study
+from jsb_npc.studies.spec import StudyError, load_study_file, parse_study
+from jsb_npc.studies.store import RUNS_DIR, read_rows, write_part
+from jsb_npc.studies.summary import write_summary
+
+SHORT = ["duration_s=0.3"]
+#: a process id above Linux's largest (2**22): no process has it
+DEAD_PID = 2**22 + 7
+
+
+def _study(**extra) -> dict:
+    raw = {"name": "t", "base": "A1.2", "samples": 2, "seed": 1, "set": SHORT,
+           "grid": {"controller.scheduled": [False, True]},
+           "random": {"plant.derivative_scale.l_beta": {"uniform": [0.9, 1.1]}}}
+    raw.update(extra)
+    return raw
+
+
+def _one_line(caught) -> str:
+    text = str(caught.value)
+    assert "\n" not in text
+    return text
+
+
+@pytest.fixture
+def in_process_cluster(monkeypatch):
+    """The engine's local cluster as one worker thread in this process (inproc://, no port, fast to start)."""
+    from dask.distributed import LocalCluster
+
+    monkeypatch.setattr(engine, "_local_cluster", lambda n: LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None))
+
+
+def _cli(tmp_path: Path, capsys, *args: str) -> tuple[int, str]:
+    from jsb_npc.cli import main
+
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        code = main(["study", *args])
+    finally:
+        os.chdir(cwd)
+    return code, capsys.readouterr().err
+
+
+# 1. ---------------------------------------------------------------------------------------------------------------
+def test_the_run_cap_is_checked_before_the_grid_is_built():
+    grid = {f"controller.q{i}": [float(v) for v in range(100)] for i in range(4)}
+    started = time.perf_counter()
+    with pytest.raises(StudyError) as caught:
+        parse_study(_study(grid=grid, random={}))
+    assert "100,000,000 grid points x 2 samples = 200,000,000 runs; allowed at most 1,000,000" in _one_line(caught)
+    assert time.perf_counter() - started < 5
+
+
+# 2. ---------------------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["id", "grid_point", "sample", "seed", "status", "pass", "code", "detail",
+                                  "e_max_theta_deg", "wall_s"])
+def test_an_axis_named_as_a_column_of_the_results_is_refused(name):
+    levels = {"off": {"controller.scheduled": False}, "on": {"controller.scheduled": True}}
+    with pytest.raises(StudyError) as caught:
+        parse_study(_study(grid={name: levels}))
+    assert _one_line(caught).startswith(f"grid.{name!r}: a column of the results table")
+
+
+def test_an_axis_named_as_a_random_key_is_refused_and_a_seed_axis_is_the_seed():
+    levels = {"a": {"controller.scheduled": False}}
+    with pytest.raises(StudyError, match="also the name of a random key"):
+        parse_study(_study(grid={"plant.derivative_scale.l_beta": levels}))
+    study = parse_study(_study(grid={"seed": [5, 6]}))  # the scenario's own seed: its column is the run's seed
+    assert [(r.seed, r.parameters["seed"]) for r in study.runs] == [(5, 5), (5, 5), (6, 6), (6, 6)]
+
+
+# 3. ---------------------------------------------------------------------------------------------------------------
+def _error_rows(study, detail="TrimError: no trim at 95 % over the design speed") -> list[dict]:
+    return [{"id": r.id, "grid_point": r.grid_point, "sample": r.sample, "seed": r.seed, **r.parameters,
+             "status": "error", "detail": detail, "wall_s": math.nan, "pass": False, "code": "x"} for r in study.runs]
+
+
+def test_a_study_whose_every_run_ended_error_is_summarised_saying_why_there_are_no_figures(tmp_path):
+    study = parse_study(_study())
+    write_part(tmp_path, _error_rows(study))
+    for _ in range(2):  # and again, as a rerun does
+        paths = write_summary(study, read_rows(tmp_path), tmp_path, wall_s=1.0, workers=1, flown=0)
+        text = paths["markdown"].read_text()
+        assert "## Figures\n\nNone: none of the 4 stored runs has a tracking error to plot (4 error); the first " \
+               "reason given: TrimError: no trim at 95 % over the design speed." in text
+        assert "Passed: 0 of 4" in text and paths["html"].is_file()
+
+
+# 4. ---------------------------------------------------------------------------------------------------------------
+def test_a_study_whose_every_batch_was_lost_is_summarised(tmp_path, monkeypatch, in_process_cluster, capsys):
+    def lost(*args, **kwargs):
+        raise RuntimeError("the workers kept dying")
+
+    monkeypatch.setattr(engine, "fly_batch", lost)
+    study = parse_study(_study())
+    outcome = engine.run_study(study, tmp_path, verbose=True)
+    assert outcome.missing == 4 and outcome.flown == 0
+    text = (outcome.folder / "summary.md").read_text()
+    assert "## Pass rate per grid point\n\nNone: no run is stored yet." in text
+    assert "## Figures\n\nNone: no run is stored yet." in text
+    assert "0 of 4 runs (none stored); 0 passed" in capsys.readouterr().out
+
+
+# 5. ---------------------------------------------------------------------------------------------------------------
+def test_a_column_of_mixed_kinds_is_stored_as_json_text_in_every_part(tmp_path):
+    study = parse_study(_study(grid={"controller.k1": [10.0, [10.0, 11.0, 12.0]]}, batch=4,
+                               random={"plant.derivative_scale.l_beta": {"choice": [1, 1.5]}}))
+    rows = _error_rows(study)
+    write_part(tmp_path, rows)  # one part holding both kinds (ArrowInvalid before)
+    write_part(tmp_path, rows[:2])  # parts of one kind each read back as the same type
+    table = read_rows(tmp_path)
+    assert sorted(set(table["controller.k1"])) == ["10.0", "[10.0,11.0,12.0]"]
+    assert table["plant.derivative_scale.l_beta"].dtype == float  # ints and floats: floats
+    assert parse_study(_study(grid={"controller.k1": [10, 11]})).runs[0].parameters["controller.k1"] == 10
+
+
+# 6. ---------------------------------------------------------------------------------------------------------------
+def test_save_runs_all_writes_each_folder_before_its_row_and_a_rerun_restores_missing_ones(
+        tmp_path, monkeypatch, in_process_cluster):
+    real = engine.write_part
+    seen = []
+
+    def checked(study_dir, rows):  # a kill -9 here must leave no row without its folder
+        seen.extend(row["id"] for row in rows)
+        assert all((Path(study_dir) / "run-folders" / row["id"]).is_dir() for row in rows)
+        return real(study_dir, rows)
+
+    monkeypatch.setattr(engine, "write_part", checked)
+    study = parse_study(_study())
+    outcome = engine.run_study(study, tmp_path, save_runs="all", verbose=False, summary=False)
+    assert outcome.missing == 0 and len(seen) == 4
+    folders = outcome.folder / "run-folders"
+    gone = study.runs[1].id
+    shutil.rmtree(folders / gone)
+    stale = folders / f".{study.runs[2].id}.{DEAD_PID}.abc123.tmp"
+    stale.mkdir()
+    (stale / "history.csv").write_text("t_s\n")
+    engine.run_study(study, tmp_path, save_runs="all", verbose=False, summary=False)
+    assert (folders / gone / "metrics.json").is_file() and not stale.exists()
+    assert sorted(p.name for p in folders.iterdir()) == sorted(r.id for r in study.runs)
+    raw = pd.concat([pd.read_parquet(p) for p in (outcome.folder / RUNS_DIR).glob("part-*.parquet")])
+    assert len(raw) == 4 and raw["id"].is_unique  # the run flown for its folder is not stored twice
+
+
+# 7, 8, 9. ---------------------------------------------------------------------------------------------------------
+def _study_file(tmp_path: Path) -> Path:
+    path = tmp_path / "s.toml"
+    path.write_text('name = "k"\nbase = "A1.2"\nsamples = 2\nset = ["duration_s=0.3"]\n'
+                    '[random]\n"plant.derivative_scale.l_beta" = { uniform = [0.9, 1.1] }\n')
+    return path
+
+
+@pytest.mark.parametrize("address, words", [
+    ("http://example", "the transport http:// is not allowed"),
+    ("tcp://", "expected a scheduler address"),
+    ("inproc://x", "the transport inproc:// is not allowed"),
+    ("tls://127.0.0.1:1", "tls:// needs Dask's TLS settings"),
+    ("tcp://127.0.0.1:70000", "PORT 1..65535"),
+])
+def test_a_scheduler_address_dask_cannot_use_is_one_line_at_once(tmp_path, capsys, address, words):
+    study = _study_file(tmp_path)
+    started = time.perf_counter()
+    code, err = _cli(tmp_path, capsys, str(study), "--out", "out", "--scheduler", address)
+    assert code == 2 and len(err.splitlines()) == 1 and words in err, err
+    assert time.perf_counter() - started < 5 and not (tmp_path / "out").exists()
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_an_unreachable_scheduler_is_one_line_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(engine, "CONNECT_TIMEOUT_S", 2.0)
+    study = _study_file(tmp_path)
+    (tmp_path / "out").mkdir()
+    started = time.perf_counter()
+    code, err = _cli(tmp_path, capsys, str(study), "--out", "out", "--scheduler", f"tcp://127.0.0.1:{_free_port()}")
+    assert code == 2 and len(err.splitlines()) == 1 and "cannot connect within 2 s" in err, err
+    assert time.perf_counter() - started < 15
+    assert list((tmp_path / "out").iterdir()) == []  # no study.toml, no scenarios/
+
+
+def test_a_listener_that_is_not_dask_is_one_line_within_the_timeout(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(engine, "CONNECT_TIMEOUT_S", 2.0)
+    port = _free_port()
+    server = subprocess.Popen([sys.executable, "-m", "http.server", str(port), "--bind", "127.0.0.1"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path)
+    try:
+        deadline = time.time() + 20
+        while True:  # until it listens
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=1).close()
+                break
+            except OSError:
+                assert time.time() < deadline and server.poll() is None, "http.server did not start"
+                time.sleep(0.1)
+        study = _study_file(tmp_path)
+        started = time.perf_counter()
+        code, err = _cli(tmp_path, capsys, str(study), "--out", "out", "--scheduler", f"tcp://127.0.0.1:{port}")
+        assert code == 2 and len(err.splitlines()) == 1, err
+        assert "not answer as a Dask scheduler within 2 s" in err or "not a Dask scheduler" in err, err
+        assert time.perf_counter() - started < 15 and not (tmp_path / "out").exists()
+    finally:
+        server.kill()
+        server.wait(timeout=30)
+
+
+# 10. --------------------------------------------------------------------------------------------------------------
+def test_a_study_file_that_is_not_a_regular_file_or_too_large_is_refused_unread(tmp_path, capsys):
+    from jsb_npc.toml_io import MAX_TOML_BYTES
+
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)  # opening it would block
+    huge = tmp_path / "huge.toml"
+    with open(huge, "wb") as handle:
+        handle.truncate(MAX_TOML_BYTES + 1)  # sparse
+    for path, words in (("/dev/zero", "a character device, not a regular file"),
+                        (str(fifo), "a named pipe, not a regular file"), (str(tmp_path), "a folder, not a regular file"),
+                        (str(huge), "16.0 MiB; allowed at most 16 MiB")):
+        code, err = _cli(tmp_path, capsys, path, "--out", "out")
+        assert code == 2 and len(err.splitlines()) == 1 and words in err, err
+    assert not (tmp_path / "out").exists()
+
+
+# 11. --------------------------------------------------------------------------------------------------------------
+def test_the_summary_escapes_every_user_given_name(tmp_path):
+    evil = "<img src=x onerror=alert(1)>"
+    study = parse_study(_study(grid={evil: {"off": {"controller.scheduled": False}, "on": {"controller.scheduled": True}}},
+                               description="<script>x</script>"))
+    rows = [{**row, "status": "ok", "pass": True, "e_max_theta_deg": 0.5} for row in _error_rows(study)]
+    paths = write_summary(study, pd.DataFrame(rows), tmp_path, wall_s=1.0, workers=1, flown=4)
+    markdown, page = paths["markdown"].read_text(), paths["html"].read_text()
+    assert evil not in markdown and "<script>" not in markdown and "\\<img src=x onerror=alert\\(1\\)\\>" in markdown
+    assert "<img src" not in page and "<script>" not in page and "&lt;img src=x onerror=alert(1)&gt;" in page
+
+
+# 12. --------------------------------------------------------------------------------------------------------------
+def test_a_relative_base_is_the_study_files_folder_not_the_current_one(tmp_path, monkeypatch):
+    from jsb_npc.scenario import load_case
+
+    scenario = load_case("A1.2").to_dict()
+    from jsb_npc.toml_io import write_toml
+
+    (tmp_path / "sub").mkdir()
+    study = tmp_path / "sub" / "s.toml"
+    study.write_text('name = "b"\nbase = "scen.toml"\n')
+    write_toml(tmp_path / "scen.toml", scenario)  # in the current folder only
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(StudyError) as caught:
+        load_study_file(study)
+    assert _one_line(caught).startswith("base 'scen.toml': ") and str(tmp_path / "sub" / "scen.toml") in str(caught.value)
+    write_toml(tmp_path / "sub" / "scen.toml", scenario)
+    monkeypatch.chdir(tmp_path.parent)
+    assert load_study_file(Path(tmp_path.name) / "sub" / "s.toml").base.name == scenario["name"]
+
+
+# Reliability. -----------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("passed, n", [(0, 10), (3, 10), (10, 10), (299, 299), (95, 100), (1, 1), (2990, 3000)])
+def test_the_clopper_pearson_interval_is_scipys_exact_one(passed, n):
+    from scipy.stats import binomtest
+
+    from jsb_npc.studies.summary import clopper_pearson_interval, demonstrated_reliability
+
+    exact = binomtest(passed, n).proportion_ci(confidence_level=0.95, method="exact")
+    assert clopper_pearson_interval(passed, n) == pytest.approx((exact.low, exact.high), abs=1e-12)
+    one_sided = binomtest(passed, n, alternative="greater").proportion_ci(confidence_level=0.95, method="exact").low
+    assert demonstrated_reliability(passed, n) == pytest.approx(one_sided, abs=1e-12)
+
+
+def test_zero_failures_demonstrate_the_closed_form_reliability_and_the_runs_needed():
+    from jsb_npc.studies.summary import clopper_pearson_interval, demonstrated_reliability, runs_for_reliability
+
+    for n in (1, 10, 299, 2995):
+        assert demonstrated_reliability(n, n) == pytest.approx(0.05 ** (1 / n), rel=1e-15)
+    assert demonstrated_reliability(299, 299) >= 0.99 > demonstrated_reliability(298, 298)
+    assert runs_for_reliability(0.99) == 299 and runs_for_reliability(0.999) == 2995
+    for r in (0.9, 0.95, 0.99, 0.999, 0.9999):
+        n = runs_for_reliability(r)
+        assert n == math.ceil(math.log(0.05) / math.log(r)) and r ** n <= 0.05 < r ** (n - 1)
+    assert runs_for_reliability(0.5, confidence=0.75) == 2  # a ratio of exactly 2 is 2, not 3
+    assert clopper_pearson_interval(0, 0) == (0.0, 1.0) and demonstrated_reliability(0, 0) == 0.0
+
+
+def test_every_summary_gives_the_reliability_statistics(tmp_path):
+    study = parse_study(_study())
+    rows = [{**row, "status": "ok", "pass": True, "e_max_theta_deg": 0.5} for row in _error_rows(study)]
+    text = write_summary(study, pd.DataFrame(rows), tmp_path, wall_s=1.0, workers=1, flown=4)["markdown"].read_text()
+    assert "## Reliability" in text and "95 % Clopper-Pearson (exact) interval | 39.8-100 %" in text
+    assert "R = 0.05^(1/n) = 0.05^(1/4)" in text and "| reliability demonstrated at 95 % confidence | 47.29 % |" in text
+    assert "| runs needed for 99 % (zero failures) | 299 |" in text and "| runs needed for 99.9 % (zero failures) | 2,995 |" in text
+    rows[0].update(status="diverged", **{"pass": False})
+    text = write_summary(study, pd.DataFrame(rows), tmp_path, wall_s=1.0, workers=1, flown=4)["markdown"].read_text()
+    assert "1 of 4 runs failed: the one-sided 95 % Clopper-Pearson lower bound" in text
