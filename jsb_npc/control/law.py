@@ -23,6 +23,7 @@ from ..aircraft.outputs import AircraftOutputs, ScheduledAircraftOutputs
 from ..errors import UserError
 from .oracle import SingularLaw, minimise, predicted_free_s
 from .step import LIMIT_CODES, WORK_SIZE, active_sets, law_step
+from .zero_dynamics import ZeroDynamicsCost, stacked
 
 __all__ = [
     "OutputMap",
@@ -174,7 +175,8 @@ class PredictiveController:
     Three aircraft outputs with a diagonal Q fly the compiled law (`control.step`, `compiled` is its arrays, and
     `uncompiled_reason` is '' then); any other output map the general numpy law (`control.oracle`)."""
 
-    def __init__(self, output_map: OutputMap, settings: ControllerSettings, period_s: float) -> None:
+    def __init__(self, output_map: OutputMap, settings: ControllerSettings, period_s: float,
+                 zero_dynamics: ZeroDynamicsCost | None = None) -> None:
         settings.validate(output_map.relative_degrees)
         if settings.law not in ("predictive", "decoupling"):
             raise ControllerError(f"law={settings.law!r}: PredictiveController flies predictive and decoupling "
@@ -187,10 +189,17 @@ class PredictiveController:
         self.Q = np.array(settings.Q, dtype=float)
         #: R of the cost (zero for the decoupling law)
         self.R = np.array(settings.R, dtype=float) if settings.law == "predictive" else np.zeros((self.m, self.m))
-        compiled = _compiled_law(output_map, settings, self.Q, self.R)
+        #: the zero-dynamics cost where it has a weight (control.zero_dynamics; None: Eq. 12 itself)
+        self.zero_dynamics = zero_dynamics if zero_dynamics is not None and zero_dynamics.active else None
+        if self.zero_dynamics is not None and settings.law != "predictive":
+            raise ControllerError("controller.zero_dynamics: a weight on the zero dynamics needs law = 'predictive' "
+                                  "(Eq. 19 inverts D exactly; there is nothing left to trade)")
+        compiled = (_compiled_law(output_map, settings, self.Q, self.R) if self.zero_dynamics is None
+                    else "a zero-dynamics cost")
         self.compiled: CompiledLaw | None = compiled if isinstance(compiled, CompiledLaw) else None
         self.uncompiled_reason = "" if self.compiled else compiled
         self._x_s = np.zeros(self.m)
+        self._k = 0  # periods flown since reset: the zero-dynamics reference's time
 
     @property
     def x_s(self) -> np.ndarray:
@@ -205,8 +214,9 @@ class PredictiveController:
         self._x_s = values
 
     def reset(self) -> None:
-        """Zero the integral states."""
+        """Zero the integral states and the clock."""
         self._x_s = np.zeros(self.m)
+        self._k = 0
 
     def update(self, x: Sequence[float], command: Sequence[Sequence[float]]) -> tuple[np.ndarray, np.ndarray]:
         """Control for state `x` and command derivatives; advances the integral states one period.
@@ -217,6 +227,7 @@ class PredictiveController:
             return self._compiled_step(x, command, self._x_s)
         u, e = self.control(x, command)
         self._x_s = self._x_s + self.period_s * e
+        self._k += 1
         return u, e
 
     def control(self, x: Sequence[float], command: Sequence[Sequence[float]]) -> tuple[np.ndarray, np.ndarray]:
@@ -225,8 +236,9 @@ class PredictiveController:
             return self._compiled_step(x, command, self._x_s.copy())
         chain, a, D = self.output_map.lie(x)
         w, e, _ = predicted_free_s(chain, a, command, self._x_s, self.settings.gains, self.settings.h)
+        D, w, Q = self._stacked(x, D, w)
         try:
-            u = minimise(D, w, self.Q, self.R, self.settings.h, self.settings.law == "decoupling", self.settings.limits,
+            u = minimise(D, w, Q, self.R, self.settings.h, self.settings.law == "decoupling", self.settings.limits,
                          self.settings.limit_mode)
         except SingularLaw as exc:
             raise ControllerFailure(f"{self.settings.law} law: D(x) is singular at this state ({exc})") from None
@@ -250,10 +262,19 @@ class PredictiveController:
         chain, a, _ = self.output_map.lie(x)
         return predicted_free_s(chain, a, command, self._x_s, self.settings.gains, self.settings.h)[2]
 
+    def _stacked(self, x, D, w) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(D, w, Q) of the cost minimised: Eq. (12)'s, with the zero-dynamics rows stacked where it has them."""
+        if self.zero_dynamics is None:
+            return D, w, self.Q
+        return stacked(D, w, self.Q, self.zero_dynamics, x, self.output_map.model.parameters, self.settings.h,
+                       self._k * self.period_s)
+
     def cost(self, x: Sequence[float], command: Sequence[Sequence[float]], u: Sequence[float]) -> float:
-        """J(u) of Eq. (8) with the one-step prediction of Eq. (9), at the current integral state."""
+        """J(u) of Eq. (8) with the one-step prediction of Eq. (9) (and the zero-dynamics term where set), at the
+        current integral state."""
         chain, a, D = self.output_map.lie(x)
         w, _, _ = predicted_free_s(chain, a, command, self._x_s, self.settings.gains, self.settings.h)
+        D, w, Q = self._stacked(x, D, w)
         uu = np.asarray(u, dtype=float)
         s_pred = w + self.settings.h * np.asarray(D, dtype=float) @ uu
-        return float(0.5 * (s_pred @ self.Q @ s_pred + uu @ self.R @ uu))
+        return float(0.5 * (s_pred @ Q @ s_pred + uu @ self.R @ uu))

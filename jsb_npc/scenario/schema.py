@@ -86,6 +86,8 @@ class ControllerSpec:
     limits_deg: Mapping[str, tuple[float, float]] = CONTROLLER.default("limits_deg")
     limit_mode: str = CONTROLLER.default("limit_mode")
     scheduled: bool = CONTROLLER.default("scheduled")
+    #: {states, q, reference}: the zero-dynamics cost (any q > 0)
+    zero_dynamics: Mapping[str, Any] = CONTROLLER.default("zero_dynamics")
     #: law = indi: {filter_hz, synchronised}
     indi: Mapping[str, Any] = CONTROLLER.default("indi")
 
@@ -161,6 +163,11 @@ class Scenario:
             "flight_condition": c.flight_condition, "law": c.law, "h": c.h, "q": list(c.q), "r": list(c.r),
             "k": [list(row) for row in c.k], "limit_mode": c.limit_mode, "scheduled": c.scheduled,
         }
+        if any(v > 0 for v in c.zero_dynamics["q"]):  # written where it has a weight: other runs are unchanged
+            z = c.zero_dynamics
+            controller["zero_dynamics"] = {"states": list(z["states"]), "q": list(z["q"]),
+                                           "reference": z["reference"] if z["reference"] == "trim"
+                                           else [[t, list(v)] for t, v in z["reference"]]}
         if c.law == "indi":  # written for the INDI law only: other runs' scenarios and ids are unchanged
             controller["indi"] = dict(c.indi)
         if c.limits_deg:

@@ -319,6 +319,28 @@ def _law(where: str, value: Any, reading: Reading) -> str:
     return name
 
 
+def _zero_dynamics(where: str, value: Any, reading: Reading) -> dict[str, Any]:
+    """[controller.zero_dynamics] resolved: states (state names), q (>= 0 each), reference ("trim" or a schedule
+    [[t_start_s, [deg, ...]], ...] of one value per state)."""
+    entry = {k: list(v) if isinstance(v, tuple) else v  # the default as given: tuples, as lists
+             for k, v in table(where, value, ("states", "q", "reference")).items()}
+    states = entry.get("states", list(_ZERO_DYNAMICS_DEFAULT["states"]))
+    if (not isinstance(states, list) or not states or len(set(map(str, states))) != len(states)
+            or not all(s in STATE_NAMES for s in states)):
+        raise ScenarioError(f"{where}.states: expected a list of different state names of {', '.join(STATE_NAMES)}, "
+                            f"got {states!r}"[:300])
+    q = per_output(f"{where}.q", entry.get("q", 0.0), len(states), positive=False)
+    if any(v < 0 for v in q):
+        raise ScenarioError(f"{where}.q: each weight must be >= 0 (0: no cost), got {list(q)}")
+    reference = entry.get("reference", "trim")
+    if reference != "trim":
+        reference = _schedule(f"{where}.reference", reference, Reading(entry, {}, {"m": len(states)}))
+    return {"states": tuple(states), "q": q, "reference": reference}
+
+
+_ZERO_DYNAMICS_DEFAULT = {"states": ("alpha",), "q": (0.0,), "reference": "trim"}
+
+
 def _indi(where: str, value: Any, reading: Reading) -> dict[str, Any]:
     """[controller.indi] resolved: filter_hz (Hz, 0 = none) and synchronised; only with law = "indi"."""
     entry = table(where, value, ("filter_hz", "synchronised"))
@@ -445,6 +467,10 @@ CONTROLLER = Section("controller", (
     Key("limit_mode", "choice", "clip", "clip the law's controls, or minimise exactly within the limits",
         choices=LIMIT_MODES),
     Key("scheduled", "boolean", False, "rescale the design model to the measured V, qbar every step"),
+    Key("zero_dynamics", "table", _ZERO_DYNAMICS_DEFAULT, "a cost on the predicted error of the zero-dynamics "
+        "states eta (Sec. III): q > 0 adds 0.5 (eta(t+h) - eta_c)' diag(q) (eta(t+h) - eta_c) to J; q = 0 is Eq. (12)",
+        parse=_zero_dynamics, allowed="states: state names (default alpha); q >= 0 per state; reference: "
+        "\"trim\" or [[t_start_s, [deg, ...]], ...]"),
     Key("indi", "table", _INDI_DEFAULT, "law = indi: a second-order Butterworth low-pass "
         "of the measured accelerations (filter_hz, 0 = none), and of the actuator positions alike where synchronised",
         "Hz", parse=_indi, allowed="filter_hz >= 0 (below the controller's Nyquist frequency), synchronised true/false"),

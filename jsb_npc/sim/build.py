@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import Mapping
+from typing import Mapping, Sequence
 
 from ..aircraft.airframe import default_actuators
 from ..aircraft.flight_condition import FlightCondition, load_flight_condition
@@ -17,6 +17,7 @@ from ..control.command import CommandGenerator
 from ..control.indi import IndiController, IndiSettings
 from ..control.law import ControllerSettings, PredictiveController
 from ..control.plugins import law_class
+from ..control.zero_dynamics import ZeroDynamicsCost
 from ..plants.base import ControlLimits, Plant, PlantError
 from ..plants.jsbsim_plant import WIND_PROPERTIES
 from ..plants.paper import PaperPlant
@@ -196,11 +197,21 @@ def make_sensors(scenario: Scenario) -> Sensors | None:
     return Sensors(noise, bias, delay, scenario.seed, measured_columns(scenario.sensors, scenario.controller.scheduled))
 
 
-def _controller(law: str, outputs, settings: ControllerSettings, scenario: Scenario):
+def _zero_dynamics_cost(scenario: Scenario, trim: Sequence[float]) -> ZeroDynamicsCost:
+    """[controller.zero_dynamics] in internal units: the states' indices, Q_eta's diagonal, the reference (rad;
+    "trim": the plant's trim values of the states, held)."""
+    z = scenario.controller.zero_dynamics
+    index = tuple(state_index(n) for n in z["states"])
+    schedule = (((0.0, tuple(trim[i] for i in index)),) if z["reference"] == "trim" else
+                tuple((t, tuple(math.radians(v) for v in values)) for t, values in z["reference"]))
+    return ZeroDynamicsCost(index, tuple(z["q"]), schedule)
+
+
+def _controller(law: str, outputs, settings: ControllerSettings, scenario: Scenario, trim: Sequence[float]):
     """The law named by controller.law: Eq. (12)/(19), INDI, or an installed package's (`control.plugins`)."""
     period = scenario.timing.control_dt_s
     if law in ("predictive", "decoupling"):
-        return PredictiveController(outputs, settings, period)
+        return PredictiveController(outputs, settings, period, _zero_dynamics_cost(scenario, trim))
     if law == "indi":
         return IndiController(outputs, settings, period, IndiSettings(**scenario.controller.indi))
     return law_class(law)(outputs, settings, period)
@@ -212,7 +223,7 @@ def build_simulation(scenario: Scenario) -> tuple[Simulation, tuple[float, ...]]
     plant = make_plant(scenario)
     outputs = output_map(design, scenario.outputs, scheduled=scenario.controller.scheduled)
     settings = controller_settings(scenario, plant.control_limits_rad())
-    controller = _controller(scenario.controller.law, outputs, settings, scenario)
+    controller = _controller(scenario.controller.law, outputs, settings, scenario, plant.trim_state())
     trim = plant.trim_state()
     command = CommandGenerator(
         lambda_c=scenario.command.lambda_c,
