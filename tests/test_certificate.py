@@ -188,3 +188,11 @@ def test_every_certified_run_passes_and_a_study_summary_relates_the_two(tmp_path
                          "random": {"plant.derivative_scale.l_da": {"uniform": [0.4, 1.8]}}})
     text = write_summary(study, table, tmp_path, flown=6, wall_s=1.0, workers=1)["markdown"].read_text()
     assert "## Robustness certificate against the outcome" in text and f"in {agreeing} of 6 runs" in text
+
+
+def test_the_certificate_covers_any_law_on_the_aircraft_outputs():
+    """INDI is not Eq. (19) either: its u - u_19 enters eta_1 like the predictive law's, and on A1.3 its ||s||
+    stays inside the bound too."""
+    result, simulation, truth = _fly("A1.3", "paper", "controller.law=indi", "duration_s=4")
+    m = certificate_metrics(result.column("t"), certificate_columns(certificate_inputs(result, simulation), truth))
+    assert result.status == "ok" and 0.1 < m["gamma0_max"] < 1.0 and m["t_s_outside_bound"] == 0.0

@@ -11,9 +11,9 @@ M of Eq. 22 so far; inf once gamma_0 >= 1). Outside it W decreases, and the boun
 inside, it stays inside. D, a, z and s are computed as the law computes them (first derivatives without the control forces,
 Sec. VI), for the truth with its own parameters.
 
-The law flown is Eq. (12), with R > 0 and control limits, not Eq. (19): its difference u - u_19 from Eq. (19)'s
-control enters ds/dt as D (u - u_19), and the bound counts it in eta_1 (zero for the decoupling law within its
-limits).
+The law flown is Eq. (12), with R > 0 and control limits, or another law (INDI, a user's), not Eq. (19): its
+difference u - u_19 from Eq. (19)'s control enters ds/dt as D (u - u_19), and the bound counts it in eta_1 (zero
+for the decoupling law within its limits).
 
 The theory is continuous-time and the law is sampled: the control held over a period adds to ds/dt what
 (s(t_k+1) - s(t_k))/T - ds/dt(t_k) measures along the run, and eta_1 counts that too, so that the bound is the

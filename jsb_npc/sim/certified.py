@@ -24,10 +24,12 @@ def certificate_inputs(result: RunResult, simulation: Simulation) -> Certificate
     """What the certificate reads of a run flown by `simulation`: its history, its law, the commands' derivatives
     on the loop's grid."""
     controller = simulation.controller
-    law = getattr(controller, "compiled", None)
-    if law is None:
-        raise CertificateError("analysis.certificate: covers the predictive and decoupling laws of three outputs "
-                               f"of relative degree 2 ({getattr(controller, 'uncompiled_reason', '') or 'not this law'})")
+    outputs = controller.output_map
+    gains = np.array(getattr(getattr(controller, "settings", None), "gains", ()), dtype=float)
+    if (getattr(outputs, "index", None) is None or len(outputs.index) != 3 or gains.shape != (3, 2)
+            or tuple(controller.relative_degrees) != (2, 2, 2)):
+        raise CertificateError("analysis.certificate: covers laws of three aircraft outputs of relative degree 2 "
+                               f"with gains (k0, k1) per output, not {type(controller).__name__}'s")
     rows = len(result.column("t"))
     model = controller.output_map.model
     design = model.parameters
@@ -39,9 +41,8 @@ def certificate_inputs(result: RunResult, simulation: Simulation) -> Certificate
         states=np.column_stack([result.column(n) for n in STATE_NAMES]),
         errors=np.column_stack([result.column(f"{o}_err") for o in result.output_names]),
         commands=np.asarray(simulation.command.evaluate(np.arange(rows) * controller.period_s, 2), dtype=float),
-        controls=np.column_stack([result.column(c) for c in CONTROL_NAMES]), index=np.asarray(law.index),
-        k0=np.asarray(law.k0), k1=np.asarray(law.k1), h=controller.settings.h, period_s=controller.period_s,
-        design=design)
+        controls=np.column_stack([result.column(c) for c in CONTROL_NAMES]), index=np.asarray(outputs.index),
+        k0=gains[:, 0], k1=gains[:, 1], h=controller.settings.h, period_s=controller.period_s, design=design)
 
 
 def certify(result: RunResult, simulation: Simulation, truth: Truth) -> RunResult:
