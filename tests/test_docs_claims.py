@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from jsb_npc.control.plugins import ENTRY_POINT_GROUP
+
 ROOT = Path(__file__).parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
@@ -28,7 +30,7 @@ def _resolves(dotted: str) -> bool:
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
 def test_every_cited_module_and_name_exists(page):
     text = page.read_text()
-    cited = set(re.findall(r"`(jsb_npc(?:\.\w+)+)`", text))
+    cited = set(re.findall(r"`(jsb_npc(?:\.\w+)+)`", text)) - {ENTRY_POINT_GROUP}  # a group name, not a module
     assert all(_resolves(d) for d in cited), sorted(d for d in cited if not _resolves(d))
     for name, module in re.findall(r"`(\w+)`\s+in\s+`(jsb_npc(?:\.\w+)*)`", text):
         assert hasattr(importlib.import_module(module), name), f"{page.name}: {name} in {module}"

@@ -50,8 +50,9 @@ def in_process_cluster(monkeypatch):
     """The engine's local cluster as one worker thread in this process (inproc://, no port, fast to start)."""
     from dask.distributed import LocalCluster
 
-    monkeypatch.setattr(engine, "_local_cluster", lambda n: LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None))
+    monkeypatch.setattr(engine, "_local_cluster", lambda n: LocalCluster(  # its HTTP server on loopback only
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address="127.0.0.1:0",
+        scheduler_kwargs={"dashboard": False}))
 
 
 def _cli(tmp_path: Path, capsys, *args: str) -> tuple[int, str]:
@@ -201,7 +202,10 @@ def test_an_unreachable_scheduler_is_one_line_and_writes_nothing(tmp_path, capsy
     study = _study_file(tmp_path)
     (tmp_path / "out").mkdir()
     started = time.perf_counter()
-    code, err = _cli(tmp_path, capsys, str(study), "--out", "out", "--scheduler", f"tcp://127.0.0.1:{_free_port()}")
+    with socket.socket() as held:  # bound, never listening: refused, and no other test can take the port meanwhile
+        held.bind(("127.0.0.1", 0))
+        address = f"tcp://127.0.0.1:{held.getsockname()[1]}"
+        code, err = _cli(tmp_path, capsys, str(study), "--out", "out", "--scheduler", address)
     assert code == 2 and len(err.splitlines()) == 1 and "cannot connect within 2 s" in err, err
     assert time.perf_counter() - started < 15
     assert list((tmp_path / "out").iterdir()) == []  # no study.toml, no scenarios/

@@ -97,7 +97,9 @@ async def _identity(address: str, timeout: float) -> object:
     """Connect to `address` and ask it who it is (the scheduler's `identity`), each step within `timeout` s."""
     from distributed.comm import connect
 
-    comm = await asyncio.wait_for(connect(address, timeout=timeout, **_client_security()), timeout)
+    # Dask retries a refused connection until its own timeout and then raises OSError ("cannot connect"); the
+    # outer bound is a little longer, so that it never takes that case for a listener that does not answer
+    comm = await asyncio.wait_for(connect(address, timeout=timeout, **_client_security()), timeout + 2.0)
     try:
         await asyncio.wait_for(comm.write({"op": "identity", "reply": True}), timeout)
         return await asyncio.wait_for(comm.read(), timeout)
