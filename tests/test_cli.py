@@ -244,12 +244,12 @@ def test_a_variant_never_replaces_another_runs_folder(tmp_path, capsys):
 
 #: the README's commands this test flies as written (study example: test_studies; robustness: 160 runs; identify:
 #: test_identify)
-README_FLOWN = ("cases", "run", "compare", "export")
+README_FLOWN = ("cases", "run", "margins", "compare", "export")
 
 
 @pytest.mark.slow
 def test_the_readme_commands_run_as_written(tmp_path, monkeypatch, capsys):
-    """Every `jsb-npc cases|run|compare|export` line of the README's Use block, in an empty folder, in order: exit 0
+    """Every `jsb-npc cases|run|margins|compare|export` line of the README's Use block, in an empty folder, in order: exit 0
     (a run that ends ok) and what the comments say it writes."""
     import shlex
     from pathlib import Path
@@ -265,6 +265,7 @@ def test_the_readme_commands_run_as_written(tmp_path, monkeypatch, capsys):
     assert (tmp_path / "results" / "A1.2-paper").is_dir() and (tmp_path / "results" / "A1.2-jsbsim").is_dir()
     assert (tmp_path / "cmp.png").is_file() and (tmp_path / "results" / "A1.2-jsbsim" / "export.parquet").is_file()
     assert list((tmp_path / "results").glob("A1.2-jsbsim-full-*"))  # the variant, beside the others
+    assert (tmp_path / "results" / "A1.2-margins" / "margins.csv").is_file()
     capsys.readouterr()
 
 
