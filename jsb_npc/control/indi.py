@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-from scipy import signal
 
 from ..aircraft.model import as_state, gradient, trig
 from .law import ControllerError, ControllerFailure, ControllerSettings
@@ -42,17 +41,20 @@ class _LowPass:
     """A second-order Butterworth low-pass per channel, started at rest at the first sample."""
 
     def __init__(self, corner_hz: float, rate_hz: float, channels: int) -> None:
+        from scipy import signal  # here: scipy.signal costs a second and tens of MB to import, for a law option
+
         if not 0.0 < corner_hz < 0.5 * rate_hz:
             raise ControllerError(f"controller.indi.filter_hz={corner_hz:g}: allowed 0 (none) or between 0 and the "
                                   f"Nyquist frequency {0.5 * rate_hz:g} Hz of the controller")
         self.sos = signal.butter(2, corner_hz, fs=rate_hz, output="sos")
+        self._zi, self._filter = signal.sosfilt_zi, signal.sosfilt
         self.channels = channels
         self.state: np.ndarray | None = None
 
     def __call__(self, value: np.ndarray) -> np.ndarray:
         if self.state is None:
-            self.state = signal.sosfilt_zi(self.sos)[:, :, None] * value[None, None, :]
-        out, self.state = signal.sosfilt(self.sos, value[None, :], axis=0, zi=self.state)
+            self.state = self._zi(self.sos)[:, :, None] * value[None, None, :]
+        out, self.state = self._filter(self.sos, value[None, :], axis=0, zi=self.state)
         return out[0]
 
 

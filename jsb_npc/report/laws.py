@@ -15,7 +15,7 @@ from .document import Block, Heading, Image, Paragraph, Table, literal
 from .numbers import fmt
 from .style import plt, save_figure
 
-__all__ = ["law_levels", "laws_blocks", "COMPARISON_STUDIES"]
+__all__ = ["law_levels", "laws_blocks", "margin_rows", "COMPARISON_STUDIES"]
 
 #: the shipped comparison studies (jsb_npc/studies/shipped/<name>.toml), flown by `jsb-npc study NAME`
 COMPARISON_STUDIES = ("laws", "laws-full")
@@ -26,7 +26,7 @@ def law_levels() -> dict[str, dict[str, object]]:
     return dict(read_toml(files("jsb_npc.studies.shipped") / "laws.toml")["grid"]["law"])
 
 
-def _margin_rows(case: str) -> list[list[str]]:
+def margin_rows(case: str) -> list[list[str]]:
     """Per law: its smallest margins on `case` at trim (paper model), or why there are none."""
     from ..analysis.margins import requirement_holds, scenario_margins, smallest_margins
     from ..scenario.shipped import load_case
@@ -88,15 +88,16 @@ def _plot_rates(rates: list[tuple[str, float, float, float]], path: Path, title:
     save_figure(fig, path)
 
 
-def laws_blocks(out_dir: Path, case: str = "A1.2") -> list[Block]:
-    """The section: margins per law at trim, and the comparison studies where flown."""
+def laws_blocks(out_dir: Path, case: str = "A1.2", rows: list[list[str]] | None = None) -> list[Block]:
+    """The section: margins per law at trim (`rows` = margin_rows(case), computed here if not given), and the
+    comparison studies where flown."""
     blocks: list[Block] = [
         Heading(2, "The laws compared"),
         Paragraph(f"Loop-at-a-time stability margins of each law at {case}'s trim on the paper model (`jsb-npc "
                   "margins`: broken at each actuator and sensor with the other loops closed, the controller's hold "
                   "as a delay of half a period; the smallest over the loops). MIL-F-9490D asks 6 dB and 45 deg."),
         Table(["law", "smallest gain margin (dB)", "smallest phase margin (deg)", "smallest delay margin (s)",
-               "smallest disk gain margin (dB)", "MIL-F-9490D"], _margin_rows(case))]
+               "smallest disk gain margin (dB)", "MIL-F-9490D"], rows if rows is not None else margin_rows(case))]
     for name in COMPARISON_STUDIES:
         blocks += _study_blocks(out_dir, name)
     return blocks

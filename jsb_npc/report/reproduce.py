@@ -27,7 +27,7 @@ from .agreement import max_kinematic_gap, max_state_difference
 from .document import Block, Heading, Image, Paragraph, Table, contents, literal, to_html, to_markdown
 from .certificate_figures import plot_certificate
 from .figures import plot_errors, plot_history
-from .laws import laws_blocks
+from .laws import laws_blocks, margin_rows
 from .numbers import fixed, fmt
 from .summary import PRINTED, SYMBOL, CaseRuns, case_table, figure_plant_names, overview_table, summary_sentences
 
@@ -66,6 +66,8 @@ def case_plants(case: Scenario, plants: Sequence[str]) -> tuple[str, ...]:
     return tuple(p for p in plants if p != "jsbsim-aircraft")
 
 
+#: the case whose trim the laws' margins are computed at (the section "The laws compared")
+MARGINS_CASE = "A1.2"
 #: the plants with a closed-form truth, where the certificate is computed (analysis.certificate)
 CERTIFIED_PLANTS = ("paper", "jsbsim")
 
@@ -149,6 +151,8 @@ def _task(item: tuple[str, str], plants: Sequence[str], out_dir: Path, overrides
     kind, case = item
     if kind == "case":
         return _run_case(case, plants, out_dir, overrides, history, figure_formats)
+    if kind == "margins":  # the laws' margins at the case's trim: a task of its own, beside the runs
+        return margin_rows(case)
     return _run_kinematics_check(case, out_dir, overrides, history)
 
 
@@ -347,7 +351,8 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     # cases, then the short kinematics checks; the report keeps the cases' order
     order = sorted(cases, key=lambda c: c not in AIRCRAFT_CASES)
     checked = [c for c in order if _checks_kinematics(bases[c], plants)]
-    items = [("case", c) for c in order] + [("check", c) for c in checked]
+    margins = [("margins", MARGINS_CASE)] if MARGINS_CASE in cases else []  # the laws compared at its trim
+    items = [("case", c) for c in order] + margins + [("check", c) for c in checked]
     flown = dict(zip(items, run_in_processes(work, items, jobs, label="reproduce", progress=verbose,
                                                  unit="task")))
     outcomes = [flown["case", c] if c not in checked else _with_agreement(flown["case", c], flown["check", c])
@@ -376,8 +381,8 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     for outcome, runs in zip(outcomes, case_runs):
         sections += _case_blocks(outcome, runs)
     sections += _robustness_blocks(out_dir)
-    if "A1.2" in cases:  # the laws' margins are A1.2's, at its trim on the paper model
-        sections += laws_blocks(out_dir, "A1.2")
+    if margins:
+        sections += laws_blocks(out_dir, MARGINS_CASE, flown[margins[0]])
     sections += _aircraft_data_blocks(outcomes)
     blocks: list[Block] = [
         Heading(1, "jsb-npc: the paper's maneuvers"),
