@@ -7,6 +7,7 @@ import math
 from importlib.resources import files
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from ..errors import UserError
@@ -17,6 +18,9 @@ from .style import plt, save_figure
 
 __all__ = ["law_levels", "laws_blocks", "margin_rows", "COMPARISON_STUDIES"]
 
+#: the report's frequency grid of the disk margins (rad/s): a fifth of `jsb-npc margins`' points, 2 % apart,
+#: which is most of the report's cost of the section (30 loops' frequency responses)
+REPORT_OMEGA = np.logspace(-2, 3, 600)
 #: the shipped comparison studies (jsb_npc/studies/shipped/<name>.toml), flown by `jsb-npc study NAME`
 COMPARISON_STUDIES = ("laws", "laws-full")
 
@@ -36,7 +40,7 @@ def margin_rows(case: str) -> list[list[str]]:
         scenario = load_case(case).with_overrides([f"{k}={v!r}" if isinstance(v, str) else f"{k}={v}"
                                                    for k, v in keys.items()])
         try:
-            result = scenario_margins(scenario)
+            result = scenario_margins(scenario, omega=REPORT_OMEGA)
         except UserError as exc:
             rows.append([f"`{name}`", "", "", "", "", literal(str(exc).split(": ", 1)[-1])])
             continue
@@ -95,7 +99,8 @@ def laws_blocks(out_dir: Path, case: str = "A1.2", rows: list[list[str]] | None 
         Heading(2, "The laws compared"),
         Paragraph(f"Loop-at-a-time stability margins of each law at {case}'s trim on the paper model (`jsb-npc "
                   "margins`: broken at each actuator and sensor with the other loops closed, the controller's hold "
-                  "as a delay of half a period; the smallest over the loops). MIL-F-9490D asks 6 dB and 45 deg."),
+                  "as a delay of half a period; the smallest over the loops; disk margins on 600 frequencies from "
+                  "0.01 to 1000 rad/s). MIL-F-9490D asks 6 dB and 45 deg."),
         Table(["law", "smallest gain margin (dB)", "smallest phase margin (deg)", "smallest delay margin (s)",
                "smallest disk gain margin (dB)", "MIL-F-9490D"], rows if rows is not None else margin_rows(case))]
     for name in COMPARISON_STUDIES:
