@@ -14,6 +14,8 @@ from .style import LINE_WIDTH, plant_color, plt, save_figure
 __all__ = ["plot_certificate"]
 
 _DEG = math.degrees(1.0)
+#: about this many points per line (a 1-kHz log is smooth at 200 Hz)
+_MAX_POINTS = 2000
 
 
 def plot_certificate(results: Sequence[RunResult], path: str | Path | None = None, title: str = "",
@@ -24,13 +26,14 @@ def plot_certificate(results: Sequence[RunResult], path: str | Path | None = Non
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(8.5, 5.6), sharex=True, layout="constrained")
     names = plant_names or {}
     for result in results:
-        t, color = result.column("t"), plant_color(result.plant_model)
+        every = max(1, len(result.column("t")) // _MAX_POINTS)  # decimated as the history figures are
+        t, color = result.column("t")[::every], plant_color(result.plant_model)
         name = names.get(result.plant_model, result.plant_model)
-        s, bound = result.column("s_norm") * _DEG, result.column("s_bound") * _DEG
+        s, bound = result.column("s_norm")[::every] * _DEG, result.column("s_bound")[::every] * _DEG
         top.semilogy(t, np.where(s > 0, s, np.nan), color=color, lw=LINE_WIDTH, label=f"||s||, {name}")
         top.semilogy(t, np.where(np.isfinite(bound) & (bound > 0), bound, np.nan), color=color, lw=0.9,
                      ls=(0, (4, 2.5)), label=f"bound, {name}")
-        bottom.plot(t, result.column("beta0_norm"), color=color, lw=LINE_WIDTH, label=name)
+        bottom.plot(t, result.column("beta0_norm")[::every], color=color, lw=LINE_WIDTH, label=name)
     peaks = [np.nanmax(r.column("s_norm")) * _DEG for r in results if np.isfinite(r.column("s_norm")).any()]
     if peaks and max(peaks) > 0:
         top.set_ylim(bottom=1e-4 * max(peaks))  # four decades below the largest ||s||: s(0) = 0 is not drawn
