@@ -9,13 +9,11 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..runs.result import RunResult
-from .style import LINE_WIDTH, plant_color, plt, save_figure
+from .style import LINE_WIDTH, MAX_POINTS, plant_color, plt, save_figure
 
 __all__ = ["plot_certificate"]
 
 _DEG = math.degrees(1.0)
-#: about this many points per line (a 1-kHz log is smooth at 200 Hz)
-_MAX_POINTS = 2000
 
 
 def plot_certificate(results: Sequence[RunResult], path: str | Path | None = None, title: str = "",
@@ -26,7 +24,7 @@ def plot_certificate(results: Sequence[RunResult], path: str | Path | None = Non
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(8.5, 5.6), sharex=True, layout="constrained")
     names = plant_names or {}
     for result in results:
-        every = max(1, len(result.column("t")) // _MAX_POINTS)  # decimated as the history figures are
+        every = max(1, len(result.column("t")) // MAX_POINTS)  # decimated as the history figures are
         t, color = result.column("t")[::every], plant_color(result.plant_model)
         name = names.get(result.plant_model, result.plant_model)
         s, bound = result.column("s_norm")[::every] * _DEG, result.column("s_bound")[::every] * _DEG

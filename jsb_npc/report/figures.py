@@ -26,16 +26,15 @@ from ..errors import UserError
 from . import kept_figures
 if TYPE_CHECKING:
     from ..runs.result import RunResult
-from .style import (COMMAND_STYLE, FIGURE_SUFFIXES, LIMIT_STYLE, LINE_WIDTH, PLANT_COLORS, SHARED_LIMIT_COLOR, TITLE_Y,
-                    Y_MARGIN, FixedGrid, axis_label, compact_ticks, fixed_labels, needs_own_scale, plant_color, plt,
-                    run_styles, save_figure)
+from .style import (COMMAND_STYLE, FIGURE_SUFFIXES, LIMIT_STYLE, LINE_WIDTH, MAX_POINTS, PLANT_COLORS,
+                    SHARED_LIMIT_COLOR, TITLE_Y, Y_MARGIN, FixedGrid, axis_label, compact_ticks, fixed_labels,
+                    needs_own_scale, plant_color, plt, run_styles, save_figure)
 
 __all__ = ["plot_history", "signal_grid", "history_rows", "plot_errors", "compare_runs", "compare_figure", "default_signals", "differing_settings",
            "CompareError", "PLANT_COLORS", "plant_color", "FIGURE_SUFFIXES", "plt", "PRIMARY_CONTROL"]
 
 #: the control that mainly moves each output (the row of the output in the history figure)
 PRIMARY_CONTROL = {"theta": "elevator", "alpha": "elevator", "beta": "rudder", "phi": "aileron"}
-_MAX_POINTS = 2000  # lines are decimated to about this many points (1 kHz logs are smooth at 200 Hz)
 
 
 @dataclass
@@ -58,7 +57,7 @@ def _frame(result: RunResult) -> pd.DataFrame:
     frame = result.to_pandas()
     if result.logs_surfaces:
         frame = frame.assign(**{f"{c}_deg": frame[f"{c}_pos_deg"] for c in CONTROL_NAMES})
-    stride = max(1, len(frame) // _MAX_POINTS)
+    stride = max(1, len(frame) // MAX_POINTS)
     return frame.iloc[::stride] if stride > 1 else frame
 
 

@@ -23,7 +23,7 @@ from matplotlib.transforms import offset_copy  # noqa: E402
 from ..atomic import write_bytes_atomic  # noqa: E402
 from ..units import unit_of  # noqa: E402
 
-__all__ = ["plt", "PLANT_COLORS", "COMMAND_COLOR", "COMMAND_STYLE", "LIMIT_STYLE", "SHARED_LIMIT_COLOR", "Y_MARGIN",
+__all__ = ["MAX_POINTS", "plt", "PLANT_COLORS", "COMMAND_COLOR", "COMMAND_STYLE", "LIMIT_STYLE", "SHARED_LIMIT_COLOR", "Y_MARGIN",
            "FIGURE_SUFFIXES", "plant_color", "run_styles", "symbol", "axis_label",
            "legend_strip", "needs_own_scale", "save_figure", "SPLIT_RATIO", "LINE_WIDTH", "FixedGrid", "compact_ticks",
            "fixed_labels", "TITLE_Y",
@@ -38,6 +38,8 @@ COMMAND_STYLE = dict(color=COMMAND_COLOR, lw=0.9, ls=(0, (4, 2.5)), zorder=5)
 LIMIT_STYLE = dict(lw=0.9, ls=(0, (10, 3)), zorder=4)
 SHARED_LIMIT_COLOR = "0.45"
 LINE_WIDTH = 1.4
+#: lines are decimated to about this many points (1-kHz logs are smooth at 200 Hz)
+MAX_POINTS = 2000
 #: runs of the same plant: solid, dotted, dash-dot, dash-dot-dot (patterns long enough to show between points;
 #: none a plain dash like the commands' and the limits')
 _RUN_STYLES = ("-", (0, (1.2, 1.8)), (0, (7, 2, 1.5, 2)), (0, (7, 2, 1.5, 2, 1.5, 2)))

@@ -164,10 +164,7 @@ class Scenario:
             "k": [list(row) for row in c.k], "limit_mode": c.limit_mode, "scheduled": c.scheduled,
         }
         if any(v > 0 for v in c.zero_dynamics["q"]):  # written where it has a weight: other runs are unchanged
-            z = c.zero_dynamics
-            controller["zero_dynamics"] = {"states": list(z["states"]), "q": list(z["q"]),
-                                           "reference": z["reference"] if z["reference"] == "trim"
-                                           else [[t, list(v)] for t, v in z["reference"]]}
+            controller["zero_dynamics"] = to_toml(c.zero_dynamics)
         if c.law == "indi":  # written for the INDI law only: other runs' scenarios and ids are unchanged
             controller["indi"] = dict(c.indi)
         if c.limits_deg:

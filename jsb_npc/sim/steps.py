@@ -80,10 +80,10 @@ def row(history, k, t, x, air, u, cmd, e):
 
 
 @jit
-def surfaces_row(k, F, J, sensors, history):
-    """The surface positions of F[RAW + N_READINGS:] into row k after its measured signals, where logged."""
+def surfaces_row(k, F, J, history):
+    """The surface positions of F[RAW + N_READINGS:] into row k's last columns (runs.columns), where logged."""
     if J[FLAGS + 3]:
-        at = H_CMD + 6 + max(sensors[0], 0)
+        at = history.shape[1] - N_SURFACES
         raw = F[RAW + N_READINGS:RAW + N_READINGS + N_SURFACES]
         for i in range(N_SURFACES):
             history[k, at + i] = F[SURFACE + 3 + i] * (raw[i] - F[SURFACE + i])
@@ -231,7 +231,7 @@ def jsbsim_step(k, n, F, J, commands, history, full, speed_hold):
     read_air(F)
     code = controller_step(k, F, J, combos, sensors, M, commands, history)
     if code == 0:
-        surfaces_row(k, F, J, sensors, history)
+        surfaces_row(k, F, J, history)
     if code or k == n:
         return code
     if k == 0:
@@ -282,7 +282,7 @@ def jsbsim_measure(k, F, J, commands, history, predict_next):
     """The input-delay predictor's step at t_k: log the state read, the control in force (computed a step ahead
     from the prediction) and the error; keep the prediction's miss as the next bias; then, if predict_next, compute
     and write the next control from these same readings. Returns 0, the stop code, or STOP_LAW_NEXT."""
-    combos, sensors, nodes, M = unpack(F, J)
+    combos, _, nodes, M = unpack(F, J)
     io_read(nodes, F, N_READINGS + N_SURFACES)
     x, air = F[X:X + 7], F[AIR:AIR + 5]
     read_state(F, x)
@@ -298,7 +298,7 @@ def jsbsim_measure(k, F, J, commands, history, predict_next):
     for i in range(7):
         bias[i] = x[i] - x_model[i]  # what the design model's own step missed
     row(history, k, k * F[PERIOD], x, air, F[U:U + 3], cmd, e)
-    surfaces_row(k, F, J, sensors, history)
+    surfaces_row(k, F, J, history)
     if predict_next and k + 1 < commands.shape[0]:
         if not predicted_law(k + 1, F, J, combos, M, commands, F[DT], x):
             return STOP_LAW_NEXT
