@@ -75,3 +75,29 @@ def test_a_filter_past_the_nyquist_frequency_is_one_line(capsys, tmp_path):
                  "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
     assert "controller.indi.filter_hz=600: allowed 0 (none) or between 0 and the Nyquist frequency 500 Hz" in err
+
+
+@pytest.mark.parametrize("delay", [1, 3])
+def test_delayed_rate_sensors_need_the_positions_delayed_alike(delay):
+    """[sensors] delays on p, q, r age the measured dx/dt (and so y0''): synchronised, the actuator positions are
+    delayed alike and u = u0(k-d) + D^-1 (nu - a(k-d) - D u0(k-d)) stays near NDI; unsynchronised the increment
+    adds u0(k) - u0(k-d), a loop 1 - z^-1 + z^-(1+d) that is marginal at d = 1 and unstable beyond."""
+    delays = [f"sensors.{s}.delay_periods={delay}" for s in ("p", "q", "r")]
+    synchronised = _fly("indi", *delays)
+    unsynchronised = _fly("indi", *delays, "controller.indi.synchronised=false")
+    assert synchronised.status == "ok" and _worst(synchronised) < 0.1  # 0.019 deg at d = 1, 0.061 at d = 3
+    assert unsynchronised.status == "diverged"
+
+
+def test_with_fast_lagged_actuators_an_unsynchronised_filter_degrades_indi():
+    """jsbsim-full, 0.02-s actuator lags, a 5-Hz filter on the accelerations: the filter is slower than the
+    actuators, so unfiltered positions make the increment inconsistent and the errors grow (measured: theta 1.31,
+    phi 1.65 deg, controls at their limits) where synchronised positions recover (0.59, 0.73 deg). With lags
+    slower than the filter (0.05 s) the order reverses (docs: theory)."""
+    lag = "plant.actuator_lag_s={aileron=0.02, rudder=0.02, elevator=0.02}"
+    synchronised = _fly("indi", lag, "controller.indi.filter_hz=5", plant="jsbsim-full", duration=3.0)
+    unsynchronised = _fly("indi", lag, "controller.indi.filter_hz=5", "controller.indi.synchronised=false",
+                          plant="jsbsim-full", duration=3.0)
+    assert synchronised.status == "ok"
+    assert _worst(unsynchronised) > 1.5 * _worst(synchronised)
+    assert unsynchronised.metrics["t_at_limit_s"] > synchronised.metrics["t_at_limit_s"]

@@ -133,3 +133,25 @@ def test_bad_sensor_keys_are_one_line_errors_naming_the_key(override, message):
     with pytest.raises(ScenarioError, match=message) as info:
         _scenario(override)
     assert "\n" not in str(info.value)
+
+
+def test_measured_rates_are_delayed_like_their_state_and_carry_its_differenced_noise():
+    """Sensors.rates: dx/dt_i of delay_i periods ago plus (w_k - w_k-1) / T_c of state i's draws; the bias
+    cancels, and before delay_i periods the first value is held."""
+    n = len(SIGNALS)
+    noise, bias, delay = [0.0] * n, [0.0] * n, [0] * n
+    noise[SIGNALS.index("q")], bias[SIGNALS.index("q")], delay[SIGNALS.index("q")] = 0.01, 0.5, 2
+    delay[SIGNALS.index("p")], bias[SIGNALS.index("p")] = 1, 0.3
+    sensors = Sensors(noise, bias, delay, seed=3)
+    sensors.reset(6)
+    period = 0.01
+    truth = [np.arange(7) + 10.0 * k for k in range(6)]
+    measured = [sensors.rates(k, truth[k], period) for k in range(6)]
+    p, q, theta = STATE_NAMES.index("p"), STATE_NAMES.index("q"), STATE_NAMES.index("theta")
+    w = sensors.draws[:, SIGNALS.index("q")]
+    for k in range(6):
+        assert measured[k][theta] == truth[k][theta]  # a perfect sensor: the truth now
+        assert measured[k][p] == truth[max(k - 1, 0)][p]  # a bias alone cancels
+        expected = truth[max(k - 2, 0)][q] + (w[k] - w[max(k - 1, 0)]) / period
+        assert measured[k][q] == pytest.approx(expected, abs=1e-12)
+    assert np.std([m[q] - truth[max(k - 2, 0)][q] for k, m in enumerate(measured)]) > 0.1  # noise / T_c enters

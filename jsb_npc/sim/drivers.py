@@ -318,7 +318,9 @@ def run_python_law(simulation: "Simulation", x0, commands: list, history: np.nda
         if update_air_data is not None:
             update_air_data(read_V, read_qbar)
         if observe is not None:
-            observe(plant.state_derivative(), plant.surface_positions() if logs_surfaces else u)
+            xdot = plant.state_derivative()
+            observe(xdot if sensors is None else sensors.rates(k, xdot, period),
+                    plant.surface_positions() if logs_surfaces else u)
         try:
             u, e = controller.update(read_x, command)
         except (ControllerFailure, ArithmeticError) as exc:  # singular D, or an overflow in the law

@@ -54,12 +54,14 @@ class Sensors:
         self.measured = tuple(measured)
         self._logged = np.array([SIGNALS.index(s) for s in self.measured], dtype=np.int64)
         self._truth = self._draws = np.empty((0, len(SIGNALS)))
+        self._truth_rates = np.empty((0, len(STATE_NAMES)))
 
     def reset(self, rows: int) -> None:
         """Start a run of `rows` controller steps: the same draws for the same seed."""
         rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(SENSOR_STREAM,)))
         self._draws = rng.standard_normal((rows, len(SIGNALS))) * self.noise + self.bias
         self._truth = np.full((rows, len(SIGNALS)), np.nan)
+        self._truth_rates = np.full((rows, len(STATE_NAMES)), np.nan)
 
     def measure(self, k: int, x: Sequence[float], V_fps: float, qbar_psf: float) -> np.ndarray:
         """The measured SIGNALS at step k, given the true state and air data at step k."""
@@ -68,6 +70,16 @@ class Sensors:
         out = np.empty(len(SIGNALS))
         sense_into(int(k), as_state(x), float(V_fps), float(qbar_psf), self._draws, self._truth, self.delay, out)
         return out
+
+    def rates(self, k: int, xdot: Sequence[float], period_s: float) -> np.ndarray:
+        """The measured dx/dt (7) at step k, as a rate differenced from each state's sensor: the true dx/dt of
+        `delay` periods ago plus the difference of that sensor's draws, (w_k - w_k-1) / T_c (the bias cancels;
+        w_-1 = w_0)."""
+        n = len(STATE_NAMES)
+        self._truth_rates[k] = xdot
+        rows = np.maximum(k - self.delay[:n], 0)
+        noise = (self._draws[k, :n] - self._draws[max(k - 1, 0), :n]) / period_s
+        return self._truth_rates[rows, np.arange(n)] + noise
 
     @property
     def draws(self) -> np.ndarray:
