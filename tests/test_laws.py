@@ -32,7 +32,6 @@ def test_the_report_section_gives_each_laws_margins_at_trim(tmp_path):
     text = to_markdown(laws_blocks(tmp_path))
     rows = [line for line in text.splitlines() if line.startswith("| `")]
     assert [r.split("`")[1] for r in rows] == list(law_levels())
-    assert all("holds" in r for r in rows if "indi" not in r)  # 13.6 dB / 70 deg measured for q0 = 100
-    assert "is not linearised" in next(r for r in rows if "`indi`" in r)
+    assert all("holds" in r for r in rows)  # 13.6 dB / 70 deg measured for q0 = 100, 31.5 dB / 70 deg for INDI
     for name in COMPARISON_STUDIES:
         assert f"`jsb-npc study {name} --out {tmp_path}`" in text

@@ -174,11 +174,46 @@ def test_margins_command_bad_input_is_one_line(tmp_path, capsys, argv, says):
     assert not (tmp_path / "A1.2-margins").exists()
 
 
-def test_a_law_with_states_of_its_own_is_refused_in_one_line(capsys, tmp_path):
-    """INDI's increment on the measured signals is a state the static linearisation does not have."""
-    from jsb_npc.cli import main
+def _margins(law: str, *overrides: str, plant: str = "paper"):
+    scenario = resolve_scenario("A1.2", [f"controller.law={law}", *overrides], plant)
+    return scenario_margins(scenario)
 
-    assert main(["margins", "A1.2", "--law", "indi", "--out", str(tmp_path)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "controller.law = 'indi' is not linearised" in err
-    assert not any(tmp_path.iterdir())
+
+_CLASSICAL = ("gain_margin_high_db", "phase_margin_deg", "crossover_rad_s", "delay_margin_s")
+
+
+def test_indi_at_the_actuators_has_ndi_margins_on_the_exact_model():
+    """Broken at an actuator, INDI reads the same held position in u_0 and (through D u_0) in y_0'': the two cancel
+    where D is the truth's, so u = D^-1 (nu - a) and each input loop is NDI's. At the sensors it differs: the rates
+    enter y_0'' and a(x) is not computed (the alpha sensor, which NDI's a(x) reads, has no gain limit)."""
+    indi, ndi = _margins("indi"), _margins("decoupling")
+    rows = {r["loop"]: r for r in indi.rows}
+    for reference in ndi.rows:
+        if reference["loop"].startswith("input:"):
+            for column in _CLASSICAL:
+                assert rows[reference["loop"]][column] == pytest.approx(reference[column], rel=1e-6)
+    alpha = next(r for r in ndi.rows if r["loop"] == "output:alpha")
+    assert alpha["gain_margin_high_db"] < 20.0 and math.isinf(rows["output:alpha"]["gain_margin_high_db"])
+
+
+def test_an_unsynchronised_indi_filter_leaves_an_unstable_loop():
+    """With a 5-Hz filter on the accelerations and raw positions the increment adds u_0 - F u_0, a loop of gain
+    near one at high frequency: the linear loop is unstable at trim (the run diverges: test_indi), while the
+    synchronised law's is stable with margins near NDI's."""
+    synchronised = _margins("indi", "controller.indi.filter_hz=5")
+    unsynchronised = _margins("indi", "controller.indi.filter_hz=5", "controller.indi.synchronised=false")
+    assert synchronised.stable == {"trim": True} and requirement_holds(synchronised.rows)
+    assert unsynchronised.stable == {"trim": False}
+    assert all(math.isnan(r["phase_margin_deg"]) for r in unsynchronised.rows)
+
+
+def test_the_paper_matching_aircraft_has_the_paper_models_margins():
+    """The jsbsim plant is the paper model flown by JSBSim: linearised from its steady step (after the
+    Adams-Bashforth start, which weighs the first step's control by 1.5), its input loops' crossovers and phase
+    margins are the paper model's within 2 % (1.5 times too high before)."""
+    paper, jsbsim = _margins("decoupling"), _margins("decoupling", plant="jsbsim")
+    rows = {r["loop"]: r for r in jsbsim.rows}
+    for reference in paper.rows:
+        if reference["loop"].startswith("input:"):
+            for column in ("crossover_rad_s", "phase_margin_deg"):
+                assert rows[reference["loop"]][column] == pytest.approx(reference[column], rel=0.02)

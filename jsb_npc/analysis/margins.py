@@ -33,8 +33,8 @@ from scipy.linalg import logm
 
 from ..errors import UserError
 
-#: the laws a static map u = K(x, x_s) describes, which the margins linearise
-LINEARISED_LAWS = ("predictive", "decoupling")
+#: the laws the margins linearise: a static map u = K(x, x_s) (Eq. 12, 19), and INDI with its filters
+LINEARISED_LAWS = ("predictive", "decoupling", "indi")
 
 __all__ = ["LINEARISED_LAWS", "LinearLoop", "LoopMargins", "MarginsResult", "MARGIN_COLUMNS", "REQUIRED_GAIN_DB", "REQUIRED_PHASE_DEG",
            "DEFAULT_OMEGA", "central_jacobian", "plant_from_rates", "plant_from_step", "law_system", "hold_system",
@@ -121,6 +121,84 @@ def law_system(law: Callable[[np.ndarray, np.ndarray], np.ndarray], error: Calla
     E_x = central_jacobian(error, x, step)
     return ct.ss(np.zeros((x_s.size, x_s.size)), E_x, K_s, K_x, inputs=list(state_names),
                  outputs=[f"c_{c}" for c in control_names], states=[f"x_s{i}" for i in range(x_s.size)])
+
+
+def _butterworth(corner_hz: float) -> ct.StateSpace:
+    """The second-order Butterworth low-pass at corner_hz as a continuous system (the law's discrete one at the
+    controller rate, whose bilinear warping is below 0.5 % at corners under a fiftieth of that rate)."""
+    w = 2.0 * math.pi * corner_hz
+    return ct.ss(ct.tf([w * w], [1.0, math.sqrt(2.0) * w, w * w]))
+
+
+def _filters(corner_hz: float, channels: int) -> tuple[np.ndarray, ...]:
+    """(A, B, C, D) of `channels` independent Butterworth filters (the identity for corner_hz = 0)."""
+    if corner_hz <= 0.0:
+        return np.zeros((0, 0)), np.zeros((0, channels)), np.zeros((channels, 0)), np.eye(channels)
+    one, eye = _butterworth(corner_hz), np.eye(channels)
+    return tuple(np.kron(eye, m) for m in (one.A, one.B, one.C, one.D))
+
+
+def indi_plant(plant: ct.StateSpace, period_s: float, order: int = 2) -> ct.StateSpace:
+    """The plant as INDI measures it: outputs its states, their rates and its actuator positions. The sampled law
+    reads at step k the position held since k - 1 and the rates it causes: both see the plant's input one more
+    T_c/2 late than the hold's T_c/2 (a strictly proper Pade approximant of `order`, which also keeps the
+    position's loop free of an algebraic loop); rates = A x + B u_read."""
+    n, m = plant.nstates, plant.ninputs
+    if period_s > 0.0:
+        one = ct.ss(ct.tf(*ct.pade(period_s / 2.0, order, numdeg=order - 1)))
+        eye = np.eye(m)
+        Ad, Bd, Cd, Dd = (np.kron(eye, v) for v in (one.A, one.B, one.C, one.D))
+    else:
+        Ad, Bd, Cd, Dd = np.zeros((0, 0)), np.zeros((0, m)), np.zeros((m, 0)), np.eye(m)
+    nd = Ad.shape[0]
+    A = np.block([[plant.A, np.zeros((n, nd))], [np.zeros((nd, n)), Ad]])
+    B = np.vstack([plant.B, Bd])
+    C = np.block([[np.eye(n), np.zeros((n, nd))], [plant.A, plant.B @ Cd], [np.zeros((m, n)), Cd]])
+    D = np.vstack([np.zeros((n, m)), plant.B @ Dd, Dd])
+    names = [str(s)[2:] for s in plant.state_labels]
+    return ct.ss(A, B, C, D, inputs=plant.input_labels,
+                 outputs=[*names, *(f"{s}_dot" for s in names), *(f"pos_{str(c)[2:]}" for c in plant.input_labels)],
+                 states=[*plant.state_labels, *(f"read{i}" for i in range(nd))])
+
+
+def indi_law_system(controller, command: np.ndarray, x: Sequence[float], x_s: Sequence[float],
+                    xdot: Sequence[float], u0: Sequence[float], state_names: Sequence[str],
+                    control_names: Sequence[str], step: float = 1e-6) -> ct.StateSpace:
+    """The INDI law u = F u_0 + D(x)^-1 (nu(x, x_s) - F y_0''(x, dx/dt)) linearised at (x, x_s, dx/dt, u_0): inputs
+    the measured states, their rates and the actuator positions (`indi_plant`'s outputs); states x_s and the
+    filters' (F on the accelerations, and on the positions where synchronised); outputs the controls."""
+    x, x_s = np.asarray(x, dtype=float), np.asarray(x_s, dtype=float)
+    xdot, u0 = np.asarray(xdot, dtype=float), np.asarray(u0, dtype=float)
+    n, m, c = x.size, x_s.size, u0.size
+    y0 = controller.output_accelerations(x, xdot)
+
+    def core(v):  # u of (x, x_s, y0 filtered, u0 filtered)
+        x_, s_, y_, p_ = np.split(v, [n, n + m, n + 2 * m])
+        _, nu, D = controller.error_dynamics(x_, command, s_)
+        return controller.increment(p_, D, nu, y_)
+
+    K = central_jacobian(core, np.concatenate([x, x_s, y0, u0]), step)
+    K_x, K_s, K_y, K_u = np.split(K, [n, n + m, n + 2 * m], axis=1)
+    E_x = central_jacobian(lambda v: controller.error_dynamics(v, command, x_s)[0], x, step)
+    Y_x = central_jacobian(lambda v: controller.output_accelerations(v, xdot), x, step)
+    Y_d = central_jacobian(lambda v: controller.output_accelerations(x, v), xdot, step)
+    hz = controller.indi.filter_hz
+    Ay, By, Cy, Dy = _filters(hz, m)
+    Au, Bu, Cu, Du = _filters(hz if controller.indi.synchronised else 0.0, c)
+    ny, nu_ = Ay.shape[0], Au.shape[0]
+    zero = np.zeros
+    A = np.block([[zero((m, m)), zero((m, ny)), zero((m, nu_))],
+                  [zero((ny, m)), Ay, zero((ny, nu_))],
+                  [zero((nu_, m)), zero((nu_, ny)), Au]])
+    B = np.block([[E_x, zero((m, n)), zero((m, c))],
+                  [By @ Y_x, By @ Y_d, zero((ny, c))],
+                  [zero((nu_, n)), zero((nu_, n)), Bu]])
+    C = np.hstack([K_s, K_y @ Cy, K_u @ Cu])
+    D = np.hstack([K_x + K_y @ Dy @ Y_x, K_y @ Dy @ Y_d, K_u @ Du])
+    return ct.ss(A, B, C, D, inputs=[*state_names, *(f"{s}_dot" for s in state_names),
+                                     *(f"pos_{c_}" for c_ in control_names)],
+                 outputs=[f"c_{c_}" for c_ in control_names],
+                 states=[*(f"x_s{i}" for i in range(m)), *(f"f{i}" for i in range(ny + nu_))])
 
 
 def hold_system(period_s: float, control_names: Sequence[str], order: int = 2) -> ct.StateSpace:
@@ -221,8 +299,10 @@ def loop_margins(L: ct.StateSpace, omega: np.ndarray = DEFAULT_OMEGA) -> LoopMar
     modes the break leaves uncontrollable), every gain crossover's phase margin pm (the margin is the smallest
     |pm|: a phase lead reaches -1 too), the delay margin min (pm mod 2 pi) / w; from control.disk_margins (skew 0,
     balanced) the disk margin over `omega` (rad/s)."""
-    tf = ct.tf(L)
-    gm, pm, _, _, wgc, _ = (np.atleast_1d(np.asarray(v, dtype=float)) for v in ct.stability_margins(tf, returnall=True))
+    with np.errstate(over="ignore"):  # the polynomials of a loop with filter states overflow far past crossover
+        tf = ct.tf(L)
+        gm, pm, _, _, wgc, _ = (np.atleast_1d(np.asarray(v, dtype=float))
+                                for v in ct.stability_margins(tf, returnall=True))
     gm = gm[np.isfinite(gm) & (gm > 1.0 / _NOISE_GAIN) & (gm < _NOISE_GAIN)]
     up, down = gm[gm > 1.0], gm[gm < 1.0]
     gain_high = float(up.min()) if up.size else math.inf
@@ -392,9 +472,9 @@ def scenario_margins(scenario, times: Sequence[float | None] = (None,), omega: n
     from ..plants.paper import PaperPlant
 
     if scenario.controller.law not in LINEARISED_LAWS:
-        raise UserError(f"margins: controller.law = {scenario.controller.law!r} is not linearised (its increment on the "
-                        f"measured accelerations and positions is a state of its own); allowed "
+        raise UserError(f"margins: controller.law = {scenario.controller.law!r} is not linearised; allowed "
                         f"{', '.join(LINEARISED_LAWS)}")
+    indi = scenario.controller.law == "indi"
     simulation, points = _operating_points(scenario, times)
     controller, plant = simulation.controller, simulation.plant
     scheduled = hasattr(controller.output_map, "update_air_data")
@@ -404,15 +484,27 @@ def scenario_margins(scenario, times: Sequence[float | None] = (None,), omega: n
             t, x, x_s, command, (V, qbar) = points[key]
             if scheduled:  # the design model at the operating point's air data, frozen
                 controller.output_map.update_air_data(V, qbar)
-            law_map, error = _controller_maps(controller, command)
-            controller.x_s = x_s
-            u = controller.control(x, command)[0]
-            if isinstance(plant, PaperPlant):
-                linear_plant = plant_from_rates(plant.model.xdot, x, u, STATE_NAMES, CONTROL_NAMES)
+            if indi:  # the control in force: Eq. (19)'s on the design model (INDI's where it is the truth)
+                chain, a, D = controller.output_map.lie(x)
+                u = np.linalg.solve(D, controller.error_dynamics(x, command, x_s)[1] - a)
             else:
-                linear_plant = plant_from_step(_step_map(plant), x, u, plant.dt_s, STATE_NAMES, CONTROL_NAMES)
-            loop = LinearLoop(linear_plant, law_system(law_map, error, x, x_s, STATE_NAMES, CONTROL_NAMES),
-                              hold_system(controller.period_s, CONTROL_NAMES, pade_order), STATE_NAMES, CONTROL_NAMES)
+                controller.x_s = x_s
+                u = controller.control(x, command)[0]
+            if isinstance(plant, PaperPlant):
+                rates = plant.model.xdot
+                linear_plant = plant_from_rates(rates, x, u, STATE_NAMES, CONTROL_NAMES)
+            else:
+                step_map = _step_map(plant)
+                rates = lambda x_, u_: (step_map(x_, u_) - x_) / plant.dt_s  # noqa: E731
+                linear_plant = plant_from_step(step_map, x, u, plant.dt_s, STATE_NAMES, CONTROL_NAMES)
+            if indi:  # it measures the plant's rates and its actuator positions (the controls in force)
+                law = indi_law_system(controller, command, x, x_s, np.asarray(rates(x, u)), u, STATE_NAMES,
+                                      CONTROL_NAMES)
+                linear_plant = indi_plant(linear_plant, controller.period_s, pade_order)
+            else:
+                law = law_system(*_controller_maps(controller, command), x, x_s, STATE_NAMES, CONTROL_NAMES)
+            loop = LinearLoop(linear_plant, law, hold_system(controller.period_s, CONTROL_NAMES, pade_order),
+                              STATE_NAMES, CONTROL_NAMES)
             label = point_label(key)
             stamps[label], loops[label], stable[label] = t, loop, loop.stable()
             rows[label] = margins_rows(loop, t, omega)
@@ -423,15 +515,29 @@ def scenario_margins(scenario, times: Sequence[float | None] = (None,), omega: n
              f"one plant step of {plant.dt_s:g} s (central differences, block matrix logarithm)",
              "hold": f"delay T_c/2 = {controller.period_s / 2:g} s per actuator, Pade order {pade_order}",
              "law": scenario.controller.law}
+    if indi:
+        notes["indi"] = (f"measured rates A x + B u_read and positions u_read of the linear plant, u_read a further "
+                         f"T_c/2 late (the position held since the last step); filter "
+                         f"{controller.indi.filter_hz:g} Hz as its continuous Butterworth twin"
+                         f"{', on the positions too' if controller.indi.synchronised else ''}")
     return MarginsResult(scenario.name, rows, stamps, loops, multi, stable, notes)
 
 
+#: the plant steps from a fresh instance before the one whose increment is the step map (`_step_map`)
+_SETTLING_STEPS = 2
+
+
 def _step_map(plant) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
-    """x -> the state after one plant step from a fresh plant at x with u held."""
+    """(x, u) -> x + the increment of one plant step at x with u held, taken after _SETTLING_STEPS steps from a
+    fresh plant at x: JSBSim's Adams-Bashforth rate integrator starts from the initial condition's derivatives (of
+    its controls), so the first step after a reset weighs a control change by 1.5, and a plant without refreshed
+    derivatives shows it a frame late; the increment of the third step has neither (to O(dt^2))."""
 
     def step(x, u):
         plant.reset(x)
+        plant.step(u, _SETTLING_STEPS)
+        before = np.asarray(plant.state(), dtype=float)
         plant.step(u, 1)
-        return np.asarray(plant.state(), dtype=float)
+        return x + (np.asarray(plant.state(), dtype=float) - before)
 
     return step

@@ -102,13 +102,8 @@ class IndiController:
         if self._xdot is None:
             raise ControllerError("the INDI law needs observe(dx/dt, positions) before each update")
         x = as_state(x)
-        command = np.asarray(command, dtype=float)
-        chain, _, D = self.output_map.lie(x)
-        e = chain[:, 0] - command[:, 0]
-        e_dot = chain[:, 1] - command[:, 1]
-        s = e_dot + self._k1 * e + self._k0 * self._x_s
-        nu = command[:, 2] - self._k1 * e_dot - self._k0 * e - s / self.settings.h
-        y0 = self._output_gradients(x) @ self._xdot
+        e, nu, D = self.error_dynamics(x, command, self._x_s)
+        y0 = self.output_accelerations(x, self._xdot)
         u0 = self._u0
         if self._aged is not None:  # the positions of the rates' age (the first held until then)
             self._aged.append(u0)
@@ -117,19 +112,35 @@ class IndiController:
             y0 = self._accelerations(y0)
         if self._positions is not None:
             u0 = self._positions(u0)
-        try:
-            u = u0 + checked_solve(np.asarray(D, dtype=float), nu - y0)
-        except SingularLaw as exc:
-            raise ControllerFailure(f"indi law: D(x) is singular at this state ({exc})") from None
+        u = self.increment(u0, D, nu, y0)
         if self.settings.limits is not None:
             u = np.clip(u, [b[0] for b in self.settings.limits], [b[1] for b in self.settings.limits])
         self._x_s = self._x_s + self.period_s * e
         return u, e
 
-    def _output_gradients(self, x: np.ndarray) -> np.ndarray:
-        """grad(L_f c_i)(x) of the design model per output (m x 7): y_i'' = grad . dx/dt."""
+    def error_dynamics(self, x: np.ndarray, command: np.ndarray, x_s: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(e, nu, D) at state x (rad), command derivatives (m x 3) and integral states x_s: the errors, the
+        demanded output accelerations nu (rad/s^2) and the design model's D(x)."""
+        command = np.asarray(command, dtype=float)
+        chain, _, D = self.output_map.lie(x)
+        e = chain[:, 0] - command[:, 0]
+        e_dot = chain[:, 1] - command[:, 1]
+        s = e_dot + self._k1 * e + self._k0 * x_s
+        return e, command[:, 2] - self._k1 * e_dot - self._k0 * e - s / self.settings.h, np.asarray(D, dtype=float)
+
+    def output_accelerations(self, x: np.ndarray, xdot: np.ndarray) -> np.ndarray:
+        """y_0'' = grad(L_f c_i)(x) . dx/dt per output (rad/s^2), the design model's gradients."""
         d, trig_x = self.output_map.model.parameters, trig(x)
         rows = np.empty((self.m, 7))
         for i, k in enumerate(self.output_map.index):
             gradient(k, x, d, rows[i], trig_x)
-        return rows
+        return rows @ xdot
+
+    @staticmethod
+    def increment(u0: np.ndarray, D: np.ndarray, nu: np.ndarray, y0: np.ndarray) -> np.ndarray:
+        """u = u_0 + D^-1 (nu - y_0''), before the limits."""
+        try:
+            return u0 + checked_solve(D, nu - y0)
+        except SingularLaw as exc:
+            raise ControllerFailure(f"indi law: D(x) is singular at this state ({exc})") from None
