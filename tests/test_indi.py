@@ -101,3 +101,14 @@ def test_with_fast_lagged_actuators_an_unsynchronised_filter_degrades_indi():
     assert synchronised.status == "ok"
     assert _worst(unsynchronised) > 1.5 * _worst(synchronised)
     assert unsynchronised.metrics["t_at_limit_s"] > synchronised.metrics["t_at_limit_s"]
+
+
+def test_independent_gyro_delays_are_synchronised_per_axis():
+    """p, q and r delayed 3, 0 and 1 periods: each actuator's position is delayed like the rate of the axis it
+    drives (aileron p, rudder r, elevator q), so every channel's increment compares signals of one age and INDI
+    tracks; the positions all delayed by the oldest (3) would leave the pitch channel unsynchronised."""
+    from jsb_npc.control.indi import INDI_AXES
+
+    assert INDI_AXES == {"aileron": "p", "rudder": "r", "elevator": "q"}
+    run = _fly("indi", "sensors.p.delay_periods=3", "sensors.q.delay_periods=0", "sensors.r.delay_periods=1")
+    assert run.status == "ok" and _worst(run) < 0.1

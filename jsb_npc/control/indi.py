@@ -11,8 +11,9 @@ same error dynamics as the other laws: the decoupling law's ds/dt = -s/h, i.e.
 Where y_0'' = a(x) + D u_0 exactly (the design model is the truth, no delay), u is the decoupling law's (Eq. 19);
 INDI does not use a(x), so drift errors do not enter. `filter_hz` > 0 low-passes the accelerations with a
 second-order Butterworth filter at the controller rate; `synchronised` passes the actuator positions through the
-same filter and the same delay as the measured rates ([sensors] delays: the oldest of the seven states'), so
-that the increment compares signals of the same age (Sieberling et al.; Smeur et al.). The limits clip u.
+same filter and the same delay as the measured rates (per actuator the [sensors] delay of the rate of the axis it
+drives: aileron p, rudder r, elevator q), so that the increment compares signals of the same age (Sieberling et
+al.; Smeur et al.). The limits clip u.
 """
 
 from __future__ import annotations
@@ -27,7 +28,10 @@ from ..aircraft.model import as_state, gradient, trig
 from .law import ControllerError, ControllerFailure, ControllerSettings
 from .oracle import SingularLaw, checked_solve
 
-__all__ = ["IndiSettings", "IndiController"]
+__all__ = ["IndiSettings", "IndiController", "INDI_AXES"]
+
+#: the body rate of the axis each control drives, whose measured derivative its position is synchronised with
+INDI_AXES = {"aileron": "p", "rudder": "r", "elevator": "q"}
 
 
 @dataclass(frozen=True)
@@ -62,20 +66,20 @@ class _LowPass:
 
 class IndiController:
     """The INDI law on an aircraft output map (relative degree 2 each); `observe` gives it the plant's measured
-    dx/dt and actuator positions before each `update`; `delay_periods` is the measured rates' age (periods), which
-    synchronised positions are delayed by alike."""
+    dx/dt and actuator positions before each `update`; `delay_periods` (one per control) is the age of the
+    measured rate of the axis the control drives (periods), which synchronised positions are delayed by alike."""
 
     #: flown by the Python law driver (sim.drivers.run_python_law)
     compiled = None
     uncompiled_reason = "the INDI law"
 
     def __init__(self, output_map, settings: ControllerSettings, period_s: float,
-                 indi: IndiSettings = IndiSettings(), delay_periods: int = 0) -> None:
+                 indi: IndiSettings = IndiSettings(), delay_periods: Sequence[int] = (0, 0, 0)) -> None:
         settings.validate(output_map.relative_degrees)
         if set(output_map.relative_degrees) != {2} or not hasattr(output_map, "index"):
             raise ControllerError("controller.law = 'indi': needs aircraft outputs of relative degree 2")
         self.output_map, self.settings, self.period_s, self.indi = output_map, settings, float(period_s), indi
-        self.delay_periods = int(delay_periods)
+        self.delay_periods = tuple(int(d) for d in delay_periods)
         self.m = len(output_map.relative_degrees)
         self.relative_degrees = tuple(output_map.relative_degrees)
         gains = np.array(settings.gains, dtype=float)
@@ -91,7 +95,7 @@ class IndiController:
         hz = self.indi.filter_hz
         self._accelerations = _LowPass(hz, rate, self.m) if hz > 0 else None
         self._positions = _LowPass(hz, rate, self.m) if hz > 0 and self.indi.synchronised else None
-        self._aged = deque(maxlen=self.delay_periods + 1) if self.indi.synchronised else None
+        self._aged = deque(maxlen=max(self.delay_periods) + 1) if self.indi.synchronised else None
 
     def observe(self, xdot: Sequence[float], positions: Sequence[float]) -> None:
         """The plant's measured dx/dt (7) and actuator positions (3, law rad) now."""
@@ -105,9 +109,10 @@ class IndiController:
         e, nu, D = self.error_dynamics(x, command, self._x_s)
         y0 = self.output_accelerations(x, self._xdot)
         u0 = self._u0
-        if self._aged is not None:  # the positions of the rates' age (the first held until then)
+        if self._aged is not None:  # each position of its rate's age (the first held until then)
             self._aged.append(u0)
-            u0 = self._aged[0]
+            newest = len(self._aged) - 1
+            u0 = np.array([self._aged[max(newest - d, 0)][j] for j, d in enumerate(self.delay_periods)])
         if self._accelerations is not None:
             y0 = self._accelerations(y0)
         if self._positions is not None:

@@ -11,10 +11,10 @@ from typing import Mapping, Sequence
 from ..aircraft.airframe import default_actuators
 from ..aircraft.flight_condition import FlightCondition, load_flight_condition
 from ..aircraft.full_xml import MassOffsets
-from ..aircraft.model import CONTROL_NAMES, STATE_NAMES, PaperAircraftModel, state_index
+from ..aircraft.model import CONTROL_NAMES, PaperAircraftModel, state_index
 from ..aircraft.outputs import output_map
 from ..control.command import CommandGenerator
-from ..control.indi import IndiController, IndiSettings
+from ..control.indi import INDI_AXES, IndiController, IndiSettings
 from ..control.law import ControllerSettings, PredictiveController
 from ..control.plugins import law_class
 from ..control.zero_dynamics import ZeroDynamicsCost
@@ -213,8 +213,8 @@ def _controller(law: str, outputs, settings: ControllerSettings, scenario: Scena
     if law in ("predictive", "decoupling"):
         return PredictiveController(outputs, settings, period, _zero_dynamics_cost(scenario, trim))
     if law == "indi":
-        age = max((scenario.sensors.get(n, {}).get("delay_periods", 0) for n in STATE_NAMES), default=0)
-        return IndiController(outputs, settings, period, IndiSettings(**scenario.controller.indi), age)
+        ages = tuple(scenario.sensors.get(INDI_AXES[c], {}).get("delay_periods", 0) for c in CONTROL_NAMES)
+        return IndiController(outputs, settings, period, IndiSettings(**scenario.controller.indi), ages)
     return law_class(law)(outputs, settings, period)
 
 
