@@ -73,7 +73,7 @@ def surface_peaks_deg(result: "RunResult") -> dict[str, float]:
 def run_metrics(result: "RunResult") -> dict[str, Any]:
     """The metrics of `metrics.json`: peak |error| per output and |deflection| per control (deg) over the whole
     run (t = 0 included), peak |error| from t = 1 s (after the initial transient), rms errors, status, steps, time
-    at a control limit, speed change, peak load factor. u_max_deg and t_at_limit_s measure the law's controls (the
+    at a control limit, speed change, peak load factor, peak |alpha| (alpha_max_deg, the zero dynamics' limit). u_max_deg and t_at_limit_s measure the law's controls (the
     commands, which its limits bound); where the plant's surfaces can differ (actuators, an FCS), surface_max_deg
     gives the peak surface positions."""
     surfaces = {"surface_max_deg": surface_peaks_deg(result)} if result.logs_surfaces else {}
@@ -92,6 +92,7 @@ def run_metrics(result: "RunResult") -> dict[str, Any]:
         "t_at_limit_s": time_at_limit_s(result),
         "speed_change_pct": speed_change_pct(result),
         "nz_max_g": peak_load_factor_g(result),
+        "alpha_max_deg": peak_deg(result.column("alpha")),
         "wall_s": result.wall_s,
         **surfaces,
     }
@@ -102,7 +103,7 @@ def metrics_row(result: "RunResult") -> dict[str, Any]:
     e_max_<o>_deg, e_max_from_1s_<o>_deg, e_rms_<o>_deg, u_max_<c>_deg, surface_max_<c>_deg (NaN where the surfaces
     are the controls), certificate_gamma0_max, _mu, _s_bound_max, _s_norm_max, _t_s_outside_bound (NaN without
     analysis.certificate), t_at_limit_s, speed_change_pct (lowest
-    speed), V0_fps, V_min_fps, V_end_fps, dV_end_pct, qbar_min_psf, nz_max_g, wall_s. The one flattening for studies."""
+    speed), V0_fps, V_min_fps, V_end_fps, dV_end_pct, qbar_min_psf, nz_max_g, alpha_max_deg, wall_s. The one flattening for studies."""
     m = run_metrics(result)
     row: dict[str, Any] = {"status": m["status"], "detail": m["detail"], "t_end_s": m["t_end_s"], "steps": m["steps"]}
     for key in ("e_max_deg", "e_max_from_1s_deg", "e_rms_deg"):
@@ -122,6 +123,7 @@ def metrics_row(result: "RunResult") -> dict[str, Any]:
         "dV_end_pct": float(100.0 * (V[-1] / V[0] - 1.0)) if V.size else math.nan,
         "qbar_min_psf": float(qbar.min()) if qbar.size else math.nan,
         "nz_max_g": m["nz_max_g"],
+        "alpha_max_deg": m["alpha_max_deg"],
         "wall_s": m["wall_s"],
     })
     return row

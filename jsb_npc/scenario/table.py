@@ -37,7 +37,7 @@ __all__ = [
 #: [initial] keys: each state with its unit (deg, deg/s), in state order
 INITIAL_KEYS = tuple(export_name(s) for s in STATE_NAMES)
 #: [reference] group: how the report groups the paper's cases (nominal: plant and design model at one condition, q0 = 100)
-REFERENCE_GROUPS = ("nominal", "off-nominal", "low-weight", "slow-command", "initial-error", "remark-1")
+REFERENCE_GROUPS = ("nominal", "off-nominal", "low-weight", "slow-command", "initial-error", "remark-1", "zero-dynamics")
 #: the run's random seed (JSBSim's atmosphere/randomseed for turbulence): 0..2^31 - 1
 MAX_SEED = 2**31 - 1
 #: derivatives `plant.derivative_scale` may scale (the aerodynamic ones; not the inertia ratios i1-i3)
