@@ -16,7 +16,7 @@ from .errors import UserError
 from .plants.options import PLANT_MODELS
 from .runs.export import FORMATS, LAYOUTS
 from .runs.folder import CREATED, COMPACT_HISTORY_EVERY, HISTORY_FORMATS, remove_created_if_empty
-from .scenario import AIRCRAFT_CASES, PAPER_CASES, Scenario, case_names, load_case
+from .scenario import REPRODUCED_CASES, Scenario, case_names, load_case
 
 __all__ = ["main", "resolve_scenario"]
 
@@ -210,7 +210,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .runs.folder import check_output_dir
 
     check_output_dir(args.out)
-    cases = tuple(c.strip() for c in args.cases.split(",") if c.strip()) if args.cases else PAPER_CASES + AIRCRAFT_CASES
+    cases = tuple(c.strip() for c in args.cases.split(",") if c.strip()) if args.cases else REPRODUCED_CASES
     report = reproduce(Path(args.out), plants=tuple(args.plants.split(",")) if args.plants else None, cases=cases,
                        jobs=args.jobs, overrides=args.set or (), history_every=args.history_every,
                        history_format=args.history_format,
@@ -267,7 +267,7 @@ def _parser() -> argparse.ArgumentParser:
                                      "changed more than the plant, or that folder holds another scenario): history.csv, metrics.json, scenario.toml (reruns bit for bit), "
                                      "meta.json and history.png. Exit 0 when the run ended ok, 1 otherwise, 2 for bad input.")
     run.add_argument("case", metavar="CASE_OR_FILE",
-                     help=f"a shipped case ({', '.join(PAPER_CASES + AIRCRAFT_CASES)}) or the path of a scenario TOML file")
+                     help=f"a shipped case ({', '.join(REPRODUCED_CASES)}) or the path of a scenario TOML file")
     run.add_argument("--plant", choices=PLANT_MODELS, help="override plant.model")
     run.add_argument("--out", default="results", help="output folder (default ./results)")
     run.add_argument("--name", help="the run folder's name: OUT/NAME-MODEL/ (default: the scenario's name, with a short "
@@ -291,7 +291,7 @@ def _parser() -> argparse.ArgumentParser:
                                      "self-contained margins.html and Nichols and Bode figures with the MIL-F-9490D "
                                      "6 dB / 45 deg requirement. Exit 0 once written.")
     mar.add_argument("case", metavar="CASE_OR_FILE",
-                     help=f"a shipped case ({', '.join(PAPER_CASES + AIRCRAFT_CASES)}) or the path of a scenario TOML file")
+                     help=f"a shipped case ({', '.join(REPRODUCED_CASES)}) or the path of a scenario TOML file")
     mar.add_argument("--plant", choices=PLANT_MODELS, help="override plant.model")
     mar.add_argument("--law", choices=LAWS, help="override controller.law")
     mar.add_argument("--at", nargs="+", action="extend", type=_at_option, metavar="T",
@@ -328,7 +328,7 @@ def _parser() -> argparse.ArgumentParser:
                                      "written, whatever the runs' statuses.")
     rep.add_argument("--out", default="results", help="output folder (default ./results)")
     rep.add_argument("--plants", help=f"comma-separated plants to fly (default: all of {', '.join(PLANT_MODELS)})")
-    rep.add_argument("--cases", help=f"comma-separated cases (default: {', '.join(PAPER_CASES + AIRCRAFT_CASES)})")
+    rep.add_argument("--cases", help=f"comma-separated cases (default: {', '.join(REPRODUCED_CASES)})")
     rep.add_argument("--jobs", type=int, help="worker processes (default: 2 or the number of cores)")
     rep.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key for every run")
     rep.add_argument("--figure-formats", metavar="svg,pdf", help="also write every figure as .svg and/or .pdf beside the PNG")

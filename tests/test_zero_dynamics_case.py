@@ -95,3 +95,18 @@ def test_z1_without_the_alpha_limit_is_a12_peaking_past_it():
     a12 = run_scenario(load_case("A1.2").with_overrides(["duration_s=6"]))
     assert free.status == a12.status == "ok" and np.array_equal(free.column("alpha"), a12.column("alpha"))
     assert free.metrics["alpha_max_deg"] > load_case("Z1").plant.departure_alpha_deg
+
+
+def test_reproduce_gives_z1_a_section_of_its_own(tmp_path):
+    from jsb_npc.cli import main
+
+    assert main(["reproduce", "--out", str(tmp_path), "--cases", "Z1", "--plants", "paper", "--set", "duration_s=1.5",
+                 "--jobs", "1"]) == 0
+    text = (tmp_path / "report.md").read_text()
+    section = text[text.index("## Zero dynamics: case Z1"):]
+    assert "## Overview" not in text  # Z1 is no row of the paper cases' overview
+    rows = [line for line in section.splitlines() if line.startswith("| `paper`")]
+    assert len(rows) == 2 and "| 0 (plain law) | diverged |" in rows[0] and "| ok |" in rows[1]
+    assert "| (gamma, beta, phi) | -14.651, 13.101 |" in section  # the pencil's zeros, as the closed form has them
+    assert (tmp_path / "figures" / "Z1-alpha.png").is_file()
+    assert (tmp_path / "Z1-paper" / "metrics.json").is_file() and (tmp_path / "Z1-plain-paper" / "metrics.json").is_file()

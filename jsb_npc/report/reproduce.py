@@ -18,7 +18,7 @@ from ..runs.folder import COMPACT_HISTORY_EVERY, check_history_options, run_dire
 from ..runs.metrics import TRANSIENT_S
 from ..runs.meta import run_metadata
 from ..scenario.schema import Scenario, TimingSpec
-from ..scenario.shipped import AIRCRAFT_CASES, PAPER_CASES, load_case
+from ..scenario.shipped import AIRCRAFT_CASES, REPRODUCED_CASES, THEORY_CASES, load_case
 from ..jit import cache_dir
 from ..sim.build import run_scenario
 from ..sim.warm import warm_up
@@ -29,6 +29,7 @@ from .certificate_figures import plot_certificate
 from .figures import plot_errors, plot_history
 from .laws import laws_blocks, margin_rows
 from .numbers import fixed, fmt
+from .zero_dynamics import ZERO_DYNAMICS_PLANTS, plot_zero_dynamics, zero_dynamics_blocks, zero_dynamics_runs
 from .summary import PRINTED, SYMBOL, CaseRuns, case_table, figure_plant_names, overview_table, summary_sentences
 
 __all__ = ["reproduce", "off_nominal", "CERTIFIED_PLANTS", "DEFAULT_PLANTS", "RECONSTRUCTION_NOTE", "HISTORY_EVERY", "HISTORY_FORMAT", "case_plants"]
@@ -153,6 +154,9 @@ def _task(item: tuple[str, str], plants: Sequence[str], out_dir: Path, overrides
         return _run_case(case, plants, out_dir, overrides, history, figure_formats)
     if kind == "margins":  # the laws' margins at the case's trim: a task of its own, beside the runs
         return margin_rows(case)
+    if kind == "zero-dynamics":  # a theory case (Z1) on one plant, with and without its weight
+        theory, plant = case
+        return zero_dynamics_runs(plant, out_dir, overrides, _saving(history), theory)
     return _run_kinematics_check(case, out_dir, overrides, history)
 
 
@@ -315,7 +319,7 @@ def _aircraft_data_blocks(outcomes: Sequence[dict]) -> list[Block]:
                       "in the project's `docs/aircraft-data.md`.")]
 
 
-def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequence[str] = PAPER_CASES + AIRCRAFT_CASES,
+def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequence[str] = REPRODUCED_CASES,
               jobs: int | None = None, verbose: bool = True, overrides: Sequence[str] = (),
               history_every: int = HISTORY_EVERY, history_format: str = HISTORY_FORMAT,
               figure_formats: Sequence[str] = ()) -> Path:
@@ -335,10 +339,16 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     wrong = [f for f in figure_formats if f not in FIGURE_FORMATS]
     if wrong:
         raise UserError(f"--figure-formats: unknown {', '.join(wrong)}; allowed: {', '.join(FIGURE_FORMATS)}")
+    theory = [c for c in cases if c.upper() in THEORY_CASES]  # a section of their own (`report.zero_dynamics`)
+    cases = [c for c in cases if c not in theory]
     bases = {case: _base(case, overrides) for case in cases}  # bad input refused up front, before a run is flown
     for base in bases.values():
         for plant in case_plants(base, plants):
             _case_on(base, plant)
+    theory_plants = [p for p in ZERO_DYNAMICS_PLANTS if p in plants]
+    for case in theory:
+        for plant in theory_plants:
+            _base(case, overrides).with_overrides([f"plant.model={plant}"])
     out_dir = Path(out_dir)
     (out_dir / "figures").mkdir(parents=True, exist_ok=True)
     work = partial(_task, plants=plants, out_dir=out_dir, overrides=tuple(overrides),
@@ -352,7 +362,8 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     order = sorted(cases, key=lambda c: c not in AIRCRAFT_CASES)
     checked = [c for c in order if _checks_kinematics(bases[c], plants)]
     margins = [("margins", MARGINS_CASE)] if MARGINS_CASE in cases else []  # the laws compared at its trim
-    items = [("case", c) for c in order] + margins + [("check", c) for c in checked]
+    zero = [("zero-dynamics", (c.upper(), p)) for c in theory for p in theory_plants]
+    items = [("case", c) for c in order] + margins + zero + [("check", c) for c in checked]
     flown = dict(zip(items, run_in_processes(work, items, jobs, label="reproduce", progress=verbose,
                                                  unit="task")))
     outcomes = [flown["case", c] if c not in checked else _with_agreement(flown["case", c], flown["check", c])
@@ -375,11 +386,20 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
                   "change: the lowest airspeed in % of the initial one."),
         overview_table(case_runs),
         Heading(2, "Summary"), *(Paragraph(t) for t in summary_sentences(case_runs, agreement)),
-    ]
+    ] if case_runs else []  # only a theory case asked for: its section alone
     if "jsbsim-full" in plants:
         sections += [Heading(2, "Trim of the full-nonlinear aircraft"), *_trim_blocks()]
     for outcome, runs in zip(outcomes, case_runs):
         sections += _case_blocks(outcome, runs)
+    for case in theory:
+        runs = {p: flown["zero-dynamics", (case.upper(), p)] for p in theory_plants}
+        if runs:
+            figure = f"{case.upper()}-alpha.png"
+            base = _base(case, overrides)
+            plot_zero_dynamics([r for rs in runs.values() for r in rs], base.plant.departure_alpha_deg,
+                               out_dir / "figures" / figure, title=f"{base.name}: the zero dynamics' weight",
+                               formats=figure_formats)
+            sections += zero_dynamics_blocks(runs, figure, base)
     sections += _robustness_blocks(out_dir)
     if margins:
         sections += laws_blocks(out_dir, MARGINS_CASE, flown[margins[0]])

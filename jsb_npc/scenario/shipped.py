@@ -9,19 +9,23 @@ from ..toml_io import regular_file_size
 from .fields import ScenarioError
 from .schema import Scenario, load_scenario
 
-__all__ = ["PAPER_CASES", "AIRCRAFT_CASES", "case_names", "load_case"]
+__all__ = ["PAPER_CASES", "AIRCRAFT_CASES", "THEORY_CASES", "REPRODUCED_CASES", "case_names", "load_case"]
 
 #: the cases `jsb-npc reproduce` runs, in the paper's order
 PAPER_CASES = ("A1.1", "A1.2", "A1.3", "A1.3b", "A1.4", "A2.1", "A2.2", "R1")
 #: cases on a JSBSim aircraft with a design model identified from it (`jsb-npc reproduce` runs them after)
 AIRCRAFT_CASES = ("F16.1",)
+#: cases of the paper's theory that are not its maneuvers (`jsb-npc reproduce` gives each a section of its own)
+THEORY_CASES = ("Z1",)
+#: what `jsb-npc reproduce` runs by default
+REPRODUCED_CASES = PAPER_CASES + AIRCRAFT_CASES + THEORY_CASES
 _CASES = files("jsb_npc.scenario") / "cases"
 
 
 def case_names() -> list[str]:
     """Every shipped case, paper order first."""
     shipped = sorted(p.name[:-5] for p in _CASES.iterdir() if p.name.endswith(".toml"))
-    ordered = PAPER_CASES + AIRCRAFT_CASES
+    ordered = REPRODUCED_CASES
     return [c for c in ordered if c in shipped] + [c for c in shipped if c not in ordered]
 
 
