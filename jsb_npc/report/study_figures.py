@@ -18,7 +18,7 @@ from .figures import signal_grid
 from .style import axis_label, legend_strip, plt, save_figure
 
 __all__ = ["plot_speed_grid", "plot_worst_case", "SERIES_STYLES", "plot_ecdf", "plot_sensitivity", "plot_pass_heatmap",
-           "grid_axis_label", "PASS_BOUND_LABEL"]
+           "grid_axis_label", "PASS_BOUND_LABEL", "plot_pareto"]
 
 #: the legend text of the ECDF's pass-bound lines
 PASS_BOUND_LABEL = "pass bound (the study's [pass] e_max_deg)"
@@ -187,4 +187,27 @@ def plot_pass_heatmap(rates: pd.DataFrame, axes_names: Sequence[str], path: Path
         ax.set_xlabel(grid_axis_label(cols_axis, col_levels), fontsize=9)
     fig.colorbar(image, ax=ax, label="pass rate (%)")
     fig.suptitle("Pass rate over the grid" + (" (other axes pooled)" if len(axes_names) > 2 else ""), fontsize=11)
+    return fig if path is None else save_figure(fig, path)
+
+
+def plot_pareto(x: np.ndarray, y: np.ndarray, ok: np.ndarray, front: np.ndarray, labels: Sequence[str], x_name: str,
+                y_name: str, path: Path | None):
+    """y against x per run: the runs that ended ok as dots, each labelled, the Pareto front joined in x order, the
+    others as red x. None (nothing drawn) where no run has finite values."""
+    finite = np.isfinite(x) & np.isfinite(y)
+    if not finite.any():
+        return None
+    fig, ax = plt.subplots(figsize=(7.5, 5.0), layout="constrained")
+    good, bad = finite & ok, finite & ~ok
+    ax.plot(x[good], y[good], "o", ms=5, color="#333333", label="ended ok")
+    order = np.flatnonzero(front)[np.argsort(x[front], kind="stable")]
+    ax.plot(x[order], y[order], "-", lw=1.2, color="#1f77b4", label="Pareto front")
+    ax.plot(x[bad], y[bad], "x", ms=7, mew=1.5, color="#d62728", label="did not end ok")
+    for i in np.flatnonzero(finite):
+        ax.annotate(labels[i], (x[i], y[i]), textcoords="offset points", xytext=(5, 4), fontsize=7)
+    ax.set_xlabel(axis_label(x_name), fontsize=9)
+    ax.set_ylabel(axis_label(y_name), fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.suptitle(f"{y_name} against {x_name} ({int(finite.sum())} runs)", fontsize=11)
     return fig if path is None else save_figure(fig, path)

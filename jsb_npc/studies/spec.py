@@ -36,7 +36,10 @@ from ..toml_io import dumps_toml, read_toml, read_toml_file
 __all__ = ["shipped_studies", "Study", "RunSpec", "StudyError", "parse_study", "load_study_file", "run_id", "DISTRIBUTIONS",
            "MAX_RUNS", "column_value", "column_kind", "grid_labels", "RESERVED_COLUMNS", "is_reserved_column"]
 
-_TOP = ("name", "description", "base", "plant", "samples", "seed", "set", "batch", "grid", "random", "pass")
+_TOP = ("name", "description", "base", "plant", "samples", "seed", "set", "batch", "grid", "random", "pass", "pareto")
+#: the metrics a `pareto` pair may name besides the per-output ones: the largest over the outputs, then run metrics
+PARETO_METRICS = ("e_max_deg", "e_max_from_1s_deg", "e_rms_deg", "alpha_max_deg", "nz_max_g", "t_at_limit_s",
+                  "speed_change_pct", "dV_end_pct", "qbar_min_psf", "certificate_gamma0_max")
 _PASS = ("e_max_deg", "e_max_from_1s_deg")
 #: a distribution per random variable: normal = [mean, std], uniform = [low, high], choice = [values...]
 DISTRIBUTIONS = ("normal", "uniform", "choice")
@@ -118,6 +121,8 @@ class Study:
     pass_rule: Mapping[str, tuple[float, ...]]
     runs: tuple[RunSpec, ...] = field(repr=False, default=())
     source: Mapping[str, Any] = field(repr=False, default_factory=dict)
+    #: (x, y): two metrics, both minimised, whose trade the summary draws (`pareto = [x, y]`; () for none)
+    pareto: tuple[str, ...] = ()
 
     @property
     def grid_points(self) -> int:
@@ -263,6 +268,7 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
         random = {key: _distribution(key, value) for key, value in random_raw.items()}
         pass_raw = table("pass", raw.get("pass", {}), _PASS)
         pass_rule = {k: per_output(f"pass.{k}", v, len(base.outputs), positive=True) for k, v in pass_raw.items()}
+        pareto = _pareto(raw.get("pareto"), base.outputs)
     except ScenarioError as exc:
         raise StudyError(str(exc)) from None
     grid_keys = [k for levels in grid.values() for _, assign in levels for k in assign]
@@ -292,7 +298,20 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
             parameters.update({k: column_value(v, kinds[k]) for k, v in drawn.items()})
             runs.append(RunSpec(run_id(scenario), i, j, int(values["seed"]), parameters, scenario))
     return Study(name=name, description=description, base=base, samples=samples, seed=seed, overrides=tuple(overrides),
-                 batch=batch, grid=grid, random=random, pass_rule=pass_rule, runs=tuple(runs), source=dict(raw))
+                 batch=batch, grid=grid, random=random, pass_rule=pass_rule, runs=tuple(runs), source=dict(raw),
+                 pareto=pareto)
+
+
+def _pareto(value: Any, outputs: Sequence[str]) -> tuple[str, ...]:
+    """`pareto = [x, y]`: two different metrics of PARETO_METRICS or e_max_<o>_deg, e_max_from_1s_<o>_deg,
+    e_rms_<o>_deg of the base's outputs; () where the key is absent."""
+    if value is None:
+        return ()
+    allowed = PARETO_METRICS + tuple(f"{m}_{o}_deg" for m in ("e_max", "e_max_from_1s", "e_rms") for o in outputs)
+    if (not isinstance(value, list) or len(value) != 2 or value[0] == value[1]
+            or not all(isinstance(v, str) and v in allowed for v in value)):
+        raise StudyError(f"pareto: expected two different metrics [x, y] of {', '.join(allowed)}; got {value!r}"[:600])
+    return tuple(value)
 
 
 def shipped_studies() -> list[str]:

@@ -15,13 +15,13 @@ import pandas as pd
 from ..atomic import write_text_atomic
 from ..report.document import Heading, Image, Paragraph, Table, literal, to_html, to_markdown
 from ..report.numbers import fmt
-from ..report.study_figures import plot_ecdf, plot_pass_heatmap, plot_sensitivity
+from ..report.study_figures import plot_ecdf, plot_pareto, plot_pass_heatmap, plot_sensitivity
 from .spec import Study
 from .tasks import severity as run_severity
 
 __all__ = ["wilson_interval", "clopper_pearson_interval", "demonstrated_reliability", "runs_for_reliability",
            "RELIABILITY_TARGETS", "pass_rates", "certificate_rates", "sensitivities", "severity", "severity_bounds", "by_severity", "worst_runs",
-           "parameter_text", "write_summary"]
+           "parameter_text", "metric_values", "pareto_front", "write_summary"]
 
 _Z95 = 1.959963984540054
 WORST_SHOWN = 10
@@ -217,6 +217,48 @@ def _certificate_blocks(table: pd.DataFrame) -> list:
                     f"{fmt(100 * r['pass_rate_lo'])}-{fmt(100 * r['pass_rate_hi'])}"] for _, r in rates.iterrows()])]
 
 
+def metric_values(study: Study, table: pd.DataFrame, metric: str) -> pd.Series:
+    """A metric per run: a column of the table, or for e_max_deg, e_max_from_1s_deg, e_rms_deg the largest over the
+    outputs (NaN where a run has none)."""
+    if metric in ("e_max_deg", "e_max_from_1s_deg", "e_rms_deg"):
+        columns = [f"{metric[:-4]}_{o}_deg" for o in study.outputs]
+        return table[columns].apply(pd.to_numeric, errors="coerce").max(axis=1, skipna=False)
+    return pd.to_numeric(table[metric], errors="coerce") if metric in table else pd.Series(math.nan, index=table.index)
+
+
+def pareto_front(x: np.ndarray, y: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    """True for the runs that ended ok (`ok`) with finite (x, y) that no other such run dominates (both minimised: as
+    small or smaller in both and smaller in one)."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    candidate = np.asarray(ok, dtype=bool) & np.isfinite(x) & np.isfinite(y)
+    front = candidate.copy()
+    for i in np.flatnonzero(candidate):
+        others = candidate & (x <= x[i]) & (y <= y[i]) & ((x < x[i]) | (y < y[i]))
+        front[i] = not others.any()
+    return front
+
+
+def _pareto_blocks(study: Study, table: pd.DataFrame, figures: Path) -> list:
+    """The trade of the study's `pareto` pair: a figure (every run, its front joined) and a table by x."""
+    x_name, y_name = study.pareto
+    x, y = metric_values(study, table, x_name), metric_values(study, table, y_name)
+    ok = (table["status"] == "ok").to_numpy()
+    front = pareto_front(x.to_numpy(), y.to_numpy(), ok)
+    labels = [", ".join(f"{a.rsplit('.', 1)[-1]} = {parameter_text(r[a])}" for a in study.grid) or f"sample {r['sample']}"
+              for _, r in table.iterrows()]
+    blocks = [Heading(2, f"Trade-off: {y_name} against {x_name}"),
+              Paragraph(f"Both minimised. The Pareto front is the runs that ended ok which no other such run beats in "
+                        f"both ({int(front.sum())} of {len(table)}); " +
+                        ("the other runs are dominated or did not end ok." if len(table) > front.sum() else
+                         "every run is on it: each trades one metric for the other.")),
+              Table(["run", literal(x_name), literal(y_name), "status", "on the front"],
+                    [[literal(labels[i]), fmt(x.iloc[i]), fmt(y.iloc[i]), str(table["status"].iloc[i]),
+                      "yes" if front[i] else ""] for i in np.argsort(x.to_numpy(), kind="stable")])]
+    if plot_pareto(x.to_numpy(), y.to_numpy(), ok, front, labels, x_name, y_name, figures / "pareto.png"):
+        blocks.append(Image("figures/pareto.png", f"{y_name} against {x_name}: the front joined, x: did not end ok"))
+    return blocks
+
+
 def _why_no_ecdf(table: pd.DataFrame, outputs) -> str:
     """Why the figures cannot be drawn ("" when they can): no run stored, or no run with a finite e_max (every run
     ended `error`, say), with the first reason a run gave."""
@@ -279,6 +321,8 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
                      [[f"`{r['id']}`", *(literal(parameter_text(r.get(p, ""))) for p in parameters), str(r["status"]),
                        *(fmt(r.get(f"e_max_{o}_deg", math.nan)) for o in outputs)] for _, r in worst.iterrows()])]
     blocks += _certificate_blocks(table)
+    if study.pareto and n:
+        blocks += _pareto_blocks(study, table, figures)
     sens = sensitivities(study, table) if study.random else pd.DataFrame()
     if sens.empty:  # say why the section is not there
         ok = int((table["status"] == "ok").sum()) if n else 0
