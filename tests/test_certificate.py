@@ -158,7 +158,7 @@ def test_the_certificate_is_refused_where_the_truth_has_no_closed_form(capsys):
 
     assert main(["run", "A1.3", "--plant", "jsbsim-full", "--set", "analysis.certificate=true"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err == ("jsb-npc: error: analysis.certificate: applies to models 'paper' and 'jsbsim' only "
+    assert err == ("jsb-npc: error: analysis.certificate: applies to models 'paper', 'jsbsim' and 'jsbsim-aircraft' only "
                    "(model is 'jsbsim-full')")
 
 

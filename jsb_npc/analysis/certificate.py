@@ -35,7 +35,8 @@ from ..aircraft.kinematics import kinematic_gap
 from ..aircraft.model import drift, input_matrix, lie, parameters, rescale
 from ..jit import jit
 
-__all__ = ["Truth", "CertificateInputs", "certificate_terms", "certificate_columns", "certificate_metrics", "truth_lie",
+__all__ = ["Truth", "ProbedTruth", "CertificateInputs", "certificate_terms", "certificate_columns", "sampled_certificate_terms",
+           "sampled_certificate_columns", "certificate_metrics", "truth_lie",
            "lie_rows", "lie_by_differences", "paper_model", "exact_model", "scheduled_design", "CERTIFICATE_COLUMNS",
            "CERTIFICATE_METRICS"]
 
@@ -55,6 +56,14 @@ class Truth:
 
     fc: FlightCondition
     exact: bool = False
+
+
+@dataclass(frozen=True)
+class ProbedTruth:
+    """The truth of a JSBSim aircraft without a closed form, probed (`analysis.probed`) every `every` controller
+    periods (`analysis.certificate_every`)."""
+
+    every: int
 
 
 @dataclass(frozen=True)
@@ -165,42 +174,85 @@ def _matvec(M: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.einsum("kij,kj->ki", M, v)
 
 
-def certificate_terms(inputs: CertificateInputs, truth: Truth) -> dict[str, np.ndarray]:
-    """Per row: beta0 (m x m) and its norm, the true s, the paper's eta_1 and eta_2, u_19 (Eq. 19's control),
-    eta_law = D (u - u_19) and eta_hold (the held control's residual), all rad and s."""
-    X, E, C = inputs.states, inputs.errors, inputs.commands
-    rows, m = E.shape
-    x_s = np.zeros((rows, m))
-    for k in range(1, rows):  # as the law advances its integral states (control.step.law_step)
+def _integral_states(inputs: CertificateInputs) -> np.ndarray:
+    """The integral states per row, as the law advances them (control.step.law_step)."""
+    E = inputs.errors
+    x_s = np.zeros(E.shape)
+    for k in range(1, len(E)):
         x_s[k] = x_s[k - 1] + inputs.period_s * E[k - 1]
-    L1s, As, Ds = lie_rows(X, inputs.design, inputs.index)
-    L1, A, D = truth_lie(X, truth, inputs.index)
+    return x_s
+
+
+def _terms(inputs: CertificateInputs, x_s: np.ndarray, rows, L1, A, D) -> dict[str, np.ndarray]:
+    """The terms at `rows` (an index or a slice of the history) from the truth's L_f c, a, D there; with s_dot, the
+    truth's ds/dt under the control flown."""
+    X, E, C, U = inputs.states[rows], inputs.errors[rows], inputs.commands[rows], inputs.controls[rows]
+    design = inputs.design[rows] if inputs.design.ndim == 2 else inputs.design
+    L1s, As, Ds = lie_rows(X, design, inputs.index)
     k0, k1, h = inputs.k0[None, :], inputs.k1[None, :], inputs.h
-    s = k0 * x_s + k1 * E + (L1 - C[:, :, 1])  # the true s; the law's s* has L1s
+    s = k0 * x_s[rows] + k1 * E + (L1 - C[:, :, 1])  # the true s; the law's s* has L1s
     delta_s = L1 - L1s
     z_star = k0 * E + k1 * (L1s - C[:, :, 1])
     beta0 = np.linalg.solve(np.transpose(Ds, (0, 2, 1)), np.transpose(D - Ds, (0, 2, 1))).transpose(0, 2, 1)
     free = As + z_star - C[:, :, 2]
     u19 = -np.linalg.solve(Ds, (s - delta_s + h * free)[:, :, None])[:, :, 0] / h
-    s_dot = A + k0 * E + k1 * (L1 - C[:, :, 1]) - C[:, :, 2] + _matvec(D, inputs.controls)
-    return {"beta0": beta0, "beta0_norm": np.linalg.norm(beta0, 2, axis=(1, 2)), "s": s,
+    s_dot = A + k0 * E + k1 * (L1 - C[:, :, 1]) - C[:, :, 2] + _matvec(D, U)
+    return {"beta0": beta0, "beta0_norm": np.linalg.norm(beta0, 2, axis=(1, 2)), "s": s, "s_dot": s_dot,
             "eta1": (A - As) + k1 * delta_s - _matvec(beta0, free), "eta2": delta_s + _matvec(beta0, delta_s),
-            "u19": u19, "eta_law": _matvec(D, inputs.controls - u19), "eta_hold": _hold_residual(s, s_dot, inputs.period_s)}
+            "u19": u19, "eta_law": _matvec(D, U - u19)}
 
 
-def certificate_columns(inputs: CertificateInputs, truth: Truth) -> np.ndarray:
-    """beta0_norm, s_norm (rad/s) and s_bound (rad/s) per row (rows x 3); the bound's eta_1 counts the law's
-    difference from Eq. (19) and the held control's residual."""
-    terms = certificate_terms(inputs, truth)
+def certificate_terms(inputs: CertificateInputs, truth: Truth) -> dict[str, np.ndarray]:
+    """Per row: beta0 (m x m) and its norm, the true s, the paper's eta_1 and eta_2, u_19 (Eq. 19's control),
+    eta_law = D (u - u_19) and eta_hold (the held control's residual), all rad and s."""
+    terms = _terms(inputs, _integral_states(inputs), slice(None), *truth_lie(inputs.states, truth, inputs.index))
+    terms["eta_hold"] = _hold_residual(terms["s"], terms["s_dot"], inputs.period_s)
+    return terms
+
+
+def sampled_certificate_terms(inputs: CertificateInputs, rows: np.ndarray, lie_at, first_at) -> dict[str, np.ndarray]:
+    """certificate_terms at the history rows `rows` only, for a truth known by probing: lie_at(row indices) gives its
+    (L_f c, a, D) there and first_at(row indices) its L_f c, for the true s one period later (the held control's
+    residual; the last row repeats the one before)."""
+    x_s = _integral_states(inputs)
+    terms = _terms(inputs, x_s, rows, *lie_at(rows))
+    after = rows[rows + 1 < len(inputs.states)] + 1
+    C = inputs.commands[after]
+    s_next = (inputs.k0[None, :] * x_s[after] + inputs.k1[None, :] * inputs.errors[after]
+              + (first_at(after) - C[:, :, 1]))
+    rho = np.zeros_like(terms["s"])
+    rho[:len(after)] = (s_next - terms["s"][:len(after)]) / inputs.period_s - terms["s_dot"][:len(after)]
+    if 0 < len(after) < len(rows):
+        rho[len(after):] = rho[len(after) - 1]
+    terms["eta_hold"] = rho
+    return terms
+
+
+def _columns(terms: dict[str, np.ndarray], h: float) -> np.ndarray:
+    """beta0_norm, s_norm and s_bound per row of `terms`."""
     gamma = terms["beta0_norm"]
     eta1 = terms["eta1"] + terms["eta_law"] + terms["eta_hold"]
     gamma0 = _running_max(gamma)  # gamma_0, eta_1 and eta_2 bound over the trajectory flown so far (Eq. 22)
     with np.errstate(divide="ignore", invalid="ignore"):
         mu = np.where(gamma0 < 1.0, 1.0 / (1.0 - gamma0), math.inf)
-        bound = mu * (inputs.h * _running_max(np.linalg.norm(eta1, axis=1))
+        bound = mu * (h * _running_max(np.linalg.norm(eta1, axis=1))
                       + _running_max(np.linalg.norm(terms["eta2"], axis=1)))
     bound[~(gamma0 < 1.0)] = math.inf
     return np.column_stack([gamma, np.linalg.norm(terms["s"], axis=1), bound])
+
+
+def certificate_columns(inputs: CertificateInputs, truth: Truth) -> np.ndarray:
+    """beta0_norm, s_norm (rad/s) and s_bound (rad/s) per row (rows x 3); the bound's eta_1 counts the law's
+    difference from Eq. (19) and the held control's residual."""
+    return _columns(certificate_terms(inputs, truth), inputs.h)
+
+
+def sampled_certificate_columns(inputs: CertificateInputs, rows: np.ndarray, lie_at, first_at) -> np.ndarray:
+    """certificate_columns at `rows` (sampled_certificate_terms), NaN at every other row; the sups of the bound
+    are over the sampled rows."""
+    out = np.full((len(inputs.states), 3), np.nan)
+    out[rows] = _columns(sampled_certificate_terms(inputs, rows, lie_at, first_at), inputs.h)
+    return out
 
 
 def _running_max(values: np.ndarray) -> np.ndarray:
@@ -230,7 +282,8 @@ def certificate_metrics(t: np.ndarray, columns: np.ndarray) -> dict[str, float]:
                 "t_s_outside_bound": 0.0, "s_unit": "deg/s"}
     gamma0 = float(gamma.max())
     inside = s <= bound
-    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    sampled = np.asarray(t)[rows]  # every period, or every N-th where the truth is probed
+    dt = float(sampled[1] - sampled[0]) if len(sampled) > 1 else 0.0
     outside = float((~inside[int(np.argmax(inside)):]).sum() * dt) if inside.any() else 0.0
     deg = math.degrees(1.0)
     return {"gamma0_max": gamma0, "mu": 1.0 / (1.0 - gamma0) if gamma0 < 1.0 else math.inf,

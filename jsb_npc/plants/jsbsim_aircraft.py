@@ -82,6 +82,8 @@ class JSBSimAircraftPlant(JSBSimPlant):
                          steady_wind_fps=steady_wind_fps)
         self.trim = trim
         self._probe_u: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        #: (V ft/s, altitude ft) of a probe away from the trim's (None: the trim's)
+        self._probe_air: tuple[float, float] | None = None
         #: a channel on a pilot command (not a surface position, `-pos` in its name) moves its surface through the
         #: aircraft's FCS: then the surfaces are logged beside the law's controls
         self.logs_surfaces = any(not _is_surface(c.property) for c in self.channels)
@@ -110,7 +112,7 @@ class JSBSimAircraftPlant(JSBSimPlant):
         n.set_attribute(_WRITE, False)
 
     def speed_altitude(self) -> tuple[float, float]:
-        return self.trim.V_fps, self.trim.altitude_ft
+        return getattr(self, "_probe_air", None) or (self.trim.V_fps, self.trim.altitude_ft)
 
     def trim_state(self) -> tuple[float, ...]:
         return (0.0, 0.0, 0.0, self.trim.alpha_rad, 0.0, 0.0, self.trim.theta_rad)
@@ -177,14 +179,18 @@ class JSBSimAircraftPlant(JSBSimPlant):
         return None if all(math.isinf(lo) and math.isinf(hi) for lo, hi in bounds) else tuple(bounds)
 
     # -- probing (identification and trim) ---------------------------------------------------
-    def probe(self, x: Sequence[float], u: Sequence[float] = (0.0, 0.0, 0.0)) -> dict[str, float]:
+    def probe(self, x: Sequence[float], u: Sequence[float] = (0.0, 0.0, 0.0),
+              air: tuple[float, float] | None = None) -> dict[str, float]:
         """A fresh FGFDMExec at state x with controls u (law rad), engines at their steady state, derivatives
-        refreshed and JSBSim's alpha' consistent with the state: the body accelerations, alpha' and beta'."""
+        refreshed and JSBSim's alpha' consistent with the state: the body accelerations, alpha' and beta'. At the
+        trim's speed and altitude, or at air = (V ft/s, altitude ft)."""
         self._probe_u = tuple(float(v) for v in u)
+        self._probe_air = None if air is None else (float(air[0]), float(air[1]))
         try:
             self.reset(x)
         finally:
             self._probe_u = (0.0, 0.0, 0.0)
+            self._probe_air = None
         return readout_rates([n.get_double_value() for n in self._readout_nodes])
 
     def thrust_lbf(self) -> float:

@@ -124,6 +124,7 @@ class AnalysisSpec:
     """[analysis]: what is computed along a run beside its history (`sim.certified`)."""
 
     certificate: bool = ANALYSIS.default("certificate")
+    certificate_every: int = ANALYSIS.default("certificate_every")
 
 
 @dataclass(frozen=True)
@@ -187,7 +188,7 @@ class Scenario:
         if self.sensors:
             data["sensors"] = {k: dict(v) for k, v in self.sensors.items()}
         if self.analysis != AnalysisSpec():  # written where set: the resolved scenarios of other runs are unchanged
-            data["analysis"] = dict(vars(self.analysis))
+            data["analysis"] = {k: v for k, v in vars(self.analysis).items() if v != getattr(AnalysisSpec(), k)}
         if self.reference:
             data["reference"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.reference.items()}
         return data

@@ -529,7 +529,10 @@ SENSORS = Section("sensors", tuple(
 #: [analysis]: what is computed along a run beside its history
 ANALYSIS = Section("analysis", (
     Key("certificate", "boolean", False, "the Sec. IV robustness certificate: history columns beta0_norm, s_norm_dps, "
-        "s_bound_dps and metrics certificate.*, from the truth's closed-form a(x), D(x)", models=("paper", "jsbsim")),
+        "s_bound_dps and metrics certificate.*, from the truth's closed-form a(x), D(x) (paper, jsbsim) or probed "
+        "(jsbsim-aircraft)", models=("paper", "jsbsim", "jsbsim-aircraft")),
+    Key("certificate_every", "whole", 100, "jsbsim-aircraft: the certificate every N controller periods, the truth "
+        "probed there (22 fresh FGFDMExecs each)", bounds=(1, 10**7), models=("jsbsim-aircraft",)),
 ))
 
 #: every section in file order (TOP first)

@@ -23,7 +23,7 @@ from ..plants.jsbsim_plant import WIND_PROPERTIES
 from ..plants.paper import PaperPlant
 from ..runs.result import RunResult
 from ..aircraft.paper_xml import scale_property
-from ..analysis.certificate import Truth
+from ..analysis.certificate import ProbedTruth, Truth
 from ..scenario.schema import (CG_AXES, GUST_FRAMES, INERTIA_AXES, INITIAL_KEYS, TURBULENCE_MODELS, TURBULENCE_SEVERITIES,
                                Scenario, measured_columns, sensor_unit)
 from .departure import DepartureLimits, TrackingRule
@@ -238,13 +238,16 @@ def build_simulation(scenario: Scenario) -> tuple[Simulation, tuple[float, ...]]
             initial_state(scenario, plant))
 
 
-def truth_of(scenario: Scenario) -> Truth:
+def truth_of(scenario: Scenario) -> Truth | ProbedTruth:
     """The truth plant in closed form: the paper model with plant.derivative_scale, or the paper-matching JSBSim
-    aircraft with them (its exact kinematics unless plant.kinematics = "paper")."""
+    aircraft with them (its exact kinematics unless plant.kinematics = "paper"); a JSBSim aircraft's, probed every
+    analysis.certificate_every periods."""
     p = scenario.plant
+    if p.model == "jsbsim-aircraft":
+        return ProbedTruth(scenario.analysis.certificate_every)
     if p.model not in ("paper", "jsbsim"):
-        raise CertificateError(f"analysis.certificate: plant.model {p.model!r} has no closed-form a(x), D(x); "
-                               "allowed paper and jsbsim")
+        raise CertificateError(f"analysis.certificate: plant.model {p.model!r} has neither a closed-form a(x), D(x) "
+                               "nor probing; allowed paper, jsbsim and jsbsim-aircraft")
     return Truth(scaled_condition(plant_condition(scenario), p.derivative_scale),
                  exact=p.model == "jsbsim" and p.kinematics != "paper")
 

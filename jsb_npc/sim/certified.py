@@ -3,12 +3,14 @@ its commands, and the result with the certificate's columns and metrics (the tru
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 import numpy as np
 
 from ..aircraft.model import CONTROL_NAMES, STATE_NAMES
-from ..analysis.certificate import CERTIFICATE_COLUMNS, CertificateInputs, Truth, certificate_columns, scheduled_design
+from ..analysis.certificate import (CERTIFICATE_COLUMNS, CertificateInputs, ProbedTruth, Truth, certificate_columns,
+                                    sampled_certificate_columns, scheduled_design)
 from ..errors import UserError
 from ..runs.result import RunResult
 from .loop import Simulation
@@ -45,7 +47,37 @@ def certificate_inputs(result: RunResult, simulation: Simulation) -> Certificate
         k0=gains[:, 0], k1=gains[:, 1], h=controller.settings.h, period_s=controller.period_s, design=design)
 
 
-def certify(result: RunResult, simulation: Simulation, truth: Truth) -> RunResult:
-    """`result` with the columns beta0_norm, s_norm, s_bound (rad/s) appended (metrics: `certificate`)."""
-    columns = certificate_columns(certificate_inputs(result, simulation), truth)
-    return replace(result, columns=result.columns + CERTIFICATE_COLUMNS, data=np.column_stack([result.data, columns]))
+def certify(result: RunResult, simulation: Simulation, truth: Truth | ProbedTruth) -> RunResult:
+    """`result` with the columns beta0_norm, s_norm, s_bound (rad/s) appended (metrics: `certificate`); a probed
+    truth fills every `every`-th row (NaN between) and records its cost in the meta (certificate_probes,
+    certificate_s)."""
+    inputs = certificate_inputs(result, simulation)
+    meta = dict(result.meta)
+    if isinstance(truth, ProbedTruth):
+        started = time.perf_counter()
+        columns, probes = _probed_columns(result, simulation.plant, inputs, truth.every)
+        meta.update(certificate_every=truth.every, certificate_probes=probes,
+                    certificate_s=round(time.perf_counter() - started, 3))
+    else:
+        columns = certificate_columns(inputs, truth)
+    return replace(result, columns=result.columns + CERTIFICATE_COLUMNS, data=np.column_stack([result.data, columns]),
+                   meta=meta)
+
+
+def _probed_columns(result: RunResult, plant, inputs: CertificateInputs, every: int) -> tuple[np.ndarray, int]:
+    """The certificate at every `every`-th row whose state is known, the truth probed at the row's state, speed and
+    altitude (`analysis.probed`); and the number of probes it took. The plant is closed after."""
+    from ..analysis.probed import PROBES_PER_STATE, probed_first_derivatives, probed_lie
+
+    X = inputs.states
+    air = np.column_stack([result.column("V_fps"), result.column("h_ft")])
+    known = np.flatnonzero(np.isfinite(X).all(axis=1) & np.isfinite(air).all(axis=1))
+    rows = known[known % every == 0]
+    index = inputs.index
+    try:
+        columns = sampled_certificate_columns(inputs, rows, lambda r: probed_lie(plant, X[r], index, air[r]),
+                                              lambda r: probed_first_derivatives(plant, X[r], index, air[r]))
+    finally:
+        plant.close()
+    after = int(np.count_nonzero(rows + 1 < len(X)))
+    return columns, PROBES_PER_STATE * len(rows) + after
