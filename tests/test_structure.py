@@ -118,7 +118,8 @@ def test_the_aircraft_data_and_cases_ship_inside_the_package():
         assert data.joinpath(name).is_file()
     for aircraft in ("npc_fc1", "npc_fc2", "npc_full"):
         assert data.joinpath(aircraft, f"{aircraft}.xml").is_file()
-    assert len([p for p in files("jsb_npc.scenario").joinpath("cases").iterdir() if p.name.endswith(".toml")]) == 9
+    shipped = sorted(p.name for p in files("jsb_npc.scenario").joinpath("cases").iterdir() if p.name.endswith(".toml"))
+    assert len(shipped) == 10 and "Z1.toml" in shipped  # the 8 paper cases, F16.1 and the theory case Z1
 
 
 def test_no_eval_exec_pickle_or_shell():
