@@ -37,7 +37,7 @@ __all__ = [
 #: [initial] keys: each state with its unit (deg, deg/s), in state order
 INITIAL_KEYS = tuple(export_name(s) for s in STATE_NAMES)
 #: [reference] group: how the report groups the paper's cases (nominal: plant and design model at one condition, q0 = 100)
-REFERENCE_GROUPS = ("nominal", "off-nominal", "low-weight", "slow-command", "initial-error", "remark-1")
+REFERENCE_GROUPS = ("nominal", "off-nominal", "low-weight", "slow-command", "initial-error", "remark-1", "zero-dynamics")
 #: the run's random seed (JSBSim's atmosphere/randomseed for turbulence): 0..2^31 - 1
 MAX_SEED = 2**31 - 1
 #: derivatives `plant.derivative_scale` may scale (the aerodynamic ones; not the inertia ratios i1-i3)
@@ -529,7 +529,10 @@ SENSORS = Section("sensors", tuple(
 #: [analysis]: what is computed along a run beside its history
 ANALYSIS = Section("analysis", (
     Key("certificate", "boolean", False, "the Sec. IV robustness certificate: history columns beta0_norm, s_norm_dps, "
-        "s_bound_dps and metrics certificate.*, from the truth's closed-form a(x), D(x)", models=("paper", "jsbsim")),
+        "s_bound_dps and metrics certificate.*, from the truth's closed-form a(x), D(x) (paper, jsbsim) or probed "
+        "(jsbsim-aircraft)", models=("paper", "jsbsim", "jsbsim-aircraft")),
+    Key("certificate_every", "whole", 100, "jsbsim-aircraft: the certificate every N controller periods, the truth "
+        "probed there (22 fresh FGFDMExecs each)", bounds=(1, 10**7), models=("jsbsim-aircraft",)),
 ))
 
 #: every section in file order (TOP first)
