@@ -209,6 +209,8 @@ class StudyOutcome(NamedTuple):
     table: object
     flown: int = 0
     flying_s: float = 0.0
+    #: the worst-case search's SearchOutcome (studies.search), None without [search]
+    search: object = None
 
 
 def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler: str | None = None,
@@ -246,9 +248,17 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     flown = 0
     used_workers = workers or 0
     flying_s = 0.0
+    searched, connection = None, []
     with ExitStack() as stack:
-        if pending:  # the cluster first: nothing is written for a scheduler that does not answer
-            client, used_workers = stack.enter_context(_client(workers, scheduler))
+
+        def connect() -> tuple:  # (client, worker threads), the cluster started on first use
+            if not connection:
+                connection.append(stack.enter_context(_client(workers, scheduler)))
+            return connection[0]
+
+        # the cluster first: nothing is written for a scheduler that does not answer (a search may fly)
+        if pending or (study.search and scheduler):
+            client, used_workers = connect()
         study_dir.mkdir(parents=True, exist_ok=True)
         write_text_atomic(study_dir / "study.toml", dumps_toml(dict(study.source), header=f"Study {study.name} as read"))
         _write_scenarios(study_dir, runs)
@@ -281,6 +291,7 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                     for row in rows:
                         row["pass"] = study.passes(row)
                         row["code"] = code
+                        row["origin"] = "monte-carlo"
                     new_rows = [row for row in rows if row["id"] not in done]  # not those flown for their folder
                     if new_rows:
                         write_part(study_dir, new_rows)
@@ -294,6 +305,11 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                     future.cancel()
             flying_s = time.perf_counter() - flying
         table = _study_table(study, study_dir)
+        if study.search:  # after the Monte Carlo runs, beside which the summary puts its worst
+            from .search import run_searches
+
+            searched = run_searches(study, study_dir, connect, save_runs, code, verbose, table)
+            used_workers = connection[0][1] if connection else used_workers
         winners = _ranked_ids(study, table, by_severity, n_worst)
         if pending and keep == "worst":  # each worker's share, once; a worker that fails to answer: flown again
             for held in client.run(take_kept, token, winners, on_error="ignore").values():
@@ -304,8 +320,8 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
         for run_id, result in worst:
             save_run(result, study_dir / "worst", folder=run_id)
     wall = time.perf_counter() - started
-    paths = (write_summary(study, table, study_dir, wall_s=wall, workers=used_workers, flown=flown) if summary
-             else {"markdown": study_dir / "runs"})
+    paths = (write_summary(study, table, study_dir, wall_s=wall, workers=used_workers, flown=flown, search=searched)
+             if summary else {"markdown": study_dir / "runs"})
     if verbose:
         passed = int(table["pass"].sum()) if "pass" in table else 0
         statuses = ", ".join(f"{n} {s}" for s, n in table["status"].value_counts().items()) or "none stored"
@@ -314,7 +330,7 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
         missing = f"; {total - len(table)} not flown (rerun to resume)" if len(table) < total else ""
         print(f"study {study.name}: {len(table)} of {total} runs ({statuses}); {passed} passed; {flown} flown in "
               f"{wall:.1f} s{rate}{missing}; wrote {paths['markdown']}", flush=True)
-    return StudyOutcome(study_dir, total - len(table), worst, table, flown, flying_s)
+    return StudyOutcome(study_dir, total - len(table), worst, table, flown, flying_s, searched)
 
 
 def _without_folder(study_dir: Path, runs: Sequence[RunSpec], done: set[str]) -> set[str]:

@@ -36,7 +36,7 @@ from ..toml_io import dumps_toml, read_toml, read_toml_file
 __all__ = ["shipped_studies", "Study", "RunSpec", "StudyError", "parse_study", "load_study_file", "run_id", "DISTRIBUTIONS",
            "MAX_RUNS", "column_value", "column_kind", "grid_labels", "RESERVED_COLUMNS", "is_reserved_column"]
 
-_TOP = ("name", "description", "base", "plant", "samples", "seed", "set", "batch", "grid", "random", "pass")
+_TOP = ("name", "description", "base", "plant", "samples", "seed", "set", "batch", "grid", "random", "pass", "search")
 _PASS = ("e_max_deg", "e_max_from_1s_deg")
 #: a distribution per random variable: normal = [mean, std], uniform = [low, high], choice = [values...]
 DISTRIBUTIONS = ("normal", "uniform", "choice")
@@ -118,6 +118,8 @@ class Study:
     pass_rule: Mapping[str, tuple[float, ...]]
     runs: tuple[RunSpec, ...] = field(repr=False, default=())
     source: Mapping[str, Any] = field(repr=False, default_factory=dict)
+    #: the worst-case search ([search], studies.search.Search), or None
+    search: Any = None
 
     @property
     def grid_points(self) -> int:
@@ -253,7 +255,9 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
             base = base.for_plant(choice("plant", raw["plant"], PLANT_MODELS))
         if overrides:
             base = parse_scenario(apply_overrides(base.to_dict(), overrides))
-        samples = whole("samples", raw.get("samples", 1), 1, MAX_RUNS)
+        # with a [search] the Monte Carlo samples are optional (0 by default: the search is the study)
+        samples = whole("samples", raw.get("samples", 0 if "search" in raw else 1), 0 if "search" in raw else 1,
+                        MAX_RUNS)
         seed = whole("seed", raw.get("seed", 0), 0, MAX_SEED)
         batch = whole("batch", raw["batch"], 1, 10_000) if "batch" in raw else None
         grid = _grid(raw.get("grid", {}))
@@ -263,6 +267,11 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
         random = {key: _distribution(key, value) for key, value in random_raw.items()}
         pass_raw = table("pass", raw.get("pass", {}), _PASS)
         pass_rule = {k: per_output(f"pass.{k}", v, len(base.outputs), positive=True) for k, v in pass_raw.items()}
+        search = None
+        if "search" in raw:
+            from .search import parse_search
+
+            search = parse_search(raw["search"], random, base.outputs, seed)
     except ScenarioError as exc:
         raise StudyError(str(exc)) from None
     grid_keys = [k for levels in grid.values() for _, assign in levels for k in assign]
@@ -271,8 +280,10 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
         raise StudyError(f"random.{both[0]!r}: also a grid axis; vary a key one way")
     _check_axis_names(grid, random)
     n_points = math.prod(len(levels) for levels in grid.values())  # before building any of them
-    if n_points * samples > MAX_RUNS:
-        raise StudyError(f"{n_points:,} grid points x {samples} samples = {n_points * samples:,} runs; allowed at "
+    per_point = samples + (search.budget if search else 0)
+    if n_points * per_point > MAX_RUNS:
+        what = f"({samples} samples + a search budget of {search.budget})" if search else f"{samples} samples"
+        raise StudyError(f"{n_points:,} grid points x {what} = {n_points * per_point:,} runs; allowed at "
                          f"most {MAX_RUNS:,}")
     kinds = {axis: column_kind([label for label, _ in levels]) for axis, levels in grid.items()}
     kinds.update({key: "float" if kind != "choice" else column_kind(params) for key, (kind, params) in random.items()})
@@ -291,8 +302,14 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
             parameters = {axis: column_value(label, kinds[axis]) for axis, (label, _) in zip(axes, point)}
             parameters.update({k: column_value(v, kinds[k]) for k, v in drawn.items()})
             runs.append(RunSpec(run_id(scenario), i, j, int(values["seed"]), parameters, scenario))
-    return Study(name=name, description=description, base=base, samples=samples, seed=seed, overrides=tuple(overrides),
-                 batch=batch, grid=grid, random=random, pass_rule=pass_rule, runs=tuple(runs), source=dict(raw))
+    study = Study(name=name, description=description, base=base, samples=samples, seed=seed,
+                  overrides=tuple(overrides), batch=batch, grid=grid, random=random, pass_rule=pass_rule,
+                  runs=tuple(runs), source=dict(raw), search=search)
+    if search is not None:
+        from .search import check_search_runs
+
+        check_search_runs(study)
+    return study
 
 
 def shipped_studies() -> list[str]:

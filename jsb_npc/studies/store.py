@@ -51,6 +51,8 @@ def read_rows(study_dir: Path) -> pd.DataFrame:
                              "status": pd.Series(dtype=str), "detail": pd.Series(dtype=str),
                              "pass": pd.Series(dtype=bool)})
     table = pd.concat(frames, ignore_index=True, sort=False)
+    if "generation" in table:  # a search's rows only (studies.search): whole numbers, none on Monte Carlo rows
+        table["generation"] = table["generation"].astype("Int64")
     return table.drop_duplicates("id", keep="first").reset_index(drop=True)
 
 

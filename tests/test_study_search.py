@@ -1,0 +1,235 @@
+"""The worst-case search of a study ([search]: scipy's differential evolution over the random keys' bounds, a
+generation a Dask map, every evaluation a stored row): the maths on known objectives, the worst against Monte
+Carlo's of the same budget on the paper plant, the rows, resuming by replay, reproducibility, the one-line errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import jsb_npc.studies.engine as engine
+import jsb_npc.studies.search as search_module
+import jsb_npc.studies.tasks as tasks
+from jsb_npc import load_study
+from jsb_npc.runs.metrics import metrics_row
+from jsb_npc.studies.search import _evolve, badness, population_and_generations
+from jsb_npc.studies.spec import StudyError, parse_study
+
+# the paper plant (about 10 ms a run of 1 s); the sideslip error, over its bound the largest, grows monotonically as
+# the rudder's yaw damping n_dr falls over this range (measured on 15 points, no departure), and at the lowest n_dr
+# grows with the aileron's power l_da: the worst case is the corner (0.3, 1.0), severity 1.973 (measured on a 5 x 5
+# grid)
+DAMPING = (0.3, 1.0)
+AILERON = (0.6, 1.0)
+
+
+def _study(**extra):
+    raw = {"name": "w", "base": "A1.2", "plant": "paper", "seed": 3, "set": ["duration_s=1"],
+           "random": {"plant.derivative_scale.n_dr": {"uniform": list(DAMPING)},
+                      "plant.derivative_scale.l_da": {"uniform": list(AILERON)}},
+           "pass": {"e_max_deg": [1.0, 1.0, 2.0]}, "search": {"budget": 40}}
+    raw.update(extra)
+    return raw
+
+
+@pytest.fixture
+def in_process_cluster(monkeypatch):
+    """The engine's local cluster as one worker thread in this process (no port; its runs are counted here)."""
+    from dask.distributed import LocalCluster
+
+    monkeypatch.setattr(engine, "_local_cluster", lambda n: LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address="127.0.0.1:0",
+        scheduler_kwargs={"dashboard": False}))
+
+
+@pytest.fixture
+def flown(monkeypatch):
+    """The scenarios flown (by the in-process worker and by the client)."""
+    calls = []
+    real = tasks.fly_one
+    monkeypatch.setattr(tasks, "fly_one", lambda scenario: calls.append(scenario) or real(scenario))
+    return calls
+
+
+@pytest.mark.parametrize("budget, keys, expected", [(40, 2, (8, 5)), (10, 1, (5, 2)), (12, 1, (6, 2)),
+                                                    (47, 2, (9, 5)), (200, 6, (40, 5)), (1000, 6, (62, 16)),
+                                                    (100_000, 3, (30, 3333))])
+def test_the_budget_maps_to_a_population_and_generations(budget, keys, expected):
+    population, generations = population_and_generations(budget, keys)
+    assert (population, generations) == expected
+    assert population >= 5 and generations >= 2 and population * generations <= budget
+    assert budget - population * generations < generations  # what is left unflown
+
+
+def _analytic(objective, budget, bounds):
+    """_evolve on an objective of DE's vector (no runs): (the vectors asked in order, by generation, the result)."""
+    study = parse_study(_study(search={"budget": budget},
+                               random={f"plant.derivative_scale.{k}": {"uniform": list(b)}
+                                       for k, b in zip(("n_dr", "l_da"), bounds)}))
+    generations = []
+
+    def ask(xs):
+        generations.append(np.array(xs))
+        return [objective(x) for x in xs]
+
+    return study.search, generations, _evolve(study.search, ask)
+
+
+def test_the_search_finds_the_worst_corner_of_a_monotone_objective_and_an_interior_peak():
+    # worst at the corner (low, high) of the box: x0 falling, x1 rising, smooth; reached exactly (the projection)
+    search, asked, result = _analytic(lambda x: (1.0 - x[0]) ** 2 + 0.5 * x[1], 200, [DAMPING, AILERON])
+    assert len(asked) == search.generations and all(len(g) == search.population for g in asked)
+    assert result.nfev == search.evaluations <= 200
+    best = np.concatenate(asked)[np.argmax([(1.0 - x[0]) ** 2 + 0.5 * x[1] for x in np.concatenate(asked)])]
+    np.testing.assert_array_equal(best, [DAMPING[0], AILERON[1]])
+    # an interior peak at (0.55, 0.8): the worst found within 0.02 of it
+    peak = np.array([0.55, 0.8])
+    search, asked, result = _analytic(lambda x: -float(np.sum(((x - peak) / 0.2) ** 2)), 400, [DAMPING, AILERON])
+    np.testing.assert_allclose(result.x, peak, atol=0.02)
+    # every vector within the bounds
+    everything = np.concatenate(asked)
+    assert (everything[:, 0] >= DAMPING[0]).all() and (everything[:, 0] <= DAMPING[1]).all()
+
+
+def test_a_choice_key_is_searched_as_an_index():
+    study = parse_study(_study(random={"plant.derivative_scale.n_dr": {"uniform": list(DAMPING)},
+                                       "controller.q0": {"choice": [1.0, 100.0, 10.0]}}))
+    asked = []
+
+    def ask(xs):
+        asked.extend(xs)
+        return [(1.0 - x[0]) + (x[1] == 2) for x in xs]  # worst: the third value
+
+    result = _evolve(study.search, ask)
+    assert {x[1] for x in asked} == {0.0, 1.0, 2.0} and result.x[1] == 2.0
+    assert study.search.values(result.x)["controller.q0"] == 10.0
+
+
+@pytest.mark.slow
+def test_the_search_beats_monte_carlo_of_the_same_budget_and_stores_its_rows(tmp_path, in_process_cluster, flown):
+    """The paper plant, 40 Monte Carlo samples and a search of budget 40 (8 members x 5 generations) at each of two
+    grid points: the search's worst is at least Monte Carlo's, near the corner of the low bounds; every evaluation
+    is a row with origin and generation; the summary puts the two side by side with their folders kept."""
+    study = parse_study(_study(samples=40, grid={"controller.scheduled": [False, True]}))
+    outcome = engine.run_study(study, tmp_path, verbose=False)
+    search, compared = outcome.search, search_module.comparison(study, outcome.search, outcome.table)
+    # a vector projected onto a bound met again is taken from the rows, not flown again
+    distinct = len(search.ids)
+    assert search.flown == distinct and search.replayed == 80 - distinct and all(search.finished.values())
+    assert len(flown) == 80 + distinct + 4  # Monte Carlo, search, the four kept worst runs flown for their histories
+    assert (compared["search_runs"] == 40).all() and (compared["mc_runs"] == 40).all()
+    for evaluations in search.evaluations.values():  # 8 a generation, 5 generations, in DE's order
+        assert [g for g, _, _ in evaluations] == [g for g in range(5) for _ in range(8)]
+        assert [s for _, s, _ in evaluations] == list(range(40))
+    assert (compared["search_worst"] >= compared["mc_worst"]).all()
+    table = load_study(outcome.folder)
+    assert table["origin"].value_counts().to_dict() == {"monte-carlo": 80, "search": distinct}
+    rows = table[table["origin"] == "search"]
+    assert rows["generation"].dtype == "Int64" and table.loc[table["origin"] == "monte-carlo", "generation"].isna().all()
+    stored = {(g, s, i) for g, s, i in search.evaluations[0]}
+    assert {(r["generation"], r["sample"], r["id"]) for r in rows[rows["grid_point"] == 0].to_dict("records")} <= stored
+    worst = rows.loc[rows["id"] == compared["search_id"].iloc[0]].iloc[0]
+    assert worst["plant.derivative_scale.n_dr"] == DAMPING[0] and worst["plant.derivative_scale.l_da"] > 0.9
+    corner = search_module._Resolver(study).item(0, 0, np.array([DAMPING[0], AILERON[1]]))
+    corner_value = badness(metrics_row(tasks.fly_one(corner["scenario"])), study)
+    assert badness(worst, study) == compared["search_worst"].iloc[0] >= 0.95 * corner_value
+    assert corner_value >= compared["mc_all_worst"].max()
+    for run_id in list(compared["search_id"]) + list(compared["mc_id"]):
+        assert (outcome.folder / "worst" / run_id / "metrics.json").is_file()
+    text = (outcome.folder / "summary.md").read_text()
+    assert "## Worst-case search" in text and "a population of 8 over 5 generations = 40 runs" in text
+    assert f"`{compared['search_id'].iloc[0]}` (folder kept)" in text
+    assert "Passed: " in text and "of 80 " in text  # the statistics count the Monte Carlo runs only
+
+
+def _interrupt_after(monkeypatch, batches: int) -> None:
+    """Make the client stop (as a kill would) after storing `batches` search batches."""
+    real, stored = search_module._store, []
+
+    def store(*args, **kwargs):
+        if len(stored) == batches:
+            raise KeyboardInterrupt
+        stored.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(search_module, "_store", store)
+    return real
+
+
+@pytest.mark.slow
+def test_a_resumed_search_replays_its_stored_runs_and_ends_with_the_same_rows(tmp_path, monkeypatch,
+                                                                              in_process_cluster, flown):
+    study = parse_study(_study(batch=4))  # 8 members a generation: 2 batches
+    real = _interrupt_after(monkeypatch, 5)  # in the third generation
+    with pytest.raises(KeyboardInterrupt):
+        engine.run_study(study, tmp_path / "a", verbose=False, summary=False)
+    monkeypatch.setattr(search_module, "_store", real)
+    stored = load_study(tmp_path / "a" / "w")
+    assert 16 <= len(stored) <= 20 and set(stored["generation"]) == {0, 1, 2}  # 5 batches of at most 4 runs
+    flown.clear()
+    again = engine.run_study(study, tmp_path / "a", verbose=False, summary=False)
+    distinct = len(again.search.ids)
+    assert again.search.flown == distinct - len(stored) and again.search.replayed == 40 - again.search.flown
+    assert len(flown) == again.search.flown + 1  # the missing evaluations, and the worst once more for its folder
+    fresh = engine.run_study(study, tmp_path / "b", verbose=False, summary=False)  # the same seed, uninterrupted
+    a, b = (load_study(tmp_path / d / "w").sort_values("id").reset_index(drop=True) for d in ("a", "b"))
+    columns = [c for c in a if c != "wall_s"]
+    pd.testing.assert_frame_equal(a[columns], b[columns])  # bit for bit
+    assert fresh.search.evaluations == again.search.evaluations
+    # a complete rerun flies nothing and starts no cluster
+    monkeypatch.setattr(engine, "_local_cluster", None)
+    flown.clear()
+    assert engine.run_study(study, tmp_path / "a", verbose=False, summary=False).search.replayed == 40 and not flown
+
+
+def test_another_seed_is_another_search():
+    def sequence(seed):
+        study = parse_study(_study(search={"budget": 20, "seed": seed}))
+        asked = []
+        _evolve(study.search, lambda xs: asked.extend(xs) or [float(x[0]) for x in xs])
+        return np.array(asked)
+
+    np.testing.assert_array_equal(sequence(1), sequence(1))
+    assert not np.array_equal(sequence(1), sequence(2))
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"search": {"budget": 40, "bogus": 1}}, "unknown key 'search.bogus'; allowed here: method, objective, maximize, budget, seed"),
+    ({"search": {"method": "nelder-mead"}}, "search.method: 'nelder-mead' is not allowed; allowed: differential-evolution"),
+    ({"search": {"budget": 9}}, "search.budget: expected a whole number 10..1000000, got 9"),
+    ({"search": {"budget": 40.5}}, "search.budget: expected a whole number"),
+    ({"search": {"seed": -1}}, "search.seed: expected a whole number"),
+    ({"search": {"objective": "e_max_psi_deg"}}, "search.objective: 'e_max_psi_deg' is not a metric; allowed: severity, "
+                                                 "e_max_theta_deg"),
+    ({"search": {"objective": "wall_s"}}, "search.objective: 'wall_s' is not a metric"),
+    ({"search": {"maximize": "yes", "objective": "nz_max_g"}}, "search.maximize: expected true or false"),
+    ({"search": {"maximize": False}}, "search.maximize: the default objective severity is always maximised"),
+    ({"search": 3}, "search: expected a table"),
+    ({"random": {"plant.derivative_scale.n_dr": {"normal": [1.0, 0.1]},
+                 "plant.derivative_scale.l_da": {"uniform": [0.9, 1.0]}}},
+     "search: random key 'plant.derivative_scale.n_dr' is normal, which has no bounds to search within"),
+    ({"random": {}}, "search: the study has no [random] keys to search over"),
+    ({"random": {"plant.derivative_scale.n_dr": {"uniform": [1.0, 1.0]}}}, "search: no random key has a range"),
+    ({"random": {"plant.derivative_scale.n_dr": {"uniform": [-1.0, 1.0]}}},
+     "search run (plant.derivative_scale.n_dr=-1.0, seed=", ),
+    ({"samples": 10, "grid": {"controller.q0": [float(v) for v in range(20_000)]}, "search": {"budget": 50}},
+     "20,000 grid points x (10 samples + a search budget of 50) = 1,200,000 runs; allowed at most 1,000,000"),
+])
+def test_a_bad_search_is_refused_in_one_line_naming_the_key(change, message):
+    with pytest.raises(StudyError) as caught:
+        parse_study(_study(**change))
+    assert message in str(caught.value) and "\n" not in str(caught.value)
+
+
+def test_a_search_makes_monte_carlo_optional_and_a_metric_objective_has_its_sign():
+    study = parse_study(_study())
+    assert study.samples == 0 and study.runs == () and study.search.evaluations == 40
+    assert parse_study(_study(samples=3)).samples == 3
+    with pytest.raises(StudyError, match="samples: expected a whole number 1.."):
+        parse_study({k: v for k, v in _study(samples=0).items() if k != "search"})
+    low = parse_study(_study(search={"objective": "qbar_min_psf", "maximize": False}))
+    assert badness({"status": "ok", "qbar_min_psf": 200.0}, low) == -200.0
+    assert badness({"status": "departed", "qbar_min_psf": 200.0}, low) == pytest.approx(1e6 - 200.0)
+    assert badness({"status": "ok", "qbar_min_psf": float("nan")}, low) == -1e6
+    assert badness({"status": "ok", "e_max_theta_deg": 0.5, "e_max_beta_deg": 2.0, "e_max_phi_deg": 1.0}, study) == 2.0
