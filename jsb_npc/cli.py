@@ -374,7 +374,8 @@ def _parser() -> argparse.ArgumentParser:
 
     stu = sub.add_parser("study", help="grid x Monte Carlo over any scenario key, on Dask; OUT/<study>/summary.html",
                          description="Fly a study file (a base scenario, a [grid] of any scenario keys, [random] "
-                                     "distributions per key, samples per grid point, a [pass] rule) on a Dask cluster: "
+                                     "distributions per key, samples per grid point, a [pass] rule, optionally a [search] "
+                                     "for the worst case by differential evolution) on a Dask cluster: "
                                      "by default a local one of process workers on 127.0.0.1, or --scheduler ADDRESS. "
                                      "Results stream to OUT/<study>/runs/*.parquet as batches finish; a rerun skips the "
                                      "runs already there. Writes summary.md and a self-contained summary.html (pass rate "
@@ -383,7 +384,8 @@ def _parser() -> argparse.ArgumentParser:
                                      "scenario in scenarios/<id>.toml. Exit 0 once every run is stored, 1 if some were "
                                      "lost (rerun to resume), 2 for bad input.")
     stu.add_argument("study", metavar="STUDY.toml", help="the study file, or a shipped study by name (example: 40 runs of "
-                                                         "A1.2 on jsbsim under derivative errors and turbulence; robustness)")
+                                                         "A1.2 on jsbsim under derivative errors and turbulence; laws; "
+                                                         "worst-case; robustness)")
     stu.add_argument("--out", default="results", help="output folder (default ./results); writes OUT/<study>/")
     stu.add_argument("--workers", type=int, help="local worker processes (default: the number of cores)")
     stu.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster, e.g. tcp://10.0.0.5:8786")

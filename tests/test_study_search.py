@@ -157,7 +157,6 @@ def _interrupt_after(monkeypatch, batches: int) -> None:
     return real
 
 
-@pytest.mark.slow
 def test_a_resumed_search_replays_its_stored_runs_and_ends_with_the_same_rows(tmp_path, monkeypatch,
                                                                               in_process_cluster, flown):
     study = parse_study(_study(batch=4))  # 8 members a generation: 2 batches
@@ -233,3 +232,15 @@ def test_a_search_makes_monte_carlo_optional_and_a_metric_objective_has_its_sign
     assert badness({"status": "departed", "qbar_min_psf": 200.0}, low) == pytest.approx(1e6 - 200.0)
     assert badness({"status": "ok", "qbar_min_psf": float("nan")}, low) == -1e6
     assert badness({"status": "ok", "e_max_theta_deg": 0.5, "e_max_beta_deg": 2.0, "e_max_phi_deg": 1.0}, study) == 2.0
+    # the summary prints a failed run's value without the penalty, marked, and a minimised metric with its sign
+    assert search_module._shown(study.search, 1e6 + 2.07) == "2.07 (not ok)"
+    assert search_module._shown(low.search, -200.0) == "200"
+
+
+def test_the_shipped_worst_case_study_is_a_search_of_the_monte_carlo_budget():
+    from jsb_npc.studies.spec import load_study_file
+
+    study = load_study_file("worst-case")
+    search = study.search
+    assert (search.population, search.generations, search.evaluations) == (10, 5, 50) == (10, 5, study.samples)
+    assert search.kinds == ("uniform",) * 6 + ("choice",) * 3 and search.objective == "severity"

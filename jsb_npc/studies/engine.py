@@ -198,10 +198,10 @@ def _write_scenarios(study_dir: Path, runs: Sequence[RunSpec]) -> None:
 
 
 class StudyOutcome(NamedTuple):
-    """What run_study did: the study folder, the runs not flown (lost batches), the most severe runs' results
-    [(id, RunResult)], most severe first (as many as kept: `keep_worst`, or WORST_KEPT with --save-runs worst), the
-    table of the study's stored rows, the runs flown now and the seconds from the first batch submitted to the last
-    one stored (0 if none flew)."""
+    """What run_study did: the study folder, the runs not flown (lost batches, the search's too), the most severe
+    runs' results [(id, RunResult)], most severe first (as many as kept: `keep_worst`, or WORST_KEPT with
+    --save-runs worst), the table of the study's stored rows, the runs flown now and the seconds from the first
+    batch submitted to the last one stored (0 if none flew), and the search's outcome."""
 
     folder: Path
     missing: int
@@ -330,7 +330,8 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
         missing = f"; {total - len(table)} not flown (rerun to resume)" if len(table) < total else ""
         print(f"study {study.name}: {len(table)} of {total} runs ({statuses}); {passed} passed; {flown} flown in "
               f"{wall:.1f} s{rate}{missing}; wrote {paths['markdown']}", flush=True)
-    return StudyOutcome(study_dir, total - len(table), worst, table, flown, flying_s, searched)
+    lost_searching = searched.lost if searched else 0  # a search's lost batches: a rerun goes on from there
+    return StudyOutcome(study_dir, total - len(table) + lost_searching, worst, table, flown, flying_s, searched)
 
 
 def _without_folder(study_dir: Path, runs: Sequence[RunSpec], done: set[str]) -> set[str]:

@@ -361,7 +361,9 @@ def run_searches(study, study_dir: Path, connect: Callable[[], tuple], save_runs
         size = batch_size(len(missing), workers, study.batch)
         batches = [missing[i:i + size] for i in range(0, len(missing), size)]
         generation = point.generation
-        keys = [f"jsb-npc-{study.name}-search-{batch[0]['id']}-{len(batch)}" for batch in batches]
+        # unique per search and generation: two grid points that resolve to the same run fly it each
+        keys = [f"jsb-npc-{study.name}-search-{point.grid_point}-{generation}-{batch[0]['id']}-{len(batch)}"
+                for batch in batches]
         for batch, future in zip(batches, client.map(fly_batch_of, batches, keep=keep, pure=False, key=keys)):
             futures[future] = (point, generation, batch)
             future.add_done_callback(lambda f: events.put(("batch", f, None)))
@@ -504,8 +506,9 @@ def _worst_of(rows: Sequence[Mapping[str, Any]], study) -> tuple[float, str | No
 
 
 def comparison(study, outcome: SearchOutcome, mc_table):
-    """Per grid point: the search's runs and worst (objective value and id) beside the Monte Carlo rows' worst
-    over the same budget (its first `evaluations` samples) and over all its samples."""
+    """Per grid point: the search's runs, worst (its badness and id) and distinct runs that did not end ok, beside
+    the same of the Monte Carlo rows of the same budget (its first `evaluations` samples), and the worst of all its
+    samples."""
     import pandas as pd
 
     points = _points(study)
@@ -524,7 +527,9 @@ def comparison(study, outcome: SearchOutcome, mc_table):
         all_worst, _ = _worst_of(by_point.get(i, []), study)
         records.append({"grid_point": i, **cells, "search_runs": len(outcome.evaluations.get(i, [])),
                         "search_finished": outcome.finished.get(i, False), "search_worst": search_worst,
-                        "search_id": search_id, "mc_runs": len(same), "mc_worst": mc_worst, "mc_id": mc_id,
+                        "search_id": search_id, "search_failed": sum(r.get("status") != "ok" for r in found),
+                        "mc_runs": len(same), "mc_worst": mc_worst, "mc_id": mc_id,
+                        "mc_failed": sum(r.get("status") != "ok" for r in same),
                         "mc_all_runs": len(by_point.get(i, [])), "mc_all_worst": all_worst})
     return pd.DataFrame(records)
 
@@ -538,25 +543,32 @@ def _objective_text(search: Search) -> str:
 
 def _sentence(study, outcome: SearchOutcome, mc_table) -> str:
     """One line: what was flown and replayed, and the worst found against Monte Carlo's of the same budget."""
-    from ..report.numbers import fmt
-
     compared = comparison(study, outcome, mc_table)
     search = outcome.search
     line = (f"{len(compared)} x {search.population} x {search.generations} = {len(compared) * search.evaluations} "
             f"runs of budget {search.budget} per grid point; {outcome.flown} flown, {outcome.replayed} replayed")
     if len(compared) and compared["search_worst"].notna().any():
-        line += f"; worst {search.objective} {fmt(_value(search, compared['search_worst'].max()))}"
+        line += (f"; worst {search.objective} {_shown(search, compared['search_worst'].max())}, "
+                 f"{int(compared['search_failed'].sum())} runs not ok")
         if compared["mc_runs"].sum():
-            line += (f" against {fmt(_value(search, compared['mc_worst'].max()))} over "
-                     f"{int(compared['mc_runs'].sum())} Monte Carlo runs")
+            line += (f"; Monte Carlo of the same budget: {_shown(search, compared['mc_worst'].max())}, "
+                     f"{int(compared['mc_failed'].sum())} of {int(compared['mc_runs'].sum())} not ok")
     if outcome.lost:
         line += f"; {outcome.lost} runs lost (rerun to go on)"
     return line
 
 
-def _value(search: Search, value: float) -> float:
-    """A badness as the objective's own value (the metric's sign back; PENALTY left on a run that failed)."""
-    return value if search.objective == SEVERITY or search.maximize else -value
+def _shown(search: Search, value: float) -> str:
+    """A badness as the summary prints it: the objective's own value (the metric's sign back), and for a run that
+    did not end ok that value without PENALTY, marked so."""
+    from ..report.numbers import fmt
+
+    if not math.isfinite(value):
+        return "-"
+    failed = value >= PENALTY / 2
+    value = value - PENALTY if failed else value
+    value = value if search.objective == SEVERITY or search.maximize else -value
+    return f"{fmt(value)}{' (not ok)' if failed else ''}"
 
 
 def search_blocks(study, outcome: SearchOutcome, mc_table) -> list:
@@ -582,7 +594,9 @@ def search_blocks(study, outcome: SearchOutcome, mc_table) -> list:
                         + (f" {unfinished} of {len(compared)} searches did not finish (lost batches): rerun to go on."
                            if unfinished else "")
                         + " Monte Carlo of the same budget: the grid point's first "
-                        f"{search.evaluations} samples. The runs' folders are in `worst/<id>/`.")]
+                        f"{search.evaluations} samples. A worst value marked (not ok) is that of a run that did not "
+                        "end ok (ranked above every run that did); (not ok) beside the runs counts them. The runs' "
+                        "folders are in `worst/<id>/` (no figure: `jsb-npc compare worst/<id>` draws one).")]
     if not len(compared):
         return blocks
     axes = list(study.grid)
@@ -594,20 +608,19 @@ def search_blocks(study, outcome: SearchOutcome, mc_table) -> list:
 
     rows = []
     for _, r in compared.iterrows():
-        rows.append([*(literal(parameter_text(r[a])) for a in axes), str(r["search_runs"]),
-                     fmt(_value(search, r["search_worst"])), link(r["search_id"]), str(r["mc_runs"]),
-                     fmt(_value(search, r["mc_worst"])), link(r["mc_id"]),
-                     f"{r['mc_all_runs']}: {fmt(_value(search, r['mc_all_worst']))}"])
-    blocks.append(Table([*(literal(a) for a in axes), "search runs", f"search worst {literal(search.objective)}",
-                         "search worst run", "Monte Carlo runs (same budget)", "Monte Carlo worst", "Monte Carlo worst run",
-                         "all Monte Carlo runs: worst"], rows))
-    shown = [r for r in compared.to_dict("records") if isinstance(r["search_id"], str)]
-    if shown:
+        rows.append([*(literal(parameter_text(r[a])) for a in axes), f"{r['search_runs']} ({r['search_failed']})",
+                     _shown(search, r["search_worst"]), link(r["search_id"]), f"{r['mc_runs']} ({r['mc_failed']})",
+                     _shown(search, r["mc_worst"]), link(r["mc_id"]),
+                     f"{r['mc_all_runs']}: {_shown(search, r['mc_all_worst'])}"])
+    blocks.append(Table([*(literal(a) for a in axes), "search runs (not ok)",
+                         f"search worst {literal(search.objective)}", "search worst run", "Monte Carlo runs, same budget (not ok)", "Monte Carlo worst",
+                         "Monte Carlo worst run", "all Monte Carlo runs: worst"], rows))
+    found = [(r, outcome.rows[r["search_id"]]) for r in compared.to_dict("records") if isinstance(r["search_id"], str)]
+    if found:
         blocks.append(Table(["search worst run", *(literal(a) for a in axes), *(literal(k) for k in search.keys),
                              "status", *(f"e_max {o} (deg)" for o in study.outputs)],
                             [[f"`{r['search_id']}`", *(literal(parameter_text(r[a])) for a in axes),
-                              *(literal(parameter_text(outcome.rows[r["search_id"]].get(k, ""))) for k in search.keys),
-                              str(outcome.rows[r["search_id"]].get("status", "")),
-                              *(fmt(outcome.rows[r["search_id"]].get(f"e_max_{o}_deg", math.nan)) for o in study.outputs)]
-                             for r in shown]))
+                              *(literal(parameter_text(worst.get(k, ""))) for k in search.keys),
+                              str(worst.get("status", "")), *(fmt(worst.get(f"e_max_{o}_deg", math.nan))
+                                                                for o in study.outputs)] for r, worst in found]))
     return blocks
