@@ -212,6 +212,8 @@ def test_another_seed_is_another_search():
     ({"random": {"plant.derivative_scale.n_dr": {"uniform": [1.0, 1.0]}}}, "search: no random key has a range"),
     ({"random": {"plant.derivative_scale.n_dr": {"uniform": [-1.0, 1.0]}}},
      "search run (plant.derivative_scale.n_dr=-1.0, seed=", ),
+    ({"grid": {"origin": {"a": {}, "b": {}}}}, "grid.'origin': a column of the results table"),
+    ({"grid": {"generation": {"a": {}}}}, "grid.'generation': a column of the results table"),
     ({"samples": 10, "grid": {"controller.q0": [float(v) for v in range(20_000)]}, "search": {"budget": 50}},
      "20,000 grid points x (10 samples + a search budget of 50) = 1,200,000 runs; allowed at most 1,000,000"),
 ])

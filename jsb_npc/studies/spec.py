@@ -44,7 +44,7 @@ MAX_RUNS = 1_000_000
 #: the results table's own columns (engine and tasks.fly_batch write them): a grid axis may not take their names
 RESERVED_COLUMNS = ("id", "grid_point", "sample", "seed", "status", "detail", "pass", "code", "wall_s", "t_end_s",
                     "steps", "t_at_limit_s", "speed_change_pct", "V0_fps", "V_min_fps", "V_end_fps", "dV_end_pct",
-                    "qbar_min_psf", "nz_max_g")
+                    "qbar_min_psf", "nz_max_g", "origin", "generation")
 #: the per-output and per-control metric columns (runs.metrics.metrics_row) start so
 _RESERVED_PREFIXES = ("e_max_", "e_rms_", "u_max_", "surface_max_", "certificate_")
 
