@@ -9,11 +9,12 @@ import pandas as pd
 import pytest
 
 import jsb_npc.studies.engine as engine
-import jsb_npc.studies.search as search_module
+import jsb_npc.studies.search_run as search_module
 import jsb_npc.studies.tasks as tasks
 from jsb_npc import load_study
 from jsb_npc.runs.metrics import metrics_row
-from jsb_npc.studies.search import _evolve, badness, population_and_generations
+from jsb_npc.studies.search import badness, population_and_generations
+from jsb_npc.studies.search_run import _evolve
 from jsb_npc.studies.spec import StudyError, parse_study
 
 # the paper plant (about 10 ms a run of 1 s); the sideslip error, over its bound the largest, grows monotonically as

@@ -306,9 +306,10 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
             flying_s = time.perf_counter() - flying
         table = _study_table(study, study_dir)
         if study.search:  # after the Monte Carlo runs, beside which the summary puts its worst
-            from .search import run_searches
+            from .search_run import run_searches
 
-            searched = run_searches(study, study_dir, connect, save_runs, code, verbose, table)
+            searched = run_searches(study, study_dir, connect, lambda n, w: batch_size(n, w, study.batch), save_runs,
+                                    code, verbose, table)
             used_workers = connection[0][1] if connection else used_workers
         winners = _ranked_ids(study, table, by_severity, n_worst)
         if pending and keep == "worst":  # each worker's share, once; a worker that fails to answer: flown again
@@ -320,8 +321,13 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
         for run_id, result in worst:
             save_run(result, study_dir / "worst", folder=run_id)
     wall = time.perf_counter() - started
-    paths = (write_summary(study, table, study_dir, wall_s=wall, workers=used_workers, flown=flown, search=searched)
-             if summary else {"markdown": study_dir / "runs"})
+    if summary:
+        from .search_run import search_blocks
+
+        extra = search_blocks(study, searched, table) if searched else []
+        paths = write_summary(study, table, study_dir, wall_s=wall, workers=used_workers, flown=flown, extra=extra)
+    else:
+        paths = {"markdown": study_dir / "runs"}
     if verbose:
         passed = int(table["pass"].sum()) if "pass" in table else 0
         statuses = ", ".join(f"{n} {s}" for s, n in table["status"].value_counts().items()) or "none stored"

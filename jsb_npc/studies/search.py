@@ -23,21 +23,14 @@ stored row (`origin = "search"`, its `generation`) like a Monte Carlo run.
   scenario) is stored takes the stored row instead of flying, and DE, given the same values, asks the same next
   generation, so a rerun after a kill flies only what is missing and ends with the same rows.
 
-The client drives the searches: each runs scipy's solver in a thread of its own whose map-like `workers` callable
-hands the generation to the client and waits; the client answers from the stored rows or flies what is missing as
-one map of batch tasks, writes each batch as a Parquet part as it finishes, and answers when the generation is
-complete. All disk and Dask work is in the calling thread.
+Running the searches (the solvers, the Dask maps, the stored rows, the summary's section) is `search_run`.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
-import queue
-import threading
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -45,11 +38,9 @@ from ..aircraft.model import CONTROL_NAMES
 from ..analysis.certificate import CERTIFICATE_METRICS
 from ..scenario.fields import ScenarioError, boolean, choice, table, text, whole
 from ..scenario.schema import MAX_SEED
-from .spec import StudyError, column_kind, column_value, run_id
 
-__all__ = ["Search", "SearchOutcome", "parse_search", "check_search_runs", "run_searches", "objective_names",
-           "badness", "comparison", "search_blocks", "population_and_generations", "METHODS", "SEARCH_KEYS",
-           "MIN_BUDGET", "SEARCH_STREAM"]
+__all__ = ["Search", "parse_search", "objective_names", "badness", "population_and_generations", "METHODS",
+           "SEARCH_KEYS", "SEVERITY", "MIN_BUDGET", "PENALTY", "SEARCH_STREAM"]
 
 SEARCH_KEYS = ("method", "objective", "maximize", "budget", "seed")
 METHODS = ("differential-evolution",)
@@ -63,11 +54,6 @@ PENALTY = 1e6
 #: samples' streams, whose first spawn key is the sample number)
 SEARCH_STREAM = 0x5EA5C4
 _MAX_POPULATION_PER_KEY = 10
-#: DE's box: each uniform range widened by this fraction of its width on each side, each vector then clipped to
-#: the range (measured on the paper plant, 6 seeds each: 2 and 6 keys, budgets 40 and 100, the worst found was
-#: above Monte Carlo's of the same budget in 18 of 18 searches, against 15 of 18 without widening)
-WIDENING = 0.25
-_SEARCHES_AT_ONCE = 64  # solver threads alive at once (each only waits for its generation)
 
 
 @dataclass(frozen=True)
@@ -100,6 +86,11 @@ class Search:
         """DE's bounds: [low, high] of a uniform key, [0, n - 1] (an index, integral) of a choice key."""
         return [p if k == "uniform" else (0, len(p) - 1) for k, p in zip(self.kinds, self.params)]
 
+    def corners(self) -> list[dict[str, Any]]:
+        """The scenario values at the box's two corners: every key at its low end, then every key at its high end."""
+        bounds = np.array(self.bounds(), dtype=float)
+        return [self.values(bounds[:, 0]), self.values(bounds[:, 1])]
+
     def values(self, x: Sequence[float]) -> dict[str, Any]:
         """The scenario values of DE's vector x."""
         return {key: float(v) if kind == "uniform" else params[int(round(v))]
@@ -123,85 +114,35 @@ def population_and_generations(budget: int, searched: int) -> tuple[int, int]:
 
 
 def parse_search(raw: Any, random: Mapping[str, tuple[str, tuple]], outputs: Sequence[str], seed: int) -> Search:
-    """[search] validated against the study's random keys; StudyError in one line naming the key otherwise."""
-    try:
-        raw = table("search", raw, SEARCH_KEYS)
-        method = choice("search.method", raw.get("method", METHODS[0]), METHODS)
-        names = objective_names(outputs)
-        objective = text("search.objective", raw.get("objective", SEVERITY), max_length=200)
-        if objective not in names:
-            raise StudyError(f"search.objective: {objective[:80]!r} is not a metric; allowed: {', '.join(names)}")
-        maximize = boolean("search.maximize", raw.get("maximize", True))
-        if objective == SEVERITY and not maximize:
-            raise StudyError("search.maximize: the default objective severity is always maximised (the worst case); "
-                             "give maximize = false with a metric objective")
-        budget = whole("search.budget", raw.get("budget", 100), MIN_BUDGET, 1_000_000)
-        search_seed = whole("search.seed", raw.get("seed", seed), 0, MAX_SEED)
-    except ScenarioError as exc:
-        raise StudyError(str(exc)) from None
+    """[search] validated against the study's random keys; ScenarioError (spec: StudyError) in one line naming the
+    key otherwise."""
+    raw = table("search", raw, SEARCH_KEYS)
+    method = choice("search.method", raw.get("method", METHODS[0]), METHODS)
+    names = objective_names(outputs)
+    objective = text("search.objective", raw.get("objective", SEVERITY), max_length=200)
+    if objective not in names:
+        raise ScenarioError(f"search.objective: {objective[:80]!r} is not a metric; allowed: {', '.join(names)}")
+    maximize = boolean("search.maximize", raw.get("maximize", True))
+    if objective == SEVERITY and not maximize:
+        raise ScenarioError("search.maximize: the default objective severity is always maximised (the worst case); "
+                            "give maximize = false with a metric objective")
+    budget = whole("search.budget", raw.get("budget", 100), MIN_BUDGET, 1_000_000)
+    search_seed = whole("search.seed", raw.get("seed", seed), 0, MAX_SEED)
     if not random:
-        raise StudyError("search: the study has no [random] keys to search over; give uniform (or choice) keys")
+        raise ScenarioError("search: the study has no [random] keys to search over; give uniform (or choice) keys")
     for key, (kind, _) in random.items():
         if kind == "normal":
-            raise StudyError(f"search: random key {key!r} is normal, which has no bounds to search within; give it "
-                             "{ uniform = [low, high] } or { choice = [...] }, or drop [search]")
+            raise ScenarioError(f"search: random key {key!r} is normal, which has no bounds to search within; give it "
+                                "{ uniform = [low, high] } or { choice = [...] }, or drop [search]")
     keys = tuple(random)
     kinds = tuple(random[k][0] for k in keys)
     params = tuple(random[k][1] for k in keys)
     varying = sum((p[0] < p[1]) if k == "uniform" else len(p) > 1 for k, p in zip(kinds, params))
     if not varying:
-        raise StudyError("search: no random key has a range to search (every uniform has low = high, every choice "
-                         "one value)")
+        raise ScenarioError("search: no random key has a range to search (every uniform has low = high, every choice "
+                            "one value)")
     population, generations = population_and_generations(budget, varying)
     return Search(method, objective, maximize, budget, search_seed, keys, kinds, params, population, generations)
-
-
-def _points(study) -> list[tuple[dict[str, Any], dict[str, Any]]]:
-    """Per grid point: (the keys it sets, its axis values as table cells)."""
-    kinds = {axis: column_kind([label for label, _ in levels]) for axis, levels in study.grid.items()}
-    out = []
-    for point in itertools.product(*study.grid.values()):
-        fixed: dict[str, Any] = {}
-        for _, assign in point:
-            fixed.update(assign)
-        cells = {axis: column_value(label, kinds[axis]) for axis, (label, _) in zip(study.grid, point)}
-        out.append((fixed, cells))
-    return out
-
-
-class _Resolver:
-    """Runs of a search: DE's vectors at a grid point as resolved scenarios, ids and table cells."""
-
-    def __init__(self, study):
-        from .spec import _resolve
-
-        self.study, self.search, self._resolve = study, study.search, _resolve
-        self.base = study.base.to_dict()
-        self.points = _points(study)
-        random = study.random
-        self.kinds = {k: "float" if kind != "choice" else column_kind(p) for k, (kind, p) in random.items()}
-
-    def item(self, grid_point: int, sample: int, x: Sequence[float]) -> dict:
-        """fly_batch's item of DE's vector x at a grid point (`sample`: the evaluation's index in its search)."""
-        fixed, cells = self.points[grid_point]
-        drawn = self.search.values(x)
-        values = {**fixed, **drawn}
-        values.setdefault("seed", self.search.run_seed)
-        shown = ", ".join(f"{k}={column_value(v)}" for k, v in values.items())[:300]
-        scenario = self._resolve(self.base, values, f"search run ({shown})").to_dict()
-        parameters = {**cells, **{k: column_value(v, self.kinds[k]) for k, v in drawn.items()}}
-        return {"id": run_id(scenario), "grid_point": grid_point, "sample": sample, "seed": int(values["seed"]),
-                "parameters": parameters, "scenario": scenario}
-
-
-def check_search_runs(study) -> None:
-    """Resolve the corners of the search box (every key at its low end, then at its high end) at every grid point:
-    a box some of whose runs would be refused is refused in one line before anything flies."""
-    resolver = _Resolver(study)
-    bounds = np.array(study.search.bounds(), dtype=float)
-    for i in range(len(resolver.points)):
-        for corner in (bounds[:, 0], bounds[:, 1]):
-            resolver.item(i, 0, corner)
 
 
 def badness(row: Mapping[str, Any], study) -> float:
@@ -220,407 +161,3 @@ def badness(row: Mapping[str, Any], study) -> float:
     if not math.isfinite(value):
         value = 0.0 if failed else -PENALTY
     return value + PENALTY * failed
-
-
-class _Stopped(Exception):
-    """The client stopped a search (a batch of its generation was lost, or the study ended)."""
-
-
-@dataclass
-class _Point:
-    """One grid point's search as it goes: its solver thread, its evaluations [(generation, sample, id)]."""
-
-    grid_point: int
-    thread: threading.Thread | None = None
-    reply: queue.Queue = field(default_factory=queue.Queue)
-    evaluations: list = field(default_factory=list)
-    generation: int = 0
-    result: Any = None
-    stopped: bool = False
-    #: (badness, id, item) of the worst evaluation so far (ties: the smaller id)
-    worst: tuple | None = None
-
-
-def _evolve(search: Search, ask: Callable[[list], list]):
-    """scipy's differential evolution of `search`, maximising the objective; `ask(xs)` gives a generation's
-    objective values (raises _Stopped to end it). DE moves in the box widened by WIDENING on each side of every
-    uniform range, and each vector is projected onto the range (clipped), so that the bounds, where worst cases
-    often lie, are reached exactly rather than approached."""
-    from scipy.optimize import differential_evolution
-    from scipy.stats import qmc
-
-    rng = np.random.default_rng(np.random.SeedSequence(search.seed, spawn_key=(SEARCH_STREAM, 1)))
-    bounds = np.array(search.bounds(), dtype=float)
-    integral = np.array([k == "choice" for k in search.kinds])
-    width = np.where(integral, 0.0, WIDENING * (bounds[:, 1] - bounds[:, 0]))
-    wide = np.stack([bounds[:, 0] - width, bounds[:, 1] + width], axis=1)
-    lo = np.where(integral, wide[:, 0] - 0.5, wide[:, 0])  # an index: each value's half-unit around it
-    hi = np.where(integral, wide[:, 1] + 0.5, wide[:, 1])
-    init = lo + qmc.LatinHypercube(d=len(bounds), rng=rng).random(search.population) * (hi - lo)
-
-    def generation(_func, xs):
-        return [-v for v in ask([np.clip(np.array(x, dtype=float), bounds[:, 0], bounds[:, 1]) for x in xs])]
-
-    return differential_evolution(_never, wide, strategy="best1bin", maxiter=search.generations - 1, tol=0.0,
-                                  atol=0.0, mutation=(0.5, 1.0), recombination=0.7, rng=rng, polish=False,
-                                  init=init, updating="deferred", workers=generation,
-                                  integrality=integral if integral.any() else None)
-
-
-def _never(x):  # the objective DE is given; the map-like callable answers in its place
-    raise AssertionError("evaluated outside the search's map")
-
-
-@dataclass
-class SearchOutcome:
-    """What run_searches did: per grid point its evaluations [(generation, sample, id)] in DE's order, whether it
-    ran to its end, the stored rows by id, the runs flown now, the evaluations answered from stored rows instead
-    (stored by an earlier invocation, or a run met before), the runs of lost batches."""
-
-    search: Search
-    evaluations: dict[int, list]
-    finished: dict[int, bool]
-    rows: dict[str, dict]
-    flown: int = 0
-    replayed: int = 0
-    lost: int = 0
-    kept: dict[str, Path] = field(default_factory=dict)
-
-    @property
-    def ids(self) -> set[str]:
-        return {run_id for evaluations in self.evaluations.values() for _, _, run_id in evaluations}
-
-    def table(self):
-        """The search's stored rows (one per run), in grid point and evaluation order."""
-        import pandas as pd
-
-        seen, records = set(), []
-        for point in sorted(self.evaluations):
-            for _, _, run_id in self.evaluations[point]:
-                if run_id not in seen and run_id in self.rows:
-                    seen.add(run_id)
-                    records.append(self.rows[run_id])
-        return pd.DataFrame(records)
-
-
-def run_searches(study, study_dir: Path, connect: Callable[[], tuple], save_runs: str = "none", code: str = "",
-                 verbose: bool = True, mc_table=None) -> SearchOutcome:
-    """Run (or replay and finish) the study's search at every grid point on the cluster `connect()` gives (client,
-    worker threads; called when a run must fly, so that a replay needs none); every evaluation flown is
-    stored as a row with origin "search" and its generation (with --save-runs all its folder first). Given the
-    study's Monte Carlo rows (`mc_table`), keeps worst/<id>/ of the search's worst run and of the Monte Carlo worst
-    of the same budget at each grid point."""
-    from tqdm import tqdm
-
-    from .engine import batch_size
-    from .store import read_rows
-
-    search = study.search
-    resolver = _Resolver(study)
-    stored = read_rows(study_dir)
-    if "origin" in stored:
-        stored = stored[stored["origin"] == "search"]
-    rows = {row["id"]: row for row in stored.to_dict("records")}
-    points = {i: _Point(i) for i in range(len(resolver.points))}
-    events: queue.Queue = queue.Queue()
-    outcome = SearchOutcome(search, {}, {}, rows)
-    keep = "all" if save_runs == "all" else "none"
-    refold = save_runs == "all"
-    waiting = list(points)  # not started yet
-    live: set[int] = set()
-    requests: dict[int, dict] = {}  # grid point -> {"items", "missing", "lost"}
-    futures: dict = {}
-    bar = tqdm(total=len(points) * search.evaluations, desc=f"{study.name} search", unit="run",
-               disable=None if verbose else True, dynamic_ncols=True)
-
-    def start_more() -> None:
-        while waiting and len(live) < _SEARCHES_AT_ONCE:
-            point = points[waiting.pop(0)]
-            point.thread = threading.Thread(target=_solve, args=(search, point, events), daemon=True,
-                                            name=f"jsb-npc-search-{point.grid_point}")
-            live.add(point.grid_point)
-            point.thread.start()
-
-    def answer(point: _Point) -> None:
-        request = requests.pop(point.grid_point)
-        if request["lost"]:
-            point.stopped = True
-            point.reply.put(None)
-            return
-        values = [badness(rows[item["id"]], study) for item in request["items"]]
-        for item, value in zip(request["items"], values):
-            point.evaluations.append((point.generation, item["sample"], item["id"]))
-            if point.worst is None or (-value, item["id"]) < (-point.worst[0], point.worst[1]):
-                point.worst = (value, item["id"], item)
-        point.generation += 1
-        bar.update(len(request["items"]))
-        point.reply.put(values)
-
-    def fly(point: _Point, missing: list[dict]) -> None:
-        client, workers = connect()
-        size = batch_size(len(missing), workers, study.batch)
-        batches = [missing[i:i + size] for i in range(0, len(missing), size)]
-        generation = point.generation
-        # unique per search and generation: two grid points that resolve to the same run fly it each
-        keys = [f"jsb-npc-{study.name}-search-{point.grid_point}-{generation}-{batch[0]['id']}-{len(batch)}"
-                for batch in batches]
-        for batch, future in zip(batches, client.map(fly_batch_of, batches, keep=keep, pure=False, key=keys)):
-            futures[future] = (point, generation, batch)
-            future.add_done_callback(lambda f: events.put(("batch", f, None)))
-
-    start_more()
-    try:
-        while live:
-            kind, first, payload = events.get()
-            if kind == "ask":
-                point = points[first]
-                base = len(point.evaluations)
-                items = [resolver.item(point.grid_point, base + k, x) for k, x in enumerate(payload)]
-                missing = list({item["id"]: item for item in items if item["id"] not in rows
-                                or (refold and not (study_dir / "run-folders" / item["id"]).is_dir())}.values())
-                requests[point.grid_point] = {"items": items, "missing": len(missing), "lost": False}
-                if missing:
-                    fly(point, missing)
-                else:
-                    answer(point)
-            elif kind == "batch":
-                point, generation, batch = futures.pop(first)
-                request = requests[point.grid_point]
-                try:
-                    flown_rows, results = first.result()
-                except Exception as exc:  # noqa: BLE001 - a batch Dask gave up on: this search stops here
-                    request["lost"] = True
-                    outcome.lost += len(batch)
-                    if verbose:
-                        tqdm.write(f"study {study.name}: a batch of {len(batch)} search runs was lost "
-                                   f"({type(exc).__name__}); the search at grid point {point.grid_point} stops, a "
-                                   "rerun goes on from there")
-                else:
-                    _store(study, study_dir, flown_rows, results, batch, generation, code, rows)
-                    outcome.flown += len(flown_rows)
-                request["missing"] -= len(batch)
-                if request["missing"] == 0:
-                    answer(point)
-            else:  # "done" or "failed"
-                point = points[first]
-                live.discard(first)
-                if kind == "failed":
-                    raise payload
-                point.result = payload
-                start_more()
-    finally:
-        bar.close()
-        for future in futures:
-            future.cancel()
-        for point in points.values():  # a solver still waiting for its generation ends
-            if point.thread is not None and point.thread.is_alive():
-                point.reply.put(None)
-        for point in points.values():
-            if point.thread is not None:
-                point.thread.join(timeout=10.0)
-    outcome.evaluations = {i: p.evaluations for i, p in points.items()}
-    outcome.replayed = sum(map(len, outcome.evaluations.values())) - outcome.flown
-    outcome.finished = {i: not p.stopped and p.result is not None for i, p in points.items()}
-    if mc_table is not None:
-        worst_items = {i: p.worst[2] for i, p in points.items() if p.worst is not None}
-        outcome.kept = _keep_worst(study, study_dir, connect, comparison(study, outcome, mc_table), worst_items)
-    if verbose:
-        print(f"study {study.name}: search: {_sentence(study, outcome, mc_table)}", flush=True)
-    return outcome
-
-
-def _keep_worst(study, study_dir: Path, connect, compared, search_items: Mapping[int, dict]) -> dict[str, Path]:
-    """worst/<id>/ of each grid point's worst run found by the search and of its Monte Carlo worst of the same
-    budget (flown once more for their histories, as one map, unless their folder is there), without the figure."""
-    from ..runs.folder import save_run
-
-    runs = {r.id: r for r in study.runs}
-    items = {}
-    for _, row in compared.iterrows():
-        point = int(row["grid_point"])
-        if isinstance(row["search_id"], str) and point in search_items:
-            items[row["search_id"]] = search_items[point]
-        if isinstance(row["mc_id"], str) and row["mc_id"] in runs:
-            mc = runs[row["mc_id"]]
-            items[mc.id] = {"id": mc.id, "grid_point": mc.grid_point, "sample": mc.sample, "seed": mc.seed,
-                            "parameters": dict(mc.parameters), "scenario": dict(mc.scenario)}
-    folder = study_dir / "worst"
-    kept = {run_id: folder / run_id for run_id in items}
-    todo = [item for run_id, item in items.items() if not (folder / run_id).is_dir()]
-    if todo:
-        for future in connect()[0].map(fly_batch_of, [[item] for item in todo], keep="all", pure=False,
-                                 key=[f"jsb-npc-{study.name}-keep-{item['id']}" for item in todo]):
-            for run_id, result in future.result()[1]:  # no figure (seconds each): jsb-npc compare draws one
-                save_run(result, folder, figure=False, folder=run_id)
-    return {run_id: path for run_id, path in kept.items() if path.is_dir()}
-
-
-def fly_batch_of(items, keep="none"):
-    """fly_batch on a worker (the search's tasks carry no worst-run rule)."""
-    from .tasks import fly_batch
-
-    return fly_batch(items, keep)
-
-
-def _store(study, study_dir: Path, flown_rows, results, batch, generation: int, code: str, rows: dict) -> None:
-    """Write a search batch: every run folder first (with --save-runs all), then the new rows as one part."""
-    from ..runs.folder import save_run
-    from .store import write_part
-
-    for run_id, result in results:
-        save_run(result, study_dir / "run-folders", figure=False, folder=run_id)
-    new = []
-    for row in flown_rows:
-        row.update({"origin": "search", "generation": generation, "pass": study.passes(row), "code": code})
-        if row["id"] not in rows:
-            rows[row["id"]] = row
-            new.append(row)
-    if new:
-        write_part(study_dir, new)
-
-
-def _solve(search: Search, point: _Point, events: queue.Queue) -> None:
-    """A solver thread: DE at one grid point, each generation asked of the client."""
-
-    def ask(xs):
-        events.put(("ask", point.grid_point, xs))
-        values = point.reply.get()
-        if values is None:
-            raise _Stopped
-        return values
-
-    try:
-        result = _evolve(search, ask)
-    except _Stopped:
-        events.put(("done", point.grid_point, None))
-    except BaseException as exc:  # noqa: BLE001 - handed to the client, which raises it
-        events.put(("failed", point.grid_point, exc))
-    else:
-        events.put(("done", point.grid_point, result))
-
-
-def _worst_of(rows: Sequence[Mapping[str, Any]], study) -> tuple[float, str | None]:
-    """(badness, id) of the worst of `rows` (ties: the smaller id); (nan, None) for none."""
-    scored = sorted(((-badness(row, study), str(row["id"])) for row in rows))
-    return (-scored[0][0], scored[0][1]) if scored else (math.nan, None)
-
-
-def comparison(study, outcome: SearchOutcome, mc_table):
-    """Per grid point: the search's runs, worst (its badness and id) and distinct runs that did not end ok, beside
-    the same of the Monte Carlo rows of the same budget (its first `evaluations` samples), and the worst of all its
-    samples."""
-    import pandas as pd
-
-    points = _points(study)
-    mc = mc_table.to_dict("records") if mc_table is not None and len(mc_table) else []
-    by_point: dict[int, list] = {}
-    for row in mc:
-        by_point.setdefault(int(row["grid_point"]), []).append(row)
-    budget = outcome.search.evaluations
-    records = []
-    for i, (_, cells) in enumerate(points):
-        found = [outcome.rows[run_id] for run_id in dict.fromkeys(e[2] for e in outcome.evaluations.get(i, []))
-                 if run_id in outcome.rows]
-        same = [row for row in by_point.get(i, []) if int(row["sample"]) < budget]
-        search_worst, search_id = _worst_of(found, study)
-        mc_worst, mc_id = _worst_of(same, study)
-        all_worst, _ = _worst_of(by_point.get(i, []), study)
-        records.append({"grid_point": i, **cells, "search_runs": len(outcome.evaluations.get(i, [])),
-                        "search_finished": outcome.finished.get(i, False), "search_worst": search_worst,
-                        "search_id": search_id, "search_failed": sum(r.get("status") != "ok" for r in found),
-                        "mc_runs": len(same), "mc_worst": mc_worst, "mc_id": mc_id,
-                        "mc_failed": sum(r.get("status") != "ok" for r in same),
-                        "mc_all_runs": len(by_point.get(i, [])), "mc_all_worst": all_worst})
-    return pd.DataFrame(records)
-
-
-def _objective_text(search: Search) -> str:
-    if search.objective == SEVERITY:
-        return "severity (the largest e_max over its pass bound; + 1e6 for a run that did not end ok)"
-    return (f"{'the largest' if search.maximize else 'the smallest'} {search.objective} (+ 1e6 in the search's terms "
-            "for a run that did not end ok)")
-
-
-def _sentence(study, outcome: SearchOutcome, mc_table) -> str:
-    """One line: what was flown and replayed, and the worst found against Monte Carlo's of the same budget."""
-    compared = comparison(study, outcome, mc_table)
-    search = outcome.search
-    line = (f"{len(compared)} x {search.population} x {search.generations} = {len(compared) * search.evaluations} "
-            f"runs of budget {search.budget} per grid point; {outcome.flown} flown, {outcome.replayed} replayed")
-    if len(compared) and compared["search_worst"].notna().any():
-        line += (f"; worst {search.objective} {_shown(search, compared['search_worst'].max())}, "
-                 f"{int(compared['search_failed'].sum())} runs not ok")
-        if compared["mc_runs"].sum():
-            line += (f"; Monte Carlo of the same budget: {_shown(search, compared['mc_worst'].max())}, "
-                     f"{int(compared['mc_failed'].sum())} of {int(compared['mc_runs'].sum())} not ok")
-    if outcome.lost:
-        line += f"; {outcome.lost} runs lost (rerun to go on)"
-    return line
-
-
-def _shown(search: Search, value: float) -> str:
-    """A badness as the summary prints it: the objective's own value (the metric's sign back), and for a run that
-    did not end ok that value without PENALTY, marked so."""
-    from ..report.numbers import fmt
-
-    if not math.isfinite(value):
-        return "-"
-    failed = value >= PENALTY / 2
-    value = value - PENALTY if failed else value
-    value = value if search.objective == SEVERITY or search.maximize else -value
-    return f"{fmt(value)}{' (not ok)' if failed else ''}"
-
-
-def search_blocks(study, outcome: SearchOutcome, mc_table) -> list:
-    """The summary's section on the search: how it ran, and per grid point its worst beside Monte Carlo's of the
-    same budget, with the runs' kept folders."""
-    from ..report.document import Heading, Paragraph, Table, literal
-    from ..report.numbers import fmt
-    from .summary import parameter_text
-
-    search = outcome.search
-    compared = comparison(study, outcome, mc_table)
-    space = "; ".join(f"{literal(k)} in [{fmt(p[0], 4)}, {fmt(p[1], 4)}]" if kind == "uniform"
-                      else f"{literal(k)} one of {len(p)} values" for k, kind, p in zip(search.keys, search.kinds,
-                                                                                       search.params))
-    unfinished = int((~compared["search_finished"]).sum()) if len(compared) else 0
-    blocks = [Heading(2, "Worst-case search"),
-              Paragraph(f"Differential evolution (scipy.optimize.differential_evolution, best1bin, no polishing) "
-                        f"maximising {literal(_objective_text(search))} over {space}; budget {search.budget} runs per "
-                        f"grid point: a population of {search.population} over {search.generations} generations = "
-                        f"{search.evaluations} runs, seed {search.seed}, every run on the scenario seed "
-                        f"{search.run_seed} (one turbulence and sensor-noise realisation). {outcome.flown} flown now, "
-                        f"{outcome.replayed} taken from the stored rows."
-                        + (f" {unfinished} of {len(compared)} searches did not finish (lost batches): rerun to go on."
-                           if unfinished else "")
-                        + " Monte Carlo of the same budget: the grid point's first "
-                        f"{search.evaluations} samples. A worst value marked (not ok) is that of a run that did not "
-                        "end ok (ranked above every run that did); (not ok) beside the runs counts them. The runs' "
-                        "folders are in `worst/<id>/` (no figure: `jsb-npc compare worst/<id>` draws one).")]
-    if not len(compared):
-        return blocks
-    axes = list(study.grid)
-
-    def link(run_id) -> str:
-        if not isinstance(run_id, str):
-            return "-"
-        return f"`{run_id}`" + (" (folder kept)" if run_id in outcome.kept else "")
-
-    rows = []
-    for _, r in compared.iterrows():
-        rows.append([*(literal(parameter_text(r[a])) for a in axes), f"{r['search_runs']} ({r['search_failed']})",
-                     _shown(search, r["search_worst"]), link(r["search_id"]), f"{r['mc_runs']} ({r['mc_failed']})",
-                     _shown(search, r["mc_worst"]), link(r["mc_id"]),
-                     f"{r['mc_all_runs']}: {_shown(search, r['mc_all_worst'])}"])
-    blocks.append(Table([*(literal(a) for a in axes), "search runs (not ok)",
-                         f"search worst {literal(search.objective)}", "search worst run", "Monte Carlo runs, same budget (not ok)", "Monte Carlo worst",
-                         "Monte Carlo worst run", "all Monte Carlo runs: worst"], rows))
-    found = [(r, outcome.rows[r["search_id"]]) for r in compared.to_dict("records") if isinstance(r["search_id"], str)]
-    if found:
-        blocks.append(Table(["search worst run", *(literal(a) for a in axes), *(literal(k) for k in search.keys),
-                             "status", *(f"e_max {o} (deg)" for o in study.outputs)],
-                            [[f"`{r['search_id']}`", *(literal(parameter_text(r[a])) for a in axes),
-                              *(literal(parameter_text(worst.get(k, ""))) for k in search.keys),
-                              str(worst.get("status", "")), *(fmt(worst.get(f"e_max_{o}_deg", math.nan))
-                                                                for o in study.outputs)] for r, worst in found]))
-    return blocks

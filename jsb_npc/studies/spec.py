@@ -302,14 +302,14 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
             parameters = {axis: column_value(label, kinds[axis]) for axis, (label, _) in zip(axes, point)}
             parameters.update({k: column_value(v, kinds[k]) for k, v in drawn.items()})
             runs.append(RunSpec(run_id(scenario), i, j, int(values["seed"]), parameters, scenario))
-    study = Study(name=name, description=description, base=base, samples=samples, seed=seed,
-                  overrides=tuple(overrides), batch=batch, grid=grid, random=random, pass_rule=pass_rule,
-                  runs=tuple(runs), source=dict(raw), search=search)
-    if search is not None:
-        from .search import check_search_runs
-
-        check_search_runs(study)
-    return study
+        for corner in search.corners() if search else ():  # the search box's corners, refused as a run would be
+            values = {**fixed, **corner}
+            values.setdefault("seed", search.run_seed)
+            shown = ", ".join(f"{k}={column_value(v)}" for k, v in values.items())[:300]
+            _resolve(base_dict, values, f"search run ({shown})")
+    return Study(name=name, description=description, base=base, samples=samples, seed=seed, overrides=tuple(overrides),
+                 batch=batch, grid=grid, random=random, pass_rule=pass_rule, runs=tuple(runs), source=dict(raw),
+                 search=search)
 
 
 def shipped_studies() -> list[str]:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -237,9 +237,9 @@ def _parameters(study: Study) -> list[str]:
 
 
 def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: float, workers: int,
-                  flown: int, search=None) -> dict[str, Path]:
-    """summary.md, summary.html and figures/ of the study in `study_dir` (`table`: its Monte Carlo rows; `search`:
-    its worst-case search's SearchOutcome, whose section follows the worst runs); returns their paths."""
+                  flown: int, extra: Sequence = ()) -> dict[str, Path]:
+    """summary.md, summary.html and figures/ of the study in `study_dir` (`table`: its Monte Carlo rows; `extra`:
+    blocks after the worst runs, the worst-case search's section); returns their paths."""
     figures = study_dir / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     paths = {"markdown": study_dir / "summary.md", "html": study_dir / "summary.html"}
@@ -279,10 +279,7 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
                Table(["id", *(literal(p) for p in parameters), "status", *(f"e_max {o} (deg)" for o in outputs)],
                      [[f"`{r['id']}`", *(literal(parameter_text(r.get(p, ""))) for p in parameters), str(r["status"]),
                        *(fmt(r.get(f"e_max_{o}_deg", math.nan)) for o in outputs)] for _, r in worst.iterrows()])]
-    if search is not None:
-        from .search import search_blocks
-
-        blocks += search_blocks(study, search, table)
+    blocks += list(extra)
     blocks += _certificate_blocks(table)
     sens = sensitivities(study, table) if study.random else pd.DataFrame()
     if sens.empty:  # say why the section is not there
