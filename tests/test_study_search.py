@@ -228,6 +228,9 @@ def test_a_search_makes_monte_carlo_optional_and_a_metric_objective_has_its_sign
     study = parse_study(_study())
     assert study.samples == 0 and study.runs == () and study.search.evaluations == 40
     assert parse_study(_study(samples=3)).samples == 3
+    # the budget: as given, else the Monte Carlo samples' (the same budget), else 100
+    assert parse_study(_study(samples=30, search={})).search.budget == 30
+    assert parse_study(_study(samples=3, search={})).search.budget == 100
     with pytest.raises(StudyError, match="samples: expected a whole number 1.."):
         parse_study({k: v for k, v in _study(samples=0).items() if k != "search"})
     low = parse_study(_study(search={"objective": "qbar_min_psf", "maximize": False}))

@@ -40,7 +40,7 @@ from ..scenario.fields import ScenarioError, boolean, choice, table, text, whole
 from ..scenario.schema import MAX_SEED
 
 __all__ = ["Search", "parse_search", "objective_names", "badness", "population_and_generations", "METHODS",
-           "SEARCH_KEYS", "SEVERITY", "MIN_BUDGET", "PENALTY", "SEARCH_STREAM"]
+           "SEARCH_KEYS", "SEVERITY", "MIN_BUDGET", "DEFAULT_BUDGET", "PENALTY", "SEARCH_STREAM"]
 
 SEARCH_KEYS = ("method", "objective", "maximize", "budget", "seed")
 METHODS = ("differential-evolution",)
@@ -48,6 +48,8 @@ METHODS = ("differential-evolution",)
 SEVERITY = "severity"
 #: the least budget: two generations of DE's least population (5)
 MIN_BUDGET = 10
+#: the budget of a study without Monte Carlo samples to match (or fewer than MIN_BUDGET)
+DEFAULT_BUDGET = 100
 #: added to the objective of a run that did not end ok (as the summary's severity does)
 PENALTY = 1e6
 #: the spawn key of the scenario seed every evaluation flies and of DE's generator (apart from the Monte Carlo
@@ -113,9 +115,11 @@ def population_and_generations(budget: int, searched: int) -> tuple[int, int]:
     return budget // generations, generations
 
 
-def parse_search(raw: Any, random: Mapping[str, tuple[str, tuple]], outputs: Sequence[str], seed: int) -> Search:
+def parse_search(raw: Any, random: Mapping[str, tuple[str, tuple]], outputs: Sequence[str], seed: int,
+                 samples: int = 0) -> Search:
     """[search] validated against the study's random keys; ScenarioError (spec: StudyError) in one line naming the
-    key otherwise."""
+    key otherwise. The budget defaults to the Monte Carlo `samples` (the same budget) when they are at least
+    MIN_BUDGET, else to DEFAULT_BUDGET."""
     raw = table("search", raw, SEARCH_KEYS)
     method = choice("search.method", raw.get("method", METHODS[0]), METHODS)
     names = objective_names(outputs)
@@ -126,7 +130,8 @@ def parse_search(raw: Any, random: Mapping[str, tuple[str, tuple]], outputs: Seq
     if objective == SEVERITY and not maximize:
         raise ScenarioError("search.maximize: the default objective severity is always maximised (the worst case); "
                             "give maximize = false with a metric objective")
-    budget = whole("search.budget", raw.get("budget", 100), MIN_BUDGET, 1_000_000)
+    default = samples if samples >= MIN_BUDGET else DEFAULT_BUDGET
+    budget = whole("search.budget", raw.get("budget", default), MIN_BUDGET, 1_000_000)
     search_seed = whole("search.seed", raw.get("seed", seed), 0, MAX_SEED)
     if not random:
         raise ScenarioError("search: the study has no [random] keys to search over; give uniform (or choice) keys")

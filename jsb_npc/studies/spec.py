@@ -271,7 +271,7 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
         if "search" in raw:
             from .search import parse_search
 
-            search = parse_search(raw["search"], random, base.outputs, seed)
+            search = parse_search(raw["search"], random, base.outputs, seed, samples)
     except ScenarioError as exc:
         raise StudyError(str(exc)) from None
     grid_keys = [k for levels in grid.values() for _, assign in levels for k in assign]
