@@ -11,7 +11,7 @@ import pytest
 import jsb_npc.studies.engine as engine
 import jsb_npc.studies.search_run as search_module
 import jsb_npc.studies.tasks as tasks
-from jsb_npc import load_study
+from jsb_npc import load_scenario, load_study, run_scenario
 from jsb_npc.runs.metrics import metrics_row
 from jsb_npc.studies.search import badness, population_and_generations
 from jsb_npc.studies.search_run import _evolve
@@ -138,6 +138,9 @@ def test_the_search_beats_monte_carlo_of_the_same_budget_and_stores_its_rows(tmp
     assert corner_value >= compared["mc_all_worst"].max()
     for run_id in list(compared["search_id"]) + list(compared["mc_id"]):
         assert (outcome.folder / "worst" / run_id / "metrics.json").is_file()
+    # the kept folder's scenario flies the stored row again, bit for bit
+    again = metrics_row(run_scenario(load_scenario(outcome.folder / "worst" / worst["id"] / "scenario.toml")))
+    assert all(worst[k] == v or (pd.isna(worst[k]) and pd.isna(v)) for k, v in again.items() if k != "wall_s")
     text = (outcome.folder / "summary.md").read_text()
     assert "## Worst-case search" in text and "a population of 8 over 5 generations = 40 runs" in text
     assert f"`{compared['search_id'].iloc[0]}` (folder kept)" in text
@@ -250,3 +253,16 @@ def test_the_shipped_worst_case_study_is_a_search_of_the_monte_carlo_budget():
     search = study.search
     assert (search.population, search.generations, search.evaluations) == (10, 5, 50) == (10, 5, study.samples)
     assert search.kinds == ("uniform",) * 6 + ("choice",) * 3 and search.objective == "severity"
+
+
+def test_the_cli_refuses_a_search_over_a_normal_key_in_one_line_writing_nothing(tmp_path):
+    import subprocess
+    import sys
+
+    (tmp_path / "s.toml").write_text('name = "s"\nbase = "A1.2"\nplant = "paper"\nsamples = 10\n[random]\n'
+                                     '"plant.derivative_scale.l_beta" = { normal = [1.0, 0.1] }\n[search]\nbudget = 10\n')
+    done = subprocess.run([sys.executable, "-m", "jsb_npc", "study", "s.toml", "--out", "out"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and done.stdout == "" and len(done.stderr.splitlines()) == 1
+    assert "search: random key 'plant.derivative_scale.l_beta' is normal" in done.stderr
+    assert not (tmp_path / "out").exists()
