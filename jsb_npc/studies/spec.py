@@ -36,7 +36,7 @@ from ..toml_io import dumps_toml, read_toml, read_toml_file
 __all__ = ["shipped_studies", "Study", "RunSpec", "StudyError", "parse_study", "load_study_file", "run_id", "DISTRIBUTIONS",
            "MAX_RUNS", "column_value", "column_kind", "grid_labels", "RESERVED_COLUMNS", "is_reserved_column"]
 
-_TOP = ("name", "description", "base", "plant", "samples", "seed", "set", "batch", "grid", "random", "pass", "pareto")
+_TOP = ("name", "description", "base", "plant", "samples", "seed", "set", "batch", "grid", "random", "pass", "pareto", "search")
 #: the metrics a `pareto` pair may name besides the per-output ones: the largest over the outputs, then run metrics
 PARETO_METRICS = ("e_max_deg", "e_max_from_1s_deg", "e_rms_deg", "alpha_max_deg", "nz_max_g", "t_at_limit_s",
                   "speed_change_pct", "dV_end_pct", "qbar_min_psf", "certificate_gamma0_max")
@@ -258,7 +258,9 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
             base = base.for_plant(choice("plant", raw["plant"], PLANT_MODELS))
         if overrides:
             base = parse_scenario(apply_overrides(base.to_dict(), overrides))
-        samples = whole("samples", raw.get("samples", 1), 1, MAX_RUNS)
+        # with a [search] the Monte Carlo samples are optional (0 by default: the search is the study)
+        samples = whole("samples", raw.get("samples", 0 if "search" in raw else 1), 0 if "search" in raw else 1,
+                        MAX_RUNS)
         seed = whole("seed", raw.get("seed", 0), 0, MAX_SEED)
         batch = whole("batch", raw["batch"], 1, 10_000) if "batch" in raw else None
         grid = _grid(raw.get("grid", {}))
@@ -277,8 +279,10 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
         raise StudyError(f"random.{both[0]!r}: also a grid axis; vary a key one way")
     _check_axis_names(grid, random)
     n_points = math.prod(len(levels) for levels in grid.values())  # before building any of them
-    if n_points * samples > MAX_RUNS:
-        raise StudyError(f"{n_points:,} grid points x {samples} samples = {n_points * samples:,} runs; allowed at "
+    per_point = samples + (search.budget if search else 0)
+    if n_points * per_point > MAX_RUNS:
+        what = f"({samples} samples + a search budget of {search.budget})" if search else f"{samples} samples"
+        raise StudyError(f"{n_points:,} grid points x {what} = {n_points * per_point:,} runs; allowed at "
                          f"most {MAX_RUNS:,}")
     kinds = {axis: column_kind([label for label, _ in levels]) for axis, levels in grid.items()}
     kinds.update({key: "float" if kind != "choice" else column_kind(params) for key, (kind, params) in random.items()})
@@ -297,6 +301,11 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
             parameters = {axis: column_value(label, kinds[axis]) for axis, (label, _) in zip(axes, point)}
             parameters.update({k: column_value(v, kinds[k]) for k, v in drawn.items()})
             runs.append(RunSpec(run_id(scenario), i, j, int(values["seed"]), parameters, scenario))
+        for corner in search.corners() if search else ():  # the search box's corners, refused as a run would be
+            values = {**fixed, **corner}
+            values.setdefault("seed", search.run_seed)
+            shown = ", ".join(f"{k}={column_value(v)}" for k, v in values.items())[:300]
+            _resolve(base_dict, values, f"search run ({shown})")
     return Study(name=name, description=description, base=base, samples=samples, seed=seed, overrides=tuple(overrides),
                  batch=batch, grid=grid, random=random, pass_rule=pass_rule, runs=tuple(runs), source=dict(raw),
                  pareto=pareto)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -279,8 +279,9 @@ def _parameters(study: Study) -> list[str]:
 
 
 def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: float, workers: int,
-                  flown: int) -> dict[str, Path]:
-    """summary.md, summary.html and figures/ of the study in `study_dir`; returns their paths."""
+                  flown: int, extra: Sequence = ()) -> dict[str, Path]:
+    """summary.md, summary.html and figures/ of the study in `study_dir` (`table`: its Monte Carlo rows; `extra`:
+    blocks after the worst runs, the worst-case search's section); returns their paths."""
     figures = study_dir / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     paths = {"markdown": study_dir / "summary.md", "html": study_dir / "summary.html"}
@@ -320,6 +321,7 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
                Table(["id", *(literal(p) for p in parameters), "status", *(f"e_max {o} (deg)" for o in outputs)],
                      [[f"`{r['id']}`", *(literal(parameter_text(r.get(p, ""))) for p in parameters), str(r["status"]),
                        *(fmt(r.get(f"e_max_{o}_deg", math.nan)) for o in outputs)] for _, r in worst.iterrows()])]
+    blocks += list(extra)
     blocks += _certificate_blocks(table)
     if study.pareto and n:
         blocks += _pareto_blocks(study, table, figures)
