@@ -47,7 +47,7 @@ MAX_RUNS = 1_000_000
 #: the results table's own columns (engine and tasks.fly_batch write them): a grid axis may not take their names
 RESERVED_COLUMNS = ("id", "grid_point", "sample", "seed", "status", "detail", "pass", "code", "wall_s", "t_end_s",
                     "steps", "t_at_limit_s", "speed_change_pct", "V0_fps", "V_min_fps", "V_end_fps", "dV_end_pct",
-                    "qbar_min_psf", "nz_max_g", "alpha_max_deg")
+                    "qbar_min_psf", "nz_max_g", "alpha_max_deg", "origin", "generation")
 #: the per-output and per-control metric columns (runs.metrics.metrics_row) start so
 _RESERVED_PREFIXES = ("e_max_", "e_rms_", "u_max_", "surface_max_", "certificate_")
 
@@ -123,6 +123,8 @@ class Study:
     source: Mapping[str, Any] = field(repr=False, default_factory=dict)
     #: (x, y): two metrics, both minimised, whose trade the summary draws (`pareto = [x, y]`; () for none)
     pareto: tuple[str, ...] = ()
+    #: the worst-case search ([search], studies.search.Search), or None
+    search: Any = None
 
     @property
     def grid_points(self) -> int:
@@ -271,6 +273,11 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
         pass_raw = table("pass", raw.get("pass", {}), _PASS)
         pass_rule = {k: per_output(f"pass.{k}", v, len(base.outputs), positive=True) for k, v in pass_raw.items()}
         pareto = _pareto(raw.get("pareto"), base.outputs)
+        search = None
+        if "search" in raw:
+            from .search import parse_search
+
+            search = parse_search(raw["search"], random, base.outputs, seed, samples)
     except ScenarioError as exc:
         raise StudyError(str(exc)) from None
     grid_keys = [k for levels in grid.values() for _, assign in levels for k in assign]
@@ -308,7 +315,7 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
             _resolve(base_dict, values, f"search run ({shown})")
     return Study(name=name, description=description, base=base, samples=samples, seed=seed, overrides=tuple(overrides),
                  batch=batch, grid=grid, random=random, pass_rule=pass_rule, runs=tuple(runs), source=dict(raw),
-                 pareto=pareto)
+                 pareto=pareto, search=search)
 
 
 def _pareto(value: Any, outputs: Sequence[str]) -> tuple[str, ...]:
