@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..toml_io import read_toml
 from .data import aircraft_models_dir
-from .model import CONTROL_NAMES
+from .names import CONTROL_NAMES
 
 __all__ = ["load_airframe", "default_actuators", "Actuators"]
 

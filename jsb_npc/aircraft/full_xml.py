@@ -42,7 +42,7 @@ from typing import Mapping
 
 from .atmosphere import G0_FPS2
 from .flight_condition import FlightCondition
-from .model import CONTROL_NAMES
+from .names import CONTROL_NAMES
 from .paper_xml import SCALE_PROPERTIES, scale_property
 from .xml_builder import axis, el, function, num, op, prop, to_text, val
 

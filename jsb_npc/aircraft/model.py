@@ -10,25 +10,17 @@ supported output has relative degree 2 with L_f c_i = f_i(x), a_i = grad(f_i) . 
 from __future__ import annotations
 
 import math
-from types import MappingProxyType
 from typing import Sequence
 
 import numpy as np
 
 from ..jit import jit
 from .flight_condition import DERIVATIVE_NAMES, QBAR_OVER_V_SCALED, QBAR_SCALED, FlightCondition
+from .names import CONTROL_NAMES, OUTPUT_NAMES, STATE_INDEX, STATE_NAMES, state_index
 
 __all__ = ["PaperAircraftModel", "STATE_NAMES", "STATE_INDEX", "state_index", "as_state", "as_controls", "CONTROL_NAMES",
            "OUTPUT_NAMES",
            "PARAMETER_NAMES", "parameters", "drift", "xdot", "input_matrix", "gradient", "lie", "rescale"]
-
-#: the state vector, in this order everywhere (plants, loop, history columns, [initial] keys)
-STATE_NAMES = ("p", "q", "r", "alpha", "beta", "phi", "theta")
-#: name -> position in the state vector
-STATE_INDEX = MappingProxyType({name: i for i, name in enumerate(STATE_NAMES)})
-CONTROL_NAMES = ("aileron", "rudder", "elevator")
-#: outputs the aircraft model can control (each of relative degree 2 in the design model)
-OUTPUT_NAMES = ("theta", "beta", "phi", "alpha")
 
 #: the parameter vector: the derivatives, then g/V, alpha0, sin alpha0, cos alpha0, cos theta0
 PARAMETER_NAMES = DERIVATIVE_NAMES + ("g_over_V", "alpha0", "sin_alpha0", "cos_alpha0", "cos_theta0")
@@ -45,14 +37,6 @@ GV, A0, SA0, CA0, CT0 = (_I[n] for n in ("g_over_V", "alpha0", "sin_alpha0", "co
 N_DERIVATIVES = len(DERIVATIVE_NAMES)
 #: DERIVATIVE_NAMES are ordered by scaling class: qbar, then qbar/V, then unscaled
 N_QBAR, N_QBAR_OVER_V = len(QBAR_SCALED), len(QBAR_SCALED) + len(QBAR_OVER_V_SCALED)
-
-
-def state_index(name: str) -> int:
-    """Position of state `name` in the state vector (ValueError listing the states otherwise)."""
-    try:
-        return STATE_INDEX[name]
-    except KeyError:
-        raise ValueError(f"unknown state {name!r}; states: {', '.join(STATE_NAMES)}") from None
 
 
 def _vector(values, names: Sequence[str], what: str) -> np.ndarray:

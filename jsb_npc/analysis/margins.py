@@ -428,7 +428,7 @@ def point_label(t: float | None) -> str:
 
 def _operating_points(scenario, times: Sequence[float | None]):
     """(t, x, x_s, command, air) per requested time (None: the trim with the command at its initial value)."""
-    from ..aircraft.model import STATE_NAMES
+    from ..aircraft.names import STATE_NAMES
     from ..sim.build import build_simulation
 
     simulation, x0 = build_simulation(scenario)
@@ -468,7 +468,7 @@ def _air(plant, x) -> tuple[float, float]:
 def scenario_margins(scenario, times: Sequence[float | None] = (None,), omega: np.ndarray = DEFAULT_OMEGA,
                      pade_order: int = 2) -> MarginsResult:
     """The margins of `scenario`'s loop at the trim (None in `times`) and at frozen points t (s) of its run."""
-    from ..aircraft.model import CONTROL_NAMES, STATE_NAMES
+    from ..aircraft.names import CONTROL_NAMES, STATE_NAMES
     from ..plants.paper import PaperPlant
 
     if scenario.controller.law not in LINEARISED_LAWS:

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..aircraft.model import as_state
 from ..aircraft.outputs import AircraftOutputs, ScheduledAircraftOutputs
-from ..errors import UserError
+from .rules import LAWS, LIMIT_MODES, ControllerError, check_hurwitz
 from .oracle import SingularLaw, minimise, predicted_free_s
 from .step import LIMIT_CODES, WORK_SIZE, active_sets, law_step
 from .zero_dynamics import ZeroDynamicsCost, stacked
@@ -37,15 +37,6 @@ __all__ = [
     "LIMIT_MODES",
     "check_hurwitz",
 ]
-
-#: the laws: Eq. (12), its R = 0 limit Eq. (19), and incremental NDI (`control.indi`)
-LAWS = ("predictive", "decoupling", "indi")
-LIMIT_MODES = ("clip", "exact")
-
-
-class ControllerError(UserError):
-    """Invalid controller settings."""
-
 
 class ControllerFailure(RuntimeError):
     """The law cannot be evaluated at this state (singular D): the run ends with status controller_failed."""
@@ -69,20 +60,6 @@ class ScheduledOutputMap(OutputMap, Protocol):
     def update_air_data(self, V_fps: float, qbar_psf: float) -> None:
         """Rescale the design model to V (ft/s) and qbar (lbf/ft^2); called before each control update."""
         ...
-
-
-def check_hurwitz(gains: Sequence[float], label: str = "gains") -> None:
-    """Raise ControllerError unless lambda^r + k_r-1 lambda^r-1 + ... + k_0 is Hurwitz.
-
-    `gains` = (k_0, ..., k_r-1), r = len(gains).
-    """
-    coefficients = [1.0] + [float(k) for k in reversed(gains)]
-    roots = np.roots(coefficients)
-    if not all(math.isfinite(k) for k in gains) or np.any(roots.real >= 0.0):
-        raise ControllerError(
-            f"{label}={list(gains)}: polynomial {coefficients} is not Hurwitz (roots {np.round(roots, 4).tolist()}); "
-            "all roots need negative real parts"
-        )
 
 
 def _check_spd(M: np.ndarray, label: str, allow_zero: bool = False) -> None:

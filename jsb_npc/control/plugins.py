@@ -13,7 +13,7 @@ from __future__ import annotations
 from functools import lru_cache
 from importlib.metadata import entry_points
 
-from .law import ControllerError
+from .rules import ControllerError
 
 __all__ = ["ENTRY_POINT_GROUP", "registered_laws", "law_class"]
 

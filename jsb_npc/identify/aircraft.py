@@ -12,7 +12,7 @@ from typing import Mapping
 
 from ..aircraft.atmosphere import standard_atmosphere
 from ..aircraft.flight_condition import DERIVATIVE_NAMES, FlightCondition, flight_condition_from_dict
-from ..aircraft.model import CONTROL_NAMES
+from ..aircraft.names import CONTROL_NAMES
 from ..errors import UserError
 from ..plants.aircraft_files import (ControlChannel, aircraft_label, control_map_text, default_control_map,
                                      resolve_aircraft)

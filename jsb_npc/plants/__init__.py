@@ -6,6 +6,13 @@ The JSBSim plants import jsbsim; import them from their modules (`plants.jsbsim_
 
 from .base import AIR_DATA_FIELDS, AirData, ControlLimits, Plant, PlantError
 from .options import PLANT_MODELS
-from .paper import PaperPlant
+
+
+def __getattr__(name: str):
+    if name == "PaperPlant":  # imported on first use: the compiled model (numba) is not needed to read a scenario
+        from .paper import PaperPlant
+
+        return PaperPlant
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = ["Plant", "PlantError", "AirData", "AIR_DATA_FIELDS", "ControlLimits", "PaperPlant", "PLANT_MODELS"]

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 from ..aircraft.data import aircraft_models_dir
-from ..aircraft.model import CONTROL_NAMES
+from ..aircraft.names import CONTROL_NAMES
 from .base import PlantError
 
 __all__ = ["jsbsim_root", "resolve_aircraft", "ControlChannel", "default_control_map", "control_map_text",

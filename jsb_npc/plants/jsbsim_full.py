@@ -23,7 +23,7 @@ from ..aircraft.airframe import Actuators, default_actuators
 from ..aircraft.flight_condition import FlightCondition
 from ..aircraft.full_xml import (COMMAND_PROPERTIES, NOMINAL_MASS, POSITION_PROPERTIES, STALL_PROPERTY, THROTTLE_PROPERTIES, MassOffsets,
                                  actuator_properties, lag_properties)
-from ..aircraft.model import CONTROL_NAMES
+from ..aircraft.names import CONTROL_NAMES
 from ..aircraft.paper_xml import scale_property
 from ..jit import jit
 from .base import ControlLimits, PlantError

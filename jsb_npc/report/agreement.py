@@ -8,7 +8,7 @@ import numpy as np
 
 from ..aircraft.flight_condition import load_flight_condition
 from ..aircraft.kinematics import kinematic_gap
-from ..aircraft.model import STATE_NAMES
+from ..aircraft.names import STATE_NAMES
 from ..runs.result import RunResult
 
 __all__ = ["max_state_difference", "max_kinematic_gap"]

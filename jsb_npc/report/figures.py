@@ -21,7 +21,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..aircraft.model import CONTROL_NAMES
+from ..aircraft.names import CONTROL_NAMES
 from ..errors import UserError
 from . import kept_figures
 if TYPE_CHECKING:

@@ -11,7 +11,7 @@ import pandas as pd
 from matplotlib.lines import Line2D
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
-from ..aircraft.model import CONTROL_NAMES
+from ..aircraft.names import CONTROL_NAMES
 from ..runs.result import RunResult
 from ..units import unit_of
 from .figures import signal_grid

@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
-from ..aircraft.model import CONTROL_NAMES
+from ..aircraft.names import CONTROL_NAMES
 from ..runs.metrics import TRANSIENT_S
 from ..runs.result import RunResult
 from ..scenario.schema import Scenario

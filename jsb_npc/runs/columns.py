@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from ..aircraft.model import CONTROL_NAMES, STATE_NAMES
+from ..aircraft.names import CONTROL_NAMES, STATE_NAMES
 from ..plants.base import AIR_DATA_FIELDS
 
 __all__ = ["history_columns", "measured_name", "surface_name", "FLOWN_KEYS", "STATE_COLUMNS", "AIR_COLUMNS", "CONTROL_COLUMNS",

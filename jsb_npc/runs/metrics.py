@@ -8,8 +8,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..aircraft.model import CONTROL_NAMES
-from ..analysis.certificate import CERTIFICATE_COLUMNS, CERTIFICATE_METRICS, certificate_metrics
+from ..aircraft.names import CONTROL_NAMES
+from ..analysis.certificate_metrics import CERTIFICATE_COLUMNS, CERTIFICATE_METRICS, certificate_metrics
 
 if TYPE_CHECKING:
     from .result import RunResult

@@ -16,7 +16,7 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 
-from ..aircraft.model import CONTROL_NAMES, STATE_NAMES
+from ..aircraft.names import CONTROL_NAMES, STATE_NAMES
 from ..units import export_factor, export_name, unit_of
 from .columns import FLOWN_KEYS, history_columns, measured_name, surface_name
 from .folder import save_run

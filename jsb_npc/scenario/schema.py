@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from ..aircraft.model import CONTROL_NAMES, STATE_NAMES
-from ..control.law import ControllerError, check_hurwitz
+from ..aircraft.names import CONTROL_NAMES, STATE_NAMES
+from ..control.rules import ControllerError, check_hurwitz
 from ..plants.aircraft_files import ControlChannel
 from ..plants.base import AIR_DATA_FIELDS
 from ..timing import TimingError, periods_in, steps_per_period

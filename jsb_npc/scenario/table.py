@@ -15,8 +15,8 @@ from typing import Any, Mapping
 from ..aircraft.airframe import load_airframe
 from ..aircraft.data import SHIPPED_CONDITIONS
 from ..aircraft.flight_condition import DERIVATIVE_NAMES, UNSCALED, FlightConditionError, load_flight_condition, shipped_name
-from ..aircraft.model import CONTROL_NAMES, OUTPUT_NAMES, STATE_NAMES
-from ..control.law import LAWS, LIMIT_MODES
+from ..aircraft.names import CONTROL_NAMES, OUTPUT_NAMES, STATE_NAMES
+from ..control.rules import LAWS, LIMIT_MODES
 from ..control.plugins import registered_laws
 from ..plants.aircraft_files import ControlChannel, check_property_name, resolve_aircraft
 from ..plants.base import PlantError

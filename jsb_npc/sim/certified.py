@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..aircraft.model import CONTROL_NAMES, STATE_NAMES
+from ..aircraft.names import CONTROL_NAMES, STATE_NAMES
 from ..analysis.certificate import (CERTIFICATE_COLUMNS, CertificateInputs, ProbedTruth, Truth, certificate_columns,
                                     sampled_certificate_columns, scheduled_design)
 from ..errors import UserError

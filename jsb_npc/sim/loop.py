@@ -14,7 +14,7 @@ from typing import Any, Mapping, Protocol, Sequence
 
 import numpy as np
 
-from ..aircraft.model import STATE_NAMES
+from ..aircraft.names import STATE_NAMES
 from ..control.command import CommandGenerator
 from ..control.law import ControllerSettings, OutputMap, ScheduledOutputMap
 from ..errors import UserError

@@ -34,8 +34,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..aircraft.model import CONTROL_NAMES
-from ..analysis.certificate import CERTIFICATE_METRICS
+from ..aircraft.names import CONTROL_NAMES
+from ..analysis.certificate_metrics import CERTIFICATE_METRICS
 from ..scenario.fields import ScenarioError, boolean, choice, table, text, whole
 from ..scenario.schema import MAX_SEED
 

@@ -1,0 +1,35 @@
+"""The robustness certificate's columns and metrics (`analysis.certificate` computes the columns; this reads them,
+without the compiled model)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["CERTIFICATE_COLUMNS", "CERTIFICATE_METRICS", "certificate_metrics"]
+
+#: the history columns the certificate adds (internal: s in rad/s; exported s_norm_dps, s_bound_dps)
+CERTIFICATE_COLUMNS = ("beta0_norm", "s_norm", "s_bound")
+#: the certificate's metrics (metrics.json `certificate`; ||s|| and its bound in deg/s there, `s_unit`)
+CERTIFICATE_METRICS = ("gamma0_max", "mu", "s_bound_max", "s_norm_max", "t_s_outside_bound")
+
+
+def certificate_metrics(t: np.ndarray, columns: np.ndarray) -> dict[str, float]:
+    """gamma0_max, mu = 1/(1 - gamma0_max), the largest bound and ||s|| (deg/s), and t_s_outside_bound: the time
+    after ||s|| first entered the bound during which it was outside it (s; > 0 is a finding). Rows without a
+    state (the stop row of a failed law) are left out."""
+    rows = np.isfinite(columns[:, 0]) & np.isfinite(columns[:, 1])
+    gamma, s, bound = (columns[rows, i] for i in range(3))
+    if not rows.any():
+        return {"gamma0_max": math.nan, "mu": math.nan, "s_bound_max": math.nan, "s_norm_max": math.nan,
+                "t_s_outside_bound": 0.0, "s_unit": "deg/s"}
+    gamma0 = float(gamma.max())
+    inside = s <= bound
+    sampled = np.asarray(t)[rows]  # every period, or every N-th where the truth is probed
+    dt = float(sampled[1] - sampled[0]) if len(sampled) > 1 else 0.0
+    outside = float((~inside[int(np.argmax(inside)):]).sum() * dt) if inside.any() else 0.0
+    deg = math.degrees(1.0)
+    return {"gamma0_max": gamma0, "mu": 1.0 / (1.0 - gamma0) if gamma0 < 1.0 else math.inf,
+            "s_bound_max": float(bound.max()) * deg, "s_norm_max": float(s.max()) * deg,
+            "t_s_outside_bound": outside, "s_unit": "deg/s"}
