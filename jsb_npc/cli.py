@@ -74,12 +74,24 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .scenario.schema import check_name
     from .sim.build import run_scenario
 
-    base = load_case(args.case)
-    scenario = resolve_scenario(base, args.set or (), args.plant)
-    if args.name is not None:  # the user's name: that folder, replaced
-        folder = f"{check_name('--name', args.name)}-{scenario.plant.model}"
+    if args.study is not None or args.id is not None or args.print_scenario:
+        scenario = _study_run(args)
+        if args.print_scenario:
+            from .toml_io import dumps_toml
+
+            print(dumps_toml(scenario.to_dict(), header=f"Run {args.id} of the study in {args.study}: jsb-npc run "
+                                                        "on this file flies it again, bit for bit"), end="")
+            return 0
+        folder = f"{check_name('--name', args.name) if args.name is not None else args.id}-{scenario.plant.model}"
     else:
-        folder = run_folder_name(args.out, scenario.to_dict(), resolve_scenario(base, (), args.plant).to_dict())
+        if args.case is None:
+            raise UserError("run: give CASE_OR_FILE, or --study DIR --id ID")
+        base = load_case(args.case)
+        scenario = resolve_scenario(base, args.set or (), args.plant)
+        if args.name is not None:  # the user's name: that folder, replaced
+            folder = f"{check_name('--name', args.name)}-{scenario.plant.model}"
+        else:
+            folder = run_folder_name(args.out, scenario.to_dict(), resolve_scenario(base, (), args.plant).to_dict())
     if args.format:
         from .runs.export import export_run, require_format
 
@@ -97,6 +109,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
         export_run(load_run(where), args.format)
     print(result.summary_line(where))
     return 0 if result.status == "ok" else 1
+
+
+def _study_run(args: argparse.Namespace):
+    """The scenario of `run --study DIR --id ID` (one line for a missing --study or --id, a CASE or --set beside
+    them, a folder that is not a study, an id the study does not have)."""
+    from .studies.store import study_scenario
+
+    if args.study is None or args.id is None:
+        raise UserError("run: --study DIR and --id ID go together (and --print-scenario needs both)")
+    if args.case is not None or args.set or args.plant:
+        raise UserError("run --study: the study's run is flown as planned; give no CASE_OR_FILE, --set or --plant")
+    return study_scenario(args.study, args.id)
 
 
 def _cmd_margins(args: argparse.Namespace) -> int:
@@ -266,8 +290,14 @@ def _parser() -> argparse.ArgumentParser:
                          description="Run one scenario and write OUT/<name>-<plant>/ (OUT/<name>-<plant>-<hash>/ when --set "
                                      "changed more than the plant, or that folder holds another scenario): history.csv, metrics.json, scenario.toml (reruns bit for bit), "
                                      "meta.json and history.png. Exit 0 when the run ended ok, 1 otherwise, 2 for bad input.")
-    run.add_argument("case", metavar="CASE_OR_FILE",
+    run.add_argument("case", metavar="CASE_OR_FILE", nargs="?",
                      help=f"a shipped case ({', '.join(PAPER_CASES + AIRCRAFT_CASES)}) or the path of a scenario TOML file")
+    run.add_argument("--study", metavar="DIR", help="a study's folder (OUT/<study>/): fly its run --id, bit for bit "
+                                                    "as the study flew it, into OUT/<id>-<plant>/")
+    run.add_argument("--id", metavar="ID", help="the run's id (the id column of the study's tables)")
+    run.add_argument("--print-scenario", action="store_true",
+                     help="with --study and --id: print the run's resolved scenario (a scenario TOML file) and fly "
+                          "nothing")
     run.add_argument("--plant", choices=PLANT_MODELS, help="override plant.model")
     run.add_argument("--out", default="results", help="output folder (default ./results)")
     run.add_argument("--name", help="the run folder's name: OUT/NAME-MODEL/ (default: the scenario's name, with a short "
@@ -379,8 +409,8 @@ def _parser() -> argparse.ArgumentParser:
                                      "Results stream to OUT/<study>/runs/*.parquet as batches finish; a rerun skips the "
                                      "runs already there. Writes summary.md and a self-contained summary.html (pass rate "
                                      "with 95 % Wilson and Clopper-Pearson intervals, the reliability it demonstrates, worst runs, rank "
-                                     "correlations, figures) and each run's "
-                                     "scenario in scenarios/<id>.toml. Exit 0 once every run is stored, 1 if some were "
+                                     "correlations, figures) and the study's "
+                                     "plan, one row per run, in runs-plan.parquet (jsb-npc run --study OUT/<study> --id ID flies a run again). Exit 0 once every run is stored, 1 if some were "
                                      "lost (rerun to resume), 2 for bad input.")
     stu.add_argument("study", metavar="STUDY.toml", help="the study file, or a shipped study by name (example: 40 runs of "
                                                          "A1.2 on jsbsim under derivative errors and turbulence; robustness)")

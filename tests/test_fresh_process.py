@@ -1,5 +1,5 @@
 """One scenario, one answer, whatever process flies it: every run folder's scenario.toml that `reproduce` wrote and
-a study's `scenarios/<id>.toml`, rerun with `jsb-npc run` in a fresh process (no core loaded beforehand, nothing
+a study's run, rerun with `jsb-npc run --study DIR --id ID` in a fresh process (no core loaded beforehand, nothing
 warmed), give the same history bit for bit (the same metrics for the study, which keeps no history) on paper,
 jsbsim, jsbsim-full and jsbsim-aircraft with default settings, and meta.json says how each was flown."""
 
@@ -41,8 +41,8 @@ def test_reproduce_folders_and_study_scenarios_rerun_bit_for_bit_in_a_fresh_proc
     every = json.loads((first / FOLDERS[0] / "meta.json").read_text())["history_every"]
     _fresh([["run", str(first / name / "scenario.toml"), "--out", str(tmp_path / "again"), "--name", name,
              "--history-every", str(every), "--no-figure"] for name in FOLDERS]
-           + [["run", str(folder / "scenarios" / f"{run_id}.toml"), "--out", str(tmp_path / "study"), "--name", run_id,
-               "--no-figure"] for run_id in table.index], cwd=tmp_path)
+           + [["run", "--study", str(folder), "--id", run_id, "--out", str(tmp_path / "study"), "--no-figure"]
+              for run_id in table.index], cwd=tmp_path)
     for name in FOLDERS:
         model = name.split("-", 1)[1]
         again = tmp_path / "again" / f"{name}-{model}"

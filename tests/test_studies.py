@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from jsb_npc import load_scenario, load_study, run_scenario
+from jsb_npc import load_study, run_scenario
 from jsb_npc.runs.metrics import metrics_row
 from jsb_npc.studies.engine import run_study
 from jsb_npc.studies.spec import StudyError, parse_study
@@ -135,9 +135,9 @@ def test_a_study_on_a_local_cluster_streams_resumes_and_reruns_bit_for_bit(tmp_p
     for name in ("summary.md", "summary.html", "figures/ecdf_e_max.png", "figures/pass_rate.png"):
         assert (folder / name).is_file(), name
     assert "Wilson" in (folder / "summary.md").read_text()
-    # `jsb-npc run` on the scenario the study wrote gives the same metrics bit for bit
+    # the run's scenario from the study folder (load_study(...).scenario(id)) gives the same metrics bit for bit
     row = table.iloc[5]
-    again = metrics_row(run_scenario(load_scenario(folder / "scenarios" / f"{row['id']}.toml")))
+    again = metrics_row(run_scenario(table.scenario(row["id"])))
     for key, value in again.items():
         if key != "wall_s":
             assert row[key] == value or (pd.isna(row[key]) and pd.isna(value)), key

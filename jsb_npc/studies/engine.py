@@ -35,8 +35,8 @@ from ..errors import UserError
 from ..runs.meta import code_fingerprint
 from ..toml_io import dumps_toml
 from ..atomic import remove_stale_temporaries, write_text_atomic
-from .spec import RunSpec, Study
-from .store import read_rows, stored_ids, write_part
+from .spec import Study, column_value
+from .store import compact_parts, read_rows, stored_ids, write_part, write_plan
 from .tasks import fly_batch, fly_one, take_kept
 
 __all__ = ["run_study", "StudyOutcome", "SAVE_RUNS", "batch_size", "check_scheduler", "check_workers", "WORST_KEPT",
@@ -46,6 +46,13 @@ SAVE_RUNS = ("none", "worst", "all")
 #: run folders kept by --save-runs worst
 WORST_KEPT = 5
 _MAX_BATCH = 32
+#: tasks submitted per worker ahead of those finished (Dask's own advice for many tasks: a bounded queue, so that
+#: the client holds the batches of a few tasks, not of the whole study)
+IN_FLIGHT_PER_WORKER = 4
+#: rows gathered before they are written as one part (a study writes about this many parts before merging), and
+#: the seconds after which gathered rows are written anyway (what a kill -9 can lose beside the batches in flight)
+FLUSHES_PER_STUDY = 64
+FLUSH_S = 2.0
 #: tasks per worker: the last one decides when a study ends, so several keep the workers' loads even (a task of 10
 #: 10-s runs is about 1 s; Dask's own cost about 2 ms a task, measured)
 TASKS_PER_WORKER = 8
@@ -182,19 +189,19 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[tuple[object
         cluster.close()
 
 
-def _item(run: RunSpec) -> dict:
-    return {"id": run.id, "grid_point": run.grid_point, "sample": run.sample, "seed": run.seed,
-            "parameters": dict(run.parameters), "scenario": dict(run.scenario)}
-
-
-def _write_scenarios(study_dir: Path, runs: Sequence[RunSpec]) -> None:
-    folder = study_dir / "scenarios"
-    folder.mkdir(parents=True, exist_ok=True)
-    for run in runs:
-        path = folder / f"{run.id}.toml"
-        if not path.is_file():
-            write_text_atomic(path, dumps_toml(dict(run.scenario), header=f"Run {run.id} of a study: jsb-npc run {path.name} "
-                                               "flies it again, bit for bit"))
+def _batch(study: Study, base: dict, indices: Sequence[int]) -> dict:
+    """A task's runs as plain data (tasks.fly_batch): the base, the assignments and cells of the grid points they
+    use, and per run (id, grid point, sample, seed, draws, their cells)."""
+    plan = study.plan
+    runs, points = [], {}
+    for i in indices:
+        g, j = int(plan.grid_point[i]), int(plan.sample[i])
+        if g not in points:
+            points[g] = (study.point_values(g), study.point_cells(g))
+        drawn = study.drawn(j)
+        cells = {k: column_value(v, study.kinds[k]) for k, v in drawn.items()}
+        runs.append((plan.ids[i], g, j, int(plan.seed[i]), drawn, cells))
+    return {"base": base, "points": points, "runs": runs}
 
 
 class StudyOutcome(NamedTuple):
@@ -228,10 +235,10 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     started = time.perf_counter()
     study_dir = Path(out_dir) / study.name
     done = stored_ids(study_dir)
-    runs = study.runs
-    refold = _without_folder(study_dir, runs, done) if save_runs == "all" else set()
-    pending = [r for r in runs if r.id not in done or r.id in refold]
-    total = len(runs)
+    ids = study.ids
+    refold = _without_folder(study_dir, ids, done) if save_runs == "all" else set()
+    pending = [i for i, run_id in enumerate(ids) if run_id not in done or run_id in refold]
+    total = len(ids)
     if verbose and len(pending) < total + len(refold):
         again = f" ({len(refold)} stored without their run folder, flown again for it)" if refold else ""
         print(f"study {study.name}: resumed: {total - len(pending) + len(refold)} of {total} done, "
@@ -251,7 +258,7 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
             client, used_workers = stack.enter_context(_client(workers, scheduler))
         study_dir.mkdir(parents=True, exist_ok=True)
         write_text_atomic(study_dir / "study.toml", dumps_toml(dict(study.source), header=f"Study {study.name} as read"))
-        _write_scenarios(study_dir, runs)
+        write_plan(study, study_dir)
         for folder in ("run-folders", "worst"):  # the temporary folders of writers killed meanwhile
             remove_stale_temporaries(study_dir / folder)
         if pending:
@@ -260,14 +267,44 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
             flying = time.perf_counter()
             size = batch_size(len(pending), used_workers, study.batch)
             batches = [pending[i:i + size] for i in range(0, len(pending), size)]
-            futures = {client.submit(fly_batch, [_item(r) for r in batch], keep, rule, pure=False,
-                                     key=f"jsb-npc-{study.name}-{batch[0].id}-{len(batch)}"): batch for batch in batches}
+            base = study.base.to_dict()
+            window = max(4, IN_FLIGHT_PER_WORKER * used_workers)  # tasks submitted ahead of the finished ones
+            queue = iter(batches)
+            futures: dict = {}
+
+            def submit() -> bool:
+                batch = next(queue, None)
+                if batch is None:
+                    return False
+                future = client.submit(fly_batch, _batch(study, base, batch), keep, rule, pure=False,
+                                       key=f"jsb-npc-{study.name}-{ids[batch[0]]}-{len(batch)}")
+                futures[future] = batch
+                running.add(future)
+                return True
+
+            running = as_completed([], loop=client.loop)
+            for _ in range(window):
+                if not submit():
+                    break
             bar = tqdm(total=len(pending), desc=study.name, unit="run", disable=None if verbose else True,
                        dynamic_ncols=True)
             failed = 0
+            buffered: list[dict] = []
+            flush_rows = max(1, total // FLUSHES_PER_STUDY)
+            last_flush = -math.inf
+
+            def flush() -> None:
+                nonlocal last_flush
+                if buffered:
+                    write_part(study_dir, buffered)
+                    buffered.clear()
+                    compact_parts(study_dir)
+                last_flush = time.perf_counter()
+
             try:
-                for future in as_completed(list(futures), loop=client.loop):
+                for future in running:
                     batch = futures.pop(future)
+                    submit()
                     try:
                         rows, results = future.result()
                     except Exception as exc:  # noqa: BLE001 - a batch Dask gave up on (its workers kept dying)
@@ -281,14 +318,15 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                     for row in rows:
                         row["pass"] = study.passes(row)
                         row["code"] = code
-                    new_rows = [row for row in rows if row["id"] not in done]  # not those flown for their folder
-                    if new_rows:
-                        write_part(study_dir, new_rows)
+                    buffered.extend(row for row in rows if row["id"] not in done)  # not those flown for their folder
+                    if len(buffered) >= flush_rows or time.perf_counter() - last_flush >= FLUSH_S:
+                        flush()
                     flown += len(rows)
                     failed += sum(not row["pass"] for row in rows)
                     bar.set_postfix(failed=failed, refresh=False)
                     bar.update(len(rows))
             finally:
+                flush()  # what finished is stored, also when interrupted
                 bar.close()
                 for future in futures:
                     future.cancel()
@@ -298,8 +336,7 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
         if pending and keep == "worst":  # each worker's share, once; a worker that fails to answer: flown again
             for held in client.run(take_kept, token, winners, on_error="ignore").values():
                 kept.update(held)
-    scenarios = {r.id: r.scenario for r in runs}
-    worst = [(run_id, kept[run_id] if run_id in kept else fly_one(dict(scenarios[run_id]))) for run_id in winners]
+    worst = [(run_id, kept[run_id] if run_id in kept else fly_one(study.scenario(run_id))) for run_id in winners]
     if save_runs == "worst":
         for run_id, result in worst:
             save_run(result, study_dir / "worst", folder=run_id)
@@ -317,16 +354,17 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     return StudyOutcome(study_dir, total - len(table), worst, table, flown, flying_s)
 
 
-def _without_folder(study_dir: Path, runs: Sequence[RunSpec], done: set[str]) -> set[str]:
+def _without_folder(study_dir: Path, ids: Sequence[str], done: set[str]) -> set[str]:
     """Ids of this study's stored runs whose run folder (`run-folders/<id>/`) is missing."""
     folder = study_dir / "run-folders"
-    return {r.id for r in runs if r.id in done and not (folder / r.id).is_dir()}
+    present = {p.name for p in folder.iterdir()} if folder.is_dir() else set()
+    return {run_id for run_id in ids if run_id in done and run_id not in present}
 
 
 def _study_table(study: Study, study_dir: Path):
     """The stored rows of this study's runs (a folder may hold rows of an earlier version of the study too)."""
     table = read_rows(study_dir)
-    return table[table["id"].isin({r.id for r in study.runs})].reset_index(drop=True)
+    return table[table["id"].isin(set(study.ids))].reset_index(drop=True)
 
 
 def _ranked_ids(study: Study, table, by_severity, n: int) -> list[str]:

@@ -56,7 +56,7 @@ def robustness_study(case: str | Path = "A1.2", quick: bool = False, extra: Sequ
 
 def grid_table(study: Study, rows: pd.DataFrame) -> pd.DataFrame:
     """The study's rows as the grid's table: one row per grid point in grid order, the grid's column names."""
-    table = rows.set_index("id").loc[[run.id for run in study.runs]].reset_index()
+    table = rows.set_index("id").loc[list(study.ids)].reset_index()
     return table.rename(columns=_COLUMNS)
 
 
@@ -192,20 +192,20 @@ def robustness(out_dir: Path, case: str = "A1.2", quick: bool = False, extra: Se
     study = robustness_study(case, quick, extra)  # every run resolved and validated before any is flown
     outcome = run_study(study, Path(out_dir), workers=jobs, verbose=verbose, summary=False, keep_worst=1)
     if outcome.missing:
-        raise UserError(f"robustness: {outcome.missing} of {len(study.runs)} runs not flown (a batch was lost); rerun "
+        raise UserError(f"robustness: {outcome.missing} of {len(study)} runs not flown (a batch was lost); rerun "
                         "to resume")
     table = grid_table(study, outcome.table)
     key = [f"e_max_{o}_deg" for o in study.outputs]
     if not outcome.worst:  # every run failed to build (a trim that fails at every point): no grid to report
         first = table.iloc[0].get("detail", "") if len(table) else ""
-        raise UserError(f"robustness: none of the {len(study.runs)} runs could be flown (the first: {str(first)[:200]}); "
+        raise UserError(f"robustness: none of the {len(study)} runs could be flown (the first: {str(first)[:200]}); "
                         f"their rows are in {outcome.folder}")
     worst_id, worst_result = outcome.worst[0]  # kept by the worker that flew it: its figure needs its history
     worst = _point(table[table["id"] == worst_id].iloc[0].to_dict())
     final = Path(out_dir) / ("robustness-quick" if quick else "robustness")
     wall = time.perf_counter() - started  # the runs' time, as the report and the line below both say
     with atomic_directory(final, owned=_TABLE_FILES) as out:
-        paths = _write_tables(out, table, study.base, worst, worst_result, len(study.runs), wall)
+        paths = _write_tables(out, table, study.base, worst, worst_result, len(study), wall)
     paths = {name: final / path.relative_to(out) for name, path in paths.items()}
     if verbose:
         ok = int((table["status"] == "ok").sum())

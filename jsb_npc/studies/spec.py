@@ -13,8 +13,6 @@ any run would be refused is refused in one line naming the key, its value and th
 
 from __future__ import annotations
 
-import hashlib
-import itertools
 import json
 import math
 import zlib
@@ -31,7 +29,9 @@ from ..scenario.fields import ScenarioError, choice, number, per_output, table, 
 from ..scenario.overrides import apply_overrides, set_key
 from ..scenario.schema import MAX_SEED, Scenario, check_name, parse_scenario
 from ..scenario.shipped import case_names, load_case
-from ..toml_io import dumps_toml, read_toml, read_toml_file
+from ..toml_io import read_toml, read_toml_file
+from .plan import Plan, build_plan, run_id
+from .plan import run_id as run_id_of
 
 __all__ = ["shipped_studies", "Study", "RunSpec", "StudyError", "parse_study", "load_study_file", "run_id", "DISTRIBUTIONS",
            "MAX_RUNS", "column_value", "column_kind", "grid_labels", "RESERVED_COLUMNS", "is_reserved_column"]
@@ -51,11 +51,6 @@ _RESERVED_PREFIXES = ("e_max_", "e_rms_", "u_max_", "surface_max_", "certificate
 
 class StudyError(UserError):
     """A study that cannot run; one line naming the key and what is allowed."""
-
-
-def run_id(scenario: Mapping[str, Any]) -> str:
-    """A run's stable id: sha256 of its resolved scenario as TOML (seed included), 16 hex digits."""
-    return hashlib.sha256(dumps_toml(dict(scenario)).encode()).hexdigest()[:16]
 
 
 def is_reserved_column(name: str) -> bool:
@@ -116,8 +111,96 @@ class Study:
     #: key -> (distribution, parameters)
     random: Mapping[str, tuple[str, tuple]]
     pass_rule: Mapping[str, tuple[float, ...]]
-    runs: tuple[RunSpec, ...] = field(repr=False, default=())
     source: Mapping[str, Any] = field(repr=False, default_factory=dict)
+    #: column -> its kind (column_kind) for every grid axis and random key
+    kinds: Mapping[str, str] = field(repr=False, default_factory=dict)
+    #: every run's id, grid point, sample and seed, and the draws (plan.build_plan)
+    plan: Plan | None = field(repr=False, default=None)
+
+    def __len__(self) -> int:
+        return len(self.plan)
+
+    @property
+    def ids(self) -> list[str]:
+        return self.plan.ids
+
+    def point(self, grid_point: int) -> tuple[tuple[Any, Mapping[str, Any]], ...]:
+        """The levels (label, assignments) of grid point `grid_point`, one per axis (the last axis fastest)."""
+        levels, rest = [], int(grid_point)
+        for axis in reversed(list(self.grid)):
+            rest, i = divmod(rest, len(self.grid[axis]))
+            levels.append(self.grid[axis][i])
+        return tuple(reversed(levels))
+
+    def point_cells(self, grid_point: int) -> dict[str, Any]:
+        """The grid axes' table cells of grid point `grid_point`."""
+        return {axis: column_value(label, self.kinds[axis]) for axis, (label, _) in zip(self.grid, self.point(grid_point))}
+
+    def point_values(self, grid_point: int) -> dict[str, Any]:
+        """The keys grid point `grid_point` sets, in axis order."""
+        fixed: dict[str, Any] = {}
+        for _, assign in self.point(grid_point):
+            fixed.update(assign)
+        return fixed
+
+    def drawn(self, sample: int) -> dict[str, Any]:
+        """Sample `sample`'s value of every random key."""
+        return {k: (params[int(self.plan.draws[k][sample])] if kind == "choice" else float(self.plan.draws[k][sample]))
+                for k, (kind, params) in self.random.items()}
+
+    def values_at(self, grid_point: int, sample: int) -> dict[str, Any]:
+        """Every key run (grid_point, sample) sets on the base, drawn for that run alone (no plan needed)."""
+        values = {**self.point_values(grid_point), **_draws(self.seed, sample, self.random)}
+        values.setdefault("seed", _seed_of(self.seed, sample))
+        return values
+
+    def scenario_at(self, grid_point: int, sample: int) -> Scenario:
+        """The resolved scenario of run (grid_point, sample)."""
+        return _resolve(self.base.to_dict(), self.values_at(grid_point, sample),
+                        f"study grid point {grid_point} sample {sample}")
+
+    def values(self, index: int) -> dict[str, Any]:
+        """Every key run `index` (its position in the plan) sets on the base: the grid point's, the draws, the seed."""
+        values = {**self.point_values(int(self.plan.grid_point[index])), **self.drawn(int(self.plan.sample[index]))}
+        values.setdefault("seed", int(self.plan.seed[index]))
+        return values
+
+    def index_of(self, run_id: str) -> int:
+        """The position in the plan of the run `run_id`; StudyError naming it if the study has no such run."""
+        found = self.__dict__.get("_index")
+        if found is None:
+            found = {r: i for i, r in enumerate(self.plan.ids)}
+            object.__setattr__(self, "_index", found)
+        if not isinstance(run_id, str) or run_id not in found:
+            raise StudyError(f"--id {str(run_id)[:80]!r}: no run of study {self.name!r} has this id "
+                             f"({len(self):,} runs; the ids are in runs-plan.parquet and the results' id column)")
+        return found[run_id]
+
+    def scenario(self, run_id: str) -> Scenario:
+        """The resolved scenario of run `run_id` (what its worker flew): `run_scenario` on it reruns it bit for bit."""
+        index = self.index_of(run_id)
+        scenario = _resolve(self.base.to_dict(), self.values(index), f"study run {run_id}")
+        if (got := run_id_of(scenario.to_dict())) != run_id:  # a changed package, or a bug: never the wrong run
+            raise StudyError(f"run {run_id}: its scenario resolves to id {got} with this version of the package")
+        return scenario
+
+    def parameters(self, index: int) -> dict[str, Any]:
+        """Run `index`'s varied values as table cells (grid axes, then random keys)."""
+        cells = self.point_cells(int(self.plan.grid_point[index]))
+        cells.update({k: column_value(v, self.kinds[k]) for k, v in self.drawn(int(self.plan.sample[index])).items()})
+        return cells
+
+    @property
+    def runs(self) -> tuple[RunSpec, ...]:
+        """Every run resolved, as RunSpec (2 ms a run: for small studies and tests; the engine never needs it)."""
+        found = self.__dict__.get("_runs")
+        if found is None:
+            base = self.base.to_dict()
+            found = tuple(RunSpec(run_id, int(self.plan.grid_point[i]), int(self.plan.sample[i]), int(self.plan.seed[i]),
+                                  self.parameters(i), _resolve(base, self.values(i), f"study run {run_id}").to_dict())
+                          for i, run_id in enumerate(self.plan.ids))
+            object.__setattr__(self, "_runs", found)
+        return found
 
     @property
     def grid_points(self) -> int:
@@ -232,8 +315,12 @@ def _base_path(base: str, folder: Path | None) -> str:
     return str(folder / base)
 
 
-def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
-    """Validate a study's TOML data and resolve every run (relative paths from `folder`)."""
+def parse_study(raw: Mapping[str, Any], folder: Path | None = None, base: Scenario | None = None,
+                plan: bool = True) -> Study:
+    """Validate a study's TOML data and plan every run (relative paths from `folder`): each grid point validated,
+    every run's id (plan.build_plan). `base`: the resolved base scenario (the study folder's own, with `plant` and
+    `set` applied already) instead of reading `base`; `plan` False: no plan (Study.values_at resolves one run)."""
+    given = base
     try:
         raw = table("", raw, _TOP)
         if "name" not in raw or "base" not in raw:
@@ -245,14 +332,17 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
         overrides = raw.get("set", [])
         if not isinstance(overrides, list) or not all(isinstance(s, str) for s in overrides):
             raise StudyError("set: expected a list of \"key=value\" strings (the --set syntax)")
-        try:
-            base = load_case(base_name)
-        except ScenarioError as exc:
-            raise StudyError(f"base {str(raw['base'])[:200]!r}: {exc}") from None
-        if "plant" in raw:  # the plant first, then the keys set on it (as `run --plant ... --set ...`)
-            base = base.for_plant(choice("plant", raw["plant"], PLANT_MODELS))
-        if overrides:
-            base = parse_scenario(apply_overrides(base.to_dict(), overrides))
+        if given is not None:
+            base = given
+        else:
+            try:
+                base = load_case(base_name)
+            except ScenarioError as exc:
+                raise StudyError(f"base {str(raw['base'])[:200]!r}: {exc}") from None
+            if "plant" in raw:  # the plant first, then the keys set on it (as `run --plant ... --set ...`)
+                base = base.for_plant(choice("plant", raw["plant"], PLANT_MODELS))
+            if overrides:
+                base = parse_scenario(apply_overrides(base.to_dict(), overrides))
         samples = whole("samples", raw.get("samples", 1), 1, MAX_RUNS)
         seed = whole("seed", raw.get("seed", 0), 0, MAX_SEED)
         batch = whole("batch", raw["batch"], 1, 10_000) if "batch" in raw else None
@@ -277,22 +367,10 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None) -> Study:
     kinds = {axis: column_kind([label for label, _ in levels]) for axis, levels in grid.items()}
     kinds.update({key: "float" if kind != "choice" else column_kind(params) for key, (kind, params) in random.items()})
     base_dict = base.to_dict()
-    axes = list(grid)
-    runs, draws = [], [(_seed_of(seed, j), _draws(seed, j, random)) for j in range(samples)]
-    for i, point in enumerate(itertools.product(*grid.values())):
-        fixed: dict[str, Any] = {}
-        for _, assign in point:
-            fixed.update(assign)
-        for j, (run_seed, drawn) in enumerate(draws):
-            values = {**fixed, **drawn}
-            values.setdefault("seed", run_seed)
-            shown = ", ".join(f"{k}={column_value(v)}" for k, v in values.items())[:300]
-            scenario = _resolve(base_dict, values, f"study run ({shown})").to_dict()
-            parameters = {axis: column_value(label, kinds[axis]) for axis, (label, _) in zip(axes, point)}
-            parameters.update({k: column_value(v, kinds[k]) for k, v in drawn.items()})
-            runs.append(RunSpec(run_id(scenario), i, j, int(values["seed"]), parameters, scenario))
+    planned = build_plan(grid, random, samples, seed, MAX_SEED,
+                         lambda values, where: _resolve(base_dict, values, where).to_dict()) if plan else None
     return Study(name=name, description=description, base=base, samples=samples, seed=seed, overrides=tuple(overrides),
-                 batch=batch, grid=grid, random=random, pass_rule=pass_rule, runs=tuple(runs), source=dict(raw))
+                 batch=batch, grid=grid, random=random, pass_rule=pass_rule, source=dict(raw), kinds=kinds, plan=planned)
 
 
 def shipped_studies() -> list[str]:

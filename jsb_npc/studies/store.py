@@ -1,11 +1,23 @@
-"""A study's results on disk: a Parquet dataset `STUDY_DIR/runs/part-*.parquet`, one part per finished batch,
-each written to a temporary file and renamed into place (a kill leaves whole parts only), one row per run.
-Reading dedupes by run id (a batch retried after a lost worker, or flown twice by two clients, counts once)."""
+"""A study's files: its plan `STUDY_DIR/runs-plan.parquet` (every run, written before any flies) and its results,
+a Parquet dataset `STUDY_DIR/runs/part-*.parquet`, one row per run.
+
+The plan has one row per run: id, grid_point, sample, seed and every varied value (a column per grid axis and per
+random key, typed per column as the results are); its schema metadata holds the study as read and its resolved
+base scenario, from which any run's scenario is resolved again (`load_study(DIR).scenario(id)`,
+`jsb-npc run --study DIR --id ID`).
+
+Results: the client gathers finished rows and writes them as a part (to a temporary file, renamed into place: a
+kill leaves whole parts only) at least every FLUSH_S seconds; once LEVEL_PARTS parts of one level exist they are
+merged into one part of the next level (written first, then the merged ones removed), so a study of 10^6 runs
+keeps a few dozen files. Reading dedupes by run id (a batch retried after a lost worker, a kill between a merge's
+write and its removals, or two clients: each run counts once).
+"""
 
 from __future__ import annotations
 
 import hashlib
 import io
+import re
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -14,20 +26,33 @@ import pandas as pd
 from ..atomic import is_temporary, write_bytes_atomic
 from ..errors import UserError
 
-__all__ = ["RUNS_DIR", "write_part", "read_rows", "stored_ids", "load_study"]
+__all__ = ["RUNS_DIR", "PLAN_FILE", "write_part", "read_rows", "stored_ids", "load_study", "write_plan", "read_plan",
+           "plan_study", "study_scenario", "StudyTable", "compact_parts", "LEVEL_PARTS"]
 
 RUNS_DIR = "runs"
+PLAN_FILE = "runs-plan.parquet"
+#: parts of one level merged into one of the next
+LEVEL_PARTS = 16
+_RECIPE = b"jsb_npc.study"
+_LEVEL = re.compile(r"part-(?:L([0-9]+)-)?[0-9a-f]{16}\.parquet")
 
 
-def write_part(study_dir: Path, rows: Sequence[Mapping[str, Any]]) -> Path:
-    """Write one batch's rows as a Parquet part (atomically); returns its path."""
-    frame = pd.DataFrame(list(rows))
-    digest = hashlib.sha256("".join(str(r["id"]) for r in rows).encode()).hexdigest()[:16]
-    path = Path(study_dir) / RUNS_DIR / f"part-{digest}.parquet"
+def _part_path(study_dir: Path, ids: Sequence[str], level: int = 0) -> Path:
+    digest = hashlib.sha256("".join(str(i) for i in ids).encode()).hexdigest()[:16]
+    name = f"part-{digest}.parquet" if level == 0 else f"part-L{level}-{digest}.parquet"
+    return Path(study_dir) / RUNS_DIR / name
+
+
+def _write_frame(path: Path, frame: pd.DataFrame) -> Path:
     buffer = io.BytesIO()
     frame.to_parquet(buffer, index=False)
     write_bytes_atomic(path, buffer.getvalue())
     return path
+
+
+def write_part(study_dir: Path, rows: Sequence[Mapping[str, Any]]) -> Path:
+    """Write rows as one Parquet part (atomically); returns its path."""
+    return _write_frame(_part_path(study_dir, [r["id"] for r in rows]), pd.DataFrame(list(rows)))
 
 
 def _parts(study_dir: Path) -> list[Path]:
@@ -37,14 +62,41 @@ def _parts(study_dir: Path) -> list[Path]:
     return sorted(p for p in folder.glob("part-*.parquet") if not is_temporary(p.name))
 
 
+def _level(path: Path) -> int:
+    match = _LEVEL.fullmatch(path.name)
+    return int(match.group(1) or 0) if match else -1
+
+
+def _read_part(part: Path) -> pd.DataFrame:
+    try:
+        return pd.read_parquet(part)
+    except (OSError, ValueError) as exc:  # not ours, or damaged: say so
+        raise UserError(f"{part}: not a readable Parquet part ({type(exc).__name__}); remove it to go on") from None
+
+
+def compact_parts(study_dir: Path, every: int = LEVEL_PARTS) -> int:
+    """Merge each `every` parts of one level into one part of the next (the merged part written before the others
+    are removed: a kill in between leaves duplicate rows, which reading dedupes); returns the parts removed."""
+    removed, level = 0, 0
+    while True:
+        parts = _parts(study_dir)
+        same = [p for p in parts if _level(p) == level]
+        if len(same) >= every:
+            frame = pd.concat([_read_part(p) for p in same[:every]], ignore_index=True, sort=False)
+            frame = frame.drop_duplicates("id", keep="first").reset_index(drop=True)
+            _write_frame(_part_path(study_dir, list(frame["id"]), level + 1), frame)
+            for p in same[:every]:
+                p.unlink(missing_ok=True)
+            removed += every
+        elif any(_level(p) > level for p in parts):
+            level += 1
+        else:
+            return removed
+
+
 def read_rows(study_dir: Path) -> pd.DataFrame:
     """Every stored run, one row per id (the first part's row where a run was stored twice)."""
-    frames = []
-    for part in _parts(study_dir):
-        try:
-            frames.append(pd.read_parquet(part))
-        except (OSError, ValueError) as exc:  # not ours, or damaged: leave it out, say so
-            raise UserError(f"{part}: not a readable Parquet part ({type(exc).__name__}); remove it to go on") from None
+    frames = [_read_part(part) for part in _parts(study_dir)]
     if not frames:  # the columns every stored row has, so that an empty study reads as one
         return pd.DataFrame({"id": pd.Series(dtype=str), "grid_point": pd.Series(dtype="int64"),
                              "sample": pd.Series(dtype="int64"), "seed": pd.Series(dtype="int64"),
@@ -56,16 +108,150 @@ def read_rows(study_dir: Path) -> pd.DataFrame:
 
 def stored_ids(study_dir: Path) -> set[str]:
     """Ids of the runs already stored."""
-    return set(read_rows(study_dir)["id"].astype(str))
+    ids: set[str] = set()
+    for part in _parts(study_dir):  # the id column alone
+        try:
+            ids.update(pd.read_parquet(part, columns=["id"])["id"].astype(str))
+        except (OSError, ValueError, KeyError) as exc:
+            raise UserError(f"{part}: not a readable Parquet part ({type(exc).__name__}); remove it to go on") from None
+    return ids
 
 
-def load_study(study_dir: str | Path) -> pd.DataFrame:
+# the plan -----------------------------------------------------------------------------------------------------------
+def _arrow_type(kind: str):
+    import pyarrow as pa
+
+    return {"bool": pa.bool_(), "int": pa.int64(), "float": pa.float64()}.get(kind, pa.string())
+
+
+def plan_table(study):
+    """The study's plan as a pyarrow Table: id, grid_point, sample, seed, a column per grid axis and random key."""
+    import numpy as np
+    import pyarrow as pa
+
+    from ..toml_io import dumps_toml
+    from .spec import column_value
+
+    plan = study.plan
+    n_points = study.grid_points
+    columns = {"id": pa.array(plan.ids, type=pa.string()), "grid_point": pa.array(plan.grid_point),
+               "sample": pa.array(plan.sample), "seed": pa.array(plan.seed)}
+    points = pa.array(plan.grid_point)
+    for axis in study.grid:
+        kind = study.kinds[axis]
+        per_point = pa.array([study.point_cells(g)[axis] for g in range(n_points)], type=_arrow_type(kind))
+        columns[axis] = per_point.take(points)
+    samples = pa.array(plan.sample)
+    for key, (kind, params) in study.random.items():
+        draws = plan.draws[key]
+        if kind == "choice":
+            cells = pa.array([column_value(v, study.kinds[key]) for v in params], type=_arrow_type(study.kinds[key]))
+            columns[key] = cells.take(pa.array(draws)).take(samples)
+        else:
+            columns[key] = pa.array(np.asarray(draws, dtype=np.float64)).take(samples)
+    recipe = dumps_toml({"source": dict(study.source), "base": study.base.to_dict()})
+    return pa.table(columns).replace_schema_metadata({_RECIPE: recipe.encode()})
+
+
+def write_plan(study, study_dir: Path) -> Path:
+    """Write the study's plan (runs-plan.parquet) atomically, unless the same plan is there; returns its path."""
+    import pyarrow.parquet as pq
+
+    path = Path(study_dir) / PLAN_FILE
+    table = plan_table(study)
+    if path.is_file():
+        try:
+            old = pq.read_table(path)
+            if old.schema.metadata == table.schema.metadata and old.equals(table):
+                return path
+        except (OSError, ValueError):
+            pass
+    buffer = io.BytesIO()
+    pq.write_table(table, buffer)
+    write_bytes_atomic(path, buffer.getvalue())
+    return path
+
+
+def read_plan(study_dir: str | Path) -> pd.DataFrame:
+    """The plan of the study in `study_dir` as a DataFrame (one row per run)."""
+    path = Path(study_dir) / PLAN_FILE
+    if not path.is_file():
+        raise UserError(f"{str(study_dir)[:200]}: not a study folder (no {PLAN_FILE} in it)")
+    try:
+        return pd.read_parquet(path)
+    except (OSError, ValueError) as exc:
+        raise UserError(f"{path}: not a readable plan ({type(exc).__name__})") from None
+
+
+def plan_study(study_dir: str | Path):
+    """The Study of `study_dir` (without its plan: study.scenario_at resolves one run), from runs-plan.parquet."""
+    import pyarrow.parquet as pq
+
+    import tomllib
+
+    from ..scenario.schema import parse_scenario
+    from .spec import parse_study
+
+    path = Path(study_dir) / PLAN_FILE
+    if not path.is_file():
+        raise UserError(f"{str(study_dir)[:200]}: not a study folder (no {PLAN_FILE} in it)")
+    try:
+        metadata = pq.read_schema(path).metadata or {}
+    except (OSError, ValueError) as exc:
+        raise UserError(f"{path}: not a readable plan ({type(exc).__name__})") from None
+    if _RECIPE not in metadata:
+        raise UserError(f"{path}: not a jsb-npc study plan (no study in its metadata)")
+    recipe = tomllib.loads(metadata[_RECIPE].decode())
+    return parse_study(recipe["source"], base=parse_scenario(recipe["base"]), plan=False)
+
+
+def study_scenario(study_dir: str | Path, run_id: str):
+    """The resolved scenario of run `run_id` of the study in `study_dir` (checked: its id is `run_id`);
+    UserError in one line naming the id if the study has no such run."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+    import pyarrow.parquet as pq
+
+    from .plan import run_id as content_id
+
+    study = plan_study(study_dir)
+    shown = str(run_id)[:80]
+    table = pq.read_table(Path(study_dir) / PLAN_FILE, columns=["id", "grid_point", "sample"])
+    index = pc.index(table["id"], pa.scalar(run_id, type=pa.string())).as_py() if isinstance(run_id, str) else -1
+    if index < 0:
+        raise UserError(f"--id {shown!r}: no run of study {study.name!r} in {str(study_dir)[:200]} has this id "
+                        f"({table.num_rows:,} runs; their ids are the id column of {PLAN_FILE})")
+    scenario = study.scenario_at(table["grid_point"][index].as_py(), table["sample"][index].as_py())
+    if (got := content_id(scenario.to_dict())) != run_id:  # another version of the package resolves it otherwise
+        raise UserError(f"--id {shown!r}: this version of jsb-npc resolves that run to another scenario (id {got}); "
+                        "rerun the study with it")
+    return scenario
+
+
+class StudyTable(pd.DataFrame):
+    """A study's results (a pandas DataFrame) that knows its folder: `.scenario(id)` is a run's resolved scenario."""
+
+    _metadata = ["study_dir"]
+
+    @property
+    def _constructor(self):
+        return StudyTable
+
+    def scenario(self, run_id: str):
+        """The resolved scenario of run `run_id` (run_scenario on it reruns the run bit for bit)."""
+        return study_scenario(self.study_dir, run_id)
+
+
+def load_study(study_dir: str | Path) -> StudyTable:
     """A study's runs as a pandas DataFrame (one row per run: id, grid point, sample, seed, every varied parameter,
-    every metric with its unit in the name, status and pass), in grid point and sample order."""
+    every metric with its unit in the name, status and pass), in grid point and sample order; its `.scenario(id)`
+    is a run's resolved scenario."""
     study_dir = Path(study_dir)
-    if not (study_dir / RUNS_DIR).is_dir():
-        raise UserError(f"{str(study_dir)[:200]}: not a study folder (no {RUNS_DIR}/ in it)")
+    if not (study_dir / RUNS_DIR).is_dir() and not (study_dir / PLAN_FILE).is_file():
+        raise UserError(f"{str(study_dir)[:200]}: not a study folder (no {RUNS_DIR}/ or {PLAN_FILE} in it)")
     table = read_rows(study_dir)
     if {"grid_point", "sample"} <= set(table.columns):
         table = table.sort_values(["grid_point", "sample"], kind="stable").reset_index(drop=True)
-    return table
+    result = StudyTable(table)
+    result.study_dir = study_dir
+    return result

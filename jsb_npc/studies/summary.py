@@ -252,7 +252,7 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
         *([Paragraph(literal(study.description))] if study.description else []),
         Paragraph(f"Base scenario {literal(study.base.name)} on plant {study.base.plant.model}; {study.grid_points} grid "
                   f"point{'s' if study.grid_points != 1 else ''} x {study.samples} sample{'s' if study.samples != 1 else ''} "
-                  f"= {len(study.runs)} runs, seed {study.seed}; {n} stored, {flown} flown now in {wall_s:.1f} s"
+                  f"= {len(study)} runs, seed {study.seed}; {n} stored, {flown} flown now in {wall_s:.1f} s"
                   + (f" on {workers} workers" if flown else "") + ". A run passes when it ended ok"
                   + (f" and {literal(rule)}" if rule else "") + f". Passed: {passed} of {n} ({fmt(100 * passed / n if n else math.nan)} %, "
                   f"95 % Wilson interval {fmt(100 * lo)}-{fmt(100 * hi)} %)."),
@@ -273,8 +273,8 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
     worst = worst_runs(study, table)
     parameters = _parameters(study)
     blocks += [Heading(2, "Worst runs"),
-               Paragraph("Ranked by the largest e_max over its pass bound; runs that did not end ok first. Each run's "
-                         "scenario is `scenarios/<id>.toml` (`jsb-npc run` on it flies the run again, bit for bit)."),
+               Paragraph("Ranked by the largest e_max over its pass bound; runs that did not end ok first. `jsb-npc run "
+                         "--study DIR --id ID` flies a run again, bit for bit (`--print-scenario`: its scenario file)."),
                Table(["id", *(literal(p) for p in parameters), "status", *(f"e_max {o} (deg)" for o in outputs)],
                      [[f"`{r['id']}`", *(literal(parameter_text(r.get(p, ""))) for p in parameters), str(r["status"]),
                        *(fmt(r.get(f"e_max_{o}_deg", math.nan)) for o in outputs)] for _, r in worst.iterrows()])]
