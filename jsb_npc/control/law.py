@@ -77,6 +77,8 @@ def check_hurwitz(gains: Sequence[float], label: str = "gains") -> None:
     `gains` = (k_0, ..., k_r-1), r = len(gains).
     """
     coefficients = [1.0] + [float(k) for k in reversed(gains)]
+    if len(coefficients) <= 3 and all(math.isfinite(c) and c > 0.0 for c in coefficients):
+        return  # degree 1 or 2 (every law here): Hurwitz exactly when every coefficient is positive (Routh)
     roots = np.roots(coefficients)
     if not all(math.isfinite(k) for k in gains) or np.any(roots.real >= 0.0):
         raise ControllerError(

@@ -32,7 +32,7 @@ from typing import Iterator, NamedTuple, Sequence
 from tqdm import tqdm
 
 from ..errors import UserError
-from ..runs.meta import code_fingerprint
+from ..fingerprint import code_fingerprint
 from ..toml_io import dumps_toml
 from ..atomic import remove_stale_temporaries, write_text_atomic
 from .spec import Study, column_value
