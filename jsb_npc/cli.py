@@ -262,7 +262,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
     check_scheduler(args.scheduler)
     if args.workers is not None and args.scheduler is not None:
         raise UserError("--workers and --scheduler: give one (the cluster at --scheduler has its own workers)")
-    study = load_study_file(args.study)  # every run resolved and validated before anything is written
+    study = load_study_file(args.study)  # every run planned, each grid point validated, before anything is written
     check_output_dir(args.out)
     missing = run_study(study, Path(args.out), workers=args.workers, scheduler=args.scheduler, save_runs=args.save_runs).missing
     return 0 if missing == 0 else 1

@@ -206,7 +206,7 @@ def bench_study(runs: int, bare_full_us: float) -> dict[str, float]:
             outcome = run_study(study, Path(tmp), workers=workers, verbose=False)
             suffix = f"{workers}_worker{'s' if workers > 1 else ''}"
             out[f"study_runs_per_s_{suffix}"] = outcome.flown / outcome.flying_s  # batches in flight
-            out[f"study_end_to_end_runs_per_s_{suffix}"] = len(study.runs) / (time.perf_counter() - start)
+            out[f"study_end_to_end_runs_per_s_{suffix}"] = len(study) / (time.perf_counter() - start)
             # the share of the workers' time spent in runs (the rest: Dask's scheduling and transfers, each
             # worker's load of the core, the wait for the last batch)
             busy = load_study(outcome.folder)["wall_s"].sum()

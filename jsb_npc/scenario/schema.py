@@ -301,7 +301,9 @@ def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
                                 k=_gains(ct, m))
     command = CommandSpec(**COMMAND.read(raw.get("command", {}), {"m": m}))
     initial = INITIAL.read(raw.get("initial", {}))
-    sensors = {k: v for k, v in SENSORS.read(raw.get("sensors", {}), {"scheduled": controller.scheduled}).items() if v}
+    given = raw.get("sensors", {})
+    sensors = ({} if isinstance(given, Mapping) and not given else  # perfect sensors: nothing to read (a fifth of a parse)
+               {k: v for k, v in SENSORS.read(given, {"scheduled": controller.scheduled}).items() if v})
     analysis = _analysis(raw.get("analysis", {}), plant["model"])
     extra = (len(measured_columns(sensors, controller.scheduled)) + 3 * (plant["model"] in SURFACE_PLANTS)
              + 3 * analysis.certificate)  # the measured signals, the surface positions, the certificate

@@ -7,8 +7,10 @@ SeedSequence(seed, spawn_key=(j,)): the same draws and the same turbulence at ev
 so grid points are compared on the same realisations), and adding a key leaves the others' draws alone. A run's id
 is a hash of its resolved scenario (which holds its seed), so the same run has the same id in any study.
 
-Every run is resolved and validated when the study is read, before anything is flown or written: a study whose
-any run would be refused is refused in one line naming the key, its value and the run.
+The runs are planned in bulk when the study is read, before anything is flown or written (plan.build_plan): each
+grid point is validated with the random keys at both ends of their draws, and a study that would be refused there is
+refused in one line naming the grid point, the values and the key; every run's id is computed without resolving it.
+A Study holds the plan, not the runs: `Study.scenario(id)` resolves one, `Study.runs` every one (for small studies).
 """
 
 from __future__ import annotations

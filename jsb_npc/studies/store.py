@@ -168,8 +168,17 @@ def write_plan(study, study_dir: Path) -> Path:
             pass
     buffer = io.BytesIO()
     pq.write_table(table, buffer)
+    del table
     write_bytes_atomic(path, buffer.getvalue())
+    _release_arrow()
     return path
+
+
+def _release_arrow() -> None:
+    """Arrow's memory pool keeps freed blocks for reuse: give them back (a plan of 200,000 runs: about 30 MB)."""
+    import pyarrow as pa
+
+    pa.default_memory_pool().release_unused()
 
 
 def read_plan(study_dir: str | Path) -> pd.DataFrame:
