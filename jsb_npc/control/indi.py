@@ -11,11 +11,14 @@ same error dynamics as the other laws: the decoupling law's ds/dt = -s/h, i.e.
 Where y_0'' = a(x) + D u_0 exactly (the design model is the truth, no delay), u is the decoupling law's (Eq. 19);
 INDI does not use a(x), so drift errors do not enter. `filter_hz` > 0 low-passes the accelerations with a
 second-order Butterworth filter at the controller rate; `synchronised` passes the actuator positions through the
-same filter, so that the increment compares signals of the same age (Smeur et al.). The limits clip u.
+same filter and the same delay as the measured rates (per actuator the [sensors] delay of the rate of the axis it
+drives: aileron p, rudder r, elevator q), so that the increment compares signals of the same age (Sieberling et
+al.; Smeur et al.). The limits clip u.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -25,7 +28,10 @@ from ..aircraft.model import as_state, gradient, trig
 from .law import ControllerError, ControllerFailure, ControllerSettings
 from .oracle import SingularLaw, checked_solve
 
-__all__ = ["IndiSettings", "IndiController"]
+__all__ = ["IndiSettings", "IndiController", "INDI_AXES"]
+
+#: the body rate of the axis each control drives, whose measured derivative its position is synchronised with
+INDI_AXES = {"aileron": "p", "rudder": "r", "elevator": "q"}
 
 
 @dataclass(frozen=True)
@@ -60,18 +66,20 @@ class _LowPass:
 
 class IndiController:
     """The INDI law on an aircraft output map (relative degree 2 each); `observe` gives it the plant's measured
-    dx/dt and actuator positions before each `update`."""
+    dx/dt and actuator positions before each `update`; `delay_periods` (one per control) is the age of the
+    measured rate of the axis the control drives (periods), which synchronised positions are delayed by alike."""
 
     #: flown by the Python law driver (sim.drivers.run_python_law)
     compiled = None
     uncompiled_reason = "the INDI law"
 
     def __init__(self, output_map, settings: ControllerSettings, period_s: float,
-                 indi: IndiSettings = IndiSettings()) -> None:
+                 indi: IndiSettings = IndiSettings(), delay_periods: Sequence[int] = (0, 0, 0)) -> None:
         settings.validate(output_map.relative_degrees)
         if set(output_map.relative_degrees) != {2} or not hasattr(output_map, "index"):
             raise ControllerError("controller.law = 'indi': needs aircraft outputs of relative degree 2")
         self.output_map, self.settings, self.period_s, self.indi = output_map, settings, float(period_s), indi
+        self.delay_periods = tuple(int(d) for d in delay_periods)
         self.m = len(output_map.relative_degrees)
         self.relative_degrees = tuple(output_map.relative_degrees)
         gains = np.array(settings.gains, dtype=float)
@@ -87,6 +95,7 @@ class IndiController:
         hz = self.indi.filter_hz
         self._accelerations = _LowPass(hz, rate, self.m) if hz > 0 else None
         self._positions = _LowPass(hz, rate, self.m) if hz > 0 and self.indi.synchronised else None
+        self._aged = deque(maxlen=max(self.delay_periods) + 1) if self.indi.synchronised else None
 
     def observe(self, xdot: Sequence[float], positions: Sequence[float]) -> None:
         """The plant's measured dx/dt (7) and actuator positions (3, law rad) now."""
@@ -97,31 +106,46 @@ class IndiController:
         if self._xdot is None:
             raise ControllerError("the INDI law needs observe(dx/dt, positions) before each update")
         x = as_state(x)
-        command = np.asarray(command, dtype=float)
-        chain, _, D = self.output_map.lie(x)
-        e = chain[:, 0] - command[:, 0]
-        e_dot = chain[:, 1] - command[:, 1]
-        s = e_dot + self._k1 * e + self._k0 * self._x_s
-        nu = command[:, 2] - self._k1 * e_dot - self._k0 * e - s / self.settings.h
-        y0 = self._output_gradients(x) @ self._xdot
+        e, nu, D = self.error_dynamics(x, command, self._x_s)
+        y0 = self.output_accelerations(x, self._xdot)
         u0 = self._u0
+        if self._aged is not None:  # each position of its rate's age (the first held until then)
+            self._aged.append(u0)
+            newest = len(self._aged) - 1
+            u0 = np.array([self._aged[max(newest - d, 0)][j] for j, d in enumerate(self.delay_periods)])
         if self._accelerations is not None:
             y0 = self._accelerations(y0)
         if self._positions is not None:
             u0 = self._positions(u0)
-        try:
-            u = u0 + checked_solve(np.asarray(D, dtype=float), nu - y0)
-        except SingularLaw as exc:
-            raise ControllerFailure(f"indi law: D(x) is singular at this state ({exc})") from None
+        u = self.increment(u0, D, nu, y0)
         if self.settings.limits is not None:
             u = np.clip(u, [b[0] for b in self.settings.limits], [b[1] for b in self.settings.limits])
         self._x_s = self._x_s + self.period_s * e
         return u, e
 
-    def _output_gradients(self, x: np.ndarray) -> np.ndarray:
-        """grad(L_f c_i)(x) of the design model per output (m x 7): y_i'' = grad . dx/dt."""
+    def error_dynamics(self, x: np.ndarray, command: np.ndarray, x_s: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(e, nu, D) at state x (rad), command derivatives (m x 3) and integral states x_s: the errors, the
+        demanded output accelerations nu (rad/s^2) and the design model's D(x)."""
+        command = np.asarray(command, dtype=float)
+        chain, _, D = self.output_map.lie(x)
+        e = chain[:, 0] - command[:, 0]
+        e_dot = chain[:, 1] - command[:, 1]
+        s = e_dot + self._k1 * e + self._k0 * x_s
+        return e, command[:, 2] - self._k1 * e_dot - self._k0 * e - s / self.settings.h, np.asarray(D, dtype=float)
+
+    def output_accelerations(self, x: np.ndarray, xdot: np.ndarray) -> np.ndarray:
+        """y_0'' = grad(L_f c_i)(x) . dx/dt per output (rad/s^2), the design model's gradients."""
         d, trig_x = self.output_map.model.parameters, trig(x)
         rows = np.empty((self.m, 7))
         for i, k in enumerate(self.output_map.index):
             gradient(k, x, d, rows[i], trig_x)
-        return rows
+        return rows @ xdot
+
+    @staticmethod
+    def increment(u0: np.ndarray, D: np.ndarray, nu: np.ndarray, y0: np.ndarray) -> np.ndarray:
+        """u = u_0 + D^-1 (nu - y_0''), before the limits."""
+        try:
+            return u0 + checked_solve(D, nu - y0)
+        except SingularLaw as exc:
+            raise ControllerFailure(f"indi law: D(x) is singular at this state ({exc})") from None

@@ -15,6 +15,9 @@
   stores each batch once, and reading dedupes by id anyway.
 - The plan (every run's id, grid point, sample, seed and varied values) is `runs-plan.parquet`, written first:
   `jsb-npc run --study DIR --id ID` flies a run again from it, bit for bit.
+- A `[search]` (studies.search_run) runs after the Monte Carlo runs on the same cluster: its runs are not in the
+  plan (differential evolution picks them a generation at a time); the client resolves them for their ids and sends
+  them in the same batch form, and stores them as rows with origin "search" beside the plan's "monte-carlo" rows.
 - Nothing is written before the cluster answers: `--scheduler` is checked for its form (tcp://HOST:PORT, ...), then
   asked who it is with a bounded timeout (CONNECT_TIMEOUT_S), so a wrong address is one line, never a hang.
 - `--save-runs all`: a run's folder is written before its row, so a stored row always has its folder; a rerun
@@ -41,7 +44,7 @@ from ..errors import UserError
 from ..fingerprint import code_fingerprint
 from ..toml_io import dumps_toml
 from ..atomic import remove_stale_temporaries, write_text_atomic
-from .spec import Study, column_value
+from .spec import Study
 from .store import compact_parts, read_rows, stored_ids, write_part, write_plan
 from .tasks import fly_batch, fly_one, take_kept
 
@@ -198,23 +201,16 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[tuple[object
 def _batch(study: Study, base: dict, indices: Sequence[int]) -> dict:
     """A task's runs as plain data (tasks.fly_batch): the base, the assignments and cells of the grid points they
     use, and per run (id, grid point, sample, seed, draws, their cells)."""
-    plan = study.plan
-    runs, points = [], {}
-    for i in indices:
-        g, j = int(plan.grid_point[i]), int(plan.sample[i])
-        if g not in points:
-            points[g] = (study.point_values(g), study.point_cells(g))
-        drawn = study.drawn(j)
-        cells = {k: column_value(v, study.kinds[k]) for k, v in drawn.items()}
-        runs.append((plan.ids[i], g, j, int(plan.seed[i]), drawn, cells))
+    runs = [study.planned_run(i) for i in indices]
+    points = {g: (study.point_values(g), study.point_cells(g)) for g in dict.fromkeys(run[1] for run in runs)}
     return {"base": base, "points": points, "runs": runs}
 
 
 class StudyOutcome(NamedTuple):
-    """What run_study did: the study folder, the runs not flown (lost batches), the most severe runs' results
-    [(id, RunResult)], most severe first (as many as kept: `keep_worst`, or WORST_KEPT with --save-runs worst), the
-    table of the study's stored rows, the runs flown now and the seconds from the first batch submitted to the last
-    one stored (0 if none flew)."""
+    """What run_study did: the study folder, the runs not flown (lost batches, the search's too), the most severe
+    runs' results [(id, RunResult)], most severe first (as many as kept: `keep_worst`, or WORST_KEPT with
+    --save-runs worst), the table of the study's stored rows, the runs flown now and the seconds from the first
+    batch submitted to the last one stored (0 if none flew), and the search's outcome."""
 
     folder: Path
     missing: int
@@ -222,6 +218,8 @@ class StudyOutcome(NamedTuple):
     table: object
     flown: int = 0
     flying_s: float = 0.0
+    #: the worst-case search's SearchOutcome (studies.search), None without [search]
+    search: object = None
 
 
 def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler: str | None = None,
@@ -259,9 +257,17 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     flown = 0
     used_workers = workers or 0
     flying_s = 0.0
+    searched, connection = None, []
     with ExitStack() as stack:
-        if pending:  # the cluster first: nothing is written for a scheduler that does not answer
-            client, used_workers = stack.enter_context(_client(workers, scheduler))
+
+        def connect() -> tuple:  # (client, worker threads), the cluster started on first use
+            if not connection:
+                connection.append(stack.enter_context(_client(workers, scheduler)))
+            return connection[0]
+
+        # the cluster first: nothing is written for a scheduler that does not answer (a search may fly)
+        if pending or (study.search and scheduler):
+            client, used_workers = connect()
         study_dir.mkdir(parents=True, exist_ok=True)
         write_text_atomic(study_dir / "study.toml", dumps_toml(dict(study.source), header=f"Study {study.name} as read"))
         write_plan(study, study_dir)
@@ -324,6 +330,7 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                     for row in rows:
                         row["pass"] = study.passes(row)
                         row["code"] = code
+                        row["origin"] = "monte-carlo"
                     buffered.extend(row for row in rows if row["id"] not in done)  # not those flown for their folder
                     if len(buffered) >= flush_rows or time.perf_counter() - last_flush >= FLUSH_S:
                         flush()
@@ -338,6 +345,12 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                     future.cancel()
             flying_s = time.perf_counter() - flying
         table = _study_table(study, study_dir)
+        if study.search:  # after the Monte Carlo runs, beside which the summary puts its worst
+            from .search_run import run_searches
+
+            searched = run_searches(study, study_dir, connect, lambda n, w: batch_size(n, w, study.batch), save_runs,
+                                    code, verbose, table)
+            used_workers = connection[0][1] if connection else used_workers
         winners = _ranked_ids(study, table, by_severity, n_worst)
         if pending and keep == "worst":  # each worker's share, once; a worker that fails to answer: flown again
             for held in client.run(take_kept, token, winners, on_error="ignore").values():
@@ -348,8 +361,13 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
             save_run(result, study_dir / "worst", folder=run_id)
     _give_back_memory()  # the cluster's and the batches' memory, before the summary's figures
     wall = time.perf_counter() - started
-    paths = (write_summary(study, table, study_dir, wall_s=wall, workers=used_workers, flown=flown) if summary
-             else {"markdown": study_dir / "runs"})
+    if summary:
+        from .search_run import search_blocks
+
+        extra = search_blocks(study, searched, table) if searched else []
+        paths = write_summary(study, table, study_dir, wall_s=wall, workers=used_workers, flown=flown, extra=extra)
+    else:
+        paths = {"markdown": study_dir / "runs"}
     if verbose:
         passed = int(table["pass"].sum()) if "pass" in table else 0
         statuses = ", ".join(f"{n} {s}" for s, n in table["status"].value_counts().items()) or "none stored"
@@ -358,7 +376,8 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
         missing = f"; {total - len(table)} not flown (rerun to resume)" if len(table) < total else ""
         print(f"study {study.name}: {len(table)} of {total} runs ({statuses}); {passed} passed; {flown} flown in "
               f"{wall:.1f} s{rate}{missing}; wrote {paths['markdown']}", flush=True)
-    return StudyOutcome(study_dir, total - len(table), worst, table, flown, flying_s)
+    lost_searching = searched.lost if searched else 0  # a search's lost batches: a rerun goes on from there
+    return StudyOutcome(study_dir, total - len(table) + lost_searching, worst, table, flown, flying_s, searched)
 
 
 def _give_back_memory() -> None:

@@ -157,6 +157,11 @@ def build_plan(grid: Mapping[str, Sequence[tuple[Any, Mapping[str, Any]]]], rand
     """Every run's id, grid point, sample and seed, and the draws. `resolve(values, which)` is the resolved scenario
     (a dict) of the base with `values` set, or a one-line StudyError naming `which` and the key."""
     j = np.arange(samples, dtype=np.int64)
+    if not samples:  # no Monte Carlo (a study that is only a search): no run planned, nothing to validate here
+        empty = np.zeros(0, dtype=np.int64)
+        return Plan(ids=[], grid_point=empty, sample=empty, seed=empty,
+                    draws={k: np.zeros(0, dtype=np.int64 if kind == "choice" else np.float64)
+                           for k, (kind, _) in random.items()})
     draws = {key: draw_column(seed, j, zlib.crc32(key.encode()), kind, params)
              for key, (kind, params) in random.items()}
     seeds = run_seeds(seed, j, max_seed)

@@ -11,6 +11,8 @@ The runs are planned in bulk when the study is read, before anything is flown or
 grid point is validated with the random keys at both ends of their draws, and a study that would be refused there is
 refused in one line naming the grid point, the values and the key; every run's id is computed without resolving it.
 A Study holds the plan, not the runs: `Study.scenario(id)` resolves one, `Study.runs` every one (for small studies).
+A `[search]`'s runs are not planned (studies.search_run picks them as it goes; `Study.search_scenario(row)` resolves
+a stored one); the box's corners are resolved at every grid point when the study is read.
 """
 
 from __future__ import annotations
@@ -38,7 +40,10 @@ from .plan import run_id as run_id_of
 __all__ = ["shipped_studies", "Study", "RunSpec", "StudyError", "parse_study", "load_study_file", "run_id", "DISTRIBUTIONS",
            "MAX_RUNS", "column_value", "column_kind", "grid_labels", "RESERVED_COLUMNS", "is_reserved_column"]
 
-_TOP = ("name", "description", "base", "plant", "samples", "seed", "set", "batch", "grid", "random", "pass")
+_TOP = ("name", "description", "base", "plant", "samples", "seed", "set", "batch", "grid", "random", "pass", "pareto", "search")
+#: the metrics a `pareto` pair may name besides the per-output ones: the largest over the outputs, then run metrics
+PARETO_METRICS = ("e_max_deg", "e_max_from_1s_deg", "e_rms_deg", "alpha_max_deg", "nz_max_g", "t_at_limit_s",
+                  "speed_change_pct", "dV_end_pct", "qbar_min_psf", "certificate_gamma0_max")
 _PASS = ("e_max_deg", "e_max_from_1s_deg")
 #: a distribution per random variable: normal = [mean, std], uniform = [low, high], choice = [values...]
 DISTRIBUTIONS = ("normal", "uniform", "choice")
@@ -46,7 +51,7 @@ MAX_RUNS = 1_000_000
 #: the results table's own columns (engine and tasks.fly_batch write them): a grid axis may not take their names
 RESERVED_COLUMNS = ("id", "grid_point", "sample", "seed", "status", "detail", "pass", "code", "wall_s", "t_end_s",
                     "steps", "t_at_limit_s", "speed_change_pct", "V0_fps", "V_min_fps", "V_end_fps", "dV_end_pct",
-                    "qbar_min_psf", "nz_max_g")
+                    "qbar_min_psf", "nz_max_g", "alpha_max_deg", "origin", "generation")
 #: the per-output and per-control metric columns (runs.metrics.metrics_row) start so
 _RESERVED_PREFIXES = ("e_max_", "e_rms_", "u_max_", "surface_max_", "certificate_")
 
@@ -118,6 +123,10 @@ class Study:
     kinds: Mapping[str, str] = field(repr=False, default_factory=dict)
     #: every run's id, grid point, sample and seed, and the draws (plan.build_plan)
     plan: Plan | None = field(repr=False, default=None)
+    #: (x, y): two metrics, both minimised, whose trade the summary draws (`pareto = [x, y]`; () for none)
+    pareto: tuple[str, ...] = ()
+    #: the worst-case search ([search], studies.search.Search), or None
+    search: Any = None
 
     def __len__(self) -> int:
         return len(self.plan)
@@ -128,11 +137,7 @@ class Study:
 
     def point(self, grid_point: int) -> tuple[tuple[Any, Mapping[str, Any]], ...]:
         """The levels (label, assignments) of grid point `grid_point`, one per axis (the last axis fastest)."""
-        levels, rest = [], int(grid_point)
-        for axis in reversed(list(self.grid)):
-            rest, i = divmod(rest, len(self.grid[axis]))
-            levels.append(self.grid[axis][i])
-        return tuple(reversed(levels))
+        return _point_levels(self.grid, grid_point)
 
     def point_cells(self, grid_point: int) -> dict[str, Any]:
         """The grid axes' table cells of grid point `grid_point`."""
@@ -140,10 +145,7 @@ class Study:
 
     def point_values(self, grid_point: int) -> dict[str, Any]:
         """The keys grid point `grid_point` sets, in axis order."""
-        fixed: dict[str, Any] = {}
-        for _, assign in self.point(grid_point):
-            fixed.update(assign)
-        return fixed
+        return _point_values(self.grid, grid_point)
 
     def drawn(self, sample: int) -> dict[str, Any]:
         """Sample `sample`'s value of every random key."""
@@ -160,6 +162,14 @@ class Study:
         """The resolved scenario of run (grid_point, sample)."""
         return _resolve(self.base.to_dict(), self.values_at(grid_point, sample),
                         f"study grid point {grid_point} sample {sample}")
+
+    def planned_run(self, index: int) -> tuple:
+        """Run `index` (its position in the plan) as tasks.fly_batch takes it: (id, grid point, sample, seed, draws,
+        the draws' table cells)."""
+        g, j = int(self.plan.grid_point[index]), int(self.plan.sample[index])
+        drawn = self.drawn(j)
+        return (self.plan.ids[index], g, j, int(self.plan.seed[index]), drawn,
+                {k: column_value(v, self.kinds[k]) for k, v in drawn.items()})
 
     def values(self, index: int) -> dict[str, Any]:
         """Every key run `index` (its position in the plan) sets on the base: the grid point's, the draws, the seed."""
@@ -184,6 +194,25 @@ class Study:
         scenario = _resolve(self.base.to_dict(), self.values(index), f"study run {run_id}")
         if (got := run_id_of(scenario.to_dict())) != run_id:  # a changed package, or a bug: never the wrong run
             raise StudyError(f"run {run_id}: its scenario resolves to id {got} with this version of the package")
+        return scenario
+
+    def search_scenario(self, row: Mapping[str, Any]) -> Scenario:
+        """The resolved scenario of a stored search row (a run not in the plan: its grid point, seed and searched
+        values from the row), checked: its id is the row's; StudyError naming the id otherwise."""
+        drawn = {}
+        for key, kind, params in zip(self.search.keys, self.search.kinds, self.search.params):
+            cell = row[key]
+            if kind == "uniform":
+                drawn[key] = float(cell)
+            else:
+                column = column_kind(params)
+                drawn[key] = next(p for p in params if column_value(p, column) == cell)
+        values = {**self.point_values(int(row["grid_point"])), **drawn}
+        values.setdefault("seed", int(row["seed"]))
+        scenario = _resolve(self.base.to_dict(), values, f"search run {row['id']}")
+        if (got := run_id_of(scenario.to_dict())) != row["id"]:
+            raise StudyError(f"--id {str(row['id'])[:80]!r}: this version of jsb-npc resolves that search run to "
+                             f"another scenario (id {got}); rerun the study with it")
         return scenario
 
     def parameters(self, index: int) -> dict[str, Any]:
@@ -223,6 +252,23 @@ class Study:
                 if not value <= bound:  # NaN fails
                     return False
         return True
+
+
+def _point_levels(grid: Mapping[str, tuple], grid_point: int) -> tuple[tuple[Any, Mapping[str, Any]], ...]:
+    """The levels (label, assignments) of grid point `grid_point`, one per axis (the last axis fastest)."""
+    levels, rest = [], int(grid_point)
+    for axis in reversed(list(grid)):
+        rest, i = divmod(rest, len(grid[axis]))
+        levels.append(grid[axis][i])
+    return tuple(reversed(levels))
+
+
+def _point_values(grid: Mapping[str, tuple], grid_point: int) -> dict[str, Any]:
+    """The keys grid point `grid_point` sets, in axis order."""
+    fixed: dict[str, Any] = {}
+    for _, assign in _point_levels(grid, grid_point):
+        fixed.update(assign)
+    return fixed
 
 
 def _distribution(key: str, value: Any) -> tuple[str, tuple]:
@@ -345,7 +391,9 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None, base: Scenar
                 base = base.for_plant(choice("plant", raw["plant"], PLANT_MODELS))
             if overrides:
                 base = parse_scenario(apply_overrides(base.to_dict(), overrides))
-        samples = whole("samples", raw.get("samples", 1), 1, MAX_RUNS)
+        # with a [search] the Monte Carlo samples are optional (0 by default: the search is the study)
+        samples = whole("samples", raw.get("samples", 0 if "search" in raw else 1), 0 if "search" in raw else 1,
+                        MAX_RUNS)
         seed = whole("seed", raw.get("seed", 0), 0, MAX_SEED)
         batch = whole("batch", raw["batch"], 1, 10_000) if "batch" in raw else None
         grid = _grid(raw.get("grid", {}))
@@ -355,6 +403,12 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None, base: Scenar
         random = {key: _distribution(key, value) for key, value in random_raw.items()}
         pass_raw = table("pass", raw.get("pass", {}), _PASS)
         pass_rule = {k: per_output(f"pass.{k}", v, len(base.outputs), positive=True) for k, v in pass_raw.items()}
+        pareto = _pareto(raw.get("pareto"), base.outputs)
+        search = None
+        if "search" in raw:
+            from .search import parse_search
+
+            search = parse_search(raw["search"], random, base.outputs, seed, samples)
     except ScenarioError as exc:
         raise StudyError(str(exc)) from None
     grid_keys = [k for levels in grid.values() for _, assign in levels for k in assign]
@@ -363,16 +417,38 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None, base: Scenar
         raise StudyError(f"random.{both[0]!r}: also a grid axis; vary a key one way")
     _check_axis_names(grid, random)
     n_points = math.prod(len(levels) for levels in grid.values())  # before building any of them
-    if n_points * samples > MAX_RUNS:
-        raise StudyError(f"{n_points:,} grid points x {samples} samples = {n_points * samples:,} runs; allowed at "
+    per_point = samples + (search.budget if search else 0)
+    if n_points * per_point > MAX_RUNS:
+        what = f"({samples} samples + a search budget of {search.budget})" if search else f"{samples} samples"
+        raise StudyError(f"{n_points:,} grid points x {what} = {n_points * per_point:,} runs; allowed at "
                          f"most {MAX_RUNS:,}")
     kinds = {axis: column_kind([label for label, _ in levels]) for axis, levels in grid.items()}
     kinds.update({key: "float" if kind != "choice" else column_kind(params) for key, (kind, params) in random.items()})
     base_dict = base.to_dict()
     planned = build_plan(grid, random, samples, seed, MAX_SEED,
                          lambda values, where: _resolve(base_dict, values, where).to_dict()) if plan else None
+    if search and plan:  # the search box's corners at every grid point, refused as a run would be
+        for g in range(n_points):
+            for corner in search.corners():
+                values = {**_point_values(grid, g), **corner}
+                values.setdefault("seed", search.run_seed)
+                shown = ", ".join(f"{k}={column_value(v)}" for k, v in values.items())[:300]
+                _resolve(base_dict, values, f"search run ({shown})")
     return Study(name=name, description=description, base=base, samples=samples, seed=seed, overrides=tuple(overrides),
-                 batch=batch, grid=grid, random=random, pass_rule=pass_rule, source=dict(raw), kinds=kinds, plan=planned)
+                 batch=batch, grid=grid, random=random, pass_rule=pass_rule, source=dict(raw), kinds=kinds, plan=planned,
+                 pareto=pareto, search=search)
+
+
+def _pareto(value: Any, outputs: Sequence[str]) -> tuple[str, ...]:
+    """`pareto = [x, y]`: two different metrics of PARETO_METRICS or e_max_<o>_deg, e_max_from_1s_<o>_deg,
+    e_rms_<o>_deg of the base's outputs; () where the key is absent."""
+    if value is None:
+        return ()
+    allowed = PARETO_METRICS + tuple(f"{m}_{o}_deg" for m in ("e_max", "e_max_from_1s", "e_rms") for o in outputs)
+    if (not isinstance(value, list) or len(value) != 2 or value[0] == value[1]
+            or not all(isinstance(v, str) and v in allowed for v in value)):
+        raise StudyError(f"pareto: expected two different metrics [x, y] of {', '.join(allowed)}; got {value!r}"[:600])
+    return tuple(value)
 
 
 def shipped_studies() -> list[str]:

@@ -103,6 +103,8 @@ def read_rows(study_dir: Path) -> pd.DataFrame:
                              "status": pd.Series(dtype=str), "detail": pd.Series(dtype=str),
                              "pass": pd.Series(dtype=bool)})
     table = pd.concat(frames, ignore_index=True, sort=False)
+    if "generation" in table:  # a search's rows only (studies.search): whole numbers, none on Monte Carlo rows
+        table["generation"] = table["generation"].astype("Int64")
     return table.drop_duplicates("id", keep="first").reset_index(drop=True)
 
 
@@ -227,14 +229,31 @@ def study_scenario(study_dir: str | Path, run_id: str):
     shown = str(run_id)[:80]
     table = pq.read_table(Path(study_dir) / PLAN_FILE, columns=["id", "grid_point", "sample"])
     index = pc.index(table["id"], pa.scalar(run_id, type=pa.string())).as_py() if isinstance(run_id, str) else -1
+    if index < 0 and study.search is not None and isinstance(run_id, str):  # a search run: not planned, stored
+        row = _stored_row(study_dir, run_id)
+        if row is not None and row.get("origin") == "search":
+            return study.search_scenario(row)
     if index < 0:
         raise UserError(f"--id {shown!r}: no run of study {study.name!r} in {str(study_dir)[:200]} has this id "
-                        f"({table.num_rows:,} runs; their ids are the id column of {PLAN_FILE})")
+                        f"({table.num_rows:,} runs; their ids are the id column of {PLAN_FILE}"
+                        + (", a search's the id column of its stored rows with origin search)" if study.search else ")"))
     scenario = study.scenario_at(table["grid_point"][index].as_py(), table["sample"][index].as_py())
     if (got := content_id(scenario.to_dict())) != run_id:  # another version of the package resolves it otherwise
         raise UserError(f"--id {shown!r}: this version of jsb-npc resolves that run to another scenario (id {got}); "
                         "rerun the study with it")
     return scenario
+
+
+def _stored_row(study_dir: str | Path, run_id: str) -> dict | None:
+    """The stored row of run `run_id` (the first part's, as read_rows takes it), None if none is stored."""
+    for part in _parts(Path(study_dir)):
+        try:
+            found = pd.read_parquet(part, filters=[("id", "==", run_id)])
+        except (OSError, ValueError) as exc:
+            raise UserError(f"{part}: not a readable Parquet part ({type(exc).__name__}); remove it to go on") from None
+        if len(found):
+            return found.iloc[0].to_dict()
+    return None
 
 
 class StudyTable(pd.DataFrame):
