@@ -186,6 +186,33 @@ def test_a_resumed_search_replays_its_stored_runs_and_ends_with_the_same_rows(tm
     assert engine.run_study(study, tmp_path / "a", verbose=False, summary=False).search.replayed == 40 and not flown
 
 
+def test_a_search_run_is_flown_again_from_the_study_folder_by_its_id(tmp_path, in_process_cluster, capsys):
+    """A search's runs are not in runs-plan.parquet: `load_study(DIR).scenario(id)` and `jsb-npc run --study DIR
+    --id ID` find them in the stored rows (grid point, seed, searched values), the same scenario the worker flew."""
+    import tomllib
+
+    from jsb_npc.cli import main
+    from jsb_npc.scenario.schema import parse_scenario
+    from jsb_npc.studies.plan import run_id
+
+    study = parse_study(_study(search={"budget": 10}, grid={"controller.scheduled": [False, True]},
+                               random={"plant.derivative_scale.n_dr": {"uniform": list(DAMPING)},
+                                       "controller.q0": {"choice": [1.0, 100.0]}}))
+    outcome = engine.run_study(study, tmp_path, verbose=False, summary=False)
+    table = load_study(outcome.folder)
+    assert set(table["origin"]) == {"search"} and len(table) == len(outcome.search.ids)
+    row = table.sort_values("id").iloc[-1]
+    scenario = table.scenario(row["id"])
+    again = metrics_row(run_scenario(scenario))
+    assert all(row[k] == v or (pd.isna(row[k]) and pd.isna(v)) for k, v in again.items() if k != "wall_s")
+    assert main(["run", "--study", str(outcome.folder), "--id", row["id"], "--print-scenario"]) == 0
+    printed = parse_scenario(tomllib.loads(capsys.readouterr().out))
+    assert run_id(printed.to_dict()) == row["id"] == run_id(scenario.to_dict())
+    with pytest.raises(Exception, match="no run of study 'w'.*search's the id column") as caught:
+        table.scenario("0123456789abcdef")
+    assert "\n" not in str(caught.value)
+
+
 def test_another_seed_is_another_search():
     def sequence(seed):
         study = parse_study(_study(search={"budget": 20, "seed": seed}))

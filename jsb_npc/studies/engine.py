@@ -5,10 +5,19 @@
   uses a running cluster instead (`dask scheduler` / `dask worker`, dask-jobqueue, dask-kubernetes).
 - Batches: runs are grouped so that each task is long beside its scheduling cost and there are at least eight
   tasks per worker for balance (at most 32 runs a task; `batch` in the study file sets it).
-- Results: the client writes each finished batch as one Parquet part (temporary file, then rename), so a killed
-  study loses only the batches in flight; a rerun skips the ids already stored. Dask retries the tasks of a worker
-  that died elsewhere; the client writes each batch once, and reading dedupes by id anyway.
-- Each run's resolved scenario is written to `scenarios/<id>.toml` first: `jsb-npc run` on it flies the same run.
+- Tasks: the client submits a bounded window of them (IN_FLIGHT_PER_WORKER per worker) and one more as each
+  finishes, so it holds a few batches, not the whole study; each carries the base scenario, its grid points'
+  assignments and its runs' draws, and the worker resolves the runs itself (tasks.resolve_run).
+- Results: the client gathers finished rows and writes them as one Parquet part (temporary file, then rename) at the
+  first batch, then whenever it holds 1/FLUSHES_PER_STUDY of the study or FLUSH_S have passed; parts are merged by
+  level (store.compact_parts). A killed study loses only the batches in flight and the rows gathered since the last
+  part; a rerun skips the ids already stored. Dask retries the tasks of a worker that died elsewhere; the client
+  stores each batch once, and reading dedupes by id anyway.
+- The plan (every run's id, grid point, sample, seed and varied values) is `runs-plan.parquet`, written first:
+  `jsb-npc run --study DIR --id ID` flies a run again from it, bit for bit.
+- A `[search]` (studies.search_run) runs after the Monte Carlo runs on the same cluster: its runs are not in the
+  plan (differential evolution picks them a generation at a time); the client resolves them for their ids and sends
+  them in the same batch form, and stores them as rows with origin "search" beside the plan's "monte-carlo" rows.
 - Nothing is written before the cluster answers: `--scheduler` is checked for its form (tcp://HOST:PORT, ...), then
   asked who it is with a bounded timeout (CONNECT_TIMEOUT_S), so a wrong address is one line, never a hang.
 - `--save-runs all`: a run's folder is written before its row, so a stored row always has its folder; a rerun
@@ -32,11 +41,11 @@ from typing import Iterator, NamedTuple, Sequence
 from tqdm import tqdm
 
 from ..errors import UserError
-from ..runs.meta import code_fingerprint
+from ..fingerprint import code_fingerprint
 from ..toml_io import dumps_toml
 from ..atomic import remove_stale_temporaries, write_text_atomic
-from .spec import RunSpec, Study
-from .store import read_rows, stored_ids, write_part
+from .spec import Study
+from .store import compact_parts, read_rows, stored_ids, write_part, write_plan
 from .tasks import fly_batch, fly_one, take_kept
 
 __all__ = ["run_study", "StudyOutcome", "SAVE_RUNS", "batch_size", "check_scheduler", "check_workers", "WORST_KEPT",
@@ -46,6 +55,13 @@ SAVE_RUNS = ("none", "worst", "all")
 #: run folders kept by --save-runs worst
 WORST_KEPT = 5
 _MAX_BATCH = 32
+#: tasks submitted per worker ahead of those finished (Dask's own advice for many tasks: a bounded queue, so that
+#: the client holds the batches of a few tasks, not of the whole study)
+IN_FLIGHT_PER_WORKER = 4
+#: rows gathered before they are written as one part (a study writes about this many parts before merging), and
+#: the seconds after which gathered rows are written anyway (what a kill -9 can lose beside the batches in flight)
+FLUSHES_PER_STUDY = 64
+FLUSH_S = 2.0
 #: tasks per worker: the last one decides when a study ends, so several keep the workers' loads even (a task of 10
 #: 10-s runs is about 1 s; Dask's own cost about 2 ms a task, measured)
 TASKS_PER_WORKER = 8
@@ -182,19 +198,12 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[tuple[object
         cluster.close()
 
 
-def _item(run: RunSpec) -> dict:
-    return {"id": run.id, "grid_point": run.grid_point, "sample": run.sample, "seed": run.seed,
-            "parameters": dict(run.parameters), "scenario": dict(run.scenario)}
-
-
-def _write_scenarios(study_dir: Path, runs: Sequence[RunSpec]) -> None:
-    folder = study_dir / "scenarios"
-    folder.mkdir(parents=True, exist_ok=True)
-    for run in runs:
-        path = folder / f"{run.id}.toml"
-        if not path.is_file():
-            write_text_atomic(path, dumps_toml(dict(run.scenario), header=f"Run {run.id} of a study: jsb-npc run {path.name} "
-                                               "flies it again, bit for bit"))
+def _batch(study: Study, base: dict, indices: Sequence[int]) -> dict:
+    """A task's runs as plain data (tasks.fly_batch): the base, the assignments and cells of the grid points they
+    use, and per run (id, grid point, sample, seed, draws, their cells)."""
+    runs = [study.planned_run(i) for i in indices]
+    points = {g: (study.point_values(g), study.point_cells(g)) for g in dict.fromkeys(run[1] for run in runs)}
+    return {"base": base, "points": points, "runs": runs}
 
 
 class StudyOutcome(NamedTuple):
@@ -230,10 +239,10 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     started = time.perf_counter()
     study_dir = Path(out_dir) / study.name
     done = stored_ids(study_dir)
-    runs = study.runs
-    refold = _without_folder(study_dir, runs, done) if save_runs == "all" else set()
-    pending = [r for r in runs if r.id not in done or r.id in refold]
-    total = len(runs)
+    ids = study.ids
+    refold = _without_folder(study_dir, ids, done) if save_runs == "all" else set()
+    pending = [i for i, run_id in enumerate(ids) if run_id not in done or run_id in refold]
+    total = len(ids)
     if verbose and len(pending) < total + len(refold):
         again = f" ({len(refold)} stored without their run folder, flown again for it)" if refold else ""
         print(f"study {study.name}: resumed: {total - len(pending) + len(refold)} of {total} done, "
@@ -261,7 +270,7 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
             client, used_workers = connect()
         study_dir.mkdir(parents=True, exist_ok=True)
         write_text_atomic(study_dir / "study.toml", dumps_toml(dict(study.source), header=f"Study {study.name} as read"))
-        _write_scenarios(study_dir, runs)
+        write_plan(study, study_dir)
         for folder in ("run-folders", "worst"):  # the temporary folders of writers killed meanwhile
             remove_stale_temporaries(study_dir / folder)
         if pending:
@@ -270,14 +279,44 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
             flying = time.perf_counter()
             size = batch_size(len(pending), used_workers, study.batch)
             batches = [pending[i:i + size] for i in range(0, len(pending), size)]
-            futures = {client.submit(fly_batch, [_item(r) for r in batch], keep, rule, pure=False,
-                                     key=f"jsb-npc-{study.name}-{batch[0].id}-{len(batch)}"): batch for batch in batches}
+            base = study.base.to_dict()
+            window = max(4, IN_FLIGHT_PER_WORKER * used_workers)  # tasks submitted ahead of the finished ones
+            queue = iter(batches)
+            futures: dict = {}
+
+            def submit() -> bool:
+                batch = next(queue, None)
+                if batch is None:
+                    return False
+                future = client.submit(fly_batch, _batch(study, base, batch), keep, rule, pure=False,
+                                       key=f"jsb-npc-{study.name}-{ids[batch[0]]}-{len(batch)}")
+                futures[future] = batch
+                running.add(future)
+                return True
+
+            running = as_completed([], loop=client.loop)
+            for _ in range(window):
+                if not submit():
+                    break
             bar = tqdm(total=len(pending), desc=study.name, unit="run", disable=None if verbose else True,
                        dynamic_ncols=True)
             failed = 0
+            buffered: list[dict] = []
+            flush_rows = max(1, total // FLUSHES_PER_STUDY)
+            last_flush = -math.inf
+
+            def flush() -> None:
+                nonlocal last_flush
+                if buffered:
+                    write_part(study_dir, buffered)
+                    buffered.clear()
+                    compact_parts(study_dir)
+                last_flush = time.perf_counter()
+
             try:
-                for future in as_completed(list(futures), loop=client.loop):
+                for future in running:
                     batch = futures.pop(future)
+                    submit()
                     try:
                         rows, results = future.result()
                     except Exception as exc:  # noqa: BLE001 - a batch Dask gave up on (its workers kept dying)
@@ -292,14 +331,15 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                         row["pass"] = study.passes(row)
                         row["code"] = code
                         row["origin"] = "monte-carlo"
-                    new_rows = [row for row in rows if row["id"] not in done]  # not those flown for their folder
-                    if new_rows:
-                        write_part(study_dir, new_rows)
+                    buffered.extend(row for row in rows if row["id"] not in done)  # not those flown for their folder
+                    if len(buffered) >= flush_rows or time.perf_counter() - last_flush >= FLUSH_S:
+                        flush()
                     flown += len(rows)
                     failed += sum(not row["pass"] for row in rows)
                     bar.set_postfix(failed=failed, refresh=False)
                     bar.update(len(rows))
             finally:
+                flush()  # what finished is stored, also when interrupted
                 bar.close()
                 for future in futures:
                     future.cancel()
@@ -315,11 +355,11 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
         if pending and keep == "worst":  # each worker's share, once; a worker that fails to answer: flown again
             for held in client.run(take_kept, token, winners, on_error="ignore").values():
                 kept.update(held)
-    scenarios = {r.id: r.scenario for r in runs}
-    worst = [(run_id, kept[run_id] if run_id in kept else fly_one(dict(scenarios[run_id]))) for run_id in winners]
+    worst = [(run_id, kept[run_id] if run_id in kept else fly_one(study.scenario(run_id))) for run_id in winners]
     if save_runs == "worst":
         for run_id, result in worst:
             save_run(result, study_dir / "worst", folder=run_id)
+    _give_back_memory()  # the cluster's and the batches' memory, before the summary's figures
     wall = time.perf_counter() - started
     if summary:
         from .search_run import search_blocks
@@ -340,16 +380,37 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     return StudyOutcome(study_dir, total - len(table) + lost_searching, worst, table, flown, flying_s, searched)
 
 
-def _without_folder(study_dir: Path, runs: Sequence[RunSpec], done: set[str]) -> set[str]:
+def _give_back_memory() -> None:
+    """Return freed memory to the system: Arrow's pool's unused blocks and, on glibc, the C heap's free pages
+    (the cluster, the batches in flight and the parts written leave them; a client of 20,000 runs peaked 80 MB
+    lower with this, measured)."""
+    import ctypes
+    import gc
+
+    gc.collect()
+    try:
+        import pyarrow as pa
+
+        pa.default_memory_pool().release_unused()
+    except (ImportError, AttributeError):
+        pass
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass  # not glibc
+
+
+def _without_folder(study_dir: Path, ids: Sequence[str], done: set[str]) -> set[str]:
     """Ids of this study's stored runs whose run folder (`run-folders/<id>/`) is missing."""
     folder = study_dir / "run-folders"
-    return {r.id for r in runs if r.id in done and not (folder / r.id).is_dir()}
+    present = {p.name for p in folder.iterdir()} if folder.is_dir() else set()
+    return {run_id for run_id in ids if run_id in done and run_id not in present}
 
 
 def _study_table(study: Study, study_dir: Path):
     """The stored rows of this study's runs (a folder may hold rows of an earlier version of the study too)."""
     table = read_rows(study_dir)
-    return table[table["id"].isin({r.id for r in study.runs})].reset_index(drop=True)
+    return table[table["id"].isin(set(study.ids))].reset_index(drop=True)
 
 
 def _ranked_ids(study: Study, table, by_severity, n: int) -> list[str]:

@@ -6,11 +6,15 @@ The client drives the searches: each runs scipy's solver in a thread of its own 
 hands the generation to the client and waits; the client answers from the stored rows or flies what is missing as
 one map of batch tasks, writes each batch as a Parquet part as it finishes, and answers when the generation is
 complete. All disk and Dask work is in the calling thread.
+
+A search's runs are not in the study's plan (runs-plan.parquet): DE picks their values as it goes. The client
+resolves each (a generation at a time) for its id, then sends it in the plan's batch form (tasks.fly_batch: the
+base, the grid point's keys, the run's values and seed), so the workers resolve it again as they do the plan's.
+`jsb-npc run --study DIR --id ID` finds a search run in the stored rows (Study.search_scenario).
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 import queue
 import threading
@@ -22,6 +26,7 @@ import numpy as np
 
 from .search import PENALTY, SEARCH_STREAM, SEVERITY, Search, badness
 from .spec import _resolve, column_kind, column_value, run_id
+from .tasks import fly_batch
 
 __all__ = ["SearchOutcome", "run_searches", "comparison", "search_blocks", "WIDENING"]
 
@@ -34,38 +39,49 @@ _SEARCHES_AT_ONCE = 64  # solver threads alive at once (each only waits for its 
 
 def _points(study) -> list[tuple[dict[str, Any], dict[str, Any]]]:
     """Per grid point: (the keys it sets, its axis values as table cells)."""
-    kinds = {axis: column_kind([label for label, _ in levels]) for axis, levels in study.grid.items()}
-    out = []
-    for point in itertools.product(*study.grid.values()):
-        fixed: dict[str, Any] = {}
-        for _, assign in point:
-            fixed.update(assign)
-        cells = {axis: column_value(label, kinds[axis]) for axis, (label, _) in zip(study.grid, point)}
-        out.append((fixed, cells))
-    return out
+    return [(study.point_values(g), study.point_cells(g)) for g in range(study.grid_points)]
 
 
 class _Resolver:
-    """Runs of a search: DE's vectors at a grid point as resolved scenarios, ids and table cells."""
+    """Runs of a search: DE's vectors at a grid point as resolved runs (their ids), and as fly_batch's tasks.
+
+    A search's runs are not in the study's plan (DE chooses their values as it goes); the client resolves each one
+    (a generation at a time: a few ms a run) for its id, which says whether it is stored already, and sends the
+    workers the same batch form as the plan's runs (the base, the grid point's keys, the run's values and seed), from
+    which they resolve it again: the same scenario, so the same id."""
 
     def __init__(self, study):
-        self.study, self.search, self._resolve = study, study.search, _resolve
+        self.study, self.search = study, study.search
         self.base = study.base.to_dict()
         self.points = _points(study)
         random = study.random
         self.kinds = {k: "float" if kind != "choice" else column_kind(p) for k, (kind, p) in random.items()}
 
     def item(self, grid_point: int, sample: int, x: Sequence[float]) -> dict:
-        """fly_batch's item of DE's vector x at a grid point (`sample`: the evaluation's index in its search)."""
-        fixed, cells = self.points[grid_point]
+        """DE's vector x at a grid point (`sample`: the evaluation's index in its search) as a run: its id, grid
+        point, sample, seed, the searched keys' values and their table cells, and its resolved scenario."""
+        fixed, _ = self.points[grid_point]
         drawn = self.search.values(x)
         values = {**fixed, **drawn}
         values.setdefault("seed", self.search.run_seed)
         shown = ", ".join(f"{k}={column_value(v)}" for k, v in values.items())[:300]
-        scenario = self._resolve(self.base, values, f"search run ({shown})").to_dict()
-        parameters = {**cells, **{k: column_value(v, self.kinds[k]) for k, v in drawn.items()}}
+        scenario = _resolve(self.base, values, f"search run ({shown})").to_dict()
         return {"id": run_id(scenario), "grid_point": grid_point, "sample": sample, "seed": int(values["seed"]),
-                "parameters": parameters, "scenario": scenario}
+                "drawn": drawn, "cells": {k: column_value(v, self.kinds[k]) for k, v in drawn.items()},
+                "scenario": scenario}
+
+    def planned(self, index: int) -> dict:
+        """The study's planned (Monte Carlo) run `index` as an item (no scenario: the worker resolves it)."""
+        run, g, j, seed, drawn, cells = self.study.planned_run(index)
+        return {"id": run, "grid_point": g, "sample": j, "seed": seed, "drawn": drawn, "cells": cells}
+
+    def batch(self, items: Sequence[Mapping[str, Any]]) -> dict:
+        """tasks.fly_batch's task of these items: the base, their grid points' keys and cells, and per run (id,
+        grid point, sample, seed, values, their cells)."""
+        points = {g: self.points[g] for g in dict.fromkeys(item["grid_point"] for item in items)}
+        return {"base": self.base, "points": points,
+                "runs": [(item["id"], item["grid_point"], item["sample"], item["seed"], item["drawn"], item["cells"])
+                         for item in items]}
 
 
 class _Stopped(Exception):
@@ -210,7 +226,8 @@ def run_searches(study, study_dir: Path, connect: Callable[[], tuple], batch_siz
         # unique per search and generation: two grid points that resolve to the same run fly it each
         keys = [f"jsb-npc-{study.name}-search-{point.grid_point}-{generation}-{batch[0]['id']}-{len(batch)}"
                 for batch in batches]
-        for batch, future in zip(batches, client.map(fly_batch_of, batches, keep=keep, pure=False, key=keys)):
+        tasks = [resolver.batch(batch) for batch in batches]
+        for batch, future in zip(batches, client.map(fly_batch, tasks, keep=keep, pure=False, key=keys)):
             futures[future] = (point, generation, batch)
             future.add_done_callback(lambda f: events.put(("batch", f, None)))
 
@@ -280,38 +297,30 @@ def _keep_worst(study, study_dir: Path, connect, compared, search_items: Mapping
     budget (flown once more for their histories, as one map, unless their folder is there), without the figure."""
     from ..runs.folder import save_run
 
-    runs = {r.id: r for r in study.runs}
+    resolver = _Resolver(study)
+    planned = set(study.ids)
     items = {}
     for _, row in compared.iterrows():
         point = int(row["grid_point"])
         if isinstance(row["search_id"], str) and point in search_items:
             items[row["search_id"]] = search_items[point]
-        if isinstance(row["mc_id"], str) and row["mc_id"] in runs:
-            mc = runs[row["mc_id"]]
-            items[mc.id] = {"id": mc.id, "grid_point": mc.grid_point, "sample": mc.sample, "seed": mc.seed,
-                            "parameters": dict(mc.parameters), "scenario": dict(mc.scenario)}
+        if isinstance(row["mc_id"], str) and row["mc_id"] in planned:
+            items[row["mc_id"]] = resolver.planned(study.index_of(row["mc_id"]))
     folder = study_dir / "worst"
     kept = {run_id: folder / run_id for run_id in items}
     todo = [item for run_id, item in items.items() if not (folder / run_id).is_dir()]
     if todo:
-        for future in connect()[0].map(fly_batch_of, [[item] for item in todo], keep="all", pure=False,
-                                 key=[f"jsb-npc-{study.name}-keep-{item['id']}" for item in todo]):
+        for future in connect()[0].map(fly_batch, [resolver.batch([item]) for item in todo], keep="all", pure=False,
+                                       key=[f"jsb-npc-{study.name}-keep-{item['id']}" for item in todo]):
             for run_id, result in future.result()[1]:  # no figure (seconds each): jsb-npc compare draws one
                 save_run(result, folder, figure=False, folder=run_id)
     return {run_id: path for run_id, path in kept.items() if path.is_dir()}
 
 
-def fly_batch_of(items, keep="none"):
-    """fly_batch on a worker (the search's tasks carry no worst-run rule)."""
-    from .tasks import fly_batch
-
-    return fly_batch(items, keep)
-
-
 def _store(study, study_dir: Path, flown_rows, results, batch, generation: int, code: str, rows: dict) -> None:
     """Write a search batch: every run folder first (with --save-runs all), then the new rows as one part."""
     from ..runs.folder import save_run
-    from .store import write_part
+    from .store import compact_parts, write_part
 
     for run_id, result in results:
         save_run(result, study_dir / "run-folders", figure=False, folder=run_id)
@@ -323,6 +332,7 @@ def _store(study, study_dir: Path, flown_rows, results, batch, generation: int, 
             new.append(row)
     if new:
         write_part(study_dir, new)
+        compact_parts(study_dir)  # a search of many generations: a few dozen files, as the Monte Carlo runs'
 
 
 def _solve(search: Search, point: _Point, events: queue.Queue) -> None:
