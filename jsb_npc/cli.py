@@ -309,7 +309,7 @@ def _parser() -> argparse.ArgumentParser:
     _history_options(run, 1, "csv")
     run.set_defaults(func=_cmd_run)
 
-    from .control.law import LAWS
+    from .control.rules import LAWS
 
     mar = sub.add_parser("margins", help="loop-at-a-time stability margins (python-control) at trim and along a run",
                          description="Linearise the closed loop (the law, its integral states, the controller's hold "
