@@ -108,7 +108,7 @@ def test_a_changed_global_constant_is_compiled_anew_not_loaded_stale(tmp_path):
     assert results == [3.0, 4.5]
 
 
-def test_reading_scenarios_runs_and_studies_does_not_load_the_compiled_core():
+def test_reading_scenarios_runs_and_studies_does_not_load_the_compiled_core(tmp_path):
     """A study's client (plan, store, summary) and a reader of runs import no numba: the names of the states and
     controls, the controller's rules and the certificate's metrics live apart from the compiled model (tens of MB
     and seconds of import saved per client)."""
@@ -117,5 +117,6 @@ def test_reading_scenarios_runs_and_studies_does_not_load_the_compiled_core():
 
     code = ("import sys, jsb_npc.scenario, jsb_npc.runs, jsb_npc.studies.engine, jsb_npc.studies.summary; "
             "from jsb_npc import load_case; load_case('A1.2').to_dict(); print('numba' in sys.modules)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True,
+                         cwd=tmp_path)  # the installed package, not the checkout's folder
     assert out.stdout.strip() == "False"
