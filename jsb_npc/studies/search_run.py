@@ -406,9 +406,12 @@ def _sentence(study, outcome: SearchOutcome, mc_table) -> str:
     if len(compared) and compared["search_worst"].notna().any():
         line += (f"; worst {search.objective} {_shown(search, compared['search_worst'].max())}, "
                  f"{int(compared['search_failed'].sum())} runs not ok")
-        if compared["mc_runs"].sum():
-            line += (f"; Monte Carlo of the same budget: {_shown(search, compared['mc_worst'].max())}, "
-                     f"{int(compared['mc_failed'].sum())} of {int(compared['mc_runs'].sum())} not ok")
+        mc_runs = int(compared["mc_runs"].sum())
+        if mc_runs:
+            budget = len(compared) * search.evaluations
+            what = "of the same budget" if mc_runs >= budget else f"of {mc_runs} runs only (the search's {budget})"
+            line += (f"; Monte Carlo {what}: {_shown(search, compared['mc_worst'].max())}, "
+                     f"{int(compared['mc_failed'].sum())} of {mc_runs} not ok")
     if outcome.lost:
         line += f"; {outcome.lost} runs lost (rerun to go on)"
     return line
@@ -450,7 +453,8 @@ def search_blocks(study, outcome: SearchOutcome, mc_table) -> list:
                         + (f" {unfinished} of {len(compared)} searches did not finish (lost batches): rerun to go on."
                            if unfinished else "")
                         + " Monte Carlo of the same budget: the grid point's first "
-                        f"{search.evaluations} samples. A worst value marked (not ok) is that of a run that did not "
+                        f"{search.evaluations} samples (all of them where it has fewer: then the budgets differ). "
+                        "A worst value marked (not ok) is that of a run that did not "
                         "end ok (ranked above every run that did); (not ok) beside the runs counts them. The runs' "
                         "folders are in `worst/<id>/` (no figure: `jsb-npc compare worst/<id>` draws one).")]
     if not len(compared):
