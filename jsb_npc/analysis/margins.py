@@ -130,12 +130,17 @@ def _butterworth(corner_hz: float) -> ct.StateSpace:
     return ct.ss(ct.tf([w * w], [1.0, math.sqrt(2.0) * w, w * w]))
 
 
+def _per_channel(one: ct.StateSpace | None, channels: int) -> tuple[np.ndarray, ...]:
+    """(A, B, C, D) of `channels` independent copies of the SISO system `one` (the identity for None)."""
+    if one is None:
+        return np.zeros((0, 0)), np.zeros((0, channels)), np.zeros((channels, 0)), np.eye(channels)
+    eye = np.eye(channels)
+    return tuple(np.kron(eye, m) for m in (one.A, one.B, one.C, one.D))
+
+
 def _filters(corner_hz: float, channels: int) -> tuple[np.ndarray, ...]:
     """(A, B, C, D) of `channels` independent Butterworth filters (the identity for corner_hz = 0)."""
-    if corner_hz <= 0.0:
-        return np.zeros((0, 0)), np.zeros((0, channels)), np.zeros((channels, 0)), np.eye(channels)
-    one, eye = _butterworth(corner_hz), np.eye(channels)
-    return tuple(np.kron(eye, m) for m in (one.A, one.B, one.C, one.D))
+    return _per_channel(_butterworth(corner_hz) if corner_hz > 0.0 else None, channels)
 
 
 def indi_plant(plant: ct.StateSpace, period_s: float, order: int = 2) -> ct.StateSpace:
@@ -144,12 +149,8 @@ def indi_plant(plant: ct.StateSpace, period_s: float, order: int = 2) -> ct.Stat
     T_c/2 late than the hold's T_c/2 (a strictly proper Pade approximant of `order`, which also keeps the
     position's loop free of an algebraic loop); rates = A x + B u_read."""
     n, m = plant.nstates, plant.ninputs
-    if period_s > 0.0:
-        one = ct.ss(ct.tf(*ct.pade(period_s / 2.0, order, numdeg=order - 1)))
-        eye = np.eye(m)
-        Ad, Bd, Cd, Dd = (np.kron(eye, v) for v in (one.A, one.B, one.C, one.D))
-    else:
-        Ad, Bd, Cd, Dd = np.zeros((0, 0)), np.zeros((0, m)), np.zeros((m, 0)), np.eye(m)
+    late = ct.ss(ct.tf(*ct.pade(period_s / 2.0, order, numdeg=order - 1))) if period_s > 0.0 else None
+    Ad, Bd, Cd, Dd = _per_channel(late, m)
     nd = Ad.shape[0]
     A = np.block([[plant.A, np.zeros((n, nd))], [np.zeros((nd, n)), Ad]])
     B = np.vstack([plant.B, Bd])
@@ -208,9 +209,7 @@ def hold_system(period_s: float, control_names: Sequence[str], order: int = 2) -
     m = len(control_names)
     if period_s <= 0.0:
         return ct.ss([], [], [], np.eye(m), **names)
-    one = ct.ss(ct.tf(*ct.pade(period_s / 2.0, order)))
-    A = np.kron(np.eye(m), one.A)
-    return ct.ss(A, np.kron(np.eye(m), one.B), np.kron(np.eye(m), one.C), np.kron(np.eye(m), one.D), **names)
+    return ct.ss(*_per_channel(ct.ss(ct.tf(*ct.pade(period_s / 2.0, order))), m), **names)
 
 
 def _return_ratio(M: ct.StateSpace, i: int) -> ct.StateSpace:
