@@ -178,28 +178,41 @@ def bench_reproduce(rounds: int = 3) -> dict[str, float]:
             "reproduce_over_floor": statistics.median(ratios), "reproduce_size_mb": size}
 
 
-def bench_study(runs: int, bare_full_us: float) -> dict[str, float]:
+def bench_study(runs: int) -> dict[str, float]:
     """A study of `runs` 10-s jsbsim-full runs (a grid over the initial speed and the throttle policy) on a
     LocalCluster of 1 and of 2 workers: runs per second while its batches fly (first submitted to last stored: the
     workers' load of the core included) and end to end (cluster start and close, summary and its figures included), and
-    the cost of starting and closing the cluster alone."""
-    import logging
+    the cost of starting and closing the cluster alone; and the same runs flown one after the other in this process
+    with run_scenario, beside which a study's run may cost at most 15 % more. The limit is that of the bare
+    jsbsim-full step, timed before the first and after the last study (their mean)."""
+    from dask.distributed import Client
 
-    from dask.distributed import Client, LocalCluster
-
-    from jsb_npc.studies.engine import run_study
+    from jsb_npc.studies.engine import local_cluster, run_study
     from jsb_npc.studies.spec import parse_study
 
     offsets = [round(-20.0 + 40.0 * i / (runs // 4 - 1), 3) for i in range(runs // 4)]
     raw = {"name": "bench", "base": "A1.2", "plant": "jsbsim-full",
            "grid": {"plant.speed_offset_pct": offsets, "plant.throttle": ["trim", "idle", "full", "speed-hold"]}}
     out = {}
-    from jsb_npc.scenario.schema import parse_scenario
+    study = parse_study(raw)
+    scenarios = [study.scenario(run_id) for run_id in study.ids]
+    for scenario in scenarios:  # the trims solved (and cached on disk) first, so that every measurement finds them
+        build_simulation(scenario)[0].plant.close()
 
-    for run in parse_study(raw).runs:  # the trims solved (and cached on disk) first, so both cluster sizes find them
-        simulation, _ = build_simulation(parse_scenario(dict(run.scenario)))
-        simulation.plant.close()
+    def one_process_s() -> float:  # the same runs in this process, one after the other (run_scenario: build, trim
+        start = time.perf_counter()  # from the cache, fly, metrics)
+        for scenario in scenarios:
+            run_scenario(scenario)
+        return time.perf_counter() - start
+
+    bare_plant = build_simulation(load_case("A1.2").with_overrides(["plant.model=jsbsim-full"]))[0].plant
+    bare_block_s(bare_plant, 10000)  # warm
+    bare_before = min(bare_block_s(bare_plant, 10000) for _ in range(3)) / 10000
+    alone = one_process_s()
     for workers in (1, 2):
+        if workers == 2:  # timed before and after the study of one worker: a change of the machine's speed between
+            alone = (alone + one_process_s()) / 2  # them falls on both
+            out["study_runs_per_s_one_process"] = len(scenarios) / alone
         with tempfile.TemporaryDirectory() as tmp:
             study = parse_study(raw)
             start = time.perf_counter()
@@ -212,16 +225,19 @@ def bench_study(runs: int, bare_full_us: float) -> dict[str, float]:
             busy = load_study(outcome.folder)["wall_s"].sum()
             out[f"study_busy_fraction_{suffix}"] = busy / (outcome.flying_s * workers)
         start = time.perf_counter()
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                               dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
-                               silence_logs=logging.ERROR)
+        cluster = local_cluster(workers)
         Client(cluster, set_as_default=False).close()
         cluster.close()
         out[f"study_cluster_start_s_{workers}"] = time.perf_counter() - start
     out["study_scaling_1_to_2"] = out["study_runs_per_s_2_workers"] / out["study_runs_per_s_1_worker"]
     out["study_end_to_end_scaling_1_to_2"] = (out["study_end_to_end_runs_per_s_2_workers"]
                                               / out["study_end_to_end_runs_per_s_1_worker"])
-    out["study_runs_per_s_limit_2_cores"] = 2.0 / (10000 * bare_full_us * 1e-6)
+    bare = (bare_before + min(bare_block_s(bare_plant, 10000) for _ in range(3)) / 10000) / 2
+    bare_plant.close()
+    out["study_jsbsim_full_bare_run_us"] = bare * 1e6
+    out["study_runs_per_s_limit_2_cores"] = 2.0 / (10000 * bare)
+    # a run's cost in a study of one worker (its share of the workers' time while flying) over its cost alone
+    out["study_over_one_process_cost"] = out["study_runs_per_s_one_process"] / out["study_runs_per_s_1_worker"]
     return out
 
 
@@ -237,14 +253,14 @@ def main() -> None:
     figures.update(bench_single_runs(cold=not args.quick))
     if not args.quick:
         figures.update(bench_reproduce())
-        figures.update(bench_study(160, figures["jsbsim_full_bare_run_us"]))
+        figures.update(bench_study(160))
     if "study_runs_per_s_2_workers" in figures:
         figures["study_over_limit_2_workers"] = (figures["study_runs_per_s_2_workers"]
                                                  / figures["study_runs_per_s_limit_2_cores"])
     targets = {"cosim_over_bare_ratio": "<= 1.4", "cosim_over_bare_ratio_full": "<= 1.4",
                "paper_over_jsbsim_ratio": "<= 0.2", "full_runs_per_s_per_core": ">= 5", "reproduce_over_floor": "<= 4",
                "peak_rss_mb": "<= 231", "study_over_limit_2_workers": ">= 0.6",
-               "study_end_to_end_scaling_1_to_2": ">= 1.8"}
+               "study_end_to_end_scaling_1_to_2": ">= 1.8", "study_over_one_process_cost": "<= 1.15"}
     for name, value in figures.items():
         target = f" (target {targets[name]})" if name in targets else ""
         print(f"{name}: {value:.3f}{target}" if value < 100 else f"{name}: {value:.0f}{target}")

@@ -44,3 +44,13 @@ def compiled_kernel():
     from jsb_npc.sim.warm import warm_up
 
     warm_up()
+
+
+@pytest.fixture
+def in_process_cluster(monkeypatch):
+    """The study engine's local cluster as one worker thread in this process (inproc://, no port, fast to start;
+    its runs are counted here)."""
+    from jsb_npc.studies import engine
+
+    make = engine.local_cluster
+    monkeypatch.setattr(engine, "local_cluster", lambda n: make(1, processes=False))

@@ -45,16 +45,6 @@ def _one_line(caught) -> str:
     return text
 
 
-@pytest.fixture
-def in_process_cluster(monkeypatch):
-    """The engine's local cluster as one worker thread in this process (inproc://, no port, fast to start)."""
-    from dask.distributed import LocalCluster
-
-    monkeypatch.setattr(engine, "_local_cluster", lambda n: LocalCluster(  # its HTTP server on loopback only
-        n_workers=1, threads_per_worker=1, processes=False, dashboard_address="127.0.0.1:0",
-        scheduler_kwargs={"dashboard": False}))
-
-
 def _cli(tmp_path: Path, capsys, *args: str) -> tuple[int, str]:
     from jsb_npc.cli import main
 

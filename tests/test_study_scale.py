@@ -23,16 +23,6 @@ from jsb_npc.studies.store import PLAN_FILE, RUNS_DIR, compact_parts, read_plan,
 SHORT = ["duration_s=0.2"]
 
 
-@pytest.fixture
-def in_process_cluster(monkeypatch):
-    """The engine's local cluster as one worker thread in this process (inproc://, no port, fast to start)."""
-    from dask.distributed import LocalCluster
-
-    monkeypatch.setattr(engine, "_local_cluster", lambda n: LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=False, dashboard_address="127.0.0.1:0",
-        scheduler_kwargs={"dashboard": False}))
-
-
 @pytest.mark.parametrize("kind, params", [("normal", (1.0, 0.1)), ("uniform", (0.8, 1.2)), ("uniform", (-3.0, 1e9)),
                                           ("choice", (1, 2.5, "a", [1, 2]))])
 def test_bulk_draws_are_numpys_bit_for_bit(kind, params):

@@ -35,16 +35,6 @@ def _study(**extra):
 
 
 @pytest.fixture
-def in_process_cluster(monkeypatch):
-    """The engine's local cluster as one worker thread in this process (no port; its runs are counted here)."""
-    from dask.distributed import LocalCluster
-
-    monkeypatch.setattr(engine, "_local_cluster", lambda n: LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=False, dashboard_address="127.0.0.1:0",
-        scheduler_kwargs={"dashboard": False}))
-
-
-@pytest.fixture
 def flown(monkeypatch):
     """The scenarios flown (by the in-process worker and by the client)."""
     calls = []
@@ -181,7 +171,7 @@ def test_a_resumed_search_replays_its_stored_runs_and_ends_with_the_same_rows(tm
     pd.testing.assert_frame_equal(a[columns], b[columns])  # bit for bit
     assert fresh.search.evaluations == again.search.evaluations
     # a complete rerun flies nothing and starts no cluster
-    monkeypatch.setattr(engine, "_local_cluster", None)
+    monkeypatch.setattr(engine, "local_cluster", None)
     flown.clear()
     assert engine.run_study(study, tmp_path / "a", verbose=False, summary=False).search.replayed == 40 and not flown
 

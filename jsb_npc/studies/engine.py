@@ -49,7 +49,7 @@ from .store import compact_parts, read_rows, stored_ids, write_part, write_plan
 from .tasks import fly_batch, fly_one, take_kept
 
 __all__ = ["run_study", "StudyOutcome", "SAVE_RUNS", "batch_size", "check_scheduler", "check_workers", "WORST_KEPT",
-           "SCHEDULER_SCHEMES", "CONNECT_TIMEOUT_S", "WORKERS_TIMEOUT_S"]
+           "SCHEDULER_SCHEMES", "CONNECT_TIMEOUT_S", "WORKERS_TIMEOUT_S", "local_cluster"]
 
 SAVE_RUNS = ("none", "worst", "all")
 #: run folders kept by --save-runs worst
@@ -151,14 +151,21 @@ def batch_size(pending: int, workers: int, fixed: int | None = None) -> int:
     return max(1, min(_MAX_BATCH, math.ceil(pending / (TASKS_PER_WORKER * max(1, workers)))))
 
 
-def _local_cluster(n: int):
-    """A LocalCluster of `n` process workers (one thread each) on 127.0.0.1, no dashboard."""
+def local_cluster(n: int, processes: bool = True):
+    """A LocalCluster of `n` workers (one thread each; processes, or threads of this process) on 127.0.0.1, no
+    dashboard, no worker profiler."""
+    import dask
     from dask.distributed import LocalCluster
 
-    # no dashboard; the scheduler's small HTTP server (health checks) on a free loopback port, not 8787
-    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                        dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
-                        silence_logs=logging.ERROR)
+    # the workers' statistical profiler (a thread that samples the running task's stack every 10 ms) made every run
+    # about 45 % slower than the same run in one process (measured: 40 10-s jsbsim-full runs in 9.0 s against 6.3 s;
+    # 6.1 s with it off): each sample takes the GIL from the run. The workers take the configuration they start with.
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        # no dashboard; the scheduler's small HTTP server (health checks) on a free loopback port, not 8787;
+        # threads talk over inproc:// (no port at all)
+        return LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
+                            host="127.0.0.1" if processes else None, dashboard_address="127.0.0.1:0",
+                            scheduler_kwargs={"dashboard": False}, silence_logs=logging.ERROR)
 
 
 @contextmanager
@@ -187,7 +194,7 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[tuple[object
             client.close()
         return
     n = workers or os.cpu_count() or 1
-    cluster = _local_cluster(n)
+    cluster = local_cluster(n)
     try:
         client = Client(cluster, set_as_default=False)
         try:
