@@ -262,6 +262,11 @@ def _cmd_study(args: argparse.Namespace) -> int:
     check_scheduler(args.scheduler)
     if args.workers is not None and args.scheduler is not None:
         raise UserError("--workers and --scheduler: give one (the cluster at --scheduler has its own workers)")
+    import pyarrow as pa
+
+    # this command's Arrow buffers from malloc, whose free pages the engine hands back before the summary (Arrow's
+    # default mimalloc pool kept about 30 MB more of a 20,000-run study's client at its peak, measured)
+    pa.set_memory_pool(pa.system_memory_pool())
     study = load_study_file(args.study)  # every run planned, each grid point validated, before anything is written
     check_output_dir(args.out)
     missing = run_study(study, Path(args.out), workers=args.workers, scheduler=args.scheduler, save_runs=args.save_runs).missing
@@ -441,7 +446,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     CREATED.clear()  # the folders this command creates
     try:
         if args.func in _FLYING:
-            from .sim.loop import engine_setting
+            from .sim.engines import engine_setting
 
             engine_setting()  # a bad JSB_NPC_ENGINE is one line before anything is written
         with warnings.catch_warnings():

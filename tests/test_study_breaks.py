@@ -17,6 +17,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -286,6 +287,56 @@ def test_the_clopper_pearson_interval_is_scipys_exact_one(passed, n):
     assert clopper_pearson_interval(passed, n) == pytest.approx((exact.low, exact.high), abs=1e-12)
     one_sided = binomtest(passed, n, alternative="greater").proportion_ci(confidence_level=0.95, method="exact").low
     assert demonstrated_reliability(passed, n) == pytest.approx(one_sided, abs=1e-12)
+
+
+@pytest.mark.parametrize("n, ties, missing", [(5, False, 0), (40, True, 3), (500, True, 17), (200, False, 0)])
+def test_the_rank_correlation_is_scipys_spearmanr(n, ties, missing):
+    from scipy.stats import spearmanr
+
+    from jsb_npc.studies.summary import spearman
+
+    rng = np.random.default_rng(n)
+    x = rng.normal(size=n)
+    y = 0.4 * x + rng.normal(size=n)
+    if ties:
+        x, y = np.round(x, 1), np.round(y, 1)
+    x[rng.choice(n, missing, replace=False)] = np.nan
+    rho, p = spearman(pd.Series(x), pd.Series(y))
+    expected = spearmanr(x, y, nan_policy="omit")
+    assert rho == pytest.approx(float(expected[0]), abs=1e-12) and p == pytest.approx(float(expected[1]), rel=1e-9)
+    assert all(math.isnan(v) for v in spearman(pd.Series([1.0, 1.0, 1.0, 1.0]), pd.Series(y[:4])))
+
+
+def test_the_summary_does_not_load_scipy_stats(tmp_path):
+    """scipy.stats is 45 MB of a study client's memory; the summary's statistics come from scipy.special."""
+    code = ("import sys; from jsb_npc.studies import summary; summary.clopper_pearson_interval(3, 10); "
+            "summary.demonstrated_reliability(9, 10); import pandas as pd; "
+            "summary.spearman(pd.Series([1.0, 2, 3, 4]), pd.Series([2.0, 1, 4, 3])); "
+            "print('scipy.stats' in sys.modules, 'numba' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, check=True)
+    assert done.stdout.split() == ["False", "False"]
+
+
+def test_the_column_wise_severities_are_the_row_rule_bit_for_bit():
+    """summary.severities (the whole table at once) gives tasks.severity's number for every row: missing, NaN and
+    infinite errors, runs that ended otherwise, a missing output column."""
+    from jsb_npc.studies.summary import by_severity, severities, severity
+
+    study = parse_study({"name": "s", "base": "A1.2", "samples": 2, "random": {"controller.k1": {"uniform": [9, 11]}},
+                         "pass": {"e_max_deg": [1.0, 2.5, 2.5]}})
+    rng = np.random.default_rng(5)
+    n = 300
+    table = pd.DataFrame({"id": [f"r{i:03d}" for i in rng.permutation(n)],
+                          "status": rng.choice(["ok", "diverged", "error"], n, p=[0.8, 0.15, 0.05])})
+    for o in study.outputs[:2]:  # the third output's column is missing
+        values = rng.exponential(2.0, n)
+        values[rng.choice(n, 20, replace=False)] = np.nan
+        values[rng.choice(n, 5, replace=False)] = np.inf
+        table[f"e_max_{o}_deg"] = values
+    rows = table.to_dict("records")
+    assert severities(study, table).tolist() == [severity(study, row) for row in rows]
+    assert by_severity(study, table) == sorted(range(n), key=lambda i: (-severity(study, rows[i]), rows[i]["id"]))
+    assert severities(study, table.iloc[0:0]).tolist() == []
 
 
 def test_zero_failures_demonstrate_the_closed_form_reliability_and_the_runs_needed():

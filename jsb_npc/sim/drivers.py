@@ -30,10 +30,7 @@ from .layout import F_SIZE, N_SIGNALS, N_SURFACES
 if TYPE_CHECKING:
     from .loop import Simulation
 
-__all__ = ["RunArrays", "run_compiled_law", "run_python_law", "input_delay_flown", "uncompiled_plant", "ENGINES"]
-
-ENGINES = ("compiled", "python")
-
+__all__ = ["RunArrays", "run_compiled_law", "run_python_law", "input_delay_flown", "uncompiled_plant"]
 
 #: the plants whose steps sim.steps and the drivers fly (a subclass that changes step() is flown as it says)
 _STEPS = {PaperPlant: PaperPlant.step, JSBSimPlant: JSBSimPlant.step, FullJSBSimPlant: FullJSBSimPlant.step,

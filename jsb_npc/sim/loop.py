@@ -8,7 +8,6 @@ controller failure ends the run with a status, keeping the history up to that ro
 
 from __future__ import annotations
 
-import os
 import time
 from typing import Any, Mapping, Protocol, Sequence
 
@@ -17,22 +16,18 @@ import numpy as np
 from ..aircraft.names import STATE_NAMES
 from ..control.command import CommandGenerator
 from ..control.law import ControllerSettings, OutputMap, ScheduledOutputMap
-from ..errors import UserError
 from ..jit import cache_dir
 from ..plants.base import Plant
 from ..plants.paper import PaperPlant
 from ..runs.result import RunResult, history_columns
 from ..timing import periods_in, steps_per_period
 from .departure import DepartureLimits, TrackingRule
-from .drivers import ENGINES, run_compiled_law, run_python_law, uncompiled_plant
+from .drivers import run_compiled_law, run_python_law, uncompiled_plant
+from .engines import EngineError, engine_setting
 from .sensors import Sensors
 from .steps import STOP_LAW, STOP_LAW_NEXT
 
 __all__ = ["Simulation", "Controller", "EngineError", "engine_setting"]
-
-
-class EngineError(UserError):
-    """An engine name that is not one of ENGINES."""
 
 
 class Controller(Protocol):
@@ -142,14 +137,3 @@ class Simulation:
             return "controller_failed", f"t = {t:.3f} s: {self.controller.settings.law} law: D(x) is singular at this state"
         x = tuple(history[rows - 1, 1: 1 + len(STATE_NAMES)])
         return "diverged", f"t = {t:.3f} s: {self.departure.violation(x)}"
-
-
-def engine_setting(engine: str = "auto") -> str:
-    """The engine a run flies: `engine`, or for "auto" JSB_NPC_ENGINE (unset or empty: compiled). UserError naming
-    the bad value otherwise."""
-    source = "engine"
-    if engine == "auto":
-        engine, source = os.environ.get("JSB_NPC_ENGINE") or "compiled", "JSB_NPC_ENGINE"
-    if engine not in ENGINES:
-        raise EngineError(f"{source}={engine!r}: allowed {', '.join(ENGINES)}")
-    return engine

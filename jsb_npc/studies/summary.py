@@ -20,7 +20,7 @@ from .spec import Study
 from .tasks import severity as run_severity
 
 __all__ = ["wilson_interval", "clopper_pearson_interval", "demonstrated_reliability", "runs_for_reliability",
-           "RELIABILITY_TARGETS", "pass_rates", "certificate_rates", "sensitivities", "severity", "severity_bounds", "by_severity", "worst_runs",
+           "RELIABILITY_TARGETS", "spearman", "pass_rates", "certificate_rates", "sensitivities", "severity", "severities", "severity_bounds", "by_severity", "worst_runs",
            "parameter_text", "metric_values", "pareto_front", "write_summary"]
 
 _Z95 = 1.959963984540054
@@ -42,14 +42,16 @@ def wilson_interval(passed: int, n: int, z: float = _Z95) -> tuple[float, float]
 
 def clopper_pearson_interval(passed: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
     """The Clopper-Pearson (exact, two-sided) interval of a proportion passed/n: the beta quantiles
-    B((1-C)/2; k, n-k+1) and B((1+C)/2; k+1, n-k), 0 and 1 at the ends; (0, 1) for n = 0."""
-    from scipy.stats import beta
+    B((1-C)/2; k, n-k+1) and B((1+C)/2; k+1, n-k), 0 and 1 at the ends; (0, 1) for n = 0. The quantiles are
+    scipy.special's inverse regularised incomplete beta function (what scipy.stats.beta.ppf evaluates, without
+    scipy.stats' 45 MB of imports in a study's client)."""
+    from scipy.special import betaincinv
 
     if n <= 0:
         return 0.0, 1.0
     tail = (1.0 - confidence) / 2.0
-    lo = float(beta.ppf(tail, passed, n - passed + 1)) if passed > 0 else 0.0
-    hi = float(beta.ppf(1.0 - tail, passed + 1, n - passed)) if passed < n else 1.0
+    lo = float(betaincinv(passed, n - passed + 1, tail)) if passed > 0 else 0.0
+    hi = float(betaincinv(passed + 1, n - passed, 1.0 - tail)) if passed < n else 1.0
     return lo, hi
 
 
@@ -57,13 +59,13 @@ def demonstrated_reliability(passed: int, n: int, confidence: float = 0.95) -> f
     """The reliability (fraction) demonstrated at `confidence` by `passed` of `n` runs: the one-sided
     Clopper-Pearson lower bound B(1-C; k, n-k+1); with zero failures (1-C)^(1/n) (299 runs: 0.99 at 95 %);
     0 for n = 0 or no run passed."""
-    from scipy.stats import beta
+    from scipy.special import betaincinv
 
     if n <= 0 or passed <= 0:
         return 0.0
     if passed == n:
         return (1.0 - confidence) ** (1.0 / n)
-    return float(beta.ppf(1.0 - confidence, passed, n - passed + 1))
+    return float(betaincinv(passed, n - passed + 1, 1.0 - confidence))
 
 
 def runs_for_reliability(reliability: float, confidence: float = 0.95) -> int:
@@ -126,11 +128,28 @@ def _numeric(values: pd.Series, levels: tuple | None) -> pd.Series | None:
     return numbers if numbers.notna().any() else None
 
 
+def spearman(x: pd.Series, y: pd.Series) -> tuple[float, float]:
+    """(rho, two-sided p-value) of Spearman's rank correlation over the pairs with neither value missing: Pearson's
+    correlation of their average ranks (pandas), p from Student's t with n - 2 degrees of freedom (scipy.special),
+    as scipy.stats.spearmanr gives them; (nan, nan) below 3 pairs or for a constant sample."""
+    from scipy.special import stdtr
+
+    both = pd.DataFrame({"x": np.asarray(x, dtype=float), "y": np.asarray(y, dtype=float)}).dropna()
+    n = len(both)
+    if n < 3:
+        return math.nan, math.nan
+    rho = float(both["x"].rank().corr(both["y"].rank()))
+    if not math.isfinite(rho):
+        return math.nan, math.nan
+    if abs(rho) >= 1.0:
+        return rho, 0.0
+    t = rho * math.sqrt((n - 2) / ((1.0 - rho) * (1.0 + rho)))
+    return rho, float(2.0 * stdtr(n - 2, -abs(t)))
+
+
 def sensitivities(study: Study, table: pd.DataFrame) -> pd.DataFrame:
     """Spearman rank correlation of each e_max (and e_rms) with each random parameter, over the runs that ended
     ok, ranked by |rho|."""
-    from scipy.stats import spearmanr
-
     ok = table[table["status"] == "ok"]
     rows = []
     metrics = [f"e_max_{o}_deg" for o in study.outputs] + [f"e_rms_{o}_deg" for o in study.outputs]
@@ -143,7 +162,7 @@ def sensitivities(study: Study, table: pd.DataFrame) -> pd.DataFrame:
         for metric in metrics:
             if metric not in ok or ok[metric].nunique() < 2:
                 continue
-            rho, p = spearmanr(x, ok[metric], nan_policy="omit")
+            rho, p = spearman(x, ok[metric])
             if np.isfinite(rho):
                 rows.append({"parameter": key, "metric": metric, "rho": float(rho), "p_value": float(p), "runs": len(ok)})
     frame = pd.DataFrame(rows, columns=["parameter", "metric", "rho", "p_value", "runs"])
@@ -161,10 +180,23 @@ def severity_bounds(study: Study) -> tuple[float, ...]:
     return tuple(study.pass_rule.get("e_max_deg", (1.0,) * len(study.outputs)))
 
 
+def severities(study: Study, table: pd.DataFrame) -> np.ndarray:
+    """`severity` of every row of the table, column-wise (the same numbers: the rows as dicts held a 20,000-run
+    table's values about five times over)."""
+    bounds = severity_bounds(study)
+    ratios = np.column_stack([pd.to_numeric(table[f"e_max_{o}_deg"], errors="coerce").to_numpy(float) / b
+                              if f"e_max_{o}_deg" in table else np.full(len(table), math.nan)
+                              for o, b in zip(study.outputs, bounds)]) if len(table) else np.zeros((0, 1))
+    worst = np.where(np.isfinite(ratios), ratios, -np.inf).max(axis=1, initial=-np.inf)
+    worst[~np.isfinite(worst)] = 0.0
+    status = table["status"].to_numpy() if "status" in table else np.full(len(table), None)
+    return worst + 1e6 * (status != "ok")
+
+
 def by_severity(study: Study, table: pd.DataFrame) -> list[int]:
     """The table's row positions, most severe first, ties by the smaller id: the one ranking of the summary's worst
     runs and of the runs whose folders `--save-runs worst` keeps."""
-    scores = [severity(study, row) for row in table.to_dict("records")]
+    scores = severities(study, table).tolist()
     ids = table["id"].tolist() if "id" in table else list(range(len(table)))
     return sorted(range(len(table)), key=lambda i: (-scores[i], ids[i]))
 
