@@ -162,10 +162,11 @@ def local_cluster(n: int, processes: bool = True):
     # 6.1 s with it off): each sample takes the GIL from the run. The workers take the configuration they start with.
     with dask.config.set({"distributed.worker.profile.enabled": False}):
         # no dashboard; the scheduler's small HTTP server (health checks) on a free loopback port, not 8787;
-        # threads talk over inproc:// (no port at all)
+        # threads talk over inproc:// (no port at all). The workers log critical errors only: a heartbeat that
+        # meets the closing scheduler printed a traceback after a finished study (the engine reports lost batches)
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
                             host="127.0.0.1" if processes else None, dashboard_address="127.0.0.1:0",
-                            scheduler_kwargs={"dashboard": False}, silence_logs=logging.ERROR)
+                            scheduler_kwargs={"dashboard": False}, silence_logs=logging.CRITICAL)
 
 
 @contextmanager
