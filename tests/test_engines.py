@@ -58,6 +58,11 @@ CONFIGURATIONS = {
                                                             "timing.control_dt_s=0.005", "sensors.alpha.noise_deg=0.1"],
     "jsbsim, refresh, 1-cosine gust": ["plant.model=jsbsim", "plant.input_delay=refresh",
                                         "plant.gust={start_s=0.5, magnitude_fps=15.0, direction=[0, 0.6, 0.8]}"],
+    "jsbsim, zero-dynamics cost, predicted delay": ["plant.model=jsbsim",
+                                                    "controller.zero_dynamics={states=['alpha'], q=[5000.0], "
+                                                    "reference=[[0.0, [3.0]], [1.0, [6.0]]]}"],
+    "paper, zero-dynamics cost, exact limits": ["controller.zero_dynamics={states=['alpha', 'beta'], q=[2000.0, 50.0]}",
+                                                "controller.limits_deg={elevator=3.0}", "controller.limit_mode=exact"],
     "jsbsim-full, 1-cosine gust, 5-ms controller": ["plant.model=jsbsim-full", "timing.control_dt_s=0.005",
                                                    "plant.gust={start_s=0.5, magnitude_fps=15.0, direction=[0, 0, 1]}"],
     "jsbsim-full, wind stepping in at t = 0": ["plant.model=jsbsim-full", "plant.wind_fps=[-10.0, 5.0, 2.0]"],
@@ -99,6 +104,9 @@ def test_the_engines_give_the_same_history_bit_for_bit(name):
         assert (compiled.meta["node_access"], python.meta["node_access"]) == ("native", "handles")
 
 
+#: a weight on two states whose reference steps at 5 ms (the test's sixth update)
+_ZERO_DYNAMICS = ("controller.zero_dynamics={states=['alpha', 'r'], q=[300.0, 40.0], "
+                  "reference=[[0.0, [2.0, 0.5]], [0.005, [4.0, -1.0]]]}")
 LAWS = {
     "theta, beta, phi": [],
     "alpha, beta, phi": ["outputs=['alpha','beta','phi']"],
@@ -107,21 +115,26 @@ LAWS = {
     "weights per output": ["controller.q=[1,10,100]", "controller.r=[1,2,3]", "controller.k1=[8,10,12]"],
     "clipped limits": ["controller.limits_deg={elevator=2.0, rudder=1.0, aileron=1.0}"],
     "exact limits": ["controller.limits_deg={elevator=2.0, rudder=1.0, aileron=1.0}", "controller.limit_mode=exact"],
+    "zero-dynamics cost": [_ZERO_DYNAMICS],
+    "zero-dynamics cost, exact limits": [_ZERO_DYNAMICS, "controller.limits_deg={elevator=2.0, rudder=1.0, aileron=1.0}",
+                                         "controller.limit_mode=exact"],
 }
 
 
 @pytest.mark.parametrize("name", LAWS)
 def test_the_compiled_law_equals_the_general_numpy_law(name, random_states):
     """At random states, commands and integral states: u to 1e-12 relative, times cond(H) / 100 where H = R +
-    h^2 D'QD is worse conditioned (the compiled law solves by Cramer's rule, the oracle by LU), and e and the
+    h^2 D'QD (with the zero-dynamics rows stacked under D where the law has them) is worse conditioned (the compiled
+    law solves by Cramer's rule, the oracle, control.zero_dynamics.stacked and control.oracle, by LU), and e and the
     advanced integral states (the same mathematics, other operations and order)."""
     from jsb_npc.control.oracle import normal_equations
+    from jsb_npc.control.zero_dynamics import stacked
 
     simulation, _ = build_simulation(load_case("A1.2").with_overrides(["duration_s=0.01", *LAWS[name]]))
     compiled = simulation.controller
-    oracle = PredictiveController(compiled.output_map, compiled.settings, compiled.period_s)
+    oracle = PredictiveController(compiled.output_map, compiled.settings, compiled.period_s, compiled.zero_dynamics)
     oracle.compiled = None  # the general numpy path of the same controller
-    assert compiled.compiled is not None
+    assert compiled.compiled is not None and (compiled.zero_dynamics is not None) == ("zero" in name)
     rng = np.random.default_rng(3)
     limited = 0
     for x in random_states(40, seed=8):
@@ -131,7 +144,11 @@ def test_the_compiled_law_equals_the_general_numpy_law(name, random_states):
         u, e = compiled.update(x, command)
         u_ref, e_ref = oracle.update(x, command)
         _, _, D = compiled.output_map.lie(x)
-        condition = np.linalg.cond(normal_equations(D, np.zeros(3), compiled.Q, compiled.R, compiled.settings.h)[0])
+        Q = compiled.Q
+        if compiled.zero_dynamics is not None:
+            D, _, Q = stacked(D, np.zeros(3), Q, compiled.zero_dynamics, x, compiled.output_map.model.parameters,
+                              compiled.settings.h, 0.0)
+        condition = np.linalg.cond(normal_equations(D, np.zeros(len(Q)), Q, compiled.R, compiled.settings.h)[0])
         np.testing.assert_allclose(u, u_ref, rtol=1e-12 * max(1.0, condition / 100.0), atol=1e-12)
         np.testing.assert_array_equal(e, e_ref)
         np.testing.assert_allclose(compiled.x_s, oracle.x_s, rtol=1e-12, atol=1e-15)

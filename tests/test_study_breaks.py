@@ -22,7 +22,6 @@ import pandas as pd
 import pytest
 
 import jsb_npc.studies.engine as engine
-from jsb_npc import load_study
 from jsb_npc.studies.spec import StudyError, load_study_file, parse_study
 from jsb_npc.studies.store import RUNS_DIR, read_rows, write_part
 from jsb_npc.studies.summary import write_summary

@@ -77,7 +77,7 @@ def test_the_controller_minimises_its_own_cost():
     scenario = load_case("A1.2").with_overrides(["controller.zero_dynamics.q=500"])
     simulation, x0 = build_simulation(scenario)
     controller = simulation.controller
-    assert controller.compiled is None and controller.uncompiled_reason == "a zero-dynamics cost"
+    assert controller.compiled is not None and controller.compiled.zd_q.tolist() == [500.0]  # the compiled law's
     command = simulation.command.evaluate(np.array([0.5]), 2)[0]
     x = np.array(x0) + np.radians([5, 3, -2, 4, 1, 10, 5])
     u, _ = controller.control(x, command)

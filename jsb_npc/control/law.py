@@ -22,7 +22,7 @@ from ..aircraft.model import as_state
 from ..aircraft.outputs import AircraftOutputs, ScheduledAircraftOutputs
 from .rules import LAWS, LIMIT_MODES, ControllerError, check_hurwitz
 from .oracle import SingularLaw, minimise, predicted_free_s
-from .step import LIMIT_CODES, WORK_SIZE, active_sets, law_step
+from .step import LIMIT_CODES, NO_ZERO_DYNAMICS, WORK_SIZE, active_sets, law_step
 from .zero_dynamics import ZeroDynamicsCost, stacked
 
 __all__ = [
@@ -117,7 +117,8 @@ class ControllerSettings:
 @dataclass(frozen=True)
 class CompiledLaw:
     """The compiled law's arrays (control.step.law_step) for a controller it covers: three aircraft outputs
-    (their state indices), diagonal Q; R any (zero for the decoupling law)."""
+    (their state indices), diagonal Q; R any (zero for the decoupling law); the zero-dynamics cost's states and
+    weights (empty without one) and its reference schedule: starts (s) and values (rad, one row per start)."""
 
     index: np.ndarray
     k0: np.ndarray
@@ -129,9 +130,14 @@ class CompiledLaw:
     combos: np.ndarray
     decoupling: int
     limit_mode: int
+    zd_index: np.ndarray
+    zd_q: np.ndarray
+    zd_starts: np.ndarray
+    zd_values: np.ndarray
 
 
-def _compiled_law(output_map: OutputMap, settings: ControllerSettings, Q: np.ndarray, R: np.ndarray) -> CompiledLaw | str:
+def _compiled_law(output_map: OutputMap, settings: ControllerSettings, Q: np.ndarray, R: np.ndarray,
+                  zero_dynamics: ZeroDynamicsCost | None) -> CompiledLaw | str:
     """The compiled law's arrays, or why it does not cover this controller."""
     if type(output_map) not in (AircraftOutputs, ScheduledAircraftOutputs) or len(output_map.names) != 3:
         return "an output map other than three aircraft outputs"
@@ -143,7 +149,18 @@ def _compiled_law(output_map: OutputMap, settings: ControllerSettings, Q: np.nda
     return CompiledLaw(index=np.array(output_map.index, dtype=np.int64), k0=np.array([k[0] for k in settings.gains]),
                        k1=np.array([k[1] for k in settings.gains]), q=np.diag(Q).copy(), R=R.copy(), lo=lo, hi=hi,
                        combos=active_sets(lo, hi), decoupling=int(settings.law == "decoupling"),
-                       limit_mode=LIMIT_CODES[None if limits is None else settings.limit_mode])
+                       limit_mode=LIMIT_CODES[None if limits is None else settings.limit_mode],
+                       **_zero_dynamics_arrays(zero_dynamics))
+
+
+def _zero_dynamics_arrays(cost: ZeroDynamicsCost | None) -> dict[str, np.ndarray]:
+    """CompiledLaw's zero-dynamics fields of `cost` (empty arrays without one)."""
+    if cost is None:
+        return {"zd_index": NO_ZERO_DYNAMICS[0], "zd_q": NO_ZERO_DYNAMICS[1], "zd_starts": NO_ZERO_DYNAMICS[2],
+                "zd_values": np.zeros((0, 0))}
+    return {"zd_index": np.array(cost.index, dtype=np.int64), "zd_q": np.array(cost.q, dtype=float),
+            "zd_starts": np.array([start for start, _ in cost.schedule], dtype=float),
+            "zd_values": np.array([values for _, values in cost.schedule], dtype=float).reshape(len(cost.schedule), -1)}
 
 
 class PredictiveController:
@@ -171,8 +188,7 @@ class PredictiveController:
         if self.zero_dynamics is not None and settings.law != "predictive":
             raise ControllerError("controller.zero_dynamics: a weight on the zero dynamics needs law = 'predictive' "
                                   "(Eq. 19 inverts D exactly; there is nothing left to trade)")
-        compiled = (_compiled_law(output_map, settings, self.Q, self.R) if self.zero_dynamics is None
-                    else "a zero-dynamics cost")
+        compiled = _compiled_law(output_map, settings, self.Q, self.R, self.zero_dynamics)
         self.compiled: CompiledLaw | None = compiled if isinstance(compiled, CompiledLaw) else None
         self.uncompiled_reason = "" if self.compiled else compiled
         self._x_s = np.zeros(self.m)
@@ -201,7 +217,9 @@ class PredictiveController:
         command[i] = [y_ci, y_ci', ..., y_ci^(r_i)]. Returns (u, e) with e_i = y_i - y_c_i.
         """
         if self.compiled is not None:
-            return self._compiled_step(x, command, self._x_s)
+            u, e = self._compiled_step(x, command, self._x_s)
+            self._k += 1
+            return u, e
         u, e = self.control(x, command)
         self._x_s = self._x_s + self.period_s * e
         self._k += 1
@@ -230,9 +248,16 @@ class PredictiveController:
         if not law_step(as_state(x), np.ascontiguousarray(command[:, :3]),
                         self.output_map.model.parameters, c.index, c.k0, c.k1, x_s, self.settings.h, c.q, c.R,
                         c.decoupling, c.limit_mode, c.lo, c.hi, c.combos, self.period_s, np.empty((3, 2)),
-                        np.empty((3, 3)), np.empty((3, 3)), np.empty(WORK_SIZE), u, e):
+                        np.empty((3, 3)), np.empty((3, 3)), np.empty(WORK_SIZE), u, e, c.zd_index, c.zd_q,
+                        self._zero_dynamics_reference()):
             raise ControllerFailure(f"{self.settings.law} law: D(x) is singular at this state")
         return u, e
+
+    def _zero_dynamics_reference(self) -> np.ndarray:
+        """eta_c at this update's time (empty without the cost)."""
+        if self.zero_dynamics is None:
+            return NO_ZERO_DYNAMICS[2]
+        return self.zero_dynamics.reference(self._k * self.period_s)
 
     def sliding_variables(self, x: Sequence[float], command: Sequence[Sequence[float]]) -> np.ndarray:
         """s_i of Eq. (13) at state `x` and the current integral states."""

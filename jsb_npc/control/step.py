@@ -2,8 +2,9 @@
 controller, the loops and the studies fly. `control.oracle` is the general numpy law it is tested against.
 
 law_step evaluates w = s + h (a + z - Y_c) (the predicted s(t+h) at u = 0), minimises
-0.5 (w + hDu)'Q(w + hDu) + 0.5 u'Ru (Q diagonal, R any symmetric positive definite matrix; R = 0: Eq. 19), applies
-the limits (clipped, or the exact box-constrained minimiser) and advances the integral states.
+0.5 (w + hDu)'Q(w + hDu) + 0.5 u'Ru (Q diagonal, R any symmetric positive definite matrix; R = 0: Eq. 19), with
+the zero-dynamics cost's term where the law has one (control.zero_dynamics), applies the limits (clipped, or the
+exact box-constrained minimiser) and advances the integral states.
 """
 
 from __future__ import annotations
@@ -13,15 +14,18 @@ import math
 
 import numpy as np
 
-from ..aircraft.model import lie
+from ..aircraft.model import input_matrix, lie
 from ..jit import jit
 
-__all__ = ["solve3", "normal_equations3", "box_qp", "active_sets", "law_step", "LIMIT_CODES", "WORK_SIZE"]
+__all__ = ["solve3", "normal_equations3", "zero_dynamics_terms", "box_qp", "active_sets", "law_step", "LIMIT_CODES",
+           "WORK_SIZE", "NO_ZERO_DYNAMICS"]
 
 #: law_step's limit_mode codes
 LIMIT_CODES = {None: 0, "clip": 1, "exact": 2}
 #: the size of law_step's work vector
 WORK_SIZE = 26
+#: law_step's zero-dynamics arguments of a law without that cost: (state indices, weights, reference), empty
+NO_ZERO_DYNAMICS = (np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0))
 
 
 def active_sets(lo, hi) -> np.ndarray:
@@ -86,6 +90,23 @@ def normal_equations3(D, w, h, q, R, H, b):
 
 
 @jit
+def zero_dynamics_terms(x, d, f, index, q, reference, h, H, b):
+    """The zero-dynamics cost's share of H and b (control.zero_dynamics): for eta_j = x[index_j], weight q_j and
+    reference eta_c_j, eta_j(t+h) - eta_c_j = v_j + h G_j u with v_j = eta_j + h f_j(x) - eta_c_j and G_j the row
+    index_j of g(x); adds h^2 q_j G_j'G_j to H and h q_j v_j G_j' to b. f is the drift f(x) (7)."""
+    G = np.empty((7, 3))
+    input_matrix(x, d, G)
+    h2 = h * h
+    for j in range(index.shape[0]):
+        k = index[j]
+        v = x[k] + h * f[k] - reference[j]
+        for r in range(3):
+            b[r] += h * q[j] * v * G[k, r]
+            for c in range(3):
+                H[r, c] += h2 * q[j] * G[k, r] * G[k, c]
+
+
+@jit
 def box_qp(H, b, lo, hi, combos, u):
     """argmin of 0.5 u'Hu + b'u over lo <= u <= hi: the first of the active sets `combos` (active_sets) whose
     KKT conditions hold (the KKT point of a strictly convex QP is unique); False if none does."""
@@ -146,9 +167,11 @@ def box_qp(H, b, lo, hi, combos, u):
 
 @jit
 def law_step(x, cmd, d, index, k0, k1, x_s, h, q, R, decoupling, limit_mode, lo, hi, combos, period, chain, D, H, vec,
-             u, e):
+             u, e, zd_index, zd_q, zd_reference):
     """The law for the aircraft outputs x[index]: u and e = y - y_c for state x, design parameters d and command
-    cmd (m x 3: y_c, y_c', y_c''), the integral states x_s advanced one period. limit_mode: 0 none, 1 clip, 2 exact; chain (3 x 2), D, H (3 x 3) and vec (26) are work space.
+    cmd (m x 3: y_c, y_c', y_c''), the integral states x_s advanced one period. limit_mode: 0 none, 1 clip, 2 exact;
+    chain (3 x 2), D, H (3 x 3) and vec (26) are work space. zd_index, zd_q, zd_reference: the zero-dynamics cost's
+    states, weights and reference at this step (empty: Eq. 12 itself; not with the decoupling law).
     Returns False where D(x) (or H) is singular."""
     m = index.shape[0]
     a, f, g, w, bvec, sol = vec[0:3], vec[3:10], vec[10:17], vec[17:20], vec[20:23], vec[23:26]
@@ -171,6 +194,8 @@ def law_step(x, cmd, d, index, k0, k1, x_s, h, q, R, decoupling, limit_mode, lo,
             u[i] = -sol[i] / h
     else:
         normal_equations3(D, w, h, q, R, H, bvec)
+        if zd_index.shape[0]:
+            zero_dynamics_terms(x, d, f, zd_index, zd_q, zd_reference, h, H, bvec)
         if not solve3(H, bvec, sol):
             return False
         for i in range(m):
@@ -186,6 +211,8 @@ def law_step(x, cmd, d, index, k0, k1, x_s, h, q, R, decoupling, limit_mode, lo,
                     u[i] = min(max(u[i], lo[i]), hi[i])
             else:
                 normal_equations3(D, w, h, q, R, H, bvec)
+                if zd_index.shape[0]:
+                    zero_dynamics_terms(x, d, f, zd_index, zd_q, zd_reference, h, H, bvec)
                 if not box_qp(H, bvec, lo, hi, combos, u):
                     return False
     for i in range(m):

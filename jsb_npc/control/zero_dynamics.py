@@ -8,7 +8,8 @@ it; the derivation is in the documentation's theory page):
 eta = x[index] (the design model's rates of those states, control forces included). Both predictions are affine
 in u, so J is Eq. (12)'s with D, w and Q stacked: D_aug = [D; h-free g_eta], w_aug = [w; eta + h f_eta - eta_c],
 Q_aug = diag(Q, Q_eta); its closed form, the clip and the exact box-constrained minimiser are those of
-`control.oracle` on the stacked problem. Q_eta = 0 leaves the law Eq. (12), bit for bit (it is not stacked).
+`control.oracle` on the stacked problem (the oracle); the compiled law adds the same terms to its normal equations
+(`control.step.zero_dynamics_terms`). Q_eta = 0 leaves the law Eq. (12), bit for bit (nothing is added).
 """
 
 from __future__ import annotations

@@ -55,14 +55,18 @@ class RunArrays:
         fc = model.fc
         sensors = simulation.sensors
         rows = simulation.n_periods + 1
-        F = np.zeros(F_SIZE + (2 * rows * N_SIGNALS if sensors is not None else 0))
+        starts, values = law.zd_starts, law.zd_values
+        schedule_at = F_SIZE + (2 * rows * N_SIGNALS if sensors is not None else 0)
+        F = np.zeros(schedule_at + starts.size + values.size)
         if sensors is not None:
             sensors.reset(rows)  # the draws of the run's seed
             F[F_SIZE:F_SIZE + rows * N_SIGNALS] = sensors.draws.ravel()
-            F[F_SIZE + rows * N_SIGNALS:] = np.nan
+            F[F_SIZE + rows * N_SIGNALS:schedule_at] = np.nan
             sensed = [len(sensors.measured), *sensors.delay, *sensors.logged_index]
         else:
             sensed = [-1]
+        F[schedule_at:schedule_at + starts.size], F[schedule_at + starts.size:] = starts, values.ravel()
+        F[S.ZQ:S.ZQ + law.zd_q.size] = law.zd_q
         departure = simulation.departure
         F[S.PERIOD], F[S.HORIZON] = controller.period_s, settings.h
         F[S.QDIAG:S.QDIAG + 3], F[S.K0:S.K0 + 3], F[S.K1:S.K1 + 3] = law.q, law.k0, law.k1
@@ -74,7 +78,9 @@ class RunArrays:
         F[S.MATRICES:S.MATRICES + 36].reshape(4, 3, 3)[S.M_R] = law.R
         self.F = F
         logs = bool(getattr(simulation.plant, "logs_surfaces", False))
+        zd_index = [*law.zd_index, *[0] * (7 - law.zd_index.size)]
         self.head = np.array([*law.index, 0, law.decoupling, law.limit_mode, logs, len(law.combos),
+                              law.zd_index.size, starts.size, schedule_at, *zd_index,
                               *law.combos.ravel(), *sensed], dtype=np.int64)
         self.J = self.head
 

@@ -19,7 +19,7 @@ N_SURFACES = 3
 N_SIGNALS = len(SIGNALS)
 
 #: the float state F: (name, size, what); past F_SIZE, with sensor models, the run's noise-plus-bias draws and its
-#: true signals, each (rows x N_SIGNALS)
+#: true signals, each (rows x N_SIGNALS), then with a zero-dynamics cost its reference schedule
 FLOAT_FIELDS = (
     ("X", 7, "the state read at this step (rad, rad/s), phi unwrapped"),
     ("AIR", 5, "air data: V (ft/s), qbar (lbf/ft^2), Mach, h (ft), n_z (g)"),
@@ -54,12 +54,17 @@ FLOAT_FIELDS = (
     ("MATRICES", 36, "the law's matrices chain, D, H, R (4 x 3 x 3)"),
     ("DT", 1, "the plant step (s)"),
     ("SENSED", N_SIGNALS, "the measured signals (sim.sensors.SIGNALS)"),
+    ("ZQ", 7, "the zero-dynamics cost's weights (J's ZD: how many; its schedule lies past the sensors' part)"),
+    ("ZREF", 7, "the zero-dynamics reference in use (rad)"),
 )
 #: the int state J: then the active sets (n x 3), the sensors' part and the node table follow
 INT_FIELDS = (
     ("IDX", 3, "the outputs' state indices"),
     ("FLAGS", 4, "u changed this step, decoupling law, limit mode (control.step.LIMIT_CODES), surfaces logged"),
     ("N_COMBOS", 1, "the number of active sets of the exact limits"),
+    ("ZD", 3, "zero-dynamics cost: its states n0 (0: none), its reference's entries, where in F they start (their "
+              "start times, then n0 values each)"),
+    ("ZIDX", 7, "the zero-dynamics states' indices"),
 )
 #: the history's column groups (runs.result.history_columns)
 HISTORY = {"STATE": STATE_COLUMNS, "AIR": AIR_COLUMNS, "U": CONTROL_COLUMNS, "CMD": COMMAND_COLUMNS}

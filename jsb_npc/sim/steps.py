@@ -30,8 +30,9 @@ __all__ = ["paper_run", "jsbsim_step", "jsbsim_predict", "jsbsim_measure", "cont
            "STOP_LAW_NEXT", "STOP_DEPARTED"]
 
 (X, AIR, U, U_PREV, PHI, PERIOD, HORIZON, XS, QDIAG, K0, K1, LO, HI, LIM, SCHED, DES, BASE, VEC, E, BIAS, XHAT, XMODEL,
- XNOW, PF, UNEW, EMEAS, RAW, SURFACE, TRIM, HOLD, MATRICES, DT, SENSED) = (F_OFFSETS[name] for name, _, _ in FLOAT_FIELDS)
-IDX, FLAGS, N_COMBOS = (J_OFFSETS[name] for name, _, _ in INT_FIELDS)
+ XNOW, PF, UNEW, EMEAS, RAW, SURFACE, TRIM, HOLD, MATRICES, DT, SENSED, ZQ, ZREF) = (F_OFFSETS[name]
+                                                                                  for name, _, _ in FLOAT_FIELDS)
+IDX, FLAGS, N_COMBOS, ZD, ZIDX = (J_OFFSETS[name] for name, _, _ in INT_FIELDS)
 N_DES, N_BASE = len(PARAMETER_NAMES), len(DERIVATIVE_NAMES)
 H_STATE, H_AIR, H_U, H_CMD = HISTORY["STATE"], HISTORY["AIR"], HISTORY["U"], HISTORY["CMD"]
 #: the law's matrices in F[MATRICES:]: chain (3 x 2 used), D, H, R
@@ -90,11 +91,31 @@ def surfaces_row(k, F, J, history):
 
 
 @jit
-def law(F, J, M, combos, x, cmd, u, e):
-    """control.step.law_step on the run's settings: u and e at state x for command cmd; False where it fails."""
+def zero_dynamics_reference(k, F, J):
+    """The zero-dynamics reference at t_k into F[ZREF:]: the values of the schedule's last entry started by then
+    (the first before it starts; as control.zero_dynamics.ZeroDynamicsCost.reference)."""
+    n0, entries, at = J[ZD], J[ZD + 1], J[ZD + 2]
+    t = k * F[PERIOD]
+    chosen = 0
+    for i in range(entries):
+        if F[at + i] <= t + 1e-12:
+            chosen = i
+    values = at + entries + chosen * n0
+    for j in range(n0):
+        F[ZREF + j] = F[values + j]
+
+
+@jit
+def law(k, F, J, M, combos, x, cmd, u, e):
+    """control.step.law_step on the run's settings at step k: u and e at state x for command cmd; False where it
+    fails."""
+    n0 = J[ZD]
+    if n0:
+        zero_dynamics_reference(k, F, J)
     return law_step(x, cmd, F[DES:DES + N_DES], J[IDX:IDX + 3], F[K0:K0 + 3], F[K1:K1 + 3], F[XS:XS + 3], F[HORIZON],
                     F[QDIAG:QDIAG + 3], M[M_R], J[FLAGS + 1], J[FLAGS + 2], F[LO:LO + 3], F[HI:HI + 3], combos,
-                    F[PERIOD], M[M_CHAIN, :, 0:2], M[M_D], M[M_H], F[VEC:VEC + WORK_SIZE], u, e)
+                    F[PERIOD], M[M_CHAIN, :, 0:2], M[M_D], M[M_H], F[VEC:VEC + WORK_SIZE], u, e, J[ZIDX:ZIDX + n0],
+                    F[ZQ:ZQ + n0], F[ZREF:ZREF + n0])
 
 
 @jit
@@ -115,7 +136,7 @@ def law_and_row(k, F, J, M, combos, commands, history, x_law, V_law, qbar_law):
     cmd = commands[k]
     schedule(F, V_law, qbar_law)
     e = F[E:E + 3]
-    if not law(F, J, M, combos, x_law, cmd, u, e):
+    if not law(k, F, J, M, combos, x_law, cmd, u, e):
         stop_row(history, k, t, x)
         return STOP_LAW
     row(history, k, t, x, air, u, cmd, e)
@@ -257,7 +278,7 @@ def predicted_law(k, F, J, combos, M, commands, dt, xr):
         x_hat[i] = x_model[i] + bias[i]
     schedule(F, F[AIR], F[AIR + 1])
     u_new = F[UNEW:UNEW + 3]
-    ok = law(F, J, M, combos, x_hat, commands[k], u_new, F[E:E + 3])
+    ok = law(k, F, J, M, combos, x_hat, commands[k], u_new, F[E:E + 3])
     for i in range(3):
         u[i] = u_new[i]
     return ok
