@@ -9,7 +9,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..runs.result import RunResult
-from .style import LINE_WIDTH, MAX_POINTS, FixedGrid, fixed_labels, plant_color, plt, save_figure
+from .style import LINE_WIDTH, MAX_POINTS, plant_color, save_figure, stacked_panels
 
 __all__ = ["plot_certificate"]
 
@@ -21,9 +21,7 @@ def plot_certificate(results: Sequence[RunResult], path: str | Path | None = Non
     """Per run (its plant's colour): top, ||s|| solid and the bound mu (h sup||eta_1|| + sup||eta_2||) dashed
     (deg/s, log scale); bottom, ||beta_0(x(t))|| with the condition gamma_0 < 1 drawn at 1. Saved to `path`
     (and `formats`), or returned."""
-    fig = plt.figure()
-    grid = FixedGrid(fig, 2, 1, FixedGrid.geometry((8.5, 5.6), 2, [], title), title)  # no layout engine: fast
-    top, bottom = grid.grid.subplots(sharex=True)
+    fig, top, bottom = stacked_panels(title)
     names = plant_names or {}
     for result in results:
         every = max(1, len(result.column("t")) // MAX_POINTS)  # decimated as the history figures are
@@ -45,5 +43,4 @@ def plot_certificate(results: Sequence[RunResult], path: str | Path | None = Non
     bottom.legend(fontsize=8)
     for ax in (top, bottom):
         ax.grid(True, alpha=0.4)
-        fixed_labels(ax)
     return fig if path is None else save_figure(fig, path, formats)

@@ -26,7 +26,7 @@ from ..units import unit_of  # noqa: E402
 __all__ = ["MAX_POINTS", "plt", "PLANT_COLORS", "COMMAND_COLOR", "COMMAND_STYLE", "LIMIT_STYLE", "SHARED_LIMIT_COLOR", "Y_MARGIN",
            "FIGURE_SUFFIXES", "plant_color", "run_styles", "symbol", "axis_label",
            "legend_strip", "needs_own_scale", "save_figure", "SPLIT_RATIO", "LINE_WIDTH", "FixedGrid", "compact_ticks",
-           "fixed_labels", "TITLE_Y",
+           "fixed_labels", "stacked_panels", "TITLE_Y",
            "MAX_TICK_CHARS"]
 
 #: one colour per plant in every figure (state signals are told apart by panel, not by colour)
@@ -194,6 +194,17 @@ def fixed_labels(ax) -> None:
     fig = ax.get_figure()
     ax.yaxis.set_label_coords(0.0, 0.5, transform=offset_copy(ax.transAxes, fig, x=-Y_LABEL_IN, y=0.0, units="inches"))
     ax.xaxis.set_label_coords(0.5, 0.0, transform=offset_copy(ax.transAxes, fig, x=0.0, y=-X_LABEL_IN, units="inches"))
+
+
+def stacked_panels(title: str = "", size_in: tuple[float, float] = (8.5, 5.6)):
+    """(figure, top, bottom): two panels sharing their x axis on a FixedGrid (no layout engine: a constrained
+    layout took 0.5 s of a 0.8-s figure), their axis labels at the fixed distances, `title` above."""
+    fig = plt.figure()
+    grid = FixedGrid(fig, 2, 1, FixedGrid.geometry(size_in, 2, [], title), title)
+    top, bottom = grid.grid.subplots(sharex=True)
+    for ax in (top, bottom):
+        fixed_labels(ax)
+    return fig, top, bottom
 
 
 _SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")

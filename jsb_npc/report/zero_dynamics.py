@@ -8,7 +8,6 @@ import math
 from pathlib import Path
 from typing import Sequence
 
-import numpy as np
 
 from ..aircraft.model import PaperAircraftModel
 from ..runs.folder import run_directory_name
@@ -18,7 +17,7 @@ from ..scenario.shipped import load_case
 from ..sim.build import design_condition, run_scenario
 from .document import Block, Heading, Image, Paragraph, Table, literal
 from .numbers import fixed, fmt
-from .style import LINE_WIDTH, LIMIT_STYLE, MAX_POINTS, SHARED_LIMIT_COLOR, plant_color, plt, save_figure
+from .style import LINE_WIDTH, LIMIT_STYLE, MAX_POINTS, SHARED_LIMIT_COLOR, plant_color, save_figure, stacked_panels
 
 __all__ = ["ZERO_DYNAMICS_CASE", "ZERO_DYNAMICS_PLANTS", "zero_dynamics_runs", "plot_zero_dynamics",
            "zero_dynamics_blocks", "PLAIN_SUFFIX"]
@@ -54,7 +53,7 @@ def plot_zero_dynamics(results: Sequence[RunResult], alpha_limit_deg: float, pat
                        title: str = "", formats: Sequence[str] = ()):
     """Top: alpha of each run (its plant's colour; the plain law dashed) against the limit; bottom: the theta error.
     Saved to `path` (and `formats`), or returned."""
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8.5, 5.6), sharex=True, layout="constrained")
+    fig, top, bottom = stacked_panels(title)
     for result in results:
         every = max(1, len(result.column("t")) // MAX_POINTS)
         t, color = result.column("t")[::every], plant_color(result.plant_model)
@@ -70,8 +69,6 @@ def plot_zero_dynamics(results: Sequence[RunResult], alpha_limit_deg: float, pat
     top.legend(fontsize=8, ncols=2)
     for ax in (top, bottom):
         ax.grid(True, alpha=0.4)
-    if title:
-        fig.suptitle(title, fontsize=11)
     return fig if path is None else save_figure(fig, path, formats)
 
 
