@@ -4,7 +4,6 @@ report's section with each law's margins at trim."""
 from __future__ import annotations
 
 from importlib.resources import files
-from pathlib import Path
 
 import pytest
 

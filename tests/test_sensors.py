@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from jsb_npc import ScenarioError, build_simulation, load_case, load_run, run_scenario
+from jsb_npc import ScenarioError, build_simulation, load_case, load_run
 from jsb_npc.aircraft.model import STATE_NAMES
 from jsb_npc.sim.sensors import SIGNALS, Sensors
 

@@ -180,6 +180,37 @@ def _write(tmp_path, runs: int) -> Path:
 
 
 @pytest.mark.slow
+def test_the_local_clusters_workers_run_without_the_profiler_restarted_ones_too():
+    """Dask's worker profiler takes the GIL from a run every 10 ms (45 % slower runs, measured): the local cluster's
+    workers have none, nor has a worker that its nanny starts again after a crash or a restart."""
+    from dask.distributed import Client
+
+    from jsb_npc.studies.engine import local_cluster
+
+    def profiling(dask_worker) -> bool:
+        return "profile" in dask_worker.periodic_callbacks
+
+    cluster = local_cluster(1)
+    client = Client(cluster, set_as_default=False, timeout="30s")
+    try:
+        assert list(client.run(profiling).values()) == [False]
+        first = set(client.scheduler_info()["workers"])
+        with pytest.raises(Exception):  # the worker dies; its nanny starts another
+            client.run(lambda: os._exit(1))
+        deadline = time.monotonic() + 60
+        while set(client.scheduler_info()["workers"]) in (first, set()) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        client.wait_for_workers(1, timeout=60)
+        assert set(client.scheduler_info()["workers"]) != first
+        assert list(client.run(profiling).values()) == [False]
+        client.restart(timeout="60s")
+        assert list(client.run(profiling).values()) == [False]
+    finally:
+        client.close()
+        cluster.close()
+
+
+@pytest.mark.slow
 def test_a_killed_client_takes_its_workers_and_the_rerun_resumes(tmp_path):
     study = _write(tmp_path, 16)
     client = subprocess.Popen(JSB_NPC + ["study", str(study), "--out", str(tmp_path), "--workers", "2"],

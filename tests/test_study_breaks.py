@@ -304,6 +304,9 @@ def test_the_rank_correlation_is_scipys_spearmanr(n, ties, missing):
     expected = spearmanr(x, y, nan_policy="omit")
     assert rho == pytest.approx(float(expected[0]), abs=1e-12) and p == pytest.approx(float(expected[1]), rel=1e-9)
     assert all(math.isnan(v) for v in spearman(pd.Series([1.0, 1.0, 1.0, 1.0]), pd.Series(y[:4])))
+    for pair in ([1.0, 2.0], [2.0, 1.0]):  # two pairs: rho, and no p (scipy's answer)
+        ours, theirs = spearman(pd.Series(pair), pd.Series([1.0, 2.0])), spearmanr(pair, [1.0, 2.0])
+        assert ours[0] == float(theirs[0]) and math.isnan(ours[1]) and math.isnan(float(theirs[1]))
 
 
 def test_the_summary_does_not_load_scipy_stats(tmp_path):
@@ -336,6 +339,8 @@ def test_the_column_wise_severities_are_the_row_rule_bit_for_bit():
     assert severities(study, table).tolist() == [severity(study, row) for row in rows]
     assert by_severity(study, table) == sorted(range(n), key=lambda i: (-severity(study, rows[i]), rows[i]["id"]))
     assert severities(study, table.iloc[0:0]).tolist() == []
+    missing = table.assign(status=pd.array([None, "ok"] * (n // 2), dtype="string"))  # a missing status: not ok
+    assert severities(study, missing)[0] >= 1e6 and severities(study, missing)[1] < 1e6
 
 
 def test_zero_failures_demonstrate_the_closed_form_reliability_and_the_runs_needed():

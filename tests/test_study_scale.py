@@ -4,10 +4,7 @@ merged, and a study's run flown again from its folder (`run --study DIR --id ID`
 
 from __future__ import annotations
 
-import os
-import shutil
 import zlib
-from pathlib import Path
 
 import numpy as np
 import pandas as pd

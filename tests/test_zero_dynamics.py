@@ -121,3 +121,17 @@ def test_a_reference_schedule_round_trips():
                                                  "controller.zero_dynamics.reference=[[0.0, [2.0]], [3.0, [10.0]]]"])
     again = scenario.with_overrides([])
     assert again == scenario and again.controller.zero_dynamics["reference"] == ((0.0, (2.0,)), (3.0, (10.0,)))
+
+
+@pytest.mark.parametrize("index, q, schedule, named", [
+    ((), (), ((0.0, ()),), "index"), ((3, 3), (1.0, 1.0), ((0.0, (0.1, 0.1)),), "index"),
+    ((3, 7), (1.0, 1.0), ((0.0, (0.1, 0.1)),), "index"), ((3,), (1.0, 2.0), ((0.0, (0.1,)),), "q"),
+    ((3,), (-1.0,), ((0.0, (0.1,)),), "q"), ((3,), (1.0,), (), "schedule"),
+    ((3,), (1.0,), ((1.0, (0.1,)), (0.5, (0.2,))), "schedule"), ((3, 4), (1.0, 1.0), ((0.0, (0.1,)),), "schedule"),
+])
+def test_a_zero_dynamics_cost_built_in_code_is_checked(index, q, schedule, named):
+    """The compiled law reads the cost's arrays by their lengths: an inconsistent cost is refused when built."""
+    from jsb_npc.control.rules import ControllerError
+
+    with pytest.raises(ControllerError, match=named):
+        ZeroDynamicsCost(index, q, schedule)

@@ -20,6 +20,7 @@ from typing import Sequence
 import numpy as np
 
 from ..aircraft.model import as_state, drift, input_matrix
+from .rules import ControllerError
 
 __all__ = ["ZeroDynamicsCost", "stacked"]
 
@@ -32,6 +33,20 @@ class ZeroDynamicsCost:
     index: tuple[int, ...]
     q: tuple[float, ...]
     schedule: tuple[tuple[float, tuple[float, ...]], ...]
+
+    def __post_init__(self) -> None:
+        """ControllerError naming the first inconsistency (a scenario file is checked before; code that builds a
+        cost itself is checked here, as the compiled law reads the arrays by these lengths)."""
+        n = len(self.index)
+        if not n or len(set(self.index)) != n or not all(int(i) == i and 0 <= i < 7 for i in self.index):
+            raise ControllerError(f"zero dynamics: index {self.index!r}: different state indices 0..6, at least one")
+        if len(self.q) != n or not all(v >= 0.0 for v in self.q):
+            raise ControllerError(f"zero dynamics: q {self.q!r}: one weight >= 0 per state ({n})")
+        starts = [start for start, _ in self.schedule]
+        if not self.schedule or any(b <= a for a, b in zip(starts, starts[1:])):
+            raise ControllerError(f"zero dynamics: schedule starts {starts!r}: at least one, increasing")
+        if any(len(values) != n for _, values in self.schedule):
+            raise ControllerError(f"zero dynamics: schedule: {n} reference values per entry (one per state)")
 
     @property
     def active(self) -> bool:

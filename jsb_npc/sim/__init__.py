@@ -13,5 +13,9 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
+
 __all__ = ["Simulation", "Controller", "DepartureLimits", "TrackingRule", "build_simulation", "make_plant",
            "run_scenario"]

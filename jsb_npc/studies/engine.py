@@ -71,6 +71,8 @@ SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss")
 #: seconds to reach the scheduler and have it answer as one; seconds to wait for its first worker
 CONNECT_TIMEOUT_S = 10.0
 WORKERS_TIMEOUT_S = 60.0
+#: the Dask setting of the workers' statistical profiler (off on the local cluster: local_cluster)
+PROFILER = "distributed.worker.profile.enabled"
 _HOST_PORT = re.compile(r"(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9](?:[A-Za-z0-9.-]{0,251}[A-Za-z0-9])?):([0-9]{1,5})")
 
 
@@ -157,16 +159,20 @@ def local_cluster(n: int, processes: bool = True):
     import dask
     from dask.distributed import LocalCluster
 
-    # the workers' statistical profiler (a thread that samples the running task's stack every 10 ms) made every run
+    # The workers' statistical profiler (a thread that samples the running task's stack every 10 ms) made every run
     # about 45 % slower than the same run in one process (measured: 40 10-s jsbsim-full runs in 9.0 s against 6.3 s;
-    # 6.1 s with it off): each sample takes the GIL from the run. The workers take the configuration they start with.
-    with dask.config.set({"distributed.worker.profile.enabled": False}):
+    # 6.1 s with it off): each sample takes the GIL from the run. Threads read the setting when they start; each
+    # process worker's nanny is given it for every worker it starts, a restarted one too (the nanny's copy of the
+    # configuration shares its nested parts with this process's, so a setting made only while it starts is undone).
+    off = {PROFILER: False}
+    nanny = {"config": off} if processes else {}
+    with dask.config.set(off):
         # no dashboard; the scheduler's small HTTP server (health checks) on a free loopback port, not 8787;
         # threads talk over inproc:// (no port at all). The workers log critical errors only: a heartbeat that
         # meets the closing scheduler printed a traceback after a finished study (the engine reports lost batches)
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
                             host="127.0.0.1" if processes else None, dashboard_address="127.0.0.1:0",
-                            scheduler_kwargs={"dashboard": False}, silence_logs=logging.CRITICAL)
+                            scheduler_kwargs={"dashboard": False}, silence_logs=logging.CRITICAL, **nanny)
 
 
 @contextmanager

@@ -131,16 +131,18 @@ def _numeric(values: pd.Series, levels: tuple | None) -> pd.Series | None:
 def spearman(x: pd.Series, y: pd.Series) -> tuple[float, float]:
     """(rho, two-sided p-value) of Spearman's rank correlation over the pairs with neither value missing: Pearson's
     correlation of their average ranks (pandas), p from Student's t with n - 2 degrees of freedom (scipy.special),
-    as scipy.stats.spearmanr gives them; (nan, nan) below 3 pairs or for a constant sample."""
+    as scipy.stats.spearmanr gives them; (nan, nan) below 2 pairs or for a constant sample, p nan for 2 pairs."""
     from scipy.special import stdtr
 
     both = pd.DataFrame({"x": np.asarray(x, dtype=float), "y": np.asarray(y, dtype=float)}).dropna()
     n = len(both)
-    if n < 3:
+    if n < 2:
         return math.nan, math.nan
     rho = float(both["x"].rank().corr(both["y"].rank()))
     if not math.isfinite(rho):
         return math.nan, math.nan
+    if n == 2:  # no degree of freedom left for the test
+        return rho, math.nan
     if abs(rho) >= 1.0:
         return rho, 0.0
     t = rho * math.sqrt((n - 2) / ((1.0 - rho) * (1.0 + rho)))
@@ -189,8 +191,8 @@ def severities(study: Study, table: pd.DataFrame) -> np.ndarray:
                               for o, b in zip(study.outputs, bounds)]) if len(table) else np.zeros((0, 1))
     worst = np.where(np.isfinite(ratios), ratios, -np.inf).max(axis=1, initial=-np.inf)
     worst[~np.isfinite(worst)] = 0.0
-    status = table["status"].to_numpy() if "status" in table else np.full(len(table), None)
-    return worst + 1e6 * (status != "ok")
+    ok = table["status"].eq("ok").fillna(False).to_numpy(bool) if "status" in table else np.zeros(len(table), bool)
+    return worst + 1e6 * ~ok  # a missing status is not ok
 
 
 def by_severity(study: Study, table: pd.DataFrame) -> list[int]:
