@@ -36,6 +36,7 @@ def _step_response(control: str, step_deg: float, *overrides, steps: int = 400) 
         plant.close()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("control, tau", [("aileron", 0.05), ("elevator", 0.1)])
 def test_a_step_command_gives_a_first_order_surface_response_with_time_constant_tau(control, tau):
     """JSBSim's lag filter is the bilinear (Tustin) discretisation of c1/(s + c1): its pole cb = (2 - dt/tau)/(2 +

@@ -50,6 +50,7 @@ def test_a_bad_pareto_pair_is_one_line(pareto):
         parse_study({"name": "t", "base": "A1.2", "pareto": pareto})
 
 
+@pytest.mark.slow
 def test_the_summary_draws_peak_alpha_against_the_errors(tmp_path):
     """Real runs (2 s of A1.2): a larger weight lowers peak alpha and raises the largest error, so every run that
     ended ok is on the front; the section lists them in the order of the error."""

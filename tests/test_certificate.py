@@ -162,6 +162,7 @@ def test_the_certificate_is_refused_where_the_truth_has_no_closed_form(capsys):
                    "(model is 'jsbsim-full')")
 
 
+@pytest.mark.slow
 def test_every_certified_run_passes_and_a_study_summary_relates_the_two(tmp_path):
     """Sec. IV's claim on real runs: across aileron-power errors, every run with gamma0_max < 1 ends ok; the study
     summary counts the pass rates per verdict and how often they agree."""
@@ -190,6 +191,7 @@ def test_every_certified_run_passes_and_a_study_summary_relates_the_two(tmp_path
     assert "## Robustness certificate against the outcome" in text and f"in {agreeing} of 6 runs" in text
 
 
+@pytest.mark.slow
 def test_the_certificate_covers_any_law_on_the_aircraft_outputs():
     """INDI is not Eq. (19) either: its u - u_19 enters eta_1 like the predictive law's, and on A1.3 its ||s||
     stays inside the bound too."""

@@ -25,6 +25,7 @@ def test_cases_lists_every_paper_case(capsys):
         assert f"\n{name} " in "\n" + out
 
 
+@pytest.mark.slow
 def test_run_writes_the_run_folder(tmp_path, capsys):
     assert main(["run", "A1.2", "--out", str(tmp_path), "--set", "duration_s=2", "--name", "A1.2"]) == 0
     captured = capsys.readouterr()
@@ -44,6 +45,7 @@ def test_run_writes_the_run_folder(tmp_path, capsys):
     assert len(frame) == 2001 and abs(frame["theta_err_deg"]).max() == pytest.approx(metrics["e_max_deg"]["theta"])
 
 
+@pytest.mark.slow
 def test_saved_scenario_reproduces_the_run_bit_for_bit(tmp_path):
     assert main(["run", "A1.3", "--out", str(tmp_path / "a"), "--set", "duration_s=1.5",
                  "--set", "controller.q0=10", "--name", "A1.3"]) == 0
@@ -91,6 +93,7 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, args,
     assert sorted(p.name for p in out.iterdir()) == ["A1.2-paper"]
 
 
+@pytest.mark.slow
 def test_bad_input_exit_code_in_a_real_process(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "jsb_npc", "run", "A1.2", "--set", "controller.h=-1", "--out", "out"],
                           capture_output=True, text=True, cwd=tmp_path)  # outside the checkout: the installed package
@@ -99,6 +102,7 @@ def test_bad_input_exit_code_in_a_real_process(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_diverged_run_exits_1_and_keeps_history(tmp_path, capsys):
     assert main(["run", "A1.2", "--out", str(tmp_path), "--set", "plant.departure_alpha_deg=10", "--name", "A1.2"]) == 1
     assert "status diverged" in capsys.readouterr().out
@@ -107,6 +111,7 @@ def test_diverged_run_exits_1_and_keeps_history(tmp_path, capsys):
     assert metrics["status"] == "diverged" and 1 < len(frame) < 10001
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("plant", ["paper", "jsbsim"])
 def test_a_users_flight_condition_file_flies_like_the_shipped_one(tmp_path, plant):
     """FC2's numbers under another name in the user's own file: the same run, bit for bit (on jsbsim through an
@@ -124,6 +129,7 @@ def test_a_users_flight_condition_file_flies_like_the_shipped_one(tmp_path, plan
     assert f"flight_condition = \"{mine}\"" in (b / "scenario.toml").read_text()
 
 
+@pytest.mark.slow
 def test_a_variant_gets_its_own_folder_and_user_files_survive_a_rerun(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["run", "A1.2", "--out", str(out), "--set", "duration_s=0.5", "--name", "A1.2"]) == 0
@@ -145,6 +151,7 @@ def test_a_variant_gets_its_own_folder_and_user_files_survive_a_rerun(tmp_path, 
     assert not [p for p in out.iterdir() if p.name.startswith(".")]
 
 
+@pytest.mark.slow
 def test_reproduce_writes_a_complete_report(tmp_path, capsys):
     """One short reproduce on every plant: every figure exists and is embedded, tables in both renderings, the
     overview first with the paper's values verbatim, histories thinned but metrics from every row, the study's

@@ -138,6 +138,7 @@ def test_cli_compare_and_export(runs, tmp_path, capsys):
     assert len(frame) == len(runs[0].data) * (len(runs[0].columns) - 1)
 
 
+@pytest.mark.slow
 def test_run_with_format_writes_the_export(tmp_path):
     assert main(["run", "A1.2", "--out", str(tmp_path), "--set", "duration_s=0.5", "--format", "mat", "--name", "A1.2"]) == 0
     frame, meta = read_export(tmp_path / "A1.2-paper" / "export.mat")

@@ -69,6 +69,7 @@ def test_closed_form_eq12(model2, random_states):
         np.testing.assert_allclose(u, expected, rtol=1e-10, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_exact_limits_satisfy_kkt_and_match_scipy():
     rng = np.random.default_rng(2)
     for _ in range(200):
@@ -166,6 +167,7 @@ class ThirdOrder:
         return np.array([x2, x3, -math.sin(x1) - x2 * x3 + (2.0 + math.cos(x1)) * u[0]])
 
 
+@pytest.mark.slow
 def test_relative_degree_three_system_tracks():
     gains = ((6.0, 11.0, 6.0),)  # (lambda + 1)(lambda + 2)(lambda + 3)
     ctrl = PredictiveController(ThirdOrder(), ControllerSettings(h=0.05, Q=((100.0,),), R=((1e-4,),), gains=gains), 0.001)

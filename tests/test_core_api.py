@@ -53,6 +53,7 @@ def test_the_controller_checks_its_integral_states_and_commands():
     assert kept.tolist() == [0.0, 0.0, 0.0] and controller.x_s.tolist() != [0.0, 0.0, 0.0]  # a copy, not a view
 
 
+@pytest.mark.slow
 def test_sensors_refuse_a_step_past_the_rows_they_were_reset_for():
     sensors = Sensors([0.0] * len(SIGNALS), [0.0] * len(SIGNALS), [0] * len(SIGNALS), seed=1)
     sensors.reset(3)

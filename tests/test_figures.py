@@ -91,6 +91,7 @@ def test_axis_labels_have_symbols_and_units():
     assert axis_label("nz_g") == "load factor $n_z$ (g)"
 
 
+@pytest.mark.slow
 def test_history_figure_one_output_per_row_beside_its_error_with_its_command(runs):
     fig = plot_history([runs["paper"]], title="A1.2")
     _check_reader_rules(fig)
@@ -107,6 +108,7 @@ def test_history_figure_one_output_per_row_beside_its_error_with_its_command(run
     plt.close(fig)
 
 
+@pytest.mark.slow
 def test_a_plant_with_errors_1000_times_larger_gets_its_own_scale(runs):
     assert needs_own_scale({"paper": 0.02, "jsbsim": 0.03, "jsbsim-full": 20.0})
     assert not needs_own_scale({"paper": 40.0, "jsbsim-full": 50.0}) and not needs_own_scale({"jsbsim-full": 5.0})
@@ -124,6 +126,7 @@ def test_a_plant_with_errors_1000_times_larger_gets_its_own_scale(runs):
     plt.close(fig)
 
 
+@pytest.mark.slow
 def test_error_figure_columns_per_scale(runs):
     fig = plot_errors([runs["paper"], runs["jsbsim"], runs["full"]], None, title="A1.2")
     _check_reader_rules(fig)
@@ -193,6 +196,7 @@ def test_tick_labels_stay_short_with_their_offset_written_plainly(runs, low, hig
     _check_labels_clear(fig, renderer, [ax])
 
 
+@pytest.mark.slow
 def test_compare_pairs_output_and_error_and_names_what_differs(runs):
     fig = compare_figure([runs["a11"], runs["paper"]])
     _check_reader_rules(fig)
@@ -233,6 +237,7 @@ def _check_reader_rules_grid(fig):
     assert not any(box.overlaps(ax.get_window_extent(renderer)) for ax in fig.axes)
 
 
+@pytest.mark.slow
 def test_worst_case_draws_speed_errors_and_surfaces_with_limits(runs):
     fig = plot_worst_case(runs["full"], "Worst case\n" + _actuator_text("plausible"), None)
     _check_reader_rules(fig)
@@ -249,6 +254,7 @@ def test_worst_case_names_its_actuators():
     assert "10,000 deg/s" in _actuator_text("unlimited")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("suffix, magic", [(".svg", b"<?xml"), (".pdf", b"%PDF")])
 def test_vector_copies_on_request(runs, tmp_path, suffix, magic):
     plot_errors([runs["paper"]], tmp_path / "e.png", formats=(suffix[1:],))
@@ -296,6 +302,7 @@ def _run_lines(ax):
     return [line for line in ax.lines if line.get_color() != "k" and not line.get_label().startswith("control limit")]
 
 
+@pytest.mark.slow
 def test_data_stay_clear_of_the_frame(runs):
     """Issue 22: peaks touched the frame (matplotlib's 5 % margin): every line keeps off the top and bottom by
     at least 10 % of its panel's half-height."""
@@ -310,6 +317,7 @@ def test_data_stay_clear_of_the_frame(runs):
         plt.close(fig)
 
 
+@pytest.mark.slow
 def test_error_panels_split_together_and_outputs_keep_one_scale(runs):
     """Issue 22: only the panels whose ratio passed 20 were split (one output panel, some error panels). Now
     every error panel splits off jsbsim-full when one needs it, and no output panel splits (its command shares
@@ -328,6 +336,7 @@ def test_error_panels_split_together_and_outputs_keep_one_scale(runs):
     plt.close(fig)
 
 
+@pytest.mark.slow
 def test_limit_lines_are_drawn_in_their_plants_colour_and_named_by_it(runs):
     """Issue 22: the grey 'control limit' lines did not say whose limits they were."""
     fig = plot_history([runs["paper"], runs["full"]])

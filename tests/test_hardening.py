@@ -48,6 +48,7 @@ def test_an_unwritable_output_folder_is_one_line_before_any_run(tmp_path, capsys
     assert sorted(p.name for p in tmp_path.iterdir()) == before
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command, suffix", [(["export", "--format", "csv"], "x.csv"), (["compare"], "x.png")])
 def test_export_and_compare_onto_a_directory_are_one_line(saved, tmp_path, capsys, command, suffix):
     (tmp_path / suffix).mkdir()
@@ -125,6 +126,7 @@ def test_a_damaged_run_folder_is_one_line_naming_the_file(tmp_path, capsys, how)
     assert not (folder / "export.json").exists()
 
 
+@pytest.mark.slow
 def test_a_run_that_departs_at_t0_keeps_its_one_row_and_figure(tmp_path, capsys):
     assert main(["run", "A1.2", "--set", "initial.alpha_deg=70", "--out", str(tmp_path), "--name", "x"]) == 1
     assert "status diverged (t = 0.000 s: |alpha| = 70.0 deg" in capsys.readouterr().out
@@ -132,6 +134,7 @@ def test_a_run_that_departs_at_t0_keeps_its_one_row_and_figure(tmp_path, capsys)
     assert run.data.shape[0] == 1 and run.status == "diverged" and (tmp_path / "x-paper" / "history.png").is_file()
 
 
+@pytest.mark.slow
 def test_tracking_lost_is_a_status_with_its_history(tmp_path):
     lost = run_scenario(load_case("A1.1").with_overrides(["tracking.lost_error_deg=1.0"]))
     assert lost.status == "tracking_lost" and "beta error" in lost.detail and lost.data.shape[0] == 10001
@@ -144,6 +147,7 @@ def test_tracking_lost_is_a_status_with_its_history(tmp_path):
     assert capsys_free == 1
 
 
+@pytest.mark.slow
 def test_a_broken_pipe_ends_quietly():
     """`jsb-npc cases | head -1`: the reader has gone before the listing is written (closed before the child has
     even imported the package)."""

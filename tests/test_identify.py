@@ -39,6 +39,7 @@ def identified():
 
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("aircraft, condition", [("npc_fc1", "FC1"), ("npc_fc2", "FC2")])
 def test_round_trip_every_derivative_within_one_percent(identified, aircraft, condition):
     fc, ref = identified[aircraft].fc, load_flight_condition(condition)
@@ -52,6 +53,7 @@ def test_round_trip_every_derivative_within_one_percent(identified, aircraft, co
     assert max(abs(f.nonlinearity) for f in identified[aircraft].fits.values()) < 1e-9
 
 
+@pytest.mark.slow
 def test_round_trip_residual_is_the_trim_offset_through_the_alpha_cross_terms(identified):
     """Level flight trims npc_fc1 at alpha0 + 1.4e-5 rad; the terms with an alpha cross term move by exactly that."""
     ident = identified["npc_fc1"]
@@ -106,6 +108,7 @@ def test_trim_matches_jsbsim_full_and_jsbsims_own_trim(identified):
     assert math.degrees(f16.alpha_rad) == pytest.approx(1.9356, abs=2e-4) and f16.throttle == pytest.approx(0.3558, abs=2e-4)
 
 
+@pytest.mark.slow
 def test_untrimmable_condition_is_a_one_line_error_naming_it():
     name, directory = resolve_aircraft("f16")
     with pytest.raises(AircraftTrimError, match=r"no level-flight trim for f16 at Mach 1\.8, 0 ft") as info:
@@ -167,6 +170,7 @@ def f16_run():
     return run_scenario(load_case("F16.1"))
 
 
+@pytest.mark.slow
 def test_f16_case_ends_with_a_status_and_its_history(f16_run):
     m = f16_run.metrics
     assert f16_run.status == "ok" and f16_run.plant_model == "jsbsim-aircraft"
@@ -177,6 +181,7 @@ def test_f16_case_ends_with_a_status_and_its_history(f16_run):
     assert f16_run.control_limits is not None
 
 
+@pytest.mark.slow
 def test_f16_rerun_is_bit_identical(f16_run):
     again = run_scenario(load_case("F16.1"))
     assert np.array_equal(again.data, f16_run.data)
@@ -253,6 +258,7 @@ def test_identify_cli_errors_are_one_line(capsys):
     assert err.count("\n") == 2 and "NAME=PROPERTY" in err and "aircraft 'nope'" in err
 
 
+@pytest.mark.slow
 def test_aircraft_trims_are_kept_on_disk_and_an_edited_aircraft_trims_again(tmp_path, monkeypatch):
     """A solved trim is read back bit for bit by a process that has not solved it (the in-memory cache emptied
     here) without solving; a changed file of the aircraft's folder changes its key."""
@@ -286,6 +292,7 @@ MALFORMED = {"unclosed": b'<?xml version="1.0"?>\n<fdm_config name="bad"><metric
                          b'<fdm_config name="bad">&b;</fdm_config>'}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("content", MALFORMED)
 def test_a_malformed_aircraft_file_is_one_line_naming_it(content, tmp_path, capsys):
     from jsb_npc.cli import main

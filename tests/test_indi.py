@@ -22,6 +22,7 @@ def _worst(result) -> float:
     return max(result.metrics["e_max_deg"].values())
 
 
+@pytest.mark.slow
 def test_on_the_exact_model_indi_is_the_decoupling_law():
     """y0'' = a + D u0 exactly (the paper plant's dx/dt, no delay): u = u0 + D^-1 (nu - a - D u0) = Eq. (19)."""
     indi, ndi = _fly("indi"), _fly("decoupling")
@@ -32,6 +33,7 @@ def test_on_the_exact_model_indi_is_the_decoupling_law():
     assert indi.meta["engine"] == "python" and "INDI" in indi.meta["engine_reason"]
 
 
+@pytest.mark.slow
 def test_a_drift_error_moves_ndi_but_not_indi():
     """Half the pitch stiffness (mbar_alpha x 0.5) in the truth: NDI's theta error grows from 0.004 to 2.4 deg;
     INDI, which measures the accelerations instead of computing a(x), stays at its nominal 0.004 deg or better."""
@@ -41,6 +43,7 @@ def test_a_drift_error_moves_ndi_but_not_indi():
     assert _worst(indi) <= 1.1 * _worst(nominal)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("hz", [5.0, 20.0])
 def test_a_filtered_acceleration_needs_the_positions_filtered_alike(hz):
     """A low-pass on the measured accelerations delays them: with the actuator positions through the same filter
@@ -52,6 +55,7 @@ def test_a_filtered_acceleration_needs_the_positions_filtered_alike(hz):
     assert unsynchronised.status == "diverged"
 
 
+@pytest.mark.slow
 def test_indi_flies_jsbsim_full_on_its_measured_surfaces():
     """On jsbsim-full u0 is the actuators' measured positions and y0'' comes from JSBSim's accelerations: the law
     tracks A1.2 (measured: theta 0.007 deg against NDI's 0.14, which computes a(x) from the design model)."""
@@ -77,6 +81,7 @@ def test_a_filter_past_the_nyquist_frequency_is_one_line(capsys, tmp_path):
     assert "controller.indi.filter_hz=600: allowed 0 (none) or between 0 and the Nyquist frequency 500 Hz" in err
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("delay", [1, 3])
 def test_delayed_rate_sensors_need_the_positions_delayed_alike(delay):
     """[sensors] delays on p, q, r age the measured dx/dt (and so y0''): synchronised, the actuator positions are
@@ -89,6 +94,7 @@ def test_delayed_rate_sensors_need_the_positions_delayed_alike(delay):
     assert unsynchronised.status == "diverged"
 
 
+@pytest.mark.slow
 def test_with_fast_lagged_actuators_an_unsynchronised_filter_degrades_indi():
     """jsbsim-full, 0.02-s actuator lags, a 5-Hz filter on the accelerations: the filter is slower than the
     actuators, so unfiltered positions make the increment inconsistent and the errors grow (measured: theta 1.31,
@@ -103,6 +109,7 @@ def test_with_fast_lagged_actuators_an_unsynchronised_filter_degrades_indi():
     assert unsynchronised.metrics["t_at_limit_s"] > synchronised.metrics["t_at_limit_s"]
 
 
+@pytest.mark.slow
 def test_independent_gyro_delays_are_synchronised_per_axis():
     """p, q and r delayed 3, 0 and 1 periods: each actuator's position is delayed like the rate of the axis it
     drives (aileron p, rudder r, elevator q), so every channel's increment compares signals of one age and INDI

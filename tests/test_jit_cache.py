@@ -53,6 +53,7 @@ def test_the_core_uses_this_package_cache():
     assert not _files(PACKAGE)
 
 
+@pytest.mark.slow
 def test_numba_imported_first_and_a_user_numba_cache_dir_change_nothing(tmp_path):
     before = _files(PACKAGE)
     user_cache = tmp_path / "users-own-numba-cache"
@@ -65,6 +66,7 @@ def test_numba_imported_first_and_a_user_numba_cache_dir_change_nothing(tmp_path
     assert out.stderr.count("\n") == 1 and "compiling the numeric core" in out.stderr  # said once, before
 
 
+@pytest.mark.slow
 def test_an_unwritable_cache_folder_compiles_in_memory_with_one_line(tmp_path):
     blocked = tmp_path / "not-a-folder"
     blocked.write_text("a file where the cache folder would go")
@@ -92,6 +94,7 @@ def test_a_corrupted_cache_file_is_replaced_without_a_traceback(tmp_path):
         assert _python(tmp_path, env).stderr == ""  # and read back from the cache
 
 
+@pytest.mark.slow
 def test_a_changed_global_constant_is_compiled_anew_not_loaded_stale(tmp_path):
     """numba compiles a global's value in and its own index does not see it change: the cache folder's version
     covers it, so the second program computes with its own constant."""
@@ -108,6 +111,7 @@ def test_a_changed_global_constant_is_compiled_anew_not_loaded_stale(tmp_path):
     assert results == [3.0, 4.5]
 
 
+@pytest.mark.slow
 def test_reading_scenarios_runs_and_studies_does_not_load_the_compiled_core(tmp_path):
     """A study's client (plan, store, summary) and a reader of runs import no numba: the names of the states and
     controls, the controller's rules and the certificate's metrics live apart from the compiled model (tens of MB

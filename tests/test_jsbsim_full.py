@@ -117,6 +117,7 @@ def test_actuator_rate_and_position_limits_in_both_directions():
     assert up.max() == pytest.approx(10.0, abs=1e-9) and down.min() == pytest.approx(-15.0, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_speed_is_free_and_the_throttle_policies_act():
     base = load_case("A1.2").with_overrides(["plant.model=jsbsim-full", "duration_s=6"])
     V = {}

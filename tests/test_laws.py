@@ -12,6 +12,7 @@ from jsb_npc.report.laws import COMPARISON_STUDIES, law_levels, laws_blocks
 from jsb_npc.studies.spec import load_study_file
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, plant", [("laws", "jsbsim"), ("laws-full", "jsbsim-full")])
 def test_the_shipped_comparisons_fly_every_law_on_common_random_numbers(name, plant):
     study = load_study_file(files("jsb_npc.studies.shipped") / f"{name}.toml")
@@ -27,6 +28,7 @@ def test_the_shipped_comparisons_fly_every_law_on_common_random_numbers(name, pl
     assert {run.scenario["controller"]["law"] for run in study.runs} == {"predictive", "decoupling", "indi"}
 
 
+@pytest.mark.slow
 def test_the_report_section_gives_each_laws_margins_at_trim(tmp_path):
     text = to_markdown(laws_blocks(tmp_path))
     rows = [line for line in text.splitlines() if line.startswith("| `")]

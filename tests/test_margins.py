@@ -33,6 +33,7 @@ def closed_form_sensor(k1: float = K1, k0: float = K0, h: float = H) -> ct.Trans
     return ct.tf([k1 / h + k0, k0 / h], [1.0, 1.0 / h + k1, 0.0, 0.0])
 
 
+@pytest.mark.slow
 def test_the_double_integrators_margins_are_the_closed_forms():
     loops = double_integrator_loop(K1, K0, H).broken_loops()
     for name, reference in (("input:u1", closed_form()), ("input:u3", closed_form()),
@@ -88,6 +89,7 @@ def _peaks(t: np.ndarray, y: np.ndarray, after_s: float) -> tuple[np.ndarray, np
     return t[1:-1][inside], a[1:-1][inside]
 
 
+@pytest.mark.slow
 def test_a_delay_equal_to_the_delay_margin_oscillates_at_the_crossover():
     """Tolerance: over 3 s (about 10 periods of the oscillation) the envelope's growth rate stays within
     +-0.03 1/s (under 0.15 % of the crossover, 20.5 rad/s: the amplitude changes by under 10 %), and its frequency
@@ -106,6 +108,7 @@ def test_a_delay_equal_to_the_delay_margin_oscillates_at_the_crossover():
     assert rates[0.9] < -0.3 and rates[1.1] > 0.3, rates
 
 
+@pytest.mark.slow
 def test_as_r_goes_to_zero_the_predictive_margins_approach_ndis():
     ndi = loop_margins(double_integrator_loop(K1, K0, H).broken_loops()["input:u1"])
     gaps = []
@@ -136,6 +139,7 @@ def test_paper_model_margins_ndi_beside_the_closed_form_and_r_to_zero():
     assert gaps[1] < gaps[0] and gaps[1] < 1e-2, gaps
 
 
+@pytest.mark.slow
 def test_margins_command_writes_the_csv_and_figures(tmp_path, capsys):
     assert main(["margins", "A1.2", "--law", "decoupling", "--out", str(tmp_path)]) == 0
     line = capsys.readouterr().out.strip()
@@ -182,6 +186,7 @@ def _margins(law: str, *overrides: str, plant: str = "paper"):
 _CLASSICAL = ("gain_margin_high_db", "phase_margin_deg", "crossover_rad_s", "delay_margin_s")
 
 
+@pytest.mark.slow
 def test_indi_at_the_actuators_has_ndi_margins_on_the_exact_model():
     """Broken at an actuator, INDI reads the same held position in u_0 and (through D u_0) in y_0'': the two cancel
     where D is the truth's, so u = D^-1 (nu - a) and each input loop is NDI's. At the sensors it differs: the rates
@@ -196,6 +201,7 @@ def test_indi_at_the_actuators_has_ndi_margins_on_the_exact_model():
     assert alpha["gain_margin_high_db"] < 20.0 and math.isinf(rows["output:alpha"]["gain_margin_high_db"])
 
 
+@pytest.mark.slow
 def test_an_unsynchronised_indi_filter_leaves_an_unstable_loop():
     """With a 5-Hz filter on the accelerations and raw positions the increment adds u_0 - F u_0, a loop of gain
     near one at high frequency: the linear loop is unstable at trim (the run diverges: test_indi), while the
@@ -207,6 +213,7 @@ def test_an_unsynchronised_indi_filter_leaves_an_unstable_loop():
     assert all(math.isnan(r["phase_margin_deg"]) for r in unsynchronised.rows)
 
 
+@pytest.mark.slow
 def test_the_paper_matching_aircraft_has_the_paper_models_margins():
     """The jsbsim plant is the paper model flown by JSBSim: linearised from its steady step (after the
     Adams-Bashforth start, which weighs the first step's control by 1.5), its input loops' crossovers and phase

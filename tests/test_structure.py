@@ -72,6 +72,7 @@ def _all_imports(path: Path, modules: set[str]) -> set[str]:
     return found
 
 
+@pytest.mark.slow
 def test_no_import_cycles_counting_imports_inside_functions():
     paths = {_module_name(p): p for p in _modules()}
     graph = {name: _all_imports(path, set(paths)) for name, path in paths.items()}
@@ -122,6 +123,7 @@ def test_the_aircraft_data_and_cases_ship_inside_the_package():
     assert len(shipped) == 10 and "Z1.toml" in shipped  # the 8 paper cases, F16.1 and the theory case Z1
 
 
+@pytest.mark.slow
 def test_no_eval_exec_pickle_or_shell():
     for path in _modules():
         tree = ast.parse(path.read_text())
@@ -135,6 +137,7 @@ def test_no_eval_exec_pickle_or_shell():
                 assert not (isinstance(node.value, ast.Constant) and node.value.value), path.name
 
 
+@pytest.mark.slow
 def test_the_public_api_resolves_lazily(tmp_path):
     """`import jsb_npc` loads nothing heavy; every name of its __all__ is there on first use."""
     import subprocess

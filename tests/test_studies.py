@@ -72,6 +72,7 @@ def test_a_study_is_refused_up_front_in_one_line(change, message):
     assert "\n" not in str(caught.value)
 
 
+@pytest.mark.slow
 def test_the_cli_refuses_a_bad_study_writing_nothing(tmp_path):
     (tmp_path / "bad.toml").write_text('name = "b"\nbase = "A1.2"\n[grid]\n"plant.speed_offset_pct" = [10.0]\n')
     done = subprocess.run(JSB_NPC + ["study", "bad.toml", "--out", "out"], cwd=tmp_path, capture_output=True, text=True,
@@ -354,6 +355,7 @@ def test_the_shipped_example_study_fills_every_section(tmp_path, capsys):
     capsys.readouterr()
 
 
+@pytest.mark.slow
 def test_a_summary_says_why_a_section_is_missing(tmp_path):
     from jsb_npc.studies.summary import write_summary
 

@@ -103,6 +103,7 @@ def test_a_study_whose_every_run_ended_error_is_summarised_saying_why_there_are_
 
 
 # 4. ---------------------------------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_a_study_whose_every_batch_was_lost_is_summarised(tmp_path, monkeypatch, in_process_cluster, capsys):
     def lost(*args, **kwargs):
         raise RuntimeError("the workers kept dying")
@@ -131,6 +132,7 @@ def test_a_column_of_mixed_kinds_is_stored_as_json_text_in_every_part(tmp_path):
 
 
 # 6. ---------------------------------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_save_runs_all_writes_each_folder_before_its_row_and_a_rerun_restores_missing_ones(
         tmp_path, monkeypatch, in_process_cluster):
     real = engine.write_part
@@ -187,6 +189,7 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+@pytest.mark.slow
 def test_an_unreachable_scheduler_is_one_line_and_writes_nothing(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(engine, "CONNECT_TIMEOUT_S", 2.0)
     study = _study_file(tmp_path)
@@ -201,6 +204,7 @@ def test_an_unreachable_scheduler_is_one_line_and_writes_nothing(tmp_path, capsy
     assert list((tmp_path / "out").iterdir()) == []  # no study.toml, no scenarios/
 
 
+@pytest.mark.slow
 def test_a_listener_that_is_not_dask_is_one_line_within_the_timeout(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(engine, "CONNECT_TIMEOUT_S", 2.0)
     port = _free_port()
@@ -244,6 +248,7 @@ def test_a_study_file_that_is_not_a_regular_file_or_too_large_is_refused_unread(
 
 
 # 11. --------------------------------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_the_summary_escapes_every_user_given_name(tmp_path):
     evil = "<img src=x onerror=alert(1)>"
     study = parse_study(_study(grid={evil: {"off": {"controller.scheduled": False}, "on": {"controller.scheduled": True}}},
@@ -309,6 +314,7 @@ def test_the_rank_correlation_is_scipys_spearmanr(n, ties, missing):
         assert ours[0] == float(theirs[0]) and math.isnan(ours[1]) and math.isnan(float(theirs[1]))
 
 
+@pytest.mark.slow
 def test_the_summary_does_not_load_scipy_stats(tmp_path):
     """scipy.stats is 45 MB of a study client's memory; the summary's statistics come from scipy.special."""
     code = ("import sys; from jsb_npc.studies import summary; summary.clopper_pearson_interval(3, 10); "
@@ -357,6 +363,7 @@ def test_zero_failures_demonstrate_the_closed_form_reliability_and_the_runs_need
     assert clopper_pearson_interval(0, 0) == (0.0, 1.0) and demonstrated_reliability(0, 0) == 0.0
 
 
+@pytest.mark.slow
 def test_every_summary_gives_the_reliability_statistics(tmp_path):
     study = parse_study(_study())
     rows = [{**row, "status": "ok", "pass": True, "e_max_theta_deg": 0.5} for row in _error_rows(study)]

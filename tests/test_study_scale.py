@@ -105,6 +105,7 @@ def test_the_plan_table_has_a_typed_column_per_varied_value(tmp_path):
         assert plan.iloc[i]["seed"] == r.seed
 
 
+@pytest.mark.slow
 def test_parts_are_merged_by_level_and_read_once_each(tmp_path):
     rows = [{"id": f"{i:016x}", "grid_point": 0, "sample": i, "status": "ok"} for i in range(100)]
     for i in range(0, 100, 2):
@@ -117,6 +118,7 @@ def test_parts_are_merged_by_level_and_read_once_each(tmp_path):
     assert sorted(read_rows(tmp_path)["id"]) == [r["id"] for r in rows]
 
 
+@pytest.mark.slow
 def test_a_study_folder_holds_a_plan_and_a_few_parts_not_a_file_per_run(tmp_path, in_process_cluster):
     study = parse_study({"name": "many", "base": "A1.2", "samples": 300, "seed": 2, "batch": 1, "set": ["duration_s=0.1"],
                          "random": {"plant.derivative_scale.l_beta": {"uniform": [0.9, 1.1]}}})
@@ -128,6 +130,7 @@ def test_a_study_folder_holds_a_plan_and_a_few_parts_not_a_file_per_run(tmp_path
     assert sorted(table["id"]) == sorted(study.ids) and table["id"].is_unique
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("plant", ["paper", "jsbsim"])
 def test_run_study_id_flies_the_studys_run_again_bit_for_bit(tmp_path, in_process_cluster, capsys, plant):
     from jsb_npc.cli import main

@@ -151,6 +151,7 @@ def _interrupt_after(monkeypatch, batches: int) -> None:
     return real
 
 
+@pytest.mark.slow
 def test_a_resumed_search_replays_its_stored_runs_and_ends_with_the_same_rows(tmp_path, monkeypatch,
                                                                               in_process_cluster, flown):
     study = parse_study(_study(batch=4))  # 8 members a generation: 2 batches
@@ -176,6 +177,7 @@ def test_a_resumed_search_replays_its_stored_runs_and_ends_with_the_same_rows(tm
     assert engine.run_study(study, tmp_path / "a", verbose=False, summary=False).search.replayed == 40 and not flown
 
 
+@pytest.mark.slow
 def test_a_search_run_is_flown_again_from_the_study_folder_by_its_id(tmp_path, in_process_cluster, capsys):
     """A search's runs are not in runs-plan.parquet: `load_study(DIR).scenario(id)` and `jsb-npc run --study DIR
     --id ID` find them in the stored rows (grid point, seed, searched values), the same scenario the worker flew."""
@@ -272,6 +274,7 @@ def test_the_shipped_worst_case_study_is_a_search_of_the_monte_carlo_budget():
     assert search.kinds == ("uniform",) * 6 + ("choice",) * 3 and search.objective == "severity"
 
 
+@pytest.mark.slow
 def test_the_cli_refuses_a_search_over_a_normal_key_in_one_line_writing_nothing(tmp_path):
     import subprocess
     import sys

@@ -104,6 +104,7 @@ def test_a_channel_on_a_pilot_command_logs_its_surface_through_the_fcs():
         plant.close()
 
 
+@pytest.mark.slow
 def test_the_history_figure_draws_the_surface_as_the_run_and_the_command_thin(full_run):
     """The elevator panel: the run's line is the surface position; the law's command is the thin dashed line."""
     from jsb_npc.report.figures import plot_history

@@ -18,6 +18,7 @@ values = st.one_of(scalars, st.lists(st.floats(allow_nan=False, allow_infinity=F
                    st.lists(st.lists(st.integers(-5, 5), max_size=3), max_size=3))
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(st.dictionaries(keys, values, max_size=5), st.dictionaries(keys, st.dictionaries(keys, values, max_size=4), max_size=3))
 def test_round_trip(top, tables):

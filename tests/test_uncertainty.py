@@ -242,6 +242,7 @@ def test_mass_offsets_are_nominal_by_default_strict_and_jsbsim_full_only():
         assert str(caught.value).startswith(message) and "\n" not in str(caught.value), caught.value
 
 
+@pytest.mark.slow
 def test_turbulence_has_the_mil_spec_intensity_and_is_seeded():
     """Moderate turbulence (30 kt at 20 ft) near the ground: sigma_w = 0.1 W20 and sigma_u = sigma_v =
     sigma_w / (0.177 + 0.000823 h)^0.4 at JSBSim's floor h = 10 ft, within 10 % over 30 s; the same seed gives

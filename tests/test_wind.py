@@ -121,6 +121,7 @@ def test_a_stepped_wind_is_what_the_steady_start_avoids():
     assert np.degrees(np.abs(states[:, 4] - calm[:, 4]).max()) > 0.5  # beta
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model, extra, angles_deg, controls_deg", [
     ("jsbsim", ["plant.input_delay=refresh"], 1e-4, 1e-4),
     ("jsbsim-full", ["command.schedule=[[0,[10,0,30]],[4,[0,0,0]]]"], 0.01, 0.02),
@@ -140,6 +141,7 @@ def test_closed_loop_in_a_steady_wind_tracks_as_in_calm_air(model, extra, angles
         assert np.degrees(np.abs(steady.column(name) - calm.column(name)).max()) < controls_deg, name
 
 
+@pytest.mark.slow
 def test_steady_wind_on_the_predicted_input_delay_path_stays_within_1e_3_deg_of_the_refresh():
     """The kernel flies the default predicted input delay in a steady wind (no wind step at t = 0 for its
     zero-length step to move): alpha, beta, phi, theta within 1e-3 deg of the refreshed path over A1.2."""

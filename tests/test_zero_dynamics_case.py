@@ -97,6 +97,7 @@ def test_z1_without_the_alpha_limit_is_a12_peaking_past_it():
     assert free.metrics["alpha_max_deg"] > load_case("Z1").plant.departure_alpha_deg
 
 
+@pytest.mark.slow
 def test_reproduce_gives_z1_a_section_of_its_own(tmp_path):
     from jsb_npc.cli import main
 
