@@ -288,18 +288,17 @@ def test_the_cli_refuses_a_search_over_a_normal_key_in_one_line_writing_nothing(
     assert not (tmp_path / "out").exists()
 
 
-def test_the_line_says_when_monte_carlo_had_fewer_runs_than_the_search(monkeypatch):
+def test_the_line_says_when_monte_carlo_had_fewer_runs_than_the_search():
     """12 Monte Carlo samples beside a search of 20 runs: the comparison is not of the same budget, and the line
     says so instead of claiming it."""
     import types
 
     search = types.SimpleNamespace(population=4, generations=5, evaluations=20, budget=20, objective="severity",
                                    maximize=True)
-    outcome = types.SimpleNamespace(search=search, flown=20, replayed=0, lost=0)
     frame = pd.DataFrame({"search_worst": [1.76], "search_failed": [0], "mc_worst": [1.7], "mc_failed": [0],
                           "mc_runs": [12]})
-    monkeypatch.setattr(search_module, "comparison", lambda *args: frame)
-    line = search_module._sentence(None, outcome, None)
+    outcome = types.SimpleNamespace(search=search, flown=20, replayed=0, lost=0, compared=frame)
+    line = search_module._sentence(outcome)
     assert "Monte Carlo of 12 runs only (the search's 20)" in line and "same budget" not in line
-    monkeypatch.setattr(search_module, "comparison", lambda *args: frame.assign(mc_runs=[20]))
-    assert "Monte Carlo of the same budget: 1.7" in search_module._sentence(None, outcome, None)
+    outcome.compared = frame.assign(mc_runs=[20])
+    assert "Monte Carlo of the same budget: 1.7" in search_module._sentence(outcome)

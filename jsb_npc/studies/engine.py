@@ -46,7 +46,7 @@ from ..toml_io import dumps_toml
 from ..atomic import remove_stale_temporaries, write_text_atomic
 from .spec import Study
 from .store import compact_parts, read_rows, stored_ids, write_part, write_plan
-from .tasks import fly_batch, fly_one, take_kept
+from .tasks import batch_of, fly_batch, fly_one, take_kept
 
 __all__ = ["run_study", "StudyOutcome", "SAVE_RUNS", "batch_size", "check_scheduler", "check_workers", "WORST_KEPT",
            "SCHEDULER_SCHEMES", "CONNECT_TIMEOUT_S", "WORKERS_TIMEOUT_S", "local_cluster"]
@@ -215,9 +215,8 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[tuple[object
 def _batch(study: Study, base: dict, indices: Sequence[int]) -> dict:
     """A task's runs as plain data (tasks.fly_batch): the base, the assignments and cells of the grid points they
     use, and per run (id, grid point, sample, seed, draws, their cells)."""
-    runs = [study.planned_run(i) for i in indices]
-    points = {g: (study.point_values(g), study.point_cells(g)) for g in dict.fromkeys(run[1] for run in runs)}
-    return {"base": base, "points": points, "runs": runs}
+    return batch_of(base, lambda g: (study.point_values(g), study.point_cells(g)),
+                    [study.planned_run(i) for i in indices])
 
 
 class StudyOutcome(NamedTuple):
@@ -378,7 +377,7 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     if summary:
         from .search_run import search_blocks
 
-        extra = search_blocks(study, searched, table) if searched else []
+        extra = search_blocks(study, searched) if searched else []
         paths = write_summary(study, table, study_dir, wall_s=wall, workers=used_workers, flown=flown, extra=extra)
     else:
         paths = {"markdown": study_dir / "runs"}

@@ -25,8 +25,8 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from .search import PENALTY, SEARCH_STREAM, SEVERITY, Search, badness
-from .spec import _resolve, column_kind, column_value, run_id
-from .tasks import fly_batch
+from .spec import _resolve, column_kind, column_value, run_id as scenario_id
+from .tasks import batch_of, fly_batch
 
 __all__ = ["SearchOutcome", "run_searches", "comparison", "search_blocks", "WIDENING"]
 
@@ -66,7 +66,7 @@ class _Resolver:
         values.setdefault("seed", self.search.run_seed)
         shown = ", ".join(f"{k}={column_value(v)}" for k, v in values.items())[:300]
         scenario = _resolve(self.base, values, f"search run ({shown})").to_dict()
-        return {"id": run_id(scenario), "grid_point": grid_point, "sample": sample, "seed": int(values["seed"]),
+        return {"id": scenario_id(scenario), "grid_point": grid_point, "sample": sample, "seed": int(values["seed"]),
                 "drawn": drawn, "cells": {k: column_value(v, self.kinds[k]) for k, v in drawn.items()},
                 "scenario": scenario}
 
@@ -78,10 +78,9 @@ class _Resolver:
     def batch(self, items: Sequence[Mapping[str, Any]]) -> dict:
         """tasks.fly_batch's task of these items: the base, their grid points' keys and cells, and per run (id,
         grid point, sample, seed, values, their cells)."""
-        points = {g: self.points[g] for g in dict.fromkeys(item["grid_point"] for item in items)}
-        return {"base": self.base, "points": points,
-                "runs": [(item["id"], item["grid_point"], item["sample"], item["seed"], item["drawn"], item["cells"])
-                         for item in items]}
+        return batch_of(self.base, self.points.__getitem__,
+                        [(item["id"], item["grid_point"], item["sample"], item["seed"], item["drawn"], item["cells"])
+                         for item in items])
 
 
 class _Stopped(Exception):
@@ -137,7 +136,9 @@ def _never(x):  # the objective DE is given; the map-like callable answers in it
 class SearchOutcome:
     """What run_searches did: per grid point its evaluations [(generation, sample, id)] in DE's order, whether it
     ran to its end, the stored rows by id, the runs flown now, the evaluations answered from stored rows instead
-    (stored by an earlier invocation, or a run met before), the runs of lost batches."""
+    (stored by an earlier invocation, or a run met before), the runs of lost batches, the worst runs' kept folders,
+    and the comparison with the Monte Carlo rows (`comparison`, computed once: the line, the kept folders and the
+    summary's section read it)."""
 
     search: Search
     evaluations: dict[int, list]
@@ -147,6 +148,7 @@ class SearchOutcome:
     replayed: int = 0
     lost: int = 0
     kept: dict[str, Path] = field(default_factory=dict)
+    compared: Any = None
 
     @property
     def ids(self) -> set[str]:
@@ -284,11 +286,12 @@ def run_searches(study, study_dir: Path, connect: Callable[[], tuple], batch_siz
     outcome.evaluations = {i: p.evaluations for i, p in points.items()}
     outcome.replayed = sum(map(len, outcome.evaluations.values())) - outcome.flown
     outcome.finished = {i: not p.stopped and p.result is not None for i, p in points.items()}
+    outcome.compared = comparison(study, outcome, mc_table)
     if mc_table is not None:
         worst_items = {i: p.worst[2] for i, p in points.items() if p.worst is not None}
-        outcome.kept = _keep_worst(study, study_dir, connect, comparison(study, outcome, mc_table), worst_items)
+        outcome.kept = _keep_worst(study, study_dir, connect, outcome.compared, worst_items)
     if verbose:
-        print(f"study {study.name}: search: {_sentence(study, outcome, mc_table)}", flush=True)
+        print(f"study {study.name}: search: {_sentence(outcome)}", flush=True)
     return outcome
 
 
@@ -397,10 +400,9 @@ def _objective_text(search: Search) -> str:
             "for a run that did not end ok)")
 
 
-def _sentence(study, outcome: SearchOutcome, mc_table) -> str:
+def _sentence(outcome: SearchOutcome) -> str:
     """One line: what was flown and replayed, and the worst found against Monte Carlo's of the same budget."""
-    compared = comparison(study, outcome, mc_table)
-    search = outcome.search
+    compared, search = outcome.compared, outcome.search
     line = (f"{len(compared)} x {search.population} x {search.generations} = {len(compared) * search.evaluations} "
             f"runs of budget {search.budget} per grid point; {outcome.flown} flown, {outcome.replayed} replayed")
     if len(compared) and compared["search_worst"].notna().any():
@@ -430,15 +432,14 @@ def _shown(search: Search, value: float) -> str:
     return f"{fmt(value)}{' (not ok)' if failed else ''}"
 
 
-def search_blocks(study, outcome: SearchOutcome, mc_table) -> list:
+def search_blocks(study, outcome: SearchOutcome) -> list:
     """The summary's section on the search: how it ran, and per grid point its worst beside Monte Carlo's of the
-    same budget, with the runs' kept folders."""
+    same budget (outcome.compared), with the runs' kept folders."""
     from ..report.document import Heading, Paragraph, Table, literal
     from ..report.numbers import fmt
     from .summary import parameter_text
 
-    search = outcome.search
-    compared = comparison(study, outcome, mc_table)
+    search, compared = outcome.search, outcome.compared
     space = "; ".join(f"{literal(k)} in [{fmt(p[0], 4)}, {fmt(p[1], 4)}]" if kind == "uniform"
                       else f"{literal(k)} one of {len(p)} values" for k, kind, p in zip(search.keys, search.kinds,
                                                                                        search.params))

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
-__all__ = ["fly_batch", "fly_one", "error_row", "severity", "take_kept", "resolve_run"]
+__all__ = ["fly_batch", "batch_of", "fly_one", "error_row", "severity", "take_kept", "resolve_run"]
 
 
 def error_row(exc: BaseException) -> dict[str, Any]:
@@ -47,6 +47,13 @@ def resolve_run(base: Mapping[str, Any], fixed: Mapping[str, Any], drawn: Mappin
     if "seed" not in fixed and "seed" not in drawn:
         data["seed"] = seed
     return parse_scenario(data)
+
+
+def batch_of(base: Mapping[str, Any], point: Callable[[int], tuple], runs: Sequence[tuple]) -> dict:
+    """fly_batch's task of `runs` [(id, grid point, sample, seed, draws, cells)]: the base, and the assignments and
+    cells (`point(g)`) of the grid points they use."""
+    points = {g: point(g) for g in dict.fromkeys(run[1] for run in runs)}
+    return {"base": base, "points": points, "runs": list(runs)}
 
 
 def severity(row: Mapping[str, Any], outputs: Sequence[str], bounds: Sequence[float]) -> float:
