@@ -67,10 +67,10 @@ def _level(path: Path) -> int:
     return int(match.group(1) or 0) if match else -1
 
 
-def _read_part(part: Path) -> pd.DataFrame:
+def _read_part(part: Path, columns: Sequence[str] | None = None, filters: list | None = None) -> pd.DataFrame:
     try:
-        return pd.read_parquet(part)
-    except (OSError, ValueError) as exc:  # not ours, or damaged: say so
+        return pd.read_parquet(part, columns=columns, filters=filters)
+    except (OSError, ValueError, KeyError) as exc:  # not ours, or damaged: say so
         raise UserError(f"{part}: not a readable Parquet part ({type(exc).__name__}); remove it to go on") from None
 
 
@@ -112,10 +112,7 @@ def stored_ids(study_dir: Path) -> set[str]:
     """Ids of the runs already stored."""
     ids: set[str] = set()
     for part in _parts(study_dir):  # the id column alone
-        try:
-            ids.update(pd.read_parquet(part, columns=["id"])["id"].astype(str))
-        except (OSError, ValueError, KeyError) as exc:
-            raise UserError(f"{part}: not a readable Parquet part ({type(exc).__name__}); remove it to go on") from None
+        ids.update(_read_part(part, ["id"])["id"].astype(str))
     return ids
 
 
@@ -183,11 +180,17 @@ def _release_arrow() -> None:
     pa.default_memory_pool().release_unused()
 
 
-def read_plan(study_dir: str | Path) -> pd.DataFrame:
-    """The plan of the study in `study_dir` as a DataFrame (one row per run)."""
+def _plan_path(study_dir: str | Path) -> Path:
+    """The study's plan file; UserError in one line where there is none."""
     path = Path(study_dir) / PLAN_FILE
     if not path.is_file():
         raise UserError(f"{str(study_dir)[:200]}: not a study folder (no {PLAN_FILE} in it)")
+    return path
+
+
+def read_plan(study_dir: str | Path) -> pd.DataFrame:
+    """The plan of the study in `study_dir` as a DataFrame (one row per run)."""
+    path = _plan_path(study_dir)
     try:
         return pd.read_parquet(path)
     except (OSError, ValueError) as exc:
@@ -203,9 +206,7 @@ def plan_study(study_dir: str | Path):
     from ..scenario.schema import parse_scenario
     from .spec import parse_study
 
-    path = Path(study_dir) / PLAN_FILE
-    if not path.is_file():
-        raise UserError(f"{str(study_dir)[:200]}: not a study folder (no {PLAN_FILE} in it)")
+    path = _plan_path(study_dir)
     try:
         metadata = pq.read_schema(path).metadata or {}
     except (OSError, ValueError) as exc:
@@ -247,10 +248,7 @@ def study_scenario(study_dir: str | Path, run_id: str):
 def _stored_row(study_dir: str | Path, run_id: str) -> dict | None:
     """The stored row of run `run_id` (the first part's, as read_rows takes it), None if none is stored."""
     for part in _parts(Path(study_dir)):
-        try:
-            found = pd.read_parquet(part, filters=[("id", "==", run_id)])
-        except (OSError, ValueError) as exc:
-            raise UserError(f"{part}: not a readable Parquet part ({type(exc).__name__}); remove it to go on") from None
+        found = _read_part(part, filters=[("id", "==", run_id)])
         if len(found):
             return found.iloc[0].to_dict()
     return None
