@@ -190,11 +190,7 @@ class Study:
 
     def scenario(self, run_id: str) -> Scenario:
         """The resolved scenario of run `run_id` (what its worker flew): `run_scenario` on it reruns it bit for bit."""
-        index = self.index_of(run_id)
-        scenario = _resolve(self.base.to_dict(), self.values(index), f"study run {run_id}")
-        if (got := run_id_of(scenario.to_dict())) != run_id:  # a changed package, or a bug: never the wrong run
-            raise StudyError(f"run {run_id}: its scenario resolves to id {got} with this version of the package")
-        return scenario
+        return self._checked(self.values(self.index_of(run_id)), run_id, "study run")
 
     def search_scenario(self, row: Mapping[str, Any]) -> Scenario:
         """The resolved scenario of a stored search row (a run not in the plan: its grid point, seed and searched
@@ -209,10 +205,15 @@ class Study:
                 drawn[key] = next(p for p in params if column_value(p, column) == cell)
         values = {**self.point_values(int(row["grid_point"])), **drawn}
         values.setdefault("seed", int(row["seed"]))
-        scenario = _resolve(self.base.to_dict(), values, f"search run {row['id']}")
-        if (got := run_id_of(scenario.to_dict())) != row["id"]:
-            raise StudyError(f"--id {str(row['id'])[:80]!r}: this version of jsb-npc resolves that search run to "
-                             f"another scenario (id {got}); rerun the study with it")
+        return self._checked(values, row["id"], "search run")
+
+    def _checked(self, values: Mapping[str, Any], run_id: str, what: str) -> Scenario:
+        """The base with `values` resolved, checked to be run `run_id` (a changed package, or a bug: never the
+        wrong run); StudyError naming the id otherwise."""
+        scenario = _resolve(self.base.to_dict(), values, f"{what} {run_id}")
+        if (got := run_id_of(scenario.to_dict())) != run_id:
+            raise StudyError(f"--id {str(run_id)[:80]!r}: this version of jsb-npc resolves that {what} to another "
+                             f"scenario (id {got}); rerun the study with it")
         return scenario
 
     def parameters(self, index: int) -> dict[str, Any]:
