@@ -102,6 +102,8 @@ def test_the_engines_give_the_same_history_bit_for_bit(name):
     np.testing.assert_array_equal(compiled.data, python.data)
     if scenario.plant.model != "paper":  # verifiable here, so used: the compiled engine reads JSBSim natively
         assert (compiled.meta["node_access"], python.meta["node_access"]) == ("native", "handles")
+    # and the compiled engine's loop calls JSBSim's run() natively too (plants.native_run)
+    assert (compiled.meta["plant_steps"], python.meta["plant_steps"]) == ("compiled", "python")
 
 
 #: a weight on two states whose reference steps at 5 ms (the test's sixth update)
@@ -192,6 +194,41 @@ def test_predicted_input_delay_stays_within_1e_3_deg_of_the_refresh(case):
         assert np.degrees(np.abs(predicted.column(state) - refreshed.column(state)).max()) < 1e-3, state
     for output, value in refreshed.metrics["e_max_deg"].items():
         assert abs(predicted.metrics["e_max_deg"][output] - value) < 1e-3, output
+
+
+def test_jsbsims_run_called_natively_steps_as_the_python_call_and_raises_what_it_raises():
+    """plants.native_run: the C functions of FGFDMExec's methods are found and verified here; fdm_run advances the
+    simulation by one step as fdm.run() does; a method that raises (load_model without its argument, the same kind
+    of C function) comes back as its own Python exception; a subclass's run() is not bypassed."""
+    import ctypes
+
+    import jsbsim
+
+    from jsb_npc.plants.native_run import FDM, RUN, _c_function, fdm_run, method_table
+    from jsb_npc.plants.native_nodes import readable_ranges
+    from jsb_npc.sim.drivers import _native
+
+    simulation, x0 = build_simulation(load_case("A1.2").with_overrides(["plant.model=jsbsim"]))
+    plant = simulation.plant
+    plant.reset(x0)
+    calls = method_table(plant.fdm)
+    assert calls is not None and calls[FDM] == id(plant.fdm)
+    start = plant.fdm.get_sim_time()
+    assert fdm_run(calls) and fdm_run(calls)
+    assert plant.fdm.get_sim_time() == pytest.approx(start + 2 * plant.dt_s, abs=1e-12)
+    raising = calls.copy()
+    raising[RUN] = _c_function(plant.fdm, "load_model", readable_ranges())
+    with pytest.raises(TypeError, match="load_model"):
+        _native(fdm_run, raising)
+    assert ctypes.pythonapi.PyErr_Occurred() == 0  # nothing left set
+    plant.close()
+
+    class OwnRun(jsbsim.FGFDMExec):
+        def run(self):
+            return super().run()
+
+    assert method_table(OwnRun(jsbsim.get_default_root_dir(), None)) is None
+    assert method_table(object()) is None
 
 
 def test_native_node_access_reads_what_the_python_handles_read():

@@ -28,7 +28,8 @@ from numba.extending import intrinsic
 
 from ..jit import DISABLED, jit
 
-__all__ = ["node_addresses", "read_nodes", "node_get", "node_set", "GETTER", "SETTER", "FIRST_NODE"]
+__all__ = ["node_addresses", "read_nodes", "node_get", "node_set", "readable_ranges", "readable", "GETTER", "SETTER",
+           "FIRST_NODE"]
 
 #: layout of the array node_addresses returns: the getter's address, the setter's, then one address per node
 GETTER, SETTER, FIRST_NODE = 0, 1, 2
@@ -54,7 +55,7 @@ def _library_methods() -> tuple[int, int, int] | None:
     return _methods
 
 
-def _readable_ranges() -> list[tuple[int, int]]:
+def readable_ranges() -> list[tuple[int, int]]:
     """The readable mappings of this process (Linux), [] where /proc/self/maps is not there."""
     ranges = []
     try:
@@ -69,18 +70,18 @@ def _readable_ranges() -> list[tuple[int, int]]:
     return ranges
 
 
-def _readable(address: int, ranges: list[tuple[int, int]]) -> bool:
+def readable(address: int, ranges: list[tuple[int, int]]) -> bool:
     return address > 0 and address % _WORD == 0 and any(lo <= address and address + _WORD <= hi for lo, hi in ranges)
 
 
 def _find_offset(handle, vptr: int) -> int | None:
     """The offset in a Python FGPropertyNode handle of its SGPropertyNode*: the one word that points into readable
     memory at an object whose virtual table is SGPropertyNode's."""
-    ranges = _readable_ranges()
+    ranges = readable_ranges()
     base, size = id(handle), type(handle).__basicsize__
     for offset in range(2 * _WORD, size - _WORD + 1, _WORD):  # after the reference count and the type
         word = ctypes.c_void_p.from_address(base + offset).value
-        if word and _readable(word, ranges) and ctypes.c_void_p.from_address(word).value == vptr:
+        if word and readable(word, ranges) and ctypes.c_void_p.from_address(word).value == vptr:
             return offset
     return None
 

@@ -17,7 +17,7 @@ CONTROL_COLUMNS = AIR_COLUMNS + len(AIR_DATA_FIELDS)
 COMMAND_COLUMNS = CONTROL_COLUMNS + len(CONTROL_NAMES)
 
 #: what a run's meta says of how it was flown (sim.loop), kept in its folder's meta.json
-FLOWN_KEYS = ("engine", "engine_reason", "node_access", "input_delay", "input_delay_reason")
+FLOWN_KEYS = ("engine", "engine_reason", "node_access", "plant_steps", "input_delay", "input_delay_reason")
 
 
 def measured_name(signal: str) -> str:

@@ -22,7 +22,8 @@ from ..jit import DISABLED, compiled_count
 from ..plants.jsbsim_aircraft import JSBSimAircraftPlant
 from ..plants.jsbsim_full import FullJSBSimPlant
 from ..plants.jsbsim_plant import JSBSimPlant, LoopIO, refresh_derivatives
-from ..plants.native_nodes import node_addresses
+from ..plants.native_nodes import FIRST_NODE, node_addresses
+from ..plants.native_run import method_table, raised
 from ..plants.paper import PaperPlant
 from . import steps as S
 from .layout import F_SIZE, N_SIGNALS, N_SURFACES
@@ -107,6 +108,18 @@ def _direct(function, *args):
     return entry
 
 
+#: the gust node table of a run without a gust
+_NO_GUST = np.zeros(FIRST_NODE + 1, dtype=np.int64)
+
+
+def _native(loop, *args) -> tuple[int, int]:
+    """A JSBSim plant's compiled loop; an exception JSBSim's run() raised in it is raised here."""
+    try:
+        return loop(*args)
+    except SystemError as error:
+        raise raised(error) from None
+
+
 def run_compiled_law(simulation: "Simulation", x0, commands: np.ndarray, history: np.ndarray,
                      engine: str) -> tuple[int, int, dict]:
     """Fly the loop of the compiled law into `history`: (rows, stop code, what the record says of how)."""
@@ -121,7 +134,7 @@ def run_compiled_law(simulation: "Simulation", x0, commands: np.ndarray, history
         run = S.paper_run if engine == "compiled" else S.paper_run.py_func
         rows, code = run(n, n_sub, a.F, a.J, commands, history, plant.model.parameters,
                          np.array([fc.V_fps, fc.qbar_psf, fc.mach, fc.altitude_ft]))
-        how = {"node_access": "none"}
+        how = {"node_access": "none", "plant_steps": engine}
         plant.resume_after_loop(a.F[S.X:S.X + 7], a.F[S.U:S.U + 3])  # state() and air_data() go on from there
     else:
         plant.reset(x0)
@@ -132,7 +145,8 @@ def run_compiled_law(simulation: "Simulation", x0, commands: np.ndarray, history
             rows, code = (jsbsim.predicted if delay == "predict" else jsbsim.stepped)(n, n_sub, commands, history)
         finally:  # the plant goes on from where the loop left it: unwrapped phi, speed hold, frames flown
             io.resume(a.F[S.PHI:S.PHI + 2], a.F[S.HOLD:S.HOLD + 5] if jsbsim.held else None, jsbsim.frames())
-        how = {"node_access": "native" if jsbsim.native else "handles", "input_delay": delay}
+        how = {"node_access": "native" if jsbsim.native else "handles",
+               "plant_steps": "compiled" if jsbsim.native_loop else "python", "input_delay": delay}
         if why:
             how["input_delay_reason"] = why
     if compiled_count() > compiled_before:
@@ -168,6 +182,14 @@ class _JSBSimRun:
         handles = [*io.readings, *surfaces, *io.controls, *io.throttles]
         table = node_addresses(handles) if engine == "compiled" else None
         self.native = table is not None
+        #: JSBSim's run() called from the compiled loop (plants.native_run), where verified with native nodes
+        self.calls = method_table(io.fdm) if self.native else None
+        self.gust = _NO_GUST
+        if self.calls is not None and io.gust_frame is not None:
+            self.gust = node_addresses([io.gust_node])
+            if self.gust is None:
+                self.calls = None
+        self.native_loop = False
         self.held = False
         self._frames0 = io.fdm.get_sim_time()
         a.with_nodes(table)
@@ -204,6 +226,10 @@ class _JSBSimRun:
         step = _direct(S.jsbsim_step, 0, n, F, J, commands, history, offset, held)
         flags = S.FLAGS
         python_steps = hold and not held
+        if self.calls is not None and apply is None and not python_steps:
+            self.native_loop = True
+            return _native(S.jsbsim_loop, n, n_sub, F, J, commands, history, offset, held, self.calls, refresh,
+                           gust_k, self.gust)
         writes = apply is not None or handles
         for k in range(n + 1):  # the hot loop: locals only
             if handles:
@@ -274,6 +300,10 @@ class _JSBSimRun:
         if next_in_step and not predicted(1):
             return failed(1)
         law_next, write_next = S.STOP_LAW_NEXT, handles and next_in_step
+        if self.calls is not None:
+            self.native_loop = True
+            k, code = _native(S.predict_loop, n, n_sub, F, J, commands, history, self.calls)
+            return failed(k) if code == S.STOP_LAW else failed(k + 1) if code == law_next else (k + 1, code)
         for k in range(1, n + 1):  # the hot loop: locals only
             if not next_in_step:
                 for _ in range(n_sub - 1):

@@ -86,7 +86,7 @@ class Simulation:
         if reason:
             rows, status, detail = run_python_law(self, x0, commands.tolist(), history)
             meta = {"engine": "python", "engine_reason": f"the compiled loop does not cover {reason}",
-                    "node_access": "none" if isinstance(self.plant, PaperPlant) else "handles"}
+                    "node_access": "none" if isinstance(self.plant, PaperPlant) else "handles", "plant_steps": "python"}
             delay = getattr(self.plant, "input_delay", None)
             if delay is not None:
                 meta["input_delay"] = "refresh" if delay == "predict" else delay

@@ -1,12 +1,14 @@
 """The closed loop's steps, compiled, on one run's arrays F and J (`sim.layout`): the departure check, the sensor
 models, the law (`control.step`), the history row; the paper plant's whole loop (`paper_run`); a JSBSim plant's
 step from its readings, with its input-delay handling (refresh or none: `jsbsim_step`; predict: `jsbsim_predict`
-and `jsbsim_measure`), its controls and speed hold written through native nodes where the node table has them.
+and `jsbsim_measure`), its controls and speed hold written through native nodes where the node table has them;
+and, where JSBSim's run() can be called natively (`plants.native_run`), a JSBSim plant's whole loop (`jsbsim_loop`,
+`predict_loop`).
 
 Both drivers of `sim.drivers` fly these same functions: the compiled one calls `paper_run` (or reads and writes
 JSBSim's nodes natively), the Python one runs `paper_run.py_func` (or reads and writes through the Python handles),
 so the engine changes the speed only. Stop codes: 0 go on, 2 the law failed, 3 the law failed predicting the next
-control, 10 + departure_code where the state departed.
+control, 4 a JSBSim call raised (its exception is left set), 10 + departure_code where the state departed.
 """
 
 from __future__ import annotations
@@ -20,14 +22,15 @@ from ..jit import jit
 from ..plants.jsbsim_full import speed_hold_throttle
 from ..plants.jsbsim_plant import unwrap
 from ..plants.native_nodes import FIRST_NODE, SETTER, node_set, read_nodes
+from ..plants.native_run import fdm_refresh, fdm_run
 from ..plants.paper import normal_load_factor, rk4_steps
 from .departure import departure_code
 from .layout import (F_OFFSETS, F_SIZE, FLOAT_FIELDS, HISTORY, INT_FIELDS, J_OFFSETS, J_SIZE, N_READINGS, N_SIGNALS,
                      N_SURFACES)
 from .sensors import sense_into
 
-__all__ = ["paper_run", "jsbsim_step", "jsbsim_predict", "jsbsim_measure", "controller_step", "STOP_LAW",
-           "STOP_LAW_NEXT", "STOP_DEPARTED"]
+__all__ = ["paper_run", "jsbsim_step", "jsbsim_predict", "jsbsim_measure", "jsbsim_loop", "predict_loop",
+           "controller_step", "STOP_LAW", "STOP_LAW_NEXT", "STOP_RAISED", "STOP_DEPARTED"]
 
 (X, AIR, U, U_PREV, PHI, PERIOD, HORIZON, XS, QDIAG, K0, K1, LO, HI, LIM, SCHED, DES, BASE, VEC, E, BIAS, XHAT, XMODEL,
  XNOW, PF, UNEW, EMEAS, RAW, SURFACE, TRIM, HOLD, MATRICES, DT, SENSED, ZQ, ZREF) = (F_OFFSETS[name]
@@ -40,7 +43,7 @@ M_CHAIN, M_D, M_H, M_R = 0, 1, 2, 3
 #: the node table's controls and throttles, after the readings and the surfaces
 NODE_CONTROLS = FIRST_NODE + N_READINGS + N_SURFACES
 NODE_THROTTLES = NODE_CONTROLS + 3
-STOP_LAW, STOP_LAW_NEXT, STOP_DEPARTED = 2, 3, 10
+STOP_LAW, STOP_LAW_NEXT, STOP_RAISED, STOP_DEPARTED = 2, 3, 4, 10
 
 
 @jit
@@ -325,3 +328,47 @@ def jsbsim_measure(k, F, J, commands, history, predict_next):
             return STOP_LAW_NEXT
         io_write(nodes, F, False)
     return 0
+
+
+# -- a JSBSim plant's whole loop in one compiled call: run() through plants.native_run --
+
+@jit
+def jsbsim_loop(n, n_sub, F, J, commands, history, offset, held, calls, refresh, gust_k, gust):
+    """`sim.drivers` stepped loop (refresh or none) on native nodes: each controller step (jsbsim_step), a
+    zero-length step after a control change where `refresh`, the gust's node (table `gust`) set to 1 after step
+    gust_k (-1: none), then the period's n_sub plant steps. Returns (rows, stop code)."""
+    for k in range(n + 1):
+        code = jsbsim_step(k, n, F, J, commands, history, offset, held)
+        if code:
+            return k + 1, code
+        if k == n:
+            break
+        if refresh and J[FLAGS] and not fdm_refresh(calls):
+            return k + 1, STOP_RAISED
+        if k == gust_k:
+            node_set(gust[SETTER], gust[FIRST_NODE], 1.0)
+        for _ in range(n_sub):
+            if not fdm_run(calls):
+                return k + 1, STOP_RAISED
+    return n + 1, 0
+
+
+@jit
+def predict_loop(n, n_sub, F, J, commands, history, calls):
+    """`sim.drivers` predicted loop from k = 1 on native nodes: (k, code) with code 0 once all n periods are flown,
+    STOP_LAW where the law failed computing u(k) (with n_sub > 1), STOP_RAISED where run() raised, else
+    jsbsim_measure's code at k."""
+    next_in_step = n_sub == 1
+    for k in range(1, n + 1):
+        if not next_in_step:
+            for _ in range(n_sub - 1):
+                if not fdm_run(calls):
+                    return k, STOP_RAISED
+            if not jsbsim_predict(k, F, J, commands):
+                return k, STOP_LAW
+        if not fdm_run(calls):
+            return k, STOP_RAISED
+        code = jsbsim_measure(k, F, J, commands, history, next_in_step)
+        if code:
+            return k, code
+    return n, 0

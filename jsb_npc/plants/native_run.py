@@ -1,0 +1,138 @@
+"""JSBSim's `run()` called from compiled code, so that a compiled loop flies a JSBSim plant without returning to
+Python each step.
+
+The jsbsim package's FGFDMExec methods are Cython functions: each holds a `PyMethodDef` whose C function takes
+(self, args, nargs, kwnames) (METH_FASTCALL | METH_KEYWORDS). That C function is what the interpreter calls for
+`fdm.run()`: it runs `FGFDMExec::Run()` inside Cython's C++ exception handler, so an exception JSBSim throws comes
+back as a Python exception (a NULL result), never through the compiled frames. `method_table` returns the C
+functions of run, suspend_integration and resume_integration, the FGFDMExec object's address and `Py_DecRef`'s, for
+`fdm_run` and `fdm_refresh`; the compiled loop stops at a NULL result, the Python exception is still set, and the
+driver raises it (`raised`). Nothing is taken on trust: each method must be the jsbsim class's own (not a
+subclass's), its `PyMethodDef` must lie in readable memory, name that method and have those flags, and
+get_sim_time called the same way must return what the Python call returns. Anything else returns None, and the
+driver calls run() from Python (the same numbers, one Python call per step).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import sys
+
+import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
+
+from ..jit import DISABLED, jit
+from .native_nodes import readable, readable_ranges
+
+__all__ = ["method_table", "fdm_run", "fdm_refresh", "raised", "RUN", "SUSPEND", "RESUME", "FDM", "DECREF"]
+
+#: layout of the array method_table returns
+RUN, SUSPEND, RESUME, FDM, DECREF = range(5)
+_METHODS = ("run", "suspend_integration", "resume_integration")
+_FASTCALL_KEYWORDS = 0x80 | 0x02
+_WORD = ctypes.sizeof(ctypes.c_void_p)
+
+
+class _MethodDef(ctypes.Structure):
+    _fields_ = [("ml_name", ctypes.c_char_p), ("ml_meth", ctypes.c_void_p), ("ml_flags", ctypes.c_int),
+                ("ml_doc", ctypes.c_void_p)]
+
+
+_CALL = ctypes.PYFUNCTYPE(ctypes.py_object, ctypes.py_object, ctypes.c_void_p, ctypes.c_ssize_t, ctypes.c_void_p)
+
+
+def _c_function(fdm, name: str, ranges: list[tuple[int, int]]) -> int | None:
+    """The C function of jsbsim's own FGFDMExec method `name` on fdm, or None where it cannot be verified."""
+    try:
+        from jsbsim._jsbsim import FGFDMExec
+    except ImportError:
+        return None
+    own = FGFDMExec.__dict__.get(name)
+    if own is None or getattr(type(fdm), name, None) is not own or name in getattr(fdm, "__dict__", {}):
+        return None  # not jsbsim's method (a subclass's, an instance's own)
+    if type(own).__name__ != "cython_function_or_method":
+        return None
+    definition = ctypes.c_void_p.from_address(id(own) + 2 * _WORD).value  # PyCFunctionObject.m_ml, after the head
+    if not (definition and readable(definition, ranges) and readable(definition + ctypes.sizeof(_MethodDef) - _WORD,
+                                                                     ranges)):
+        return None
+    method = _MethodDef.from_address(definition)
+    if method.ml_name != name.encode() or method.ml_flags != _FASTCALL_KEYWORDS or not method.ml_meth:
+        return None
+    return method.ml_meth
+
+
+def method_table(fdm) -> np.ndarray | None:
+    """[run, suspend_integration, resume_integration, fdm, Py_DecRef] (int64 addresses) for this FGFDMExec, or
+    None where calling them from compiled code cannot be verified here. The fdm must stay alive while they are
+    used."""
+    if DISABLED or sys.implementation.name != "cpython" or _WORD != 8 or not sys.platform.startswith("linux"):
+        return None
+    ranges = readable_ranges()
+    functions = [_c_function(fdm, name, ranges) for name in (*_METHODS, "get_sim_time")]
+    if any(f is None for f in functions):
+        return None
+    try:
+        same = _CALL(functions[-1])(fdm, None, 0, None) == fdm.get_sim_time()  # the calling convention, checked
+    except Exception:  # noqa: BLE001 - any failure of the check: not verified
+        return None
+    if not same:
+        return None
+    decref = ctypes.cast(ctypes.pythonapi.Py_DecRef, ctypes.c_void_p).value
+    return np.array([*functions[:3], id(fdm), decref], dtype=np.int64)
+
+
+def raised(error: SystemError) -> BaseException:
+    """The exception a natively called method raised: the compiled call returns with it set, and the interpreter
+    gives it as the cause of a SystemError."""
+    return error.__cause__ if error.__cause__ is not None else error
+
+
+@intrinsic
+def _call_method(typingctx, function, obj):
+    """PyObject* function(obj, NULL, 0, NULL) (a METH_FASTCALL | METH_KEYWORDS method without arguments), as an
+    address (0: it raised)."""
+    def codegen(context, builder, signature, args):
+        pointer = ir.IntType(8).as_pointer()
+        null = ir.Constant(pointer, None)
+        kind = ir.FunctionType(pointer, [pointer, pointer, ir.IntType(64), pointer])
+        result = builder.call(builder.inttoptr(args[0], kind.as_pointer()),
+                              [builder.inttoptr(args[1], pointer), null, ir.Constant(ir.IntType(64), 0), null])
+        return builder.ptrtoint(result, ir.IntType(64))
+    return types.int64(types.int64, types.int64), codegen
+
+
+@intrinsic
+def _decref(typingctx, function, obj):
+    """Py_DecRef(obj), called at address `function`."""
+    def codegen(context, builder, signature, args):
+        pointer = ir.IntType(8).as_pointer()
+        kind = ir.FunctionType(ir.VoidType(), [pointer])
+        builder.call(builder.inttoptr(args[0], kind.as_pointer()), [builder.inttoptr(args[1], pointer)])
+        return context.get_dummy_value()
+    return types.none(types.int64, types.int64), codegen
+
+
+@jit
+def _method(calls, which):
+    """Call method `which` of the table on its fdm; False where it raised (the exception left set)."""
+    result = _call_method(calls[which], calls[FDM])
+    if result == 0:
+        return False
+    _decref(calls[DECREF], result)
+    return True
+
+
+@jit
+def fdm_run(calls):
+    """fdm.run(); False where it raised."""
+    return _method(calls, RUN)
+
+
+@jit
+def fdm_refresh(calls):
+    """plants.jsbsim_plant.refresh_derivatives: suspend_integration, run, resume_integration; False where one
+    raised."""
+    return _method(calls, SUSPEND) and _method(calls, RUN) and _method(calls, RESUME)
