@@ -31,7 +31,7 @@ def _fresh(commands, cwd):
 
 
 @pytest.mark.slow
-def test_reproduce_folders_and_study_scenarios_rerun_bit_for_bit_in_a_fresh_process(tmp_path):
+def test_reproduce_folders_and_study_scenarios_rerun_bit_for_bit_in_a_fresh_process(tmp_path, in_process_cluster):
     first = tmp_path / "report"
     assert main(["reproduce", "--out", str(first), "--cases", "A1.2,F16.1", "--set", "duration_s=0.4", "--jobs", "1"]) == 0
     study = parse_study({"name": "s", "base": "A1.2", "plant": "jsbsim", "samples": 2, "seed": 3, "set": ["duration_s=0.4"],

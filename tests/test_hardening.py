@@ -206,7 +206,7 @@ def test_json_of_a_run_reads_back(saved):
 
 
 @pytest.mark.slow
-def test_robustness_resumes_from_the_study_it_streams(tmp_path, capsys):
+def test_robustness_resumes_from_the_study_it_streams(tmp_path, capsys, in_process_cluster):
     """A rerun of the grid flies nothing already stored (the study's Parquet parts) and gives the same table; a
     part lost (as when a study is killed before a batch lands) is flown again, alone."""
     import pandas as pd

@@ -169,7 +169,7 @@ def test_full_only_keys_are_refused_elsewhere():
 
 
 @pytest.mark.slow
-def test_robustness_is_the_shipped_study_and_gives_todays_numbers(tmp_path):
+def test_robustness_is_the_shipped_study_and_gives_todays_numbers(tmp_path, in_process_cluster):
     """`jsb-npc robustness --quick` (8 runs of the shipped study on a LocalCluster) writes the grid's table and
     figures, and every row equals the run built the way the grid's points always were (GridPoint.overrides)."""
     import pandas as pd

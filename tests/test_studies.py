@@ -123,7 +123,7 @@ def test_the_worst_runs_are_kept_by_their_workers_not_flown_again(tmp_path, monk
 
 
 @pytest.mark.slow
-def test_a_study_on_a_local_cluster_streams_resumes_and_reruns_bit_for_bit(tmp_path, capsys):
+def test_a_study_on_a_local_cluster_streams_resumes_and_reruns_bit_for_bit(tmp_path, capsys, in_process_cluster):
     study = parse_study(_study())
     outcome = run_study(study, tmp_path, workers=2, verbose=True)
     folder, missing = outcome.folder, outcome.missing
@@ -299,7 +299,7 @@ def test_bad_options_are_one_line_before_anything_is_written(tmp_path, capsys, a
 
 
 @pytest.mark.slow
-def test_a_study_varies_the_cg_and_the_mass_of_jsbsim_full(tmp_path):
+def test_a_study_varies_the_cg_and_the_mass_of_jsbsim_full(tmp_path, in_process_cluster):
     """plant.cg_offset_in.aft as a grid axis and plant.mass_scale as a random variable: every run's scenario carries its
     values (the CG the same at every sample, the mass the same at every grid point), a draw past the allowed range
     refuses the study in one line, and a local cluster flies the 4 runs (0.2 s each) into one row per run."""
@@ -340,7 +340,7 @@ def test_the_documented_study_file_is_valid_as_written(tmp_path):
 
 
 @pytest.mark.slow
-def test_the_shipped_example_study_fills_every_section(tmp_path, capsys):
+def test_the_shipped_example_study_fills_every_section(tmp_path, capsys, in_process_cluster):
     """`jsb-npc study example` as the README writes it: every section of the summary, both figures of the random
     parameters, some runs passing and some not."""
     from jsb_npc.cli import main
