@@ -205,7 +205,6 @@ def test_jsbsims_run_called_natively_steps_as_the_python_call_and_raises_what_it
     import jsbsim
 
     from jsb_npc.plants.native_run import FDM, RUN, _c_function, fdm_run, method_table
-    from jsb_npc.plants.native_nodes import readable_ranges
     from jsb_npc.sim.drivers import _native
 
     simulation, x0 = build_simulation(load_case("A1.2").with_overrides(["plant.model=jsbsim"]))
@@ -217,7 +216,7 @@ def test_jsbsims_run_called_natively_steps_as_the_python_call_and_raises_what_it
     assert fdm_run(calls) and fdm_run(calls)
     assert plant.fdm.get_sim_time() == pytest.approx(start + 2 * plant.dt_s, abs=1e-12)
     raising = calls.copy()
-    raising[RUN] = _c_function(plant.fdm, "load_model", readable_ranges())
+    raising[RUN] = _c_function(plant.fdm, "load_model")
     with pytest.raises(TypeError, match="load_model"):
         _native(fdm_run, raising)
     assert ctypes.pythonapi.PyErr_Occurred() == 0  # nothing left set

@@ -43,7 +43,11 @@ class _MethodDef(ctypes.Structure):
 _CALL = ctypes.PYFUNCTYPE(ctypes.py_object, ctypes.py_object, ctypes.c_void_p, ctypes.c_ssize_t, ctypes.c_void_p)
 
 
-def _c_function(fdm, name: str, ranges: list[tuple[int, int]]) -> int | None:
+#: the verified C function of each of jsbsim's FGFDMExec methods (None: not verified), found once per process
+_FOUND: dict[str, int | None] = {}
+
+
+def _c_function(fdm, name: str) -> int | None:
     """The C function of jsbsim's own FGFDMExec method `name` on fdm, or None where it cannot be verified."""
     try:
         from jsbsim._jsbsim import FGFDMExec
@@ -52,6 +56,13 @@ def _c_function(fdm, name: str, ranges: list[tuple[int, int]]) -> int | None:
     own = FGFDMExec.__dict__.get(name)
     if own is None or getattr(type(fdm), name, None) is not own or name in getattr(fdm, "__dict__", {}):
         return None  # not jsbsim's method (a subclass's, an instance's own)
+    if name not in _FOUND:
+        _FOUND[name] = _method_definition(own, name, readable_ranges())
+    return _FOUND[name]
+
+
+def _method_definition(own, name: str, ranges: list[tuple[int, int]]) -> int | None:
+    """The C function in the PyMethodDef of the Cython function `own`, if it names `name` with those flags."""
     if type(own).__name__ != "cython_function_or_method":
         return None
     definition = ctypes.c_void_p.from_address(id(own) + 2 * _WORD).value  # PyCFunctionObject.m_ml, after the head
@@ -70,8 +81,7 @@ def method_table(fdm) -> np.ndarray | None:
     used."""
     if DISABLED or sys.implementation.name != "cpython" or _WORD != 8 or not sys.platform.startswith("linux"):
         return None
-    ranges = readable_ranges()
-    functions = [_c_function(fdm, name, ranges) for name in (*_METHODS, "get_sim_time")]
+    functions = [_c_function(fdm, name) for name in (*_METHODS, "get_sim_time")]
     if any(f is None for f in functions):
         return None
     try:
