@@ -226,9 +226,8 @@ def test_a_killed_client_takes_its_workers_and_the_rerun_resumes(tmp_path):
     assert not any(_alive(p) for p in workers), "workers outlived their client"
     kept = len(load_study(tmp_path / "k"))
     assert 2 <= kept < 16
-    done = subprocess.run(JSB_NPC + ["study", str(study), "--out", str(tmp_path), "--workers", "2"], cwd=tmp_path,
-                          capture_output=True,
-                          text=True, timeout=120)
+    done = subprocess.run(JSB_NPC + ["study", str(study), "--out", str(tmp_path), "--workers", "1"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)  # one worker is enough to resume
     assert done.returncode == 0, done.stderr
     assert f"resumed: {kept} of 16 done, {16 - kept} to go" in done.stdout
     table = load_study(tmp_path / "k")

@@ -165,3 +165,22 @@ def test_a_bad_id_is_one_line_naming_it(tmp_path, capsys):
         assert len(err.splitlines()) == 1 and words in err, err
     assert main(["run", "--study", str(tmp_path / "nope"), "--id", "x"]) == 2
     assert "not a study folder" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("pending, workers", [(160, 2), (20000, 2), (7, 1), (3, 4), (1000, 8)])
+def test_tasks_cover_every_run_once_in_order_and_end_in_single_runs(pending, workers):
+    """Guided self-scheduling (studies.engine.batches): the first tasks are batch_size's, none is larger, sizes never
+    grow, and the last `workers` tasks are single runs, so no worker waits long for another's last task; a study's
+    `batch` fixes every size."""
+    from jsb_npc.studies.engine import batch_size, batches
+
+    runs = list(range(100, 100 + pending))
+    tasks = batches(runs, workers)
+    sizes = [len(t) for t in tasks]
+    assert [i for t in tasks for i in t] == runs
+    assert sizes[0] == batch_size(pending, workers) == max(sizes)
+    assert all(a >= b for a, b in zip(sizes, sizes[1:]))
+    assert sizes[-min(workers, len(sizes)):] == [1] * min(workers, len(sizes))
+    assert len(tasks) <= pending // sizes[0] + 8 * workers * (1 + sizes[0].bit_length())
+    fixed = batches(runs, workers, 5)
+    assert [len(t) for t in fixed[:-1]] == [5] * (len(fixed) - 1) and [i for t in fixed for i in t] == runs

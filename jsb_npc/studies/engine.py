@@ -48,7 +48,7 @@ from .spec import Study
 from .store import compact_parts, read_rows, stored_ids, write_part, write_plan
 from .tasks import batch_of, fly_batch, fly_one, take_kept
 
-__all__ = ["run_study", "StudyOutcome", "SAVE_RUNS", "batch_size", "check_scheduler", "check_workers", "WORST_KEPT",
+__all__ = ["run_study", "StudyOutcome", "SAVE_RUNS", "batch_size", "batches", "check_scheduler", "check_workers", "WORST_KEPT",
            "SCHEDULER_SCHEMES", "CONNECT_TIMEOUT_S", "WORKERS_TIMEOUT_S", "local_cluster"]
 
 SAVE_RUNS = ("none", "worst", "all")
@@ -65,6 +65,8 @@ FLUSH_S = 2.0
 #: tasks per worker: the last one decides when a study ends, so several keep the workers' loads even (a task of 10
 #: 10-s runs is about 1 s; Dask's own cost about 2 ms a task, measured)
 TASKS_PER_WORKER = 8
+#: once fewer than GUIDED_PER_WORKER tasks of the first size are left per worker, tasks get smaller (to one run)
+GUIDED_PER_WORKER = 4
 #: the --scheduler transports a client on another machine can reach (inproc:// is within one process; ucx:// needs
 #: an extra package)
 SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss")
@@ -151,6 +153,20 @@ def batch_size(pending: int, workers: int, fixed: int | None = None) -> int:
     if fixed:
         return fixed
     return max(1, min(_MAX_BATCH, math.ceil(pending / (TASKS_PER_WORKER * max(1, workers)))))
+
+
+def batches(pending: Sequence[int], workers: int, fixed: int | None = None) -> list[Sequence[int]]:
+    """The runs `pending` cut into tasks in order: `fixed` runs each, else batch_size's at first and then smaller,
+    so that the last tasks are single runs (guided self-scheduling: a task is at most what is left over
+    GUIDED_PER_WORKER per worker), and no worker waits long for another's last task."""
+    left, start, out = len(pending), 0, []
+    first = batch_size(len(pending), workers, fixed)
+    while start < len(pending):
+        size = first if fixed else max(1, min(first, math.ceil(left / (GUIDED_PER_WORKER * max(1, workers)))))
+        out.append(pending[start:start + size])
+        start += size
+        left -= size
+    return out
 
 
 def local_cluster(n: int, processes: bool = True):
@@ -290,11 +306,10 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
             from dask.distributed import as_completed
 
             flying = time.perf_counter()
-            size = batch_size(len(pending), used_workers, study.batch)
-            batches = [pending[i:i + size] for i in range(0, len(pending), size)]
+            tasks = batches(pending, used_workers, study.batch)
             base = study.base.to_dict()
             window = max(4, IN_FLIGHT_PER_WORKER * used_workers)  # tasks submitted ahead of the finished ones
-            queue = iter(batches)
+            queue = iter(tasks)
             futures: dict = {}
 
             def submit() -> bool:
