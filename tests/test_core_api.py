@@ -12,7 +12,7 @@ import sys
 import numpy as np
 import pytest
 
-from jsb_npc import build_simulation, load_case
+from jsb_npc import build_simulation, load_case, run_scenario
 from jsb_npc.aircraft.model import PaperAircraftModel
 from jsb_npc.aircraft.outputs import output_map
 from jsb_npc.control.law import ControllerError
@@ -97,14 +97,24 @@ def test_a_jsbsim_plant_goes_on_from_where_the_loop_left_it():
     simulation.plant.close()
 
 
+#: the paper plant for 0.5 s with limits the law's controls reach: the box-constrained minimiser at work
+_EXACT = ["duration_s=0.5", "controller.limits_deg={elevator=2.0, rudder=1.0, aileron=1.0}", "controller.limit_mode=exact"]
+
+
 @pytest.mark.slow
 def test_numba_disabled_still_flies_as_plain_python(tmp_path):
     probe = ("from jsb_npc import load_case, run_scenario\n"
              "for p in ('paper', 'jsbsim'):\n"
              "    r = run_scenario(load_case('A1.2').with_overrides([f'plant.model={p}', 'duration_s=0.03']))\n"
-             "    print(p, r.status, r.meta['node_access'])\n")
+             "    print(p, r.status, r.meta['node_access'])\n"
+             f"r = run_scenario(load_case('A1.2').with_overrides({_EXACT!r}))\n"
+             "print(repr(list(r.metrics['u_max_deg'].values())))\n")
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300, cwd=tmp_path,
                           env={**os.environ, "NUMBA_DISABLE_JIT": "1", "XDG_CACHE_HOME": str(tmp_path)})
     assert done.returncode == 0, done.stderr
-    assert done.stdout.split("\n")[:2] == ["paper ok none", "jsbsim ok handles"]
+    lines = done.stdout.split("\n")
+    assert lines[:2] == ["paper ok none", "jsbsim ok handles"]
+    # the exact box-constrained law as plain Python (np.linalg.solve) gives the compiled law's controls (dgesv)
+    compiled = list(run_scenario(load_case("A1.2").with_overrides(_EXACT)).metrics["u_max_deg"].values())
+    assert eval(lines[2]) == pytest.approx(compiled, abs=1e-9) and max(compiled) == pytest.approx(2.0)
     assert not (tmp_path / "jsb-npc" / "numba").exists() or not any((tmp_path / "jsb-npc" / "numba").rglob("*.nbi"))

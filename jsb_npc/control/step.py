@@ -13,9 +13,11 @@ import itertools
 import math
 
 import numpy as np
+from numba import types
+from numba.np.linalg import F_INT_nbtype, F_INT_nptype
 
 from ..aircraft.model import input_matrix, lie
-from ..jit import jit
+from ..jit import DISABLED, jit
 
 __all__ = ["solve3", "normal_equations3", "zero_dynamics_terms", "box_qp", "active_sets", "law_step", "LIMIT_CODES",
            "WORK_SIZE", "NO_ZERO_DYNAMICS"]
@@ -106,13 +108,53 @@ def zero_dynamics_terms(x, d, f, index, q, reference, h, H, b):
                 H[r, c] += h2 * q[j] * G[k, r] * G[k, c]
 
 
+if DISABLED:
+    def _solve_in_place(a_fortran, b) -> bool:
+        """b = A^-1 b for the matrix A laid out column by column in a_fortran (np.linalg.solve); False where A is
+        singular or a value is not finite."""
+        if not (np.isfinite(a_fortran).all() and np.isfinite(b).all()):
+            return False
+        try:
+            b[:] = np.linalg.solve(a_fortran.T, b)
+        except np.linalg.LinAlgError:
+            return False
+        return True
+else:
+    #: numba's own entry to LAPACK's dgesv (scipy's), the one np.linalg.solve calls: called directly, the solve is
+    #: the same bit for bit without np.linalg.solve's checks and error messages, which took 5 of the core's 40 s of
+    #: compiling
+    _XGESV = types.ExternalFunction("numba_xgesv", types.intc(
+        types.char, types.intp, types.intp, types.CPointer(types.float64), types.intp, types.CPointer(F_INT_nbtype),
+        types.CPointer(types.float64), types.intp))
+    _KIND_DOUBLE = ord("d")
+
+    @jit
+    def _solve_in_place(a_fortran, b):
+        """b = A^-1 b for the n x n matrix A laid out column by column in a_fortran (overwritten by its LU
+        factors), by dgesv; False where A is singular or a value is not finite (where np.linalg.solve raises)."""
+        n = b.shape[0]
+        for i in range(n):
+            if not math.isfinite(b[i]):
+                return False
+            for j in range(n):
+                if not math.isfinite(a_fortran[i, j]):
+                    return False
+        pivots = np.empty(n, dtype=F_INT_nptype)
+        return _XGESV(_KIND_DOUBLE, n, 1, a_fortran.ctypes, n, pivots.ctypes, b.ctypes, n) == 0
+
+
 @jit
 def box_qp(H, b, lo, hi, combos, u):
     """argmin of 0.5 u'Hu + b'u over lo <= u <= hi: the first of the active sets `combos` (active_sets) whose
     KKT conditions hold (the KKT point of a strictly convex QP is unique); False if none does."""
     m = b.shape[0]
     tol = 1e-10
-    scale = tol * (1.0 + np.max(np.abs(b)) + np.max(np.abs(H)))
+    largest_b, largest_h = 0.0, 0.0
+    for i in range(m):
+        largest_b = max(largest_b, abs(b[i]))
+        for j in range(m):
+            largest_h = max(largest_h, abs(H[i, j]))
+    scale = tol * (1.0 + largest_b + largest_h)
     for c in range(combos.shape[0]):
         combo = combos[c]
         for i in range(m):
@@ -133,17 +175,18 @@ def box_qp(H, b, lo, hi, combos, u):
                 if combo[i] == 0:
                     free[n] = i
                     n += 1
-            Hff = np.empty((n_free, n_free))
-            rhs = np.empty(n_free)
+            Hff = np.empty((n_free, n_free))  # H's free rows and columns, column by column (LAPACK's order)
+            sol = np.empty(n_free)
             for r in range(n_free):
                 acc = 0.0
                 for j in range(m):
                     if combo[j] != 0:
                         acc += H[free[r], j] * u[j]
-                rhs[r] = -(b[free[r]] + acc)
+                sol[r] = -(b[free[r]] + acc)
                 for s in range(n_free):
-                    Hff[r, s] = H[free[r], free[s]]
-            sol = np.linalg.solve(Hff, rhs)
+                    Hff[s, r] = H[free[r], free[s]]
+            if not _solve_in_place(Hff, sol):
+                return False
             for r in range(n_free):
                 u[free[r]] = sol[r]
                 if sol[r] < lo[free[r]] - scale or sol[r] > hi[free[r]] + scale:
