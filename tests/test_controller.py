@@ -253,3 +253,27 @@ def test_full_Q_and_R_match_numpy(model2, random_states):
     w = (edot + 10 * e) + 0.1 * (a + 10 * edot + 5 * e - cmd[:, 2])
     expected = -0.1 * np.linalg.solve(R + 0.01 * D.T @ Q @ D, D.T @ Q @ w)
     np.testing.assert_allclose(u, expected, rtol=1e-9, atol=1e-12)
+
+
+def test_the_compiled_box_qp_skips_a_singular_free_block_and_refuses_values_that_are_not_finite():
+    """control.step.box_qp on a positive semi-definite H (its free block of all three controls is singular): the
+    active sets whose free block is singular are skipped, and the point returned has the least cost over the box
+    (scipy's L-BFGS-B from many starts as the independent check); a NaN or infinite H or b is a failed law."""
+    from scipy.optimize import minimize
+
+    from jsb_npc.control.step import active_sets, box_qp
+
+    H = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, 0.0], [0.0, 0.0, 2.0]])
+    b = np.array([-3.0, -1.0, 1.0])
+    lo, hi = np.array([-1.0, -0.5, -1.0]), np.array([1.0, 0.5, 1.0])
+    combos, u = active_sets(lo, hi), np.zeros(3)
+    assert box_qp(H, b, lo, hi, combos, u)
+    cost = lambda v: 0.5 * v @ H @ v + b @ v  # noqa: E731
+    starts = np.random.default_rng(1).uniform(lo, hi, size=(20, 3))
+    best = min(minimize(cost, s, bounds=list(zip(lo, hi)), method="L-BFGS-B").fun for s in starts)
+    assert np.all(u >= lo) and np.all(u <= hi) and cost(u) <= best + 1e-9
+    for bad in (np.nan, np.inf):
+        H_bad, b_bad = H.copy(), b.copy()
+        H_bad[1, 2] = bad
+        b_bad[0] = bad
+        assert not box_qp(H_bad, b, lo, hi, combos, u) and not box_qp(H, b_bad, lo, hi, combos, u)

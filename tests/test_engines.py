@@ -276,3 +276,36 @@ def test_a_bad_engine_setting_is_one_line_before_anything_is_written(value, tmp_
 def test_an_empty_engine_setting_means_the_default(monkeypatch):
     monkeypatch.setenv("JSB_NPC_ENGINE", "")
     assert _fly(load_case("A1.2").with_overrides(["duration_s=0.1"]), engine="auto").meta["engine"] == "compiled"
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_a_natively_stepped_jsbsim_run_mid_run(tmp_path):
+    """The compiled JSBSim loop holds the interpreter for the whole run, but lets it handle the signals received
+    every SIGNAL_EVERY steps: a SIGINT from outside, 0.3 s into a 300-s run (at least 3 s of flying), raises
+    KeyboardInterrupt there, with JSBSim's clock short of the end."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    probe = ("from jsb_npc import build_simulation, load_case, run_scenario\n"
+             "run_scenario(load_case('A1.2').with_overrides(['plant.model=jsbsim', 'duration_s=0.01']))  # core loaded\n"
+             "simulation, x0 = build_simulation(load_case('A1.2').with_overrides(['plant.model=jsbsim', 'duration_s=300']))\n"
+             "print('flying', flush=True)\n"
+             "try:\n"
+             "    simulation.run(x0, engine='compiled')\n"
+             "    print('finished')\n"
+             "except KeyboardInterrupt:\n"
+             "    print('interrupted at', simulation.plant.fdm.get_sim_time())\n")
+    child = subprocess.Popen([sys.executable, "-c", probe], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             cwd=tmp_path)
+    try:
+        assert child.stdout.readline().strip() == "flying", child.stderr.read()
+        time.sleep(0.3)
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=120)
+    finally:
+        child.kill()
+    words = out.split()
+    assert child.returncode == 0 and words[:2] == ["interrupted", "at"], (out, err)
+    assert 0.0 < float(words[2]) < 299.0

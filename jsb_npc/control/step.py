@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 from numba import types
-from numba.np.linalg import F_INT_nbtype, F_INT_nptype
+from numba.np.linalg import F_INT_nbtype, F_INT_nptype, ensure_lapack
 
 from ..aircraft.model import input_matrix, lie
 from ..jit import DISABLED, jit
@@ -111,15 +111,14 @@ def zero_dynamics_terms(x, d, f, index, q, reference, h, H, b):
 if DISABLED:
     def _solve_in_place(a_fortran, b) -> bool:
         """b = A^-1 b for the matrix A laid out column by column in a_fortran (np.linalg.solve); False where A is
-        singular or a value is not finite."""
-        if not (np.isfinite(a_fortran).all() and np.isfinite(b).all()):
-            return False
+        singular."""
         try:
             b[:] = np.linalg.solve(a_fortran.T, b)
         except np.linalg.LinAlgError:
             return False
         return True
 else:
+    ensure_lapack()  # scipy's LAPACK, which numba_xgesv calls: a clean error here if it is not there
     #: numba's own entry to LAPACK's dgesv (scipy's), the one np.linalg.solve calls: called directly, the solve is
     #: the same bit for bit without np.linalg.solve's checks and error messages, which took 5 of the core's 40 s of
     #: compiling
@@ -131,28 +130,30 @@ else:
     @jit
     def _solve_in_place(a_fortran, b):
         """b = A^-1 b for the n x n matrix A laid out column by column in a_fortran (overwritten by its LU
-        factors), by dgesv; False where A is singular or a value is not finite (where np.linalg.solve raises)."""
+        factors), by dgesv; False where A is singular."""
         n = b.shape[0]
-        for i in range(n):
-            if not math.isfinite(b[i]):
-                return False
-            for j in range(n):
-                if not math.isfinite(a_fortran[i, j]):
-                    return False
         pivots = np.empty(n, dtype=F_INT_nptype)
-        return _XGESV(_KIND_DOUBLE, n, 1, a_fortran.ctypes, n, pivots.ctypes, b.ctypes, n) == 0
+        info = _XGESV(_KIND_DOUBLE, n, 1, a_fortran.ctypes, n, pivots.ctypes, b.ctypes, n)
+        if info < 0:  # an argument LAPACK refused: a defect here, never a finding of the run
+            raise RuntimeError("dgesv refused its arguments")
+        return info == 0
 
 
 @jit
 def box_qp(H, b, lo, hi, combos, u):
     """argmin of 0.5 u'Hu + b'u over lo <= u <= hi: the first of the active sets `combos` (active_sets) whose
-    KKT conditions hold (the KKT point of a strictly convex QP is unique); False if none does."""
+    KKT conditions hold (the KKT point of a strictly convex QP is unique); False if none does, or where H or b
+    has a value that is not finite."""
     m = b.shape[0]
     tol = 1e-10
     largest_b, largest_h = 0.0, 0.0
     for i in range(m):
+        if not math.isfinite(b[i]):
+            return False
         largest_b = max(largest_b, abs(b[i]))
         for j in range(m):
+            if not math.isfinite(H[i, j]):
+                return False
             largest_h = max(largest_h, abs(H[i, j]))
     scale = tol * (1.0 + largest_b + largest_h)
     for c in range(combos.shape[0]):
@@ -186,7 +187,7 @@ def box_qp(H, b, lo, hi, combos, u):
                 for s in range(n_free):
                     Hff[s, r] = H[free[r], free[s]]
             if not _solve_in_place(Hff, sol):
-                return False
+                continue  # a singular free block: not this active set
             for r in range(n_free):
                 u[free[r]] = sol[r]
                 if sol[r] < lo[free[r]] - scale or sol[r] > hi[free[r]] + scale:

@@ -7,7 +7,8 @@ The jsbsim package's FGFDMExec methods are Cython functions: each holds a `PyMet
 back as a Python exception (a NULL result), never through the compiled frames. `method_table` returns the C
 functions of run, suspend_integration and resume_integration, the FGFDMExec object's address and `Py_DecRef`'s, for
 `fdm_run` and `fdm_refresh`; the compiled loop stops at a NULL result, the Python exception is still set, and the
-driver raises it (`raised`). Nothing is taken on trust: each method must be the jsbsim class's own (not a
+driver raises it (`raised`); every SIGNAL_EVERY steps the loop lets the interpreter handle the signals received
+meanwhile (`signals_handled`), so that Ctrl-C stops a long run as it does the Python loop. Nothing is taken on trust: each method must be the jsbsim class's own (not a
 subclass's), its `PyMethodDef` must lie in readable memory, name that method and have those flags, and
 get_sim_time called the same way must return what the Python call returns. Anything else returns None, and the
 driver calls run() from Python (the same numbers, one Python call per step).
@@ -26,10 +27,13 @@ from numba.extending import intrinsic
 from ..jit import DISABLED, jit
 from .native_nodes import readable, readable_ranges
 
-__all__ = ["method_table", "fdm_run", "fdm_refresh", "raised", "RUN", "SUSPEND", "RESUME", "FDM", "DECREF"]
+__all__ = ["method_table", "fdm_run", "fdm_refresh", "signals_handled", "raised", "RUN", "SUSPEND", "RESUME", "FDM",
+           "DECREF", "SIGNALS", "SIGNAL_EVERY"]
 
 #: layout of the array method_table returns
-RUN, SUSPEND, RESUME, FDM, DECREF = range(5)
+RUN, SUSPEND, RESUME, FDM, DECREF, SIGNALS = range(6)
+#: plant steps between two looks at the interpreter's pending signals (Ctrl-C) in a compiled loop
+SIGNAL_EVERY = 1024
 _METHODS = ("run", "suspend_integration", "resume_integration")
 _FASTCALL_KEYWORDS = 0x80 | 0x02
 _WORD = ctypes.sizeof(ctypes.c_void_p)
@@ -76,7 +80,8 @@ def _method_definition(own, name: str, ranges: list[tuple[int, int]]) -> int | N
 
 
 def method_table(fdm) -> np.ndarray | None:
-    """[run, suspend_integration, resume_integration, fdm, Py_DecRef] (int64 addresses) for this FGFDMExec, or
+    """[run, suspend_integration, resume_integration, fdm, Py_DecRef, PyErr_CheckSignals] (int64 addresses) for
+    this FGFDMExec, or
     None where calling them from compiled code cannot be verified here. The fdm must stay alive while they are
     used."""
     if DISABLED or sys.implementation.name != "cpython" or _WORD != 8 or not sys.platform.startswith("linux"):
@@ -90,8 +95,9 @@ def method_table(fdm) -> np.ndarray | None:
         return None
     if not same:
         return None
-    decref = ctypes.cast(ctypes.pythonapi.Py_DecRef, ctypes.c_void_p).value
-    return np.array([*functions[:3], id(fdm), decref], dtype=np.int64)
+    api = ctypes.pythonapi
+    decref, signals = (ctypes.cast(f, ctypes.c_void_p).value for f in (api.Py_DecRef, api.PyErr_CheckSignals))
+    return np.array([*functions[:3], id(fdm), decref, signals], dtype=np.int64)
 
 
 def raised(error: SystemError) -> BaseException:
@@ -125,6 +131,15 @@ def _decref(typingctx, function, obj):
     return types.none(types.int64, types.int64), codegen
 
 
+@intrinsic
+def _call_int(typingctx, function):
+    """int function(void), called at address `function`."""
+    def codegen(context, builder, signature, args):
+        kind = ir.FunctionType(ir.IntType(32), [])
+        return builder.sext(builder.call(builder.inttoptr(args[0], kind.as_pointer()), []), ir.IntType(64))
+    return types.int64(types.int64), codegen
+
+
 @jit
 def _method(calls, which):
     """Call method `which` of the table on its fdm; False where it raised (the exception left set)."""
@@ -146,3 +161,10 @@ def fdm_refresh(calls):
     """plants.jsbsim_plant.refresh_derivatives: suspend_integration, run, resume_integration; False where one
     raised."""
     return _method(calls, SUSPEND) and _method(calls, RUN) and _method(calls, RESUME)
+
+
+@jit
+def signals_handled(calls):
+    """PyErr_CheckSignals: the interpreter's handlers of the signals received meanwhile run (Ctrl-C raises
+    KeyboardInterrupt); False where one raised (the exception left set)."""
+    return _call_int(calls[SIGNALS]) == 0

@@ -22,7 +22,7 @@ from ..jit import jit
 from ..plants.jsbsim_full import speed_hold_throttle
 from ..plants.jsbsim_plant import unwrap
 from ..plants.native_nodes import FIRST_NODE, SETTER, node_set, read_nodes
-from ..plants.native_run import fdm_refresh, fdm_run
+from ..plants.native_run import SIGNAL_EVERY, fdm_refresh, fdm_run, signals_handled
 from ..plants.paper import normal_load_factor, rk4_steps
 from .departure import departure_code
 from .layout import (F_OFFSETS, F_SIZE, FLOAT_FIELDS, HISTORY, INT_FIELDS, J_OFFSETS, J_SIZE, N_READINGS, N_SIGNALS,
@@ -336,7 +336,8 @@ def jsbsim_measure(k, F, J, commands, history, predict_next):
 def jsbsim_loop(n, n_sub, F, J, commands, history, offset, held, calls, refresh, gust_k, gust):
     """`sim.drivers` stepped loop (refresh or none) on native nodes: each controller step (jsbsim_step), a
     zero-length step after a control change where `refresh`, the gust's node (table `gust`) set to 1 after step
-    gust_k (-1: none), then the period's n_sub plant steps. Returns (rows, stop code)."""
+    gust_k (-1: none), then the period's n_sub plant steps; the signals received meanwhile handled every
+    SIGNAL_EVERY periods (Ctrl-C). Returns (rows, stop code)."""
     for k in range(n + 1):
         code = jsbsim_step(k, n, F, J, commands, history, offset, held)
         if code:
@@ -350,13 +351,16 @@ def jsbsim_loop(n, n_sub, F, J, commands, history, offset, held, calls, refresh,
         for _ in range(n_sub):
             if not fdm_run(calls):
                 return k + 1, STOP_RAISED
+        if k % SIGNAL_EVERY == 0 and not signals_handled(calls):
+            return k + 1, STOP_RAISED
     return n + 1, 0
 
 
 @jit
 def predict_loop(n, n_sub, F, J, commands, history, calls):
     """`sim.drivers` predicted loop from k = 1 on native nodes: (k, code) with code 0 once all n periods are flown,
-    STOP_LAW where the law failed computing u(k) (with n_sub > 1), STOP_RAISED where run() raised, else
+    STOP_LAW where the law failed computing u(k) (with n_sub > 1), STOP_RAISED where run() or a signal's handler
+    raised (Ctrl-C), else
     jsbsim_measure's code at k."""
     next_in_step = n_sub == 1
     for k in range(1, n + 1):
@@ -371,4 +375,6 @@ def predict_loop(n, n_sub, F, J, commands, history, calls):
         code = jsbsim_measure(k, F, J, commands, history, next_in_step)
         if code:
             return k, code
+        if k % SIGNAL_EVERY == 0 and not signals_handled(calls):
+            return k, STOP_RAISED
     return n, 0
