@@ -257,6 +257,8 @@ def test_any_jsbsim_aircraft_flies_the_same_on_both_engines(overrides):
     scenario = load_case("F16.1").with_overrides(["duration_s=2", *overrides])
     compiled, python = _fly(scenario, "compiled"), _fly(scenario, "python")
     assert compiled.status == python.status == "ok" and compiled.meta["node_access"] == "native"
+    # its owned controls (WRITE set for each write only) written natively too (plants.native_run.OwnedWriter)
+    assert (compiled.meta["plant_steps"], python.meta["plant_steps"]) == ("compiled", "python")
     np.testing.assert_array_equal(compiled.data, python.data)
 
 
@@ -309,3 +311,26 @@ def test_ctrl_c_stops_a_natively_stepped_jsbsim_run_mid_run(tmp_path):
     words = out.split()
     assert child.returncode == 0 and words[:2] == ["interrupted", "at"], (out, err)
     assert 0.0 < float(words[2]) < 299.0
+
+
+def test_the_native_writer_of_owned_controls_writes_what_apply_controls_writes():
+    """plants.native_run.OwnedWriter on the F-16's owned controls: for controls inside, at and far beyond each
+    channel's bounds, the values written natively equal JSBSimAircraftPlant.property_values bit for bit, and each
+    node's WRITE attribute is off again after the write (the aircraft's FCS cannot write it)."""
+    from jsb_npc.plants.native_nodes import node_addresses
+    from jsb_npc.plants.native_run import OwnedWriter, owned_write
+
+    simulation, x0 = build_simulation(load_case("F16.1"))
+    plant = simulation.plant
+    plant.reset(x0)
+    owned = plant.loop_io().owned
+    writer = OwnedWriter.verified(owned, node_addresses(list(owned.nodes)))
+    assert writer is not None
+    rng = np.random.default_rng(3)
+    for u in [np.zeros(3), *rng.uniform(-0.5, 0.5, size=(20, 3)), np.array([10.0, -10.0, 10.0]),
+              np.array([-10.0, 10.0, -10.0])]:
+        assert owned_write(writer.table, writer.mapping, u)
+        assert [n.get_double_value() for n in owned.nodes] == plant.property_values(u)
+        assert not any(n.get_attribute(owned.attribute) for n in owned.nodes)
+        assert writer.mapping[12:15].tolist() == u.tolist()
+    plant.close()

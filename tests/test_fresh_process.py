@@ -49,8 +49,7 @@ def test_reproduce_folders_and_study_scenarios_rerun_bit_for_bit_in_a_fresh_proc
         assert (again / "history.csv").read_bytes() == (first / name / "history.csv").read_bytes(), name
         meta = json.loads((again / "meta.json").read_text())
         assert meta["engine"] == "compiled" and meta["node_access"] == ("none" if model == "paper" else "native"), name
-        # run() called natively, except where the plant writes its own controls from Python (jsbsim-aircraft)
-        assert meta["plant_steps"] == ("python" if model == "jsbsim-aircraft" else "compiled"), name
+        assert meta["plant_steps"] == "compiled", name  # run() called natively, jsbsim-aircraft's owned controls too
         if model == "jsbsim":
             assert meta["input_delay"] == "predict"
     for run_id, row in table.iterrows():

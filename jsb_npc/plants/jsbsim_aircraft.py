@@ -20,7 +20,7 @@ from typing import Mapping, Sequence
 
 from .aircraft_files import STANDARD_SURFACES, ControlChannel
 from .base import ControlLimits, PlantError
-from .jsbsim_plant import JSBSimPlant, LoopIO, jsbsim, refresh_derivatives
+from .jsbsim_plant import JSBSimPlant, LoopIO, OwnedControls, jsbsim, refresh_derivatives
 
 __all__ = ["JSBSimAircraftPlant", "AircraftTrim", "READOUT_PROPERTIES", "readout_rates"]
 
@@ -167,8 +167,16 @@ class JSBSimAircraftPlant(JSBSimPlant):
         self._unwrap_phi()
 
     def loop_io(self) -> LoopIO:
-        """The loop's adapter: the plant maps and writes its owned controls itself (apply_controls)."""
-        return replace(super().loop_io(), controls=(), apply_controls=self.apply_controls)
+        """The loop's adapter: the plant maps and writes its owned controls itself (apply_controls), described for
+        the compiled loop's native write (`owned`)."""
+        channels = self.channels
+        owned = OwnedControls(tuple(self._control_nodes), tuple(self.trim.controls), tuple(c.scale for c in channels),
+                              tuple(c.low for c in channels), tuple(c.high for c in channels), _WRITE, self._written)
+        return replace(super().loop_io(), controls=(), apply_controls=self.apply_controls, owned=owned)
+
+    def _written(self, u: Sequence[float]) -> None:
+        """The loop wrote these controls last (apply_controls goes on from them)."""
+        self._u = tuple(u)
 
     def control_limits_rad(self) -> ControlLimits:
         """Each channel's bounds as bounds on u (deviation from trim, law rad), or None when unbounded."""

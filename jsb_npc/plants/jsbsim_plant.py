@@ -41,8 +41,8 @@ from .base import AirData, ControlLimits, PlantError  # noqa: E402
 from ..jit import jit  # noqa: E402
 from .options import DEFAULT_INTEGRATORS, INPUT_DELAYS, INTEGRATORS  # noqa: E402
 
-__all__ = ["JSBSimPlant", "LoopIO", "GUST_START", "STATE_PROPERTY", "STATE_PROPERTIES", "AIR_DATA_PROPERTIES", "refresh_derivatives",
-           "KINEMATICS_PROPERTY", "unwrap", "WIND_PROPERTIES"]
+__all__ = ["OwnedControls", "JSBSimPlant", "LoopIO", "GUST_START", "STATE_PROPERTY", "STATE_PROPERTIES",
+           "AIR_DATA_PROPERTIES", "refresh_derivatives", "KINEMATICS_PROPERTY", "unwrap", "WIND_PROPERTIES"]
 
 #: JSBSim's property of each state
 STATE_PROPERTY = {"p": "velocities/p-aero-rad_sec", "q": "velocities/q-aero-rad_sec", "r": "velocities/r-aero-rad_sec",
@@ -128,6 +128,21 @@ def _wind_in_body(north: float, east: float, phi: float, theta: float) -> tuple[
 
 
 @dataclass(frozen=True)
+class OwnedControls:
+    """Controls a plant owns and writes itself (`LoopIO.apply_controls`), described so that the compiled loop can
+    write them natively the same way: per channel value = min(max(trim + scale u, low), high), each written with
+    the node's `attribute` (WRITE) set for the write only; `written(u)` tells the plant the last u written."""
+
+    nodes: tuple
+    trim: tuple[float, float, float]
+    scale: tuple[float, float, float]
+    low: tuple[float, float, float]
+    high: tuple[float, float, float]
+    attribute: Any
+    written: Callable[[Sequence[float]], None]
+
+
+@dataclass(frozen=True)
 class LoopIO:
     """What the closed loop needs of a JSBSim plant to fly it step by step (the plant's I/O adapter)."""
 
@@ -163,6 +178,8 @@ class LoopIO:
     surfaces: tuple = ()
     surface_zero: tuple[float, float, float] = (0.0, 0.0, 0.0)
     surface_gain: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    #: `apply_controls` described for a native write (None: the loop calls apply_controls)
+    owned: OwnedControls | None = None
 
 
 class JSBSimPlant:

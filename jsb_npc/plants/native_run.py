@@ -25,9 +25,9 @@ from numba import types
 from numba.extending import intrinsic
 
 from ..jit import DISABLED, jit
-from .native_nodes import readable, readable_ranges
+from .native_nodes import node_set, readable, readable_ranges
 
-__all__ = ["method_table", "fdm_run", "fdm_refresh", "signals_handled", "raised", "RUN", "SUSPEND", "RESUME", "FDM",
+__all__ = ["method_table", "fdm_run", "fdm_refresh", "signals_handled", "raised", "OwnedWriter", "owned_write", "RUN", "SUSPEND", "RESUME", "FDM",
            "DECREF", "SIGNALS", "SIGNAL_EVERY"]
 
 #: layout of the array method_table returns
@@ -48,21 +48,22 @@ _CALL = ctypes.PYFUNCTYPE(ctypes.py_object, ctypes.py_object, ctypes.c_void_p, c
 
 
 #: the verified C function of each of jsbsim's FGFDMExec methods (None: not verified), found once per process
-_FOUND: dict[str, int | None] = {}
+_FOUND: dict[tuple[str, str], int | None] = {}
 
 
-def _c_function(fdm, name: str) -> int | None:
-    """The C function of jsbsim's own FGFDMExec method `name` on fdm, or None where it cannot be verified."""
+def _c_function(obj, name: str, cls: str = "FGFDMExec") -> int | None:
+    """The C function of the method `name` of jsbsim's own class `cls` (FGFDMExec, FGPropertyNode) on obj, or None
+    where it cannot be verified."""
     try:
-        from jsbsim._jsbsim import FGFDMExec
+        import jsbsim._jsbsim as extension
     except ImportError:
         return None
-    own = FGFDMExec.__dict__.get(name)
-    if own is None or getattr(type(fdm), name, None) is not own or name in getattr(fdm, "__dict__", {}):
+    own = getattr(extension, cls).__dict__.get(name)
+    if own is None or getattr(type(obj), name, None) is not own or name in getattr(obj, "__dict__", {}):
         return None  # not jsbsim's method (a subclass's, an instance's own)
-    if name not in _FOUND:
-        _FOUND[name] = _method_definition(own, name, readable_ranges())
-    return _FOUND[name]
+    if (cls, name) not in _FOUND:
+        _FOUND[cls, name] = _method_definition(own, name, readable_ranges())
+    return _FOUND[cls, name]
 
 
 def _method_definition(own, name: str, ranges: list[tuple[int, int]]) -> int | None:
@@ -129,6 +130,91 @@ def _decref(typingctx, function, obj):
         builder.call(builder.inttoptr(args[0], kind.as_pointer()), [builder.inttoptr(args[1], pointer)])
         return context.get_dummy_value()
     return types.none(types.int64, types.int64), codegen
+
+
+class OwnedWriter:
+    """Native writes of controls a plant owns (plants.jsbsim_plant.OwnedControls): per channel, the Cython
+    `set_attribute(WRITE, True)`, the value through the node's native setter, `set_attribute(WRITE, False)`, as
+    the plant's `_own` does. `table` is [set_attribute, its (WRITE, True) and (WRITE, False) argument vectors,
+    Py_DecRef, the node setter, 3 handles, 3 nodes]; the argument vectors and the handles are kept alive here."""
+
+    def __init__(self, owned, nodes: np.ndarray) -> None:
+        self._keep = (owned.attribute, owned.nodes)
+        self._on = np.array([id(owned.attribute), id(True)], dtype=np.int64)
+        self._off = np.array([id(owned.attribute), id(False)], dtype=np.int64)
+        setter = _c_function(owned.nodes[0], "set_attribute", "FGPropertyNode")
+        decref = ctypes.cast(ctypes.pythonapi.Py_DecRef, ctypes.c_void_p).value
+        self.table = np.array([setter or 0, self._on.ctypes.data, self._off.ctypes.data, decref, nodes[1],
+                               *(id(n) for n in owned.nodes), *nodes[2:5]], dtype=np.int64)
+        #: trim, scale, low, high per channel, then the last u written
+        self.mapping = np.array([*owned.trim, *owned.scale, *owned.low, *owned.high, np.nan, np.nan, np.nan])
+
+    @classmethod
+    def verified(cls, owned, node_table) -> "OwnedWriter | None":
+        """A writer for these owned controls (their native node table: [getter, setter, 3 nodes]), if set_attribute
+        is jsbsim's own on every handle and a native call sets and clears the attribute as the Python call does;
+        else None. The attribute is left as it was."""
+        if node_table is None or DISABLED or len(owned.nodes) != 3:
+            return None
+        if any(_c_function(n, "set_attribute", "FGPropertyNode") is None for n in owned.nodes):
+            return None
+        writer = cls(owned, node_table)
+        first, was = owned.nodes[0], owned.nodes[0].get_attribute(owned.attribute)
+        try:
+            for state, vector in ((True, ON), (False, OFF), (was, ON if was else OFF)):
+                if not _set_attribute(writer.table, 0, vector) or first.get_attribute(owned.attribute) != state:
+                    return None
+        except SystemError:
+            return None
+        return writer
+
+
+#: OwnedWriter.table's layout
+SET_ATTRIBUTE, ON, OFF, OWN_DECREF, OWN_SETTER, HANDLES, NODES = 0, 1, 2, 3, 4, 5, 8
+
+
+@intrinsic
+def _call_vector(typingctx, function, obj, vector, count):
+    """PyObject* function(obj, vector, count, NULL) (METH_FASTCALL | METH_KEYWORDS with `count` positional
+    arguments at address `vector`), as an address (0: it raised)."""
+    def codegen(context, builder, signature, args):
+        pointer = ir.IntType(8).as_pointer()
+        kind = ir.FunctionType(pointer, [pointer, pointer, ir.IntType(64), pointer])
+        result = builder.call(builder.inttoptr(args[0], kind.as_pointer()),
+                              [builder.inttoptr(args[1], pointer), builder.inttoptr(args[2], pointer), args[3],
+                               ir.Constant(pointer, None)])
+        return builder.ptrtoint(result, ir.IntType(64))
+    return types.int64(types.int64, types.int64, types.int64, types.int64), codegen
+
+
+@jit
+def _set_attribute(table, channel, which):
+    """handle[channel].set_attribute(WRITE, True if which == ON else False); False where it raised."""
+    result = _call_vector(table[SET_ATTRIBUTE], table[HANDLES + channel], table[which], 2)
+    if result == 0:
+        return False
+    _decref(table[OWN_DECREF], result)
+    return True
+
+
+@jit
+def owned_write(table, mapping, u):
+    """The plant's apply_controls for law controls u (rad): per channel value = trim + scale u clipped to
+    [low, high] (as Python's min(max(...))), written with the node's WRITE attribute set for the write only; the
+    last u written kept in mapping[12:15]. False where a call raised."""
+    for i in range(3):
+        value = mapping[i] + mapping[3 + i] * u[i]
+        if mapping[6 + i] > value:
+            value = mapping[6 + i]
+        if mapping[9 + i] < value:
+            value = mapping[9 + i]
+        if not _set_attribute(table, i, ON):
+            return False
+        node_set(table[OWN_SETTER], table[NODES + i], value)
+        if not _set_attribute(table, i, OFF):
+            return False
+        mapping[12 + i] = u[i]
+    return True
 
 
 @intrinsic

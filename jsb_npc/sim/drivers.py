@@ -23,7 +23,7 @@ from ..plants.jsbsim_aircraft import JSBSimAircraftPlant
 from ..plants.jsbsim_full import FullJSBSimPlant
 from ..plants.jsbsim_plant import JSBSimPlant, LoopIO, refresh_derivatives
 from ..plants.native_nodes import FIRST_NODE, node_addresses
-from ..plants.native_run import method_table, raised
+from ..plants.native_run import OwnedWriter, method_table, raised
 from ..plants.paper import PaperPlant
 from . import steps as S
 from .layout import F_SIZE, N_SIGNALS, N_SURFACES
@@ -110,6 +110,8 @@ def _direct(function, *args):
 
 #: the gust node table of a run without a gust
 _NO_GUST = np.zeros(FIRST_NODE + 1, dtype=np.int64)
+#: jsbsim_loop's owned-control table and mapping of a plant that owns none
+_NO_OWNED = (np.zeros(0, dtype=np.int64), np.zeros(15))
 
 
 def _native(loop, *args) -> tuple[int, int]:
@@ -189,6 +191,10 @@ class _JSBSimRun:
             self.gust = node_addresses([io.gust_node])
             if self.gust is None:
                 self.calls = None
+        #: the native writer of the controls the plant owns (plants.native_run.OwnedWriter), where verified
+        self.owned = None
+        if self.calls is not None and io.owned is not None:
+            self.owned = OwnedWriter.verified(io.owned, node_addresses(list(io.owned.nodes)))
         self.native_loop = False
         self.held = False
         self._frames0 = io.fdm.get_sim_time()
@@ -226,10 +232,15 @@ class _JSBSimRun:
         step = _direct(S.jsbsim_step, 0, n, F, J, commands, history, offset, held)
         flags = S.FLAGS
         python_steps = hold and not held
-        if self.calls is not None and apply is None and not python_steps:
+        owned = self.owned
+        if self.calls is not None and (apply is None or owned is not None) and not python_steps:
             self.native_loop = True
-            return _native(S.jsbsim_loop, n, n_sub, F, J, commands, history, offset, held, self.calls, refresh,
-                           gust_k, self.gust)
+            try:
+                return _native(S.jsbsim_loop, n, n_sub, F, J, commands, history, offset, held, self.calls, refresh,
+                               gust_k, self.gust, *((owned.table, owned.mapping) if owned else _NO_OWNED))
+            finally:
+                if owned is not None and not np.isnan(owned.mapping[12]):
+                    io.owned.written(owned.mapping[12:15].tolist())
         writes = apply is not None or handles
         for k in range(n + 1):  # the hot loop: locals only
             if handles:

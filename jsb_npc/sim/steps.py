@@ -22,7 +22,7 @@ from ..jit import jit
 from ..plants.jsbsim_full import speed_hold_throttle
 from ..plants.jsbsim_plant import unwrap
 from ..plants.native_nodes import FIRST_NODE, SETTER, node_set, read_nodes
-from ..plants.native_run import SIGNAL_EVERY, fdm_refresh, fdm_run, signals_handled
+from ..plants.native_run import SIGNAL_EVERY, fdm_refresh, fdm_run, owned_write, signals_handled
 from ..plants.paper import normal_load_factor, rk4_steps
 from .departure import departure_code
 from .layout import (F_OFFSETS, F_SIZE, FLOAT_FIELDS, HISTORY, INT_FIELDS, J_OFFSETS, J_SIZE, N_READINGS, N_SIGNALS,
@@ -333,9 +333,10 @@ def jsbsim_measure(k, F, J, commands, history, predict_next):
 # -- a JSBSim plant's whole loop in one compiled call: run() through plants.native_run --
 
 @jit
-def jsbsim_loop(n, n_sub, F, J, commands, history, offset, held, calls, refresh, gust_k, gust):
-    """`sim.drivers` stepped loop (refresh or none) on native nodes: each controller step (jsbsim_step), a
-    zero-length step after a control change where `refresh`, the gust's node (table `gust`) set to 1 after step
+def jsbsim_loop(n, n_sub, F, J, commands, history, offset, held, calls, refresh, gust_k, gust, owned, owned_map):
+    """`sim.drivers` stepped loop (refresh or none) on native nodes: each controller step (jsbsim_step), the
+    plant's owned controls written after a change (plants.native_run.owned_write with `owned`, `owned_map`; an
+    empty `owned`: none), a zero-length step after a control change where `refresh`, the gust's node (table `gust`) set to 1 after step
     gust_k (-1: none), then the period's n_sub plant steps; the signals received meanwhile handled every
     SIGNAL_EVERY periods (Ctrl-C). Returns (rows, stop code)."""
     for k in range(n + 1):
@@ -344,6 +345,8 @@ def jsbsim_loop(n, n_sub, F, J, commands, history, offset, held, calls, refresh,
             return k + 1, code
         if k == n:
             break
+        if owned.shape[0] and J[FLAGS] and not owned_write(owned, owned_map, F[U:U + 3]):
+            return k + 1, STOP_RAISED
         if refresh and J[FLAGS] and not fdm_refresh(calls):
             return k + 1, STOP_RAISED
         if k == gust_k:
