@@ -283,8 +283,8 @@ def test_an_empty_engine_setting_means_the_default(monkeypatch):
 @pytest.mark.slow
 def test_ctrl_c_stops_a_natively_stepped_jsbsim_run_mid_run(tmp_path):
     """The compiled JSBSim loop holds the interpreter for the whole run, but lets it handle the signals received
-    every SIGNAL_EVERY steps: a SIGINT from outside, 0.3 s into a 300-s run (at least 3 s of flying), raises
-    KeyboardInterrupt there, with JSBSim's clock short of the end."""
+    every SIGNAL_EVERY steps: a SIGINT from outside, 1 s into a 600-s run (at least 6 s of flying), raises
+    KeyboardInterrupt there, with JSBSim's clock past its start and short of its end."""
     import signal
     import subprocess
     import sys
@@ -292,7 +292,7 @@ def test_ctrl_c_stops_a_natively_stepped_jsbsim_run_mid_run(tmp_path):
 
     probe = ("from jsb_npc import build_simulation, load_case, run_scenario\n"
              "run_scenario(load_case('A1.2').with_overrides(['plant.model=jsbsim', 'duration_s=0.01']))  # core loaded\n"
-             "simulation, x0 = build_simulation(load_case('A1.2').with_overrides(['plant.model=jsbsim', 'duration_s=300']))\n"
+             "simulation, x0 = build_simulation(load_case('A1.2').with_overrides(['plant.model=jsbsim', 'duration_s=600']))\n"
              "print('flying', flush=True)\n"
              "try:\n"
              "    simulation.run(x0, engine='compiled')\n"
@@ -303,14 +303,14 @@ def test_ctrl_c_stops_a_natively_stepped_jsbsim_run_mid_run(tmp_path):
                              cwd=tmp_path)
     try:
         assert child.stdout.readline().strip() == "flying", child.stderr.read()
-        time.sleep(0.3)
+        time.sleep(1.0)  # into the compiled loop: the run's build and reset take milliseconds
         child.send_signal(signal.SIGINT)
         out, err = child.communicate(timeout=120)
     finally:
         child.kill()
     words = out.split()
     assert child.returncode == 0 and words[:2] == ["interrupted", "at"], (out, err)
-    assert 0.0 < float(words[2]) < 299.0
+    assert 0.0 < float(words[2]) < 599.0
 
 
 def test_the_native_writer_of_owned_controls_writes_what_apply_controls_writes():
