@@ -25,7 +25,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from .search import PENALTY, SEARCH_STREAM, SEVERITY, Search, badness
-from .spec import _resolve, column_kind, column_value, run_id as scenario_id
+from .spec import column_kind, column_value, resolve_assignments, run_id as scenario_id
 from .tasks import batch_of, fly_batch
 
 __all__ = ["SearchOutcome", "run_searches", "comparison", "search_blocks", "WIDENING"]
@@ -65,7 +65,7 @@ class _Resolver:
         values = {**fixed, **drawn}
         values.setdefault("seed", self.search.run_seed)
         shown = ", ".join(f"{k}={column_value(v)}" for k, v in values.items())[:300]
-        scenario = _resolve(self.base, values, f"search run ({shown})").to_dict()
+        scenario = resolve_assignments(self.base, values, f"search run ({shown})").to_dict()
         return {"id": scenario_id(scenario), "grid_point": grid_point, "sample": sample, "seed": int(values["seed"]),
                 "drawn": drawn, "cells": {k: column_value(v, self.kinds[k]) for k, v in drawn.items()},
                 "scenario": scenario}

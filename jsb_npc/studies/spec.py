@@ -38,7 +38,8 @@ from .plan import Plan, build_plan, run_id
 from .plan import run_id as run_id_of
 
 __all__ = ["shipped_studies", "Study", "RunSpec", "StudyError", "parse_study", "load_study_file", "run_id", "DISTRIBUTIONS",
-           "MAX_RUNS", "column_value", "column_kind", "grid_labels", "RESERVED_COLUMNS", "is_reserved_column"]
+           "MAX_RUNS", "column_value", "column_kind", "grid_labels", "RESERVED_COLUMNS", "is_reserved_column",
+           "resolve_assignments"]
 
 _TOP = ("name", "description", "base", "plant", "samples", "seed", "set", "batch", "grid", "random", "pass", "pareto", "search")
 #: the metrics a `pareto` pair may name besides the per-output ones: the largest over the outputs, then run metrics
@@ -160,7 +161,7 @@ class Study:
 
     def scenario_at(self, grid_point: int, sample: int) -> Scenario:
         """The resolved scenario of run (grid_point, sample)."""
-        return _resolve(self.base.to_dict(), self.values_at(grid_point, sample),
+        return resolve_assignments(self.base.to_dict(), self.values_at(grid_point, sample),
                         f"study grid point {grid_point} sample {sample}")
 
     def planned_run(self, index: int) -> tuple:
@@ -210,7 +211,7 @@ class Study:
     def _checked(self, values: Mapping[str, Any], run_id: str, what: str) -> Scenario:
         """The base with `values` resolved, checked to be run `run_id` (a changed package, or a bug: never the
         wrong run); StudyError naming the id otherwise."""
-        scenario = _resolve(self.base.to_dict(), values, f"{what} {run_id}")
+        scenario = resolve_assignments(self.base.to_dict(), values, f"{what} {run_id}")
         if (got := run_id_of(scenario.to_dict())) != run_id:
             raise StudyError(f"--id {str(run_id)[:80]!r}: this version of jsb-npc resolves that {what} to another "
                              f"scenario (id {got}); rerun the study with it")
@@ -229,7 +230,7 @@ class Study:
         if found is None:
             base = self.base.to_dict()
             found = tuple(RunSpec(run_id, int(self.plan.grid_point[i]), int(self.plan.sample[i]), int(self.plan.seed[i]),
-                                  self.parameters(i), _resolve(base, self.values(i), f"study run {run_id}").to_dict())
+                                  self.parameters(i), resolve_assignments(base, self.values(i), f"study run {run_id}").to_dict())
                           for i, run_id in enumerate(self.plan.ids))
             object.__setattr__(self, "_runs", found)
         return found
@@ -346,7 +347,9 @@ def _draws(seed: int, sample: int, random: Mapping[str, tuple[str, tuple]]) -> d
     return out
 
 
-def _resolve(base: dict, assignments: Mapping[str, Any], where: str) -> Scenario:
+def resolve_assignments(base: dict, assignments: Mapping[str, Any], where: str) -> Scenario:
+    """The scenario of `base` (a scenario's dict) with the dotted-key `assignments` set, validated; a bad one is a
+    one-line error naming `where` (a study run, a search run)."""
     data = {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in base.items()}
     for key, value in assignments.items():
         set_key(data, key, value, what=where)
@@ -427,14 +430,14 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None, base: Scenar
     kinds.update({key: "float" if kind != "choice" else column_kind(params) for key, (kind, params) in random.items()})
     base_dict = base.to_dict()
     planned = build_plan(grid, random, samples, seed, MAX_SEED,
-                         lambda values, where: _resolve(base_dict, values, where).to_dict()) if plan else None
+                         lambda values, where: resolve_assignments(base_dict, values, where).to_dict()) if plan else None
     if search and plan:  # the search box's corners at every grid point, refused as a run would be
         for g in range(n_points):
             for corner in search.corners():
                 values = {**_point_values(grid, g), **corner}
                 values.setdefault("seed", search.run_seed)
                 shown = ", ".join(f"{k}={column_value(v)}" for k, v in values.items())[:300]
-                _resolve(base_dict, values, f"search run ({shown})")
+                resolve_assignments(base_dict, values, f"search run ({shown})")
     return Study(name=name, description=description, base=base, samples=samples, seed=seed, overrides=tuple(overrides),
                  batch=batch, grid=grid, random=random, pass_rule=pass_rule, source=dict(raw), kinds=kinds, plan=planned,
                  pareto=pareto, search=search)
