@@ -8,10 +8,13 @@ back as a Python exception (a NULL result), never through the compiled frames. `
 functions of run, suspend_integration and resume_integration, the FGFDMExec object's address and `Py_DecRef`'s, for
 `fdm_run` and `fdm_refresh`; the compiled loop stops at a NULL result, the Python exception is still set, and the
 driver raises it (`raised`); every SIGNAL_EVERY steps the loop lets the interpreter handle the signals received
-meanwhile (`signals_handled`), so that Ctrl-C stops a long run as it does the Python loop. Nothing is taken on trust: each method must be the jsbsim class's own (not a
-subclass's), its `PyMethodDef` must lie in readable memory, name that method and have those flags, and
-get_sim_time called the same way must return what the Python call returns. Anything else returns None, and the
-driver calls run() from Python (the same numbers, one Python call per step).
+meanwhile (`signals_handled`), so that Ctrl-C stops a long run as it does the Python loop. A plant's owned controls
+are written the same way, FGPropertyNode's `set_attribute` called around each native write (`OwnedWriter`).
+
+Nothing is taken on trust: each method must be the jsbsim class's own (not a subclass's), its `PyMethodDef` must
+lie in readable memory, name that method and have those flags; get_sim_time called the same way must return what
+the Python call returns, and set_attribute must set and clear the attribute as the Python call does. Anything else
+returns None, and the driver calls run() from Python (the same numbers, one Python call per step).
 """
 
 from __future__ import annotations
@@ -27,11 +30,13 @@ from numba.extending import intrinsic
 from ..jit import DISABLED, jit
 from .native_nodes import node_set, readable, readable_ranges
 
-__all__ = ["method_table", "fdm_run", "fdm_refresh", "signals_handled", "raised", "OwnedWriter", "owned_write", "RUN", "SUSPEND", "RESUME", "FDM",
-           "DECREF", "SIGNALS", "SIGNAL_EVERY"]
+__all__ = ["method_table", "fdm_run", "fdm_refresh", "signals_handled", "raised", "OwnedWriter", "owned_write", "RUN",
+           "SUSPEND", "RESUME", "FDM", "DECREF", "SIGNALS", "SIGNAL_EVERY"]
 
 #: layout of the array method_table returns
 RUN, SUSPEND, RESUME, FDM, DECREF, SIGNALS = range(6)
+#: layout of OwnedWriter.table
+SET_ATTRIBUTE, ON, OFF, OWN_DECREF, OWN_SETTER, HANDLES, NODES = 0, 1, 2, 3, 4, 5, 8
 #: plant steps between two looks at the interpreter's pending signals (Ctrl-C) in a compiled loop
 SIGNAL_EVERY = 1024
 _METHODS = ("run", "suspend_integration", "resume_integration")
@@ -47,7 +52,7 @@ class _MethodDef(ctypes.Structure):
 _CALL = ctypes.PYFUNCTYPE(ctypes.py_object, ctypes.py_object, ctypes.c_void_p, ctypes.c_ssize_t, ctypes.c_void_p)
 
 
-#: the verified C function of each of jsbsim's FGFDMExec methods (None: not verified), found once per process
+#: the verified C function of each of jsbsim's methods used here (None: not verified), found once per process
 _FOUND: dict[tuple[str, str], int | None] = {}
 
 
@@ -82,9 +87,8 @@ def _method_definition(own, name: str, ranges: list[tuple[int, int]]) -> int | N
 
 def method_table(fdm) -> np.ndarray | None:
     """[run, suspend_integration, resume_integration, fdm, Py_DecRef, PyErr_CheckSignals] (int64 addresses) for
-    this FGFDMExec, or
-    None where calling them from compiled code cannot be verified here. The fdm must stay alive while they are
-    used."""
+    this FGFDMExec, or None where calling them from compiled code cannot be verified here. The fdm must stay alive
+    while they are used."""
     if DISABLED or sys.implementation.name != "cpython" or _WORD != 8 or not sys.platform.startswith("linux"):
         return None
     functions = [_c_function(fdm, name) for name in (*_METHODS, "get_sim_time")]
@@ -108,17 +112,17 @@ def raised(error: SystemError) -> BaseException:
 
 
 @intrinsic
-def _call_method(typingctx, function, obj):
-    """PyObject* function(obj, NULL, 0, NULL) (a METH_FASTCALL | METH_KEYWORDS method without arguments), as an
-    address (0: it raised)."""
+def _fastcall(typingctx, function, obj, vector, count):
+    """PyObject* function(obj, vector, count, NULL): a METH_FASTCALL | METH_KEYWORDS method with `count` positional
+    arguments at address `vector` (0 and 0: none), as an address (0: it raised)."""
     def codegen(context, builder, signature, args):
         pointer = ir.IntType(8).as_pointer()
-        null = ir.Constant(pointer, None)
         kind = ir.FunctionType(pointer, [pointer, pointer, ir.IntType(64), pointer])
         result = builder.call(builder.inttoptr(args[0], kind.as_pointer()),
-                              [builder.inttoptr(args[1], pointer), null, ir.Constant(ir.IntType(64), 0), null])
+                              [builder.inttoptr(args[1], pointer), builder.inttoptr(args[2], pointer), args[3],
+                               ir.Constant(pointer, None)])
         return builder.ptrtoint(result, ir.IntType(64))
-    return types.int64(types.int64, types.int64), codegen
+    return types.int64(types.int64, types.int64, types.int64, types.int64), codegen
 
 
 @intrinsic
@@ -138,13 +142,12 @@ class OwnedWriter:
     the plant's `_own` does. `table` is [set_attribute, its (WRITE, True) and (WRITE, False) argument vectors,
     Py_DecRef, the node setter, 3 handles, 3 nodes]; the argument vectors and the handles are kept alive here."""
 
-    def __init__(self, owned, nodes: np.ndarray) -> None:
+    def __init__(self, owned, nodes: np.ndarray, set_attribute: int) -> None:
         self._keep = (owned.attribute, owned.nodes)
         self._on = np.array([id(owned.attribute), id(True)], dtype=np.int64)
         self._off = np.array([id(owned.attribute), id(False)], dtype=np.int64)
-        setter = _c_function(owned.nodes[0], "set_attribute", "FGPropertyNode")
         decref = ctypes.cast(ctypes.pythonapi.Py_DecRef, ctypes.c_void_p).value
-        self.table = np.array([setter or 0, self._on.ctypes.data, self._off.ctypes.data, decref, nodes[1],
+        self.table = np.array([set_attribute, self._on.ctypes.data, self._off.ctypes.data, decref, nodes[1],
                                *(id(n) for n in owned.nodes), *nodes[2:5]], dtype=np.int64)
         #: trim, scale, low, high per channel, then the last u written
         self.mapping = np.array([*owned.trim, *owned.scale, *owned.low, *owned.high, np.nan, np.nan, np.nan])
@@ -156,9 +159,10 @@ class OwnedWriter:
         else None. The attribute is left as it was."""
         if node_table is None or DISABLED or len(owned.nodes) != 3:
             return None
-        if any(_c_function(n, "set_attribute", "FGPropertyNode") is None for n in owned.nodes):
+        functions = {_c_function(n, "set_attribute", "FGPropertyNode") for n in owned.nodes}
+        if None in functions or len(functions) != 1:
             return None
-        writer = cls(owned, node_table)
+        writer = cls(owned, node_table, functions.pop())
         first, was = owned.nodes[0], owned.nodes[0].get_attribute(owned.attribute)
         try:
             for state, vector in ((True, ON), (False, OFF), (was, ON if was else OFF)):
@@ -169,32 +173,21 @@ class OwnedWriter:
         return writer
 
 
-#: OwnedWriter.table's layout
-SET_ATTRIBUTE, ON, OFF, OWN_DECREF, OWN_SETTER, HANDLES, NODES = 0, 1, 2, 3, 4, 5, 8
-
-
-@intrinsic
-def _call_vector(typingctx, function, obj, vector, count):
-    """PyObject* function(obj, vector, count, NULL) (METH_FASTCALL | METH_KEYWORDS with `count` positional
-    arguments at address `vector`), as an address (0: it raised)."""
-    def codegen(context, builder, signature, args):
-        pointer = ir.IntType(8).as_pointer()
-        kind = ir.FunctionType(pointer, [pointer, pointer, ir.IntType(64), pointer])
-        result = builder.call(builder.inttoptr(args[0], kind.as_pointer()),
-                              [builder.inttoptr(args[1], pointer), builder.inttoptr(args[2], pointer), args[3],
-                               ir.Constant(pointer, None)])
-        return builder.ptrtoint(result, ir.IntType(64))
-    return types.int64(types.int64, types.int64, types.int64, types.int64), codegen
+@jit
+def _call(function, obj, vector, count, decref):
+    """The method's C function on obj with `count` arguments at `vector`; its result released (Py_DecRef at
+    `decref`); False where it raised (the exception left set)."""
+    result = _fastcall(function, obj, vector, count)
+    if result == 0:
+        return False
+    _decref(decref, result)
+    return True
 
 
 @jit
 def _set_attribute(table, channel, which):
     """handle[channel].set_attribute(WRITE, True if which == ON else False); False where it raised."""
-    result = _call_vector(table[SET_ATTRIBUTE], table[HANDLES + channel], table[which], 2)
-    if result == 0:
-        return False
-    _decref(table[OWN_DECREF], result)
-    return True
+    return _call(table[SET_ATTRIBUTE], table[HANDLES + channel], table[which], 2, table[OWN_DECREF])
 
 
 @jit
@@ -228,12 +221,8 @@ def _call_int(typingctx, function):
 
 @jit
 def _method(calls, which):
-    """Call method `which` of the table on its fdm; False where it raised (the exception left set)."""
-    result = _call_method(calls[which], calls[FDM])
-    if result == 0:
-        return False
-    _decref(calls[DECREF], result)
-    return True
+    """Method `which` of the table, without arguments, on its fdm; False where it raised (the exception left set)."""
+    return _call(calls[which], calls[FDM], 0, 0, calls[DECREF])
 
 
 @jit

@@ -229,8 +229,6 @@ class _JSBSimRun:
         held = self.held = hold and n_sub == 1 and self.native and len(io.throttles) == 2  # the compiled step holds it
         gust_k = io.gust_frame // n_sub if io.gust_frame is not None else -1
         offset, refresh, apply = io.offset, io.refresh, io.apply_controls
-        step = _direct(S.jsbsim_step, 0, n, F, J, commands, history, offset, held)
-        flags = S.FLAGS
         python_steps = hold and not held
         owned = self.owned
         if self.calls is not None and (apply is None or owned is not None) and not python_steps:
@@ -241,6 +239,8 @@ class _JSBSimRun:
             finally:
                 if owned is not None and not np.isnan(owned.mapping[12]):
                     io.owned.written(owned.mapping[12:15].tolist())
+        step = _direct(S.jsbsim_step, 0, n, F, J, commands, history, offset, held)
+        flags = S.FLAGS
         writes = apply is not None or handles
         for k in range(n + 1):  # the hot loop: locals only
             if handles:

@@ -336,9 +336,9 @@ def jsbsim_measure(k, F, J, commands, history, predict_next):
 def jsbsim_loop(n, n_sub, F, J, commands, history, offset, held, calls, refresh, gust_k, gust, owned, owned_map):
     """`sim.drivers` stepped loop (refresh or none) on native nodes: each controller step (jsbsim_step), the
     plant's owned controls written after a change (plants.native_run.owned_write with `owned`, `owned_map`; an
-    empty `owned`: none), a zero-length step after a control change where `refresh`, the gust's node (table `gust`) set to 1 after step
-    gust_k (-1: none), then the period's n_sub plant steps; the signals received meanwhile handled every
-    SIGNAL_EVERY periods (Ctrl-C). Returns (rows, stop code)."""
+    empty `owned`: none), a zero-length step after a control change where `refresh`, the gust's node (table
+    `gust`) set to 1 after step gust_k (-1: none), then the period's n_sub plant steps; the signals received
+    meanwhile handled every SIGNAL_EVERY periods (Ctrl-C). Returns (rows, stop code)."""
     for k in range(n + 1):
         code = jsbsim_step(k, n, F, J, commands, history, offset, held)
         if code:
@@ -363,8 +363,7 @@ def jsbsim_loop(n, n_sub, F, J, commands, history, offset, held, calls, refresh,
 def predict_loop(n, n_sub, F, J, commands, history, calls):
     """`sim.drivers` predicted loop from k = 1 on native nodes: (k, code) with code 0 once all n periods are flown,
     STOP_LAW where the law failed computing u(k) (with n_sub > 1), STOP_RAISED where run() or a signal's handler
-    raised (Ctrl-C), else
-    jsbsim_measure's code at k."""
+    raised (Ctrl-C), else jsbsim_measure's code at k."""
     next_in_step = n_sub == 1
     for k in range(1, n + 1):
         if not next_in_step:

@@ -48,8 +48,8 @@ from .spec import Study
 from .store import compact_parts, read_rows, stored_ids, write_part, write_plan
 from .tasks import batch_of, fly_batch, fly_one, take_kept
 
-__all__ = ["run_study", "StudyOutcome", "SAVE_RUNS", "batch_size", "batches", "check_scheduler", "check_workers", "WORST_KEPT",
-           "SCHEDULER_SCHEMES", "CONNECT_TIMEOUT_S", "WORKERS_TIMEOUT_S", "local_cluster"]
+__all__ = ["run_study", "StudyOutcome", "SAVE_RUNS", "batch_size", "batches", "check_scheduler", "check_workers",
+           "WORST_KEPT", "SCHEDULER_SCHEMES", "CONNECT_TIMEOUT_S", "WORKERS_TIMEOUT_S", "local_cluster"]
 
 SAVE_RUNS = ("none", "worst", "all")
 #: run folders kept by --save-runs worst

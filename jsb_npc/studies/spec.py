@@ -162,7 +162,7 @@ class Study:
     def scenario_at(self, grid_point: int, sample: int) -> Scenario:
         """The resolved scenario of run (grid_point, sample)."""
         return resolve_assignments(self.base.to_dict(), self.values_at(grid_point, sample),
-                        f"study grid point {grid_point} sample {sample}")
+                                   f"study grid point {grid_point} sample {sample}")
 
     def planned_run(self, index: int) -> tuple:
         """Run `index` (its position in the plan) as tasks.fly_batch takes it: (id, grid point, sample, seed, draws,
@@ -230,7 +230,8 @@ class Study:
         if found is None:
             base = self.base.to_dict()
             found = tuple(RunSpec(run_id, int(self.plan.grid_point[i]), int(self.plan.sample[i]), int(self.plan.seed[i]),
-                                  self.parameters(i), resolve_assignments(base, self.values(i), f"study run {run_id}").to_dict())
+                                  self.parameters(i),
+                                  resolve_assignments(base, self.values(i), f"study run {run_id}").to_dict())
                           for i, run_id in enumerate(self.plan.ids))
             object.__setattr__(self, "_runs", found)
         return found
@@ -429,8 +430,10 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None, base: Scenar
     kinds = {axis: column_kind([label for label, _ in levels]) for axis, levels in grid.items()}
     kinds.update({key: "float" if kind != "choice" else column_kind(params) for key, (kind, params) in random.items()})
     base_dict = base.to_dict()
-    planned = build_plan(grid, random, samples, seed, MAX_SEED,
-                         lambda values, where: resolve_assignments(base_dict, values, where).to_dict()) if plan else None
+    def resolved(values, where):
+        return resolve_assignments(base_dict, values, where).to_dict()
+
+    planned = build_plan(grid, random, samples, seed, MAX_SEED, resolved) if plan else None
     if search and plan:  # the search box's corners at every grid point, refused as a run would be
         for g in range(n_points):
             for corner in search.corners():
