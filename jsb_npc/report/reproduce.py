@@ -147,6 +147,18 @@ def _run_kinematics_check(case: str, out_dir: Path, overrides: Sequence[str] = (
     return check
 
 
+def _run_zero_dynamics(case: str, plants: Sequence[str], out_dir: Path, overrides: Sequence[str], history: tuple,
+                       figure_formats: Sequence[str]) -> dict[str, list]:
+    """A theory case (Z1) on each of its plants, with and without its weight, and its figure (in a worker)."""
+    runs = {p: zero_dynamics_runs(p, out_dir, overrides, _saving(history), case)
+            for p in ZERO_DYNAMICS_PLANTS if p in plants}
+    base = _base(case, overrides)
+    plot_zero_dynamics([r for rs in runs.values() for r in rs], base.plant.departure_alpha_deg,
+                       out_dir / "figures" / f"{case}-alpha.png", title=f"{base.name}: the zero dynamics' weight",
+                       formats=figure_formats)
+    return runs
+
+
 def _task(item: tuple[str, str], plants: Sequence[str], out_dir: Path, overrides: Sequence[str], history: tuple,
           figure_formats: Sequence[str]):
     kind, case = item
@@ -154,9 +166,8 @@ def _task(item: tuple[str, str], plants: Sequence[str], out_dir: Path, overrides
         return _run_case(case, plants, out_dir, overrides, history, figure_formats)
     if kind == "margins":  # the laws' margins at the case's trim: a task of its own, beside the runs
         return margin_rows(case)
-    if kind == "zero-dynamics":  # a theory case (Z1) on one plant, with and without its weight
-        theory, plant = case
-        return zero_dynamics_runs(plant, out_dir, overrides, _saving(history), theory)
+    if kind == "zero-dynamics":
+        return _run_zero_dynamics(case, plants, out_dir, overrides, history, figure_formats)
     return _run_kinematics_check(case, out_dir, overrides, history)
 
 
@@ -357,13 +368,14 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     if compiling and verbose:
         print(f"reproduce: compiled the numeric core in {compiling:.1f} s (once: cached in "
               f"{cache_dir() or 'memory only'})", flush=True)
-    # longest first, so that the workers end together: the aircraft cases (about 3 times a paper case), the paper
-    # cases, then the short kinematics checks; the report keeps the cases' order
+    # longest first, so that the workers end together: the laws' margins (about 1.5 times a case, measured), the
+    # aircraft cases, the paper cases, then the short zero-dynamics runs and kinematics checks; the report keeps the
+    # cases' order
     order = sorted(cases, key=lambda c: c not in AIRCRAFT_CASES)
     checked = [c for c in order if _checks_kinematics(bases[c], plants)]
     margins = [("margins", MARGINS_CASE)] if MARGINS_CASE in cases else []  # the laws compared at its trim
-    zero = [("zero-dynamics", (c.upper(), p)) for c in theory for p in theory_plants]
-    items = [("case", c) for c in order] + margins + zero + [("check", c) for c in checked]
+    zero = [("zero-dynamics", c.upper()) for c in theory] if theory_plants else []
+    items = margins + [("case", c) for c in order] + zero + [("check", c) for c in checked]
     flown = dict(zip(items, run_in_processes(work, items, jobs, label="reproduce", progress=verbose,
                                                  unit="task")))
     outcomes = [flown["case", c] if c not in checked else _with_agreement(flown["case", c], flown["check", c])
@@ -391,15 +403,8 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
         sections += [Heading(2, "Trim of the full-nonlinear aircraft"), *_trim_blocks()]
     for outcome, runs in zip(outcomes, case_runs):
         sections += _case_blocks(outcome, runs)
-    for case in theory:
-        runs = {p: flown["zero-dynamics", (case.upper(), p)] for p in theory_plants}
-        if runs:
-            figure = f"{case.upper()}-alpha.png"
-            base = _base(case, overrides)
-            plot_zero_dynamics([r for rs in runs.values() for r in rs], base.plant.departure_alpha_deg,
-                               out_dir / "figures" / figure, title=f"{base.name}: the zero dynamics' weight",
-                               formats=figure_formats)
-            sections += zero_dynamics_blocks(runs, figure, base)
+    for _, case in zero:
+        sections += zero_dynamics_blocks(flown["zero-dynamics", case], f"{case}-alpha.png", _base(case, overrides))
     sections += _robustness_blocks(out_dir)
     if margins:
         sections += laws_blocks(out_dir, MARGINS_CASE, flown[margins[0]])
