@@ -178,6 +178,42 @@ def bench_reproduce(rounds: int = 3) -> dict[str, float]:
             "reproduce_over_floor": statistics.median(ratios), "reproduce_size_mb": size}
 
 
+def _bare_rate(barrier, rates, seconds: float) -> None:
+    """A forked child: bare jsbsim-full steps from the trim for `seconds` once all children are ready (`barrier`);
+    its steps per second put on `rates`."""
+    plant = build_simulation(load_case("A1.2").with_overrides(["plant.model=jsbsim-full"]))[0].plant
+    bare_block_s(plant, 10000)  # warm
+    barrier.wait()
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        bare_block_s(plant, 10000)
+        steps += 10000
+    rates.put(steps / (time.perf_counter() - start))
+    plant.close()
+
+
+def host_two_process_scaling(seconds: float = 3.0) -> float:
+    """Bare jsbsim-full steps per second of two processes stepping at once over that of one alone: what this
+    machine's two cores give two CPU-bound processes (2.0 on two free cores), the ceiling of a study's scaling
+    from 1 to 2 workers. One process, two, one again; the two ones' mean."""
+    import multiprocessing
+
+    context = multiprocessing.get_context("spawn")  # fresh children, whatever threads this one runs
+
+    def rate(n: int) -> float:
+        barrier, rates = context.Barrier(n), context.Queue()
+        children = [context.Process(target=_bare_rate, args=(barrier, rates, seconds)) for _ in range(n)]
+        for child in children:
+            child.start()
+        total = sum(rates.get(timeout=120) for _ in children)
+        for child in children:
+            child.join()
+        return total
+
+    first, both, last = rate(1), rate(2), rate(1)
+    return both / ((first + last) / 2)
+
+
 def bench_study(runs: int) -> dict[str, float]:
     """A study of `runs` 10-s jsbsim-full runs (a grid over the initial speed and the throttle policy) on a
     LocalCluster of 1 and of 2 workers: runs per second while its batches fly (first submitted to last stored: the
@@ -208,6 +244,7 @@ def bench_study(runs: int) -> dict[str, float]:
     bare_plant = build_simulation(load_case("A1.2").with_overrides(["plant.model=jsbsim-full"]))[0].plant
     bare_block_s(bare_plant, 10000)  # warm
     bare_before = min(bare_block_s(bare_plant, 10000) for _ in range(3)) / 10000
+    host_before = host_two_process_scaling()
     alone = one_process_s()
     for workers in (1, 2):
         if workers == 2:  # timed before and after the study of one worker: a change of the machine's speed between
@@ -233,6 +270,7 @@ def bench_study(runs: int) -> dict[str, float]:
     out["study_end_to_end_scaling_1_to_2"] = (out["study_end_to_end_runs_per_s_2_workers"]
                                               / out["study_end_to_end_runs_per_s_1_worker"])
     bare = (bare_before + min(bare_block_s(bare_plant, 10000) for _ in range(3)) / 10000) / 2
+    out["host_two_process_scaling"] = (host_before + host_two_process_scaling()) / 2
     bare_plant.close()
     out["study_jsbsim_full_bare_run_us"] = bare * 1e6
     out["study_runs_per_s_limit_2_cores"] = 2.0 / (10000 * bare)
