@@ -15,7 +15,7 @@ from jsb_npc import load_case, run_scenario
 from jsb_npc.report import kept_figures
 from jsb_npc.report.figures import compare_figure, plot_errors, plot_history, signal_grid
 from jsb_npc.report.study_figures import SERIES_STYLES, plot_speed_grid, plot_worst_case
-from jsb_npc.report.style import MAX_TICK_CHARS, PLANT_COLORS, axis_label, needs_own_scale, plt
+from jsb_npc.report.style import MAX_TICK_CHARS, PLANT_COLORS, axis_label, needs_own_scale, plt, save_figure
 from jsb_npc.studies.robustness import _actuator_text
 
 _UNIT = re.compile(r"\((deg|deg/s|ft/s|lbf/ft\$\^2\$|g|s)\)$")
@@ -400,3 +400,36 @@ def test_worst_case_orders_the_controls_as_every_table(runs):
     labels = [ax.get_ylabel() for ax in fig.axes if ax.get_visible()]
     assert labels[-3:] == [axis_label(f"{c}_deg") for c in ("aileron", "rudder", "elevator")]
     plt.close(fig)
+
+
+@pytest.mark.parametrize("transparent", [False, True])
+def test_a_saved_png_has_the_pixels_savefig_draws(tmp_path, transparent):
+    """save_figure encodes the PNG itself (RGB where every pixel is opaque, a faster zlib level): the pixels are
+    savefig's own, and a see-through figure (a user's savefig.transparent) keeps its alpha channel."""
+    from PIL import Image
+
+    with plt.rc_context({"savefig.transparent": transparent}):
+        fig, ax = plt.subplots(figsize=(2.0, 1.5))
+        ax.plot([0.0, 1.0], [0.0, 1.0])
+        ax.set_ylabel(r"$\theta$ (deg)")
+        own = tmp_path / "own.png"
+        fig.savefig(own, dpi=90)
+        save_figure(fig, tmp_path / "ours.png")
+    ours = Image.open(tmp_path / "ours.png")
+    assert ours.mode == ("RGBA" if transparent else "RGB")
+    assert ours.info["dpi"] == pytest.approx((90, 90), abs=0.01)
+    reference = np.asarray(Image.open(own).convert("RGBA"))
+    assert (reference[..., 3] < 255).any() == transparent
+    assert np.array_equal(np.asarray(ours.convert("RGBA")), reference)
+
+
+def test_a_figure_without_agg_canvas_is_saved_by_savefig(tmp_path):
+    from matplotlib.figure import Figure
+    from PIL import Image
+
+    fig = Figure(figsize=(2.0, 1.5))  # not pyplot's: a canvas without an image buffer
+    fig.add_subplot().plot([0.0, 1.0], [1.0, 0.0])
+    fig.savefig(tmp_path / "own.png", dpi=90)
+    save_figure(fig, tmp_path / "ours.png")
+    assert Image.open(tmp_path / "ours.png").mode == "RGBA"
+    assert (tmp_path / "ours.png").read_bytes() == (tmp_path / "own.png").read_bytes()

@@ -19,6 +19,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.ticker import MaxNLocator, ScalarFormatter  # noqa: E402
 from matplotlib.transforms import offset_copy  # noqa: E402
+import numpy as np  # noqa: E402
+from PIL import Image  # noqa: E402
+from PIL.PngImagePlugin import PngInfo  # noqa: E402
 
 from ..atomic import write_bytes_atomic  # noqa: E402
 from ..units import unit_of  # noqa: E402
@@ -251,13 +254,41 @@ def compact_ticks(ax) -> None:
     ax.yaxis.set_major_formatter(formatter)
 
 
+#: zlib level of the PNGs: 2 instead of Pillow's 6 halves the encoding (a fifth of saving a figure), and the
+#: RGB image (the figures are opaque) is still smaller than the RGBA one at 6 (measured: 236 against 246 KB)
+PNG_COMPRESS_LEVEL = 2
+
+
+def _png(fig, dpi: int) -> bytes:
+    """The figure as a PNG at `dpi`, as savefig's but RGB where every pixel is opaque (the alpha channel adds
+    nothing there)."""
+    buffer = io.BytesIO()
+    if not hasattr(fig.canvas, "buffer_rgba"):  # a canvas that is not Agg's: savefig's own PNG
+        fig.savefig(buffer, format="png", dpi=dpi)
+        return buffer.getvalue()
+    fig.savefig(buffer, format="rgba", dpi=dpi)
+    rgba = np.asarray(fig.canvas.buffer_rgba())  # the image savefig just drew
+    opaque = rgba[..., 3].min() == 255  # not where savefig.transparent (a user's matplotlibrc) left it see-through
+    info = PngInfo()
+    info.add_text("Software", f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/")
+    buffer = io.BytesIO()
+    Image.fromarray(rgba[..., :3] if opaque else rgba).save(buffer, format="png", compress_level=PNG_COMPRESS_LEVEL,
+                                                            dpi=(dpi, dpi), pnginfo=info)
+    return buffer.getvalue()
+
+
 def save_figure(fig, path: str | Path, formats: Sequence[str] = (), dpi: int = 90) -> Path:
     """Save `fig` to `path` (its suffix picks the format) and to the same name in each extra format
     (e.g. ('svg', 'pdf')); closes it if pyplot made it; returns `path`."""
     path = Path(path)
     for target in [path] + [path.with_suffix(f".{f.lstrip('.')}") for f in formats if f".{f.lstrip('.')}" != path.suffix]:
-        buffer = io.BytesIO()
-        fig.savefig(buffer, format=target.suffix.lstrip(".").lower(), dpi=dpi)
-        write_bytes_atomic(target, buffer.getvalue())
+        kind = target.suffix.lstrip(".").lower()
+        if kind == "png":
+            data = _png(fig, dpi)
+        else:
+            buffer = io.BytesIO()
+            fig.savefig(buffer, format=kind, dpi=dpi)
+            data = buffer.getvalue()
+        write_bytes_atomic(target, data)
     plt.close(fig)
     return path
