@@ -194,8 +194,8 @@ def _bare_rate(barrier, rates, seconds: float) -> None:
 
 def host_two_process_scaling(seconds: float = 3.0) -> float:
     """Bare jsbsim-full steps per second of two processes stepping at once over that of one alone: what this
-    machine's two cores give two CPU-bound processes (2.0 on two free cores), the ceiling of a study's scaling
-    from 1 to 2 workers. One process, two, one again; the two ones' mean."""
+    machine's two cores give two CPU-bound processes (2.0 on two free cores) at the time, beside which a study's
+    scaling from 1 to 2 workers is read. One process, two, one again; the two ones' mean."""
     import multiprocessing
 
     context = multiprocessing.get_context("spawn")  # fresh children, whatever threads this one runs

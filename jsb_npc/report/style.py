@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import math
+import os
 from collections import Counter
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -261,19 +262,22 @@ PNG_COMPRESS_LEVEL = 2
 
 def _png(fig, dpi: int) -> bytes:
     """The figure as a PNG at `dpi`, as savefig's but RGB where every pixel is opaque (the alpha channel adds
-    nothing there)."""
-    buffer = io.BytesIO()
+    nothing there). The image is read where savefig drew it, without a copy of its own."""
     if not hasattr(fig.canvas, "buffer_rgba"):  # a canvas that is not Agg's: savefig's own PNG
+        buffer = io.BytesIO()
         fig.savefig(buffer, format="png", dpi=dpi)
         return buffer.getvalue()
-    fig.savefig(buffer, format="rgba", dpi=dpi)
-    rgba = np.asarray(fig.canvas.buffer_rgba())  # the image savefig just drew
-    opaque = rgba[..., 3].min() == 255  # not where savefig.transparent (a user's matplotlibrc) left it see-through
+    fig.savefig(os.devnull, format="rgba", dpi=dpi)  # drawn into the canvas, which is what is read
+    rgba = np.asarray(fig.canvas.buffer_rgba())  # the image savefig just drew, (height, width, 4)
+    size = (rgba.shape[1], rgba.shape[0])
+    if rgba[..., 3].min() == 255:
+        image = Image.frombytes("RGB", size, memoryview(rgba).cast("B"), "raw", "RGBX")
+    else:  # see-through where savefig.transparent (a user's matplotlibrc) leaves it so
+        image = Image.frombuffer("RGBA", size, rgba, "raw", "RGBA", 0, 1)
     info = PngInfo()
     info.add_text("Software", f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/")
     buffer = io.BytesIO()
-    Image.fromarray(rgba[..., :3] if opaque else rgba).save(buffer, format="png", compress_level=PNG_COMPRESS_LEVEL,
-                                                            dpi=(dpi, dpi), pnginfo=info)
+    image.save(buffer, format="png", compress_level=PNG_COMPRESS_LEVEL, dpi=(dpi, dpi), pnginfo=info)
     return buffer.getvalue()
 
 
