@@ -262,7 +262,7 @@ PNG_COMPRESS_LEVEL = 2
 
 def _png(fig, dpi: int) -> bytes:
     """The figure as a PNG at `dpi`, as savefig's but RGB where every pixel is opaque (the alpha channel adds
-    nothing there). The image is read where savefig drew it, without a copy of its own."""
+    nothing there). The image is read where savefig drew it; the RGB one is its only copy."""
     if not hasattr(fig.canvas, "buffer_rgba"):  # a canvas that is not Agg's: savefig's own PNG
         buffer = io.BytesIO()
         fig.savefig(buffer, format="png", dpi=dpi)
