@@ -179,7 +179,7 @@ def bench_reproduce(rounds: int = 3) -> dict[str, float]:
 
 
 def _bare_rate(barrier, rates, seconds: float) -> None:
-    """A forked child: bare jsbsim-full steps from the trim for `seconds` once all children are ready (`barrier`);
+    """A spawned child: bare jsbsim-full steps from the trim for `seconds` once all children are ready (`barrier`);
     its steps per second put on `rates`."""
     plant = build_simulation(load_case("A1.2").with_overrides(["plant.model=jsbsim-full"]))[0].plant
     bare_block_s(plant, 10000)  # warm
