@@ -180,20 +180,42 @@ def _write(tmp_path, runs: int) -> Path:
     return path
 
 
+#: set in this process before a local cluster starts: a forked worker has it, a spawned one imports this module anew
+FORK_MARK: str | None = None
+
+
+def _forked(mark: str) -> bool:
+    return sys.modules[__name__].FORK_MARK == mark
+
+
 @pytest.mark.slow
-def test_the_local_clusters_workers_run_without_the_profiler_restarted_ones_too():
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="workers are forked on Linux only")
+def test_the_local_clusters_workers_run_without_the_profiler_restarted_ones_too(monkeypatch):
     """Dask's worker profiler takes the GIL from a run every 10 ms (45 % slower runs, measured): the local cluster's
-    workers have none, nor has a worker that its nanny starts again after a crash or a restart."""
+    workers have none, nor has a worker that its nanny starts again after a crash or a restart. All are forked
+    (they hold what this process set before), and Dask's start method is its own again once they run."""
+    import dask
     from dask.distributed import Client
 
     from jsb_npc.studies.engine import local_cluster
+    from jsb_npc.studies.local_nanny import START_METHOD
 
     def profiling(dask_worker) -> bool:
         return "profile" in dask_worker.periodic_callbacks
 
-    cluster = local_cluster(1)
+    mark = os.urandom(8).hex()
+    monkeypatch.setattr(sys.modules[__name__], "FORK_MARK", mark)
+    before = dask.config.get(START_METHOD)
+    cluster = local_cluster(2)
     client = Client(cluster, set_as_default=False, timeout="30s")
     try:
+        assert list(client.run(_forked, mark).values()) == [True, True]
+        assert dask.config.get(START_METHOD) == before
+        cluster.scale(1)
+        client.wait_for_workers(1, timeout=60)
+        deadline = time.monotonic() + 60
+        while len(client.scheduler_info()["workers"]) != 1 and time.monotonic() < deadline:
+            time.sleep(0.1)
         assert list(client.run(profiling).values()) == [False]
         first = set(client.scheduler_info()["workers"])
         with pytest.raises(Exception):  # the worker dies; its nanny starts another
@@ -206,9 +228,27 @@ def test_the_local_clusters_workers_run_without_the_profiler_restarted_ones_too(
         assert list(client.run(profiling).values()) == [False]
         client.restart(timeout="60s")
         assert list(client.run(profiling).values()) == [False]
+        assert list(client.run(_forked, mark).values()) == [True]
+        assert dask.config.get(START_METHOD) == before
     finally:
         client.close()
         cluster.close()
+
+
+def test_the_start_method_a_user_names_in_dasks_configuration_is_kept(monkeypatch):
+    import dask
+
+    from jsb_npc.studies.local_nanny import START_METHOD, worker_start_method
+
+    monkeypatch.delenv("DASK_DISTRIBUTED__WORKER__MULTIPROCESSING_METHOD", raising=False)
+    expected = "fork" if sys.platform.startswith("linux") else dask.config.get(START_METHOD)
+    assert worker_start_method() == expected
+    monkeypatch.setenv("DASK_DISTRIBUTED__WORKER__MULTIPROCESSING_METHOD", "spawn")  # Dask's default, named
+    assert worker_start_method() == "spawn"
+    monkeypatch.delenv("DASK_DISTRIBUTED__WORKER__MULTIPROCESSING_METHOD")
+    with dask.config.set({START_METHOD: "forkserver"}):
+        assert worker_start_method() == "forkserver"
+    assert worker_start_method() == expected
 
 
 @pytest.mark.slow

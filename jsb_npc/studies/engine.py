@@ -1,7 +1,8 @@
 """`jsb-npc study`: a study's runs on Dask, streamed to Parquet as batches finish, resumable, then summarised.
 
-- Engine: `dask.distributed`. By default a LocalCluster of process workers (one thread each, as many as cores) on
-  127.0.0.1 with no dashboard, started and closed by this process (its workers die with it); `--scheduler ADDRESS`
+- Engine: `dask.distributed`. By default a LocalCluster of process workers (one thread each, as many as cores;
+  forked on Linux: local_nanny) on 127.0.0.1 with no dashboard, started and closed by this process (its workers die
+  with it); `--scheduler ADDRESS`
   uses a running cluster instead (`dask scheduler` / `dask worker`, dask-jobqueue, dask-kubernetes).
 - Batches: runs are grouped so that each task is long beside its scheduling cost and there are at least eight
   tasks per worker for balance (at most 32 runs a task; `batch` in the study file sets it).
@@ -170,8 +171,8 @@ def batches(pending: Sequence[int], workers: int, fixed: int | None = None) -> l
 
 
 def local_cluster(n: int, processes: bool = True):
-    """A LocalCluster of `n` workers (one thread each; processes, or threads of this process) on 127.0.0.1, no
-    dashboard, no worker profiler."""
+    """A LocalCluster of `n` workers (one thread each; processes, forked on Linux, or threads of this process) on
+    127.0.0.1, no dashboard, no worker profiler."""
     import dask
     from dask.distributed import LocalCluster
 
@@ -181,7 +182,11 @@ def local_cluster(n: int, processes: bool = True):
     # process worker's nanny is given it for every worker it starts, a restarted one too (the nanny's copy of the
     # configuration shares its nested parts with this process's, so a setting made only while it starts is undone).
     off = {PROFILER: False}
-    nanny = {"config": off} if processes else {}
+    nanny = {}
+    if processes:  # started by fork on Linux (local_nanny: 3.5 times quicker to start, 10 times to close)
+        from .local_nanny import LocalNanny
+
+        nanny = {"config": off, "worker_class": LocalNanny}
     with dask.config.set(off):
         # no dashboard; the scheduler's small HTTP server (health checks) on a free loopback port, not 8787;
         # threads talk over inproc:// (no port at all). The workers log critical errors only: a heartbeat that

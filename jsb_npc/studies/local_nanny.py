@@ -1,0 +1,60 @@
+"""The local cluster's nanny: it starts its worker process by fork on Linux, a restarted one too.
+
+Dask starts worker processes by spawn: a new interpreter that imports Dask again (about 1.7 s for a cluster of two,
+measured) and finalises itself at exit (about 0.6 s of closing it). A forked worker inherits what this process has
+imported and leaves with os._exit (measured: 0.55 s to start a cluster of two, 0.05 s to close it). Dask reads its
+start method when a nanny starts a process; this nanny sets it while nannies start only, so the rest of the process
+keeps the user's Dask configuration. A method the user names in Dask's configuration (a YAML file, a DASK_ environment
+variable, or a value other than Dask's default set in this process) is kept.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import sys
+import threading
+
+import dask
+from distributed import Nanny
+
+__all__ = ["LocalNanny", "START_METHOD", "worker_start_method"]
+
+#: Dask's setting of how a nanny starts its worker process
+START_METHOD = "distributed.worker.multiprocessing-method"
+_DASK_DEFAULT = "spawn"
+
+
+def worker_start_method() -> str:
+    """'fork' on Linux where Dask's setting is its default and the user's configuration does not name it; the
+    configured method otherwise."""
+    configured = dask.config.get(START_METHOD)
+    named = dask.config.get(START_METHOD, default=None, config=dask.config.collect())
+    if (configured != _DASK_DEFAULT or named is not None or not sys.platform.startswith("linux")
+            or "fork" not in multiprocessing.get_all_start_methods()):
+        return configured
+    return "fork"
+
+
+class LocalNanny(Nanny):
+    """A Nanny whose every worker process (the first and each restart) starts by worker_start_method()."""
+
+    #: the setting made while nannies start (entered by the first, undone by the last: two nannies starting at once
+    #: would otherwise each undo into the other's value); the lock: clusters of other threads' loops
+    _setting: dask.config.set | None = None
+    _starting = 0
+    _lock = threading.Lock()
+
+    async def instantiate(self):
+        cls = LocalNanny
+        with cls._lock:
+            if not cls._starting:
+                cls._setting = dask.config.set({START_METHOD: worker_start_method()})
+            cls._starting += 1
+        try:
+            return await super().instantiate()
+        finally:
+            with cls._lock:
+                cls._starting -= 1
+                if not cls._starting:
+                    cls._setting.__exit__(None, None, None)
+                    cls._setting = None
