@@ -216,8 +216,9 @@ def host_two_process_scaling(seconds: float = 3.0) -> float:
 
 def bench_study(runs: int) -> dict[str, float]:
     """A study of `runs` 10-s jsbsim-full runs (a grid over the initial speed and the throttle policy) on a
-    LocalCluster of 1 and of 2 workers: runs per second while its batches fly (first submitted to last stored: the
-    workers' load of the core included) and end to end (cluster start and close, summary and its figures included), and
+    LocalCluster of 1 and of 2 workers: runs per second while its batches fly (first submitted to last stored; the
+    workers are forked from this process, which has loaded the compiled core, so they do not load it again: a
+    `jsb-npc study` client does not load it, and its workers each load it at their first batch) and end to end (cluster start and close, summary and its figures included), and
     the cost of starting and closing the cluster alone; and the same runs flown one after the other in this process
     with run_scenario, beside which a study's run may cost at most 15 % more. The limit is that of the bare
     jsbsim-full step, timed before the first and after the last study (their mean)."""
@@ -258,7 +259,7 @@ def bench_study(runs: int) -> dict[str, float]:
             out[f"study_runs_per_s_{suffix}"] = outcome.flown / outcome.flying_s  # batches in flight
             out[f"study_end_to_end_runs_per_s_{suffix}"] = len(study) / (time.perf_counter() - start)
             # the share of the workers' time spent in runs (the rest: Dask's scheduling and transfers, each
-            # worker's load of the core, the wait for the last batch)
+            # worker's first batch, the wait for the last batch)
             busy = load_study(outcome.folder)["wall_s"].sum()
             out[f"study_busy_fraction_{suffix}"] = busy / (outcome.flying_s * workers)
         start = time.perf_counter()
