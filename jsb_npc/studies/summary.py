@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, NamedTuple, Sequence
 
 import numpy as np
 import pandas as pd
 
 from ..atomic import write_text_atomic
 from ..report.document import Heading, Image, Paragraph, Table, literal, to_html, to_markdown
+from ..report.figure_jobs import draw_all
 from ..report.numbers import fmt
 from ..report.study_figures import plot_ecdf, plot_pareto, plot_pass_heatmap, plot_sensitivity
 from .spec import Study
@@ -272,7 +273,14 @@ def pareto_front(x: np.ndarray, y: np.ndarray, ok: np.ndarray) -> np.ndarray:
     return front
 
 
-def _pareto_blocks(study: Study, table: pd.DataFrame, figures: Path) -> list:
+class _Figure(NamedTuple):
+    """A figure's place among a summary's blocks: its image, kept where the job (draw_all's) drew it."""
+
+    job: int
+    image: Image
+
+
+def _pareto_blocks(study: Study, table: pd.DataFrame, figures: Path, figure: Callable[[Callable, Image], _Figure]) -> list:
     """The trade of the study's `pareto` pair: a figure (every run, its front joined) and a table by x."""
     x_name, y_name = study.pareto
     x, y = metric_values(study, table, x_name), metric_values(study, table, y_name)
@@ -288,8 +296,9 @@ def _pareto_blocks(study: Study, table: pd.DataFrame, figures: Path) -> list:
               Table(["run", literal(x_name), literal(y_name), "status", "on the front"],
                     [[literal(labels[i]), fmt(x.iloc[i]), fmt(y.iloc[i]), str(table["status"].iloc[i]),
                       "yes" if front[i] else ""] for i in np.argsort(x.to_numpy(), kind="stable")])]
-    if plot_pareto(x.to_numpy(), y.to_numpy(), ok, front, labels, x_name, y_name, figures / "pareto.png"):
-        blocks.append(Image("figures/pareto.png", f"{y_name} against {x_name}: the front joined, x: did not end ok"))
+    blocks.append(figure(lambda: plot_pareto(x.to_numpy(), y.to_numpy(), ok, front, labels, x_name, y_name,
+                                             figures / "pareto.png"),
+                         Image("figures/pareto.png", f"{y_name} against {x_name}: the front joined, x: did not end ok")))
     return blocks
 
 
@@ -324,6 +333,12 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
     passed = int(table["pass"].sum()) if n else 0
     lo, hi = wilson_interval(passed, n)
     rule = "; ".join(f"{k} <= " + ", ".join(f"{fmt(b)} ({o})" for o, b in zip(outputs, v)) for k, v in study.pass_rule.items())
+    jobs: list[Callable[[], object]] = []  # the figures, drawn at once at the end (draw_all)
+
+    def figure(draw: Callable[[], object], image: Image) -> _Figure:
+        jobs.append(draw)
+        return _Figure(len(jobs) - 1, image)
+
     blocks: list = [
         Heading(1, f"Study {study.name}"),
         *([Paragraph(literal(study.description))] if study.description else []),
@@ -345,8 +360,8 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
                          [[literal(str(r[a])) for a in study.grid] + [str(r["runs"]), str(r["passed"]),
                           fmt(100 * r["pass_rate"]), f"{fmt(100 * r['pass_rate_lo'])}-{fmt(100 * r['pass_rate_hi'])}",
                           *(fmt(r[f"e_max_{o}_deg_worst"]) for o in outputs)] for _, r in rates.iterrows()])]
-        if plot_pass_heatmap(rates, list(study.grid), figures / "pass_rate.png"):
-            blocks.append(Image("figures/pass_rate.png", "Pass rate over the grid (other axes pooled)"))
+        blocks.append(figure(lambda: plot_pass_heatmap(rates, list(study.grid), figures / "pass_rate.png"),
+                             Image("figures/pass_rate.png", "Pass rate over the grid (other axes pooled)")))
     worst = worst_runs(study, table)
     parameters = _parameters(study)
     blocks += [Heading(2, "Worst runs"),
@@ -358,7 +373,7 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
     blocks += list(extra)
     blocks += _certificate_blocks(table)
     if study.pareto and n:
-        blocks += _pareto_blocks(study, table, figures)
+        blocks += _pareto_blocks(study, table, figures, figure)
     sens = sensitivities(study, table) if study.random else pd.DataFrame()
     if sens.empty:  # say why the section is not there
         ok = int((table["status"] == "ok").sum()) if n else 0
@@ -377,11 +392,15 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
     if missing:
         blocks += [Heading(2, "Figures"), Paragraph(f"None: {missing}.")]
     else:
-        plot_ecdf(table, outputs, figures / "ecdf_e_max.png", study.pass_rule.get("e_max_deg"))
-        blocks += [Heading(2, "Figures"), Image("figures/ecdf_e_max.png", "Distribution (ECDF) of e_max per output")]
+        blocks += [Heading(2, "Figures"),
+                   figure(lambda: plot_ecdf(table, outputs, figures / "ecdf_e_max.png", study.pass_rule.get("e_max_deg")),
+                          Image("figures/ecdf_e_max.png", "Distribution (ECDF) of e_max per output"))]
         top = [p for p in dict.fromkeys(sens["parameter"])][:2] if not sens.empty else []
-        if top and plot_sensitivity(table, outputs, top, figures / "e_max_vs_parameters.png"):
-            blocks.append(Image("figures/e_max_vs_parameters.png", "e_max against the most influential parameters"))
+        if top:
+            blocks.append(figure(lambda: plot_sensitivity(table, outputs, top, figures / "e_max_vs_parameters.png"),
+                                 Image("figures/e_max_vs_parameters.png", "e_max against the most influential parameters")))
+    drawn = draw_all(jobs)
+    blocks = [b.image if isinstance(b, _Figure) else b for b in blocks if not isinstance(b, _Figure) or drawn[b.job]]
     write_text_atomic(paths["markdown"], to_markdown(blocks))
     write_text_atomic(paths["html"], to_html(blocks, study_dir, f"Study {study.name}"))
     return paths
