@@ -188,12 +188,23 @@ def _forked(mark: str) -> bool:
     return sys.modules[__name__].FORK_MARK == mark
 
 
+def _death_signal() -> int:
+    """The signal the kernel sends this process when the thread that started it dies (prctl PR_GET_PDEATHSIG)."""
+    import ctypes
+
+    sig = ctypes.c_int(0)
+    ctypes.CDLL(None, use_errno=True).prctl(2, ctypes.byref(sig))
+    return sig.value
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="workers are forked on Linux only")
 def test_the_local_clusters_workers_run_without_the_profiler_restarted_ones_too(monkeypatch):
     """Dask's worker profiler takes the GIL from a run every 10 ms (45 % slower runs, measured): the local cluster's
     workers have none, nor has a worker that its nanny starts again after a crash or a restart. All are forked
-    (they hold what this process set before), and Dask's start method is its own again once they run."""
+    (they hold what this process set before) and die with this process (SIGKILL from the kernel: a forked worker
+    holds the other's end of Dask's keep-alive pipe, which let two outlive a killed command), and Dask's start method
+    is its own again once they run."""
     import dask
     from dask.distributed import Client
 
@@ -210,6 +221,7 @@ def test_the_local_clusters_workers_run_without_the_profiler_restarted_ones_too(
     client = Client(cluster, set_as_default=False, timeout="30s")
     try:
         assert list(client.run(_forked, mark).values()) == [True, True]
+        assert list(client.run(_death_signal).values()) == [signal.SIGKILL] * 2
         assert dask.config.get(START_METHOD) == before
         cluster.scale(1)
         client.wait_for_workers(1, timeout=60)
@@ -229,6 +241,7 @@ def test_the_local_clusters_workers_run_without_the_profiler_restarted_ones_too(
         client.restart(timeout="60s")
         assert list(client.run(profiling).values()) == [False]
         assert list(client.run(_forked, mark).values()) == [True]
+        assert list(client.run(_death_signal).values()) == [signal.SIGKILL]
         assert dask.config.get(START_METHOD) == before
     finally:
         client.close()
@@ -253,10 +266,10 @@ def test_the_start_method_a_user_names_in_dasks_configuration_is_kept(monkeypatc
 
 @pytest.mark.slow
 def test_a_killed_client_takes_its_workers_and_the_rerun_resumes(tmp_path):
-    study = _write(tmp_path, 16)
+    study = _write(tmp_path, 24)
     client = subprocess.Popen(JSB_NPC + ["study", str(study), "--out", str(tmp_path), "--workers", "2"],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
-    _wait_for_parts(tmp_path / "k", 2, client)
+    _wait_for_parts(tmp_path / "k", 1, client)  # the first batch's part: written at once
     workers = _children(client.pid)
     client.send_signal(signal.SIGKILL)
     client.communicate(timeout=30)
@@ -265,13 +278,13 @@ def test_a_killed_client_takes_its_workers_and_the_rerun_resumes(tmp_path):
         time.sleep(0.1)
     assert not any(_alive(p) for p in workers), "workers outlived their client"
     kept = len(load_study(tmp_path / "k"))
-    assert 2 <= kept < 16
+    assert 1 <= kept < 24
     done = subprocess.run(JSB_NPC + ["study", str(study), "--out", str(tmp_path), "--workers", "1"], cwd=tmp_path,
                           capture_output=True, text=True, timeout=120)  # one worker is enough to resume
     assert done.returncode == 0, done.stderr
-    assert f"resumed: {kept} of 16 done, {16 - kept} to go" in done.stdout
+    assert f"resumed: {kept} of 24 done, {24 - kept} to go" in done.stdout
     table = load_study(tmp_path / "k")
-    assert len(table) == 16 and table["id"].is_unique
+    assert len(table) == 24 and table["id"].is_unique
 
 
 def _free_port() -> int:
@@ -283,7 +296,7 @@ def _free_port() -> int:
 @pytest.mark.slow
 def test_a_scheduler_and_two_worker_processes_one_killed_mid_study(tmp_path):
     """As a user would: `dask scheduler` and two `dask worker` processes; one worker is killed after the first
-    batches are stored; the study finishes on the other with every run stored once."""
+    batch is stored; the study finishes on the other with every run stored once."""
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     env = {**os.environ, "DASK_DISTRIBUTED__LOGGING__DISTRIBUTED": "error"}
@@ -299,7 +312,7 @@ def test_a_scheduler_and_two_worker_processes_one_killed_mid_study(tmp_path):
         study = _write(tmp_path, 14)
         client = subprocess.Popen(JSB_NPC + ["study", str(study), "--out", str(tmp_path), "--scheduler", address],
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
-        _wait_for_parts(tmp_path / "k", 2, client, timeout=90)
+        _wait_for_parts(tmp_path / "k", 1, client, timeout=90)  # the first batch stored (its part: at once)
         processes[1].send_signal(signal.SIGKILL)
         out, err = client.communicate(timeout=120)
         assert client.returncode == 0, err

@@ -10,8 +10,8 @@
   finishes, so it holds a few batches, not the whole study; each carries the base scenario, its grid points'
   assignments and its runs' draws, and the worker resolves the runs itself (tasks.resolve_run).
 - Results: the client gathers finished rows and writes them as one Parquet part (temporary file, then rename) at the
-  first batch, then whenever it holds 1/FLUSHES_PER_STUDY of the study or FLUSH_S have passed; parts are merged by
-  level (store.compact_parts). A killed study loses only the batches in flight and the rows gathered since the last
+  first batch, then whenever it holds 1/FLUSHES_PER_STUDY of the study (MIN_PART_ROWS at least) or FLUSH_S have
+  passed; parts are merged by level (store.compact_parts). A killed study loses only the batches in flight and the rows gathered since the last
   part; a rerun skips the ids already stored. Dask retries the tasks of a worker that died elsewhere; the client
   stores each batch once, and reading dedupes by id anyway.
 - The plan (every run's id, grid point, sample, seed and varied values) is `runs-plan.parquet`, written first:
@@ -59,9 +59,12 @@ _MAX_BATCH = 32
 #: tasks submitted per worker ahead of those finished (Dask's own advice for many tasks: a bounded queue, so that
 #: the client holds the batches of a few tasks, not of the whole study)
 IN_FLIGHT_PER_WORKER = 4
-#: rows gathered before they are written as one part (a study writes about this many parts before merging), and
-#: the seconds after which gathered rows are written anyway (what a kill -9 can lose beside the batches in flight)
+#: rows gathered before they are written as one part (a study writes about this many parts before merging), but
+#: MIN_PART_ROWS at least (a small study's every batch was a part: about 25 ms of the client's CPU each, on the
+#: workers' cores), and the seconds after which gathered rows are written anyway (what a kill -9 can lose beside the
+#: batches in flight)
 FLUSHES_PER_STUDY = 64
+MIN_PART_ROWS = 1000
 FLUSH_S = 2.0
 #: tasks per worker: the last one decides when a study ends, so several keep the workers' loads even (a task of 10
 #: 10-s runs is about 1 s; Dask's own cost about 2 ms a task, measured)
@@ -335,7 +338,7 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
                        dynamic_ncols=True)
             failed = 0
             buffered: list[dict] = []
-            flush_rows = max(1, total // FLUSHES_PER_STUDY)
+            flush_rows = max(MIN_PART_ROWS, total // FLUSHES_PER_STUDY)
             last_flush = -math.inf
 
             def flush() -> None:

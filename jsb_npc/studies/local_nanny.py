@@ -1,4 +1,5 @@
-"""The local cluster's nanny: it starts its worker process by fork on Linux, a restarted one too.
+"""The local cluster's nanny: it starts its worker process by fork on Linux, a restarted one too, and the worker
+dies with the command.
 
 Dask starts worker processes by spawn: a new interpreter that imports Dask again (about 1.7 s for a cluster of two,
 measured) and finalises itself at exit (about 0.6 s of closing it). A forked worker inherits what this process has
@@ -11,13 +12,16 @@ variable, or a value other than Dask's default set in this process) is kept.
 from __future__ import annotations
 
 import multiprocessing
+import os
 import sys
 import threading
 
 import dask
 from distributed import Nanny
 
-__all__ = ["LocalNanny", "START_METHOD", "worker_start_method"]
+from .pool import die_with_parent
+
+__all__ = ["LocalNanny", "START_METHOD", "worker_start_method", "dask_setup"]
 
 #: Dask's setting of how a nanny starts its worker process
 START_METHOD = "distributed.worker.multiprocessing-method"
@@ -35,17 +39,35 @@ def worker_start_method() -> str:
     return "fork"
 
 
-class LocalNanny(Nanny):
-    """A Nanny whose every worker process (the first and each restart) starts by worker_start_method()."""
+def dask_setup(worker) -> None:
+    """Dask's preload hook, run in each local worker as it starts: the kernel kills the worker when the command that
+    started it dies, even by kill -9. Dask's own way, a pipe whose other end only the nanny's process holds, fails
+    for forked workers: each holds a copy of the ends of the pipes made before it was forked, so two workers forked
+    at once kept each other alive after the command was killed (seen: both outlived it in 2 of 5 tries)."""
+    die_with_parent()
+    if LocalNanny.parent_pid is not None and os.getppid() != LocalNanny.parent_pid:
+        os._exit(1)  # the command died before this worker asked to die with it
 
+
+class LocalNanny(Nanny):
+    """A Nanny whose every worker process (the first and each restart) starts by worker_start_method() and dies with
+    this process (dask_setup)."""
+
+    #: this process, as a forked worker sees it (None in a spawned one, which imports this module anew)
+    parent_pid: int | None = None
     #: the setting made while nannies start (entered by the first, undone by the last: two nannies starting at once
     #: would otherwise each undo into the other's value); the lock: clusters of other threads' loops
     _setting: dask.config.set | None = None
     _starting = 0
     _lock = threading.Lock()
 
+    def __init__(self, *args, **kwargs):
+        kwargs["preload"] = [*(kwargs.get("preload") or ()), __name__]  # dask_setup in each of its workers
+        super().__init__(*args, **kwargs)
+
     async def instantiate(self):
         cls = LocalNanny
+        cls.parent_pid = os.getpid()
         with cls._lock:
             if not cls._starting:
                 cls._setting = dask.config.set({START_METHOD: worker_start_method()})

@@ -18,7 +18,7 @@ from tqdm import tqdm
 
 from ..errors import UserError
 
-__all__ = ["run_in_processes", "worker_count"]
+__all__ = ["run_in_processes", "worker_count", "die_with_parent"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -36,8 +36,8 @@ def worker_count(jobs: int | None) -> int:
 _PR_SET_PDEATHSIG = 1
 
 
-def _die_with_parent() -> None:
-    """Worker initializer: on Linux the kernel kills the worker when its parent dies (even by kill -9)."""
+def die_with_parent() -> None:
+    """On Linux the kernel kills this process when the thread that started it dies (its process even by kill -9)."""
     try:
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
     except (OSError, AttributeError):
@@ -68,7 +68,7 @@ def run_in_processes(function: Callable[[T], R], items: Iterable[T], jobs: int |
         # forked pages stay shared
         gc.freeze()
         try:
-            with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_die_with_parent) as pool:
+            with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=die_with_parent) as pool:
                 for result in pool.map(function, items):
                     bar.update()
                     yield result
