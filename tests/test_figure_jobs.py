@@ -7,6 +7,7 @@ import hashlib
 import math
 import multiprocessing
 import os
+import threading
 
 import numpy as np
 import pandas as pd
@@ -27,6 +28,20 @@ def test_each_jobs_result_comes_back_in_order_a_single_job_here():
     assert figure_jobs.draw_all([lambda: os.getpid()]) == [here]
     assert figure_jobs.draw_all([]) == []
     assert figure_jobs._JOBS == ()  # nothing held after
+
+
+def test_two_threads_drawing_at_once_each_get_their_own_results():
+    out = {}
+
+    def draw(name: str) -> None:
+        out[name] = figure_jobs.draw_all([lambda: name, lambda: name.lower()])
+
+    threads = [threading.Thread(target=draw, args=(name,)) for name in ("A", "B")]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(60)
+    assert out == {"A": ["A", "a"], "B": ["B", "b"]}
 
 
 def _rows(study) -> list[dict]:

@@ -132,7 +132,7 @@ def test_a_study_on_a_local_cluster_streams_resumes_and_reruns_bit_for_bit(tmp_p
     table = load_study(folder)
     assert len(table) == 8 and table["id"].is_unique and set(table["id"]) == {r.id for r in study.runs}
     assert {"plant.derivative_scale.l_beta", "controller.scheduled", "e_max_phi_deg", "pass", "status"} <= set(table)
-    assert len(list((folder / RUNS_DIR).glob("part-*.parquet"))) >= 2  # streamed per batch
+    assert len(list((folder / RUNS_DIR).glob("part-*.parquet"))) >= 2  # the first batch's part at once, then the rest
     for name in ("summary.md", "summary.html", "figures/ecdf_e_max.png", "figures/pass_rate.png"):
         assert (folder / name).is_file(), name
     assert "Wilson" in (folder / "summary.md").read_text()
@@ -199,7 +199,7 @@ def _death_signal() -> int:
 
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="workers are forked on Linux only")
-def test_the_local_clusters_workers_run_without_the_profiler_restarted_ones_too(monkeypatch):
+def test_the_local_clusters_workers_run_without_the_profiler_restarted_ones_too(monkeypatch, tmp_path):
     """Dask's worker profiler takes the GIL from a run every 10 ms (45 % slower runs, measured): the local cluster's
     workers have none, nor has a worker that its nanny starts again after a crash or a restart. All are forked
     (they hold what this process set before) and die with this process (SIGKILL from the kernel: a forked worker
@@ -214,20 +214,27 @@ def test_the_local_clusters_workers_run_without_the_profiler_restarted_ones_too(
     def profiling(dask_worker) -> bool:
         return "profile" in dask_worker.periodic_callbacks
 
+    def preloaded(dask_worker) -> bool:
+        return getattr(dask_worker, "users_preload_ran", False)
+
     mark = os.urandom(8).hex()
     monkeypatch.setattr(sys.modules[__name__], "FORK_MARK", mark)
+    users = tmp_path / "users_preload.py"  # a preload of the user's Dask configuration runs as well as ours
+    users.write_text("def dask_setup(worker):\n    worker.users_preload_ran = True\n")
     before = dask.config.get(START_METHOD)
-    cluster = local_cluster(2)
+    with dask.config.set({"distributed.worker.preload": [str(users)]}):
+        cluster = local_cluster(2)
     client = Client(cluster, set_as_default=False, timeout="30s")
     try:
         assert list(client.run(_forked, mark).values()) == [True, True]
         assert list(client.run(_death_signal).values()) == [signal.SIGKILL] * 2
+        assert list(client.run(preloaded).values()) == [True, True]
         assert dask.config.get(START_METHOD) == before
         cluster.scale(1)
-        client.wait_for_workers(1, timeout=60)
         deadline = time.monotonic() + 60
         while len(client.scheduler_info()["workers"]) != 1 and time.monotonic() < deadline:
             time.sleep(0.1)
+        assert len(client.scheduler_info()["workers"]) == 1
         assert list(client.run(profiling).values()) == [False]
         first = set(client.scheduler_info()["workers"])
         with pytest.raises(Exception):  # the worker dies; its nanny starts another
@@ -242,6 +249,7 @@ def test_the_local_clusters_workers_run_without_the_profiler_restarted_ones_too(
         assert list(client.run(profiling).values()) == [False]
         assert list(client.run(_forked, mark).values()) == [True]
         assert list(client.run(_death_signal).values()) == [signal.SIGKILL]
+        assert list(client.run(preloaded).values()) == [True]
         assert dask.config.get(START_METHOD) == before
     finally:
         client.close()
@@ -254,7 +262,8 @@ def test_the_start_method_a_user_names_in_dasks_configuration_is_kept(monkeypatc
     from jsb_npc.studies.local_nanny import START_METHOD, worker_start_method
 
     monkeypatch.delenv("DASK_DISTRIBUTED__WORKER__MULTIPROCESSING_METHOD", raising=False)
-    expected = "fork" if sys.platform.startswith("linux") else dask.config.get(START_METHOD)
+    named = dask.config.get(START_METHOD, default=None, config=dask.config.collect())  # a Dask YAML of this machine
+    expected = "fork" if sys.platform.startswith("linux") and named is None else dask.config.get(START_METHOD)
     assert worker_start_method() == expected
     monkeypatch.setenv("DASK_DISTRIBUTED__WORKER__MULTIPROCESSING_METHOD", "spawn")  # Dask's default, named
     assert worker_start_method() == "spawn"

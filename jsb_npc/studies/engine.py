@@ -59,8 +59,8 @@ _MAX_BATCH = 32
 #: tasks submitted per worker ahead of those finished (Dask's own advice for many tasks: a bounded queue, so that
 #: the client holds the batches of a few tasks, not of the whole study)
 IN_FLIGHT_PER_WORKER = 4
-#: rows gathered before they are written as one part (a study writes about this many parts before merging), but
-#: MIN_PART_ROWS at least (a small study's every batch was a part: about 25 ms of the client's CPU each, on the
+#: a part is written once the rows gathered are 1/FLUSHES_PER_STUDY of the study (a study of 64,000 runs or more
+#: writes about this many parts, each merged by level as they come), but MIN_PART_ROWS at least (a small study's every batch was a part: about 25 ms of the client's CPU each, on the
 #: workers' cores), and the seconds after which gathered rows are written anyway (what a kill -9 can lose beside the
 #: batches in flight)
 FLUSHES_PER_STUDY = 64
@@ -186,7 +186,7 @@ def local_cluster(n: int, processes: bool = True):
     # configuration shares its nested parts with this process's, so a setting made only while it starts is undone).
     off = {PROFILER: False}
     nanny = {}
-    if processes:  # started by fork on Linux (local_nanny: 3.5 times quicker to start, 10 times to close)
+    if processes:  # started by fork on Linux (local_nanny: a cluster of two starts in 0.4-0.6 s instead of 1.6-2.0)
         from .local_nanny import LocalNanny
 
         nanny = {"config": off, "worker_class": LocalNanny}

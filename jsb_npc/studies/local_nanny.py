@@ -1,11 +1,15 @@
 """The local cluster's nanny: it starts its worker process by fork on Linux, a restarted one too, and the worker
 dies with the command.
 
-Dask starts worker processes by spawn: a new interpreter that imports Dask again (about 1.7 s for a cluster of two,
-measured) and finalises itself at exit (about 0.6 s of closing it). A forked worker inherits what this process has
-imported and leaves with os._exit (measured: 0.55 s to start a cluster of two, 0.05 s to close it). Dask reads its
-start method when a nanny starts a process; this nanny sets it while nannies start only, so the rest of the process
-keeps the user's Dask configuration. A method the user names in Dask's configuration (a YAML file, a DASK_ environment
+Dask starts worker processes by spawn: a new interpreter that imports Dask again and finalises itself at exit. A
+forked worker inherits what this process has imported and leaves with os._exit. Measured on a cluster of two, in a
+160-run study from a process that had imported the study engine: 1.6-2.0 s to start and 0.6-1.2 s to close by
+spawn, 0.4-0.6 s and 0.03-0.05 s by fork. A forked worker also inherits this process's open files and sockets, its
+Dask configuration as it is while the nanny starts (the start method fork among it), and the thread pools of the
+libraries already loaded here (Dask's `distributed.nanny.pre-spawn-environ`, such as OMP_NUM_THREADS=1, is set
+before the fork but cannot resize a pool numpy's BLAS has already made; the workers' matrices are 3x3 to 20x20). Dask reads its
+start method when a nanny starts a process; this nanny sets it while nannies start only, so the rest of this
+process keeps the user's Dask configuration. A method the user names in Dask's configuration (a YAML file, a DASK_ environment
 variable, or a value other than Dask's default set in this process) is kept.
 """
 
@@ -61,9 +65,16 @@ class LocalNanny(Nanny):
     _starting = 0
     _lock = threading.Lock()
 
-    def __init__(self, *args, **kwargs):
-        kwargs["preload"] = [*(kwargs.get("preload") or ()), __name__]  # dask_setup in each of its workers
-        super().__init__(*args, **kwargs)
+    def __init__(self, *args, preload=None, preload_argv=None, **kwargs):
+        # this module's dask_setup in each of its workers, after the user's preloads (read from Dask's configuration
+        # where none are given, as Nanny does: a list given replaces the configured one); a per-preload argv list
+        # gets an empty one for it
+        preload = dask.config.get("distributed.worker.preload") if preload is None else preload
+        argv = dask.config.get("distributed.worker.preload-argv") if preload_argv is None else preload_argv
+        if argv and isinstance(argv[0], list):
+            argv = [*argv, []]
+        super().__init__(*args, preload=[*([preload] if isinstance(preload, str) else preload), __name__],
+                         preload_argv=argv, **kwargs)
 
     async def instantiate(self):
         cls = LocalNanny
