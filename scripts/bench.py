@@ -218,9 +218,10 @@ def bench_study(runs: int) -> dict[str, float]:
     """A study of `runs` 10-s jsbsim-full runs (a grid over the initial speed and the throttle policy) on a
     LocalCluster of 1 and of 2 workers: runs per second while its batches fly (first submitted to last stored; the
     workers are forked from this process, which has loaded the compiled core, so they do not load it again: a
-    `jsb-npc study` client does not load it, and its workers each load it at their first batch) and end to end (cluster start and close, summary and its figures included), and
-    the cost of starting and closing the cluster alone; and the same runs flown one after the other in this process
-    with run_scenario, beside which a study's run may cost at most 15 % more. The limit is that of the bare
+    `jsb-npc study` client does not load it, and its workers each load it at their first batch) and end to end
+    (cluster start and close, summary and its figures included), and the cost of starting and closing the cluster
+    alone; and the same runs flown one after the other in this process with run_scenario, beside which a study's run
+    may cost at most 15 % more. The limit is that of the bare
     jsbsim-full step, timed before the first and after the last study (their mean)."""
     from dask.distributed import Client
 

@@ -2,8 +2,8 @@
 
 - Engine: `dask.distributed`. By default a LocalCluster of process workers (one thread each, as many as cores;
   forked on Linux: local_nanny) on 127.0.0.1 with no dashboard, started and closed by this process (its workers die
-  with it); `--scheduler ADDRESS`
-  uses a running cluster instead (`dask scheduler` / `dask worker`, dask-jobqueue, dask-kubernetes).
+  with it); `--scheduler ADDRESS` uses a running cluster instead (`dask scheduler` / `dask worker`, dask-jobqueue,
+  dask-kubernetes).
 - Batches: runs are grouped so that each task is long beside its scheduling cost and there are at least eight
   tasks per worker for balance (at most 32 runs a task; `batch` in the study file sets it).
 - Tasks: the client submits a bounded window of them (IN_FLIGHT_PER_WORKER per worker) and one more as each
@@ -11,9 +11,9 @@
   assignments and its runs' draws, and the worker resolves the runs itself (tasks.resolve_run).
 - Results: the client gathers finished rows and writes them as one Parquet part (temporary file, then rename) at the
   first batch, then whenever it holds 1/FLUSHES_PER_STUDY of the study (MIN_PART_ROWS at least) or FLUSH_S have
-  passed; parts are merged by level (store.compact_parts). A killed study loses only the batches in flight and the rows gathered since the last
-  part; a rerun skips the ids already stored. Dask retries the tasks of a worker that died elsewhere; the client
-  stores each batch once, and reading dedupes by id anyway.
+  passed; parts are merged by level (store.compact_parts). A killed study loses only the batches in flight and the
+  rows gathered since the last part; a rerun skips the ids already stored. Dask retries the tasks of a worker that
+  died elsewhere; the client stores each batch once, and reading dedupes by id anyway.
 - The plan (every run's id, grid point, sample, seed and varied values) is `runs-plan.parquet`, written first:
   `jsb-npc run --study DIR --id ID` flies a run again from it, bit for bit.
 - A `[search]` (studies.search_run) runs after the Monte Carlo runs on the same cluster: its runs are not in the
@@ -60,11 +60,12 @@ _MAX_BATCH = 32
 #: the client holds the batches of a few tasks, not of the whole study)
 IN_FLIGHT_PER_WORKER = 4
 #: a part is written once the rows gathered are 1/FLUSHES_PER_STUDY of the study (a study of 64,000 runs or more
-#: writes about this many parts, each merged by level as they come), but MIN_PART_ROWS at least (a small study's every batch was a part: about 25 ms of the client's CPU each, on the
-#: workers' cores), and the seconds after which gathered rows are written anyway (what a kill -9 can lose beside the
-#: batches in flight)
+#: writes about this many parts, each merged by level as they come) ...
 FLUSHES_PER_STUDY = 64
+#: ... but MIN_PART_ROWS at least (a small study's every batch was a part: about 25 ms of the client's CPU each, on
+#: the workers' cores) ...
 MIN_PART_ROWS = 1000
+#: ... or once FLUSH_S have passed since the last part (what a kill -9 can lose beside the batches in flight)
 FLUSH_S = 2.0
 #: tasks per worker: the last one decides when a study ends, so several keep the workers' loads even (a task of 10
 #: 10-s runs is about 1 s; Dask's own cost about 2 ms a task, measured)

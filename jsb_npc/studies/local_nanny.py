@@ -7,10 +7,11 @@ forked worker inherits what this process has imported and leaves with os._exit. 
 spawn, 0.4-0.6 s and 0.03-0.05 s by fork. A forked worker also inherits this process's open files and sockets, its
 Dask configuration as it is while the nanny starts (the start method fork among it), and the thread pools of the
 libraries already loaded here (Dask's `distributed.nanny.pre-spawn-environ`, such as OMP_NUM_THREADS=1, is set
-before the fork but cannot resize a pool numpy's BLAS has already made; the workers' matrices are 3x3 to 20x20). Dask reads its
-start method when a nanny starts a process; this nanny sets it while nannies start only, so the rest of this
-process keeps the user's Dask configuration. A method the user names in Dask's configuration (a YAML file, a DASK_ environment
-variable, or a value other than Dask's default set in this process) is kept.
+before the fork but cannot resize a pool numpy's BLAS has already made; the workers' matrices are 3x3 to 20x20).
+
+Dask reads its start method when a nanny starts a process; this nanny sets it while nannies start only, so the rest
+of this process keeps the user's Dask configuration. A method the user names in Dask's configuration (a YAML file,
+a DASK_ environment variable, or a value other than Dask's default set in this process) is kept.
 """
 
 from __future__ import annotations
