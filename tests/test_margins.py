@@ -11,8 +11,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from jsb_npc.analysis.margins import (MARGIN_COLUMNS, double_integrator_loop, loop_margins, requirement_holds,
-                                      scenario_margins)
+from jsb_npc.analysis.margins import (MARGIN_COLUMNS, _smallest_disk_margins, double_integrator_loop, loop_margins,
+                                      requirement_holds, scenario_margins)
 from jsb_npc.cli import main, resolve_scenario
 from jsb_npc.control.law import ControllerSettings, PredictiveController
 
@@ -117,6 +117,29 @@ def test_as_r_goes_to_zero_the_predictive_margins_approach_ndis():
         gaps.append(abs(math.degrees(got.phase_rad - ndi.phase_rad)) + abs(math.log(got.gain_low / ndi.gain_low)))
     # the gap (deg + log of the gain margin) falls in proportion to r: 1.4, 0.014, 0.00014
     assert gaps[0] > 50 * gaps[1] > 2500 * gaps[2] and gaps[2] < 1e-3, gaps
+
+
+@pytest.mark.slow
+def test_the_refined_disk_margins_are_the_whole_grids_on_the_reports_loops():
+    """The report's disk margins come from a fourth of the grid's frequency responses, refined at the lowest dips
+    (`_smallest_disk_margins`): on each of the report's 40 loops (4 laws, 10 breaks, A1.2 at trim) they equal
+    control.disk_margins over the whole grid, bit for bit; and on a loop whose dip lies between coarse points."""
+    from jsb_npc.report.laws import REPORT_OMEGA, law_levels
+
+    loops = []
+    for keys in law_levels().values():
+        result = scenario_margins(resolve_scenario("A1.2", [f"{k}={v!r}" if isinstance(v, str) else f"{k}={v}"
+                                                            for k, v in keys.items()]), omega=REPORT_OMEGA)
+        loops += [L for loop in result.loops.values() for L in loop.broken_loops().values()]
+    assert len(loops) == 40
+    for L in loops:
+        _, gain, phase = ct.disk_margins(L, REPORT_OMEGA)
+        assert _smallest_disk_margins(L, REPORT_OMEGA) == (float(gain), float(phase))
+    # a lightly damped mode (zeta 0.02) at 7.07 rad/s, off the coarse points: its dip is 3 grid points wide
+    wn = 7.07
+    resonant = ct.ss(ct.tf([0.3 * wn**2], [1.0, 0.04 * wn, wn**2]) * ct.tf([2.0, 1.0], [1.0, 0.0]))
+    _, gain, phase = ct.disk_margins(resonant, REPORT_OMEGA)
+    assert _smallest_disk_margins(resonant, REPORT_OMEGA) == (float(gain), float(phase))
 
 
 @pytest.mark.slow

@@ -314,9 +314,39 @@ def loop_margins(L: ct.StateSpace, omega: np.ndarray = DEFAULT_OMEGA) -> LoopMar
         delay = float(np.min(np.mod(pm, 2 * math.pi) / wgc))
     else:
         phase, crossover, delay = math.inf, float("nan"), math.inf
-    _, disk_db, disk_deg = ct.disk_margins(L, np.asarray(omega, dtype=float))
+    disk_db, disk_deg = _smallest_disk_margins(L, np.asarray(omega, dtype=float))
     return LoopMargins(gain_low, gain_high, phase, crossover, delay, 10.0 ** (float(disk_db) / 20.0),
                        math.radians(float(disk_deg)))
+
+
+#: the disk margins are taken on every COARSE_EVERY-th point of the grid first, then on every point beside the
+#: REFINED lowest dips of that coarse curve
+COARSE_EVERY = 4
+REFINED = 3
+
+
+def _smallest_disk_margins(L: ct.StateSpace, omega: np.ndarray) -> tuple[float, float]:
+    """control.disk_margins' worst-case (gain dB, phase deg) of the SISO loop L over `omega`, from fewer frequency
+    responses: every COARSE_EVERY-th point, then every point of `omega` between the coarse neighbours of the
+    REFINED lowest local minima of the coarse disk margin. It is the whole grid's answer unless the grid's
+    smallest margin lies in a dip narrower than COARSE_EVERY points that is not among those minima (a fourth of
+    the frequency responses on the report's grid; tests/test_margins.py checks the report's loops)."""
+    n = len(omega)
+    coarse = np.unique(np.r_[np.arange(0, n, COARSE_EVERY), n - 1])
+    if len(coarse) < 3 or len(coarse) == n:
+        _, gain, phase = ct.disk_margins(L, omega)
+        return float(gain), float(phase)
+    disk, gain, phase = ct.disk_margins(L, omega[coarse], returnall=True)
+    padded = np.r_[np.inf, disk, np.inf]
+    dips = np.flatnonzero((padded[1:-1] <= padded[:-2]) & (padded[1:-1] <= padded[2:]))
+    dips = dips[np.argsort(disk[dips], kind="stable")[:REFINED]]
+    near = np.unique(np.concatenate([np.arange(coarse[max(k - 1, 0)], coarse[min(k + 1, len(coarse) - 1)] + 1)
+                                     for k in dips]))
+    near = np.setdiff1d(near, coarse)
+    if near.size:
+        _, more_gain, more_phase = ct.disk_margins(L, omega[near], returnall=True)
+        gain, phase = np.r_[gain, more_gain], np.r_[phase, more_phase]
+    return float(np.min(gain)), float(np.min(phase))
 
 
 def margins_rows(loop: LinearLoop, t_s: float, omega: np.ndarray = DEFAULT_OMEGA) -> list[dict[str, float | str]]:

@@ -18,8 +18,8 @@ from .style import plt, save_figure
 
 __all__ = ["law_levels", "laws_blocks", "margin_rows", "COMPARISON_STUDIES"]
 
-#: the report's frequency grid of the disk margins (rad/s): a fifth of `jsb-npc margins`' points, 2 % apart,
-#: which is most of the report's cost of the section (30 loops' frequency responses)
+#: the report's frequency grid of the disk margins (rad/s): a fifth of `jsb-npc margins`' points, 2 % apart (the
+#: 40 loops' frequency responses on it are most of the section's cost)
 REPORT_OMEGA = np.logspace(-2, 3, 600)
 #: the shipped comparison studies (jsb_npc/studies/shipped/<name>.toml), flown by `jsb-npc study NAME`
 COMPARISON_STUDIES = ("laws", "laws-full")
