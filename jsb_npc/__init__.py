@@ -13,8 +13,7 @@ The packages follow the data flow: scenario -> aircraft (design model) -> contro
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import Any
+from .lazy_names import lazy_names
 
 #: where each name of the public API lives (imported on first use: `import jsb_npc` or `import jsb_npc.jit` loads
 #: neither pandas, matplotlib, JSBSim nor the compiled core)
@@ -29,17 +28,7 @@ _WHERE = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    if name not in _WHERE:
-        raise AttributeError(f"module 'jsb_npc' has no attribute {name!r}")
-    value = getattr(import_module(f".{_WHERE[name]}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted([*globals(), *_WHERE])
-
+__getattr__, __dir__ = lazy_names(__name__, _WHERE)
 
 __all__ = [
     "CommandGenerator", "ControllerError", "ControllerSettings", "PredictiveController", "FlightCondition",

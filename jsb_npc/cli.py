@@ -14,8 +14,8 @@ from typing import Sequence
 
 from .errors import UserError
 from .plants.options import PLANT_MODELS
-from .runs.export import FORMATS, LAYOUTS
-from .runs.folder import CREATED, COMPACT_HISTORY_EVERY, HISTORY_FORMATS, remove_created_if_empty
+from .runs.output import (CREATED, COMPACT_HISTORY_EVERY, EXPORT_FORMATS, EXPORT_LAYOUTS, HISTORY_FORMATS,
+                          remove_created_if_empty)
 from .scenario import REPRODUCED_CASES, Scenario, case_names, load_case
 
 __all__ = ["main", "resolve_scenario"]
@@ -70,9 +70,8 @@ def _cmd_cases(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .runs.folder import check_output_dir, run_folder_name, save_run
+    from .runs.output import check_output_dir, run_folder_name
     from .scenario.schema import check_name
-    from .sim.build import run_scenario
 
     if args.study is not None or args.id is not None or args.print_scenario:
         scenario = _study_run(args)
@@ -96,10 +95,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from .runs.export import export_run, require_format
 
         require_format(args.format)  # fail before the run, not after it
-    from .runs.folder import check_history_options
+    from .runs.output import check_history_options
 
     check_history_options(args.history_every, args.history_format)
     check_output_dir(args.out)
+    from .runs.folder import save_run
+    from .sim.build import run_scenario
+
     result = run_scenario(scenario)
     where = save_run(result, args.out, folder=folder, figure=not args.no_figure, history_every=args.history_every,
                      history_format=args.history_format)
@@ -126,7 +128,7 @@ def _study_run(args: argparse.Namespace):
 def _cmd_margins(args: argparse.Namespace) -> int:
     from .analysis.margins import scenario_margins
     from .report.margins import summary_line, write_margins
-    from .runs.folder import check_output_dir
+    from .runs.output import check_output_dir
 
     overrides = list(args.set or ()) + ([f'controller.law="{args.law}"'] if args.law else [])
     scenario = resolve_scenario(args.case, overrides, args.plant)
@@ -148,7 +150,7 @@ def _at_option(text: str) -> float:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from .report.figures import compare_runs
-    from .runs.folder import check_output_dir
+    from .runs.output import check_output_dir
     from .runs.reading import load_run
 
     check_output_dir(Path(args.out).parent, "--out's folder")
@@ -161,7 +163,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 def _cmd_export(args: argparse.Namespace) -> int:
     from .runs.export import export_run
-    from .runs.folder import check_output_dir
+    from .runs.output import check_output_dir
     from .runs.reading import load_run
 
     if args.out:
@@ -231,7 +233,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .report.reproduce import reproduce
-    from .runs.folder import check_output_dir
+    from .runs.output import check_output_dir
 
     check_output_dir(args.out)
     cases = tuple(c.strip() for c in args.cases.split(",") if c.strip()) if args.cases else REPRODUCED_CASES
@@ -244,7 +246,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_robustness(args: argparse.Namespace) -> int:
-    from .runs.folder import check_output_dir
+    from .runs.output import check_output_dir
     from .studies.robustness import robustness
 
     check_output_dir(args.out)
@@ -254,7 +256,7 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
-    from .runs.folder import check_output_dir
+    from .runs.output import check_output_dir
     from .studies.engine import check_scheduler, check_workers, run_study
     from .studies.spec import load_study_file
 
@@ -310,7 +312,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--set", action="append", metavar="KEY=VALUE",
                      help="override a scenario key, value in TOML (repeatable), e.g. controller.q0=10")
     run.add_argument("--no-figure", action="store_true", help="skip history.png (faster batches of runs)")
-    run.add_argument("--format", choices=FORMATS, help="also export the history as RUN_DIR/export.<format>")
+    run.add_argument("--format", choices=EXPORT_FORMATS, help="also export the history as RUN_DIR/export.<format>")
     _history_options(run, 1, "csv")
     run.set_defaults(func=_cmd_run)
 
@@ -349,8 +351,8 @@ def _parser() -> argparse.ArgumentParser:
                          description="Export a saved run's history with its units, resolved scenario, metrics and "
                                      "package versions.")
     exp.add_argument("run", metavar="RUN_DIR", help="a run folder written by run or reproduce")
-    exp.add_argument("--format", choices=FORMATS, default="csv", help="the file's format (default csv)")
-    exp.add_argument("--layout", choices=LAYOUTS, default="wide", help="wide (a column per signal) or long (t_s, signal, value, unit)")
+    exp.add_argument("--format", choices=EXPORT_FORMATS, default="csv", help="the file's format (default csv)")
+    exp.add_argument("--layout", choices=EXPORT_LAYOUTS, default="wide", help="wide (a column per signal) or long (t_s, signal, value, unit)")
     exp.add_argument("--out", help="output file (default: RUN_DIR/export[-long].<format>)")
     exp.set_defaults(func=_cmd_export)
 

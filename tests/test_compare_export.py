@@ -13,8 +13,9 @@ from jsb_npc import load_case, load_run, run_scenario
 from jsb_npc.cli import main
 from jsb_npc.report.figures import CompareError, compare_figure, compare_runs, default_signals, plt
 from jsb_npc.report.style import axis_label
-from jsb_npc.runs.export import FORMATS, ExportError, export_run, read_export
-from jsb_npc.runs.folder import RunFolderError
+from jsb_npc.runs.export import ExportError, export_run, read_export
+from jsb_npc.runs.output import EXPORT_FORMATS
+from jsb_npc.runs.output import RunFolderError
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +42,7 @@ def test_a_run_read_back_is_the_result_that_was_saved(flown, runs):
         assert back.to_pandas().equals(back.to_pandas()) and list(back.to_pandas()) == list(result.to_pandas())
 
 
-@pytest.mark.parametrize("fmt", FORMATS)
+@pytest.mark.parametrize("fmt", EXPORT_FORMATS)
 @pytest.mark.parametrize("layout", ["wide", "long"])
 def test_export_round_trip(runs, tmp_path, fmt, layout):
     run = runs[1]

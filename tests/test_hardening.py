@@ -15,7 +15,7 @@ import pytest
 from jsb_npc import load_case, load_run, run_scenario
 from jsb_npc.atomic import atomic_directory
 from jsb_npc.cli import main
-from jsb_npc.runs.folder import RunFolderError
+from jsb_npc.runs.output import RunFolderError
 
 
 def one_error_line(capsys, *words):

@@ -139,12 +139,16 @@ def test_no_eval_exec_pickle_or_shell():
 
 @pytest.mark.slow
 def test_the_public_api_resolves_lazily(tmp_path):
-    """`import jsb_npc` loads nothing heavy; every name of its __all__ is there on first use."""
+    """`import jsb_npc` and the command line's module (whose --help, `cases` and refusals need none of it) load
+    nothing heavy; every name of the package's and of `jsb_npc.runs`' __all__ is there on first use."""
     import subprocess
     import sys
 
-    probe = ("import sys, jsb_npc; heavy = [m for m in ('pandas', 'matplotlib', 'jsbsim', 'numba') if m in sys.modules];"
-             "print(heavy); [getattr(jsb_npc, n) for n in jsb_npc.__all__]")
+    import jsb_npc.runs
+
+    probe = ("import sys, jsb_npc, jsb_npc.cli, jsb_npc.runs;"
+             "heavy = [m for m in ('pandas', 'matplotlib', 'jsbsim', 'numba', 'scipy') if m in sys.modules];"
+             "print(heavy); [getattr(p, n) for p in (jsb_npc, jsb_npc.runs) for n in p.__all__]")
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert out.returncode == 0 and out.stdout.strip() == "[]", out.stderr
-    assert set(jsb_npc._WHERE) == set(jsb_npc.__all__)
+    assert set(jsb_npc._WHERE) == set(jsb_npc.__all__) and set(jsb_npc.runs._WHERE) == set(jsb_npc.runs.__all__)

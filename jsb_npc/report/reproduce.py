@@ -14,7 +14,7 @@ from ..aircraft.flight_condition import DERIVATIVE_NAMES, load_flight_condition
 from ..atomic import write_text_atomic
 from ..errors import UserError
 from ..plants.options import PLANT_MODELS
-from ..runs.folder import COMPACT_HISTORY_EVERY, check_history_options, run_directory_name
+from ..runs.output import COMPACT_HISTORY_EVERY, check_history_options, run_directory_name
 from ..runs.metrics import TRANSIENT_S
 from ..runs.meta import run_metadata
 from ..scenario.schema import Scenario, TimingSpec

@@ -10,7 +10,7 @@ from typing import Sequence
 
 
 from ..aircraft.model import PaperAircraftModel
-from ..runs.folder import run_directory_name
+from ..runs.output import run_directory_name
 from ..runs.result import RunResult
 from ..scenario.schema import Scenario
 from ..scenario.shipped import load_case

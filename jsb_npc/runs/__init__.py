@@ -1,8 +1,17 @@
-"""Runs after the loop: the result type, its metrics, the run folder (write and read back), export."""
+"""Runs after the loop: the result type, its metrics, the run folder (write and read back), export.
 
-from .folder import RunFolderError, run_directory_name, save_run
-from .reading import load_run
-from .metrics import run_metrics
-from .result import RunResult
+The names are imported on first use, so that `jsb_npc.runs.output` (what a command checks before it runs) loads
+without pandas."""
+
+from __future__ import annotations
+
+from ..lazy_names import lazy_names
+
+#: where each name lives
+_WHERE = {"RunResult": "result", "RunFolderError": "output", "load_run": "reading", "save_run": "folder",
+          "run_directory_name": "folder", "run_metrics": "metrics"}
+
+
+__getattr__, __dir__ = lazy_names(__name__, _WHERE)
 
 __all__ = ["RunResult", "RunFolderError", "load_run", "save_run", "run_directory_name", "run_metrics"]

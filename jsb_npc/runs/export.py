@@ -12,13 +12,11 @@ import pandas as pd
 
 from ..atomic import write_bytes_atomic, write_text_atomic
 from ..errors import UserError
-from .folder import HISTORY_FILES
+from .output import EXPORT_FORMATS, EXPORT_LAYOUTS, HISTORY_FILES
 from .result import RunResult
 
-__all__ = ["FORMATS", "LAYOUTS", "ExportError", "export_run", "read_export", "long_layout", "require_format"]
+__all__ = ["ExportError", "export_run", "read_export", "long_layout", "require_format"]
 
-FORMATS = ("csv", "parquet", "mat", "json")
-LAYOUTS = ("wide", "long")
 _SUFFIX = {"csv": ".csv", "parquet": ".parquet", "mat": ".mat", "json": ".json"}
 
 
@@ -50,8 +48,8 @@ def _pyarrow():
 
 def require_format(fmt: str) -> None:
     """ExportError unless `fmt` is a format and what it needs is installed (check before a long run)."""
-    if fmt not in FORMATS:
-        raise ExportError(f"--format {fmt!r}: allowed {', '.join(FORMATS)}")
+    if fmt not in EXPORT_FORMATS:
+        raise ExportError(f"--format {fmt!r}: allowed {', '.join(EXPORT_FORMATS)}")
     if fmt == "parquet":
         _pyarrow()
 
@@ -59,8 +57,8 @@ def require_format(fmt: str) -> None:
 def export_run(run: RunResult, fmt: str, out: str | Path | None = None, layout: str = "wide") -> Path:
     """Write `run` as `fmt` to `out` (default: RUN_DIR/export.<ext>, or RUN_DIR/export-long.<ext>)."""
     require_format(fmt)
-    if layout not in LAYOUTS:
-        raise ExportError(f"--layout {layout!r}: allowed {', '.join(LAYOUTS)}")
+    if layout not in EXPORT_LAYOUTS:
+        raise ExportError(f"--layout {layout!r}: allowed {', '.join(EXPORT_LAYOUTS)}")
     stem = "export" if layout == "wide" else "export-long"
     if out is None and run.source is None:
         raise ExportError("export: give an output file for a run that was not read from a run folder")

@@ -15,7 +15,7 @@ import pandas as pd
 from ..atomic import is_temporary
 from ..units import export_factor, internal_name
 from .columns import history_columns
-from .folder import HISTORY_FILES, RUN_FILES, RunFolderError
+from .output import HISTORY_FILES, RUN_FILES, RunFolderError
 from .result import RunResult
 
 __all__ = ["load_run"]

@@ -117,6 +117,6 @@ class RunResult:
     def save(self, out_dir: str | Path, figure: bool = True, history_every: int = 1, history_format: str = "csv",
              folder: str | None = None) -> Path:
         """Write the run folder `out_dir/<name>-<model>/`, `<name>-<model>-<hash>/` for a variant of its shipped case
-        or of the run already there (`runs.folder.run_folder_name`), or `folder`; returns its path."""
+        or of the run already there (`runs.output.run_folder_name`), or `folder`; returns its path."""
         return save_run(self, out_dir, figure=figure, history_every=history_every, history_format=history_format,
                         folder=folder)

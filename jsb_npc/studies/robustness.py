@@ -25,7 +25,7 @@ from ..errors import UserError
 from ..report.document import Heading, Image, Paragraph, Table, to_html, to_markdown
 from ..report.numbers import fixed, fmt, no_negative_zero
 from ..report.study_figures import plot_speed_grid, plot_worst_case
-from ..runs.folder import run_directory_name
+from ..runs.output import run_directory_name
 from ..runs.result import RunResult
 from ..scenario.schema import Scenario
 from ..toml_io import read_toml
