@@ -43,9 +43,12 @@ def _say(what: str, text: str) -> None:
 
 
 def _version() -> str:
-    """A hash of every function jitted so far: bytecode, constants, and the values of the globals it reads."""
+    """A hash of every function jitted so far: bytecode, constants, and the values of the globals it reads; taken in
+    the order of their names, not of their imports, so that two commands that import the core's modules in another
+    order share one folder (`margins` had compiled its own copy of what `run` had cached)."""
     digest = hashlib.sha256()
-    for dispatcher in JITTED:
+    for dispatcher in sorted(JITTED, key=lambda d: (d.py_func.__module__, d.py_func.__qualname__,
+                                                    d.py_func.__code__.co_firstlineno)):
         function = dispatcher.py_func
         code = function.__code__
         digest.update(f"{function.__module__}.{function.__qualname__}".encode())

@@ -53,6 +53,18 @@ def test_the_core_uses_this_package_cache():
     assert not _files(PACKAGE)
 
 
+def test_the_cache_folder_does_not_depend_on_the_order_the_core_was_imported_in(monkeypatch):
+    """`jsb-npc margins` imports the paper plant before the loop, `jsb-npc run` after it: both must find the
+    functions the other cached (the folder is a hash of the functions, not of their import order)."""
+    import jsb_npc.sim.build  # noqa: F401 - every module of the core imported, its functions jitted
+
+    folder = jit._version()
+    monkeypatch.setattr(jit, "JITTED", list(reversed(jit.JITTED)))
+    assert jit._version() == folder
+    monkeypatch.setattr(jit, "JITTED", jit.JITTED[1:])  # one function fewer: another folder
+    assert jit._version() != folder
+
+
 @pytest.mark.slow
 def test_numba_imported_first_and_a_user_numba_cache_dir_change_nothing(tmp_path):
     before = _files(PACKAGE)
