@@ -56,8 +56,9 @@ def test_the_core_uses_this_package_cache():
 def test_the_cache_folder_does_not_depend_on_the_order_the_core_was_imported_in(monkeypatch):
     """`jsb-npc margins` imports the paper plant before the loop, `jsb-npc run` after it: both must find the
     functions the other cached (the folder is a hash of the functions, not of their import order)."""
-    import jsb_npc.sim.build  # noqa: F401 - every module of the core imported, its functions jitted
+    from jsb_npc.sim import build  # every module of the core imported, its functions jitted
 
+    assert len(jit.JITTED) > 1 and build.build_simulation
     folder = jit._version()
     monkeypatch.setattr(jit, "JITTED", list(reversed(jit.JITTED)))
     assert jit._version() == folder
