@@ -16,6 +16,7 @@ import os
 import shutil
 import tempfile
 from contextlib import contextmanager
+from fnmatch import fnmatchcase
 from pathlib import Path
 from typing import Iterable, Iterator
 
@@ -150,10 +151,12 @@ def remove_stale_temporaries(folder: str | Path) -> int:
 
 
 def _carry_over(old: Path, new: Path, written: Iterable[str]) -> None:
-    """Hard-link (or copy) into `new` every entry of `old` that is not the writer's (`written`)."""
-    written = set(written)
+    """Hard-link (or copy) into `new` every entry of `old` that is not the writer's (`written`: names and glob
+    patterns)."""
+    written = list(written)
     for entry in old.iterdir():
-        if entry.name in written or (new / entry.name).exists() or is_temporary(entry.name):
+        if (any(fnmatchcase(entry.name, name) for name in written) or (new / entry.name).exists()
+                or is_temporary(entry.name)):
             continue
         if entry.is_dir():
             shutil.copytree(entry, new / entry.name, copy_function=_link_or_copy)
@@ -173,8 +176,8 @@ def atomic_directory(target: str | Path, owned: Iterable[str] = ()) -> Iterator[
     """Yield a temporary directory that replaces `target` (in one step) only if the block succeeds.
 
     On an exception the temporary directory is removed and an existing `target` is untouched. Entries of an
-    existing `target` that the block did not write and that are not `owned` by the writer (names it writes
-    at other times) are kept: carried into the new folder.
+    existing `target` that the block did not write and that are not `owned` by the writer (names, or glob
+    patterns such as 'bode-*.png', that it writes at other times) are kept: carried into the new folder.
     """
     target = Path(target)
     with _naming(target):

@@ -15,6 +15,7 @@ from jsb_npc.analysis.margins import (MARGIN_COLUMNS, _smallest_disk_margins, do
                                       requirement_holds, scenario_margins)
 from jsb_npc.cli import main, resolve_scenario
 from jsb_npc.control.law import ControllerSettings, PredictiveController
+from jsb_npc.report.margins import summary_line
 
 K1, K0, H = 10.0, 5.0, 0.1
 
@@ -164,16 +165,25 @@ def test_paper_model_margins_ndi_beside_the_closed_form_and_r_to_zero():
 
 @pytest.mark.slow
 def test_margins_command_writes_the_csv_and_figures(tmp_path, capsys):
+    """Its files and figures; a rerun at other operating points replaces the figures of the old ones (their names
+    differ) and keeps a file of the user's."""
+    folder = tmp_path / "A1.2-margins"
+    assert main(["margins", "A1.2", "--law", "decoupling", "--at", "1", "--out", str(tmp_path)]) == 0
+    assert {p.name for p in folder.glob("*.png")} == {"nichols-trim.png", "bode-trim.png", "nichols-t1s.png",
+                                                      "bode-t1s.png"}
+    (folder / "notes.txt").write_text("mine")
+    capsys.readouterr()
     assert main(["margins", "A1.2", "--law", "decoupling", "--out", str(tmp_path)]) == 0
+    assert {p.name for p in folder.glob("*.png")} == {"nichols-trim.png", "bode-trim.png"}
+    assert (folder / "notes.txt").read_text() == "mine"
     line = capsys.readouterr().out.strip()
     assert line.startswith("margins A1.2: smallest gain margin") and "MIL-F-9490D 6 dB / 45 deg holds" in line
-    folder = tmp_path / "A1.2-margins"
     frame = pd.read_csv(folder / "margins.csv")
     assert tuple(frame.columns) == MARGIN_COLUMNS
     assert list(frame["loop"][:3]) == ["input:aileron", "input:rudder", "input:elevator"]
     assert "output:theta" in set(frame["loop"])
     assert requirement_holds(frame.to_dict("records"))
-    for name in ("margins.md", "margins.html", "nichols-trim.png", "bode-trim.png"):
+    for name in ("margins.md", "margins.html"):
         assert (folder / name).is_file(), name
     assert "data:image/png;base64" in (folder / "margins.html").read_text()
 
@@ -234,6 +244,8 @@ def test_an_unsynchronised_indi_filter_leaves_an_unstable_loop():
     assert synchronised.stable == {"trim": True} and requirement_holds(synchronised.rows)
     assert unsynchronised.stable == {"trim": False}
     assert all(math.isnan(r["phase_margin_deg"]) for r in unsynchronised.rows)
+    line = summary_line(unsynchronised)  # said, not a traceback (it formatted the point labels as numbers)
+    assert "no margins" in line and "does not hold" in line and line.endswith("closed loop unstable at trim")
 
 
 @pytest.mark.slow
@@ -247,3 +259,18 @@ def test_the_paper_matching_aircraft_has_the_paper_models_margins():
         if reference["loop"].startswith("input:"):
             for column in ("crossover_rad_s", "phase_margin_deg"):
                 assert rows[reference["loop"]][column] == pytest.approx(reference[column], rel=0.02)
+
+
+@pytest.mark.slow
+def test_on_jsbsim_full_the_rate_limited_elevator_starts_where_the_law_holds_it():
+    """On jsbsim-full the law holds a control off the trim surfaces at trim (the elevator, 0.45 deg: the design
+    model's trim is not JSBSim's). The step map starts the actuators there: started at trim, the rate-limited
+    elevator (60 deg/s) was still slewing during the steps taken, deaf to the control, and its loops came out open
+    (a gain crossover at 2e-12 rad/s, infinite margins). Its input loops now cross over where the paper-matching
+    aircraft's do, within 2 %."""
+    full, jsbsim = _margins("predictive", plant="jsbsim-full"), _margins("predictive", plant="jsbsim")
+    rows = {r["loop"]: r for r in full.rows}
+    for reference in jsbsim.rows:
+        if reference["loop"].startswith("input:"):
+            assert rows[reference["loop"]]["crossover_rad_s"] == pytest.approx(reference["crossover_rad_s"], rel=0.02)
+    assert math.isfinite(rows["output:q"]["phase_margin_deg"]) and rows["output:theta"]["gain_margin_high_db"] < 100

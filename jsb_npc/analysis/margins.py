@@ -563,7 +563,7 @@ def _step_map(plant) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
     derivatives shows it a frame late; the increment of the third step has neither (to O(dt^2))."""
 
     def step(x, u):
-        plant.reset(x)
+        plant.reset(x, u)  # actuators at u: from trim, a rate-limited one would still be slewing, deaf to u
         plant.step(u, _SETTLING_STEPS)
         before = np.asarray(plant.state(), dtype=float)
         plant.step(u, 1)

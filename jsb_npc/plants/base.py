@@ -36,8 +36,9 @@ class Plant(Protocol):
     model_name: str
     dt_s: float
 
-    def reset(self, x0: Sequence[float]) -> None:
-        """Start from state `x0` (the plant's own trim for speed, altitude and the rest)."""
+    def reset(self, x0: Sequence[float], u0: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
+        """Start from state `x0` (the plant's own trim for speed, altitude and the rest), its controls at `u0` (rad:
+        a plant with actuators starts them there, so that holding u0 moves none)."""
 
     def step(self, u: Sequence[float], n_steps: int) -> None:
         """Advance `n_steps` plant steps holding control `u` = (aileron, rudder, elevator) rad."""

@@ -81,7 +81,6 @@ class JSBSimAircraftPlant(JSBSimPlant):
                          refresh_derivatives=False, aircraft_dir=aircraft_dir, atmosphere=atmosphere,
                          steady_wind_fps=steady_wind_fps)
         self.trim = trim
-        self._probe_u: tuple[float, float, float] = (0.0, 0.0, 0.0)
         #: (V ft/s, altitude ft) of a probe away from the trim's (None: the trim's)
         self._probe_air: tuple[float, float] | None = None
         #: a channel on a pilot command (not a surface position, `-pos` in its name) moves its surface through the
@@ -121,8 +120,8 @@ class JSBSimAircraftPlant(JSBSimPlant):
         """The mapped properties' values for law controls u (rad): trim + scale u, clipped to each channel."""
         return [min(max(t + c.scale * ui, c.low), c.high) for c, t, ui in zip(self.channels, self.trim.controls, u)]
 
-    def _before_ic(self, node) -> None:
-        for n, value in zip(self._control_nodes, self.property_values(self._probe_u)):
+    def _before_ic(self, node, u0: tuple[float, ...]) -> None:
+        for n, value in zip(self._control_nodes, self.property_values(u0)):
             self._own(n, value)
         if self.trim.throttle is not None:
             for n in self._throttle_nodes:
@@ -192,12 +191,10 @@ class JSBSimAircraftPlant(JSBSimPlant):
         """A fresh FGFDMExec at state x with controls u (law rad), engines at their steady state, derivatives
         refreshed and JSBSim's alpha' consistent with the state: the body accelerations, alpha' and beta'. At the
         trim's speed and altitude, or at air = (V ft/s, altitude ft)."""
-        self._probe_u = tuple(float(v) for v in u)
         self._probe_air = None if air is None else (float(air[0]), float(air[1]))
         try:
-            self.reset(x)
+            self.reset(x, u)
         finally:
-            self._probe_u = (0.0, 0.0, 0.0)
             self._probe_air = None
         return readout_rates([n.get_double_value() for n in self._readout_nodes])
 

@@ -140,9 +140,9 @@ class FullJSBSimPlant(JSBSimPlant):
         """The actuators' outputs (npc/<control>-pos-rad) less the trim surfaces."""
         return tuple(self._extra_nodes[n] for n in POSITION_PROPERTIES), self.trim_surfaces, (1.0, 1.0, 1.0)
 
-    def _before_ic(self, node) -> None:
-        for n, value in zip(self._control_nodes, self.trim_surfaces):
-            n.set_double_value(value)
+    def _before_ic(self, node, u0: tuple[float, ...]) -> None:
+        for n, trim, value in zip(self._control_nodes, self.trim_surfaces, u0):  # the actuators start at trim + u0
+            n.set_double_value(trim + value)
         self._set_throttle(self.trim.throttle)
 
     def _after_ic(self, fdm, node) -> None:

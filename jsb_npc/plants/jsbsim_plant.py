@@ -268,13 +268,14 @@ class JSBSimPlant:
             node(name).set_double_value(value)
         return fdm, node
 
-    def reset(self, x0: Sequence[float]) -> None:
-        """A fresh FGFDMExec at the state x0 (at the plant's speed and altitude)."""
+    def reset(self, x0: Sequence[float], u0: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
+        """A fresh FGFDMExec at the state x0 (at the plant's speed and altitude), its controls at u0 (rad) before
+        the initial condition is run, so that the actuators start where holding u0 keeps them."""
         self.close()
         fdm, node = self._new_fdm()
         p, q, r, alpha, beta, phi, theta = (float(v) for v in x0)
         V, altitude = self.speed_altitude()
-        self._before_ic(node)
+        self._before_ic(node, tuple(float(v) for v in u0))
         u, v, w = V * math.cos(alpha) * math.cos(beta), V * math.sin(beta), V * math.sin(alpha) * math.cos(beta)
         ic = {"ic/h-sl-ft": altitude, "ic/phi-rad": phi, "ic/theta-rad": theta, "ic/psi-true-rad": 0.0}
         if self.steady_wind_fps:  # the wind in the initial condition; the body velocities relative to the ground
@@ -305,10 +306,11 @@ class JSBSimPlant:
         """The equilibrium the plant starts from: the paper's x* at this flight condition."""
         return (0.0, 0.0, 0.0, self.fc.alpha0_rad, 0.0, 0.0, self.fc.theta0_rad)
 
-    def _before_ic(self, node) -> None:
+    def _before_ic(self, node, u0: tuple[float, ...]) -> None:
+        """Hook before run_ic: the controls at u0 (rad)."""
         node("simulation/gravity-model").set_double_value(0)  # spherical planet, no J2
-        for n in self._control_nodes:
-            n.set_double_value(0.0)
+        for n, value in zip(self._control_nodes, u0):
+            n.set_double_value(value)
 
     def _after_ic(self, fdm, node) -> None:
         """Hook after run_ic (engines, for instance)."""

@@ -57,9 +57,9 @@ class PaperPlant:
         self._work = np.empty((5, 7))
         self.reset(self.model.trim_state())
 
-    def reset(self, x0: Sequence[float]) -> None:
+    def reset(self, x0: Sequence[float], u0: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
         self._x = as_state(x0, "x0")
-        self._u = np.zeros(3)
+        self._u = as_controls(u0)
 
     def step(self, u: Sequence[float], n_steps: int) -> None:
         self._u = as_controls(u)

@@ -19,25 +19,30 @@ from .style import plt, save_figure
 
 __all__ = ["write_margins", "summary_line", "plot_nichols", "plot_bode", "MARGIN_FILES"]
 
-#: the files the margins folder is written with (figures besides)
-MARGIN_FILES = ("margins.csv", "margins.md", "margins.html")
+#: the files the margins folder is written with, its figures among them (one pair per operating point: a rerun at
+#: other points drops the old ones; any other file in the folder is the user's and is kept)
+MARGIN_FILES = ("margins.csv", "margins.md", "margins.html", "nichols-*.png", "bode-*.png")
 _REQUIREMENT = dict(color="#d62728", lw=2.0, zorder=6)
 #: the figures' frequency grid (rad/s)
 _OMEGA = np.logspace(-2, 3, 800)
 
 
 def summary_line(result: MarginsResult, where: Path | None = None) -> str:
-    """One line: the smallest margins, and whether MIL-F-9490D's 6 dB / 45 deg holds in every loop."""
-    small = smallest_margins(result.rows)
-    holds = requirement_holds(result.rows)
-    gain = min(small["gain_margin_low_db"], small["gain_margin_high_db"], key=lambda v: v[0])
-    phase, delay = small["phase_margin_deg"], small["delay_margin_s"]
-    unstable = [f"{t:g}" for t, ok in result.stable.items() if not ok]
-    text = (f"margins {result.name}: smallest gain margin {fmt(gain[0])} dB ({gain[1]}), phase margin "
-            f"{fmt(phase[0])} deg ({phase[1]}), delay margin {fmt(delay[0])} s ({delay[1]}); "
-            f"MIL-F-9490D {REQUIRED_GAIN_DB:g} dB / {REQUIRED_PHASE_DEG:g} deg "
-            + ("holds" if holds else "does not hold")
-            + (f"; closed loop unstable at t = {', '.join(unstable)} s" if unstable else ""))
+    """One line: the smallest margins over the stable operating points, whether MIL-F-9490D's 6 dB / 45 deg holds
+    in every loop (it does not where a closed loop is unstable), and the points where it is."""
+    stable_rows = [row for label, rows in result.point_rows.items() if result.stable[label] for row in rows]
+    unstable = [label for label, ok in result.stable.items() if not ok]  # 'trim', 't = 3 s'
+    if stable_rows:
+        small = smallest_margins(stable_rows)
+        gain = min(small["gain_margin_low_db"], small["gain_margin_high_db"], key=lambda v: v[0])
+        phase, delay = small["phase_margin_deg"], small["delay_margin_s"]
+        found = (f"smallest gain margin {fmt(gain[0])} dB ({gain[1]}), phase margin {fmt(phase[0])} deg "
+                 f"({phase[1]}), delay margin {fmt(delay[0])} s ({delay[1]})")
+    else:
+        found = "no margins (no operating point has a stable closed loop)"
+    text = (f"margins {result.name}: {found}; MIL-F-9490D {REQUIRED_GAIN_DB:g} dB / {REQUIRED_PHASE_DEG:g} deg "
+            + ("holds" if requirement_holds(result.rows) else "does not hold")
+            + (f"; closed loop unstable at {', '.join(unstable)}" if unstable else ""))
     return text + (f"; wrote {where}" if where is not None else "")
 
 
