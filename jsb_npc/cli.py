@@ -231,16 +231,26 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _names(option: str, text: str | None) -> tuple[str, ...] | None:
+    """The comma-separated names given to `option` (None where it was not given); UserError if they are none."""
+    if text is None:
+        return None
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    if not names:
+        raise UserError(f"{option} {text!r}: give one name or more, separated by commas")
+    return names
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .report.reproduce import reproduce
     from .runs.output import check_output_dir
 
+    cases, plants = _names("--cases", args.cases), _names("--plants", args.plants)
+    figure_formats = _names("--figure-formats", args.figure_formats) or ()
     check_output_dir(args.out)
-    cases = tuple(c.strip() for c in args.cases.split(",") if c.strip()) if args.cases else REPRODUCED_CASES
-    report = reproduce(Path(args.out), plants=tuple(args.plants.split(",")) if args.plants else None, cases=cases,
-                       jobs=args.jobs, overrides=args.set or (), history_every=args.history_every,
-                       history_format=args.history_format,
-                       figure_formats=tuple(args.figure_formats.split(",")) if args.figure_formats else ())
+    report = reproduce(Path(args.out), plants=plants, cases=cases or REPRODUCED_CASES, jobs=args.jobs,
+                       overrides=args.set or (), history_every=args.history_every,
+                       history_format=args.history_format, figure_formats=figure_formats)
     print(f"report: {report} and {report.with_suffix('.html')}")
     return 0
 
@@ -368,7 +378,8 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--cases", help=f"comma-separated cases (default: {', '.join(REPRODUCED_CASES)})")
     rep.add_argument("--jobs", type=int, help="worker processes (default: 2 or the number of cores)")
     rep.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key for every run")
-    rep.add_argument("--figure-formats", metavar="svg,pdf", help="also write every figure as .svg and/or .pdf beside the PNG")
+    rep.add_argument("--figure-formats", metavar="svg,pdf", help="also write every figure as .svg and/or .pdf beside the PNG "
+                     "(png: always written)")
     _history_options(rep, COMPACT_HISTORY_EVERY, "csv")
     rep.set_defaults(func=_cmd_reproduce)
 
@@ -470,9 +481,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:  # a file that cannot be written or read: name it
         where = f"{str(exc.filename)[:200]}: " if exc.filename else ""
         print(f"jsb-npc: error: {where}{_one_line(exc.strerror or exc)}", file=sys.stderr)
+        remove_created_if_empty()
         return 2
     except KeyboardInterrupt:
         print("jsb-npc: interrupted", file=sys.stderr)
+        remove_created_if_empty()  # a folder made for a run stopped before it wrote anything
         return 130
 
 

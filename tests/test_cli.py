@@ -78,6 +78,11 @@ def _not_a_flight_condition(tmp_path):
     (["run", "A1.2", "--set", "plant.flight_condition=EVIL"], "not a flight-condition file (missing"),
     (["run", "A1.2", "--set", 'name="a\\u0001b"'], "name: control character"),
     (["run", "A1.2", "--set", "reference.source=07:32:00"], "reference.source: expected a string"),
+    (["reproduce", "--cases", "A1.4", "--plants", "jsbsim-aircraft"], "case A1.4 flies on none of them"),
+    (["reproduce", "--cases", "Z1", "--plants", "jsbsim-full"], "case Z1 flies on none of them"),
+    (["reproduce", "--cases", ","], "--cases ',': give one name or more"),
+    (["reproduce", "--jobs", "0"], "--jobs 0: expected a whole number"),
+    (["reproduce", "--figure-formats", "png,gif"], "unknown gif; allowed: svg, pdf (png is always written)"),
 ])
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, args, words):
     args = [a.replace("EVIL", _not_a_flight_condition(tmp_path)) for a in args]
@@ -103,6 +108,32 @@ def test_bad_input_exit_code_in_a_real_process(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.slow
+def test_ctrl_c_before_a_run_wrote_anything_leaves_no_folder(tmp_path):
+    """SIGINT in a real process while the run flies (its output folders made, nothing in them yet): one line,
+    exit 130, and the folders it made are gone again; a folder that was there before stays."""
+    import signal
+    import time
+
+    (tmp_path / "mine").mkdir()
+    out = tmp_path / "mine" / "deep" / "er"
+    proc = subprocess.Popen([sys.executable, "-m", "jsb_npc", "run", "A1.2", "--plant", "jsbsim", "--set", "duration_s=600",
+                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not out.is_dir() and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+        time.sleep(0.5)  # flying: the folder is made just before the run
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    # 130; now and then (2 in 30 tries at one moment of the core's load) the process ends by the signal itself,
+    # which a shell shows as 130 too
+    assert proc.returncode in (130, -signal.SIGINT) and err.strip() == "jsb-npc: interrupted", err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"] and not any((tmp_path / "mine").iterdir())
+
+
 def test_diverged_run_exits_1_and_keeps_history(tmp_path, capsys):
     assert main(["run", "A1.2", "--out", str(tmp_path), "--set", "plant.departure_alpha_deg=10", "--name", "A1.2"]) == 1
     assert "status diverged" in capsys.readouterr().out

@@ -22,7 +22,7 @@ from ..scenario.shipped import AIRCRAFT_CASES, REPRODUCED_CASES, THEORY_CASES, l
 from ..jit import cache_dir
 from ..sim.build import run_scenario
 from ..sim.warm import warm_up
-from ..studies.pool import run_in_processes
+from ..studies.pool import run_in_processes, worker_count
 from .agreement import max_kinematic_gap, max_state_difference
 from .document import Block, Heading, Image, Paragraph, Table, contents, literal, to_html, to_markdown
 from .certificate_figures import plot_certificate
@@ -346,18 +346,27 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     if bad:
         raise UserError(f"--plants: unknown {', '.join(bad)}; allowed: {', '.join(PLANT_MODELS)}")
     check_history_options(history_every, history_format)
-    figure_formats = tuple(f.strip().lstrip(".").lower() for f in figure_formats if f.strip())
+    figure_formats = tuple(dict.fromkeys(f.strip().lstrip(".").lower() for f in figure_formats
+                                         if f.strip() and f.strip().lstrip(".").lower() != "png"))  # png: always
     wrong = [f for f in figure_formats if f not in FIGURE_FORMATS]
     if wrong:
-        raise UserError(f"--figure-formats: unknown {', '.join(wrong)}; allowed: {', '.join(FIGURE_FORMATS)}")
+        raise UserError(f"--figure-formats: unknown {', '.join(wrong)}; allowed: {', '.join(FIGURE_FORMATS)} "
+                        "(png is always written)")
+    worker_count(jobs)  # a bad --jobs before any folder is made
     theory = [c for c in cases if c.upper() in THEORY_CASES]  # a section of their own (`report.zero_dynamics`)
     cases = [c for c in cases if c not in theory]
     bases = {case: _base(case, overrides) for case in cases}  # bad input refused up front, before a run is flown
-    for base in bases.values():
+    for case, base in bases.items():
+        if not case_plants(base, plants):
+            raise UserError(f"--plants {','.join(plants)}: case {case} flies on none of them (it flies on "
+                            f"{', '.join(case_plants(base, PLANT_MODELS))})")
         for plant in case_plants(base, plants):
             _case_on(base, plant)
     theory_plants = [p for p in ZERO_DYNAMICS_PLANTS if p in plants]
     for case in theory:
+        if not theory_plants:
+            raise UserError(f"--plants {','.join(plants)}: case {case} flies on none of them (it flies on "
+                            f"{', '.join(ZERO_DYNAMICS_PLANTS)})")
         for plant in theory_plants:
             _base(case, overrides).with_overrides([f"plant.model={plant}"])
     out_dir = Path(out_dir)
@@ -366,8 +375,9 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
                    history=(history_every, history_format), figure_formats=figure_formats)
     compiling = warm_up()  # loaded once here, inherited by the forked workers
     if compiling and verbose:
-        print(f"reproduce: compiled the numeric core in {compiling:.1f} s (once: cached in "
-              f"{cache_dir() or 'memory only'})", flush=True)
+        print(f"reproduce: compiled the numeric core in {compiling:.1f} s "
+              + (f"(once: cached in {cache_dir()})" if cache_dir() else "(in memory only: every process compiles it "
+                 "again)"), flush=True)
     # longest first, so that the workers end together: the laws' margins (about 1.5 times a case, measured), the
     # aircraft cases, the paper cases, then the short zero-dynamics runs and kinematics checks; the report keeps the
     # cases' order
