@@ -11,8 +11,6 @@ The packages follow the data flow: scenario -> aircraft (design model) -> contro
 -> runs (result, run folder, export) -> report / studies; `cli` is argument parsing only.
 """
 
-from __future__ import annotations
-
 from .lazy_names import lazy_names
 
 #: where each name of the public API lives (imported on first use: `import jsb_npc` or `import jsb_npc.jit` loads
@@ -29,6 +27,7 @@ _WHERE = {
 
 
 __getattr__, __dir__ = lazy_names(__name__, _WHERE)
+del lazy_names  # dir() shows the public names and the package's own modules
 
 __all__ = [
     "CommandGenerator", "ControllerError", "ControllerSettings", "PredictiveController", "FlightCondition",

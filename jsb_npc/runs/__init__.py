@@ -3,8 +3,6 @@
 The names are imported on first use, so that `jsb_npc.runs.output` (what a command checks before it runs) loads
 without pandas."""
 
-from __future__ import annotations
-
 from ..lazy_names import lazy_names
 
 #: where each name lives
@@ -13,5 +11,6 @@ _WHERE = {"RunResult": "result", "RunFolderError": "output", "load_run": "readin
 
 
 __getattr__, __dir__ = lazy_names(__name__, _WHERE)
+del lazy_names  # dir() shows the public names and the package's own modules
 
 __all__ = ["RunResult", "RunFolderError", "load_run", "save_run", "run_directory_name", "run_metrics"]

@@ -15,7 +15,7 @@ import pandas as pd
 from ..atomic import is_temporary
 from ..units import export_factor, internal_name
 from .columns import history_columns
-from .output import HISTORY_FILES, RUN_FILES, RunFolderError
+from .output import HISTORY_FILES, RunFolderError
 from .result import RunResult
 
 __all__ = ["load_run"]
@@ -136,7 +136,8 @@ def load_run(path: str | Path) -> RunResult:
                              f"run folders in {str(path.parent)[:200]!r}: {_nearby_runs(path.parent)}")
     for name in ("metrics.json", "scenario.toml", "meta.json"):
         if not (path / name).is_file():
-            raise RunFolderError(f"{path}: no {name}; a run folder holds {', '.join(RUN_FILES[:4])}")
+            raise RunFolderError(f"{path}: no {name}; a run folder holds {' or '.join(HISTORY_FILES.values())}, "
+                                 "metrics.json, scenario.toml and meta.json")
     metrics = _read_json(path / "metrics.json")
     meta = _read_json(path / "meta.json")
     scenario = _read_toml(path / "scenario.toml")

@@ -105,7 +105,10 @@ class RunResult:
                          f"||s|| outside its bound {c['t_s_outside_bound']:.3g} s")
         line = f"{self.name} [{self.plant_model}]: e_max_deg {e}; u_max_deg {u}{at_limit}; status {status}"
         if self.meta.get("compiled_s"):
-            line += f"; compiled the numeric core in {self.meta['compiled_s']:.1f} s (once: cached in {self.meta['cache']})"
+            cache = self.meta["cache"]
+            line += (f"; compiled the numeric core in {self.meta['compiled_s']:.1f} s "
+                     + (f"(once: cached in {cache})" if cache != "in memory" else "(in memory only: every process "
+                        "compiles it again)"))
         return line + (f"; wrote {where}" if where else "")
 
     def plot(self, path: str | Path | None = None, title: str | None = None):

@@ -466,9 +466,11 @@ def shipped_studies() -> list[str]:
 
 def load_study_file(path: str | Path) -> Study:
     """Read and validate a study file, or a shipped study by name (where no such file exists)."""
-    if not Path(path).exists() and str(path) in shipped_studies():
-        shipped = files("jsb_npc.studies.shipped") / f"{path}.toml"
-        return parse_study(read_toml(shipped), None)
+    if not Path(path).exists():
+        if str(path) in shipped_studies():
+            return parse_study(read_toml(files("jsb_npc.studies.shipped") / f"{path}.toml"), None)
+        raise StudyError(f"study file {str(path)[:200]!r} does not exist; the shipped studies, by name: "
+                         f"{', '.join(shipped_studies())}")
     return parse_study(read_toml_file(path, "study file", StudyError), Path(path).resolve().parent)
 
 
