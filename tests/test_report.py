@@ -140,3 +140,14 @@ def test_full_aircraft_sentence_compares_the_same_output_on_both_plants(cases):
     assert "roll-angle error φ in A1.1: 6.57 deg on jsbsim-full, against 0.876 deg on the paper model." in text
     assert "1.54" not in text  # the paper model's beta peak, the largest of its outputs
     assert "1 run did not end ok (A1.1 tracking_lost)." in text
+
+
+def test_summary_says_no_peak_error_changes_where_none_does(cases):
+    """Short runs whose peak is the initial error on both plants: one sentence saying so, not 'changes most: from
+    3.000000000 deg to 3.000000000 deg'."""
+    for c in cases:
+        if "jsbsim" in c.metrics:
+            c.metrics["jsbsim"]["e_max_deg"] = dict(c.metrics["paper"]["e_max_deg"])
+    paragraph = next(t for t in summary_sentences(cases, {}) if t.startswith("From the paper model to JSBSim"))
+    assert "no peak error changes by 1e-9 deg or more: the pitch-attitude error θ" in paragraph
+    assert "changes most" not in paragraph and "000000" not in paragraph

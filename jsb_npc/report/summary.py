@@ -225,6 +225,11 @@ def _jsbsim_changes(cases: Sequence[CaseRuns], agreement: Mapping[str, dict]) ->
                 by_output[o] = (d, c.name, a["e_max_deg"][o], b["e_max_deg"][o])
     order = sorted(by_output, key=lambda o: -by_output[o][0])
     sentences = []
+    if all(by_output[o][0] < 5e-10 for o in order):  # the initial error on both plants (short runs): none shows
+        sentences.append("From the paper model to JSBSim (the same derivatives, exact kinematics) no peak error "
+                         "changes by 1e-9 deg or more: " + ", ".join(f"{_output_name(o)} {fmt(by_output[o][2])} deg in {by_output[o][1]}"
+                                                 for o in order) + " on both.")
+        order = []
     for k, o in enumerate(order):
         _, case, a, b = by_output[o]
         shown_a, shown_b, change = _pair(a, b)
