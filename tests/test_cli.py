@@ -118,7 +118,8 @@ def test_ctrl_c_before_a_run_wrote_anything_leaves_no_folder(tmp_path):
     (tmp_path / "mine").mkdir()
     out = tmp_path / "mine" / "deep" / "er"
     proc = subprocess.Popen([sys.executable, "-m", "jsb_npc", "run", "A1.2", "--plant", "jsbsim", "--set", "duration_s=600",
-                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=tmp_path)  # not the checkout: `-m` would import its source tree, not the install
     try:
         deadline = time.monotonic() + 60
         while not out.is_dir() and time.monotonic() < deadline and proc.poll() is None:
