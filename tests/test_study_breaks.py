@@ -374,3 +374,35 @@ def test_every_summary_gives_the_reliability_statistics(tmp_path):
     rows[0].update(status="diverged", **{"pass": False})
     text = write_summary(study, pd.DataFrame(rows), tmp_path, wall_s=1.0, workers=1, flown=4)["markdown"].read_text()
     assert "1 of 4 runs failed: the one-sided 95 % Clopper-Pearson lower bound" in text
+
+
+@pytest.mark.parametrize("extra, says", [
+    ({"samples": 2, "grid": {"seed": [1, 2]}}, "grid point 0 (seed=1) sample 0 and grid point 0 (seed=1) sample 1"),
+    ({"samples": 1, "grid": {"controller.q0": [10, 10.0]}},
+     "grid point 0 (controller.q0=10) sample 0 and grid point 1 (controller.q0=10.0) sample 0"),
+])
+def test_runs_that_are_one_run_are_refused_before_anything_is_flown(extra, says):
+    """Two (grid point, sample) whose scenarios resolve alike have one id: the study stored one row for both and said
+    'not flown (rerun to resume)' on every rerun, exit 1. Now a one-line refusal naming both."""
+    with pytest.raises(StudyError) as caught:
+        parse_study({"name": "d", "base": "A1.2", "set": ["duration_s=0.2"], **extra})
+    text = _one_line(caught)
+    assert says in text and "are one run (the same scenario)" in text, text
+
+
+def test_an_edited_study_flown_into_its_folder_again_reads_as_its_new_plan(tmp_path, in_process_cluster):
+    """The rows of the first version stay in the folder's parts; load_study gives the runs of the plan there now
+    (it gave both versions' rows: 4 for a 2-run study), and `.scenario` knows each of them."""
+    from jsb_npc import load_study
+    from jsb_npc.studies.engine import run_study
+
+    recipe = {"name": "e", "base": "A1.2", "samples": 2, "seed": 1, "set": ["duration_s=0.1"],
+              "random": {"plant.derivative_scale.l_beta": {"uniform": [0.9, 1.1]}}}
+    first = run_study(parse_study(recipe), tmp_path, workers=1, verbose=False, summary=False).folder
+    recipe["random"]["plant.derivative_scale.l_beta"] = {"uniform": [0.8, 1.2]}
+    edited = parse_study(recipe)
+    assert run_study(edited, tmp_path, workers=1, verbose=False, summary=False).folder == first
+    assert len(read_rows(first)) == 4  # both versions stored
+    table = load_study(first)
+    assert sorted(table["id"]) == sorted(edited.ids)
+    assert all(table.scenario(run_id).seed == seed for run_id, seed in zip(table["id"], table["seed"]))

@@ -434,6 +434,8 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None, base: Scenar
         return resolve_assignments(base_dict, values, where).to_dict()
 
     planned = build_plan(grid, random, samples, seed, MAX_SEED, resolved) if plan else None
+    if planned is not None:
+        _refuse_repeated_runs(planned, grid)
     if search and plan:  # the search box's corners at every grid point, refused as a run would be
         for g in range(n_points):
             for corner in search.corners():
@@ -444,6 +446,27 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None, base: Scenar
     return Study(name=name, description=description, base=base, samples=samples, seed=seed, overrides=tuple(overrides),
                  batch=batch, grid=grid, random=random, pass_rule=pass_rule, source=dict(raw), kinds=kinds, plan=planned,
                  pareto=pareto, search=search)
+
+
+def _refuse_repeated_runs(plan: Plan, grid: Mapping[str, tuple]) -> None:
+    """StudyError naming the first two runs of `plan` that are one run (the same resolved scenario, so the same id):
+    the study would store one row for both and never be complete."""
+    if len(set(plan.ids)) == len(plan.ids):
+        return
+    first: dict[str, int] = {}
+    for index, run in enumerate(plan.ids):
+        if run not in first:
+            first[run] = index
+            continue
+
+        def where(i: int) -> str:
+            g = int(plan.grid_point[i])
+            shown = ", ".join(f"{k}={column_value(v)}" for k, v in _point_values(grid, g).items())[:200]
+            return f"grid point {g}" + (f" ({shown})" if shown else "") + f" sample {int(plan.sample[i])}"
+
+        raise StudyError(f"study: {where(first[run])} and {where(index)} are one run (the same scenario): every run must "
+                         "differ (levels written alike, such as 10 and 10.0; a key that replaces another, such as "
+                         "controller.q over controller.q0; samples that draw nothing, under a grid axis over seed)")
 
 
 def _pareto(value: Any, outputs: Sequence[str]) -> tuple[str, ...]:

@@ -271,11 +271,24 @@ class StudyTable(pd.DataFrame):
 def load_study(study_dir: str | Path) -> StudyTable:
     """A study's runs as a pandas DataFrame (one row per run: id, grid point, sample, seed, every varied parameter,
     every metric with its unit in the name, status and pass), in grid point and sample order; its `.scenario(id)`
-    is a run's resolved scenario."""
+    is a run's resolved scenario. The runs are those of the plan in the folder and of its search: the rows of an
+    earlier version of the study file flown into the same folder stay on disk, and are not among them."""
     study_dir = Path(study_dir)
     if not (study_dir / RUNS_DIR).is_dir() and not (study_dir / PLAN_FILE).is_file():
         raise UserError(f"{str(study_dir)[:200]}: not a study folder (no {RUNS_DIR}/ or {PLAN_FILE} in it)")
     table = read_rows(study_dir)
+    if (study_dir / PLAN_FILE).is_file() and len(table):
+        import pyarrow.parquet as pq
+
+        path = _plan_path(study_dir)
+        try:
+            planned = set(pq.read_table(path, columns=["id"]).column("id").to_pylist())
+        except (OSError, ValueError, KeyError) as exc:
+            raise UserError(f"{path}: not a readable plan ({type(exc).__name__})") from None
+        mine = table["id"].isin(planned)
+        if "origin" in table:
+            mine |= table["origin"].eq("search")
+        table = table[mine]
     if {"grid_point", "sample"} <= set(table.columns):
         table = table.sort_values(["grid_point", "sample"], kind="stable").reset_index(drop=True)
     result = StudyTable(table)
