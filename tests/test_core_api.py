@@ -118,3 +118,18 @@ def test_numba_disabled_still_flies_as_plain_python(tmp_path):
     compiled = list(run_scenario(load_case("A1.2").with_overrides(_EXACT)).metrics["u_max_deg"].values())
     assert eval(lines[2]) == pytest.approx(compiled, abs=1e-9) and max(compiled) == pytest.approx(2.0)
     assert not (tmp_path / "jsb-npc" / "numba").exists() or not any((tmp_path / "jsb-npc" / "numba").rglob("*.nbi"))
+
+
+def test_a_wrong_column_name_or_overrides_type_says_what_is_allowed():
+    """`column('theta_deg')` raised tuple.index's bare ValueError; `with_overrides('controller.q0=10')` read the
+    string character by character ('c': expected key=value)."""
+    from jsb_npc.scenario import ScenarioError
+
+    result = run_scenario(load_case("A1.2").with_overrides(["duration_s=0.05"]))
+    with pytest.raises(KeyError, match=r"column 'theta_deg': not a column of this run .* its columns: t, p, q"):
+        result.column("theta_deg")
+    assert result.column("theta").shape == (len(result.data),)
+    with pytest.raises(ScenarioError, match=r"expected a list of key=value strings"):
+        load_case("A1.2").with_overrides("controller.q0=10")
+    with pytest.raises(ScenarioError, match=r"override 1: expected a key=value string"):
+        load_case("A1.2").with_overrides([1])

@@ -51,8 +51,12 @@ class RunResult:
     saved_metrics: Mapping[str, Any] | None = None
 
     def column(self, name: str) -> np.ndarray:
-        """One internal column (internal units)."""
-        return self.data[:, self.columns.index(name)]
+        """One internal column (internal units); KeyError naming the columns where `name` is not one of them."""
+        try:
+            return self.data[:, self.columns.index(name)]
+        except ValueError:
+            raise KeyError(f"column {name!r}: not a column of this run (internal names and units; to_pandas() has "
+                           f"the exported ones); its columns: {', '.join(self.columns)}") from None
 
     @property
     def label(self) -> str:

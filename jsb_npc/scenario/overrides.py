@@ -30,8 +30,13 @@ def apply_overrides(raw: Mapping[str, Any], assignments: Sequence[str]) -> dict[
 
     An assignment to one of an exclusive pair (q0/q, r0/r, k1,k0/k: `Key.excludes`) removes the other.
     """
+    if isinstance(assignments, str):  # one assignment, not a list of its characters
+        raise ScenarioError(f"overrides {assignments[:80]!r}: expected a list of key=value strings, e.g. "
+                            "['controller.q0=10']")
     data = {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in raw.items()}
     for assignment in assignments:
+        if not isinstance(assignment, str):
+            raise ScenarioError(f"override {assignment!r:.80}: expected a key=value string, e.g. controller.q0=10")
         if "=" not in assignment:
             raise ScenarioError(f"--set {assignment[:80]!r}: expected key=value, e.g. controller.q0=10")
         path, value_text = assignment.split("=", 1)
