@@ -133,3 +133,10 @@ def test_a_wrong_column_name_or_overrides_type_says_what_is_allowed():
         load_case("A1.2").with_overrides("controller.q0=10")
     with pytest.raises(ScenarioError, match=r"override 1: expected a key=value string"):
         load_case("A1.2").with_overrides([1])
+
+
+def test_a_departure_message_shows_the_value_beyond_its_bound():
+    """'|alpha| = 30.0 deg beyond 30.0 deg' (a run of Z1 with q = 0): as many decimals as it takes."""
+    limits = DepartureLimits(math.radians(30.0), math.radians(30.0), math.radians(85.0))
+    assert limits.violation([0, 0, 0, math.radians(30.0004), 0, 0, 0]) == "|alpha| = 30.0004 deg beyond 30.0000 deg"
+    assert limits.violation([0, 0, 0, math.radians(44.8), 0, 0, 0]) == "|alpha| = 44.8 deg beyond 30.0 deg"

@@ -57,8 +57,11 @@ class DepartureLimits:
         name = DEPARTED[code]
         if name is None:
             return "non-finite state"
-        limit = getattr(self, f"{name}_rad")
-        return f"|{name}| = {math.degrees(abs(x[STATE_INDEX[name]])):.1f} deg beyond {math.degrees(limit):.1f} deg"
+        value, bound = math.degrees(abs(x[STATE_INDEX[name]])), math.degrees(getattr(self, f"{name}_rad"))
+        decimals = 1  # as many as it takes to show the value beyond the bound (30.0004 is not '30.0 beyond 30.0')
+        while decimals < 6 and round(value, decimals) <= round(bound, decimals):
+            decimals += 1
+        return f"|{name}| = {value:.{decimals}f} deg beyond {bound:.{decimals}f} deg"
 
 
 @dataclass(frozen=True)
