@@ -1,6 +1,6 @@
 """What a command checks of its output before anything runs, without loading pandas: the history's files and
-formats, the export's formats and layouts, and the output folder (created, proven writable, and removed again
-where the command stopped before writing into it)."""
+formats, the export's formats and layouts, the output folder (created, proven writable, and removed again where
+the command stopped before writing into it) and the names of the run folders in it."""
 
 from __future__ import annotations
 
