@@ -180,6 +180,8 @@ def atomic_directory(target: str | Path, owned: Iterable[str] = ()) -> Iterator[
     patterns such as 'bode-*.png', that it writes at other times) are kept: carried into the new folder.
     """
     target = Path(target)
+    if target.exists() and not target.is_dir():  # exchanged with the new folder, it would be hidden as a leftover
+        raise FileExistsError(errno.EEXIST, "a file is in the way of the folder to write; move it", str(target))
     with _naming(target):
         target.parent.mkdir(parents=True, exist_ok=True)
         _remove_stale(target)

@@ -70,7 +70,7 @@ def _cmd_cases(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .runs.output import check_output_dir, run_folder_name
+    from .runs.output import check_output_dir, check_run_folder, run_folder_name
     from .scenario.schema import check_name
 
     if args.study is not None or args.id is not None or args.print_scenario:
@@ -99,6 +99,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     check_history_options(args.history_every, args.history_format)
     check_output_dir(args.out)
+    check_run_folder(Path(args.out) / folder)
     from .runs.folder import save_run
     from .sim.build import run_scenario
 
@@ -433,7 +434,7 @@ def _parser() -> argparse.ArgumentParser:
                                      "lost (rerun to resume), 2 for bad input.")
     stu.add_argument("study", metavar="STUDY.toml", help="the study file, or a shipped study by name (example: 40 runs of "
                                                          "A1.2 on jsbsim under derivative errors and turbulence; laws; "
-                                                         "worst-case; robustness)")
+                                                         "laws-full; alpha-limit; worst-case; robustness)")
     stu.add_argument("--out", default="results", help="output folder (default ./results); writes OUT/<study>/")
     stu.add_argument("--workers", type=int, help="local worker processes (default: the number of cores)")
     stu.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster, e.g. tcp://10.0.0.5:8786")

@@ -13,8 +13,10 @@ import sys
 import pandas as pd
 import pytest
 
+from jsb_npc import load_case, run_scenario
 from jsb_npc.aircraft.data import aircraft_models_dir
 from jsb_npc.cli import main
+from jsb_npc.studies.spec import shipped_studies
 from jsb_npc.toml_io import dumps_toml
 
 
@@ -135,6 +137,19 @@ def test_ctrl_c_before_a_run_wrote_anything_leaves_no_folder(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"] and not any((tmp_path / "mine").iterdir())
 
 
+def test_a_file_in_the_way_of_a_run_folder_is_refused_and_kept(tmp_path, capsys):
+    """A user's file named as the run's folder: one line before the run, exit 2, the file as it was. It was
+    exchanged with the new folder and left hidden as a `.A1.2-paper.PID.*.tmp` (and RunResult.save did the same)."""
+    (tmp_path / "A1.2-paper").write_text("my notes")
+    assert main(["run", "A1.2", "--out", str(tmp_path), "--set", "duration_s=0.05", "--name", "A1.2"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "is a file, in the way of the run's folder" in err, err
+    result = run_scenario(load_case("A1.2").with_overrides(["duration_s=0.05"]))
+    with pytest.raises(FileExistsError, match="a file is in the way"):
+        result.save(tmp_path, folder="A1.2-paper")
+    assert [p.name for p in tmp_path.iterdir()] == ["A1.2-paper"] and (tmp_path / "A1.2-paper").read_text() == "my notes"
+
+
 def test_diverged_run_exits_1_and_keeps_history(tmp_path, capsys):
     assert main(["run", "A1.2", "--out", str(tmp_path), "--set", "plant.departure_alpha_deg=10", "--name", "A1.2"]) == 1
     assert "status diverged" in capsys.readouterr().out
@@ -228,6 +243,7 @@ def test_reproduce_writes_a_complete_report(tmp_path, capsys):
     (["run", "--help"], ["a shipped case (A1.1", "--history-format", "default 1: all rows"]),
     (["compare", "--help"], ["run folders written by run or reproduce", "scenario keys in which the runs differ"]),
     (["export", "--help"], ["a run folder written by run or reproduce"]),
+    (["study", "--help"], ["shipped study by name", *shipped_studies()]),  # every one of them
 ])
 def test_help_says_what_each_command_does(capsys, argv, words):
     with pytest.raises(SystemExit) as stop:

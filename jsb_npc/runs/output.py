@@ -13,8 +13,8 @@ from ..errors import UserError
 from ..toml_io import dumps_toml
 
 __all__ = ["RunFolderError", "HISTORY_FILE", "HISTORY_FILES", "HISTORY_FORMATS", "COMPACT_HISTORY_EVERY", "RUN_FILES",
-           "EXPORT_FORMATS", "EXPORT_LAYOUTS", "CREATED", "check_output_dir", "remove_created_if_empty",
-           "check_history_options", "run_directory_name", "run_folder_name"]
+           "EXPORT_FORMATS", "EXPORT_LAYOUTS", "CREATED", "check_output_dir", "check_run_folder",
+           "remove_created_if_empty", "check_history_options", "run_directory_name", "run_folder_name"]
 
 HISTORY_FILE = "history.csv"
 #: the history's file per format; `jsb-npc run` writes csv unless told otherwise
@@ -54,6 +54,14 @@ def check_output_dir(path: str | Path, what: str = "--out") -> Path:
     except OSError as exc:
         raise RunFolderError(f"{what} {shown!r} cannot be written: {exc.strerror or exc}") from None
     return path
+
+
+def check_run_folder(path: Path) -> None:
+    """RunFolderError where something that is not a folder is in the way of the run folder `path` (a user's file
+    of that name: it would be moved aside, hidden, by the folder's atomic write)."""
+    if path.exists() and not path.is_dir():
+        raise RunFolderError(f"{str(path)[:200]!r} is a file, in the way of the run's folder; move it, or give another "
+                             "--out or --name")
 
 
 def remove_created_if_empty() -> None:
