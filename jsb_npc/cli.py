@@ -210,7 +210,13 @@ def _setting_option(text: str) -> tuple[str, float]:
 def _cmd_identify(args: argparse.Namespace) -> int:
     from .identify.aircraft import condition_name, identify_aircraft
     from .plants.aircraft_files import resolve_aircraft
+    from .runs.output import check_output_dir
 
+    if args.out:  # its folder proven writable before the probes, not after them
+        if Path(args.out).is_dir():
+            raise UserError(f"--out {str(args.out)[:200]!r} is a folder; give the flight-condition file's name, e.g. "
+                            "f16.toml")
+        check_output_dir(Path(args.out).parent, "--out's folder")
     controls = dict(_control_option(c) for c in args.control or ())
     settings = dict(_setting_option(s) for s in args.setting or ())
     if args.case:  # the control map and settings of a scenario's [plant] (a jsbsim-aircraft case)

@@ -346,3 +346,16 @@ def test_a_setting_that_is_not_a_plausible_number_is_refused(value, tmp_path, ca
                  "--out", str(tmp_path / "f.toml")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "finite number within +-1e+09" in err and not (tmp_path / "f.toml").exists()
+
+
+@pytest.mark.parametrize("out, says", [
+    ("afile/x.toml", "--out's folder '{tmp}/afile' is a file, not a folder"),
+    ("", "--out '{tmp}' is a folder; give the flight-condition file's name"),
+])
+def test_a_bad_out_is_one_line_before_any_probe(tmp_path, capsys, out, says):
+    """Checked before the aircraft is probed (it was found only when the file was written, as 'File exists')."""
+    (tmp_path / "afile").write_text("mine")
+    assert main(["identify", "f16", "--mach", "0.6", "--altitude-ft", "15000", "--out", str(tmp_path / out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and says.format(tmp=tmp_path) in err, err
+    assert (tmp_path / "afile").read_text() == "mine"
