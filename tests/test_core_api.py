@@ -140,3 +140,12 @@ def test_a_departure_message_shows_the_value_beyond_its_bound():
     limits = DepartureLimits(math.radians(30.0), math.radians(30.0), math.radians(85.0))
     assert limits.violation([0, 0, 0, math.radians(30.0004), 0, 0, 0]) == "|alpha| = 30.0004 deg beyond 30.0000 deg"
     assert limits.violation([0, 0, 0, math.radians(44.8), 0, 0, 0]) == "|alpha| = 44.8 deg beyond 30.0 deg"
+
+
+def test_plot_refuses_a_suffix_it_cannot_write_before_drawing(tmp_path):
+    """`plot('x.txt')` gave matplotlib's own list of formats after drawing; now one line naming the three."""
+    result = run_scenario(load_case("A1.2").with_overrides(["duration_s=0.05"]))
+    for name in ("x.txt", "noext"):
+        with pytest.raises(ValueError, match=r"the figure must end in \.png, \.pdf, \.svg"):
+            result.plot(tmp_path / name)
+    assert not any(tmp_path.iterdir())
