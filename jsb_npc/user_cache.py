@@ -6,10 +6,21 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["user_cache_dir"]
+__all__ = ["user_cache_dir", "IN_MEMORY", "cache_note"]
+
+#: a run's meta.json `cache` where the compiled core had no folder (compiled in memory only)
+IN_MEMORY = "in memory"
 
 
 def user_cache_dir() -> Path:
     """$XDG_CACHE_HOME/jsb-npc, or ~/.cache/jsb-npc without it."""
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "jsb-npc"
+
+
+def cache_note(where: str | Path | None) -> str:
+    """What the line saying the core was compiled adds: '(once: cached in FOLDER)', or, for no folder (None or
+    IN_MEMORY), that every process compiles it again."""
+    if where is None or where == IN_MEMORY:
+        return "(in memory only: every process compiles it again)"
+    return f"(once: cached in {where})"

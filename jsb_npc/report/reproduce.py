@@ -23,6 +23,7 @@ from ..jit import cache_dir
 from ..sim.build import run_scenario
 from ..sim.warm import warm_up
 from ..studies.pool import run_in_processes, worker_count
+from ..user_cache import cache_note
 from .agreement import max_kinematic_gap, max_state_difference
 from .document import Block, Heading, Image, Paragraph, Table, contents, literal, to_html, to_markdown
 from .certificate_figures import plot_certificate
@@ -375,9 +376,7 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
                    history=(history_every, history_format), figure_formats=figure_formats)
     compiling = warm_up()  # loaded once here, inherited by the forked workers
     if compiling and verbose:
-        print(f"reproduce: compiled the numeric core in {compiling:.1f} s "
-              + (f"(once: cached in {cache_dir()})" if cache_dir() else "(in memory only: every process compiles it "
-                 "again)"), flush=True)
+        print(f"reproduce: compiled the numeric core in {compiling:.1f} s {cache_note(cache_dir())}", flush=True)
     # longest first, so that the workers end together: the laws' margins (about 1.5 times a case, measured), the
     # aircraft cases, the paper cases, then the short zero-dynamics runs and kinematics checks; the report keeps the
     # cases' order

@@ -18,6 +18,7 @@ import pandas as pd
 
 from ..aircraft.names import CONTROL_NAMES, STATE_NAMES
 from ..units import export_factor, export_name, unit_of
+from ..user_cache import cache_note
 from .columns import FLOWN_KEYS, history_columns, measured_name, surface_name
 from .folder import save_run
 from .metrics import run_metrics
@@ -109,10 +110,7 @@ class RunResult:
                          f"||s|| outside its bound {c['t_s_outside_bound']:.3g} s")
         line = f"{self.name} [{self.plant_model}]: e_max_deg {e}; u_max_deg {u}{at_limit}; status {status}"
         if self.meta.get("compiled_s"):
-            cache = self.meta["cache"]
-            line += (f"; compiled the numeric core in {self.meta['compiled_s']:.1f} s "
-                     + (f"(once: cached in {cache})" if cache != "in memory" else "(in memory only: every process "
-                        "compiles it again)"))
+            line += f"; compiled the numeric core in {self.meta['compiled_s']:.1f} s {cache_note(self.meta['cache'])}"
         return line + (f"; wrote {where}" if where else "")
 
     def plot(self, path: str | Path | None = None, title: str | None = None):

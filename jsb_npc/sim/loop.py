@@ -21,6 +21,7 @@ from ..plants.base import Plant
 from ..plants.paper import PaperPlant
 from ..runs.result import RunResult, history_columns
 from ..timing import periods_in, steps_per_period
+from ..user_cache import IN_MEMORY
 from .departure import DepartureLimits, TrackingRule
 from .drivers import run_compiled_law, run_python_law, uncompiled_plant
 from .engines import EngineError, engine_setting
@@ -97,7 +98,7 @@ class Simulation:
             status, detail = self._status(code, rows, history)
             meta = {"engine": asked, "engine_reason": "asked for" if engine != "auto" else "the default", **how}
             if "compiled_s" in how:
-                meta["cache"] = str(cache_dir()) if cache_dir() else "in memory"
+                meta["cache"] = str(cache_dir()) if cache_dir() else IN_MEMORY
         m = len(self.controller.output_map.names)
         if status == "ok" and self.tracking is not None:
             first = self.columns().index(f"{self.controller.output_map.names[0]}_err")
