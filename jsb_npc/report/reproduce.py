@@ -331,6 +331,13 @@ def _aircraft_data_blocks(outcomes: Sequence[dict]) -> list[Block]:
                       "in the project's `docs/aircraft-data.md`.")]
 
 
+def _some_plant(case: str, flown: Sequence[str], flies_on: Sequence[str], plants: Sequence[str]) -> None:
+    """UserError where `case` flies on none of `plants` (`flown` empty; it flies on `flies_on`)."""
+    if not flown:
+        raise UserError(f"--plants {','.join(plants)}: case {case} flies on none of them (it flies on "
+                        f"{', '.join(flies_on)})")
+
+
 def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequence[str] = REPRODUCED_CASES,
               jobs: int | None = None, verbose: bool = True, overrides: Sequence[str] = (),
               history_every: int = HISTORY_EVERY, history_format: str = HISTORY_FORMAT,
@@ -347,8 +354,8 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     if bad:
         raise UserError(f"--plants: unknown {', '.join(bad)}; allowed: {', '.join(PLANT_MODELS)}")
     check_history_options(history_every, history_format)
-    figure_formats = tuple(dict.fromkeys(f.strip().lstrip(".").lower() for f in figure_formats
-                                         if f.strip() and f.strip().lstrip(".").lower() != "png"))  # png: always
+    named = (f.strip().lstrip(".").lower() for f in figure_formats)
+    figure_formats = tuple(dict.fromkeys(f for f in named if f and f != "png"))  # the PNGs are always written
     wrong = [f for f in figure_formats if f not in FIGURE_FORMATS]
     if wrong:
         raise UserError(f"--figure-formats: unknown {', '.join(wrong)}; allowed: {', '.join(FIGURE_FORMATS)} "
@@ -358,16 +365,12 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     cases = [c for c in cases if c not in theory]
     bases = {case: _base(case, overrides) for case in cases}  # bad input refused up front, before a run is flown
     for case, base in bases.items():
-        if not case_plants(base, plants):
-            raise UserError(f"--plants {','.join(plants)}: case {case} flies on none of them (it flies on "
-                            f"{', '.join(case_plants(base, PLANT_MODELS))})")
+        _some_plant(case, case_plants(base, plants), case_plants(base, PLANT_MODELS), plants)
         for plant in case_plants(base, plants):
             _case_on(base, plant)
     theory_plants = [p for p in ZERO_DYNAMICS_PLANTS if p in plants]
     for case in theory:
-        if not theory_plants:
-            raise UserError(f"--plants {','.join(plants)}: case {case} flies on none of them (it flies on "
-                            f"{', '.join(ZERO_DYNAMICS_PLANTS)})")
+        _some_plant(case, theory_plants, ZERO_DYNAMICS_PLANTS, plants)
         for plant in theory_plants:
             _base(case, overrides).with_overrides([f"plant.model={plant}"])
     out_dir = Path(out_dir)

@@ -7,7 +7,7 @@ from ..lazy_names import lazy_names
 
 #: where each name lives
 _WHERE = {"RunResult": "result", "RunFolderError": "output", "load_run": "reading", "save_run": "folder",
-          "run_directory_name": "folder", "run_metrics": "metrics"}
+          "run_directory_name": "output", "run_metrics": "metrics"}
 
 
 __getattr__, __dir__ = lazy_names(__name__, _WHERE)
