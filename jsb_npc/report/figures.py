@@ -28,7 +28,7 @@ if TYPE_CHECKING:
     from ..runs.result import RunResult
 from .style import (COMMAND_STYLE, FIGURE_SUFFIXES, LIMIT_STYLE, LINE_WIDTH, MAX_POINTS, PLANT_COLORS,
                     SHARED_LIMIT_COLOR, TITLE_Y, Y_MARGIN, FixedGrid, axis_label, compact_ticks, fixed_labels,
-                    needs_own_scale, plant_color, plt, run_styles, save_figure)
+                    figure_path, needs_own_scale, plant_color, plt, run_styles, save_figure)
 
 __all__ = ["plot_history", "signal_grid", "history_rows", "plot_errors", "compare_runs", "compare_figure", "default_signals", "differing_settings",
            "CompareError", "PLANT_COLORS", "plant_color", "FIGURE_SUFFIXES", "plt", "PRIMARY_CONTROL"]
@@ -423,9 +423,7 @@ def differing_settings(runs: Sequence[RunResult], most: int = 3) -> list[str]:
 
 def compare_runs(runs: Sequence[RunResult], out: str | Path, signals: Sequence[str] | None = None) -> Path:
     """Overlay `signals` of `runs` (one panel each, shared time axis) and save the figure to `out`."""
-    out = Path(out)
-    if out.suffix.lower() not in FIGURE_SUFFIXES:
-        raise CompareError(f"--out {str(out)!r}: the figure must end in {', '.join(FIGURE_SUFFIXES)}")
+    out = figure_path(out, "--out", CompareError)
     return save_figure(compare_figure(runs, signals), out, dpi=100)
 
 

@@ -31,7 +31,7 @@ __all__ = ["MAX_POINTS", "plt", "PLANT_COLORS", "COMMAND_COLOR", "COMMAND_STYLE"
            "FIGURE_SUFFIXES", "plant_color", "run_styles", "symbol", "axis_label",
            "legend_strip", "needs_own_scale", "save_figure", "SPLIT_RATIO", "LINE_WIDTH", "FixedGrid", "compact_ticks",
            "fixed_labels", "stacked_panels", "TITLE_Y",
-           "MAX_TICK_CHARS"]
+           "MAX_TICK_CHARS", "figure_path"]
 
 #: one colour per plant in every figure (state signals are told apart by panel, not by colour)
 PLANT_COLORS = {"paper": "#1f77b4", "jsbsim": "#d62728", "jsbsim-full": "#2ca02c", "jsbsim-aircraft": "#9467bd"}
@@ -279,6 +279,14 @@ def _png(fig, dpi: int) -> bytes:
     buffer = io.BytesIO()
     image.save(buffer, format="png", compress_level=PNG_COMPRESS_LEVEL, dpi=(dpi, dpi), pnginfo=info)
     return buffer.getvalue()
+
+
+def figure_path(path: str | Path, what: str, error: type[Exception] = ValueError) -> Path:
+    """`path` as a Path; `error` naming `what` and the path unless it ends in one of FIGURE_SUFFIXES."""
+    path = Path(path)
+    if path.suffix.lower() not in FIGURE_SUFFIXES:
+        raise error(f"{what} {str(path)[:200]!r}: the figure must end in {', '.join(FIGURE_SUFFIXES)}")
+    return path
 
 
 def save_figure(fig, path: str | Path, formats: Sequence[str] = (), dpi: int = 90) -> Path:

@@ -225,21 +225,21 @@ def _jsbsim_changes(cases: Sequence[CaseRuns], agreement: Mapping[str, dict]) ->
                 by_output[o] = (d, c.name, a["e_max_deg"][o], b["e_max_deg"][o])
     order = sorted(by_output, key=lambda o: -by_output[o][0])
     sentences = []
-    if all(by_output[o][0] < 5e-10 for o in order):  # the initial error on both plants (short runs): none shows
+    if all(by_output[o][0] < 5e-10 for o in order):  # none shows at _pair's 9 decimals: the initial errors, say
+        common = ", ".join(f"{_output_name(o)} {fmt(by_output[o][2])} deg in {by_output[o][1]}" for o in order)
         sentences.append("From the paper model to JSBSim (the same derivatives, exact kinematics) no peak error "
-                         "changes by 1e-9 deg or more: " + ", ".join(f"{_output_name(o)} {fmt(by_output[o][2])} deg in {by_output[o][1]}"
-                                                 for o in order) + " on both.")
-        order = []
-    for k, o in enumerate(order):
-        _, case, a, b = by_output[o]
-        shown_a, shown_b, change = _pair(a, b)
-        if k == 0:
-            sentences.append(f"From the paper model to JSBSim (the same derivatives, exact kinematics) the peak of "
-                             f"{_output_name(o)} changes most: in {case} from {shown_a} deg on the paper model to "
-                             f"{shown_b} deg on JSBSim.")
-        else:
-            sentences.append(f"The peak of {_output_name(o)} changes by at most {change} deg: in {case} from "
-                             f"{shown_a} deg on the paper model to {shown_b} deg on JSBSim.")
+                         f"changes by 1e-9 deg or more: {common} on both.")
+    else:
+        for k, o in enumerate(order):
+            _, case, a, b = by_output[o]
+            shown_a, shown_b, change = _pair(a, b)
+            if k == 0:
+                sentences.append(f"From the paper model to JSBSim (the same derivatives, exact kinematics) the peak "
+                                 f"of {_output_name(o)} changes most: in {case} from {shown_a} deg on the paper model "
+                                 f"to {shown_b} deg on JSBSim.")
+            else:
+                sentences.append(f"The peak of {_output_name(o)} changes by at most {change} deg: in {case} from "
+                                 f"{shown_a} deg on the paper model to {shown_b} deg on JSBSim.")
     text = [" ".join(sentences)]
     changes = []
     for c in both:

@@ -116,11 +116,10 @@ class RunResult:
     def plot(self, path: str | Path | None = None, title: str | None = None):
         """The panels of the paper's Fig. 2: saved to `path` (.png, .pdf or .svg) if given, else returned as the
         figure; ValueError for another suffix (before anything is drawn)."""
-        from ..report.figures import FIGURE_SUFFIXES, plot_history
+        from ..report.figures import plot_history
+        from ..report.style import figure_path
 
-        if path is not None and Path(path).suffix.lower() not in FIGURE_SUFFIXES:
-            raise ValueError(f"plot: {str(path)[:200]!r}: the figure must end in {', '.join(FIGURE_SUFFIXES)}")
-        return plot_history([self], path=path, title=title or self.label)
+        return plot_history([self], path=None if path is None else figure_path(path, "plot"), title=title or self.label)
 
     def save(self, out_dir: str | Path, figure: bool = True, history_every: int = 1, history_format: str = "csv",
              folder: str | None = None) -> Path:

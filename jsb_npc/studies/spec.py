@@ -453,20 +453,19 @@ def _refuse_repeated_runs(plan: Plan, grid: Mapping[str, tuple]) -> None:
     the study would store one row for both and never be complete."""
     if len(set(plan.ids)) == len(plan.ids):
         return
+
+    def where(i: int) -> str:
+        g = int(plan.grid_point[i])
+        shown = ", ".join(f"{k}={column_value(v)}" for k, v in _point_values(grid, g).items())[:200]
+        return f"grid point {g}" + (f" ({shown})" if shown else "") + f" sample {int(plan.sample[i])}"
+
     first: dict[str, int] = {}
     for index, run in enumerate(plan.ids):
-        if run not in first:
-            first[run] = index
-            continue
-
-        def where(i: int) -> str:
-            g = int(plan.grid_point[i])
-            shown = ", ".join(f"{k}={column_value(v)}" for k, v in _point_values(grid, g).items())[:200]
-            return f"grid point {g}" + (f" ({shown})" if shown else "") + f" sample {int(plan.sample[i])}"
-
-        raise StudyError(f"study: {where(first[run])} and {where(index)} are one run (the same scenario): every run must "
-                         "differ (levels written alike, such as 10 and 10.0; a key that replaces another, such as "
-                         "controller.q over controller.q0; samples that draw nothing, under a grid axis over seed)")
+        if first.setdefault(run, index) != index:
+            raise StudyError(f"study: {where(first[run])} and {where(index)} are one run (the same scenario): every "
+                             "run must differ (levels written alike, such as 10 and 10.0; a key that replaces "
+                             "another, such as controller.q over controller.q0; samples that draw nothing, under a "
+                             "grid axis over seed)")
 
 
 def _pareto(value: Any, outputs: Sequence[str]) -> tuple[str, ...]:

@@ -188,6 +188,18 @@ def _plan_path(study_dir: str | Path) -> Path:
     return path
 
 
+def _plan_columns(study_dir: str | Path, columns: Sequence[str]):
+    """`columns` of the study's plan as a pyarrow Table; UserError in one line where the plan is missing or
+    unreadable."""
+    import pyarrow.parquet as pq
+
+    path = _plan_path(study_dir)
+    try:
+        return pq.read_table(path, columns=list(columns))
+    except (OSError, ValueError, KeyError) as exc:
+        raise UserError(f"{path}: not a readable plan ({type(exc).__name__})") from None
+
+
 def read_plan(study_dir: str | Path) -> pd.DataFrame:
     """The plan of the study in `study_dir` as a DataFrame (one row per run)."""
     path = _plan_path(study_dir)
@@ -222,13 +234,12 @@ def study_scenario(study_dir: str | Path, run_id: str):
     UserError in one line naming the id if the study has no such run."""
     import pyarrow as pa
     import pyarrow.compute as pc
-    import pyarrow.parquet as pq
 
     from .plan import run_id as content_id
 
     study = plan_study(study_dir)
     shown = str(run_id)[:80]
-    table = pq.read_table(Path(study_dir) / PLAN_FILE, columns=["id", "grid_point", "sample"])
+    table = _plan_columns(study_dir, ["id", "grid_point", "sample"])
     index = pc.index(table["id"], pa.scalar(run_id, type=pa.string())).as_py() if isinstance(run_id, str) else -1
     if index < 0 and study.search is not None and isinstance(run_id, str):  # a search run: not planned, stored
         row = _stored_row(study_dir, run_id)
@@ -278,14 +289,7 @@ def load_study(study_dir: str | Path) -> StudyTable:
         raise UserError(f"{str(study_dir)[:200]}: not a study folder (no {RUNS_DIR}/ or {PLAN_FILE} in it)")
     table = read_rows(study_dir)
     if (study_dir / PLAN_FILE).is_file() and len(table):
-        import pyarrow.parquet as pq
-
-        path = _plan_path(study_dir)
-        try:
-            planned = set(pq.read_table(path, columns=["id"]).column("id").to_pylist())
-        except (OSError, ValueError, KeyError) as exc:
-            raise UserError(f"{path}: not a readable plan ({type(exc).__name__})") from None
-        mine = table["id"].isin(planned)
+        mine = table["id"].isin(set(_plan_columns(study_dir, ["id"]).column("id").to_pylist()))
         if "origin" in table:
             mine |= table["origin"].eq("search")
         table = table[mine]

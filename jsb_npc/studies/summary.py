@@ -280,7 +280,8 @@ class _Figure(NamedTuple):
     image: Image
 
 
-def _pareto_blocks(study: Study, table: pd.DataFrame, figures: Path, figure: Callable[[Callable, Image], _Figure]) -> list:
+def _pareto_blocks(study: Study, table: pd.DataFrame, figures: Path,
+                   figure: Callable[[Callable, Image], _Figure]) -> list:
     """The trade of the study's `pareto` pair: a figure (every run, its front joined) and a table by x."""
     x_name, y_name = study.pareto
     x, y = metric_values(study, table, x_name), metric_values(study, table, y_name)
