@@ -125,12 +125,11 @@ def test_the_refined_disk_margins_are_the_whole_grids_on_the_reports_loops():
     """The report's disk margins come from a fourth of the grid's frequency responses, refined at the lowest dips
     (`_smallest_disk_margins`): on each of the report's 40 loops (4 laws, 10 breaks, A1.2 at trim) they equal
     control.disk_margins over the whole grid, bit for bit; and on a loop whose dip lies between coarse points."""
-    from jsb_npc.report.laws import REPORT_OMEGA, law_levels
+    from jsb_npc.report.laws import REPORT_OMEGA, law_levels, law_scenario
 
     loops = []
     for keys in law_levels().values():
-        result = scenario_margins(resolve_scenario("A1.2", [f"{k}={v!r}" if isinstance(v, str) else f"{k}={v}"
-                                                            for k, v in keys.items()]), omega=REPORT_OMEGA)
+        result = scenario_margins(law_scenario("A1.2", keys), omega=REPORT_OMEGA)
         loops += [L for loop in result.loops.values() for L in loop.broken_loops().values()]
     assert len(loops) == 40
     for L in loops:

@@ -16,7 +16,7 @@ from .document import Block, Heading, Image, Paragraph, Table, literal
 from .numbers import fmt
 from .style import plt, save_figure
 
-__all__ = ["law_levels", "laws_blocks", "margin_rows", "COMPARISON_STUDIES"]
+__all__ = ["law_levels", "law_scenario", "laws_blocks", "margin_rows", "COMPARISON_STUDIES"]
 
 #: the report's frequency grid of the disk margins (rad/s): a fifth of `jsb-npc margins`' points, 2 % apart (the
 #: 40 loops' frequency responses on it are most of the section's cost)
@@ -30,15 +30,20 @@ def law_levels() -> dict[str, dict[str, object]]:
     return dict(read_toml(files("jsb_npc.studies.shipped") / "laws.toml")["grid"]["law"])
 
 
+def law_scenario(case: str, keys: dict[str, object]):
+    """Shipped `case` with a law's keys (one of law_levels()) set."""
+    from ..scenario.shipped import load_case
+
+    return load_case(case).with_overrides([f"{k}={v!r}" if isinstance(v, str) else f"{k}={v}" for k, v in keys.items()])
+
+
 def margin_rows(case: str) -> list[list[str]]:
     """Per law: its smallest margins on `case` at trim (paper model), or why there are none."""
     from ..analysis.margins import requirement_holds, scenario_margins, smallest_margins
-    from ..scenario.shipped import load_case
 
     rows = []
     for name, keys in law_levels().items():
-        scenario = load_case(case).with_overrides([f"{k}={v!r}" if isinstance(v, str) else f"{k}={v}"
-                                                   for k, v in keys.items()])
+        scenario = law_scenario(case, keys)
         try:
             result = scenario_margins(scenario, omega=REPORT_OMEGA)
         except UserError as exc:
