@@ -7,6 +7,7 @@ import io
 import math
 from pathlib import Path
 import control as ct
+from matplotlib.ticker import LogLocator
 import numpy as np
 import pandas as pd
 
@@ -96,6 +97,7 @@ def plot_bode(loops: dict, title: str, path: Path) -> Path:
     rows = math.ceil(n / cols)
     fig, axes = plt.subplots(2 * rows, cols, figsize=(12.0, 4.4 * rows + 0.6), squeeze=False, sharex=True)
     fig.suptitle(title, fontsize=10)
+    axes[0, 0].xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))  # shared by every panel
     for index, (name, L) in enumerate(loops.items()):
         top, bottom = axes[2 * (index // cols), index % cols], axes[2 * (index // cols) + 1, index % cols]
         gain, phase = _frequency_response(L, _OMEGA)
@@ -115,7 +117,9 @@ def plot_bode(loops: dict, title: str, path: Path) -> Path:
         top.set_title(name, fontsize=9)
         top.set_ylabel("gain (dB)", fontsize=8)
         bottom.set_ylabel("phase (deg)", fontsize=8)
-        bottom.set_xlabel("frequency (rad/s)", fontsize=8)
+        if index + cols >= n:  # no panel below: the frequency axis is read here
+            bottom.set_xlabel("frequency (rad/s)", fontsize=8)
+            bottom.tick_params(labelbottom=True)
         for ax in (top, bottom):
             ax.grid(True, lw=0.3, alpha=0.5)
             ax.tick_params(labelsize=7)
