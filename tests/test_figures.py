@@ -135,7 +135,7 @@ def test_error_figure_columns_per_scale(runs):
 
 
 @pytest.mark.slow
-def test_a_kept_figure_draws_the_same_image_as_a_new_one(runs, tmp_path):
+def test_a_kept_figure_draws_the_same_image_as_a_new_one(runs, tmp_path, monkeypatch):
     """A saved figure is drawn into the one kept from the figure before it (reproduce: one per layout and worker),
     whatever that one showed: other runs, other panels split for a plant's own scale, other outputs (R1's alpha),
     signals without a finite value.
@@ -146,7 +146,6 @@ def test_a_kept_figure_draws_the_same_image_as_a_new_one(runs, tmp_path):
     no_data = dataclasses.replace(runs["a11"], data=data)  # panels with no finite value: matplotlib keeps the view
     sets = {"three plants, split": [runs["paper"], runs["jsbsim"], runs["full"]], "two runs": [runs["a11"], runs["paper"]],
             "R1": [r1], "split errors only": [runs["paper"], runs["full"]], "NaN signals": [no_data]}
-    order = list(sets) + list(sets)[::-1]
 
     def image(name: str, kind: str) -> bytes:
         path = tmp_path / f"{kind}.png"
@@ -154,20 +153,25 @@ def test_a_kept_figure_draws_the_same_image_as_a_new_one(runs, tmp_path):
         return path.read_bytes()
 
     fresh = {}
-    for name in sets:  # each set drawn into a new figure
+    for name in sets:  # each set drawn into new figures (the two kinds never share one)
+        kept_figures.clear()
         for kind in ("history", "errors"):
-            kept_figures.clear()
             fresh[name, kind] = image(name, kind)
     assert len(set(fresh.values())) == len(sets) * 2  # the sets do draw different images
-    kept_figures.clear()
-    reused = {(i, name, kind): image(name, kind) for i, name in enumerate(order) for kind in ("history", "errors")}
-    assert [img == fresh[name, kind] for (_, name, kind), img in reused.items()] == [True] * len(reused)
-    new = [fresh[name, kind] for name in order for kind in ("history", "errors")]
+    # the last set's figures are kept: each set is drawn into the one before it, the first into the last's, which
+    # goes from unsplit to split panels, split to unsplit (and back), alpha to theta and NaN to finite
+    taken = []
+    take = kept_figures.take
+    monkeypatch.setattr(kept_figures, "take", lambda key: taken.append(take(key)) or taken[-1])
+    reused = {name_kind: image(*name_kind) for name_kind in fresh}
+    # every draw but one had a kept figure to draw into: the first set's errors have two columns, the last's one
+    assert sum(t is not None for t in taken) == len(taken) - 1
+    assert [img == fresh[name_kind] for name_kind, img in reused.items()] == [True] * len(reused)
     with plt.rc_context({"xtick.major.size": 9.0, "ytick.major.width": 2.0}):  # a figure kept under other settings
         plot_history(sets["R1"], tmp_path / "other.png", title="R1")  # is not drawn into
         kept_figures.clear()
         plot_history(sets["R1"], tmp_path / "new.png", title="R1")
-    assert (tmp_path / "other.png").read_bytes() == (tmp_path / "new.png").read_bytes() != new[order.index("R1") * 2]
+    assert (tmp_path / "other.png").read_bytes() == (tmp_path / "new.png").read_bytes() != fresh["R1", "history"]
     kept_figures.clear()
 
 
