@@ -33,7 +33,7 @@ examples:
   jsb-npc cases                                   list the shipped paper cases
   jsb-npc run A1.2 --plant jsbsim                 one case on JSBSim -> results/A1.2-jsbsim/
   jsb-npc run my.toml --set controller.q0=10      your own scenario file, one key changed
-  jsb-npc margins A1.2 --law decoupling --at 2    loop-at-a-time margins at trim and t = 2 s -> results/A1.2-margins/
+  jsb-npc margins A1.2 --law decoupling --at 2    margins at trim and t = 2 s -> results/A1.2-paper-<hash>-margins/
   jsb-npc reproduce                               every case on every plant -> results/report.html
   jsb-npc reproduce --cases A1.2 --plants paper,jsbsim --jobs 2
   jsb-npc robustness --quick                      a subset of 8 runs of the speed-robustness grid
@@ -129,13 +129,18 @@ def _study_run(args: argparse.Namespace):
 def _cmd_margins(args: argparse.Namespace) -> int:
     from .analysis.margins import scenario_margins
     from .report.margins import summary_line, write_margins
-    from .runs.output import check_output_dir
+    from .runs.output import check_output_dir, check_run_folder, run_folder_name
 
     overrides = list(args.set or ()) + ([f'controller.law="{args.law}"'] if args.law else [])
-    scenario = resolve_scenario(args.case, overrides, args.plant)
+    base = load_case(args.case)
+    scenario = resolve_scenario(base, overrides, args.plant)
     check_output_dir(args.out)
+    # beside the runs' folders and named as they are: another law, plant or setting never replaces these margins
+    folder = run_folder_name(args.out, scenario.to_dict(), resolve_scenario(base, (), args.plant).to_dict(),
+                             suffix="-margins")
+    check_run_folder(Path(args.out) / folder)
     result = scenario_margins(scenario, (None, *(args.at or ())))
-    print(summary_line(result, write_margins(result, args.out)))
+    print(summary_line(result, write_margins(result, scenario, Path(args.out) / folder)))
     return 0
 
 
@@ -340,10 +345,11 @@ def _parser() -> argparse.ArgumentParser:
                                      "as a delay of half its period, and the plant; JSBSim plants by finite differences "
                                      "of one plant step) at the trim and at frozen points T of the case's run, break it "
                                      "at each actuator input and each sensor output in turn (the other loops closed) "
-                                     "and write OUT/<name>-margins/: margins.csv (gain margins down and up in dB, inf "
-                                     "where none, phase margin, crossover, delay margin, disk margins), margins.md, a "
-                                     "self-contained margins.html and Nichols and Bode figures with the MIL-F-9490D "
-                                     "6 dB / 45 deg requirement. Exit 0 once written.")
+                                     "and write OUT/<name>-<plant>-margins/ (-<hash>-margins/ for another law or "
+                                     "setting than the case's, as a run folder): margins.csv (gain margins down and up "
+                                     "in dB, inf where none, phase margin, crossover, delay margin, disk margins), "
+                                     "margins.md, a self-contained margins.html, Nichols and Bode figures with the "
+                                     "MIL-F-9490D 6 dB / 45 deg requirement and scenario.toml. Exit 0 once written.")
     mar.add_argument("case", metavar="CASE_OR_FILE",
                      help=f"a shipped case ({', '.join(REPRODUCED_CASES)}) or the path of a scenario TOML file")
     mar.add_argument("--plant", choices=PLANT_MODELS, help="override plant.model")
@@ -352,7 +358,7 @@ def _parser() -> argparse.ArgumentParser:
                      help="also at these times (s) of the case's run, the command frozen there (repeatable)")
     mar.add_argument("--set", action="append", metavar="KEY=VALUE",
                      help="override a scenario key, value in TOML (repeatable), e.g. controller.q0=10")
-    mar.add_argument("--out", default="results", help="output folder (default ./results); writes OUT/<name>-margins/")
+    mar.add_argument("--out", default="results", help="output folder (default ./results); writes OUT/<name>-<plant>[-<hash>]-margins/")
     mar.set_defaults(func=_cmd_margins)
 
     cmp_ = sub.add_parser("compare", help="overlay saved runs (no re-simulation)",

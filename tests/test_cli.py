@@ -320,7 +320,7 @@ def test_the_readme_commands_run_as_written(tmp_path, monkeypatch, capsys):
     assert (tmp_path / "results" / "A1.2-paper").is_dir() and (tmp_path / "results" / "A1.2-jsbsim").is_dir()
     assert (tmp_path / "cmp.png").is_file() and (tmp_path / "results" / "A1.2-jsbsim" / "export.parquet").is_file()
     assert list((tmp_path / "results").glob("A1.2-jsbsim-full-*"))  # the variant, beside the others
-    assert (tmp_path / "results" / "A1.2-margins" / "margins.csv").is_file()
+    assert (tmp_path / "results" / "A1.2-paper-margins" / "margins.csv").is_file()
     capsys.readouterr()
 
 

@@ -5,6 +5,8 @@ NDI margins beside the closed form, and the command's files and errors."""
 from __future__ import annotations
 
 import math
+import re
+from pathlib import Path
 
 import control as ct
 import numpy as np
@@ -16,6 +18,8 @@ from jsb_npc.analysis.margins import (MARGIN_COLUMNS, _smallest_disk_margins, do
 from jsb_npc.cli import main, resolve_scenario
 from jsb_npc.control.law import ControllerSettings, PredictiveController
 from jsb_npc.report.margins import summary_line
+from jsb_npc.runs.output import run_folder_name
+from jsb_npc.scenario import load_case, load_scenario
 
 K1, K0, H = 10.0, 5.0, 0.1
 
@@ -166,8 +170,13 @@ def test_paper_model_margins_ndi_beside_the_closed_form_and_r_to_zero():
 def test_margins_command_writes_the_csv_and_figures(tmp_path, capsys):
     """Its files and figures; a rerun at other operating points replaces the figures of the old ones (their names
     differ) and keeps a file of the user's."""
-    folder = tmp_path / "A1.2-margins"
     assert main(["margins", "A1.2", "--law", "decoupling", "--at", "1", "--out", str(tmp_path)]) == 0
+    folder = Path(capsys.readouterr().out.strip().rsplit("; wrote ", 1)[1])
+    # named as a run of that scenario would be: another law's (or plant's) margins never replace these
+    assert folder.parent == tmp_path and re.fullmatch(r"A1\.2-paper-[0-9a-f]{8}-margins", folder.name)
+    saved = load_scenario(folder / "scenario.toml")
+    assert saved.controller.law == "decoupling" and saved == load_case("A1.2").with_overrides(['controller.law="decoupling"'])
+    assert run_folder_name(tmp_path, load_case("A1.2").to_dict(), suffix="-margins") == "A1.2-paper-margins"
     assert {p.name for p in folder.glob("*.png")} == {"nichols-trim.png", "bode-trim.png", "nichols-t1s.png",
                                                       "bode-t1s.png"}
     (folder / "notes.txt").write_text("mine")
@@ -207,7 +216,7 @@ def test_margins_command_bad_input_is_one_line(tmp_path, capsys, argv, says):
     assert _exit_code(argv + ["--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
     assert says in err and "\n" not in err and err.startswith("jsb-npc: error:")
-    assert not (tmp_path / "A1.2-margins").exists()
+    assert not list(tmp_path.iterdir())
 
 
 def _margins(law: str, *overrides: str, plant: str = "paper"):

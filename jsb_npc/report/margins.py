@@ -1,11 +1,14 @@
-"""The margins folder of `jsb-npc margins`: margins.csv, margins.md, a self-contained margins.html, and per
-operating point a Nichols and a Bode figure with a panel per broken loop and the MIL-F-9490D requirement drawn."""
+"""The margins folder of `jsb-npc margins`: margins.csv, margins.md, a self-contained margins.html, the resolved
+scenario.toml, and per operating point a Nichols and a Bode figure with a panel per broken loop and the MIL-F-9490D
+requirement drawn."""
 
 from __future__ import annotations
 
 import io
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
+
 import control as ct
 from matplotlib.ticker import LogLocator
 import numpy as np
@@ -14,15 +17,19 @@ import pandas as pd
 from ..analysis.margins import (MARGIN_COLUMNS, REQUIRED_GAIN_DB, REQUIRED_PHASE_DEG, MarginsResult, requirement_holds,
                                 smallest_margins)
 from ..atomic import atomic_directory
+from ..toml_io import dumps_toml
 from .document import Block, Bullets, Heading, Image, Paragraph, Table, to_html, to_markdown
 from .numbers import fmt
 from .style import plt, save_figure
+
+if TYPE_CHECKING:
+    from ..scenario.schema import Scenario
 
 __all__ = ["write_margins", "summary_line", "plot_nichols", "plot_bode", "MARGIN_FILES"]
 
 #: the files the margins folder is written with, its figures among them (one pair per operating point: a rerun at
 #: other points drops the old ones; any other file in the folder is the user's and is kept)
-MARGIN_FILES = ("margins.csv", "margins.md", "margins.html", "nichols-*.png", "bode-*.png")
+MARGIN_FILES = ("margins.csv", "margins.md", "margins.html", "scenario.toml", "nichols-*.png", "bode-*.png")
 _REQUIREMENT = dict(color="#d62728", lw=2.0, zorder=6)
 #: the figures' frequency grid (rad/s)
 _OMEGA = np.logspace(-2, 3, 800)
@@ -164,16 +171,19 @@ def _blocks(result: MarginsResult, figures: dict[float, tuple[str, str]]) -> lis
     return blocks
 
 
-def write_margins(result: MarginsResult, out_dir: str | Path) -> Path:
-    """Write OUT/<name>-margins/ (margins.csv, .md, .html, the figures); returns the folder."""
-    target = Path(out_dir) / f"{result.name}-margins"
+def write_margins(result: MarginsResult, scenario: Scenario, target: str | Path) -> Path:
+    """Write the folder `target` (margins.csv, .md, .html, the figures, and scenario.toml: `scenario`, the
+    resolved scenario whose margins `result` holds); returns it."""
+    target = Path(target)
     frame = pd.DataFrame(result.rows, columns=MARGIN_COLUMNS)
     with atomic_directory(target, owned=MARGIN_FILES) as folder:
+        (folder / "scenario.toml").write_text(dumps_toml(scenario.to_dict(), header=f"Resolved scenario of the "
+                                                        f"margins of {result.name}: jsb-npc margins on this file"))
         figures = {}
         for label, loop in result.loops.items():
             tag = label.replace("t = ", "t").replace(" s", "s")
             loops = loop.broken_loops()
-            title = f"{result.name} ({result.notes.get('law', '')}), {label}"
+            title = f"{result.name} on {scenario.plant.model} ({result.notes.get('law', '')}), {label}"
             figures[label] = (plot_nichols(loops, title, folder / f"nichols-{tag}.png").name,
                               plot_bode(loops, title, folder / f"bode-{tag}.png").name)
         buffer = io.StringIO()

@@ -91,11 +91,12 @@ def _normalised(scenario: Mapping) -> dict:
     return tomllib.loads(dumps_toml(dict(scenario)))
 
 
-def run_folder_name(out_dir: str | Path, scenario: Mapping, base: Mapping | None = None) -> str:
-    """The folder in `out_dir` of a run of `scenario` (a resolved scenario's dict): `<name>-<model>` where it is
-    `base` (what it was made from, on its plant; by default the shipped case of its name, where there is one) or
-    where that folder already holds this same scenario; `<name>-<model>-<hash>` otherwise, so that a variant never
-    replaces another run's folder (a changed weight, another file of the same name)."""
+def run_folder_name(out_dir: str | Path, scenario: Mapping, base: Mapping | None = None, suffix: str = "") -> str:
+    """The folder in `out_dir` of a run of `scenario` (a resolved scenario's dict): `<name>-<model><suffix>` where
+    it is `base` (what it was made from, on its plant; by default the shipped case of its name, where there is one)
+    or where that folder already holds this same scenario; `<name>-<model>-<hash><suffix>` otherwise, so that a
+    variant never replaces another run's folder (a changed weight, another file of the same name). `suffix`:
+    '-margins' for the margins of `jsb-npc margins`."""
     plain = run_directory_name(scenario["name"], scenario["plant"]["model"])
     mine = _normalised(scenario)
     if base is None:
@@ -103,11 +104,11 @@ def run_folder_name(out_dir: str | Path, scenario: Mapping, base: Mapping | None
 
         if scenario["name"] in case_names():
             base = load_case(scenario["name"]).for_plant(scenario["plant"]["model"]).to_dict()
-    path = Path(out_dir) / plain / "scenario.toml"
+    path = Path(out_dir) / f"{plain}{suffix}" / "scenario.toml"
     try:
         saved = tomllib.loads(path.read_text()) if path.stat().st_size < 2**20 else {}
     except (OSError, ValueError):
         saved = None  # no run there (or not one of ours)
     if saved == mine or (saved is None and (base is None or _normalised(base) == mine)):
-        return plain
-    return f"{plain}-{hashlib.sha256(dumps_toml(dict(scenario)).encode()).hexdigest()[:8]}"
+        return f"{plain}{suffix}"
+    return f"{plain}-{hashlib.sha256(dumps_toml(dict(scenario)).encode()).hexdigest()[:8]}{suffix}"
