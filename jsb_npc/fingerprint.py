@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import hashlib
 from functools import cache
-from importlib.resources import files
 from pathlib import Path
+
+from .aircraft.data import aircraft_models_root
 
 __all__ = ["code_fingerprint"]
 
@@ -14,10 +15,10 @@ __all__ = ["code_fingerprint"]
 def code_fingerprint() -> str:
     """sha256 of the package's Python sources and its aircraft data (what a stored result depends on), 16 hex
     digits. The aircraft data are read where importlib finds them (inside the wheel, or the checkout's
-    aircraft_models/ in an editable install)."""
+    aircraft_models/ in an editable install or a checkout)."""
     digest = hashlib.sha256()
     roots = [Path(__file__).resolve().parent]
-    data = files("jsb_npc.aircraft_models")
+    data = aircraft_models_root()
     if isinstance(data, Path) and data.resolve() not in [r / "aircraft_models" for r in roots]:
         roots.append(data.resolve())
     for root in roots:

@@ -4,6 +4,8 @@ the package, and every public module declares what it exports."""
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from importlib.resources import files
 from pathlib import Path
 
@@ -121,6 +123,19 @@ def test_the_aircraft_data_and_cases_ship_inside_the_package():
         assert data.joinpath(aircraft, f"{aircraft}.xml").is_file()
     shipped = sorted(p.name for p in files("jsb_npc.scenario").joinpath("cases").iterdir() if p.name.endswith(".toml"))
     assert len(shipped) == 10 and "Z1.toml" in shipped  # the 8 paper cases, F16.1 and the theory case Z1
+
+
+def test_the_checkouts_own_package_finds_the_aircraft_data(tmp_path):
+    """`python -m jsb_npc` in a source checkout imports its jsb_npc/, which holds no aircraft_models package (the
+    wheel maps the top-level folder into it): the checkout's folder is used, not a ModuleNotFoundError."""
+    checkout = Path(__file__).resolve().parents[1]
+    code = ("import sys; sys.meta_path = [f for f in sys.meta_path if 'editable' not in repr(f)]; "  # no editable finder
+            f"sys.path.insert(0, {str(checkout)!r}); import jsb_npc.fingerprint as f, jsb_npc.aircraft.data as d; "
+            "print(f.__file__, d.aircraft_models_dir(), f.code_fingerprint())")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    assert done.returncode == 0, done.stderr
+    module, data, _ = done.stdout.split()
+    assert Path(module).parent == checkout / "jsb_npc" and Path(data) == checkout / "aircraft_models"
 
 
 @pytest.mark.slow
