@@ -4,6 +4,8 @@ them in every format and read the exports back."""
 from __future__ import annotations
 
 import dataclasses
+import json
+import math
 
 import numpy as np
 import pandas as pd
@@ -202,3 +204,29 @@ def test_no_negative_zero_at_the_users_edge(flown):
     values = frame.to_numpy(dtype=float)
     assert not np.any((values == 0) & np.signbit(values))
     assert "-0.0," not in frame.to_csv(index=False)
+
+
+def _strict(text: str):
+    """json.loads refusing NaN and Infinity, as RFC 8259 and every parser outside Python do."""
+    def refuse(constant):
+        raise ValueError(f"not JSON: {constant}")
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_run_files_and_exports_are_strict_json_and_nan_reads_back_as_nan(tmp_path):
+    result = run_scenario(load_case("A1.2").with_overrides(["duration_s=0.4"]))  # too short for e_max from 1 s
+    assert all(math.isnan(v) for v in result.metrics["e_max_from_1s_deg"].values())
+    folder = result.save(tmp_path, figure=False)
+    metrics = _strict((folder / "metrics.json").read_text())
+    assert metrics["e_max_from_1s_deg"] == {o: None for o in result.output_names}
+    _strict((folder / "meta.json").read_text())
+    back = load_run(folder)
+    assert all(math.isnan(v) for v in back.metrics["e_max_from_1s_deg"].values())
+    assert back.metrics["e_max_deg"] == result.metrics["e_max_deg"]
+    data = back.data.copy()
+    data[3:, back.columns.index("phi_err")] = np.nan  # a signal with no value from row 3 on
+    path = export_run(dataclasses.replace(back, data=data), "json", tmp_path / "x.json")
+    doc = _strict(path.read_text())
+    assert doc["data"]["phi_err_deg"][3:] == [None] * (len(data) - 3)
+    frame, _ = read_export(path)
+    assert frame["phi_err_deg"].isna().sum() == len(data) - 3 and frame["phi_err_deg"][:3].notna().all()

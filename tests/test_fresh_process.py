@@ -57,4 +57,5 @@ def test_reproduce_folders_and_study_scenarios_rerun_bit_for_bit_in_a_fresh_proc
         for output, value in metrics["e_max_deg"].items():
             assert row[f"e_max_{output}_deg"] == value, (run_id, output)
         for control, value in metrics["u_max_deg"].items():
-            assert row[f"u_max_{control}_deg"] == value or math.isnan(value), (run_id, control)
+            assert row[f"u_max_{control}_deg"] == value or value is None and math.isnan(row[f"u_max_{control}_deg"]), \
+                (run_id, control)  # NaN is null in the file

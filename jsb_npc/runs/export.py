@@ -12,6 +12,7 @@ import pandas as pd
 
 from ..atomic import write_bytes_atomic, write_text_atomic
 from ..errors import UserError
+from ..json_io import dumps_json
 from .output import EXPORT_FORMATS, EXPORT_LAYOUTS, HISTORY_FILES
 from .result import RunResult
 
@@ -72,19 +73,19 @@ def export_run(run: RunResult, fmt: str, out: str | Path | None = None, layout: 
     meta = _metadata(run, layout)
     if fmt == "csv":
         header = "".join(f"# {line}\n" for line in ("jsb-npc export: lines starting with # are metadata (JSON)",
-                                                     json.dumps(meta)))
+                                                     dumps_json(meta)))
         write_text_atomic(path, header + frame.to_csv(index=False))
     elif fmt == "parquet":
         pa = _pyarrow()
         table = pa.Table.from_pandas(frame, preserve_index=False)
-        table = table.replace_schema_metadata({**(table.schema.metadata or {}), b"jsb_npc": json.dumps(meta).encode()})
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}), b"jsb_npc": dumps_json(meta).encode()})
         buffer = io.BytesIO()
         pa.parquet.write_table(table, buffer)
         write_bytes_atomic(path, buffer.getvalue())
     elif fmt == "mat":
         from scipy.io import savemat
 
-        variables: dict[str, Any] = {"metadata_json": json.dumps(meta)}
+        variables: dict[str, Any] = {"metadata_json": dumps_json(meta)}
         if layout == "wide":
             variables.update({c: frame[c].to_numpy() for c in frame.columns})
             variables["columns"] = np.array(list(frame.columns), dtype=object)
@@ -99,7 +100,7 @@ def export_run(run: RunResult, fmt: str, out: str | Path | None = None, layout: 
         write_bytes_atomic(path, buffer.getvalue())
     else:
         data = {c: frame[c].tolist() for c in frame.columns}
-        write_text_atomic(path, json.dumps({"metadata": meta, "columns": list(frame.columns), "data": data}) + "\n")
+        write_text_atomic(path, dumps_json({"metadata": meta, "columns": list(frame.columns), "data": data}) + "\n")
     return path
 
 

@@ -11,13 +11,13 @@ Replacing a folder is one atomic step and keeps any file a user added to it.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import pandas as pd
 
 from ..atomic import atomic_directory
+from ..json_io import dumps_json
 from ..toml_io import dumps_toml
 from .columns import FLOWN_KEYS
 from .meta import run_metadata
@@ -78,9 +78,9 @@ def save_run(result: RunResult, out_dir: str | Path, figure: bool = True, folder
             history.to_parquet(tmp / HISTORY_FILES["parquet"], index=False)
         else:
             write_history_csv(history, tmp / HISTORY_FILE)
-        (tmp / "metrics.json").write_text(json.dumps(result.metrics, indent=2) + "\n")
+        (tmp / "metrics.json").write_text(dumps_json(result.metrics, indent=2) + "\n")
         (tmp / "scenario.toml").write_text(dumps_toml(result.scenario, header=f"Resolved scenario of run {result.name}"))
-        (tmp / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
+        (tmp / "meta.json").write_text(dumps_json(meta, indent=2) + "\n")
         if figure:
             result.plot(tmp / "history.png")
     return target

@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from ..atomic import is_temporary
+from ..json_io import null_as_nan
 from ..units import export_factor, internal_name
 from .columns import history_columns
 from .output import HISTORY_FILES, RunFolderError
@@ -52,10 +53,12 @@ def _size_checked(path: Path, limit: int) -> Path:
     return path
 
 
-def _read_json(path: Path) -> dict:
+def _read_json(path: Path, numbers: bool = False) -> dict:
+    """The JSON object in `path`; with `numbers` (every value a number or a string), each null as NaN."""
     _size_checked(path, MAX_SMALL_FILE)
     try:
         data = json.loads(path.read_text())
+        data = null_as_nan(data) if numbers else data
     except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise RunFolderError(f"{path}: not readable JSON ({type(exc).__name__})") from None
     if not isinstance(data, dict):
@@ -138,7 +141,7 @@ def load_run(path: str | Path) -> RunResult:
         if not (path / name).is_file():
             raise RunFolderError(f"{path}: no {name}; a run folder holds {' or '.join(HISTORY_FILES.values())}, "
                                  "metrics.json, scenario.toml and meta.json")
-    metrics = _read_json(path / "metrics.json")
+    metrics = _read_json(path / "metrics.json", numbers=True)  # a NaN metric is written as null
     meta = _read_json(path / "meta.json")
     scenario = _read_toml(path / "scenario.toml")
     steps, every = metrics.get("steps"), meta.get("history_every", 1)

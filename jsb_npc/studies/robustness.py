@@ -8,7 +8,6 @@ flown by the study engine (Dask); this module turns the study's table into the g
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -22,6 +21,7 @@ from importlib.resources import files
 from ..aircraft.airframe import default_actuators
 from ..atomic import atomic_directory
 from ..errors import UserError
+from ..json_io import dumps_json
 from ..report.document import Heading, Image, Paragraph, Table, to_html, to_markdown
 from ..report.numbers import fixed, fmt, no_negative_zero
 from ..report.study_figures import plot_speed_grid, plot_worst_case
@@ -254,6 +254,6 @@ def _write_tables(out: Path, table: pd.DataFrame, base: Scenario, worst: GridPoi
     plot_worst_case(worst_result, worst_title, paths["worst_figure"])
     paths["markdown"].write_text(to_markdown(blocks))
     paths["html"].write_text(to_html(blocks, out, f"Robustness to speed: {base.name}"))
-    (out / "robustness.json").write_text(json.dumps({"case": base.name, "runs": n_points, "wall_s": wall,
-                                                      "worst": asdict(worst), "findings": found}, indent=2) + "\n")
+    (out / "robustness.json").write_text(dumps_json({"case": base.name, "runs": n_points, "wall_s": wall,
+                                                     "worst": asdict(worst), "findings": found}, indent=2) + "\n")
     return paths
