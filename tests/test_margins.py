@@ -13,8 +13,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from jsb_npc.analysis.margins import (MARGIN_COLUMNS, _smallest_disk_margins, double_integrator_loop, loop_margins,
-                                      requirement_holds, scenario_margins)
+from jsb_npc.analysis.margins import (DEFAULT_OMEGA, MARGIN_COLUMNS, _smallest_disk_margins, double_integrator_loop,
+                                      loop_margins, requirement_holds, scenario_margins)
 from jsb_npc.cli import main, resolve_scenario
 from jsb_npc.control.law import ControllerSettings, PredictiveController
 from jsb_npc.report.margins import summary_line
@@ -144,6 +144,31 @@ def test_the_refined_disk_margins_are_the_whole_grids_on_the_reports_loops():
     resonant = ct.ss(ct.tf([0.3 * wn**2], [1.0, 0.04 * wn, wn**2]) * ct.tf([2.0, 1.0], [1.0, 0.0]))
     _, gain, phase = ct.disk_margins(resonant, REPORT_OMEGA)
     assert _smallest_disk_margins(resonant, REPORT_OMEGA) == (float(gain), float(phase))
+
+
+def test_the_deepest_of_four_dips_is_found_where_the_coarse_points_miss_its_bottom():
+    """A loop whose sensitivity S has four resonant peaks (zeta 0.016): three on coarse points of the 3000-point
+    grid, the deepest 2 points from the nearest ones, so that its coarse samples are higher than the other three
+    dips'. The refined margin must be the whole grid's (refining the three lowest coarse dips only gave 6.46 dB
+    where the grid gives 5.89 dB: a loop failing MIL-F-9490D's 6 dB read as passing)."""
+    s, zeta = ct.tf("s"), 0.016
+
+    def peak(w0: float):  # a band-pass of unit peak at w0
+        return 2 * zeta * w0 * s / (s**2 + 2 * zeta * w0 * s + w0**2)
+
+    def disk_alpha(S, w):  # the balanced disk margin's alpha: 1 / |S - 1/2|
+        return 1.0 / np.abs(S(1j * np.atleast_1d(w)) - 0.5)
+
+    W = DEFAULT_OMEGA
+    S = 1 + 1.03 * peak(W[1002])  # coarse points are every 4th: 1000 and 1004 sample the deepest dip's slopes
+    level = 0.5 * (disk_alpha(S, W[1002])[0] + disk_alpha(S, W[[1000, 1004]]).min())
+    for index in (200, 1600, 2400):  # three dips on coarse points, lower than the deepest one's coarse samples
+        S = S + (1 / level - 0.5) * peak(W[index])
+    L = ct.ss(ct.minreal((1 - S) / S, verbose=False))
+    assert np.all(np.real(ct.feedback(L, 1).poles()) < 0)
+    disk, gain, phase = ct.disk_margins(L, W, returnall=True)
+    assert int(np.argmin(disk)) in range(1001, 1004) and np.min(gain) < 6.0  # the deepest, between coarse points
+    assert _smallest_disk_margins(L, W) == (float(np.min(gain)), float(np.min(phase)))
 
 
 @pytest.mark.slow

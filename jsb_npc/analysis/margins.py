@@ -319,18 +319,17 @@ def loop_margins(L: ct.StateSpace, omega: np.ndarray = DEFAULT_OMEGA) -> LoopMar
                        math.radians(float(disk_deg)))
 
 
-#: the disk margins are taken on every COARSE_EVERY-th point of the grid first, then on every point beside the
-#: REFINED lowest dips of that coarse curve
+#: the disk margins are taken on every COARSE_EVERY-th point of the grid first, then on every point beside each
+#: dip (local minimum) of that coarse curve
 COARSE_EVERY = 4
-REFINED = 3
 
 
 def _smallest_disk_margins(L: ct.StateSpace, omega: np.ndarray) -> tuple[float, float]:
     """control.disk_margins' worst-case (gain dB, phase deg) of the SISO loop L over `omega`, from fewer frequency
-    responses: every COARSE_EVERY-th point, then every point of `omega` between the coarse neighbours of the
-    REFINED lowest local minima of the coarse disk margin. It is the whole grid's answer unless the grid's
-    smallest margin lies in a dip narrower than COARSE_EVERY points that is not among those minima (a fourth of
-    the frequency responses on the report's grid; tests/test_margins.py checks the report's loops)."""
+    responses: every COARSE_EVERY-th point, then every point of `omega` between the coarse neighbours of each
+    local minimum of the coarse disk margin. It is the whole grid's answer unless the grid's smallest margin lies
+    in a dip so narrow that no coarse point falls on its slopes (narrower than about COARSE_EVERY points; a
+    little over a fourth of the frequency responses; tests/test_margins.py checks the report's loops)."""
     n = len(omega)
     coarse = np.unique(np.r_[np.arange(0, n, COARSE_EVERY), n - 1])
     if len(coarse) < 3 or len(coarse) == n:
@@ -338,8 +337,7 @@ def _smallest_disk_margins(L: ct.StateSpace, omega: np.ndarray) -> tuple[float, 
         return float(gain), float(phase)
     disk, gain, phase = ct.disk_margins(L, omega[coarse], returnall=True)
     padded = np.r_[np.inf, disk, np.inf]
-    dips = np.flatnonzero((padded[1:-1] <= padded[:-2]) & (padded[1:-1] <= padded[2:]))
-    dips = dips[np.argsort(disk[dips], kind="stable")[:REFINED]]
+    dips = np.flatnonzero((padded[1:-1] <= padded[:-2]) & (padded[1:-1] <= padded[2:]) & np.isfinite(disk))
     near = np.unique(np.concatenate([np.arange(coarse[max(k - 1, 0)], coarse[min(k + 1, len(coarse) - 1)] + 1)
                                      for k in dips]))
     near = np.setdiff1d(near, coarse)
