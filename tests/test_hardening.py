@@ -34,8 +34,10 @@ def saved(tmp_path_factory):
 
 @pytest.mark.parametrize("make_out, words", [
     (lambda p: (p / "file").write_text("x") and p / "file", ["is a file, not a folder"]),
-    (lambda p: (p / "file").write_text("x") and p / "file" / "sub", ["cannot be written"]),
+    (lambda p: (p / "file").write_text("x") and p / "file" / "sub", ["/file' is a file, not a folder"]),
     (lambda p: p / ("x" * 300), ["cannot be written", "File name too long"]),
+    (lambda p: p / "new" / ("x" * 300), ["cannot be written", "File name too long"]),  # new/ made, then removed
+    (lambda p: (p / "dangling").symlink_to(p / "nowhere") or p / "dangling", ["is a broken symbolic link"]),
     (lambda p: "/proc/self/jsb-npc-test", ["cannot be written"]),
 ])
 @pytest.mark.parametrize("command", [["run", "A1.2", "--set", "duration_s=0.1"], ["reproduce", "--cases", "A1.2"],

@@ -42,26 +42,29 @@ def check_output_dir(path: str | Path, what: str = "--out") -> Path:
     """Create `path` if needed and prove it is a writable directory (before any run); RunFolderError otherwise."""
     path = Path(path)
     shown = str(path)[:200]
+    folder = path
     try:
-        missing = [p for p in (path, *path.parents) if not p.exists()][::-1]
-        path.mkdir(parents=True, exist_ok=True)
-        CREATED.extend(missing)
+        for folder in [p for p in (path, *path.parents) if not p.is_dir()][::-1]:  # outermost first
+            folder.mkdir()
+            CREATED.append(folder)  # each one made, so that a failure further in leaves none behind
         probe = path / f".jsb-npc-probe.{id(path)}.tmp"
         probe.write_bytes(b"")
         probe.unlink()
     except FileExistsError:
-        raise RunFolderError(f"{what} {shown!r} is a file, not a folder") from None
+        where = "" if folder == path else f": {str(folder)[:200]!r}"
+        kind = "a broken symbolic link" if folder.is_symlink() and not folder.exists() else "a file, not a folder"
+        raise RunFolderError(f"{what} {shown!r}{where} is {kind}") from None
     except OSError as exc:
         raise RunFolderError(f"{what} {shown!r} cannot be written: {exc.strerror or exc}") from None
     return path
 
 
-def check_run_folder(path: Path) -> None:
+def check_run_folder(path: Path, options: str = "--out or --name") -> None:
     """RunFolderError where something that is not a folder is in the way of the run folder `path` (a user's file
-    of that name: it would be moved aside, hidden, by the folder's atomic write)."""
+    of that name: it would be moved aside, hidden, by the folder's atomic write); the message offers `options`."""
     if path.exists() and not path.is_dir():
         raise RunFolderError(f"{str(path)[:200]!r} is a file, in the way of the run's folder; move it, or give another "
-                             "--out or --name")
+                             f"{options}")
 
 
 def remove_created_if_empty() -> None:
