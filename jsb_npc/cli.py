@@ -138,7 +138,7 @@ def _cmd_margins(args: argparse.Namespace) -> int:
     # beside the runs' folders and named as they are: another law, plant or setting never replaces these margins
     folder = run_folder_name(args.out, scenario.to_dict(), resolve_scenario(base, (), args.plant).to_dict(),
                              suffix="-margins")
-    check_run_folder(Path(args.out) / folder)
+    check_run_folder(Path(args.out) / folder, "--out")
     result = scenario_margins(scenario, (None, *(args.at or ())))
     print(summary_line(result, write_margins(result, scenario, Path(args.out) / folder)))
     return 0

@@ -85,6 +85,8 @@ def _not_a_flight_condition(tmp_path):
     (["reproduce", "--cases", ","], "--cases ',': give one name or more"),
     (["reproduce", "--jobs", "0"], "--jobs 0: expected a whole number"),
     (["reproduce", "--figure-formats", "png,gif"], "unknown gif; allowed: svg, pdf (png is always written)"),
+    (["reproduce", "--cases", "A1.1,A1.2", "--plants", "paper", "--set", "name=foo"], "two runs would write"),
+    (["reproduce", "--cases", "my.toml"], "--cases: my.toml is not a shipped case; allowed: A1.1,"),
 ])
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, args, words):
     args = [a.replace("EVIL", _not_a_flight_condition(tmp_path)) for a in args]
@@ -196,6 +198,31 @@ def test_a_variant_gets_its_own_folder_and_user_files_survive_a_rerun(tmp_path, 
     assert (nominal / "history.csv").read_bytes() != history
     assert (nominal / "my-notes.txt").read_text() == "mine" and (nominal / "export.mat").read_bytes() == b"user export"
     assert not [p for p in out.iterdir() if p.name.startswith(".")]
+
+
+def test_reproduce_refuses_a_file_in_the_way_of_a_run_folder_before_flying(tmp_path, capsys):
+    (tmp_path / "A1.2-paper").write_text("mine")
+    assert main(["reproduce", "--cases", "A1.2", "--plants", "paper", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "A1.2-paper' is a file, in the way of the run's folder" in err, err
+    assert [p.name for p in tmp_path.iterdir()] == ["A1.2-paper"]  # no figures/: refused before anything
+
+
+def test_reproduce_takes_a_case_named_in_any_case_once(tmp_path, monkeypatch):
+    """'a1.2,A1.2' on 'paper,paper' is A1.2 on paper, once, with its laws' margins (the section is A1.2's)."""
+    from jsb_npc.report import reproduce as module
+
+    class Planned(Exception):
+        pass
+
+    def planned(work, items, jobs, **kwargs):
+        raise Planned(items, work.keywords["plants"])
+
+    monkeypatch.setattr(module, "run_in_processes", planned)
+    with pytest.raises(Planned) as caught:
+        module.reproduce(tmp_path, plants=("paper", "paper"), cases=["a1.2", "A1.2"], verbose=False)
+    items, plants = caught.value.args
+    assert items == [("margins", "A1.2"), ("case", "A1.2")] and plants == ("paper",)
 
 
 @pytest.mark.slow

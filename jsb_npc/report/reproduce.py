@@ -14,11 +14,12 @@ from ..aircraft.flight_condition import DERIVATIVE_NAMES, load_flight_condition
 from ..atomic import write_text_atomic
 from ..errors import UserError
 from ..plants.options import PLANT_MODELS
-from ..runs.output import COMPACT_HISTORY_EVERY, check_history_options, run_directory_name
+from ..runs.output import COMPACT_HISTORY_EVERY, check_history_options, check_run_folder, run_directory_name
 from ..runs.metrics import TRANSIENT_S
 from ..runs.meta import run_metadata
 from ..scenario.schema import Scenario, TimingSpec
-from ..scenario.shipped import AIRCRAFT_CASES, REPRODUCED_CASES, THEORY_CASES, load_case
+from ..scenario.shipped import (AIRCRAFT_CASES, REPRODUCED_CASES, THEORY_CASES, case_names, load_case,
+                                shipped_case_name)
 from ..jit import cache_dir
 from ..sim.build import run_scenario
 from ..sim.warm import warm_up
@@ -30,7 +31,8 @@ from .certificate_figures import plot_certificate
 from .figures import plot_errors, plot_history
 from .laws import laws_blocks, margin_rows
 from .numbers import fixed, fmt
-from .zero_dynamics import ZERO_DYNAMICS_PLANTS, plot_zero_dynamics, zero_dynamics_blocks, zero_dynamics_runs
+from .zero_dynamics import (PLAIN_SUFFIX, ZERO_DYNAMICS_PLANTS, plot_zero_dynamics, zero_dynamics_blocks,
+                            zero_dynamics_runs)
 from .summary import PRINTED, SYMBOL, CaseRuns, case_table, figure_plant_names, overview_table, summary_sentences
 
 __all__ = ["reproduce", "off_nominal", "CERTIFIED_PLANTS", "DEFAULT_PLANTS", "RECONSTRUCTION_NOTE", "HISTORY_EVERY", "HISTORY_FORMAT", "case_plants"]
@@ -331,6 +333,24 @@ def _aircraft_data_blocks(outcomes: Sequence[dict]) -> list[Block]:
                       "in the project's `docs/aircraft-data.md`.")]
 
 
+def _folders_free(out_dir: Path, bases: dict[str, Scenario], plants: Sequence[str], theory: Sequence[str],
+                  theory_plants: Sequence[str], overrides: Sequence[str]) -> None:
+    """UserError where two of the runs would write one folder (a `--set name=` given to several cases, two files
+    of one name), RunFolderError where a file is in the way of one (or of figures/): before anything is flown."""
+    folders = [run_directory_name(base.name, plant) for base in bases.values() for plant in case_plants(base, plants)]
+    folders += [run_directory_name(f"{case}-paper-kinematics", "jsbsim") for case, base in bases.items()
+                if _checks_kinematics(base, plants)]
+    for case in theory:
+        name = _base(case, overrides).name
+        folders += [run_directory_name(n, p) for p in theory_plants for n in (f"{name}{PLAIN_SUFFIX}", name)]
+    twice = sorted({f for f in folders if folders.count(f) > 1})
+    if twice:
+        raise UserError(f"reproduce: two runs would write {out_dir / twice[0]}; give each case its own name "
+                        "(no --set name=... over several cases)")
+    for folder in ["figures", *folders]:
+        check_run_folder(out_dir / folder, "--out")
+
+
 def _some_plant(case: str, flown: Sequence[str], flies_on: Sequence[str], plants: Sequence[str]) -> None:
     """UserError where `case` flies on none of `plants` (`flown` empty; it flies on `flies_on`)."""
     if not flown:
@@ -349,7 +369,11 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     row); `figure_formats` (e.g. ('svg', 'pdf')) adds vector copies of every figure beside the PNGs.
     """
     started = time.perf_counter()
-    plants = tuple(plants or DEFAULT_PLANTS)
+    plants = tuple(dict.fromkeys(plants or DEFAULT_PLANTS))  # each once
+    unknown = [c for c in cases if shipped_case_name(c) is None]
+    if unknown:
+        raise UserError(f"--cases: {', '.join(unknown)} is not a shipped case; allowed: {', '.join(case_names())}")
+    cases = list(dict.fromkeys(shipped_case_name(c) for c in cases))  # 'A1.2' for 'a1.2', each once
     bad = [p for p in plants if p not in PLANT_MODELS]
     if bad:
         raise UserError(f"--plants: unknown {', '.join(bad)}; allowed: {', '.join(PLANT_MODELS)}")
@@ -361,7 +385,7 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
         raise UserError(f"--figure-formats: unknown {', '.join(wrong)}; allowed: {', '.join(FIGURE_FORMATS)} "
                         "(png is always written)")
     worker_count(jobs)  # a bad --jobs before any folder is made
-    theory = [c for c in cases if c.upper() in THEORY_CASES]  # a section of their own (`report.zero_dynamics`)
+    theory = [c for c in cases if c in THEORY_CASES]  # a section of their own (`report.zero_dynamics`)
     cases = [c for c in cases if c not in theory]
     bases = {case: _base(case, overrides) for case in cases}  # bad input refused up front, before a run is flown
     for case, base in bases.items():
@@ -374,6 +398,7 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
         for plant in theory_plants:
             _base(case, overrides).with_overrides([f"plant.model={plant}"])
     out_dir = Path(out_dir)
+    _folders_free(out_dir, bases, plants, theory, theory_plants, overrides)
     (out_dir / "figures").mkdir(parents=True, exist_ok=True)
     work = partial(_task, plants=plants, out_dir=out_dir, overrides=tuple(overrides),
                    history=(history_every, history_format), figure_formats=figure_formats)
@@ -386,7 +411,7 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     order = sorted(cases, key=lambda c: c not in AIRCRAFT_CASES)
     checked = [c for c in order if _checks_kinematics(bases[c], plants)]
     margins = [("margins", MARGINS_CASE)] if MARGINS_CASE in cases else []  # the laws compared at its trim
-    zero = [("zero-dynamics", c.upper()) for c in theory] if theory_plants else []
+    zero = [("zero-dynamics", c) for c in theory] if theory_plants else []
     items = margins + [("case", c) for c in order] + zero + [("check", c) for c in checked]
     flown = dict(zip(items, run_in_processes(work, items, jobs, label="reproduce", progress=verbose,
                                                  unit="task")))

@@ -9,7 +9,8 @@ from ..toml_io import regular_file_size
 from .fields import ScenarioError
 from .schema import Scenario, load_scenario
 
-__all__ = ["PAPER_CASES", "AIRCRAFT_CASES", "THEORY_CASES", "REPRODUCED_CASES", "case_names", "load_case"]
+__all__ = ["PAPER_CASES", "AIRCRAFT_CASES", "THEORY_CASES", "REPRODUCED_CASES", "case_names", "load_case",
+           "shipped_case_name"]
 
 #: the cases `jsb-npc reproduce` runs, in the paper's order
 PAPER_CASES = ("A1.1", "A1.2", "A1.3", "A1.3b", "A1.4", "A2.1", "A2.2", "R1")
@@ -29,13 +30,14 @@ def case_names() -> list[str]:
     return [c for c in ordered if c in shipped] + [c for c in shipped if c not in ordered]
 
 
-def _shipped(name: str) -> str | None:
+def shipped_case_name(name: str) -> str | None:
+    """The shipped case `name` names, as it is spelled ('A1.2' for 'a1.2'), or None."""
     return next((c for c in case_names() if c.lower() == name.lower()), None)
 
 
 def load_case(case_or_file: str | Path) -> Scenario:
     """The Scenario of a shipped case name (case-insensitive), or of a scenario file."""
-    shipped = _shipped(str(case_or_file))
+    shipped = shipped_case_name(str(case_or_file))
     if shipped is not None:
         with as_file(_CASES / f"{shipped}.toml") as path:
             return load_scenario(path)
