@@ -235,3 +235,22 @@ def test_jsbsim_attitude_history_obeys_the_euler_kinematics():
     assert np.abs(phi_dot).max() > 0.5  # the roll to 80 deg: rates of tens of deg/s
     assert np.abs(phi_dot - expected_phi).max() < 2e-3 * np.abs(expected_phi).max()
     assert np.abs(theta_dot - expected_theta).max() < 2e-3 * np.abs(expected_theta).max()
+
+
+@pytest.mark.parametrize("model", ["paper", "jsbsim", "jsbsim-full"])
+def test_reset_names_a_state_or_control_vector_of_the_wrong_length(model):
+    """Every plant checks reset's x0 (7 states) and u0 (3 controls) alike: JSBSim's took 2 or 4 controls, zip
+    dropping or ignoring the rest."""
+    from jsb_npc.sim.build import build_simulation
+
+    simulation, x0 = build_simulation(load_case("A1.2").with_overrides([f"plant.model={model}", "duration_s=0.1"]))
+    try:
+        for u0 in ((0.0, 0.0), (0.0, 0.0, 0.0, 0.0)):
+            with pytest.raises(ValueError, match=r"u0: expected 3 numbers \(aileron, rudder, elevator\)"):
+                simulation.plant.reset(x0, u0)
+        with pytest.raises(ValueError, match="x0: expected 7 numbers"):
+            simulation.plant.reset(x0[:6], (0.0, 0.0, 0.0))
+        simulation.plant.reset(x0, (0.0, 0.0, 0.0))  # and the plant is still usable
+        simulation.plant.step((0.0, 0.0, 0.0), 1)
+    finally:
+        simulation.plant.close()

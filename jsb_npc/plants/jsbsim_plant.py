@@ -35,7 +35,7 @@ import numpy as np  # noqa: E402
 
 from ..aircraft.data import aircraft_models_dir  # noqa: E402
 from ..aircraft.flight_condition import FlightCondition  # noqa: E402
-from ..aircraft.model import STATE_NAMES  # noqa: E402
+from ..aircraft.model import STATE_NAMES, as_controls, as_state  # noqa: E402
 from ..aircraft.paper_xml import CONTROL_PROPERTIES, KINEMATICS_PROPERTY  # noqa: E402
 from .base import AirData, ControlLimits, PlantError  # noqa: E402
 from ..jit import jit  # noqa: E402
@@ -271,6 +271,7 @@ class JSBSimPlant:
     def reset(self, x0: Sequence[float], u0: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
         """A fresh FGFDMExec at the state x0 (at the plant's speed and altitude), its controls at u0 (rad) before
         the initial condition is run, so that the actuators start where holding u0 keeps them."""
+        x0, u0 = as_state(x0, "x0"), as_controls(u0, "u0")  # ValueError naming a wrong length
         self.close()
         fdm, node = self._new_fdm()
         p, q, r, alpha, beta, phi, theta = (float(v) for v in x0)

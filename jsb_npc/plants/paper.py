@@ -59,7 +59,7 @@ class PaperPlant:
 
     def reset(self, x0: Sequence[float], u0: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
         self._x = as_state(x0, "x0")
-        self._u = as_controls(u0)
+        self._u = as_controls(u0, "u0")
 
     def step(self, u: Sequence[float], n_steps: int) -> None:
         self._u = as_controls(u)
