@@ -120,6 +120,21 @@ def test_default_signals_cover_outputs_errors_controls_alpha_speed(runs):
     assert {"theta_err_deg", "aileron_deg", "alpha_deg", "V_fps"} <= set(signals)
 
 
+def test_the_default_comparison_takes_a_run_that_logs_its_surfaces(runs, tmp_path):
+    """jsbsim-full's history has aileron_cmd_deg and aileron_pos_deg, no aileron_deg: beside the paper plant's
+    run its aileron panel draws the surface (and the command thin), as the history figure does (the default
+    comparison refused every jsbsim-full folder)."""
+    full = load_run(run_scenario(load_case("A1.2").with_overrides(["duration_s=0.5", "plant.model=jsbsim-full"]))
+                    .save(tmp_path, figure=False))
+    fig = compare_figure([runs[0], full])
+    ax = next(a for a in fig.axes if a.get_ylabel() == axis_label("aileron_deg"))
+    history = full.to_pandas()
+    drawn = [line.get_ydata() for line in ax.lines]
+    assert any(np.array_equal(y, history["aileron_pos_deg"].to_numpy()) for y in drawn)
+    assert any(np.array_equal(y, history["aileron_cmd_deg"].to_numpy()) for y in drawn)
+    plt.close(fig)
+
+
 def test_compare_errors_list_what_exists(runs, tmp_path):
     with pytest.raises(CompareError, match="unknown gamma_deg; every run has: V_fps"):
         compare_runs(runs, tmp_path / "c.png", ["theta_deg", "gamma_deg"])

@@ -431,8 +431,8 @@ def compare_figure(runs: Sequence[RunResult], signals: Sequence[str] | None = No
     """The figure of `compare_runs`, not saved (the caller closes it). The legend names each run, its plant and
     the scenario keys in which the runs differ."""
     signals = list(signals or default_signals(runs))
-    _check_signals([run.to_pandas() for run in runs], signals)
     settings = differing_settings(runs)
-    labels = [f"{run.label}: {s}" if s else run.label for run, s in zip(runs, settings)]
+    traces = _traces(runs, [f"{run.label}: {s}" if s else run.label for run, s in zip(runs, settings)])
+    _check_signals([trace.frame for trace in traces], signals)  # as drawn: a control is its surface where logged
     rows = _compare_rows(signals)
-    return _grid_figure(rows, _traces(runs, labels), "", width=6.5 * max(len(r) for r in rows), row_height=2.2)[0].fig
+    return _grid_figure(rows, traces, "", width=6.5 * max(len(r) for r in rows), row_height=2.2)[0].fig
