@@ -351,6 +351,28 @@ def test_the_readme_commands_run_as_written(tmp_path, monkeypatch, capsys):
     capsys.readouterr()
 
 
+@pytest.mark.slow
+def test_the_outputs_pages_commands_run_as_written(tmp_path, monkeypatch, capsys):
+    """Every `jsb-npc` line of docs/outputs.md's command blocks, in order, after flying (2 s each) the run folders
+    `results/<case>-<plant>` they name: exit 0, and the files the comments name."""
+    import shlex
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "outputs.md").read_text()
+    lines = [line for block in re.findall(r"```bash\n(.*?)```", text, re.S) for line in block.splitlines()]
+    commands = [shlex.split(line.split("#")[0])[1:] for line in lines if line.startswith("jsb-npc ")]
+    assert len(commands) >= 5
+    monkeypatch.chdir(tmp_path)
+    needed = dict.fromkeys(re.findall(r"results/([A-Z][0-9.a-z]*)-([a-z-]+)", " ".join(lines)))
+    for case, plant in needed:
+        assert main(["run", case, "--plant", plant, "--set", "duration_s=2", "--name", case, "--no-figure"]) == 0
+    for argv in commands:
+        assert main(argv) == 0, argv
+    for written in re.findall(r"# (results/\S+)", " ".join(lines)) + re.findall(r"--out (\S+)", " ".join(lines)):
+        assert (tmp_path / written).is_file(), written
+    capsys.readouterr()
+
+
 def test_plant_first_then_set_so_a_key_only_that_plant_takes_can_be_set():
     from jsb_npc.cli import resolve_scenario
 
