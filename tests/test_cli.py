@@ -86,7 +86,7 @@ def _not_a_flight_condition(tmp_path):
     (["reproduce", "--jobs", "0"], "--jobs 0: expected a whole number"),
     (["reproduce", "--figure-formats", "png,gif"], "unknown gif; allowed: svg, pdf (png is always written)"),
     (["reproduce", "--cases", "A1.1,A1.2", "--plants", "paper", "--set", "name=foo"], "two runs would write"),
-    (["reproduce", "--cases", "my.toml"], "--cases: my.toml is not a shipped case; allowed: A1.1,"),
+    (["reproduce", "--cases", "my.toml"], "--cases: unknown my.toml; allowed: A1.1,"),
 ])
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, args, words):
     args = [a.replace("EVIL", _not_a_flight_condition(tmp_path)) for a in args]

@@ -372,7 +372,7 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     plants = tuple(dict.fromkeys(plants or DEFAULT_PLANTS))  # each once
     unknown = [c for c in cases if shipped_case_name(c) is None]
     if unknown:
-        raise UserError(f"--cases: {', '.join(unknown)} is not a shipped case; allowed: {', '.join(case_names())}")
+        raise UserError(f"--cases: unknown {', '.join(unknown)}; allowed: {', '.join(case_names())}")
     cases = list(dict.fromkeys(shipped_case_name(c) for c in cases))  # 'A1.2' for 'a1.2', each once
     bad = [p for p in plants if p not in PLANT_MODELS]
     if bad:
