@@ -406,3 +406,27 @@ def test_an_edited_study_flown_into_its_folder_again_reads_as_its_new_plan(tmp_p
     table = load_study(first)
     assert sorted(table["id"]) == sorted(edited.ids)
     assert all(table.scenario(run_id).seed == seed for run_id, seed in zip(table["id"], table["seed"]))
+
+
+def test_an_edited_pass_rule_or_an_inserted_grid_level_reads_as_the_new_plan(tmp_path, in_process_cluster):
+    """Rows are reused by id (the same scenario) when the study file is edited and flown into its folder again:
+    their pass must follow the [pass] rule now, and their grid point the grid now (a level inserted before theirs
+    moves them). Both kept the stored ones: the summary counted the old verdicts and pooled two levels."""
+    from jsb_npc import load_study
+    from jsb_npc.studies.engine import run_study
+
+    recipe = {"name": "p", "base": "A1.2", "samples": 2, "seed": 1, "set": ["duration_s=0.2"],
+              "grid": {"controller.q0": [1.0, 100.0]}, "pass": {"e_max_deg": [10.0, 10.0, 10.0]},
+              "random": {"plant.derivative_scale.l_beta": {"uniform": [0.9, 1.1]}}}
+    folder = run_study(parse_study(recipe), tmp_path, workers=1, verbose=False, summary=False).folder
+    assert load_study(folder)["pass"].all()
+    recipe["pass"] = {"e_max_deg": [1e-9, 1e-9, 1e-9]}  # nothing passes that
+    recipe["grid"] = {"controller.q0": [10.0, 1.0, 100.0]}  # a level before the stored ones
+    edited = parse_study(recipe)
+    outcome = run_study(edited, tmp_path, workers=1, verbose=False, summary=True)
+    assert outcome.flown == 2  # only q0 = 10's runs are new
+    for table in (load_study(folder), outcome.table):
+        assert not table["pass"].any()
+        by_point = {g: set(t["controller.q0"]) for g, t in table.groupby("grid_point")}
+        assert by_point == {0: {10.0}, 1: {1.0}, 2: {100.0}}, by_point
+    assert "Passed: 0 of 6" in (folder / "summary.md").read_text()

@@ -302,3 +302,34 @@ def test_the_line_says_when_monte_carlo_had_fewer_runs_than_the_search():
     assert "Monte Carlo of 12 runs only (the search's 20)" in line and "same budget" not in line
     outcome.compared = frame.assign(mc_runs=[20])
     assert "Monte Carlo of the same budget: 1.7" in search_module._sentence(outcome)
+
+
+def test_a_run_met_by_monte_carlo_and_the_search_is_flown_once_and_stays_monte_carlos(tmp_path, in_process_cluster):
+    """Two choices and a seed grid: the search can only meet the Monte Carlo runs again. It answers them from their
+    stored rows; it flew them again, and its part (named by the same ids) replaced theirs, so the folder read the
+    two planned runs as search rows and Monte Carlo as empty."""
+    study = parse_study({"name": "d", "base": "A1.2", "plant": "paper", "samples": 1, "set": ["duration_s=0.3"],
+                         "grid": {"seed": [11, 12]}, "random": {"plant.derivative_scale.l_da": {"choice": [0.9, 1.1]}},
+                         "search": {"budget": 10}})
+    outcome = engine.run_study(study, tmp_path, verbose=False, summary=False)
+    table = load_study(outcome.folder)
+    assert table["origin"].value_counts().to_dict().get("monte-carlo") == 2
+    assert set(table.loc[table["origin"] == "monte-carlo", "id"]) == set(study.ids)
+    assert len(set(table["id"])) == len(table)  # one row per run
+    assert outcome.search.flown + 2 == len(table)  # the search flew only what Monte Carlo had not
+
+
+@pytest.mark.parametrize("objective", ["certificate_gamma0_max", "certificate_mu"])
+def test_a_certificate_objective_needs_the_certificate(objective):
+    with pytest.raises(StudyError, match=f"search.objective: {objective} is computed only where "
+                                         r"analysis.certificate = true"):
+        parse_study(_study(search={"budget": 10, "objective": objective}))
+    parse_study(_study(search={"budget": 10, "objective": objective}, set=["duration_s=1", "analysis.certificate=true"]))
+
+
+def test_an_objective_no_run_computes_reads_not_computed():
+    from jsb_npc.studies.search import PENALTY
+
+    search = parse_study(_study(search={"budget": 10, "objective": "surface_max_aileron_deg"})).search
+    assert search_module._shown(search, -PENALTY) == "not computed"  # badness of an ok run whose metric is NaN
+    assert search_module._shown(search, 2.5) == "2.5" and search_module._shown(search, PENALTY + 2.5) == "2.5 (not ok)"

@@ -46,7 +46,7 @@ from ..fingerprint import code_fingerprint
 from ..toml_io import dumps_toml
 from ..atomic import remove_stale_temporaries, write_text_atomic
 from .spec import Study
-from .store import compact_parts, read_rows, stored_ids, write_part, write_plan
+from .store import as_planned, compact_parts, read_rows, stored_ids, write_part, write_plan
 from .tasks import batch_of, fly_batch, fly_one, take_kept
 
 __all__ = ["run_study", "StudyOutcome", "SAVE_RUNS", "batch_size", "batches", "check_scheduler", "check_workers",
@@ -445,9 +445,11 @@ def _without_folder(study_dir: Path, ids: Sequence[str], done: set[str]) -> set[
 
 
 def _study_table(study: Study, study_dir: Path):
-    """The stored rows of this study's runs (a folder may hold rows of an earlier version of the study too)."""
+    """The stored rows of this study's runs (a folder may hold rows of an earlier version of the study too), where
+    its plan puts them and with their pass under its [pass] rule."""
     table = read_rows(study_dir)
-    return table[table["id"].isin(set(study.ids))].reset_index(drop=True)
+    table = table[table["id"].isin(set(study.ids))].reset_index(drop=True)
+    return as_planned(table, study.ids, study.plan.grid_point, study.plan.sample, study)
 
 
 def _ranked_ids(study: Study, table, by_severity, n: int) -> list[str]:

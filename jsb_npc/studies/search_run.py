@@ -181,10 +181,9 @@ def run_searches(study, study_dir: Path, connect: Callable[[], tuple], batch_siz
 
     search = study.search
     resolver = _Resolver(study)
-    stored = read_rows(study_dir)
-    if "origin" in stored:
-        stored = stored[stored["origin"] == "search"]
-    rows = {row["id"]: row for row in stored.to_dict("records")}
+    # every stored run answers for its id, a Monte Carlo run's too (a run is flown once and keeps its first row:
+    # flown again for the search, its part replaced the Monte Carlo one of the same ids)
+    rows = {row["id"]: row for row in read_rows(study_dir).to_dict("records")}
     points = {i: _Point(i) for i in range(len(resolver.points))}
     events: queue.Queue = queue.Queue()
     outcome = SearchOutcome(search, {}, {}, rows)
@@ -426,6 +425,8 @@ def _shown(search: Search, value: float) -> str:
 
     if not math.isfinite(value):
         return "-"
+    if value <= -PENALTY / 2:  # badness's mark of a run that ended ok without a value of the objective (NaN)
+        return "not computed"
     failed = value >= PENALTY / 2
     value = value - PENALTY if failed else value
     value = value if search.objective == SEVERITY or search.maximize else -value

@@ -244,17 +244,24 @@ class Study:
     def outputs(self) -> tuple[str, ...]:
         return self.base.outputs
 
+    def _pass_bounds(self) -> list[tuple[str, float]]:
+        """(metric column, its bound) of every [pass] rule and output."""
+        return [(f"{metric[: -len('_deg')]}_{output}_deg", bound) for metric, bounds in self.pass_rule.items()
+                for output, bound in zip(self.outputs, bounds)]
+
     def passes(self, row: Mapping[str, Any]) -> bool:
-        """A run passes when it ended ok and every output's error is within the [pass] bounds."""
-        if row.get("status") != "ok":
-            return False
-        for metric, bounds in self.pass_rule.items():
-            stem = metric[: -len("_deg")]
-            for output, bound in zip(self.outputs, bounds):
-                value = row.get(f"{stem}_{output}_deg", math.nan)
-                if not value <= bound:  # NaN fails
-                    return False
-        return True
+        """A run passes when it ended ok and every output's error is within the [pass] bounds (NaN fails)."""
+        return row.get("status") == "ok" and all(row.get(c, math.nan) <= b for c, b in self._pass_bounds())
+
+    def passes_all(self, frame) -> np.ndarray:
+        """`passes` of every row of the DataFrame `frame` at once."""
+        ok = np.array(frame["status"] == "ok", dtype=bool) if "status" in frame else np.zeros(len(frame), bool)
+        for column, bound in self._pass_bounds():
+            if column not in frame:
+                return np.zeros(len(frame), bool)
+            with np.errstate(invalid="ignore"):
+                ok &= frame[column].to_numpy(dtype=float) <= bound  # NaN fails
+        return ok
 
 
 def _point_levels(grid: Mapping[str, tuple], grid_point: int) -> tuple[tuple[Any, Mapping[str, Any]], ...]:
@@ -417,6 +424,10 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None, base: Scenar
     except ScenarioError as exc:
         raise StudyError(str(exc)) from None
     grid_keys = [k for levels in grid.values() for _, assign in levels for k in assign]
+    if (search and search.objective.startswith("certificate_") and not base.analysis.certificate
+            and "analysis.certificate" not in grid_keys):
+        raise StudyError(f"search.objective: {search.objective} is computed only where analysis.certificate = true; "
+                         "set it (set = [\"analysis.certificate=true\"]) or search another metric")
     both = sorted(set(grid_keys) & set(random))
     if both:
         raise StudyError(f"random.{both[0]!r}: also a grid axis; vary a key one way")

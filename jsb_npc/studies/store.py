@@ -21,12 +21,13 @@ import re
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+import numpy as np
 import pandas as pd
 
 from ..atomic import is_temporary, write_bytes_atomic
 from ..errors import UserError
 
-__all__ = ["RUNS_DIR", "PLAN_FILE", "write_part", "read_rows", "stored_ids", "load_study", "write_plan", "read_plan",
+__all__ = ["RUNS_DIR", "PLAN_FILE", "write_part", "read_rows", "stored_ids", "as_planned", "load_study", "write_plan", "read_plan",
            "plan_study", "study_scenario", "StudyTable", "compact_parts", "LEVEL_PARTS"]
 
 RUNS_DIR = "runs"
@@ -106,6 +107,20 @@ def read_rows(study_dir: Path) -> pd.DataFrame:
     if "generation" in table:  # a search's rows only (studies.search): whole numbers, none on Monte Carlo rows
         table["generation"] = table["generation"].astype("Int64")
     return table.drop_duplicates("id", keep="first").reset_index(drop=True)
+
+
+def as_planned(table: pd.DataFrame, ids: Sequence[str], grid_point, sample, study) -> pd.DataFrame:
+    """`table`'s rows of the plan (`ids` with their `grid_point` and `sample`) where the plan puts them now, and
+    every row's pass under `study`'s [pass] rule now: a row stored before the study file was edited (a grid level
+    inserted, a bound changed) and reused by its id (its scenario is the same) would keep the old ones."""
+    table = table.copy()
+    position = pd.Index(ids).get_indexer(table["id"])
+    planned = position >= 0
+    if planned.any():
+        table.loc[planned, "grid_point"] = np.asarray(grid_point)[position[planned]]
+        table.loc[planned, "sample"] = np.asarray(sample)[position[planned]]
+    table["pass"] = study.passes_all(table)
+    return table
 
 
 def stored_ids(study_dir: Path) -> set[str]:
@@ -289,10 +304,13 @@ def load_study(study_dir: str | Path) -> StudyTable:
         raise UserError(f"{str(study_dir)[:200]}: not a study folder (no {RUNS_DIR}/ or {PLAN_FILE} in it)")
     table = read_rows(study_dir)
     if (study_dir / PLAN_FILE).is_file() and len(table):
-        mine = table["id"].isin(set(_plan_columns(study_dir, ["id"]).column("id").to_pylist()))
+        plan = _plan_columns(study_dir, ["id", "grid_point", "sample"])
+        ids = plan.column("id").to_pylist()
+        mine = table["id"].isin(set(ids))
         if "origin" in table:
             mine |= table["origin"].eq("search")
-        table = table[mine]
+        table = as_planned(table[mine], ids, plan.column("grid_point").to_numpy(), plan.column("sample").to_numpy(),
+                           plan_study(study_dir))
     if {"grid_point", "sample"} <= set(table.columns):
         table = table.sort_values(["grid_point", "sample"], kind="stable").reset_index(drop=True)
     result = StudyTable(table)
