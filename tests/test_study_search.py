@@ -16,6 +16,7 @@ from jsb_npc.runs.metrics import metrics_row
 from jsb_npc.studies.search import badness, population_and_generations
 from jsb_npc.studies.search_run import _evolve
 from jsb_npc.studies.spec import StudyError, parse_study
+from jsb_npc.studies.store import read_rows
 
 # the paper plant (about 10 ms a run of 1 s); the sideslip error, over its bound the largest, grows monotonically as
 # the rudder's yaw damping n_dr falls over this range (measured on 15 points, no departure), and at the lowest n_dr
@@ -333,3 +334,22 @@ def test_an_objective_no_run_computes_reads_not_computed():
     search = parse_study(_study(search={"budget": 10, "objective": "surface_max_aileron_deg"})).search
     assert search_module._shown(search, -PENALTY) == "not computed"  # badness of an ok run whose metric is NaN
     assert search_module._shown(search, 2.5) == "2.5" and search_module._shown(search, PENALTY + 2.5) == "2.5 (not ok)"
+
+
+def test_an_edited_search_flown_into_its_folder_again_reads_as_the_new_one(tmp_path, in_process_cluster):
+    """load_study gives the search rows of the study's last search (search-runs.parquet), not those of an earlier
+    version flown into the same folder (it gave both: the old search's worst among them); none once [search] is
+    gone from the file."""
+    raw = _study(search={"budget": 10, "seed": 9}, samples=2)
+    folder = engine.run_study(parse_study(raw), tmp_path / "a", verbose=False, summary=False).folder
+    raw["search"] = {"budget": 10, "seed": 10}
+    edited = parse_study(raw)
+    assert engine.run_study(edited, tmp_path / "a", verbose=False, summary=False).folder == folder
+    fresh = engine.run_study(edited, tmp_path / "b", verbose=False, summary=False).folder
+    columns = ["id", "grid_point", "generation", "sample", "origin"]
+    mine, theirs = (load_study(f)[columns].sort_values("id").reset_index(drop=True) for f in (folder, fresh))
+    pd.testing.assert_frame_equal(mine, theirs)
+    assert len(read_rows(folder)) > len(mine)  # the old search's rows are still on disk
+    del raw["search"]
+    engine.run_study(parse_study(raw), tmp_path / "a", verbose=False, summary=False)
+    assert set(load_study(folder)["origin"]) == {"monte-carlo"}

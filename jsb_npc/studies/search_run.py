@@ -89,12 +89,14 @@ class _Stopped(Exception):
 
 @dataclass
 class _Point:
-    """One grid point's search as it goes: its solver thread, its evaluations [(generation, sample, id)]."""
+    """One grid point's search as it goes: its solver thread, its evaluations [(generation, sample, id)] and the
+    runs asked of it so far (the same, and a generation still flying)."""
 
     grid_point: int
     thread: threading.Thread | None = None
     reply: queue.Queue = field(default_factory=queue.Queue)
     evaluations: list = field(default_factory=list)
+    asked: list = field(default_factory=list)
     generation: int = 0
     result: Any = None
     stopped: bool = False
@@ -177,7 +179,7 @@ def run_searches(study, study_dir: Path, connect: Callable[[], tuple], batch_siz
     of the same budget at each grid point."""
     from tqdm import tqdm
 
-    from .store import read_rows
+    from .store import read_rows, write_search_runs
 
     search = study.search
     resolver = _Resolver(study)
@@ -240,6 +242,7 @@ def run_searches(study, study_dir: Path, connect: Callable[[], tuple], batch_siz
                 point = points[first]
                 base = len(point.evaluations)
                 items = [resolver.item(point.grid_point, base + k, x) for k, x in enumerate(payload)]
+                point.asked += [(point.generation, item["sample"], item["id"]) for item in items]
                 missing = list({item["id"]: item for item in items if item["id"] not in rows
                                 or (refold and not (study_dir / "run-folders" / item["id"]).is_dir())}.values())
                 requests[point.grid_point] = {"items": items, "missing": len(missing), "lost": False}
@@ -282,6 +285,7 @@ def run_searches(study, study_dir: Path, connect: Callable[[], tuple], batch_siz
         for point in points.values():
             if point.thread is not None:
                 point.thread.join(timeout=10.0)
+        write_search_runs(study_dir, {i: p.asked for i, p in points.items()})  # also when stopped mid-generation
     outcome.evaluations = {i: p.evaluations for i, p in points.items()}
     outcome.replayed = sum(map(len, outcome.evaluations.values())) - outcome.flown
     outcome.finished = {i: not p.stopped and p.result is not None for i, p in points.items()}

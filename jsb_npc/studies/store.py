@@ -28,10 +28,13 @@ from ..atomic import is_temporary, write_bytes_atomic
 from ..errors import UserError
 
 __all__ = ["RUNS_DIR", "PLAN_FILE", "write_part", "read_rows", "stored_ids", "as_planned", "load_study", "write_plan", "read_plan",
-           "plan_study", "study_scenario", "StudyTable", "compact_parts", "LEVEL_PARTS"]
+           "plan_study", "study_scenario", "StudyTable", "compact_parts", "LEVEL_PARTS", "SEARCH_FILE",
+           "write_search_runs"]
 
 RUNS_DIR = "runs"
 PLAN_FILE = "runs-plan.parquet"
+#: the runs the study's last search asked for, in DE's order (grid_point, generation, sample, id)
+SEARCH_FILE = "search-runs.parquet"
 #: parts of one level merged into one of the next
 LEVEL_PARTS = 16
 _RECIPE = b"jsb_npc.study"
@@ -120,6 +123,35 @@ def as_planned(table: pd.DataFrame, ids: Sequence[str], grid_point, sample, stud
         table.loc[planned, "grid_point"] = np.asarray(grid_point)[position[planned]]
         table.loc[planned, "sample"] = np.asarray(sample)[position[planned]]
     table["pass"] = study.passes_all(table)
+    return table
+
+
+def write_search_runs(study_dir: Path, evaluations: Mapping[int, Sequence[tuple[int, int, str]]]) -> Path:
+    """SEARCH_FILE: the runs a search asked for per grid point [(generation, sample, id)], as far as it went."""
+    records = [(point, generation, sample, run_id) for point, done in sorted(evaluations.items())
+               for generation, sample, run_id in done]
+    return _write_frame(Path(study_dir) / SEARCH_FILE,
+                        pd.DataFrame(records, columns=["grid_point", "generation", "sample", "id"]))
+
+
+def _as_searched(table: pd.DataFrame, study_dir: Path, searching: bool) -> pd.DataFrame:
+    """`table` with only the search rows of the study's last search (SEARCH_FILE; none where the study has no
+    [search] now; every one in a folder written before the file was), each where that search met it first."""
+    if "origin" not in table:
+        return table
+    searched = table["origin"].eq("search").to_numpy()
+    path = Path(study_dir) / SEARCH_FILE
+    if not searching:
+        return table[~searched]
+    if not path.is_file():
+        return table
+    runs = _read_part(path).drop_duplicates("id")
+    position = pd.Index(runs["id"]).get_indexer(table["id"])
+    table = table[~searched | (position >= 0)].copy()
+    position = pd.Index(runs["id"]).get_indexer(table["id"])
+    mine = table["origin"].eq("search").to_numpy() & (position >= 0)
+    for column in ("grid_point", "generation", "sample"):
+        table.loc[mine, column] = runs[column].to_numpy()[position[mine]]
     return table
 
 
@@ -309,8 +341,9 @@ def load_study(study_dir: str | Path) -> StudyTable:
         mine = table["id"].isin(set(ids))
         if "origin" in table:
             mine |= table["origin"].eq("search")
-        table = as_planned(table[mine], ids, plan.column("grid_point").to_numpy(), plan.column("sample").to_numpy(),
-                           plan_study(study_dir))
+        study = plan_study(study_dir)
+        table = _as_searched(table[mine], study_dir, study.search is not None)
+        table = as_planned(table, ids, plan.column("grid_point").to_numpy(), plan.column("sample").to_numpy(), study)
     if {"grid_point", "sample"} <= set(table.columns):
         table = table.sort_values(["grid_point", "sample"], kind="stable").reset_index(drop=True)
     result = StudyTable(table)
