@@ -6,7 +6,7 @@ import hashlib
 from functools import cache
 from pathlib import Path
 
-from .aircraft.data import aircraft_models_root
+from .package_data import aircraft_models_root
 
 __all__ = ["code_fingerprint"]
 

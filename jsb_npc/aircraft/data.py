@@ -10,11 +10,12 @@ import atexit
 import shutil
 import tempfile
 from functools import cache
-from importlib.resources import files
 from importlib.resources.abc import Traversable
 from pathlib import Path
 
-__all__ = ["aircraft_models_dir", "aircraft_models_root", "SHIPPED_CONDITIONS"]
+from ..package_data import aircraft_models_root
+
+__all__ = ["aircraft_models_dir", "SHIPPED_CONDITIONS"]
 
 #: flight conditions shipped as aircraft_models/<name>.toml: FC1 and FC2 each with its paper-matching JSBSim
 #: aircraft; F16 identified from the jsbsim package's F-16 (`jsb-npc identify`)
@@ -28,19 +29,6 @@ def _copy_tree(source: Traversable, target: Path) -> None:
             _copy_tree(item, target / item.name)
         else:
             (target / item.name).write_bytes(item.read_bytes())
-
-
-def aircraft_models_root() -> Traversable:
-    """The shipped aircraft data: the `jsb_npc.aircraft_models` package (a wheel, an editable install), or the
-    top-level aircraft_models/ of a source checkout whose jsb_npc/ is the one imported (`python -m jsb_npc` in
-    the checkout, which Python prefers to the installed package; there is no such package in the tree)."""
-    try:
-        return files("jsb_npc.aircraft_models")
-    except ModuleNotFoundError:
-        checkout = Path(__file__).resolve().parents[2] / "aircraft_models"
-        if (checkout / "fc1.toml").is_file():
-            return checkout
-        raise
 
 
 @cache
