@@ -15,7 +15,8 @@ import jsb_npc
 
 PACKAGE = Path(jsb_npc.__file__).parent
 #: lower layers never import higher ones at module level (a function may hand off upward, as result.plot does)
-LAYERS = {"errors": 0, "jit": 0, "user_cache": 0, "units": 0, "timing": 0, "atomic": 0, "toml_io": 0, "fingerprint": 0, "package_data": 0, "aircraft": 1, "control": 2, "analysis": 2.5,
+LAYERS = {"errors": 0, "jit": 0, "user_cache": 0, "units": 0, "timing": 0, "atomic": 0, "toml_io": 0, "fingerprint": 0, "package_data": 0, "json_io": 0,
+          "lazy_names": 0, "aircraft": 1, "control": 2, "analysis": 2.5,
           "plants": 3, "identify": 3.5, "scenario": 4, "runs": 5, "sim": 6, "report": 7, "studies": 7, "cli": 8, "__main__": 8,
           "__init__": 8}
 
@@ -96,6 +97,7 @@ def test_no_import_cycles_counting_imports_inside_functions():
 @pytest.mark.parametrize("path", _modules(), ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_imports_run_one_way(path):
     part = _part(path)
+    assert part in LAYERS, f"{part}: give it a layer in LAYERS"
     for target in _module_level_imports(path):
         if target in LAYERS and target != part:
             assert LAYERS[target] <= LAYERS[part], f"{part} imports {target}"
