@@ -296,6 +296,34 @@ def test_a_killed_client_takes_its_workers_and_the_rerun_resumes(tmp_path):
     assert len(table) == 24 and table["id"].is_unique
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("after_s", [0.0, 0.4])
+def test_ctrl_c_in_a_terminal_stops_a_study_in_one_line(tmp_path, after_s):
+    """A terminal's Ctrl-C reaches every process of the command: the local workers printed a KeyboardInterrupt
+    traceback each, and one pressed while the cluster started left Dask's exit hook an assertion's traceback. SIGINT
+    to the process group as the cluster starts (after_s = 0 once it is asked for), and once the runs fly: exit 130,
+    one line, no traceback, no worker left."""
+    study = _write(tmp_path, 400)
+    client = subprocess.Popen(JSB_NPC + ["study", str(study), "--out", str(tmp_path), "--workers", "2"],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+                              start_new_session=True)
+    deadline = time.time() + 60
+    while not _children(client.pid) and time.time() < deadline:  # the first worker forked: the cluster starts
+        time.sleep(0.01)
+    if after_s:
+        _wait_for_parts(tmp_path / "k", 1, client)
+        time.sleep(after_s)
+    workers = _children(client.pid)
+    os.killpg(client.pid, signal.SIGINT)
+    out, err = client.communicate(timeout=60)
+    assert client.returncode == 130 and "Traceback" not in out + err, err
+    assert err.strip().splitlines()[-1] == "jsb-npc: interrupted"
+    deadline = time.time() + 20
+    while any(_alive(p) for p in workers) and time.time() < deadline:
+        time.sleep(0.1)
+    assert not any(_alive(p) for p in workers), "workers outlived their client"
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

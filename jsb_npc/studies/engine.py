@@ -32,6 +32,8 @@ import logging
 import math
 import os
 import re
+import signal
+import threading
 import time
 import uuid
 from concurrent.futures import ThreadPoolExecutor
@@ -226,7 +228,7 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[tuple[object
             client.close()
         return
     n = workers or os.cpu_count() or 1
-    cluster = local_cluster(n)
+    cluster = _started_cluster(n)
     try:
         client = Client(cluster, set_as_default=False)
         try:
@@ -235,6 +237,23 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[tuple[object
             client.close()
     finally:
         cluster.close()
+
+
+def _started_cluster(n: int):
+    """local_cluster(n), Ctrl-C held while it starts (half a second) and raised once it has, after closing it: a
+    start interrupted halfway left workers that Dask's exit hook met half-started, with a traceback."""
+    if threading.current_thread() is not threading.main_thread():
+        return local_cluster(n)
+    pressed: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda *_: pressed.append(1))
+    try:
+        cluster = local_cluster(n)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if pressed:
+        cluster.close()
+        raise KeyboardInterrupt
+    return cluster
 
 
 def _batch(study: Study, base: dict, indices: Sequence[int]) -> dict:

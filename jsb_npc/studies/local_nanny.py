@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import sys
 import threading
 
@@ -44,11 +45,25 @@ def worker_start_method() -> str:
     return "fork"
 
 
+def _deaf_to_ctrl_c() -> None:
+    """A local worker ignores SIGINT: a terminal's Ctrl-C reaches every process of the command, and each worker
+    printed its own KeyboardInterrupt traceback. The command stops the study (and its workers die with it)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _after_fork_in_child() -> None:
+    if LocalNanny._starting:  # a worker forked by a starting LocalNanny: from its first instruction on
+        _deaf_to_ctrl_c()
+        die_with_parent()
+
+
 def dask_setup(worker) -> None:
     """Dask's preload hook, run in each local worker as it starts: the kernel kills the worker when the command that
     started it dies, even by kill -9. Dask's own way, a pipe whose other end only the nanny's process holds, fails
     for forked workers: each holds a copy of the ends of the pipes made before it was forked, so two workers forked
-    at once kept each other alive after the command was killed (seen: both outlived it in 2 of 5 tries)."""
+    at once kept each other alive after the command was killed (seen: both outlived it in 2 of 5 tries). A spawned
+    worker is made deaf to Ctrl-C here (a forked one is at its fork)."""
+    _deaf_to_ctrl_c()
     die_with_parent()
     if LocalNanny.parent_pid is not None and os.getppid() != LocalNanny.parent_pid:
         os._exit(1)  # the command died before this worker asked to die with it
@@ -92,3 +107,6 @@ class LocalNanny(Nanny):
                 if not cls._starting:
                     cls._setting.__exit__(None, None, None)
                     cls._setting = None
+
+
+os.register_at_fork(after_in_child=_after_fork_in_child)
