@@ -291,7 +291,12 @@ def _cmd_study(args: argparse.Namespace) -> int:
     # this command's Arrow buffers from malloc, whose free pages the engine hands back before the summary (Arrow's
     # default mimalloc pool kept about 30 MB more of a 20,000-run study's client at its peak, measured)
     pa.set_memory_pool(pa.system_memory_pool())
-    study = load_study_file(args.study)  # every run planned, each grid point validated, before anything is written
+    def planning(runs: int) -> None:
+        if runs >= 100_000:  # some 10 s a million: say what takes the time
+            print(f"study: planning {runs:,} runs (their ids and draws) before anything flies", flush=True)
+
+    # every run planned, each grid point validated, before anything is written
+    study = load_study_file(args.study, planning)
     check_output_dir(args.out)
     missing = run_study(study, Path(args.out), workers=args.workers, scheduler=args.scheduler, save_runs=args.save_runs).missing
     return 0 if missing == 0 else 1

@@ -23,7 +23,7 @@ import zlib
 from dataclasses import dataclass, field
 from importlib.resources import files
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -376,10 +376,11 @@ def _base_path(base: str, folder: Path | None) -> str:
 
 
 def parse_study(raw: Mapping[str, Any], folder: Path | None = None, base: Scenario | None = None,
-                plan: bool = True) -> Study:
+                plan: bool = True, planning: Callable[[int], None] | None = None) -> Study:
     """Validate a study's TOML data and plan every run (relative paths from `folder`): each grid point validated,
     every run's id (plan.build_plan). `base`: the resolved base scenario (the study folder's own, with `plant` and
-    `set` applied already) instead of reading `base`; `plan` False: no plan (Study.values_at resolves one run)."""
+    `set` applied already) instead of reading `base`; `plan` False: no plan (Study.values_at resolves one run);
+    `planning(n)` is told the number of planned runs before they are planned (a million take some 10 s)."""
     given = base
     try:
         raw = table("", raw, _TOP)
@@ -444,6 +445,8 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None, base: Scenar
     def resolved(values, where):
         return resolve_assignments(base_dict, values, where).to_dict()
 
+    if plan and planning is not None:
+        planning(n_points * samples)
     planned = build_plan(grid, random, samples, seed, MAX_SEED, resolved) if plan else None
     if planned is not None:
         _refuse_repeated_runs(planned, grid)
@@ -497,14 +500,15 @@ def shipped_studies() -> list[str]:
                   if p.name.endswith(".toml"))
 
 
-def load_study_file(path: str | Path) -> Study:
-    """Read and validate a study file, or a shipped study by name (where no such file exists)."""
+def load_study_file(path: str | Path, planning: Callable[[int], None] | None = None) -> Study:
+    """Read and validate a study file, or a shipped study by name (where no such file exists); `planning` as
+    parse_study's."""
     if not Path(path).exists():
         if str(path) in shipped_studies():
-            return parse_study(read_toml(files("jsb_npc.studies.shipped") / f"{path}.toml"), None)
+            return parse_study(read_toml(files("jsb_npc.studies.shipped") / f"{path}.toml"), None, planning=planning)
         raise StudyError(f"study file {str(path)[:200]!r} does not exist; the shipped studies, by name: "
                          f"{', '.join(shipped_studies())}")
-    return parse_study(read_toml_file(path, "study file", StudyError), Path(path).resolve().parent)
+    return parse_study(read_toml_file(path, "study file", StudyError), Path(path).resolve().parent, planning=planning)
 
 
 def grid_labels(study: Study) -> Sequence[str]:
