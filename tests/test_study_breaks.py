@@ -429,4 +429,6 @@ def test_an_edited_pass_rule_or_an_inserted_grid_level_reads_as_the_new_plan(tmp
         assert not table["pass"].any()
         by_point = {g: set(t["controller.q0"]) for g, t in table.groupby("grid_point")}
         assert by_point == {0: {10.0}, 1: {1.0}, 2: {100.0}}, by_point
-    assert "Passed: 0 of 6" in (folder / "summary.md").read_text()
+    text = (folder / "summary.md").read_text()
+    assert "Passed: 0 of 6" in text
+    assert "| 10.0 | 2 | 0 | 0 |" in text  # q0 = 10's row first, its counts whole (they read 2.0 and 0.0)

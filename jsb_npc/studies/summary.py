@@ -358,7 +358,7 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
         blocks += [Heading(2, "Pass rate per grid point"),
                    Table([literal(a) for a in study.grid] + ["runs", "passed", "pass rate (%)", "95 % interval (%)",
                                              *(f"worst e_max {o} (deg)" for o in outputs)],
-                         [[literal(str(r[a])) for a in study.grid] + [str(r["runs"]), str(r["passed"]),
+                         [[literal(str(r[a])) for a in study.grid] + [str(int(r["runs"])), str(int(r["passed"])),
                           fmt(100 * r["pass_rate"]), f"{fmt(100 * r['pass_rate_lo'])}-{fmt(100 * r['pass_rate_hi'])}",
                           *(fmt(r[f"e_max_{o}_deg_worst"]) for o in outputs)] for _, r in rates.iterrows()])]
         blocks.append(figure(lambda: plot_pass_heatmap(rates, list(study.grid), figures / "pass_rate.png"),
