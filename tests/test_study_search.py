@@ -353,3 +353,12 @@ def test_an_edited_search_flown_into_its_folder_again_reads_as_the_new_one(tmp_p
     del raw["search"]
     engine.run_study(parse_study(raw), tmp_path / "a", verbose=False, summary=False)
     assert set(load_study(folder)["origin"]) == {"monte-carlo"}
+
+
+def test_a_search_only_study_ends_with_a_line_that_counts_no_monte_carlo(tmp_path, in_process_cluster, capsys):
+    """With [search] and no samples the search is the study: the last line said '0 of 0 runs (none stored); 0
+    passed; 0 flown' after the search had flown its runs."""
+    engine.run_study(parse_study(_study(search={"budget": 10}, set=["duration_s=0.3"])), tmp_path, verbose=True)
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[-2].startswith("study w: search: 1 x 5 x 2 = 10 runs of budget 10 per grid point; 10 flown")
+    assert lines[-1].startswith("study w: no Monte Carlo runs, the search is the study;")

@@ -430,8 +430,12 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
         rate = (f" ({flown / flying_s:.2f} runs/s on {used_workers} workers while flying, {flown / wall:.2f} end to "
                 "end)" if flown else "")
         missing = f"; {total - len(table)} not flown (rerun to resume)" if len(table) < total else ""
-        print(f"study {study.name}: {len(table)} of {total} runs ({statuses}); {passed} passed; {flown} flown in "
-              f"{wall:.1f} s{rate}{missing}; wrote {paths['markdown']}", flush=True)
+        if total or not searched:
+            print(f"study {study.name}: {len(table)} of {total} runs ({statuses}); {passed} passed; {flown} flown in "
+                  f"{wall:.1f} s{rate}{missing}; wrote {paths['markdown']}", flush=True)
+        else:  # the search is the study (its line is above): no Monte Carlo run to count
+            print(f"study {study.name}: no Monte Carlo runs, the search is the study; {wall:.1f} s; wrote "
+                  f"{paths['markdown']}", flush=True)
     lost_searching = searched.lost if searched else 0  # a search's lost batches: a rerun goes on from there
     return StudyOutcome(study_dir, total - len(table) + lost_searching, worst, table, flown, flying_s, searched)
 
