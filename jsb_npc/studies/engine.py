@@ -248,8 +248,8 @@ def _started_cluster(n: int):
     previous = signal.signal(signal.SIGINT, lambda *_: pressed.append(1))
     try:
         cluster = local_cluster(n)
-    finally:
-        signal.signal(signal.SIGINT, previous)
+    finally:  # None: a handler not installed from Python (an embedding program's), Python's own put back
+        signal.signal(signal.SIGINT, signal.default_int_handler if previous is None else previous)
     if pressed:
         cluster.close()
         raise KeyboardInterrupt
