@@ -245,3 +245,33 @@ def test_run_files_and_exports_are_strict_json_and_nan_reads_back_as_nan(tmp_pat
     assert doc["data"]["phi_err_deg"][3:] == [None] * (len(data) - 3)
     frame, _ = read_export(path)
     assert frame["phi_err_deg"].isna().sum() == len(data) - 3 and frame["phi_err_deg"][:3].notna().all()
+
+
+def test_compare_says_what_is_wrong_with_no_runs_or_runs_of_other_outputs(runs, tmp_path):
+    r1 = run_scenario(load_case("R1").with_overrides(["duration_s=0.3"]))  # alpha, beta, phi
+    with pytest.raises(CompareError, match="compare: give one run or more"):
+        compare_runs([], tmp_path / "c.png")
+    with pytest.raises(CompareError, match=r"the runs track different outputs \(A1.2-0 \[paper\]: theta, beta, phi; "
+                                           r"R1 \[paper\]: alpha, beta, phi\); give --signals"):
+        compare_runs([runs[0], r1], tmp_path / "c.png")
+    assert compare_runs([runs[0], r1], tmp_path / "c.png", ["beta_deg"]).is_file()  # a column both have
+
+
+def test_a_run_read_from_a_thinned_folder_saves_and_reads_back(tmp_path):
+    """Saved again, it wrote history_every = 1 over its every-7th rows, and load_run refused the folder (truncated);
+    thinned once more it must equal the run thinned by 14 at once. A folder name must not be a path."""
+    result = run_scenario(load_case("A1.2").with_overrides(["duration_s=1"]))
+    back = load_run(result.save(tmp_path / "a", history_every=7, figure=False))
+    again = load_run(back.save(tmp_path / "b", figure=False))
+    assert again.meta["history_every"] == 7 and again.metrics == back.metrics
+    np.testing.assert_array_equal(again.data, back.data)
+    twice = load_run(back.save(tmp_path / "c", history_every=2, figure=False))
+    at_once = load_run(result.save(tmp_path / "d", history_every=14, figure=False))
+    np.testing.assert_array_equal(twice.data, at_once.data)
+    assert twice.meta["history_every"] == 14 and twice.meta["logged_rows"] == len(result.data)
+    for folder in ("../out", "a/b", ".."):
+        with pytest.raises(RunFolderError, match="a folder name inside out_dir, not a path"):
+            result.save(tmp_path, folder=folder, figure=False)
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(RunFolderError, match="is a file, not a folder to save the run in"):
+        result.save(tmp_path / "file", figure=False)

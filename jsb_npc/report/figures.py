@@ -430,9 +430,17 @@ def compare_runs(runs: Sequence[RunResult], out: str | Path, signals: Sequence[s
 def compare_figure(runs: Sequence[RunResult], signals: Sequence[str] | None = None):
     """The figure of `compare_runs`, not saved (the caller closes it). The legend names each run, its plant and
     the scenario keys in which the runs differ."""
-    signals = list(signals or default_signals(runs))
+    if not runs:
+        raise CompareError("compare: give one run or more")
+    chosen = list(signals or ())
     settings = differing_settings(runs)
     traces = _traces(runs, [f"{run.label}: {s}" if s else run.label for run, s in zip(runs, settings)])
+    outputs = {run.output_names for run in runs}
+    if not chosen and len(outputs) > 1:  # the default panels are each run's outputs
+        raise CompareError("compare: the runs track different outputs ("
+                           + "; ".join(f"{run.label}: {', '.join(run.output_names)}" for run in runs)[:300]
+                           + "); give --signals (signals=) from the columns every run has")
+    signals = chosen or default_signals(runs)
     _check_signals([trace.frame for trace in traces], signals)  # as drawn: a control is its surface where logged
     rows = _compare_rows(signals)
     return _grid_figure(rows, traces, "", width=6.5 * max(len(r) for r in rows), row_height=2.2)[0].fig

@@ -21,7 +21,8 @@ from ..json_io import dumps_json
 from ..toml_io import dumps_toml
 from .columns import FLOWN_KEYS
 from .meta import run_metadata
-from .output import HISTORY_FILE, HISTORY_FILES, RUN_FILES, check_history_options, run_directory_name, run_folder_name
+from .output import (HISTORY_FILE, HISTORY_FILES, RUN_FILES, RunFolderError, check_history_options, run_directory_name,
+                     run_folder_name)
 
 if TYPE_CHECKING:
     from .result import RunResult
@@ -59,19 +60,28 @@ def write_history_csv(frame: pd.DataFrame, path: Path) -> None:
 
 def save_run(result: RunResult, out_dir: str | Path, figure: bool = True, folder: str | None = None,
              history_every: int = 1, history_format: str = "csv") -> Path:
-    """Write `out_dir/<folder>/` atomically (default `<name>-<model>`); returns its path. The history keeps every
-    `history_every`-th row (default: all) as csv or parquet; the metrics and the figure use every row."""
+    """Write `out_dir/<folder>/` atomically (default `<name>-<model>`; a folder name, not a path); returns its path.
+    The history keeps every `history_every`-th row (default: all) as csv or parquet; the metrics and the figure use
+    every row. A run read from a folder that kept every N-th row is saved as every (N x history_every)-th, with the
+    metrics of its every row."""
     check_history_options(history_every, history_format)
     if folder is None:
         folder = (run_folder_name(out_dir, result.scenario) if result.scenario
                   else run_directory_name(result.name, result.plant_model))
+    elif not folder or folder in (".", "..") or "/" in folder or "\\" in folder:
+        raise RunFolderError(f"folder {folder[:200]!r}: a folder name inside out_dir, not a path")
+    if Path(out_dir).exists() and not Path(out_dir).is_dir():
+        raise RunFolderError(f"{str(out_dir)[:200]!r} is a file, not a folder to save the run in")
     target = Path(out_dir) / folder
     history = thinned(result.to_pandas(), history_every)
+    read_thinned = result.saved_metrics is not None  # its rows are every N-th of the run's, its metrics all rows'
+    every = history_every * (int(result.meta.get("history_every", 1)) if read_thinned else 1)
+    logged = int(result.meta.get("logged_rows", result.data.shape[0])) if read_thinned else int(result.data.shape[0])
     meta = {**run_metadata(), "outputs": list(result.output_names), "plant_model": result.plant_model,
             "name": result.name,
             "control_limits_rad": [list(b) for b in result.control_limits] if result.control_limits else None,
-            "history_file": HISTORY_FILES[history_format], "history_every": history_every,
-            "history_rows": len(history), "logged_rows": int(result.data.shape[0]),
+            "history_file": HISTORY_FILES[history_format], "history_every": every,
+            "history_rows": len(history), "logged_rows": logged,
             **{key: result.meta[key] for key in FLOWN_KEYS if key in result.meta}}
     with atomic_directory(target, owned=RUN_FILES) as tmp:
         if history_format == "parquet":
