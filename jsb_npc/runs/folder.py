@@ -74,9 +74,10 @@ def save_run(result: RunResult, out_dir: str | Path, figure: bool = True, folder
         raise RunFolderError(f"{str(out_dir)[:200]!r} is a file, not a folder to save the run in")
     target = Path(out_dir) / folder
     history = thinned(result.to_pandas(), history_every)
-    read_thinned = result.saved_metrics is not None  # its rows are every N-th of the run's, its metrics all rows'
-    every = history_every * (int(result.meta.get("history_every", 1)) if read_thinned else 1)
-    logged = int(result.meta.get("logged_rows", result.data.shape[0])) if read_thinned else int(result.data.shape[0])
+    # a run read from a thinned folder: its rows are every N-th of the run's, its metrics all rows'
+    source = result.meta if result.saved_metrics is not None else {}
+    every = history_every * int(source.get("history_every", 1))
+    logged = int(source.get("logged_rows", result.data.shape[0]))
     meta = {**run_metadata(), "outputs": list(result.output_names), "plant_model": result.plant_model,
             "name": result.name,
             "control_limits_rad": [list(b) for b in result.control_limits] if result.control_limits else None,

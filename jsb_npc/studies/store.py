@@ -112,16 +112,22 @@ def read_rows(study_dir: Path) -> pd.DataFrame:
     return table.drop_duplicates("id", keep="first").reset_index(drop=True)
 
 
+def _placed(table: pd.DataFrame, rows: np.ndarray, ids: Sequence[str], columns: Mapping[str, Any]) -> None:
+    """Set, in place, each of `columns` (name -> values, one per id of `ids`) on the `rows` (a mask) of `table`
+    whose id is among `ids`, from its id's value."""
+    position = pd.Index(ids).get_indexer(table["id"])
+    rows = rows & (position >= 0)
+    if rows.any():
+        for name, values in columns.items():
+            table.loc[rows, name] = np.asarray(values)[position[rows]]
+
+
 def as_planned(table: pd.DataFrame, ids: Sequence[str], grid_point, sample, study) -> pd.DataFrame:
     """`table`'s rows of the plan (`ids` with their `grid_point` and `sample`) where the plan puts them now, and
     every row's pass under `study`'s [pass] rule now: a row stored before the study file was edited (a grid level
     inserted, a bound changed) and reused by its id (its scenario is the same) would keep the old ones."""
     table = table.copy()
-    position = pd.Index(ids).get_indexer(table["id"])
-    planned = position >= 0
-    if planned.any():
-        table.loc[planned, "grid_point"] = np.asarray(grid_point)[position[planned]]
-        table.loc[planned, "sample"] = np.asarray(sample)[position[planned]]
+    _placed(table, np.ones(len(table), bool), ids, {"grid_point": grid_point, "sample": sample})
     table["pass"] = study.passes_all(table)
     return table
 
@@ -146,12 +152,9 @@ def _as_searched(table: pd.DataFrame, study_dir: Path, searching: bool) -> pd.Da
     if not path.is_file():
         return table
     runs = _read_part(path).drop_duplicates("id")
-    position = pd.Index(runs["id"]).get_indexer(table["id"])
-    table = table[~searched | (position >= 0)].copy()
-    position = pd.Index(runs["id"]).get_indexer(table["id"])
-    mine = table["origin"].eq("search").to_numpy() & (position >= 0)
-    for column in ("grid_point", "generation", "sample"):
-        table.loc[mine, column] = runs[column].to_numpy()[position[mine]]
+    table = table[~searched | table["id"].isin(runs["id"]).to_numpy()].copy()
+    _placed(table, table["origin"].eq("search").to_numpy(), list(runs["id"]),
+            {c: runs[c] for c in ("grid_point", "generation", "sample")})
     return table
 
 
