@@ -291,6 +291,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
     # this command's Arrow buffers from malloc, whose free pages the engine hands back before the summary (Arrow's
     # default mimalloc pool kept about 30 MB more of a 20,000-run study's client at its peak, measured)
     pa.set_memory_pool(pa.system_memory_pool())
+
     def planning(runs: int) -> None:
         if runs >= 100_000:  # some 10 s a million: say what takes the time
             print(f"study: planning {runs:,} runs (their ids and draws) before anything flies", flush=True)

@@ -333,16 +333,15 @@ def _aircraft_data_blocks(outcomes: Sequence[dict]) -> list[Block]:
                       "in the project's `docs/aircraft-data.md`.")]
 
 
-def _folders_free(out_dir: Path, bases: dict[str, Scenario], plants: Sequence[str], theory: Sequence[str],
-                  theory_plants: Sequence[str], overrides: Sequence[str]) -> None:
+def _folders_free(out_dir: Path, bases: dict[str, Scenario], plants: Sequence[str], theory: dict[str, Scenario],
+                  theory_plants: Sequence[str]) -> None:
     """UserError where two of the runs would write one folder (a `--set name=` given to several cases, two files
     of one name), RunFolderError where a file is in the way of one (or of figures/): before anything is flown."""
     folders = [run_directory_name(base.name, plant) for base in bases.values() for plant in case_plants(base, plants)]
     folders += [run_directory_name(f"{case}-paper-kinematics", "jsbsim") for case, base in bases.items()
                 if _checks_kinematics(base, plants)]
-    for case in theory:
-        name = _base(case, overrides).name
-        folders += [run_directory_name(n, p) for p in theory_plants for n in (f"{name}{PLAIN_SUFFIX}", name)]
+    for base in theory.values():
+        folders += [run_directory_name(n, p) for p in theory_plants for n in (f"{base.name}{PLAIN_SUFFIX}", base.name)]
     twice = sorted({f for f in folders if folders.count(f) > 1})
     if twice:
         raise UserError(f"reproduce: two runs would write {out_dir / twice[0]}; give each case its own name "
@@ -385,7 +384,8 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
         raise UserError(f"--figure-formats: unknown {', '.join(wrong)}; allowed: {', '.join(FIGURE_FORMATS)} "
                         "(png is always written)")
     worker_count(jobs)  # a bad --jobs before any folder is made
-    theory = [c for c in cases if c in THEORY_CASES]  # a section of their own (`report.zero_dynamics`)
+    # the theory cases: a section of their own (`report.zero_dynamics`)
+    theory = {c: _base(c, overrides) for c in cases if c in THEORY_CASES}
     cases = [c for c in cases if c not in theory]
     bases = {case: _base(case, overrides) for case in cases}  # bad input refused up front, before a run is flown
     for case, base in bases.items():
@@ -393,12 +393,12 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
         for plant in case_plants(base, plants):
             _case_on(base, plant)
     theory_plants = [p for p in ZERO_DYNAMICS_PLANTS if p in plants]
-    for case in theory:
+    for case, base in theory.items():
         _some_plant(case, theory_plants, ZERO_DYNAMICS_PLANTS, plants)
         for plant in theory_plants:
-            _base(case, overrides).with_overrides([f"plant.model={plant}"])
+            base.with_overrides([f"plant.model={plant}"])
     out_dir = Path(out_dir)
-    _folders_free(out_dir, bases, plants, theory, theory_plants, overrides)
+    _folders_free(out_dir, bases, plants, theory, theory_plants)
     (out_dir / "figures").mkdir(parents=True, exist_ok=True)
     work = partial(_task, plants=plants, out_dir=out_dir, overrides=tuple(overrides),
                    history=(history_every, history_format), figure_formats=figure_formats)
@@ -441,7 +441,7 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     for outcome, runs in zip(outcomes, case_runs):
         sections += _case_blocks(outcome, runs)
     for _, case in zero:
-        sections += zero_dynamics_blocks(flown["zero-dynamics", case], f"{case}-alpha.png", _base(case, overrides))
+        sections += zero_dynamics_blocks(flown["zero-dynamics", case], f"{case}-alpha.png", theory[case])
     sections += _robustness_blocks(out_dir)
     if margins:
         sections += laws_blocks(out_dir, MARGINS_CASE, flown[margins[0]])
