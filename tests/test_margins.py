@@ -307,3 +307,23 @@ def test_on_jsbsim_full_the_rate_limited_elevator_starts_where_the_law_holds_it(
         if reference["loop"].startswith("input:"):
             assert rows[reference["loop"]]["crossover_rad_s"] == pytest.approx(reference["crossover_rad_s"], rel=0.02)
     assert math.isfinite(rows["output:q"]["phase_margin_deg"]) and rows["output:theta"]["gain_margin_high_db"] < 100
+
+
+def test_a_loop_below_the_charts_is_said_to_be_and_its_bode_axis_stays_upright(tmp_path, monkeypatch):
+    """A loop the law does not close (INDI's alpha sensor: about -6000 dB) drew an empty, upside-down gain axis
+    (its limits -85 and -5000 dB) and an empty Nichols panel; both now say the gain is below the chart."""
+    from jsb_npc.report import margins as figures
+
+    loops = {"output:quiet": ct.ss(ct.tf([1e-6], [1.0, 1.0])), "input:loud": ct.ss(ct.tf([10.0], [1.0, 1.0]))}
+    drawn = []
+    monkeypatch.setattr(figures, "save_figure", lambda fig, path: drawn.append(fig) or path)
+    figures.plot_bode(loops, "t", tmp_path / "b.png")
+    figures.plot_nichols(loops, "t", tmp_path / "n.png")
+    bode, nichols = drawn
+    quiet, loud = bode.axes[0], bode.axes[1]
+    assert quiet.get_ylim() == (-85.0, -75.0) and loud.get_ylim()[0] < loud.get_ylim()[1]
+    for ax, floor in ((quiet, "-80"), (nichols.axes[0], "-40")):
+        assert [t.get_text() for t in ax.texts] == [f"gain below {floor} dB\nat every frequency"]
+    assert not loud.texts and not nichols.axes[1].texts
+    for fig in drawn:
+        figures.plt.close(fig)

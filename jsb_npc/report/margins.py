@@ -63,6 +63,14 @@ def _frequency_response(L, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return gain, phase
 
 
+def _below(ax, gain: np.ndarray, floor_db: float) -> None:
+    """Say so in `ax` where the loop's gain stays below `floor_db` (a loop the law does not close, such as the
+    alpha sensor under INDI): its curve is off the chart."""
+    if np.max(gain) < floor_db:
+        ax.text(0.5, 0.5, f"gain below {floor_db:g} dB\nat every frequency", transform=ax.transAxes, ha="center",
+                va="center", fontsize=8, color="0.35")
+
+
 def _panels(n: int, title: str, width_in: float = 12.0):
     cols = min(n, 5)
     rows = math.ceil(n / cols)
@@ -87,6 +95,7 @@ def plot_nichols(loops: dict, title: str, path: Path) -> Path:
                                    2 * REQUIRED_GAIN_DB, color="#d62728", alpha=0.12, lw=0))
         ax.set_xlim(-360.0, 0.0)
         ax.set_ylim(-40.0, 40.0)
+        _below(ax, gain, -40.0)
         ax.set_xticks([-360, -270, -180, -90, 0])
         ax.grid(True, lw=0.4, alpha=0.5)
         ax.set_title(name, fontsize=9)
@@ -120,7 +129,9 @@ def plot_bode(loops: dict, title: str, path: Path) -> Path:
                 bottom.axhline(centre + side * REQUIRED_PHASE_DEG, **dict(_REQUIREMENT, lw=1.0, ls="--"))
         low, high = np.min(phase), np.max(phase)
         bottom.set_ylim(min(low, -225.0) - 10.0, max(high, -135.0) + 10.0)
-        top.set_ylim(max(np.min(gain), -80.0) - 5.0, min(np.max(gain), 80.0) + 5.0)
+        shown = np.clip(gain, -80.0, 80.0)  # a gain below -80 dB everywhere: the panel at -80 dB, not upside down
+        top.set_ylim(np.min(shown) - 5.0, np.max(shown) + 5.0)
+        _below(top, gain, -80.0)
         top.set_title(name, fontsize=9)
         top.set_ylabel("gain (dB)", fontsize=8)
         bottom.set_ylabel("phase (deg)", fontsize=8)
