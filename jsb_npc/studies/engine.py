@@ -415,7 +415,7 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     if save_runs == "worst":
         for run_id, result in worst:
             save_run(result, study_dir / "worst", folder=run_id)
-    _give_back_memory()  # the cluster's and the batches' memory, before the summary's figures
+    _give_back_memory(flown + (searched.flown if searched else 0))  # before the summary's figures
     wall = time.perf_counter() - started
     if summary:
         from .search_run import search_blocks
@@ -440,14 +440,21 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     return StudyOutcome(study_dir, total - len(table) + lost_searching, worst, table, flown, flying_s, searched)
 
 
-def _give_back_memory() -> None:
+#: runs flown by this client from which a full garbage collection is worth its cost (0.1-0.3 s in a process that
+#: holds many objects, measured in the test processes) before memory is given back
+COLLECT_FROM_RUNS = 1000
+
+
+def _give_back_memory(flown: int) -> None:
     """Return freed memory to the system: Arrow's pool's unused blocks and, on glibc, the C heap's free pages
     (the cluster, the batches in flight and the parts written leave them; a client of 20,000 runs peaked 80 MB
-    lower with this, measured)."""
+    lower with this, measured), after collecting the garbage's cycles once `flown` runs reach COLLECT_FROM_RUNS
+    (what a few runs leave is not worth a full collection)."""
     import ctypes
     import gc
 
-    gc.collect()
+    if flown >= COLLECT_FROM_RUNS:
+        gc.collect()
     try:
         import pyarrow as pa
 
