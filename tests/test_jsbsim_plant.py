@@ -157,6 +157,34 @@ def test_jsbsim_run_is_silent_and_writes_only_its_run_folder(tmp_path):
                                                                                    "scenario.toml"]
 
 
+def test_no_instance_opens_an_aircrafts_input_sockets(monkeypatch):
+    """Stock aircraft (737, A4, C130, ...) declare <input port=...>: JSBSim would listen on every interface from
+    run_ic (and print a bind error per instance once the port is taken). Every instance has its input disabled
+    before its first run_ic; the check spies on the calls instead of opening such a socket."""
+    import jsbsim
+
+    calls = []
+
+    class Spy(jsbsim.FGFDMExec):
+        def disable_input(self):
+            calls.append((self, "disable_input"))
+            super().disable_input()
+
+        def run_ic(self):
+            calls.append((self, "run_ic"))
+            return super().run_ic()
+
+    monkeypatch.setattr(jsbsim, "FGFDMExec", Spy)
+    fc = load_flight_condition("FC1")
+    for _ in range(2):  # every fresh instance
+        jsbsim_plant(fc, paper_kinematics=False).reset((0.0, 0.0, 0.0, fc.alpha0_rad, 0.0, 0.0, 0.0))
+    instances = {id(fdm): fdm for fdm, _ in calls}
+    assert len(instances) == 2
+    for fdm in instances.values():
+        names = [name for who, name in calls if who is fdm]
+        assert "run_ic" in names and names.index("disable_input") < names.index("run_ic"), names
+
+
 def test_phi_is_unwrapped_through_180_deg():
     fc = load_flight_condition("FC2")
     plant = jsbsim_plant(fc, paper_kinematics=False)

@@ -229,6 +229,7 @@ class JSBSimPlant:
         fdm = jsbsim.FGFDMExec(root, None)
         fdm.set_debug_level(0)
         fdm.disable_output()
+        fdm.disable_input()  # a stock aircraft's <input port=...> would listen on every interface from run_ic
         fdm.set_dt(self.dt_s)
         try:
             with _stdout_silenced():  # JSBSim prints a malformed file's parse errors; the error below says it once
