@@ -198,3 +198,22 @@ def test_robustness_is_the_shipped_study_and_gives_todays_numbers(tmp_path, in_p
         assert paths[key].is_file()
     assert (paths["worst_run"] / "history.csv").is_file()
     assert list((tmp_path / "robustness-quick-runs" / "runs").glob("part-*.parquet"))  # the study's dataset beside it
+
+
+@pytest.mark.parametrize("case", ["A1.2 on jsbsim-full", "F16.1"])
+def test_the_engines_start_at_their_steady_state_at_the_trim_throttle(case):
+    """JSBSim's init_running puts every engine's steady state at full throttle; each run starts them at the trim's
+    throttle instead: held there, their spools do not move (before: N2 100 % at the start, 83 % two seconds on)."""
+    from jsb_npc.sim.build import build_simulation
+
+    scenario = load_case(case.split()[0])
+    if "jsbsim-full" in case:
+        scenario = scenario.with_overrides(["plant.model=jsbsim-full"])
+    plant = build_simulation(scenario)[0].plant
+    plant.reset(plant.trim_state())
+    engines = range(plant.fdm.get_propulsion().get_num_engines())
+    start = [plant.fdm[f"propulsion/engine[{i}]/n2"] for i in engines]
+    plant.step((0.0, 0.0, 0.0), 2000)
+    assert [plant.fdm[f"propulsion/engine[{i}]/n2"] for i in engines] == pytest.approx(start, abs=1e-6)
+    assert max(start) < 95.0  # not the full-throttle spool
+    plant.close()

@@ -130,8 +130,9 @@ class JSBSimAircraftPlant(JSBSimPlant):
     def _after_ic(self, fdm, node) -> None:
         if self.n_engines:
             propulsion = fdm.get_propulsion()
-            propulsion.init_running(-1)
-            propulsion.get_steady_state()
+            propulsion.init_running(-1)  # starts every engine, its steady state at full throttle (JSBSim's rule)
+            refresh_derivatives(fdm)  # the engines' inputs read the trim's throttle again
+            propulsion.get_steady_state()  # at that throttle (a propeller's RPM, a piston's manifold pressure)
         for _ in range(PROBE_REFRESHES):
             refresh_derivatives(fdm)
         self._surface_zero = tuple(n.get_double_value() for n in self._surfaces) or (0.0, 0.0, 0.0)

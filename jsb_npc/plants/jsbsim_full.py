@@ -147,8 +147,9 @@ class FullJSBSimPlant(JSBSimPlant):
 
     def _after_ic(self, fdm, node) -> None:
         propulsion = fdm.get_propulsion()
-        propulsion.init_running(-1)
-        propulsion.get_steady_state()
+        propulsion.init_running(-1)  # starts the engines, their steady state at full throttle (JSBSim's rule)
+        refresh_derivatives(fdm)  # the engines' inputs read the trim's throttle again
+        propulsion.get_steady_state()  # spools (N1, N2) at that throttle
         refresh_derivatives(fdm)  # derivatives with the engines at their steady state, as in the trim
         #: the speed hold's (reference speed ft/s, trim throttle, KP, KI 1/s, integral): speed_hold_throttle
         self.hold = np.array([self.trim.V_fps, self.trim.throttle, SPEED_HOLD_KP, SPEED_HOLD_KI, 0.0])
