@@ -154,6 +154,15 @@ def _at_option(text: str) -> float:
     return value
 
 
+def _law_option(text: str) -> str:
+    from .control.plugins import unknown_law
+
+    unknown = unknown_law(text)
+    if unknown:
+        raise argparse.ArgumentTypeError(unknown)
+    return text
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
     from .report.figures import compare_runs
     from .runs.output import check_output_dir
@@ -359,7 +368,8 @@ def _parser() -> argparse.ArgumentParser:
     mar.add_argument("case", metavar="CASE_OR_FILE",
                      help=f"a shipped case ({', '.join(REPRODUCED_CASES)}) or the path of a scenario TOML file")
     mar.add_argument("--plant", choices=PLANT_MODELS, help="override plant.model")
-    mar.add_argument("--law", choices=LAWS, help="override controller.law")
+    mar.add_argument("--law", type=_law_option, help=f"override controller.law: {', '.join(LAWS)} or an installed "
+                     "law that offers x_s and control(x, command)")
     mar.add_argument("--at", nargs="+", action="extend", type=_at_option, metavar="T",
                      help="also at these times (s) of the case's run, the command frozen there (repeatable)")
     mar.add_argument("--set", action="append", metavar="KEY=VALUE",

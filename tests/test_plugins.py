@@ -58,6 +58,36 @@ def test_an_unknown_or_broken_law_is_one_line(registered, capsys, tmp_path):
     assert len(err.splitlines()) == 1 and "'jsb_npc_no_such_module:Law' does not load (ModuleNotFoundError" in err
 
 
+def test_a_law_with_x_s_and_control_gets_margins_and_at_trim_they_are_ndis(registered, capsys, tmp_path, monkeypatch):
+    """At trim u = 0, so nu - a(x) = 0 and the frozen D(x_trim)'s linearisation is the decoupling law's: the same
+    margins, both by central differences. A law without control(x, command) is refused in one line, before
+    anything is flown or written; --law takes an installed law."""
+    import pandas as pd
+
+    from jsb_npc.analysis.margins import scenario_margins
+
+    def rows(law):
+        result = scenario_margins(load_case("A1.2").with_overrides([f"controller.law={law}"]))
+        return pd.DataFrame(result.rows).set_index("loop")
+
+    own, ndi = rows("frozen-ndi"), rows("decoupling")
+    assert list(own.index) == list(ndi.index) and len(own) == 10  # 3 inputs, 7 measured states
+    columns = ["gain_margin_low_db", "gain_margin_high_db", "phase_margin_deg", "crossover_rad_s", "delay_margin_s",
+               "disk_gain_margin_db", "disk_phase_margin_deg"]
+    np.testing.assert_allclose(own[columns].to_numpy(float), ndi[columns].to_numpy(float), rtol=1e-6)
+    assert main(["margins", "A1.2", "--law", "frozen-ndi", "--out", str(tmp_path / "a")]) == 0
+    assert (tmp_path / "a").is_dir()
+    capsys.readouterr()
+    import jsb_npc_frozen_ndi
+
+    monkeypatch.delattr(jsb_npc_frozen_ndi.FrozenNDI, "control")
+    assert main(["margins", "A1.2", "--law", "frozen-ndi", "--out", str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("jsb-npc: error: margins: controller.law = 'frozen-ndi' is not linearised: a law is where "
+                          "it offers x_s") and len(err.splitlines()) == 1
+    assert not (tmp_path / "b").exists()
+
+
 @pytest.mark.slow
 def test_the_example_package_installs_and_flies_from_the_command_line(tmp_path):
     """pip install examples/frozen_ndi into this venv, fly it on jsbsim-full from the CLI, uninstall."""

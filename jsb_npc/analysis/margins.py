@@ -33,10 +33,11 @@ from scipy.linalg import logm
 
 from ..errors import UserError
 
-#: the laws the margins linearise: a static map u = K(x, x_s) (Eq. 12, 19), and INDI with its filters
+#: the shipped laws the margins linearise: a static map u = K(x, x_s) (Eq. 12, 19), and INDI with its filters;
+#: a user's law is linearised where it offers the same map (`linearisable`)
 LINEARISED_LAWS = ("predictive", "decoupling", "indi")
 
-__all__ = ["LINEARISED_LAWS", "LinearLoop", "LoopMargins", "MarginsResult", "MARGIN_COLUMNS", "REQUIRED_GAIN_DB", "REQUIRED_PHASE_DEG",
+__all__ = ["LINEARISED_LAWS", "linearisable", "LinearLoop", "LoopMargins", "MarginsResult", "MARGIN_COLUMNS", "REQUIRED_GAIN_DB", "REQUIRED_PHASE_DEG",
            "DEFAULT_OMEGA", "central_jacobian", "plant_from_rates", "plant_from_step", "law_system", "hold_system",
            "loop_margins", "margins_rows", "multi_loop_disk_margins", "requirement_holds", "smallest_margins",
            "double_integrator_loop", "scenario_margins", "point_label", "MarginsError", "slycot_available"]
@@ -414,6 +415,13 @@ def double_integrator_loop(k1: float, k0: float, h: float, channels: int = 3, pe
                       hold_system(period_s, controls), states, controls)
 
 
+def linearisable(controller) -> bool:
+    """Whether the margins can linearise `controller` as the static map u = K(x, x_s; y_c), x_s' = e: it offers
+    settable integral states `x_s` (one per output, the period times the sum of the errors so far) and
+    `control(x, command) -> (u, e)`, which does not advance them."""
+    return hasattr(controller, "x_s") and callable(getattr(controller, "control", None))
+
+
 def _controller_maps(controller, command: np.ndarray) -> tuple[Callable, Callable]:
     """(u(x, x_s), e(x)) of a controller with `x_s` and `control(x, command) -> (u, e)` (PredictiveController), the
     command frozen."""
@@ -460,6 +468,11 @@ def _operating_points(scenario, times: Sequence[float | None]):
 
     simulation, x0 = build_simulation(scenario)
     controller = simulation.controller
+    if scenario.controller.law != "indi" and not linearisable(controller):
+        simulation.plant.close()
+        raise UserError(f"margins: controller.law = {scenario.controller.law!r} is not linearised: a law is where it "
+                        f"offers x_s (its integral states) and control(x, command) -> (u, e), as {', '.join(LINEARISED_LAWS)} "
+                        "do (docs: Your own law)")
     period = controller.period_s
     m = len(controller.output_map.names)
     trim = simulation.plant.trim_state()
@@ -498,9 +511,6 @@ def scenario_margins(scenario, times: Sequence[float | None] = (None,), omega: n
     from ..aircraft.names import CONTROL_NAMES, STATE_NAMES
     from ..plants.paper import PaperPlant
 
-    if scenario.controller.law not in LINEARISED_LAWS:
-        raise UserError(f"margins: controller.law = {scenario.controller.law!r} is not linearised; allowed "
-                        f"{', '.join(LINEARISED_LAWS)}")
     indi = scenario.controller.law == "indi"
     simulation, points = _operating_points(scenario, times)
     controller, plant = simulation.controller, simulation.plant

@@ -5,7 +5,9 @@ every plant and in studies. Scenario files name a registered law only: no module
 The class is built as `MyLaw(output_map, settings, period_s)` (the design model's output map, the law's
 `ControllerSettings`, the controller period in s) and must offer `relative_degrees`, `reset()` and
 `update(x, command) -> (u, e)` (`sim.loop.Controller`); an `observe(xdot, positions)` method, if it has one, is
-given the plant's measured dx/dt and actuator positions before each update (as the INDI law is).
+given the plant's measured dx/dt and actuator positions before each update (as the INDI law is). A law that
+also offers `x_s` (its integral states, one per output, rad s, settable) and `control(x, command) -> (u, e)` (the
+update without advancing them) gets stability margins (`analysis.margins.linearisable`).
 """
 
 from __future__ import annotations
@@ -13,9 +15,9 @@ from __future__ import annotations
 from functools import lru_cache
 from importlib.metadata import entry_points
 
-from .rules import ControllerError
+from .rules import LAWS, ControllerError
 
-__all__ = ["ENTRY_POINT_GROUP", "registered_laws", "law_class"]
+__all__ = ["ENTRY_POINT_GROUP", "registered_laws", "law_class", "unknown_law"]
 
 ENTRY_POINT_GROUP = "jsb_npc.laws"
 
@@ -28,6 +30,16 @@ def _entry_points() -> dict:
 def registered_laws() -> tuple[str, ...]:
     """The names of the installed packages' laws, sorted."""
     return tuple(sorted(_entry_points()))
+
+
+def unknown_law(name: str) -> str | None:
+    """None where `name` is a built-in or an installed law; else the message's tail: what it is not, what is allowed."""
+    if name in LAWS or name in registered_laws():
+        return None
+    installed = registered_laws()
+    return (f"{name!r} is not a law; allowed {', '.join(LAWS)}"
+            + (f", or an installed one: {', '.join(installed)}" if installed else
+               " (no package registers one in the entry points jsb_npc.laws)"))
 
 
 def law_class(name: str):

@@ -17,7 +17,7 @@ from ..aircraft.data import SHIPPED_CONDITIONS
 from ..aircraft.flight_condition import DERIVATIVE_NAMES, UNSCALED, FlightConditionError, load_flight_condition, shipped_name
 from ..aircraft.names import CONTROL_NAMES, OUTPUT_NAMES, STATE_NAMES
 from ..control.rules import LAWS, LIMIT_MODES
-from ..control.plugins import registered_laws
+from ..control.plugins import unknown_law
 from ..plants.aircraft_files import ControlChannel, check_property_name, resolve_aircraft
 from ..plants.base import PlantError
 from ..plants.options import INPUT_DELAYS, KINEMATICS, PLANT_MODELS, THROTTLE_POLICIES
@@ -312,10 +312,9 @@ def _per_output(where: str, value: Any, reading: Reading) -> list[float]:
 def _law(where: str, value: Any, reading: Reading) -> str:
     """A built-in law or one an installed package registers (`control.plugins`)."""
     name = text(where, value, 100)
-    if name not in LAWS and name not in registered_laws():
-        raise ScenarioError(f"{where}: {name!r} is not a law; allowed {', '.join(LAWS)}"
-                            + (f", or an installed one: {', '.join(registered_laws())}" if registered_laws() else
-                               " (no package registers one in the entry points jsb_npc.laws)"))
+    unknown = unknown_law(name)
+    if unknown:
+        raise ScenarioError(f"{where}: {unknown}")
     return name
 
 
