@@ -63,6 +63,12 @@ def resolve_scenario(case_or_file: str | Scenario, overrides: Sequence[str] = ()
     return scenario.for_plant(plant) if plant and plant != scenario.plant.model else scenario
 
 
+def _folder_base(base: Scenario, plant: str | None) -> dict | None:
+    """What a run's folder is named against (`run_folder_name`): the shipped case of the scenario's name (its
+    default; a variant's own scenario.toml is still that variant), else the file as loaded, on `plant`."""
+    return None if base.name in case_names() else resolve_scenario(base, (), plant).to_dict()
+
+
 def _cmd_cases(args: argparse.Namespace) -> int:
     for name in case_names():
         print(f"{name:7s} {load_case(name).description}")
@@ -90,7 +96,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if args.name is not None:  # the user's name: that folder, replaced
             folder = f"{check_name('--name', args.name)}-{scenario.plant.model}"
         else:
-            folder = run_folder_name(args.out, scenario.to_dict(), resolve_scenario(base, (), args.plant).to_dict())
+            folder = run_folder_name(args.out, scenario.to_dict(), _folder_base(base, args.plant))
     if args.format:
         from .runs.export import export_run, require_format
 
@@ -136,8 +142,7 @@ def _cmd_margins(args: argparse.Namespace) -> int:
     scenario = resolve_scenario(base, overrides, args.plant)
     check_output_dir(args.out)
     # beside the runs' folders and named as they are: another law, plant or setting never replaces these margins
-    folder = run_folder_name(args.out, scenario.to_dict(), resolve_scenario(base, (), args.plant).to_dict(),
-                             suffix="-margins")
+    folder = run_folder_name(args.out, scenario.to_dict(), _folder_base(base, args.plant), suffix="-margins")
     check_run_folder(Path(args.out) / folder, "--out")
     result = scenario_margins(scenario, (None, *(args.at or ())))
     print(summary_line(result, write_margins(result, scenario, Path(args.out) / folder)))

@@ -52,8 +52,9 @@ def test_saved_scenario_reproduces_the_run_bit_for_bit(tmp_path):
     assert main(["run", "A1.3", "--out", str(tmp_path / "a"), "--set", "duration_s=1.5",
                  "--set", "controller.q0=10", "--name", "A1.3"]) == 0
     first = tmp_path / "a" / "A1.3-paper"
-    assert main(["run", str(first / "scenario.toml"), "--out", str(tmp_path / "b")]) == 0  # a file: its own name
-    second = tmp_path / "b" / "A1.3-paper"
+    assert main(["run", str(first / "scenario.toml"), "--out", str(tmp_path / "b")]) == 0
+    (second,) = (tmp_path / "b").iterdir()  # a variant of A1.3 (q0 = 10): not the shipped case's A1.3-paper/
+    assert second.name.startswith("A1.3-paper-")
     assert (first / "history.csv").read_bytes() == (second / "history.csv").read_bytes()
     assert (first / "scenario.toml").read_text() == (second / "scenario.toml").read_text()
 
@@ -198,6 +199,24 @@ def test_a_variant_gets_its_own_folder_and_user_files_survive_a_rerun(tmp_path, 
     assert (nominal / "history.csv").read_bytes() != history
     assert (nominal / "my-notes.txt").read_text() == "mine" and (nominal / "export.mat").read_bytes() == b"user export"
     assert not [p for p in out.iterdir() if p.name.startswith(".")]
+
+
+def test_a_variants_own_scenario_file_flies_again_into_its_folder_not_the_cases(tmp_path, capsys):
+    """The scenario.toml of a variant of A1.2 is still that variant: rerun, it lands in its own hashed folder
+    (the same history), and A1.2-paper/ stays the shipped case's."""
+    out = tmp_path / "out"
+    assert main(["run", "A1.2", "--out", str(out), "--set", "duration_s=0.3", "--no-figure"]) == 0
+    (variant,) = out.iterdir()
+    assert variant.name.startswith("A1.2-paper-")
+    history = (variant / "history.csv").read_bytes()
+    capsys.readouterr()
+    assert main(["run", str(variant / "scenario.toml"), "--out", str(out), "--no-figure"]) == 0
+    assert [p.name for p in out.iterdir()] == [variant.name] and str(variant) in capsys.readouterr().out
+    assert (variant / "history.csv").read_bytes() == history
+    mine = tmp_path / "mine.toml"  # a file of another name is its own base: <name>-<model>/
+    mine.write_text((variant / "scenario.toml").read_text().replace('name = "A1.2"', 'name = "mine"'))
+    assert main(["run", str(mine), "--out", str(out), "--no-figure"]) == 0
+    assert (out / "mine-paper" / "history.csv").is_file()
 
 
 def test_reproduce_refuses_a_file_in_the_way_of_a_run_folder_before_flying(tmp_path, capsys):

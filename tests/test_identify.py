@@ -226,6 +226,18 @@ def test_aircraft_keys_are_validated_at_parse_time(override, message):
         load_case("F16.1").with_overrides([override])
 
 
+def test_an_aircraft_case_flies_its_model_on_paper_or_jsbsim_and_is_refused_on_jsbsim_full(tmp_path, capsys):
+    """--plant drops the aircraft's keys where its identified model is the truth (paper, jsbsim); jsbsim-full is
+    the paper's own airplane, so the F-16 would be swapped for it without a word: one line, nothing written."""
+    case = load_case("F16.1")
+    for plant in ("paper", "jsbsim"):
+        assert case.for_plant(plant).plant.aircraft == "" and case.for_plant(plant).plant.model == plant
+    with pytest.raises(ScenarioError, match=r"^plant.model = 'jsbsim-full': F16.1 flies the JSBSim aircraft 'f16'"):
+        case.for_plant("jsbsim-full")
+    assert main(["run", "F16.1", "--plant", "jsbsim-full", "--out", str(tmp_path / "out")]) == 2
+    assert "jsbsim-full is the paper's airplane" in capsys.readouterr().err and not (tmp_path / "out").exists()
+
+
 def test_aircraft_keys_only_on_the_aircraft_plant():
     with pytest.raises(ScenarioError, match="plant.aircraft: applies to model 'jsbsim-aircraft' only"):
         load_case("A1.2").with_overrides(["plant.aircraft=f16"])

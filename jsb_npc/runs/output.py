@@ -103,10 +103,14 @@ def run_folder_name(out_dir: str | Path, scenario: Mapping, base: Mapping | None
     plain = run_directory_name(scenario["name"], scenario["plant"]["model"])
     mine = _normalised(scenario)
     if base is None:
+        from ..scenario.fields import ScenarioError
         from ..scenario.shipped import case_names, load_case
 
         if scenario["name"] in case_names():
-            base = load_case(scenario["name"]).for_plant(scenario["plant"]["model"]).to_dict()
+            try:
+                base = load_case(scenario["name"]).for_plant(scenario["plant"]["model"]).to_dict()
+            except ScenarioError:  # an edited file on a plant its case refuses: a variant
+                base = {}
     path = Path(out_dir) / f"{plain}{suffix}" / "scenario.toml"
     try:
         saved = tomllib.loads(path.read_text()) if path.stat().st_size < 2**20 else {}

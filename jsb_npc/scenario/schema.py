@@ -205,7 +205,13 @@ class Scenario:
 
     def for_plant(self, model: str) -> "Scenario":
         """The same scenario on plant `model`; the keys only some models write (plant.aircraft, ...) are dropped
-        where `model` does not take them (so F16.1 can fly its identified model on the paper plant)."""
+        where `model` does not take them (so F16.1 can fly its identified model on the paper plant, or on jsbsim as
+        its derivatives' paper-matching aircraft). jsbsim-full is refused for an aircraft's scenario: it is the
+        paper's own airplane, so its aircraft would be dropped for another one without a word."""
+        if model == "jsbsim-full" and self.plant.model == "jsbsim-aircraft":
+            raise ScenarioError(f"plant.model = 'jsbsim-full': {self.name} flies the JSBSim aircraft "
+                                f"{self.plant.aircraft!r} and jsbsim-full is the paper's airplane, not it; its "
+                                "identified model flies on paper or jsbsim")
         data = self.to_dict()
         for key in PLANT.keys:
             if key.write == "model" and model not in key.models:
