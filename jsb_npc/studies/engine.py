@@ -427,7 +427,8 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
     if verbose:
         passed = int(table["pass"].sum()) if "pass" in table else 0
         statuses = ", ".join(f"{n} {s}" for s, n in table["status"].value_counts().items()) or "none stored"
-        rate = (f" ({flown / flying_s:.2f} runs/s on {used_workers} workers while flying, {flown / wall:.2f} end to "
+        workers_text = f"{used_workers} worker{'s' if used_workers != 1 else ''}"
+        rate = (f" ({flown / flying_s:.2f} runs/s on {workers_text} while flying, {flown / wall:.2f} end to "
                 "end)" if flown else "")
         missing = f"; {total - len(table)} not flown (rerun to resume)" if len(table) < total else ""
         if total or not searched:

@@ -346,7 +346,7 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
         Paragraph(f"Base scenario {literal(study.base.name)} on plant {study.base.plant.model}; {study.grid_points} grid "
                   f"point{'s' if study.grid_points != 1 else ''} x {study.samples} sample{'s' if study.samples != 1 else ''} "
                   f"= {len(study)} runs, seed {study.seed}; {n} stored, {flown} flown now in {wall_s:.1f} s"
-                  + (f" on {workers} workers" if flown else "") + ". A run passes when it ended ok"
+                  + (f" on {workers} worker{'s' if workers != 1 else ''}" if flown else "") + ". A run passes when it ended ok"
                   + (f" and {literal(rule)}" if rule else "") + f". Passed: {passed} of {n} ({fmt(100 * passed / n if n else math.nan)} %, "
                   f"95 % Wilson interval {fmt(100 * lo)}-{fmt(100 * hi)} %)."),
     ]
