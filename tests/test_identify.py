@@ -203,6 +203,20 @@ def test_f16_case_flies_its_identified_model_on_the_paper_plant():
     assert case.plant.aircraft == "" and run_scenario(case).status == "ok"
 
 
+def test_a_missing_surface_names_the_aircrafts_own_and_the_standard_ones(tmp_path, capsys):
+    """The F-16's FCS moves its own surfaces (fcs/aileron-pos-rad, the horizontal tails dht-*), beside the ones
+    every JSBSim aircraft has; the hint lists both, each by name (the rudder was cut off before)."""
+    assert main(["identify", "f16", "--mach", "0.6", "--altitude-ft", "15000", "--control",
+                 "aileron=fcs/nonexistent-pos-rad", "--out", str(tmp_path / "f.toml")]) == 2
+    message = capsys.readouterr().err
+    assert "has no properties ['fcs/nonexistent-pos-rad']" in message and message.count("\n") == 1
+    assert not (tmp_path / "f.toml").exists()
+    own, standard = message.split("surface positions ")[1].split(" beside JSBSim's standard ")
+    assert own.split(", ") == ["fcs/aileron-pos-rad", "fcs/dht-left-pos-rad", "fcs/dht-right-pos-rad",
+                               "fcs/lef-pos-rad", "fcs/tef-pos-rad"]
+    assert "fcs/rudder-pos-rad" in standard and "fcs/mag-" not in message
+
+
 def test_aircraft_plant_checks_every_property_against_the_catalogue():
     case = load_case("F16.1").with_overrides(
         ["plant.controls={elevator = {property = \"fcs/elevatr-pos-rad\", scale = 1.0}}"])

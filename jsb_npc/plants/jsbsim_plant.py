@@ -113,6 +113,11 @@ def unwrap(raw, state):
     return state[1]
 
 
+#: the surface positions every JSBSim aircraft has (FGFCS's own properties), the law's three first
+_STANDARD_SURFACES = ("fcs/left-aileron-pos-rad", "fcs/right-aileron-pos-rad", "fcs/rudder-pos-rad",
+                      "fcs/elevator-pos-rad", "fcs/flap-pos-rad", "fcs/speedbrake-pos-rad", "fcs/spoiler-pos-rad")
+
+
 def refresh_derivatives(fdm) -> None:
     """A zero-length step: JSBSim recomputes its derivatives (forces, moments, accelerations) at the current
     state and inputs without integrating, so that the next run() uses them."""
@@ -250,9 +255,12 @@ class JSBSimPlant:
             if unknown:
                 hint = ""
                 if set(unknown) & set(self.control_properties):  # the default map names surfaces it does not have
-                    surfaces = sorted(n for n in catalog if n.startswith("fcs/") and n.endswith("-pos-rad"))[:8]
+                    own = sorted(n for n in catalog if n.startswith("fcs/") and n.endswith("-pos-rad")
+                                 and n not in _STANDARD_SURFACES and not n.startswith("fcs/mag-"))
                     hint = (f"; map the law's controls to its own (--control NAME=PROPERTY for identify, [plant.controls] "
-                            f"in a scenario), e.g. of {', '.join(surfaces) or 'its fcs/ properties'}")
+                            f"in a scenario): its FCS's surface positions {', '.join(own) or 'are none but'} "
+                            f"{'beside ' if own else ''}JSBSim's standard {', '.join(_STANDARD_SURFACES[:4])} (each "
+                            "moved only where the aircraft's FCS drives it)")
                 raise PlantError(f"JSBSim aircraft {self.aircraft!r} has no properties {unknown}{hint}")
             _CATALOGUE_CHECKED.add(checked)
         manager = fdm.get_property_manager()
