@@ -108,7 +108,9 @@ def _solve(aircraft: str, directory: Path, controls: tuple[ControlChannel, ...],
     found = (f"alpha {math.degrees(t.alpha_rad):.2f} deg, {elevator.property} {t.controls[2]:.4g}"
              + (f", throttle {t.throttle:.3f}" if engines else ", no engines"))
     if not worst <= TRIM_TOLERANCE:
-        raise AircraftTrimError(f"no level-flight trim for {where}: residual {worst:.2g} (u'/g, w'/g, 10 q') at {found}")
+        unpowered = "" if engines else "; without an engine nothing balances the drag in level flight"
+        raise AircraftTrimError(f"no level-flight trim for {where}: residual {worst:.2g} (u'/g, w'/g, 10 q') at "
+                                f"{found}{unpowered}")
     lateral = max(abs(residuals["vdot_g"]), abs(residuals["pdot_rad_s2"]), abs(residuals["rdot_rad_s2"]))
     if not lateral <= LATERAL_TOLERANCE:
         raise AircraftTrimError(f"no symmetric level-flight trim for {where}: lateral residual {lateral:.2g} "
