@@ -481,6 +481,54 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())[:2000]
 
 
+class _StandardOutput:
+    """sys.stdout, whose write errors name it (a full disk behind `> file` reads 'standard output: No space left
+    on device', not as if the results' disk were full)."""
+
+    def __init__(self, stream) -> None:
+        self._stream = stream
+
+    def _named(self, call, *args):
+        try:
+            return call(*args)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise OSError(exc.errno, exc.strerror, "standard output") from None
+
+    def write(self, text: str) -> int:
+        return self._named(self._stream.write, text)
+
+    def flush(self) -> None:
+        self._named(self._stream.flush)
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
+
+
+def _robust_streams() -> None:
+    """Standard output and error that never fail the command for what they print: a character the terminal's
+    encoding lacks (a path with an accent under LANG=C) is escaped; a closed stream (`>&-`) goes to /dev/null."""
+    for name in ("stdout", "stderr"):
+        stream = getattr(sys, name)
+        if stream is None:
+            stream = open(os.devnull, "w", encoding="utf-8")
+        elif hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
+        setattr(sys, name, stream)
+    if not isinstance(sys.stdout, _StandardOutput):
+        sys.stdout = _StandardOutput(sys.stdout)
+
+
+def _matplotlib_of_the_command() -> None:
+    """The command draws files with Agg in matplotlib's default style: a user's MPLBACKEND (an interactive one, or
+    a typo that fails matplotlib's import) and matplotlibrc do not reach its figures."""
+    import jsb_npc.report
+
+    os.environ.pop("MPLBACKEND", None)
+    jsb_npc.report.MATPLOTLIB_DEFAULTS = True
+
+
 #: the commands that fly runs (their engine is checked first)
 _FLYING = (_cmd_run, _cmd_margins, _cmd_reproduce, _cmd_identify, _cmd_robustness, _cmd_study)
 
@@ -489,8 +537,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point. Exit 0: done (a run ended `ok`; reproduce and robustness wrote their report); 1: a run ended
     otherwise (diverged, controller_failed, tracking_lost; its history is written); 2: bad input, one line on
     stderr, nothing written."""
+    _robust_streams()
     args = _parser().parse_args(argv)
     CREATED.clear()  # the folders this command creates
+    _matplotlib_of_the_command()
     try:
         if args.func in _FLYING:
             from .sim.engines import engine_setting

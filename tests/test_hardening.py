@@ -16,6 +16,7 @@ from jsb_npc import load_case, load_run, run_scenario
 from jsb_npc.atomic import atomic_directory
 from jsb_npc.cli import main
 from jsb_npc.runs.output import RunFolderError
+from jsb_npc.toml_io import dumps_toml
 
 
 def one_error_line(capsys, *words):
@@ -321,3 +322,47 @@ def test_a_damaged_trim_cache_entry_is_solved_again_never_used(damage, tmp_path,
         entry.write_bytes(b"" if damage == "empty" else bytes(range(256)))
     assert cached_on_disk(("FC2", 1.0), solve, load) == Trim(0.0164, 0.61) and len(solved) == 2  # solved again
     assert cached_on_disk(("FC2", 1.0), solve, load) == Trim(0.0164, 0.61) and len(solved) == 2  # and replaced
+
+
+@pytest.mark.slow
+def test_a_users_matplotlib_settings_and_an_ascii_terminal_change_nothing(tmp_path):
+    """A matplotlibrc in the current folder with text.usetex (no LaTeX here: every figure failed, and the run was
+    lost with it), a mistyped MPLBACKEND (matplotlib's import failed), the C locale with a description in German,
+    an ASCII-only stdout and an output path with an accent: the run is written with its figure (the files in
+    UTF-8), and its line is printed, escaped."""
+    (tmp_path / "matplotlibrc").write_text("text.usetex: True\nfont.size: 60\nfigure.facecolor: black\n")
+    scenario = load_case("A1.2").with_overrides(['description="Flug über München"', "duration_s=0.2"])
+    (tmp_path / "u.toml").write_text(dumps_toml(scenario.to_dict()), encoding="utf-8")  # C locale: files in UTF-8
+    env = {**os.environ, "MPLBACKEND": "garbage", "PYTHONIOENCODING": "ascii", "LC_ALL": "C", "PYTHONUTF8": "0",
+           "PYTHONCOERCECLOCALE": "0"}
+    proc = subprocess.run([sys.executable, "-m", "jsb_npc", "run", "u.toml", "--out", "é", "--name", "A1.2"],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+    assert proc.stdout.count("\n") == 1 and proc.stdout.split("wrote ")[1].startswith("\\")  # the accent, escaped
+    assert proc.stdout.endswith("/A1.2-paper\n")
+    folder = tmp_path / "é" / "A1.2-paper"
+    assert {p.name for p in folder.iterdir()} == {"history.csv", "history.png", "meta.json", "metrics.json",
+                                                  "scenario.toml"}
+    assert "München" in (folder / "scenario.toml").read_text(encoding="utf-8")
+    pixel = np.asarray(__import__("PIL.Image", fromlist=["Image"]).open(folder / "history.png"))[2, 2]
+    assert tuple(pixel[:3]) == (255, 255, 255)  # matplotlib's white, not the rc's black
+
+
+def test_a_full_standard_output_is_named_as_such(tmp_path):
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full")
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run([sys.executable, "-m", "jsb_npc", "cases"], cwd=tmp_path, stdout=full,
+                              stderr=subprocess.PIPE, text=True, timeout=120)
+    assert proc.returncode == 2 and proc.stderr == "jsb-npc: error: standard output: No space left on device\n"
+
+
+def test_a_figure_that_cannot_be_drawn_costs_the_run_none_of_its_files(tmp_path, monkeypatch):
+    result = run_scenario(load_case("A1.2").with_overrides(["duration_s=0.1"]))
+    monkeypatch.setattr(type(result), "plot", lambda self, path: (_ for _ in ()).throw(RuntimeError("no\nfont")))
+    with pytest.raises(RunFolderError, match=r"history.png not drawn \(RuntimeError: no font\); the run's other files "
+                                             r"are written$"):
+        result.save(tmp_path)
+    (folder,) = tmp_path.iterdir()
+    assert {p.name for p in folder.iterdir()} == {"history.csv", "meta.json", "metrics.json", "scenario.toml"}
+    assert load_run(folder).data.shape == result.data.shape

@@ -34,7 +34,7 @@ def generated_aircraft(key: Hashable, name: str, text: Callable[[], str]) -> tup
         return _GENERATED[key][:2]
     directory = Path(tempfile.mkdtemp(prefix="jsb-npc-aircraft-"))
     (directory / name).mkdir()
-    (directory / name / f"{name}.xml").write_text(text())
+    (directory / name / f"{name}.xml").write_text(text(), encoding="utf-8")
     _GENERATED[key] = (name, directory, os.getpid())
     while len(_GENERATED) > MAX_GENERATED:
         _, (_, oldest, owner) = _GENERATED.popitem(last=False)

@@ -188,8 +188,8 @@ def write_margins(result: MarginsResult, scenario: Scenario, target: str | Path)
     target = Path(target)
     frame = pd.DataFrame(result.rows, columns=MARGIN_COLUMNS)
     with atomic_directory(target, owned=MARGIN_FILES) as folder:
-        (folder / "scenario.toml").write_text(dumps_toml(scenario.to_dict(), header=f"Resolved scenario of the "
-                                                        f"margins of {result.name}: jsb-npc margins on this file"))
+        header = f"Resolved scenario of the margins of {result.name}: jsb-npc margins on this file"
+        (folder / "scenario.toml").write_text(dumps_toml(scenario.to_dict(), header=header), encoding="utf-8")
         figures = {}
         for label, loop in result.loops.items():
             tag = label.replace("t = ", "t").replace(" s", "s")
@@ -199,8 +199,8 @@ def write_margins(result: MarginsResult, scenario: Scenario, target: str | Path)
                               plot_bode(loops, title, folder / f"bode-{tag}.png").name)
         buffer = io.StringIO()
         frame.to_csv(buffer, index=False, na_rep="nan")
-        (folder / "margins.csv").write_text(buffer.getvalue())
+        (folder / "margins.csv").write_text(buffer.getvalue(), encoding="utf-8")
         blocks = _blocks(result, figures)
-        (folder / "margins.md").write_text(to_markdown(blocks))
-        (folder / "margins.html").write_text(to_html(blocks, folder, f"Stability margins: {result.name}"))
+        (folder / "margins.md").write_text(to_markdown(blocks), encoding="utf-8")
+        (folder / "margins.html").write_text(to_html(blocks, folder, f"Stability margins: {result.name}"), encoding="utf-8")
     return target

@@ -16,6 +16,10 @@ from typing import Iterable, Sequence
 import matplotlib
 
 matplotlib.use("Agg")
+from . import MATPLOTLIB_DEFAULTS  # noqa: E402
+
+if MATPLOTLIB_DEFAULTS:
+    matplotlib.rcdefaults()  # the command's figures: matplotlib's style, whatever matplotlibrc is found
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.ticker import MaxNLocator, ScalarFormatter  # noqa: E402

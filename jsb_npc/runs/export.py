@@ -109,7 +109,7 @@ def read_export(path: str | Path) -> tuple[pd.DataFrame, dict]:
     path = Path(path)
     suffix = path.suffix
     if suffix == ".csv":
-        lines = path.read_text().splitlines()
+        lines = path.read_text(encoding="utf-8").splitlines()
         meta = json.loads(lines[1][2:])
         return pd.read_csv(path, comment="#"), meta
     if suffix == ".parquet":
@@ -128,6 +128,6 @@ def read_export(path: str | Path) -> tuple[pd.DataFrame, dict]:
         return pd.DataFrame({"t_s": raw["t_s"], "signal": signals[np.asarray(raw["signal_code"]) - 1],
                              "value": raw["value"], "unit": units[np.asarray(raw["unit_code"]) - 1]}), meta
     if suffix == ".json":
-        doc = json.loads(path.read_text())
+        doc = json.loads(path.read_text(encoding="utf-8"))
         return pd.DataFrame({c: doc["data"][c] for c in doc["columns"]}), doc["metadata"]
     raise ExportError(f"{str(path)!r}: unknown export suffix {suffix!r}")

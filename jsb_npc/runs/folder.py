@@ -89,9 +89,19 @@ def save_run(result: RunResult, out_dir: str | Path, figure: bool = True, folder
             history.to_parquet(tmp / HISTORY_FILES["parquet"], index=False)
         else:
             write_history_csv(history, tmp / HISTORY_FILE)
-        (tmp / "metrics.json").write_text(dumps_json(result.metrics, indent=2) + "\n")
-        (tmp / "scenario.toml").write_text(dumps_toml(result.scenario, header=f"Resolved scenario of run {result.name}"))
-        (tmp / "meta.json").write_text(dumps_json(meta, indent=2) + "\n")
-        if figure:
-            result.plot(tmp / "history.png")
+        (tmp / "metrics.json").write_text(dumps_json(result.metrics, indent=2) + "\n", encoding="utf-8")
+        (tmp / "scenario.toml").write_text(dumps_toml(result.scenario, header=f"Resolved scenario of run {result.name}"), encoding="utf-8")
+        (tmp / "meta.json").write_text(dumps_json(meta, indent=2) + "\n", encoding="utf-8")
+        undrawn = figure and _drawn(result, tmp / "history.png")
+    if undrawn:
+        raise RunFolderError(f"{target}: history.png not drawn ({undrawn}); the run's other files are written")
     return target
+
+
+def _drawn(result: RunResult, path: Path) -> str:
+    """Draw `result`'s figure into `path`: '' once drawn, else why not (a figure never costs a run its files)."""
+    try:
+        result.plot(path)
+    except Exception as exc:  # noqa: BLE001 - whatever matplotlib meets (a font, a user's setting, a bug)
+        return f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+    return ""
