@@ -78,8 +78,13 @@ def cache_dir() -> Path | None:
     """Where the compiled core is cached for the functions jitted so far (None: compiled in memory only)."""
     count = len(JITTED)
     if count not in _FOLDERS:
-        path = user_cache_dir() / "numba" / _version()
+        root = user_cache_dir()
+        path = root / "numba" / _version() if root else None
         if DISABLED:
+            _FOLDERS[count] = None
+        elif path is None:
+            _say("unwritable", "no cache folder (no XDG_CACHE_HOME and no home directory); compiling in memory (about "
+                               "30 s per process)")
             _FOLDERS[count] = None
         elif _writable(path) or _readable_folder(path):
             _FOLDERS[count] = path

@@ -12,10 +12,15 @@ __all__ = ["user_cache_dir", "IN_MEMORY", "cache_note"]
 IN_MEMORY = "in memory"
 
 
-def user_cache_dir() -> Path:
-    """$XDG_CACHE_HOME/jsb-npc, or ~/.cache/jsb-npc without it."""
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "jsb-npc"
+def user_cache_dir() -> Path | None:
+    """$XDG_CACHE_HOME/jsb-npc, or ~/.cache/jsb-npc without it (a relative XDG_CACHE_HOME is ignored, as the XDG
+    specification says); None without either (no HOME and a user id without a passwd entry, as in a container
+    run with --user: '~' stays '~', and a folder named ~ would be made in the current one)."""
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    if os.path.isabs(xdg):
+        return Path(xdg) / "jsb-npc"
+    home = os.path.expanduser("~")
+    return Path(home) / ".cache" / "jsb-npc" if os.path.isabs(home) else None
 
 
 def cache_note(where: str | Path | None) -> str:

@@ -366,3 +366,65 @@ def test_a_figure_that_cannot_be_drawn_costs_the_run_none_of_its_files(tmp_path,
     (folder,) = tmp_path.iterdir()
     assert {p.name for p in folder.iterdir()} == {"history.csv", "meta.json", "metrics.json", "scenario.toml"}
     assert load_run(folder).data.shape == result.data.shape
+
+
+def test_an_output_folder_made_by_another_command_meanwhile_is_taken(tmp_path, monkeypatch):
+    """Parallel runs into one new --out: between check and mkdir another process makes the folder. Taken as it
+    is (before: "... is a file, not a folder"), and not counted as this command's to remove."""
+    from pathlib import Path
+
+    from jsb_npc.runs.output import CREATED, check_output_dir
+
+    mkdir = Path.mkdir
+
+    def racing(self, *args, **kwargs):
+        mkdir(self, *args, **kwargs)  # the other process, first
+        raise FileExistsError(17, "File exists", str(self))
+
+    monkeypatch.setattr(Path, "mkdir", racing)
+    CREATED.clear()
+    assert check_output_dir(tmp_path / "a" / "b") == tmp_path / "a" / "b" and (tmp_path / "a" / "b").is_dir()
+    assert CREATED == []
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(RunFolderError, match="is a file, not a folder"):
+        check_output_dir(tmp_path / "file" / "c")
+
+
+def test_without_a_home_nothing_is_cached_and_no_folder_named_tilde_is_made(tmp_path, monkeypatch):
+    """No HOME and a user id without a passwd entry (a container run with --user): '~' stays '~'. The caches are
+    then nowhere (before: a folder ./~/.cache/jsb-npc in the current one); a relative XDG_CACHE_HOME is ignored."""
+    import os.path
+
+    from jsb_npc.plants.trim_cache import cached_on_disk
+    from jsb_npc.user_cache import user_cache_dir
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("HOME", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", "relative/cache")
+    monkeypatch.setattr(os.path, "expanduser", lambda path: path)
+    assert user_cache_dir() is None
+    solved = []
+    assert cached_on_disk(("key",), lambda: solved.append(1) or {"x": 1}, dict) == {"x": 1} and solved == [1]
+    assert list(tmp_path.iterdir()) == []
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "c"))
+    assert user_cache_dir() == tmp_path / "c" / "jsb-npc"
+
+
+def test_export_never_writes_over_a_run_folders_own_files(tmp_path, capsys):
+    """--out onto this run's metrics.json or meta.json (format json), or onto another run's history.csv: one line
+    each, and the files are as they were (before: the export replaced them, and load_run read the wreck)."""
+    from jsb_npc.cli import main
+
+    for name in ("a", "b"):
+        assert main(["run", "A1.2", "--set", "duration_s=0.1", "--no-figure", "--out", str(tmp_path), "--name", name]) == 0
+    a, b = tmp_path / "a-paper", tmp_path / "b-paper"
+    before = {p: p.read_bytes() for p in (*a.iterdir(), *b.iterdir())}
+    capsys.readouterr()
+    for fmt, out, says in (("json", a / "metrics.json", "is the run's own metrics.json"),
+                           ("json", a / "meta.json", "is the run's own meta.json"),
+                           ("csv", b / "history.csv", "is a run's own history.csv")):
+        assert main(["export", str(a), "--format", fmt, "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and says in err, err
+    assert {p: p.read_bytes() for p in (*a.iterdir(), *b.iterdir())} == before
+    assert main(["export", str(a), "--format", "json", "--out", str(tmp_path / "metrics.json")]) == 0  # not a run's

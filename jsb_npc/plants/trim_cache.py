@@ -21,15 +21,19 @@ __all__ = ["trim_cache_dir", "cached_on_disk"]
 T = TypeVar("T")
 
 
-def trim_cache_dir() -> Path:
-    """Where solved trims are kept across processes."""
-    return user_cache_dir() / "trim"
+def trim_cache_dir() -> Path | None:
+    """Where solved trims are kept across processes (None: nowhere, each process solves them)."""
+    root = user_cache_dir()
+    return root / "trim" if root else None
 
 
 def cached_on_disk(key: tuple, solve: Callable[[], T], load: Callable[[dict], T]) -> T:
     """The trim stored for `key` (a dataclass rebuilt by `load` from its dict), else `solve()`, stored."""
+    folder = trim_cache_dir()
+    if folder is None:
+        return solve()
     digest = hashlib.sha256(repr((key, code_fingerprint())).encode()).hexdigest()
-    path = trim_cache_dir() / f"{digest[:24]}.json"
+    path = folder / f"{digest[:24]}.json"
     try:
         if path.stat().st_size < 2**20:
             entry = json.loads(path.read_text(encoding="utf-8"))

@@ -13,7 +13,7 @@ import pandas as pd
 from ..atomic import write_bytes_atomic, write_text_atomic
 from ..errors import UserError
 from ..json_io import dumps_json
-from .output import EXPORT_FORMATS, EXPORT_LAYOUTS, HISTORY_FILES
+from .output import EXPORT_FORMATS, EXPORT_LAYOUTS, RUN_FILES
 from .result import RunResult
 
 __all__ = ["ExportError", "export_run", "read_export", "long_layout", "require_format"]
@@ -64,9 +64,9 @@ def export_run(run: RunResult, fmt: str, out: str | Path | None = None, layout: 
     if out is None and run.source is None:
         raise ExportError("export: give an output file for a run that was not read from a run folder")
     path = Path(out) if out else run.source / f"{stem}{_SUFFIX[fmt]}"
-    own = [name for name in HISTORY_FILES.values() if run.source is not None and path.resolve() == (run.source / name).resolve()]
-    if own:
-        raise ExportError(f"--out {str(path)!r} is the run's own {own[0]}; choose another file")
+    if path.name in RUN_FILES and (path.parent / "scenario.toml").is_file():  # this run's folder, or another's
+        whose = "the run's" if run.source is not None and path.parent.resolve() == run.source.resolve() else "a run's"
+        raise ExportError(f"--out {str(path)[:200]!r} is {whose} own {path.name}; choose another file")
     if path.suffix != _SUFFIX[fmt]:
         raise ExportError(f"--out {str(path)!r}: a {fmt} export must end in {_SUFFIX[fmt]}")
     frame = run.to_pandas() if layout == "wide" else long_layout(run)

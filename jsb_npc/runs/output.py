@@ -45,7 +45,12 @@ def check_output_dir(path: str | Path, what: str = "--out") -> Path:
     folder = path
     try:
         for folder in [p for p in (path, *path.parents) if not p.is_dir()][::-1]:  # outermost first
-            folder.mkdir()
+            try:
+                folder.mkdir()
+            except FileExistsError:
+                if folder.is_dir():  # another command made it meanwhile (parallel runs into one new --out)
+                    continue
+                raise
             CREATED.append(folder)  # each one made, so that a failure further in leaves none behind
         probe = path / f".jsb-npc-probe.{id(path)}.tmp"
         probe.write_bytes(b"")
