@@ -7,7 +7,9 @@ import argparse
 import math
 import gc
 import os
+import signal
 import sys
+import threading
 import warnings
 from pathlib import Path
 from typing import Sequence
@@ -541,6 +543,36 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     CREATED.clear()  # the folders this command creates
     _matplotlib_of_the_command()
+    previous = _terminate_as_interrupt()
+    try:
+        return _run_command(args)
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, stopping the command as Ctrl-C does: what it was writing is cleaned up (a killed run
+    left its hidden temporary run folder, 218 MB for a long one), what it finished is kept."""
+
+    def __init__(self, number: int) -> None:
+        super().__init__(signal.Signals(number).name)
+        self.number = number
+
+
+def _raise_terminated(number: int, frame) -> None:
+    raise Terminated(number)
+
+
+def _terminate_as_interrupt() -> dict:
+    """SIGTERM and SIGHUP raise Terminated while the command runs (its main thread); the handlers before, to put back."""
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    return {number: signal.signal(number, _raise_terminated) for number in (signal.SIGTERM, signal.SIGHUP)}
+
+
+def _run_command(args: argparse.Namespace) -> int:
+    """main's body: the command, its exit status and its one-line errors."""
     try:
         if args.func in _FLYING:
             from .sim.engines import engine_setting
@@ -567,10 +599,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"jsb-npc: error: {where}{_one_line(exc.strerror or exc)}", file=sys.stderr)
         remove_created_if_empty()
         return 2
-    except KeyboardInterrupt:
-        print("jsb-npc: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        number = exc.number if isinstance(exc, Terminated) else signal.SIGINT
+        print(f"jsb-npc: {'terminated' if isinstance(exc, Terminated) else 'interrupted'}", file=sys.stderr)
         remove_created_if_empty()  # a folder made for a run stopped before it wrote anything
-        return 130
+        return 128 + number
 
 
 def console() -> None:

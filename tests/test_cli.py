@@ -114,11 +114,15 @@ def test_bad_input_exit_code_in_a_real_process(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.slow
-def test_ctrl_c_before_a_run_wrote_anything_leaves_no_folder(tmp_path):
-    """SIGINT in a real process while the run flies (its output folders made, nothing in them yet): one line,
-    exit 130, and the folders it made are gone again; a folder that was there before stays."""
+@pytest.mark.parametrize("name, status, says", [("SIGINT", 130, "interrupted"), ("SIGTERM", 143, "terminated")])
+def test_ctrl_c_before_a_run_wrote_anything_leaves_no_folder(tmp_path, name, status, says):
+    """SIGINT (or SIGTERM, as `timeout` and a batch system send, which killed the command without cleaning up) in
+    a real process while the run flies (its output folders made, nothing in them yet): one line, exit 130 (143),
+    and the folders it made are gone again; a folder that was there before stays."""
     import signal
     import time
+
+    number = getattr(signal, name)
 
     (tmp_path / "mine").mkdir()
     out = tmp_path / "mine" / "deep" / "er"
@@ -130,13 +134,13 @@ def test_ctrl_c_before_a_run_wrote_anything_leaves_no_folder(tmp_path):
         while not out.is_dir() and time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.05)
         time.sleep(0.5)  # flying: the folder is made just before the run
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(number)
         _, err = proc.communicate(timeout=60)
     finally:
         proc.kill()
     # 130; now and then (2 in 30 tries at one moment of the core's load) the process ends by the signal itself,
     # which a shell shows as 130 too
-    assert proc.returncode in (130, -signal.SIGINT) and err.strip() == "jsb-npc: interrupted", err
+    assert proc.returncode in (status, -number) and err.strip() == f"jsb-npc: {says}", err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"] and not any((tmp_path / "mine").iterdir())
 
 

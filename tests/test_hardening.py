@@ -428,3 +428,21 @@ def test_export_never_writes_over_a_run_folders_own_files(tmp_path, capsys):
         assert err.count("\n") == 1 and says in err, err
     assert {p: p.read_bytes() for p in (*a.iterdir(), *b.iterdir())} == before
     assert main(["export", str(a), "--format", "json", "--out", str(tmp_path / "metrics.json")]) == 0  # not a run's
+
+
+def _generate_in_a_worker(queue) -> None:
+    from jsb_npc.plants.generated import generated_aircraft
+
+    queue.put(str(generated_aircraft(("test", os.getpid()), "x", lambda: "<fdm_config/>")[1]))
+
+
+def test_a_worker_process_removes_the_aircraft_it_generated_when_it_ends():
+    """A pool's or a Dask cluster's worker ends through os._exit, which skips atexit: a study over the mass left a
+    jsb-npc-aircraft-* folder per variant in the temporary directory. multiprocessing's exit hook removes them."""
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    worker = context.Process(target=_generate_in_a_worker, args=(queue,))
+    worker.start()
+    directory = queue.get(timeout=60)
+    worker.join(60)
+    assert worker.exitcode == 0 and directory and not os.path.exists(directory)

@@ -1,9 +1,11 @@
-"""Aircraft files generated at run time into temporary folders of this process (removed at exit), one per distinct
-content: the paper-matching aircraft of a user's own flight condition, and jsbsim-full with other mass properties."""
+"""Aircraft files generated at run time into temporary folders of this process (removed at its exit, also where it
+is a worker process of a pool or a Dask cluster), one per distinct content: the paper-matching aircraft of a user's
+own flight condition, and jsbsim-full with other mass properties."""
 
 from __future__ import annotations
 
 import atexit
+import multiprocessing.util
 import os
 import shutil
 import tempfile
@@ -24,6 +26,8 @@ _GENERATED: OrderedDict[Hashable, tuple[str, Path, int]] = OrderedDict()
 #: per run in the temporary directory until the worker exits. The oldest is removed (and written again if it is asked
 #: for again); a plant built from it earlier and reset after 256 newer variants would no longer find its file.
 MAX_GENERATED = 256
+#: the processes whose exit removes their folders (multiprocessing's exit hook, run by its workers too)
+_CLEANED_AT_EXIT: set[int] = set()
 
 
 def generated_aircraft(key: Hashable, name: str, text: Callable[[], str]) -> tuple[str, Path]:
@@ -32,6 +36,9 @@ def generated_aircraft(key: Hashable, name: str, text: Callable[[], str]) -> tup
     if key in _GENERATED:
         _GENERATED.move_to_end(key)
         return _GENERATED[key][:2]
+    if os.getpid() not in _CLEANED_AT_EXIT:  # a worker process ends through os._exit, which skips atexit
+        _CLEANED_AT_EXIT.add(os.getpid())
+        multiprocessing.util.Finalize(None, _remove_generated, exitpriority=0)
     directory = Path(tempfile.mkdtemp(prefix="jsb-npc-aircraft-"))
     (directory / name).mkdir()
     (directory / name / f"{name}.xml").write_text(text(), encoding="utf-8")
