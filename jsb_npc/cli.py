@@ -51,7 +51,8 @@ class _Parser(argparse.ArgumentParser):
     """argparse with its errors on one line (exit 2), like every other bad input."""
 
     def error(self, message: str):
-        self.exit(2, f"jsb-npc: error: {self.prog.removeprefix('jsb-npc').strip() or 'jsb-npc'}: {message}\n")
+        command = self.prog.removeprefix("jsb-npc").strip()  # the subcommand's name; none for jsb-npc's own
+        self.exit(2, f"jsb-npc: error: {command + ': ' if command else ''}{message}\n")
 
 
 def resolve_scenario(case_or_file: str | Scenario, overrides: Sequence[str] = (), plant: str | None = None) -> Scenario:

@@ -205,6 +205,15 @@ def test_a_variant_gets_its_own_folder_and_user_files_survive_a_rerun(tmp_path, 
     assert not [p for p in out.iterdir() if p.name.startswith(".")]
 
 
+def test_an_unknown_option_is_one_line_with_one_prefix(capsys):
+    with pytest.raises(SystemExit) as caught:
+        main(["run", "A1.2", "--bogus"])
+    assert caught.value.code == 2 and capsys.readouterr().err == "jsb-npc: error: unrecognized arguments: --bogus\n"
+    with pytest.raises(SystemExit):
+        main(["run", "A1.2", "--plant", "nope"])
+    assert capsys.readouterr().err.startswith("jsb-npc: error: run: argument --plant: invalid choice: 'nope'")
+
+
 def test_a_variants_own_scenario_file_flies_again_into_its_folder_not_the_cases(tmp_path, capsys):
     """The scenario.toml of a variant of A1.2 is still that variant: rerun, it lands in its own hashed folder
     (the same history), and A1.2-paper/ stays the shipped case's."""

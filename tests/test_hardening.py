@@ -446,3 +446,12 @@ def test_a_worker_process_removes_the_aircraft_it_generated_when_it_ends():
     directory = queue.get(timeout=60)
     worker.join(60)
     assert worker.exitcode == 0 and directory and not os.path.exists(directory)
+
+
+@pytest.mark.parametrize("every", [0, 2_000_000, -3])
+def test_history_every_out_of_range_names_the_range(every):
+    from jsb_npc.runs.output import check_history_options
+
+    with pytest.raises(RunFolderError, match=rf"^--history-every {every}: expected a whole number of rows from 1 "
+                                             r"\(every row\) to 1,000,000$"):
+        check_history_options(every)

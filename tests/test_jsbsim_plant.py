@@ -185,6 +185,20 @@ def test_no_instance_opens_an_aircrafts_input_sockets(monkeypatch):
         assert "run_ic" in names and names.index("disable_input") < names.index("run_ic"), names
 
 
+def test_an_aircraft_jsbsim_cannot_load_is_one_line_with_jsbsims_reason(tmp_path):
+    """JSBSim says why it refused a file on stdout, which the plant silences: the error names the missing file."""
+    fc = load_flight_condition("FC1")
+    name = aircraft_name(fc)
+    text = (aircraft_models_dir() / name / f"{name}.xml").read_text()
+    (tmp_path / name).mkdir()
+    (tmp_path / name / f"{name}.xml").write_text(text.replace("</fdm_config>", '<system file="no_such_system"/></fdm_config>'))
+    with pytest.raises(PlantError) as caught:
+        jsbsim_plant(fc, aircraft_dir=tmp_path).reset((0.0, 0.0, 0.0, fc.alpha0_rad, 0.0, 0.0, 0.0))
+    message = str(caught.value)
+    assert message.startswith(f"JSBSim could not load aircraft {name!r} from {tmp_path}: ") and "\n" not in message
+    assert "Could not open file: no_such_system" in message
+
+
 def test_phi_is_unwrapped_through_180_deg():
     fc = load_flight_condition("FC2")
     plant = jsbsim_plant(fc, paper_kinematics=False)

@@ -23,6 +23,7 @@ import ctypes
 import math
 import os
 import sys
+import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 from dataclasses import dataclass
@@ -85,19 +86,40 @@ def _flush_cpp_stdout() -> None:
     _LIBC.fflush(None)
 
 
+class _Collected(jsbsim.FGLogger):
+    """JSBSim's log records (this thread's logger meanwhile), kept as lines instead of printed."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.lines: list[str] = []
+
+    def file_location(self, filename: str, line: int) -> None:
+        self.lines.append(f"In file {filename}: line {line}")
+
+    def message(self, message: str) -> None:
+        self.lines.extend(part.strip() for part in message.splitlines() if part.strip())
+
+
 @contextmanager
 def _stdout_silenced():
-    """File descriptor 1 on /dev/null meanwhile (what JSBSim's C++ code prints there)."""
+    """JSBSim's log and file descriptor 1 (what its C++ code prints there) silenced meanwhile; yields a list that
+    holds, afterwards, what they said (the reason of a failed load)."""
     sys.stdout.flush()
     saved = os.dup(1)
-    try:
-        with open(os.devnull, "wb") as null:
-            os.dup2(null.fileno(), 1)
-        yield
-    finally:
-        _flush_cpp_stdout()  # what C++ left in its buffers goes to /dev/null too
-        os.dup2(saved, 1)
-        os.close(saved)
+    collected, previous = _Collected(), jsbsim.get_logger()
+    jsbsim.set_logger(collected)
+    with tempfile.TemporaryFile() as capture:
+        try:
+            os.dup2(capture.fileno(), 1)
+            yield collected.lines
+        finally:
+            _flush_cpp_stdout()  # what C++ left in its buffers goes there too
+            os.dup2(saved, 1)
+            os.close(saved)
+            jsbsim.set_logger(previous)
+            capture.seek(0)
+            collected.lines.extend(line.strip() for line in capture.read(20_000).decode("utf-8", "replace").splitlines()
+                                   if line.strip())
 
 
 @jit
@@ -237,14 +259,16 @@ class JSBSimPlant:
         fdm.disable_input()  # a stock aircraft's <input port=...> would listen on every interface from run_ic
         fdm.set_dt(self.dt_s)
         try:
-            with _stdout_silenced():  # JSBSim prints a malformed file's parse errors; the error below says it once
+            with _stdout_silenced() as printed:  # a malformed file's parse errors: the error below says them once
                 loaded = fdm.load_model_with_paths(self.aircraft, str(self.aircraft_dir), os.path.join(root, "engine"),
                                                    os.path.join(root, "systems"))
         except jsbsim.BaseError as exc:  # a malformed file: JSBSim's parser throws
             detail = " ".join(str(exc).split())[:300]
             raise PlantError(f"JSBSim could not load aircraft {self.aircraft!r} from {self.aircraft_dir}: {detail}") from None
-        if not loaded:
-            raise PlantError(f"JSBSim could not load aircraft {self.aircraft!r} from {self.aircraft_dir}")
+        if not loaded:  # JSBSim's own words, where it gave some: "Could not open file: ...", the file and line
+            said = "; ".join(line for line in printed if not line.startswith("No filename given"))[:300]
+            raise PlantError(f"JSBSim could not load aircraft {self.aircraft!r} from {self.aircraft_dir}"
+                             + (f": {said}" if said else ""))
         wanted = (STATE_PROPERTIES + AIR_DATA_PROPERTIES + RATE_PROPERTIES + _INTEGRATOR_PROPERTIES + _IC + self.control_properties
                   + ("simulation/gravity-model",) + tuple(self.settings) + tuple(self.atmosphere) + self.extra_properties
                   + (_IC_WIND if self.steady_wind_fps else ()))

@@ -81,10 +81,15 @@ def remove_created_if_empty() -> None:
             pass  # something was written there, or it is gone
 
 
+#: the largest --history-every (a million rows: 1000 s at the 1-ms step)
+MAX_HISTORY_EVERY = 1_000_000
+
+
 def check_history_options(every: int = 1, fmt: str = "csv") -> None:
     """RunFolderError unless `every` is a whole number >= 1 and `fmt` a history format whose package is installed."""
-    if isinstance(every, bool) or not isinstance(every, int) or not 1 <= every <= 1_000_000:
-        raise RunFolderError(f"--history-every {every!r}: expected a whole number of rows, 1 or more (1 keeps every row)")
+    if isinstance(every, bool) or not isinstance(every, int) or not 1 <= every <= MAX_HISTORY_EVERY:
+        raise RunFolderError(f"--history-every {str(every)[:40]}: expected a whole number of rows from 1 (every row) to "
+                             f"{MAX_HISTORY_EVERY:,}")
     if fmt not in HISTORY_FILES:
         raise RunFolderError(f"--history-format {fmt!r}: allowed {', '.join(HISTORY_FORMATS)}")
 
