@@ -432,3 +432,34 @@ def test_an_edited_pass_rule_or_an_inserted_grid_level_reads_as_the_new_plan(tmp
     text = (folder / "summary.md").read_text()
     assert "Passed: 0 of 6" in text
     assert "| 10.0 | 2 | 0 | 0 |" in text  # q0 = 10's row first, its counts whole (they read 2.0 and 0.0)
+
+
+# A bad Dask configuration. ----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("setting, names", [
+    ("yaml", "bad.yaml (DASK_CONFIG=dask-config) is not valid YAML"),
+    ("DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=garbage", "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT='garbage'"),
+    ("DASK_DISTRIBUTED__WORKER__MULTIPROCESSING_METHOD=garbage", "allowed here: fork"),
+])
+def test_a_bad_dask_configuration_is_one_line_and_writes_nothing(tmp_path, setting, names):
+    """Dask reads its configuration at import (a malformed YAML file fails it) and each value where it is used (a
+    timeout, the nanny's start method): each was a traceback of 50-100 lines, and left the output folder behind.
+    Dask starts afresh in a new process, so the command is run as one."""
+    import jsb_npc
+
+    study = _study_file(tmp_path)
+    env = {k: v for k, v in os.environ.items() if not k.startswith("DASK_")}
+    env["PYTHONPATH"] = os.pathsep.join([str(Path(jsb_npc.__file__).parents[1]), env.get("PYTHONPATH", "")])
+    if setting == "yaml":
+        (tmp_path / "dask-config").mkdir()
+        (tmp_path / "dask-config" / "bad.yaml").write_text("distributed: [\n  bad: yaml: :\n")
+        env["DASK_CONFIG"] = "dask-config"
+    else:
+        name, value = setting.split("=")
+        env[name] = value
+    done = subprocess.run([sys.executable, "-m", "jsb_npc", "study", str(study), "--workers", "1", "--out", "out"],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    lines = [line for line in done.stderr.splitlines() if not line.startswith("jsb-npc: compiling")]  # cold cache
+    err = "\n".join(lines)
+    assert done.returncode == 2 and len(lines) == 1, done.stderr
+    assert err.startswith("jsb-npc: error: Dask's configuration: ") and names in err, err
+    assert not (tmp_path / "out").exists()

@@ -115,9 +115,12 @@ def check_scheduler(address: str | None) -> str | None:
 
 def _client_security() -> dict:
     """The connection arguments of a client under Dask's configuration (its TLS context, None without)."""
-    from distributed.security import Security
+    from .dask_config import dask_config_errors
 
-    return Security().get_connection_args("client")
+    with dask_config_errors("Dask's TLS settings"):
+        from distributed.security import Security
+
+        return Security().get_connection_args("client")
 
 
 async def _identity(address: str, timeout: float) -> object:
@@ -190,8 +193,10 @@ def local_cluster(n: int, processes: bool = True):
     off = {PROFILER: False}
     nanny = {}
     if processes:  # started by fork on Linux (local_nanny: a cluster of two starts in 0.4-0.6 s instead of 1.6-2.0)
-        from .local_nanny import LocalNanny
+        from .dask_config import check_start_method
+        from .local_nanny import START_METHOD, LocalNanny, worker_start_method
 
+        check_start_method(START_METHOD, worker_start_method())  # each nanny's traceback otherwise
         nanny = {"config": off, "worker_class": LocalNanny}
     with dask.config.set(off):
         # no dashboard; the scheduler's small HTTP server (health checks) on a free loopback port, not 8787;
@@ -205,18 +210,23 @@ def local_cluster(n: int, processes: bool = True):
 @contextmanager
 def _client(workers: int | None, scheduler: str | None) -> Iterator[tuple[object, int]]:
     """(client, worker threads) of a LocalCluster on 127.0.0.1 or of the cluster at `scheduler` (which must answer
-    within CONNECT_TIMEOUT_S and have a worker within WORKERS_TIMEOUT_S: UserError in one line otherwise)."""
-    from dask.distributed import Client
+    within CONNECT_TIMEOUT_S and have a worker within WORKERS_TIMEOUT_S: UserError in one line otherwise). A Dask
+    configuration that keeps Dask from being imported or the cluster and client from starting is one line too."""
+    from .dask_config import dask_config_errors
+
+    with dask_config_errors("Dask"):
+        from dask.distributed import Client
 
     for name in ("distributed", "distributed.worker", "distributed.nanny", "distributed.scheduler", "tornado"):
         logging.getLogger(name).setLevel(logging.ERROR)
     if scheduler:
-        _check_reachable(scheduler, CONNECT_TIMEOUT_S)
-        try:
-            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s", set_as_default=False)
-        except (OSError, TimeoutError) as exc:
-            raise UserError(f"--scheduler {scheduler[:200]}: cannot connect ({type(exc).__name__}: "
-                            f"{' '.join(str(exc).split())[:160]})") from None
+        with dask_config_errors(f"the client of --scheduler {scheduler[:200]}"):
+            _check_reachable(scheduler, CONNECT_TIMEOUT_S)
+            try:
+                client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s", set_as_default=False)
+            except (OSError, TimeoutError) as exc:
+                raise UserError(f"--scheduler {scheduler[:200]}: cannot connect ({type(exc).__name__}: "
+                                f"{' '.join(str(exc).split())[:160]})") from None
         try:
             try:
                 client.wait_for_workers(1, timeout=WORKERS_TIMEOUT_S)
@@ -228,9 +238,11 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[tuple[object
             client.close()
         return
     n = workers or os.cpu_count() or 1
-    cluster = _started_cluster(n)
+    with dask_config_errors("the local Dask cluster"):
+        cluster = _started_cluster(n)
     try:
-        client = Client(cluster, set_as_default=False)
+        with dask_config_errors("the client of the local Dask cluster"):
+            client = Client(cluster, set_as_default=False)
         try:
             yield client, n
         finally:
