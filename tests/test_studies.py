@@ -453,3 +453,38 @@ def test_a_summary_says_why_a_section_is_missing(tmp_path):
                           "controller.scheduled": [False], **{f"e_max_{o}_deg": [9.0] for o in study.outputs}})
     paths = write_summary(study, table, tmp_path, flown=1, wall_s=1.0, workers=1)
     assert "None: the study has no [random] keys." in paths["markdown"].read_text()
+
+
+def test_the_end_to_end_rate_counts_the_summary(tmp_path, capsys, monkeypatch, in_process_cluster):
+    """The study's last line gave runs/s "end to end" over the time before the summary, whose figures can be most of
+    the wall (1000 runs: "385 runs/s end to end" in 11.9 s). A summary that takes a second must show in it; the
+    summary itself says the time before it (it cannot count its own)."""
+    import re
+
+    import jsb_npc.studies.summary as summary
+
+    write = summary.write_summary
+    pause = 1.0
+
+    def slow_summary(*args, **kwargs):
+        time.sleep(pause)
+        return write(*args, **kwargs)
+
+    monkeypatch.setattr(summary, "write_summary", slow_summary)
+    study = parse_study({"name": "e2e", "base": "A1.2", "samples": 2, "seed": 1, "set": ["duration_s=0.2"],
+                         "random": {"plant.derivative_scale.l_beta": {"uniform": [0.9, 1.1]}}})
+    started = time.perf_counter()
+    outcome = run_study(study, tmp_path, workers=1)
+    elapsed = time.perf_counter() - started
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    match = re.search(r"(\d+) flown in ([0-9.]+) s \(([0-9.]+) runs/s on 1 worker while flying, ([0-9.]+) end to end"
+                      r"(?:, the summary ([0-9.]+) s of it)?\)", line)
+    assert match, line
+    flown, wall, rate = int(match[1]), float(match[2]), float(match[4])
+    assert flown == outcome.flown == 2
+    assert pause <= wall <= elapsed + 0.05, line
+    assert match[5] and float(match[5]) >= pause - 0.05, line
+    assert rate == pytest.approx(flown / wall, rel=0.1) and rate <= flown / pause
+    said = float(re.search(r"flown now in ([0-9.]+) s \(before this summary\)",
+                           (outcome.folder / "summary.md").read_text())[1])
+    assert said <= wall - pause + 0.05

@@ -428,20 +428,23 @@ def run_study(study: Study, out_dir: Path, workers: int | None = None, scheduler
         for run_id, result in worst:
             save_run(result, study_dir / "worst", folder=run_id)
     _give_back_memory(flown + (searched.flown if searched else 0))  # before the summary's figures
-    wall = time.perf_counter() - started
+    before_summary = time.perf_counter() - started  # what the summary can say of itself
     if summary:
         from .search_run import search_blocks
 
         extra = search_blocks(study, searched) if searched else []
-        paths = write_summary(study, table, study_dir, wall_s=wall, workers=used_workers, flown=flown, extra=extra)
+        paths = write_summary(study, table, study_dir, wall_s=before_summary, workers=used_workers, flown=flown,
+                              extra=extra)
     else:
         paths = {"markdown": study_dir / "runs"}
+    wall = time.perf_counter() - started  # end to end: the summary (its figures, often most of it) included
     if verbose:
         passed = int(table["pass"].sum()) if "pass" in table else 0
         statuses = ", ".join(f"{n} {s}" for s, n in table["status"].value_counts().items()) or "none stored"
         workers_text = f"{used_workers} worker{'s' if used_workers != 1 else ''}"
+        of_it = f", the summary {wall - before_summary:.1f} s of it" if summary else ""
         rate = (f" ({flown / flying_s:.2f} runs/s on {workers_text} while flying, {flown / wall:.2f} end to "
-                "end)" if flown else "")
+                f"end{of_it})" if flown else "")
         missing = f"; {total - len(table)} not flown (rerun to resume)" if len(table) < total else ""
         if total or not searched:
             print(f"study {study.name}: {len(table)} of {total} runs ({statuses}); {passed} passed; {flown} flown in "

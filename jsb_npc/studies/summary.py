@@ -325,7 +325,8 @@ def _parameters(study: Study) -> list[str]:
 def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: float, workers: int,
                   flown: int, extra: Sequence = ()) -> dict[str, Path]:
     """summary.md, summary.html and figures/ of the study in `study_dir` (`table`: its Monte Carlo rows; `extra`:
-    blocks after the worst runs, the worst-case search's section); returns their paths."""
+    blocks after the worst runs, the worst-case search's section; `wall_s`: the study's seconds before its summary,
+    which cannot count its own); returns their paths."""
     figures = study_dir / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     paths = {"markdown": study_dir / "summary.md", "html": study_dir / "summary.html"}
@@ -345,7 +346,7 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
         *([Paragraph(literal(study.description))] if study.description else []),
         Paragraph(f"Base scenario {literal(study.base.name)} on plant {study.base.plant.model}; {study.grid_points} grid "
                   f"point{'s' if study.grid_points != 1 else ''} x {study.samples} sample{'s' if study.samples != 1 else ''} "
-                  f"= {len(study)} runs, seed {study.seed}; {n} stored, {flown} flown now in {wall_s:.1f} s"
+                  f"= {len(study)} runs, seed {study.seed}; {n} stored, {flown} flown now in {wall_s:.1f} s (before this summary)"
                   + (f" on {workers} worker{'s' if workers != 1 else ''}" if flown else "") + ". A run passes when it ended ok"
                   + (f" and {literal(rule)}" if rule else "") + f". Passed: {passed} of {n} ({fmt(100 * passed / n if n else math.nan)} %, "
                   f"95 % Wilson interval {fmt(100 * lo)}-{fmt(100 * hi)} %)."),
