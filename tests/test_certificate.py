@@ -198,3 +198,37 @@ def test_the_certificate_covers_any_law_on_the_aircraft_outputs():
     result, simulation, truth = _fly("A1.3", "paper", "controller.law=indi", "duration_s=4")
     m = certificate_metrics(result.column("t"), certificate_columns(certificate_inputs(result, simulation), truth))
     assert result.status == "ok" and 0.1 < m["gamma0_max"] < 1.0 and m["t_s_outside_bound"] == 0.0
+
+
+def test_a_study_rows_certificate_columns_name_their_unit_and_old_names_still_read(tmp_path):
+    """A study's table held ||s|| and its bound in deg/s as certificate_s_norm_max and certificate_s_bound_max: no
+    unit in the names (the history's are s_norm_dps, s_bound_dps). They are ..._dps now; a part stored under the old
+    names reads under the new ones beside a new part, and a search objective of an old name is the new column."""
+    from jsb_npc.runs.metrics import metrics_row
+    from jsb_npc.studies.spec import parse_study
+    from jsb_npc.studies.store import read_rows, write_part
+
+    from jsb_npc.sim.build import run_scenario
+
+    result = run_scenario(load_case("A1.3").for_plant("paper").with_overrides(["analysis.certificate=true",
+                                                                                "duration_s=1"]))
+    row = metrics_row(result)
+    deg = math.degrees(1.0)
+    assert row["certificate_s_norm_max_dps"] == pytest.approx(np.nanmax(result.column("s_norm")) * deg, rel=1e-12)
+    assert row["certificate_s_bound_max_dps"] == pytest.approx(np.nanmax(result.column("s_bound")) * deg, rel=1e-12)
+    unitless = {"certificate_gamma0_max", "certificate_mu", "certificate_t_s_outside_bound"}  # the last in s
+    assert {k for k in row if k.startswith("certificate_")} - unitless == {"certificate_s_norm_max_dps",
+                                                                           "certificate_s_bound_max_dps"}
+    old = {"id": "old", "status": "ok", "certificate_s_norm_max": 1.5, "certificate_s_bound_max": 2.5}
+    write_part(tmp_path, [old])
+    write_part(tmp_path, [{"id": "new", "status": "ok", "certificate_s_norm_max_dps": row["certificate_s_norm_max_dps"],
+                           "certificate_s_bound_max_dps": row["certificate_s_bound_max_dps"]}])
+    table = read_rows(tmp_path).set_index("id")
+    assert not {"certificate_s_norm_max", "certificate_s_bound_max"} & set(table.columns)
+    assert table.loc["old", "certificate_s_norm_max_dps"] == 1.5 and table.loc["old", "certificate_s_bound_max_dps"] == 2.5
+    assert table.loc["new", "certificate_s_norm_max_dps"] == row["certificate_s_norm_max_dps"]
+    study = parse_study({"name": "c", "base": "A1.3", "plant": "paper", "samples": 0, "seed": 1,
+                         "set": ["duration_s=1", "analysis.certificate=true"],
+                         "random": {"plant.derivative_scale.l_da": {"uniform": [0.8, 1.2]}},
+                         "search": {"objective": "certificate_s_norm_max", "budget": 10}})
+    assert study.search.objective == "certificate_s_norm_max_dps"

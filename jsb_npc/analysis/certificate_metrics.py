@@ -7,12 +7,20 @@ import math
 
 import numpy as np
 
-__all__ = ["CERTIFICATE_COLUMNS", "CERTIFICATE_METRICS", "certificate_metrics"]
+__all__ = ["CERTIFICATE_COLUMNS", "CERTIFICATE_METRICS", "CERTIFICATE_ROW", "RENAMED_ROW_COLUMNS",
+           "certificate_metrics"]
 
 #: the history columns the certificate adds (internal: s in rad/s; exported s_norm_dps, s_bound_dps)
 CERTIFICATE_COLUMNS = ("beta0_norm", "s_norm", "s_bound")
 #: the certificate's metrics (metrics.json `certificate`; ||s|| and its bound in deg/s there, `s_unit`)
 CERTIFICATE_METRICS = ("gamma0_max", "mu", "s_bound_max", "s_norm_max", "t_s_outside_bound")
+#: each metric's column in a run's metrics row (a study's table), its unit in the name (gamma0 and mu have none;
+#: t_s_outside_bound is in s)
+CERTIFICATE_ROW = {k: f"certificate_{k}" + ("_dps" if k in ("s_bound_max", "s_norm_max") else "")
+                   for k in CERTIFICATE_METRICS}
+#: the columns of earlier versions' rows (and search objectives) that are now named otherwise: old -> new
+RENAMED_ROW_COLUMNS = {"certificate_s_bound_max": CERTIFICATE_ROW["s_bound_max"],
+                       "certificate_s_norm_max": CERTIFICATE_ROW["s_norm_max"]}
 
 
 def certificate_metrics(t: np.ndarray, columns: np.ndarray) -> dict[str, float]:

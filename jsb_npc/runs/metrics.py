@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..aircraft.names import CONTROL_NAMES
-from ..analysis.certificate_metrics import CERTIFICATE_COLUMNS, CERTIFICATE_METRICS, certificate_metrics
+from ..analysis.certificate_metrics import (CERTIFICATE_COLUMNS, CERTIFICATE_METRICS, CERTIFICATE_ROW,
+                                            certificate_metrics)
 
 if TYPE_CHECKING:
     from .result import RunResult
@@ -101,7 +102,7 @@ def run_metrics(result: "RunResult") -> dict[str, Any]:
 def metrics_row(result: "RunResult") -> dict[str, Any]:
     """The metrics of a run as one flat table row, units in every name: status, detail, t_end_s, steps,
     e_max_<o>_deg, e_max_from_1s_<o>_deg, e_rms_<o>_deg, u_max_<c>_deg, surface_max_<c>_deg (NaN where the surfaces
-    are the controls), certificate_gamma0_max, _mu, _s_bound_max, _s_norm_max, _t_s_outside_bound (NaN without
+    are the controls), certificate_gamma0_max, _mu, _s_bound_max_dps, _s_norm_max_dps, _t_s_outside_bound (NaN without
     analysis.certificate), t_at_limit_s, speed_change_pct (lowest
     speed), V0_fps, V_min_fps, V_end_fps, dV_end_pct, qbar_min_psf, nz_max_g, alpha_max_deg, wall_s. The one flattening for studies."""
     m = run_metrics(result)
@@ -111,7 +112,7 @@ def metrics_row(result: "RunResult") -> dict[str, Any]:
     row.update({f"u_max_{c}_deg": v for c, v in m["u_max_deg"].items()})
     row.update({f"surface_max_{c}_deg": v for c, v in surface_peaks_deg(result).items()})
     certificate = m.get("certificate", {})
-    row.update({f"certificate_{k}": certificate.get(k, math.nan) for k in CERTIFICATE_METRICS})
+    row.update({CERTIFICATE_ROW[k]: certificate.get(k, math.nan) for k in CERTIFICATE_METRICS})
     V = _finite(result.column("V_fps"))
     qbar = _finite(result.column("qbar_psf"))
     row.update({

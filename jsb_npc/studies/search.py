@@ -35,7 +35,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..aircraft.names import CONTROL_NAMES
-from ..analysis.certificate_metrics import CERTIFICATE_METRICS
+from ..analysis.certificate_metrics import CERTIFICATE_ROW, RENAMED_ROW_COLUMNS
 from ..scenario.fields import ScenarioError, boolean, choice, table, text, whole
 from ..scenario.schema import MAX_SEED
 
@@ -103,7 +103,7 @@ def objective_names(outputs: Sequence[str]) -> list[str]:
     """The metric columns an objective may name (every deterministic number of runs.metrics.metrics_row)."""
     per_output = [f"{m}_{o}_deg" for m in ("e_max", "e_max_from_1s", "e_rms") for o in outputs]
     per_control = [f"{m}_{c}_deg" for m in ("u_max", "surface_max") for c in CONTROL_NAMES]
-    return [SEVERITY, *per_output, *per_control, *(f"certificate_{k}" for k in CERTIFICATE_METRICS), "t_end_s",
+    return [SEVERITY, *per_output, *per_control, *CERTIFICATE_ROW.values(), "t_end_s",
             "steps", "t_at_limit_s", "speed_change_pct", "V0_fps", "V_min_fps", "V_end_fps", "dV_end_pct",
             "qbar_min_psf", "nz_max_g"]
 
@@ -124,6 +124,7 @@ def parse_search(raw: Any, random: Mapping[str, tuple[str, tuple]], outputs: Seq
     method = choice("search.method", raw.get("method", METHODS[0]), METHODS)
     names = objective_names(outputs)
     objective = text("search.objective", raw.get("objective", SEVERITY), max_length=200)
+    objective = RENAMED_ROW_COLUMNS.get(objective, objective)  # an earlier version's name (a stored study's too)
     if objective not in names:
         raise ScenarioError(f"search.objective: {objective[:80]!r} is not a metric; allowed: {', '.join(names)}")
     maximize = boolean("search.maximize", raw.get("maximize", True))

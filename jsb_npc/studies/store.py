@@ -24,6 +24,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from ..analysis.certificate_metrics import RENAMED_ROW_COLUMNS
 from ..atomic import is_temporary, write_bytes_atomic
 from ..errors import UserError
 
@@ -72,10 +73,13 @@ def _level(path: Path) -> int:
 
 
 def _read_part(part: Path, columns: Sequence[str] | None = None, filters: list | None = None) -> pd.DataFrame:
+    """A part's rows, the columns an earlier version named otherwise under their names now (RENAMED_ROW_COLUMNS:
+    a part stored before a rename merges with and reads as those stored after it)."""
     try:
-        return pd.read_parquet(part, columns=columns, filters=filters)
+        frame = pd.read_parquet(part, columns=columns, filters=filters)
     except (OSError, ValueError, KeyError) as exc:  # not ours, or damaged: say so
         raise UserError(f"{part}: not a readable Parquet part ({type(exc).__name__}); remove it to go on") from None
+    return frame.rename(columns=RENAMED_ROW_COLUMNS)
 
 
 def compact_parts(study_dir: Path, every: int = LEVEL_PARTS) -> int:
