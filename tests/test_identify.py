@@ -339,6 +339,27 @@ def test_a_malformed_aircraft_file_is_one_line_naming_it(content, tmp_path, caps
         assert done.returncode == 2 and done.stdout == "" and done.stderr.count("\n") == 1, (done.stdout, done.stderr)
 
 
+@pytest.mark.parametrize("entry", ["folder", "missing path"])
+def test_an_aircraft_path_entry_that_is_not_a_file_is_refused_not_passed_over(entry, tmp_path, capsys):
+    """An aircraft_path whose f16/f16.xml was a folder, or that did not exist, flew the shipped F-16 instead with
+    exit 0: the user's aircraft was never the one flown. Each is one line naming the path, nothing written."""
+    from jsb_npc.cli import main
+
+    path = tmp_path / "ac"
+    if entry == "folder":
+        (path / "f16" / "f16.xml").mkdir(parents=True)
+    named = str(path / "f16" / "f16.xml") if entry == "folder" else str(path)
+    for argv in (["run", "F16.1", "--set", "duration_s=0.2", "--set", f"plant.aircraft_path='{path}'",
+                  "--out", str(tmp_path / "out")],
+                 ["identify", "f16", "--aircraft-path", str(path), "--mach", "0.5", "--altitude-ft", "10000", "--out",
+                  str(tmp_path / "x.toml")]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and named in err, err
+        assert ("is a folder; an aircraft is the file NAME/NAME.xml" if entry == "folder" else "no such folder") in err
+    assert not (tmp_path / "x.toml").exists() and not (tmp_path / "out").exists()
+
+
 def test_a_design_model_identified_with_another_control_map_is_refused(tmp_path, capsys):
     """identify without --case F16.1 maps the aileron with scale +1 where F16.1 maps -1: flying F16.1 on such a
     file diverged with no warning. The recorded map must be the plant's."""

@@ -48,22 +48,39 @@ def check_property_name(where: str, name: str) -> str:
     return name
 
 
+def _not_a_file(aircraft: str, file: Path) -> PlantError | None:
+    """The error of an aircraft file NAME/NAME.xml that is there but not a regular file (a folder, a device, a
+    dangling link), None if it is absent: such an entry is refused, never passed over for another aircraft."""
+    if not (file.exists() or file.is_symlink()) or file.is_file():
+        return None
+    kind = "a folder" if file.is_dir() else "a dangling link" if not file.exists() else "not a regular file"
+    return PlantError(f"aircraft {aircraft[:100]!r}: {str(file)[:300]} is {kind}; an aircraft is the file NAME/NAME.xml "
+                      "in its folder NAME")
+
+
 def resolve_aircraft(aircraft: str, aircraft_path: str | Path | None = None) -> tuple[str, Path]:
-    """(JSBSim model name, directory holding the folder NAME/NAME.xml); PlantError listing where it looked."""
+    """(JSBSim model name, directory holding the folder NAME/NAME.xml); PlantError listing where it looked, or
+    naming an `aircraft_path` that is not a folder or a NAME.xml that is not a file."""
     text = str(aircraft)
     candidate = Path(text)
     if "/" in text or text.startswith("."):  # the path of an aircraft folder
         folder = candidate.expanduser().resolve()
         if (folder / f"{folder.name}.xml").is_file():
             return folder.name, folder.parent
-        raise PlantError(f"aircraft {text[:200]!r}: no {folder.name}.xml in that folder")
+        raise _not_a_file(text, folder / f"{folder.name}.xml") or PlantError(
+            f"aircraft {text[:200]!r}: no {folder.name}.xml in that folder")
     if not _MODEL.fullmatch(text):
         raise PlantError(f"aircraft {text[:100]!r}: a name is letters, digits, '.', '+', '-', '_' (or give a folder path)")
     places = ([Path(aircraft_path).expanduser().resolve()] if aircraft_path else []) + [
         aircraft_models_dir(), jsbsim_root() / "aircraft"]
+    if aircraft_path and not places[0].is_dir():  # a typo flew the shipped aircraft of that name instead
+        raise PlantError(f"aircraft_path {str(aircraft_path)[:300]!r}: no such folder; it is a folder of aircraft "
+                         "folders NAME/NAME.xml")
     for place in places:
         if (place / text / f"{text}.xml").is_file():
             return text, place
+        if (refused := _not_a_file(text, place / text / f"{text}.xml")) is not None:
+            raise refused
     raise PlantError(f"aircraft {text!r}: no {text}/{text}.xml in " + ", ".join(str(p) for p in places))
 
 
