@@ -99,3 +99,25 @@ def test_missing_file_and_bad_toml(tmp_path):
     utf16.write_bytes(b"\xff\xfen\x00a\x00")
     with pytest.raises(ScenarioError, match="UnicodeDecodeError"):
         load_scenario(utf16)
+
+
+def test_a_key_set_twice_is_named_and_a_byte_order_mark_is_read_past(tmp_path):
+    """tomllib says "Cannot overwrite a value (at line 5, column 19)": the key was not named. A UTF-8 byte order
+    mark (written by some editors) made "Invalid statement (at line 1, column 1)"; the file is that without it."""
+    text = dumps_toml(minimal(duration_s=0.5, timing={"plant_dt_s": 0.001}))
+    twice = tmp_path / "twice.toml"
+    twice.write_text(text + "plant_dt_s = 0.002\n")  # under [timing], the last table
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(twice)
+    message = str(caught.value)
+    assert "\n" not in message and "'" + str(twice) + "'" in message
+    assert "the key timing.plant_dt_s is set twice" in message and f"line {len(text.splitlines()) + 1}," in message
+    table = tmp_path / "table.toml"
+    table.write_text(text + "[timing]\ncontrol_dt_s = 0.002\n")
+    with pytest.raises(ScenarioError, match=r"the table \[timing\] is declared twice"):
+        load_scenario(table)
+    plain, marked = tmp_path / "plain.toml", tmp_path / "marked.toml"
+    plain.write_text(text)
+    marked.write_bytes(b"\xef\xbb\xbf" + text.encode())
+    assert load_scenario(marked) == load_scenario(plain)
+
