@@ -121,3 +121,17 @@ def test_a_key_set_twice_is_named_and_a_byte_order_mark_is_read_past(tmp_path):
     marked.write_bytes(b"\xef\xbb\xbf" + text.encode())
     assert load_scenario(marked) == load_scenario(plain)
 
+
+@pytest.mark.parametrize("dt", ["1e-300", "5e-324"])
+def test_a_tiny_plant_step_is_one_short_line(dt):
+    """A plant step of 1e-300 s printed its 10^299 steps with every digit (544 characters); one of 5e-324 s made a
+    ratio past every float and an OverflowError's traceback."""
+    import re
+
+    with pytest.raises(ScenarioError) as caught:
+        load_case("A1.2").with_overrides([f"timing.plant_dt_s={dt}", "duration_s=0.2"])
+    message = str(caught.value)
+    assert len(message) < 250 and f"timing.plant_dt_s={dt}" in message, message
+    shown = re.search(r"is ([0-9.e+]+) plant steps", message)
+    if shown:  # the count as a number still: duration over the step
+        assert float(shown[1]) == pytest.approx(0.2 / float(dt), rel=1e-2)

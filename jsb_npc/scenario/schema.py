@@ -18,7 +18,7 @@ from ..aircraft.names import CONTROL_NAMES, STATE_NAMES
 from ..control.rules import ControllerError, check_hurwitz
 from ..plants.aircraft_files import ControlChannel
 from ..plants.base import AIR_DATA_FIELDS
-from ..timing import TimingError, periods_in, steps_per_period
+from ..timing import TimingError, count_text, periods_in, steps_per_period
 from ..toml_io import read_toml_file
 from .fields import ScenarioError, number, per_output
 from .keys import check_models, to_toml
@@ -286,11 +286,11 @@ def _timing(timing: TimingSpec, duration_s: float, m: int, measured: int = 0) ->
     except TimingError as exc:
         raise ScenarioError(str(exc)) from None
     if periods * n_sub > timing.max_plant_steps:
-        raise ScenarioError(f"duration_s={duration_s} at timing.plant_dt_s={timing.plant_dt_s} is {periods * n_sub:,} plant "
-                            f"steps, past the cap of {timing.max_plant_steps:,}; raise timing.max_plant_steps to allow it")
+        raise ScenarioError(f"duration_s={duration_s} at timing.plant_dt_s={timing.plant_dt_s} is {count_text(periods * n_sub)} "
+                            f"plant steps, past the cap of {timing.max_plant_steps:,}; raise timing.max_plant_steps to allow it")
     history_mb = (periods + 1) * history_row_bytes(m, measured) / 2**20
     if history_mb > timing.max_history_mb:
-        raise ScenarioError(f"duration_s={duration_s} at timing.control_dt_s={timing.control_dt_s} logs {periods + 1:,} rows "
+        raise ScenarioError(f"duration_s={duration_s} at timing.control_dt_s={timing.control_dt_s} logs {count_text(periods + 1)} rows "
                             f"({history_mb:,.0f} MiB of history), past the cap of {timing.max_history_mb:,} MiB; raise "
                             "timing.max_history_mb to allow it")
     return timing
