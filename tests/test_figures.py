@@ -437,3 +437,16 @@ def test_a_figure_without_agg_canvas_is_saved_by_savefig(tmp_path):
     save_figure(fig, tmp_path / "ours.png")
     assert Image.open(tmp_path / "ours.png").mode == "RGBA"
     assert (tmp_path / "ours.png").read_bytes() == (tmp_path / "own.png").read_bytes()
+
+
+def test_a_runs_own_figure_names_a_law_other_than_the_predictive_one():
+    import matplotlib.pyplot as plt
+
+    def title(law):
+        result = run_scenario(load_case("A1.2").with_overrides([f"controller.law={law}", "duration_s=0.05"]))
+        fig = result.plot()
+        text = fig.get_suptitle()
+        plt.close(fig)
+        return text
+
+    assert title("decoupling") == "A1.2 [paper], law decoupling" and title("predictive") == "A1.2 [paper]"

@@ -115,11 +115,14 @@ class RunResult:
 
     def plot(self, path: str | Path | None = None, title: str | None = None):
         """The panels of the paper's Fig. 2: saved to `path` (.png, .pdf or .svg) if given, else returned as the
-        figure; ValueError for another suffix (before anything is drawn)."""
+        figure; ValueError for another suffix (before anything is drawn). The title is `title`, else the label and,
+        for a law other than the predictive one, the law."""
         from ..report.figures import plot_history
         from ..report.style import figure_path
 
-        return plot_history([self], path=None if path is None else figure_path(path, "plot"), title=title or self.label)
+        law = self.scenario.get("controller", {}).get("law", "predictive") if self.scenario else "predictive"
+        shown = title or (self.label if law == "predictive" else f"{self.label}, law {law}")
+        return plot_history([self], path=None if path is None else figure_path(path, "plot"), title=shown)
 
     def save(self, out_dir: str | Path, figure: bool = True, history_every: int = 1, history_format: str = "csv",
              folder: str | None = None) -> Path:
