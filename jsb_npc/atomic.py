@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Iterable, Iterator
 
 __all__ = ["write_text_atomic", "write_bytes_atomic", "atomic_directory", "exchange_paths", "is_temporary",
-           "remove_stale_temporaries"]
+           "remove_stale_temporaries", "write_utf8"]
 
 _RENAME_EXCHANGE = 2
 _TMP_SUFFIX = ".tmp"
@@ -77,8 +77,14 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> None:
 
 
 def write_text_atomic(path: str | Path, text: str) -> None:
-    """Text version of `write_bytes_atomic` (UTF-8)."""
-    write_bytes_atomic(path, text.encode("utf-8"))
+    """Text version of `write_bytes_atomic` (UTF-8, as write_utf8)."""
+    write_bytes_atomic(path, text.encode("utf-8", "surrogateescape"))
+
+
+def write_utf8(path: str | Path, text: str) -> None:
+    """`text` into `path` as UTF-8 whatever the locale, not atomically (a file of a folder written atomically): a
+    path's bytes that the C locale holds as surrogate escapes are written as they were."""
+    Path(path).write_bytes(text.encode("utf-8", "surrogateescape"))
 
 
 def _renameat2():

@@ -9,12 +9,12 @@ import gc
 import os
 import signal
 import sys
-import threading
 import warnings
 from pathlib import Path
 from typing import Sequence
 
-from .errors import UserError
+from .command_process import command_process
+from .errors import Terminated, UserError
 from .plants.options import PLANT_MODELS
 from .runs.output import (CREATED, COMPACT_HISTORY_EVERY, EXPORT_FORMATS, EXPORT_LAYOUTS, HISTORY_FORMATS,
                           remove_created_if_empty)
@@ -484,54 +484,6 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())[:2000]
 
 
-class _StandardOutput:
-    """sys.stdout, whose write errors name it (a full disk behind `> file` reads 'standard output: No space left
-    on device', not as if the results' disk were full)."""
-
-    def __init__(self, stream) -> None:
-        self._stream = stream
-
-    def _named(self, call, *args):
-        try:
-            return call(*args)
-        except BrokenPipeError:
-            raise
-        except OSError as exc:
-            raise OSError(exc.errno, exc.strerror, "standard output") from None
-
-    def write(self, text: str) -> int:
-        return self._named(self._stream.write, text)
-
-    def flush(self) -> None:
-        self._named(self._stream.flush)
-
-    def __getattr__(self, name: str):
-        return getattr(self._stream, name)
-
-
-def _robust_streams() -> None:
-    """Standard output and error that never fail the command for what they print: a character the terminal's
-    encoding lacks (a path with an accent under LANG=C) is escaped; a closed stream (`>&-`) goes to /dev/null."""
-    for name in ("stdout", "stderr"):
-        stream = getattr(sys, name)
-        if stream is None:
-            stream = open(os.devnull, "w", encoding="utf-8")
-        elif hasattr(stream, "reconfigure"):
-            stream.reconfigure(errors="backslashreplace")
-        setattr(sys, name, stream)
-    if not isinstance(sys.stdout, _StandardOutput):
-        sys.stdout = _StandardOutput(sys.stdout)
-
-
-def _matplotlib_of_the_command() -> None:
-    """The command draws files with Agg in matplotlib's default style: a user's MPLBACKEND (an interactive one, or
-    a typo that fails matplotlib's import) and matplotlibrc do not reach its figures."""
-    import jsb_npc.report
-
-    os.environ.pop("MPLBACKEND", None)
-    jsb_npc.report.MATPLOTLIB_DEFAULTS = True
-
-
 #: the commands that fly runs (their engine is checked first)
 _FLYING = (_cmd_run, _cmd_margins, _cmd_reproduce, _cmd_identify, _cmd_robustness, _cmd_study)
 
@@ -539,37 +491,11 @@ _FLYING = (_cmd_run, _cmd_margins, _cmd_reproduce, _cmd_identify, _cmd_robustnes
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point. Exit 0: done (a run ended `ok`; reproduce and robustness wrote their report); 1: a run ended
     otherwise (diverged, controller_failed, tracking_lost; its history is written); 2: bad input, one line on
-    stderr, nothing written."""
-    _robust_streams()
-    args = _parser().parse_args(argv)
-    CREATED.clear()  # the folders this command creates
-    _matplotlib_of_the_command()
-    previous = _terminate_as_interrupt()
-    try:
+    stderr, nothing written; 128 + the signal: stopped by Ctrl-C, SIGTERM or SIGHUP."""
+    with command_process():  # its streams, signals and matplotlib, put back after
+        args = _parser().parse_args(argv)
+        CREATED.clear()  # the folders this command creates
         return _run_command(args)
-    finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM or SIGHUP, stopping the command as Ctrl-C does: what it was writing is cleaned up (a killed run
-    left its hidden temporary run folder, 218 MB for a long one), what it finished is kept."""
-
-    def __init__(self, number: int) -> None:
-        super().__init__(signal.Signals(number).name)
-        self.number = number
-
-
-def _raise_terminated(number: int, frame) -> None:
-    raise Terminated(number)
-
-
-def _terminate_as_interrupt() -> dict:
-    """SIGTERM and SIGHUP raise Terminated while the command runs (its main thread); the handlers before, to put back."""
-    if threading.current_thread() is not threading.main_thread():
-        return {}
-    return {number: signal.signal(number, _raise_terminated) for number in (signal.SIGTERM, signal.SIGHUP)}
 
 
 def _run_command(args: argparse.Namespace) -> int:

@@ -329,7 +329,7 @@ def test_a_users_matplotlib_settings_and_an_ascii_terminal_change_nothing(tmp_pa
     """A matplotlibrc in the current folder with text.usetex (no LaTeX here: every figure failed, and the run was
     lost with it), a mistyped MPLBACKEND (matplotlib's import failed), the C locale with a description in German,
     an ASCII-only stdout and an output path with an accent: the run is written with its figure (the files in
-    UTF-8), and its line is printed, escaped."""
+    UTF-8), and its line is printed with the path as given."""
     (tmp_path / "matplotlibrc").write_text("text.usetex: True\nfont.size: 60\nfigure.facecolor: black\n")
     scenario = load_case("A1.2").with_overrides(['description="Flug über München"', "duration_s=0.2"])
     (tmp_path / "u.toml").write_text(dumps_toml(scenario.to_dict()), encoding="utf-8")  # C locale: files in UTF-8
@@ -338,8 +338,8 @@ def test_a_users_matplotlib_settings_and_an_ascii_terminal_change_nothing(tmp_pa
     proc = subprocess.run([sys.executable, "-m", "jsb_npc", "run", "u.toml", "--out", "é", "--name", "A1.2"],
                           cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr
-    assert proc.stdout.count("\n") == 1 and proc.stdout.split("wrote ")[1].startswith("\\")  # the accent, escaped
-    assert proc.stdout.endswith("/A1.2-paper\n")
+    # the path's bytes as they were given (the C locale holds them as surrogate escapes), not an escape sequence
+    assert proc.stdout.count("\n") == 1 and proc.stdout.endswith("wrote é/A1.2-paper\n"), proc.stdout
     folder = tmp_path / "é" / "A1.2-paper"
     assert {p.name for p in folder.iterdir()} == {"history.csv", "history.png", "meta.json", "metrics.json",
                                                   "scenario.toml"}
@@ -428,6 +428,9 @@ def test_export_never_writes_over_a_run_folders_own_files(tmp_path, capsys):
         assert err.count("\n") == 1 and says in err, err
     assert {p: p.read_bytes() for p in (*a.iterdir(), *b.iterdir())} == before
     assert main(["export", str(a), "--format", "json", "--out", str(tmp_path / "metrics.json")]) == 0  # not a run's
+    (tmp_path / "mine").mkdir()  # a user's folder that holds a scenario file of its own is not a run's folder
+    (tmp_path / "mine" / "scenario.toml").write_text((a / "scenario.toml").read_text())
+    assert main(["export", str(a), "--format", "csv", "--out", str(tmp_path / "mine" / "history.csv")]) == 0
 
 
 def _generate_in_a_worker(queue) -> None:
@@ -455,3 +458,74 @@ def test_history_every_out_of_range_names_the_range(every):
     with pytest.raises(RunFolderError, match=rf"^--history-every {every}: expected a whole number of rows from 1 "
                                              r"\(every row\) to 1,000,000$"):
         check_history_options(every)
+
+
+def test_the_commands_process_settings_are_put_back_and_nohup_is_kept(monkeypatch, capsys, tmp_path):
+    """main() called from Python (a session, a test) leaves the process as it found it: sys.stdout, MPLBACKEND,
+    the rcParams the user set, the signal handlers; a SIGHUP the process was started to ignore (nohup) stays
+    ignored while the command runs; Terminated survives pickling (a pool's worker sends it back)."""
+    import pickle
+    import signal
+
+    import matplotlib
+
+    from jsb_npc import command_process
+    from jsb_npc.cli import main
+    from jsb_npc.errors import Terminated
+
+    monkeypatch.setenv("MPLBACKEND", "svg")
+    monkeypatch.setitem(matplotlib.rcParams, "lines.linewidth", 7.0)
+    previous = {n: signal.signal(n, h) for n, h in ((signal.SIGHUP, signal.SIG_IGN), (signal.SIGTERM, signal.SIG_DFL))}
+    try:
+        stdout = sys.stdout
+        seen = {}
+
+        def inside(args):
+            seen.update(hup=signal.getsignal(signal.SIGHUP), term=signal.getsignal(signal.SIGTERM),
+                        backend=os.environ.get("MPLBACKEND"), stdout=sys.stdout)
+            return 0
+
+        monkeypatch.setattr("jsb_npc.cli._cmd_cases", inside)
+        for _ in range(2):
+            assert main(["run", "A1.2", "--set", "duration_s=0.05", "--out", str(tmp_path)]) == 0
+            assert main(["cases"]) == 0
+        assert seen["hup"] is signal.SIG_IGN and seen["term"] is not signal.SIG_DFL and seen["backend"] is None
+        assert seen["stdout"] is not stdout
+        assert sys.stdout is stdout and os.environ["MPLBACKEND"] == "svg"
+        assert matplotlib.rcParams["lines.linewidth"] == 7.0
+        assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN and signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+        import jsb_npc.report
+
+        assert jsb_npc.report.MATPLOTLIB_DEFAULTS is False and command_process.ESCAPE_ERRORS
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+    again = pickle.loads(pickle.dumps(Terminated(signal.SIGTERM)))
+    assert isinstance(again, Terminated) and again.number == signal.SIGTERM and str(again) == "SIGTERM"
+
+
+@pytest.mark.slow
+def test_sigterm_to_the_process_group_stops_reproduce_in_one_line(tmp_path):
+    """kill -TERM -PGID (a batch system, closing the terminal's SIGHUP alike): the command and its pool workers
+    all get it. It ends within seconds, exit 143, one line, no hidden temporary folder (before: the workers sent
+    back an exception that did not unpickle, and the command hung)."""
+    import signal
+    import time
+
+    out = tmp_path / "rep"
+    proc = subprocess.Popen([sys.executable, "-m", "jsb_npc", "reproduce", "--cases", "A1.2,A1.3", "--plants",
+                             "paper,jsbsim", "--set", "duration_s=12", "--jobs", "2", "--out", str(out)],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not any(out.glob("*-paper")) and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+        assert proc.poll() is None, "reproduce ended before the signal"
+        os.killpg(proc.pid, signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 143 and err.strip().splitlines()[-1] == "jsb-npc: terminated", err
+    assert not [p for p in out.rglob(".*")]

@@ -103,3 +103,21 @@ def test_the_example_package_installs_and_flies_from_the_command_line(tmp_path):
         assert "FrozenNDI" in meta["engine_reason"]
     finally:
         subprocess.run(pip + ["uninstall", "-y", "jsb-npc-frozen-ndi"], check=True, capture_output=True)
+
+
+def test_a_law_that_breaks_the_protocol_is_one_line(registered, capsys, tmp_path, monkeypatch):
+    """A law whose constructor raises, or whose control() returns two controls, or whose x_s cannot be set: one
+    line each naming the law and what failed, exit 2, nothing written."""
+    import jsb_npc_frozen_ndi
+
+    Law = jsb_npc_frozen_ndi.FrozenNDI
+    monkeypatch.setattr(Law, "control", lambda self, x, command: (np.zeros(2), np.zeros(3)))
+    assert main(["margins", "A1.2", "--law", "frozen-ndi", "--out", str(tmp_path / "m")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "'frozen-ndi': setting x_s or calling control(x, command) failed" in err, err
+    monkeypatch.setattr(Law, "__init__", lambda self, *args: (_ for _ in ()).throw(RuntimeError("no gains")))
+    assert main(["run", "A1.2", "--set", "controller.law=frozen-ndi", "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert err == ("jsb-npc: error: controller.law='frozen-ndi': FrozenNDI(output_map, settings, period_s) failed "
+                   "(RuntimeError: no gains)\n")
+    assert not (tmp_path / "m").exists() and not (tmp_path / "r").exists()

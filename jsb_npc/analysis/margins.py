@@ -471,8 +471,8 @@ def _operating_points(scenario, times: Sequence[float | None]):
     if scenario.controller.law != "indi" and not linearisable(controller):
         simulation.plant.close()
         raise UserError(f"margins: controller.law = {scenario.controller.law!r} is not linearised: a law is where it "
-                        f"offers x_s (its integral states) and control(x, command) -> (u, e), as {', '.join(LINEARISED_LAWS)} "
-                        "do (docs: Your own law)")
+                        "offers x_s (its integral states) and control(x, command) -> (u, e), as predictive and "
+                        "decoupling do (docs: Your own law)")
     period = controller.period_s
     m = len(controller.output_map.names)
     trim = simulation.plant.trim_state()
@@ -546,6 +546,13 @@ def scenario_margins(scenario, times: Sequence[float | None] = (None,), omega: n
             stamps[label], loops[label], stable[label] = t, loop, loop.stable()
             rows[label] = margins_rows(loop, t, omega)
             multi[label] = multi_loop_disk_margins(loop, omega) if stable[label] else None
+    except UserError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a user's law that breaks the protocol: which and why, in one line
+        if scenario.controller.law in LINEARISED_LAWS:
+            raise
+        raise UserError(f"margins: controller.law = {scenario.controller.law!r}: setting x_s or calling control(x, "
+                        f"command) failed ({type(exc).__name__}: {' '.join(str(exc).split())[:200]})") from None
     finally:
         plant.close()
     notes = {"plant": "rates (central differences)" if isinstance(plant, PaperPlant) else

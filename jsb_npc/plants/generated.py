@@ -14,11 +14,12 @@ from pathlib import Path
 from typing import Callable, Hashable
 
 from ..aircraft.airframe import load_airframe
+from ..atomic import write_utf8
 from ..aircraft.data import aircraft_models_dir
 from ..aircraft.flight_condition import load_flight_condition
 from ..aircraft.full_xml import FULL_AIRCRAFT, MassOffsets, full_xml
 
-__all__ = ["generated_aircraft", "full_aircraft", "MAX_GENERATED"]
+__all__ = ["generated_aircraft", "full_aircraft", "remove_generated", "MAX_GENERATED"]
 
 #: key -> (model name, directory, id of the process that wrote it)
 _GENERATED: OrderedDict[Hashable, tuple[str, Path, int]] = OrderedDict()
@@ -38,10 +39,10 @@ def generated_aircraft(key: Hashable, name: str, text: Callable[[], str]) -> tup
         return _GENERATED[key][:2]
     if os.getpid() not in _CLEANED_AT_EXIT:  # a worker process ends through os._exit, which skips atexit
         _CLEANED_AT_EXIT.add(os.getpid())
-        multiprocessing.util.Finalize(None, _remove_generated, exitpriority=0)
+        multiprocessing.util.Finalize(None, remove_generated, exitpriority=0)
     directory = Path(tempfile.mkdtemp(prefix="jsb-npc-aircraft-"))
     (directory / name).mkdir()
-    (directory / name / f"{name}.xml").write_text(text(), encoding="utf-8")
+    write_utf8(directory / name / f"{name}.xml", text())
     _GENERATED[key] = (name, directory, os.getpid())
     while len(_GENERATED) > MAX_GENERATED:
         _, (_, oldest, owner) = _GENERATED.popitem(last=False)
@@ -51,8 +52,8 @@ def generated_aircraft(key: Hashable, name: str, text: Callable[[], str]) -> tup
 
 
 @atexit.register
-def _remove_generated() -> None:
-    """The folders this process wrote, at its exit."""
+def remove_generated() -> None:
+    """The folders this process wrote (at its exit, or where a signal ends it)."""
     for _, directory, owner in _GENERATED.values():
         if owner == os.getpid():
             shutil.rmtree(directory, ignore_errors=True)

@@ -20,11 +20,13 @@
 from __future__ import annotations
 
 import ctypes
+import io
 import math
 import os
 import sys
 import tempfile
-from contextlib import contextmanager
+import threading
+from contextlib import contextmanager, redirect_stdout
 from pathlib import Path
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
@@ -86,40 +88,32 @@ def _flush_cpp_stdout() -> None:
     _LIBC.fflush(None)
 
 
-class _Collected(jsbsim.FGLogger):
-    """JSBSim's log records (this thread's logger meanwhile), kept as lines instead of printed."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.lines: list[str] = []
-
-    def file_location(self, filename: str, line: int) -> None:
-        self.lines.append(f"In file {filename}: line {line}")
-
-    def message(self, message: str) -> None:
-        self.lines.extend(part.strip() for part in message.splitlines() if part.strip())
+#: one load at a time redirects file descriptor 1 and Python's sys.stdout (both are the process's, whatever thread
+#: loads: two at once left stdout on a closed file). JSBSim's own logger is not swapped for a collecting one: its
+#: binding calls it from threads without the GIL, which crashed the interpreter now and then
+_SILENCING = threading.Lock()
 
 
 @contextmanager
 def _stdout_silenced():
-    """JSBSim's log and file descriptor 1 (what its C++ code prints there) silenced meanwhile; yields a list that
-    holds, afterwards, what they said (the reason of a failed load)."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    collected, previous = _Collected(), jsbsim.get_logger()
-    jsbsim.set_logger(collected)
-    with tempfile.TemporaryFile() as capture:
+    """What JSBSim prints while an aircraft loads (its C++ code on file descriptor 1, its Python logger on
+    sys.stdout) silenced meanwhile; yields a list that holds, afterwards, its lines (the reason of a failed load)."""
+    printed: list[str] = []
+    with _SILENCING, tempfile.TemporaryFile() as capture:
+        sys.stdout.flush()
+        saved = os.dup(1)
+        logged = io.StringIO()
         try:
             os.dup2(capture.fileno(), 1)
-            yield collected.lines
+            with redirect_stdout(logged):
+                yield printed
         finally:
             _flush_cpp_stdout()  # what C++ left in its buffers goes there too
             os.dup2(saved, 1)
             os.close(saved)
-            jsbsim.set_logger(previous)
             capture.seek(0)
-            collected.lines.extend(line.strip() for line in capture.read(20_000).decode("utf-8", "replace").splitlines()
-                                   if line.strip())
+            text = logged.getvalue() + capture.read(20_000).decode("utf-8", "replace")
+            printed.extend(line.strip() for line in text.splitlines() if line.strip())
 
 
 @jit

@@ -36,7 +36,7 @@ def cached_on_disk(key: tuple, solve: Callable[[], T], load: Callable[[dict], T]
     path = folder / f"{digest[:24]}.json"
     try:
         if path.stat().st_size < 2**20:
-            entry = json.loads(path.read_text(encoding="utf-8"))
+            entry = json.loads(path.read_text(encoding="utf-8", errors="surrogateescape"))
             if entry["sha256"] == _checksum(digest, entry["value"]):
                 return load(entry["value"])
     except (OSError, ValueError, TypeError, KeyError, AttributeError):

@@ -16,7 +16,7 @@ import pandas as pd
 
 from ..analysis.margins import (MARGIN_COLUMNS, REQUIRED_GAIN_DB, REQUIRED_PHASE_DEG, MarginsResult, requirement_holds,
                                 smallest_margins)
-from ..atomic import atomic_directory
+from ..atomic import atomic_directory, write_utf8
 from ..toml_io import dumps_toml
 from .document import Block, Bullets, Heading, Image, Paragraph, Table, to_html, to_markdown
 from .numbers import fmt
@@ -189,7 +189,7 @@ def write_margins(result: MarginsResult, scenario: Scenario, target: str | Path)
     frame = pd.DataFrame(result.rows, columns=MARGIN_COLUMNS)
     with atomic_directory(target, owned=MARGIN_FILES) as folder:
         header = f"Resolved scenario of the margins of {result.name}: jsb-npc margins on this file"
-        (folder / "scenario.toml").write_text(dumps_toml(scenario.to_dict(), header=header), encoding="utf-8")
+        write_utf8(folder / "scenario.toml", dumps_toml(scenario.to_dict(), header=header))
         figures = {}
         for label, loop in result.loops.items():
             tag = label.replace("t = ", "t").replace(" s", "s")
@@ -199,8 +199,8 @@ def write_margins(result: MarginsResult, scenario: Scenario, target: str | Path)
                               plot_bode(loops, title, folder / f"bode-{tag}.png").name)
         buffer = io.StringIO()
         frame.to_csv(buffer, index=False, na_rep="nan")
-        (folder / "margins.csv").write_text(buffer.getvalue(), encoding="utf-8")
+        write_utf8(folder / "margins.csv", buffer.getvalue())
         blocks = _blocks(result, figures)
-        (folder / "margins.md").write_text(to_markdown(blocks), encoding="utf-8")
-        (folder / "margins.html").write_text(to_html(blocks, folder, f"Stability margins: {result.name}"), encoding="utf-8")
+        write_utf8(folder / "margins.md", to_markdown(blocks))
+        write_utf8(folder / "margins.html", to_html(blocks, folder, f"Stability margins: {result.name}"))
     return target

@@ -284,7 +284,7 @@ def _robustness_blocks(out_dir: Path) -> list[Block]:
     study = out_dir / "robustness" / "robustness.json"
     blocks: list[Block] = [Heading(2, "Robustness to speed")]
     try:
-        found = json.loads(study.read_text(encoding="utf-8"))
+        found = json.loads(study.read_text(encoding="utf-8", errors="surrogateescape"))
     except (OSError, ValueError):
         return blocks + [Paragraph(f"Not run into this folder: `jsb-npc robustness --out {out_dir}` flies the grid "
                                    "(160 runs of A1.2 on `jsbsim-full`: speed offset x throttle policy x design condition "

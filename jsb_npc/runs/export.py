@@ -55,6 +55,10 @@ def require_format(fmt: str) -> None:
         _pyarrow()
 
 
+#: the files that make a folder a run's (a user's folder with a scenario.toml of its own is not one)
+_RUN_FOLDER_MARKS = ("scenario.toml", "metrics.json", "meta.json")
+
+
 def export_run(run: RunResult, fmt: str, out: str | Path | None = None, layout: str = "wide") -> Path:
     """Write `run` as `fmt` to `out` (default: RUN_DIR/export.<ext>, or RUN_DIR/export-long.<ext>)."""
     require_format(fmt)
@@ -64,7 +68,7 @@ def export_run(run: RunResult, fmt: str, out: str | Path | None = None, layout: 
     if out is None and run.source is None:
         raise ExportError("export: give an output file for a run that was not read from a run folder")
     path = Path(out) if out else run.source / f"{stem}{_SUFFIX[fmt]}"
-    if path.name in RUN_FILES and (path.parent / "scenario.toml").is_file():  # this run's folder, or another's
+    if path.name in RUN_FILES and all((path.parent / f).is_file() for f in _RUN_FOLDER_MARKS):  # a run's folder
         whose = "the run's" if run.source is not None and path.parent.resolve() == run.source.resolve() else "a run's"
         raise ExportError(f"--out {str(path)[:200]!r} is {whose} own {path.name}; choose another file")
     if path.suffix != _SUFFIX[fmt]:
@@ -109,7 +113,7 @@ def read_export(path: str | Path) -> tuple[pd.DataFrame, dict]:
     path = Path(path)
     suffix = path.suffix
     if suffix == ".csv":
-        lines = path.read_text(encoding="utf-8").splitlines()
+        lines = path.read_text(encoding="utf-8", errors="surrogateescape").splitlines()
         meta = json.loads(lines[1][2:])
         return pd.read_csv(path, comment="#"), meta
     if suffix == ".parquet":
@@ -128,6 +132,6 @@ def read_export(path: str | Path) -> tuple[pd.DataFrame, dict]:
         return pd.DataFrame({"t_s": raw["t_s"], "signal": signals[np.asarray(raw["signal_code"]) - 1],
                              "value": raw["value"], "unit": units[np.asarray(raw["unit_code"]) - 1]}), meta
     if suffix == ".json":
-        doc = json.loads(path.read_text(encoding="utf-8"))
+        doc = json.loads(path.read_text(encoding="utf-8", errors="surrogateescape"))
         return pd.DataFrame({c: doc["data"][c] for c in doc["columns"]}), doc["metadata"]
     raise ExportError(f"{str(path)!r}: unknown export suffix {suffix!r}")

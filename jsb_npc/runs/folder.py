@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import pandas as pd
 
-from ..atomic import atomic_directory
+from ..atomic import atomic_directory, write_utf8
 from ..json_io import dumps_json
 from ..toml_io import dumps_toml
 from .columns import FLOWN_KEYS
@@ -89,9 +89,9 @@ def save_run(result: RunResult, out_dir: str | Path, figure: bool = True, folder
             history.to_parquet(tmp / HISTORY_FILES["parquet"], index=False)
         else:
             write_history_csv(history, tmp / HISTORY_FILE)
-        (tmp / "metrics.json").write_text(dumps_json(result.metrics, indent=2) + "\n", encoding="utf-8")
-        (tmp / "scenario.toml").write_text(dumps_toml(result.scenario, header=f"Resolved scenario of run {result.name}"), encoding="utf-8")
-        (tmp / "meta.json").write_text(dumps_json(meta, indent=2) + "\n", encoding="utf-8")
+        write_utf8(tmp / "metrics.json", dumps_json(result.metrics, indent=2) + "\n")
+        write_utf8(tmp / "scenario.toml", dumps_toml(result.scenario, header=f"Resolved scenario of run {result.name}"))
+        write_utf8(tmp / "meta.json", dumps_json(meta, indent=2) + "\n")
         undrawn = figure and _drawn(result, tmp / "history.png")
     if undrawn:
         raise RunFolderError(f"{target}: history.png not drawn ({undrawn}); the run's other files are written")

@@ -123,7 +123,7 @@ def run_folder_name(out_dir: str | Path, scenario: Mapping, base: Mapping | None
                 base = {}
     path = Path(out_dir) / f"{plain}{suffix}" / "scenario.toml"
     try:
-        saved = tomllib.loads(path.read_text(encoding="utf-8")) if path.stat().st_size < 2**20 else {}
+        saved = tomllib.loads(path.read_text(encoding="utf-8", errors="surrogateescape")) if path.stat().st_size < 2**20 else {}
     except (OSError, ValueError):
         saved = None  # no run there (or not one of ours)
     if saved == mine or (saved is None and (base is None or _normalised(base) == mine)):

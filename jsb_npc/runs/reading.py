@@ -57,7 +57,7 @@ def _read_json(path: Path, numbers: bool = False) -> dict:
     """The JSON object in `path`; with `numbers` (every value a number or a string), each null as NaN."""
     _size_checked(path, MAX_SMALL_FILE)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        data = json.loads(path.read_text(encoding="utf-8", errors="surrogateescape"))
         data = null_as_nan(data) if numbers else data
     except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise RunFolderError(f"{path}: not readable JSON ({type(exc).__name__})") from None
@@ -69,7 +69,7 @@ def _read_json(path: Path, numbers: bool = False) -> dict:
 def _read_toml(path: Path) -> dict:
     _size_checked(path, MAX_SMALL_FILE)
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8", errors="surrogateescape"))
     except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise RunFolderError(f"{path}: not readable TOML ({type(exc).__name__})") from None
 

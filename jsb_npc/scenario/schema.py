@@ -210,8 +210,8 @@ class Scenario:
         paper's own airplane, so its aircraft would be dropped for another one without a word."""
         if model == "jsbsim-full" and self.plant.model == "jsbsim-aircraft":
             raise ScenarioError(f"plant.model = 'jsbsim-full': {self.name} flies the JSBSim aircraft "
-                                f"{self.plant.aircraft!r} and jsbsim-full is the paper's airplane, not it; its "
-                                "identified model flies on paper or jsbsim")
+                                f"{self.plant.aircraft!r} (jsbsim-aircraft) and jsbsim-full is the paper's airplane, "
+                                "not it; its identified model flies on paper or jsbsim")
         data = self.to_dict()
         for key in PLANT.keys:
             if key.write == "model" and model not in key.models:

@@ -17,6 +17,7 @@ from ..control.command import CommandGenerator
 from ..control.indi import INDI_AXES, IndiController, IndiSettings
 from ..control.law import ControllerSettings, PredictiveController
 from ..control.plugins import law_class
+from ..control.rules import ControllerError
 from ..control.zero_dynamics import ZeroDynamicsCost
 from ..plants.base import ControlLimits, Plant, PlantError
 from ..plants.jsbsim_plant import WIND_PROPERTIES
@@ -215,7 +216,12 @@ def _controller(law: str, outputs, settings: ControllerSettings, scenario: Scena
     if law == "indi":
         ages = tuple(scenario.sensors.get(INDI_AXES[c], {}).get("delay_periods", 0) for c in CONTROL_NAMES)
         return IndiController(outputs, settings, period, IndiSettings(**scenario.controller.indi), ages)
-    return law_class(law)(outputs, settings, period)
+    built = law_class(law)
+    try:
+        return built(outputs, settings, period)
+    except Exception as exc:  # noqa: BLE001 - a user's law that cannot be built: say which and why, in one line
+        raise ControllerError(f"controller.law={law!r}: {built.__name__}(output_map, settings, period_s) failed "
+                              f"({type(exc).__name__}: {' '.join(str(exc).split())[:200]})") from None
 
 
 def build_simulation(scenario: Scenario) -> tuple[Simulation, tuple[float, ...]]:

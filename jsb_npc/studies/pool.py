@@ -16,7 +16,7 @@ from typing import Callable, Iterable, Iterator, TypeVar
 
 from tqdm import tqdm
 
-from ..errors import UserError
+from ..errors import UserError, raise_terminated
 
 __all__ = ["run_in_processes", "worker_count", "die_with_parent"]
 
@@ -44,6 +44,16 @@ def die_with_parent() -> None:
         pass  # elsewhere the workers end when they find the pool's pipe closed
 
 
+def _pool_worker() -> None:
+    """A pool worker's start: it dies with its parent, and SIGTERM and SIGHUP (sent to the command's process group,
+    or by closing its terminal) end its task as Ctrl-C does, with Terminated sent back (a worker that died by them
+    broke the pool: a traceback from the pool's thread)."""
+    die_with_parent()
+    for number in (signal.SIGTERM, signal.SIGHUP):
+        if signal.getsignal(number) is not signal.SIG_IGN:
+            signal.signal(number, raise_terminated)
+
+
 def run_in_processes(function: Callable[[T], R], items: Iterable[T], jobs: int | None = None, label: str = "",
                      progress: bool = True, unit: str = "run") -> Iterator[R]:
     """Yield function(item) for each item, in order, computed in `jobs` processes (in this one if jobs == 1); the
@@ -68,7 +78,7 @@ def run_in_processes(function: Callable[[T], R], items: Iterable[T], jobs: int |
         # forked pages stay shared
         gc.freeze()
         try:
-            with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=die_with_parent) as pool:
+            with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_pool_worker) as pool:
                 for result in pool.map(function, items):
                     bar.update()
                     yield result

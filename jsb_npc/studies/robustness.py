@@ -19,7 +19,7 @@ import pandas as pd
 from importlib.resources import files
 
 from ..aircraft.airframe import default_actuators
-from ..atomic import atomic_directory
+from ..atomic import atomic_directory, write_utf8
 from ..errors import UserError
 from ..json_io import dumps_json
 from ..report.document import Heading, Image, Paragraph, Table, to_html, to_markdown
@@ -230,7 +230,7 @@ def _write_tables(out: Path, table: pd.DataFrame, base: Scenario, worst: GridPoi
     paths = {"csv": out / "robustness.csv", "markdown": out / "robustness.md", "html": out / "robustness.html",
              "worst_figure": out / "worst_case.png",
              "worst_run": worst_dir, **{f"grid_figure_{a}": out / f"e_max_vs_speed_{a}.png" for a in levels}}
-    paths["csv"].write_text(no_negative_zero(table).to_csv(index=False), encoding="utf-8")
+    write_utf8(paths["csv"], no_negative_zero(table).to_csv(index=False))
     summary = summarise(table, outputs)
     found = findings(table, outputs)
     worst_title = (f"Worst case: speed {worst.speed_offset_pct:+g} %, throttle {worst.throttle}, design {worst.design_fc}, "
@@ -252,8 +252,8 @@ def _write_tables(out: Path, table: pd.DataFrame, base: Scenario, worst: GridPoi
     for a in levels:
         plot_speed_grid(table[table["actuators"] == a], outputs, THROTTLES, paths[f"grid_figure_{a}"], f"{a} actuators")
     plot_worst_case(worst_result, worst_title, paths["worst_figure"])
-    paths["markdown"].write_text(to_markdown(blocks), encoding="utf-8")
-    paths["html"].write_text(to_html(blocks, out, f"Robustness to speed: {base.name}"), encoding="utf-8")
+    write_utf8(paths["markdown"], to_markdown(blocks))
+    write_utf8(paths["html"], to_html(blocks, out, f"Robustness to speed: {base.name}"))
     summary = {"case": base.name, "runs": n_points, "wall_s": wall, "worst": asdict(worst), "findings": found}
-    (out / "robustness.json").write_text(dumps_json(summary, indent=2) + "\n", encoding="utf-8")
+    write_utf8(out / "robustness.json", dumps_json(summary, indent=2) + "\n")
     return paths
