@@ -74,7 +74,9 @@ def test_a_failure_inside_a_folder_being_written_names_its_place_in_the_target(t
 
 def test_the_cli_says_the_target_in_one_line(tmp_path, monkeypatch, capsys):
     """`run` onto a full disk: exit 2, one line naming the run folder, no traceback, no folder left."""
-    monkeypatch.setattr(Path, "write_text", _full_disk)
+    write_bytes = Path.write_bytes  # how the run folder's text files are written (write_utf8); the output folder's
+    monkeypatch.setattr(Path, "write_bytes", lambda self, data: write_bytes(self, data)  # probe still works
+                        if self.name.startswith(".jsb-npc-probe") else _full_disk())
     code = main(["run", "A1.2", "--set", "duration_s=0.05", "--out", str(tmp_path / "out"), "--no-figure"])
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1 and "Traceback" not in err
