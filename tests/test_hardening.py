@@ -460,6 +460,7 @@ def test_history_every_out_of_range_names_the_range(every):
         check_history_options(every)
 
 
+@pytest.mark.slow
 def test_the_commands_process_settings_are_put_back_and_nohup_is_kept(monkeypatch, capsys, tmp_path):
     """main() called from Python (a session, a test) leaves the process as it found it: sys.stdout, MPLBACKEND,
     the rcParams the user set, the signal handlers; a SIGHUP the process was started to ignore (nohup) stays

@@ -58,6 +58,7 @@ def test_an_unknown_or_broken_law_is_one_line(registered, capsys, tmp_path):
     assert len(err.splitlines()) == 1 and "'jsb_npc_no_such_module:Law' does not load (ModuleNotFoundError" in err
 
 
+@pytest.mark.slow
 def test_a_law_with_x_s_and_control_gets_margins_and_at_trim_they_are_ndis(registered, capsys, tmp_path, monkeypatch):
     """At trim u = 0, so nu - a(x) = 0 and the frozen D(x_trim)'s linearisation is the decoupling law's: the same
     margins, both by central differences. A law without control(x, command) is refused in one line, before

@@ -455,6 +455,7 @@ def test_a_summary_says_why_a_section_is_missing(tmp_path):
     assert "None: the study has no [random] keys." in paths["markdown"].read_text()
 
 
+@pytest.mark.slow
 def test_the_end_to_end_rate_counts_the_summary(tmp_path, capsys, monkeypatch, in_process_cluster):
     """The study's last line gave runs/s "end to end" over the time before the summary, whose figures can be most of
     the wall (1000 runs: "385 runs/s end to end" in 11.9 s). A summary that takes a second must show in it; the

@@ -435,6 +435,7 @@ def test_an_edited_pass_rule_or_an_inserted_grid_level_reads_as_the_new_plan(tmp
 
 
 # A bad Dask configuration. ----------------------------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("setting, names", [
     ("yaml", "bad.yaml (DASK_CONFIG=dask-config) is not valid YAML"),
     ("DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=garbage", "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT='garbage'"),

@@ -17,7 +17,7 @@ from typing import Iterator
 
 from ..errors import UserError
 
-__all__ = ["DaskConfigError", "dask_config_errors", "user_settings", "check_start_method"]
+__all__ = ["DaskConfigError", "dask_config_errors", "user_settings", "check_start_method", "check_durations"]
 
 #: settings named in a message at the most (the rest are counted)
 _NAMED = 3
@@ -136,3 +136,26 @@ def check_start_method(key: str, method: object) -> None:
         where = next((w for k, _, w in user_settings() if _norm(k) == _norm(key)), f"{key} = {method!r}")
         raise DaskConfigError(f"Dask's configuration: {where[:200]}: {key} is how a nanny starts its worker "
                               f"process; allowed here: {', '.join(allowed)}")
+
+
+def _duration(text: object) -> bool:
+    from dask.utils import parse_timedelta
+
+    try:
+        parse_timedelta(text)
+    except (ValueError, KeyError, TypeError, AttributeError):
+        return False
+    return True
+
+
+def check_durations() -> None:
+    """DaskConfigError for a setting the user changed whose default is a duration ('30s') and whose value is not
+    one: the cluster's start met it only after waiting out its connect timeout (11 s measured), then failed."""
+    import dask.config
+
+    defaults = {_norm(k): v for k, v in _flat(dask.config.merge(*dask.config.defaults))}
+    for key, value, where in user_settings():
+        default = defaults.get(_norm(key))
+        if isinstance(default, str) and _duration(default) and not _duration(value):
+            raise DaskConfigError(f"Dask's configuration: {where[:200]}: {key} is a duration, such as "
+                                  f"{default!r} (its default); fix or unset it")

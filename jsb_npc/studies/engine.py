@@ -190,6 +190,9 @@ def local_cluster(n: int, processes: bool = True):
     # 6.1 s with it off): each sample takes the GIL from the run. Threads read the setting when they start; each
     # process worker's nanny is given it for every worker it starts, a restarted one too (the nanny's copy of the
     # configuration shares its nested parts with this process's, so a setting made only while it starts is undone).
+    from .dask_config import check_durations
+
+    check_durations()  # a mistyped timeout: one line now, not after the connect timeout's wait
     off = {PROFILER: False}
     nanny = {}
     if processes:  # started by fork on Linux (local_nanny: a cluster of two starts in 0.4-0.6 s instead of 1.6-2.0)
