@@ -186,6 +186,10 @@ def atomic_directory(target: str | Path, owned: Iterable[str] = ()) -> Iterator[
     patterns such as 'bode-*.png', that it writes at other times) are kept: carried into the new folder.
     """
     target = Path(target)
+    if target.is_symlink():  # exchanged, the link would be replaced by a folder and left behind as a leftover
+        raise FileExistsError(errno.EEXIST, "a symbolic link is in the way of the folder to write (it is replaced as "
+                                            "a whole); write to the folder it points to, or remove the link",
+                              str(target))
     if target.exists() and not target.is_dir():  # exchanged with the new folder, it would be hidden as a leftover
         raise FileExistsError(errno.EEXIST, "a file is in the way of the folder to write; move it", str(target))
     with _naming(target):

@@ -530,3 +530,25 @@ def test_sigterm_to_the_process_group_stops_reproduce_in_one_line(tmp_path):
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 143 and err.strip().splitlines()[-1] == "jsb-npc: terminated", err
     assert not [p for p in out.rglob(".*")]
+
+
+def test_a_run_folder_that_is_a_symbolic_link_is_refused_in_one_line(tmp_path, capsys):
+    """The folder is replaced as a whole: a link was swapped for a new folder (the results no longer where it
+    points) and left behind, hidden, for good. One line naming it, before the run flies; the linked folder and the
+    link untouched; the atomic write itself refuses it too."""
+    from jsb_npc.cli import main
+
+    real, out = tmp_path / "real", tmp_path / "out"
+    real.mkdir(), out.mkdir()
+    (real / "mine.txt").write_text("x")
+    (out / "S-paper").symlink_to(real)
+    assert main(["run", "A1.2", "--set", "duration_s=0.05", "--no-figure", "--name", "S", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{str(out / 'S-paper')!r} is a symbolic link, in the way" in err, err  # unflown
+    from jsb_npc.atomic import atomic_directory
+
+    with pytest.raises(FileExistsError, match="a symbolic link is in the way"):  # the API's save, at the write
+        with atomic_directory(out / "S-paper"):
+            pass
+    assert sorted(p.name for p in out.iterdir()) == ["S-paper"] and (out / "S-paper").is_symlink()
+    assert [p.name for p in real.iterdir()] == ["mine.txt"]

@@ -67,6 +67,9 @@ def check_output_dir(path: str | Path, what: str = "--out") -> Path:
 def check_run_folder(path: Path, options: str = "--out or --name") -> None:
     """RunFolderError where something that is not a folder is in the way of the run folder `path` (a user's file
     of that name: it would be moved aside, hidden, by the folder's atomic write); the message offers `options`."""
+    if path.is_symlink():  # the folder is replaced as a whole: the link would be swapped for it (atomic_directory)
+        raise RunFolderError(f"{str(path)[:200]!r} is a symbolic link, in the way of the run's folder (it is replaced "
+                             f"as a whole); write to the folder it points to, or give another {options}")
     if path.exists() and not path.is_dir():
         raise RunFolderError(f"{str(path)[:200]!r} is a file, in the way of the run's folder; move it, or give another "
                              f"{options}")
