@@ -79,8 +79,12 @@ def _cmd_cases(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .runs.output import check_output_dir, check_run_folder, run_folder_name
+    from contextlib import nullcontext
+
+    from .runs.output import check_output_dir, check_run_folder, folder_lock, run_directory_name, run_folder_name
     from .scenario.schema import check_name
+
+    named = None  # (the scenario, its base) where the folder's name depends on what the folder holds
 
     if args.study is not None or args.id is not None or args.print_scenario:
         scenario = _study_run(args)
@@ -99,7 +103,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if args.name is not None:  # the user's name: that folder, replaced
             folder = f"{check_name('--name', args.name)}-{scenario.plant.model}"
         else:
-            folder = run_folder_name(args.out, scenario.to_dict(), _folder_base(base, args.plant))
+            named = (scenario.to_dict(), _folder_base(base, args.plant))
+            folder = run_folder_name(args.out, *named)
     if args.format:
         from .runs.export import export_run, require_format
 
@@ -113,8 +118,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .sim.build import run_scenario
 
     result = run_scenario(scenario)
-    where = save_run(result, args.out, folder=folder, figure=not args.no_figure, history_every=args.history_every,
-                     history_format=args.history_format)
+    plain = named is not None and folder == run_directory_name(scenario.name, scenario.plant.model)
+    with folder_lock(args.out) if plain else nullcontext():
+        if plain:  # named again: another command may have written another scenario there while this one flew
+            folder = run_folder_name(args.out, *named)
+        where = save_run(result, args.out, folder=folder, figure=not args.no_figure,
+                         history_every=args.history_every, history_format=args.history_format)
     if args.format:
         from .runs.reading import load_run
 

@@ -411,3 +411,33 @@ def test_plant_first_then_set_so_a_key_only_that_plant_takes_can_be_set():
     scenario = resolve_scenario("A1.2", ["plant.speed_offset_pct=-10"], "jsbsim-full")
     assert scenario.plant.model == "jsbsim-full" and scenario.plant.speed_offset_pct == -10
     assert resolve_scenario("A1.2", ["plant.model=jsbsim"], "paper").plant.model == "paper"  # --plant wins
+
+
+def test_a_run_of_another_scenario_written_meanwhile_under_its_name_is_not_replaced(tmp_path, monkeypatch, capsys):
+    """Two files of one name (each its own base), started at once into one --out: both chose S-paper/ before they
+    flew, and the later replaced the earlier while both said they wrote it. The folder is named again, under a
+    lock on --out, just before the save: the later goes to S-paper-<hash>/."""
+    import jsb_npc.sim.build as build
+
+    scenario = load_case("A1.2").with_overrides(['name="S"', "duration_s=0.1"])
+    (tmp_path / "a.toml").write_text(dumps_toml(scenario.to_dict()))
+    (tmp_path / "b.toml").write_text(dumps_toml(scenario.with_overrides(["controller.q0=10"]).to_dict()))
+    out = tmp_path / "out"
+    fly = build.run_scenario
+
+    def meanwhile(s):  # the other command finishes first, while this one flies
+        monkeypatch.setattr(build, "run_scenario", fly)
+        assert main(["run", str(tmp_path / "b.toml"), "--out", str(out), "--no-figure"]) == 0
+        return fly(s)
+
+    monkeypatch.setattr(build, "run_scenario", meanwhile)
+    assert main(["run", str(tmp_path / "a.toml"), "--out", str(out), "--no-figure"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    other, mine = (line.rsplit("wrote ", 1)[1] for line in lines)
+    assert other.endswith("/S-paper") and mine.startswith(other + "-") and len(list(out.iterdir())) == 2
+    from pathlib import Path
+
+    from jsb_npc.scenario import load_scenario
+
+    assert load_scenario(Path(other) / "scenario.toml").controller.q == (10.0,) * 3  # the other's, as it wrote it
+    assert load_scenario(Path(mine) / "scenario.toml") == scenario

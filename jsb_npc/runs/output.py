@@ -5,9 +5,11 @@ the command stopped before writing into it) and the names of the run folders in 
 from __future__ import annotations
 
 import hashlib
+import os
 import tomllib
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Mapping
+from typing import Iterator, Mapping
 
 from ..errors import UserError
 from ..toml_io import dumps_toml
@@ -95,6 +97,23 @@ def check_history_options(every: int = 1, fmt: str = "csv") -> None:
                              f"{MAX_HISTORY_EVERY:,}")
     if fmt not in HISTORY_FILES:
         raise RunFolderError(f"--history-format {fmt!r}: allowed {', '.join(HISTORY_FORMATS)}")
+
+
+@contextmanager
+def folder_lock(out_dir: str | Path) -> Iterator[None]:
+    """`out_dir` locked against other commands that hold this lock (an flock on the folder itself: no file is
+    made), while a run folder whose name depends on what is there is named and written."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: unlocked
+        yield
+        return
+    fd = os.open(out_dir, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # the lock goes with it
 
 
 def run_directory_name(name: str, plant_model: str) -> str:
