@@ -289,3 +289,5 @@ def test_generated_aircraft_variants_are_bounded_and_the_oldest_removed(monkeypa
     assert [d.is_dir() for d in made] == [False, False, True, True, True]
     again = generated.generated_aircraft(("t", 0), "x", lambda: "<x/>")[1]
     assert (again / "x" / "x.xml").read_text() == "<x/>" and not made[2].is_dir()
+    generated.remove_generated()  # this test's folders (the process's exit hook sees only its own dict's)
+    assert not any(d.exists() for d in (*made, again))
