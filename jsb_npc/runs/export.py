@@ -13,7 +13,7 @@ import pandas as pd
 from ..atomic import write_bytes_atomic, write_text_atomic
 from ..errors import UserError
 from ..json_io import dumps_json
-from .output import EXPORT_FORMATS, EXPORT_LAYOUTS, RUN_FILES
+from .output import EXPORT_FORMATS, EXPORT_LAYOUTS, RUN_FILES, RUN_FOLDER_MARKS
 from .result import RunResult
 
 __all__ = ["ExportError", "export_run", "read_export", "long_layout", "require_format"]
@@ -55,10 +55,6 @@ def require_format(fmt: str) -> None:
         _pyarrow()
 
 
-#: the files that make a folder a run's (a user's folder with a scenario.toml of its own is not one)
-_RUN_FOLDER_MARKS = ("scenario.toml", "metrics.json", "meta.json")
-
-
 def export_run(run: RunResult, fmt: str, out: str | Path | None = None, layout: str = "wide") -> Path:
     """Write `run` as `fmt` to `out` (default: RUN_DIR/export.<ext>, or RUN_DIR/export-long.<ext>)."""
     require_format(fmt)
@@ -68,7 +64,8 @@ def export_run(run: RunResult, fmt: str, out: str | Path | None = None, layout: 
     if out is None and run.source is None:
         raise ExportError("export: give an output file for a run that was not read from a run folder")
     path = Path(out) if out else run.source / f"{stem}{_SUFFIX[fmt]}"
-    if path.name in RUN_FILES and all((path.parent / f).is_file() for f in _RUN_FOLDER_MARKS):  # a run's folder
+    run_folder = all((path.parent / f).is_file() for f in RUN_FOLDER_MARKS)  # a run's, not a user's own folder
+    if path.name in RUN_FILES and run_folder:
         whose = "the run's" if run.source is not None and path.parent.resolve() == run.source.resolve() else "a run's"
         raise ExportError(f"--out {str(path)[:200]!r} is {whose} own {path.name}; choose another file")
     if path.suffix != _SUFFIX[fmt]:

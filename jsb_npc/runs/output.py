@@ -14,7 +14,7 @@ from typing import Iterator, Mapping
 from ..errors import UserError
 from ..toml_io import dumps_toml
 
-__all__ = ["RunFolderError", "HISTORY_FILE", "HISTORY_FILES", "HISTORY_FORMATS", "COMPACT_HISTORY_EVERY", "RUN_FILES",
+__all__ = ["RunFolderError", "HISTORY_FILE", "HISTORY_FILES", "HISTORY_FORMATS", "COMPACT_HISTORY_EVERY", "RUN_FILES", "RUN_FOLDER_MARKS",
            "EXPORT_FORMATS", "EXPORT_LAYOUTS", "CREATED", "check_output_dir", "check_run_folder",
            "remove_created_if_empty", "check_history_options", "run_directory_name", "run_folder_name"]
 
@@ -24,8 +24,10 @@ HISTORY_FILES = {"csv": HISTORY_FILE, "parquet": "history.parquet"}
 HISTORY_FORMATS = tuple(HISTORY_FILES)
 #: what `jsb-npc reproduce` keeps by default: every 10th row of the 1-kHz histories (100 Hz), as CSV
 COMPACT_HISTORY_EVERY = 10
+#: the files beside its history that every run folder holds (what makes a folder a run's)
+RUN_FOLDER_MARKS = ("metrics.json", "scenario.toml", "meta.json")
 #: what a run writes; anything else in a run folder is the user's and is kept when the run is redone
-RUN_FILES = (*HISTORY_FILES.values(), "metrics.json", "scenario.toml", "meta.json", "history.png")
+RUN_FILES = (*HISTORY_FILES.values(), *RUN_FOLDER_MARKS, "history.png")
 
 #: what `jsb-npc export` (and `run --format`) writes
 EXPORT_FORMATS = ("csv", "parquet", "mat", "json")

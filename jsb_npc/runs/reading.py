@@ -16,7 +16,7 @@ from ..atomic import is_temporary
 from ..json_io import null_as_nan
 from ..units import export_factor, internal_name
 from .columns import history_columns
-from .output import HISTORY_FILES, RunFolderError
+from .output import HISTORY_FILES, RUN_FOLDER_MARKS, RunFolderError
 from .result import RunResult
 
 __all__ = ["load_run"]
@@ -137,7 +137,7 @@ def load_run(path: str | Path) -> RunResult:
             raise RunFolderError(f"{str(path)[:200]!r} is not a run folder: {str(path.parent)[:200]!r} does not exist")
         raise RunFolderError(f"{str(path)[:200]!r} is not a run folder (no {' or '.join(HISTORY_FILES.values())}); "
                              f"run folders in {str(path.parent)[:200]!r}: {_nearby_runs(path.parent)}")
-    for name in ("metrics.json", "scenario.toml", "meta.json"):
+    for name in RUN_FOLDER_MARKS:
         if not (path / name).is_file():
             raise RunFolderError(f"{path}: no {name}; a run folder holds {' or '.join(HISTORY_FILES.values())}, "
                                  "metrics.json, scenario.toml and meta.json")
