@@ -40,12 +40,19 @@ def _norm(key: str) -> str:
     return key.lower().replace("_", "-")
 
 
+def _defaults() -> dict[str, object]:
+    """Dask's own defaults, by normalised key."""
+    import dask.config
+
+    return {_norm(k): v for k, v in _flat(dask.config.merge(*dask.config.defaults))}
+
+
 def user_settings() -> list[tuple[str, object, str]]:
     """(key, value, where) of each setting of Dask's configuration that differs from Dask's defaults; `where` the
     environment variable (NAME=value) or the file that sets it, or "set in this process"."""
     import dask.config
 
-    defaults = {_norm(k): v for k, v in _flat(dask.config.merge(*dask.config.defaults))}
+    defaults = _defaults()
     env = {_norm(name[5:].replace("__", ".")): name for name in os.environ if name.startswith("DASK_")}
     files: dict[str, str] = {}
     for path, tree in dask.config.collect_yaml(dask.config.paths, return_paths=True):
@@ -151,9 +158,7 @@ def _duration(text: object) -> bool:
 def check_durations() -> None:
     """DaskConfigError for a setting the user changed whose default is a duration ('30s') and whose value is not
     one: the cluster's start met it only after waiting out its connect timeout (11 s measured), then failed."""
-    import dask.config
-
-    defaults = {_norm(k): v for k, v in _flat(dask.config.merge(*dask.config.defaults))}
+    defaults = _defaults()
     for key, value, where in user_settings():
         default = defaults.get(_norm(key))
         if isinstance(default, str) and _duration(default) and not _duration(value):
