@@ -275,10 +275,11 @@ class JSBSimPlant:
                 if set(unknown) & set(self.control_properties):  # the default map names surfaces it does not have
                     own = sorted(n for n in catalog if n.startswith("fcs/") and n.endswith("-pos-rad")
                                  and n not in _STANDARD_SURFACES and not n.startswith("fcs/mag-"))
+                    standard = f"JSBSim's standard {', '.join(_STANDARD_SURFACES[:4])}"
+                    found = (f"its FCS's surface positions {', '.join(own)} beside {standard}" if own else
+                             f"it has only {standard}")
                     hint = (f"; map the law's controls to its own (--control NAME=PROPERTY for identify, [plant.controls] "
-                            f"in a scenario): its FCS's surface positions {', '.join(own) or 'are none but'} "
-                            f"{'beside ' if own else ''}JSBSim's standard {', '.join(_STANDARD_SURFACES[:4])} (each "
-                            "moved only where the aircraft's FCS drives it)")
+                            f"in a scenario): {found} (each moved only where the aircraft's FCS drives it)")
                 raise PlantError(f"JSBSim aircraft {self.aircraft!r} has no properties {unknown}{hint}")
             _CATALOGUE_CHECKED.add(checked)
         manager = fdm.get_property_manager()
