@@ -20,7 +20,7 @@ from typing import Mapping, Sequence
 
 from .aircraft_files import STANDARD_SURFACES, ControlChannel
 from .base import ControlLimits, PlantError
-from .jsbsim_plant import JSBSimPlant, LoopIO, OwnedControls, jsbsim, refresh_derivatives
+from .jsbsim_plant import JSBSimPlant, LoopIO, OwnedControls, jsbsim, refresh_derivatives, start_engines
 
 __all__ = ["JSBSimAircraftPlant", "AircraftTrim", "READOUT_PROPERTIES", "readout_rates"]
 
@@ -129,10 +129,7 @@ class JSBSimAircraftPlant(JSBSimPlant):
 
     def _after_ic(self, fdm, node) -> None:
         if self.n_engines:
-            propulsion = fdm.get_propulsion()
-            propulsion.init_running(-1)  # starts every engine, its steady state at full throttle (JSBSim's rule)
-            refresh_derivatives(fdm)  # the engines' inputs read the trim's throttle again
-            propulsion.get_steady_state()  # at that throttle (a propeller's RPM, a piston's manifold pressure)
+            start_engines(fdm)
         for _ in range(PROBE_REFRESHES):
             refresh_derivatives(fdm)
         self._surface_zero = tuple(n.get_double_value() for n in self._surfaces) or (0.0, 0.0, 0.0)

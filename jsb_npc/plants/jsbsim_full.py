@@ -28,7 +28,7 @@ from ..aircraft.paper_xml import scale_property
 from ..jit import jit
 from .base import ControlLimits, PlantError
 from .generated import full_aircraft
-from .jsbsim_plant import JSBSimPlant, LoopIO, refresh_derivatives
+from .jsbsim_plant import JSBSimPlant, LoopIO, refresh_derivatives, start_engines
 from .options import THROTTLE_POLICIES
 
 __all__ = ["FullJSBSimPlant", "TrimPoint", "speed_hold_throttle", "ACCELERATION_PROPERTIES", "THRUST_PROPERTIES", "MASS_PROPERTIES"]
@@ -146,10 +146,7 @@ class FullJSBSimPlant(JSBSimPlant):
         self._set_throttle(self.trim.throttle)
 
     def _after_ic(self, fdm, node) -> None:
-        propulsion = fdm.get_propulsion()
-        propulsion.init_running(-1)  # starts the engines, their steady state at full throttle (JSBSim's rule)
-        refresh_derivatives(fdm)  # the engines' inputs read the trim's throttle again
-        propulsion.get_steady_state()  # spools (N1, N2) at that throttle
+        start_engines(fdm)
         refresh_derivatives(fdm)  # derivatives with the engines at their steady state, as in the trim
         #: the speed hold's (reference speed ft/s, trim throttle, KP, KI 1/s, integral): speed_hold_throttle
         self.hold = np.array([self.trim.V_fps, self.trim.throttle, SPEED_HOLD_KP, SPEED_HOLD_KI, 0.0])

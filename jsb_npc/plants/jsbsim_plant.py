@@ -142,6 +142,16 @@ def refresh_derivatives(fdm) -> None:
     fdm.resume_integration()
 
 
+def start_engines(fdm) -> None:
+    """Every engine running at its steady state at the throttle set: JSBSim's init_running solves that state at full
+    throttle (it sets the engines' throttle input to 1), so a zero-length step reloads the throttle and the steady
+    state is solved again there (a spool's N1 and N2, a propeller's RPM)."""
+    propulsion = fdm.get_propulsion()
+    propulsion.init_running(-1)
+    refresh_derivatives(fdm)
+    propulsion.get_steady_state()
+
+
 def _wind_in_body(north: float, east: float, phi: float, theta: float) -> tuple[float, float, float]:
     """A horizontal wind [north, east] (ft/s) in body axes at heading 0, roll phi and pitch theta (rad)."""
     sp, cp, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
