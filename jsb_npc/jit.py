@@ -133,8 +133,8 @@ class _Cache(FunctionCache):
             self._remove_files()
             loaded = None
         if loaded is None:
-            _say("compiling", f"compiling the numeric core for this kind of run (once per kind: up to about 30 s, cached in "
-                               f"{self._cache_path})")
+            _say("compiling", f"compiling the numeric core for this kind of run (about 30 s the first time, seconds for "
+                               f"a later kind; once, cached in {self._cache_path})")
         return loaded
 
     def save_overload(self, sig, data):
