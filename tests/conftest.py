@@ -53,4 +53,4 @@ def in_process_cluster(monkeypatch):
     from jsb_npc.studies import engine
 
     make = engine.local_cluster
-    monkeypatch.setattr(engine, "local_cluster", lambda n: make(1, processes=False))
+    monkeypatch.setattr(engine, "local_cluster", lambda n, **kwargs: make(1, processes=False, **kwargs))

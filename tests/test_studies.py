@@ -9,6 +9,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -489,3 +490,20 @@ def test_the_end_to_end_rate_counts_the_summary(tmp_path, capsys, monkeypatch, i
     said = float(re.search(r"flown now in ([0-9.]+) s \(before this summary\)",
                            (outcome.folder / "summary.md").read_text())[1])
     assert said <= wall - pause + 0.05
+
+
+@pytest.mark.parametrize("processes", [False, True])
+def test_a_study_leaves_no_dask_scratch_space_in_tmpdir(tmp_path, monkeypatch, processes):
+    """The workers' scratch space (Dask's TMPDIR/dask-scratch-space, with its lock files) lives in a folder of the
+    study's own and is gone after it, with thread and with process workers."""
+    from jsb_npc.studies import engine
+
+    temporary = tmp_path / "tmp"
+    temporary.mkdir()
+    monkeypatch.setenv("TMPDIR", str(temporary))
+    monkeypatch.setattr(tempfile, "tempdir", None)  # read TMPDIR again
+    make = engine.local_cluster
+    monkeypatch.setattr(engine, "local_cluster", lambda n, **kwargs: make(1, processes=processes, **kwargs))
+    study = parse_study(_study(samples=1, random={}))
+    assert run_study(study, tmp_path / "out", verbose=False, summary=False).flown == 2
+    assert list(temporary.iterdir()) == []

@@ -33,6 +33,7 @@ import math
 import os
 import re
 import signal
+import tempfile
 import threading
 import time
 import uuid
@@ -179,9 +180,10 @@ def batches(pending: Sequence[int], workers: int, fixed: int | None = None) -> l
     return out
 
 
-def local_cluster(n: int, processes: bool = True):
+def local_cluster(n: int, processes: bool = True, local_directory: str | None = None):
     """A LocalCluster of `n` workers (one thread each; processes, forked on Linux, or threads of this process) on
-    127.0.0.1, no dashboard, no worker profiler."""
+    127.0.0.1, no dashboard, no worker profiler; the workers' scratch space in `local_directory` (default: Dask's
+    shared TMPDIR/dask-scratch-space)."""
     import dask
     from dask.distributed import LocalCluster
 
@@ -194,6 +196,8 @@ def local_cluster(n: int, processes: bool = True):
 
     check_durations()  # a mistyped timeout: one line now, not after the connect timeout's wait
     off = {PROFILER: False}
+    if local_directory:  # the scheduler's scratch space too (it reads the setting when it starts)
+        off["temporary-directory"] = local_directory
     nanny = {}
     if processes:  # started by fork on Linux (local_nanny: a cluster of two starts in 0.4-0.6 s instead of 1.6-2.0)
         from .dask_config import check_start_method
@@ -207,7 +211,8 @@ def local_cluster(n: int, processes: bool = True):
         # meets the closing scheduler printed a traceback after a finished study (the engine reports lost batches)
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
                             host="127.0.0.1" if processes else None, dashboard_address="127.0.0.1:0",
-                            scheduler_kwargs={"dashboard": False}, silence_logs=logging.CRITICAL, **nanny)
+                            scheduler_kwargs={"dashboard": False}, silence_logs=logging.CRITICAL,
+                            local_directory=local_directory, **nanny)
 
 
 @contextmanager
@@ -241,28 +246,40 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[tuple[object
             client.close()
         return
     n = workers or os.cpu_count() or 1
-    with dask_config_errors("the local Dask cluster"):
-        cluster = _started_cluster(n)
+    # the cluster's scratch space (lock files, spilled data) in a folder of this study's, removed after it, inside
+    # the user's Dask temporary-directory if one is set, else TMPDIR (Dask's default leaves TMPDIR/dask-scratch-space)
+    import dask
+
+    place = dask.config.get("temporary-directory", None) or None
     try:
-        with dask_config_errors("the client of the local Dask cluster"):
-            client = Client(cluster, set_as_default=False)
+        space = tempfile.TemporaryDirectory(prefix="jsb-npc-dask-", dir=place, ignore_cleanup_errors=True)
+    except (OSError, TypeError) as exc:
+        where = f"Dask's temporary-directory {str(place)[:200]!r}" if place else f"TMPDIR {tempfile.gettempdir()[:200]!r}"
+        raise UserError(f"{where}: cannot make the cluster's scratch folder there "
+                        f"({getattr(exc, 'strerror', None) or exc})") from None
+    with space as scratch:
+        with dask_config_errors("the local Dask cluster"):
+            cluster = _started_cluster(n, scratch)
         try:
-            yield client, n
+            with dask_config_errors("the client of the local Dask cluster"):
+                client = Client(cluster, set_as_default=False)
+            try:
+                yield client, n
+            finally:
+                client.close()
         finally:
-            client.close()
-    finally:
-        cluster.close()
+            cluster.close()
 
 
-def _started_cluster(n: int):
+def _started_cluster(n: int, scratch: str):
     """local_cluster(n), Ctrl-C held while it starts (half a second) and raised once it has, after closing it: a
     start interrupted halfway left workers that Dask's exit hook met half-started, with a traceback."""
     if threading.current_thread() is not threading.main_thread():
-        return local_cluster(n)
+        return local_cluster(n, local_directory=scratch)
     pressed: list[int] = []
     previous = signal.signal(signal.SIGINT, lambda *_: pressed.append(1))
     try:
-        cluster = local_cluster(n)
+        cluster = local_cluster(n, local_directory=scratch)
     finally:  # None: a handler not installed from Python (an embedding program's), Python's own put back
         signal.signal(signal.SIGINT, signal.default_int_handler if previous is None else previous)
     if pressed:
