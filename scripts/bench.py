@@ -24,6 +24,17 @@ from pathlib import Path
 from jsb_npc import build_simulation, load_case, load_study, run_scenario
 
 
+def compiled_as_installed() -> bool:
+    """The package's modules compiled to bytecode beside them, as `pip install` compiles an installed package: an
+    editable checkout under PYTHONDONTWRITEBYTECODE (set on these machines) would otherwise compile every module again
+    in every `jsb-npc` process timed here, about 0.25 s each, which no installed copy pays. True if every module
+    compiled."""
+    import compileall
+
+    import jsb_npc
+    return bool(compileall.compile_dir(str(Path(jsb_npc.__file__).parent), quiet=1))
+
+
 def best_of(n: int, fn) -> float:
     """Smallest wall time of n calls, s."""
     times = []
@@ -288,6 +299,7 @@ def main() -> None:
     args = parser.parse_args()
     from jsb_npc.sim.warm import warm_up
 
+    bytecode = compiled_as_installed()
     figures = {"core_compile_or_load_s": best_of(1, warm_up)}  # as a batch does
     figures.update(bench_cosimulation())
     figures.update(bench_single_runs(cold=not args.quick))
@@ -305,7 +317,7 @@ def main() -> None:
         target = f" (target {targets[name]})" if name in targets else ""
         print(f"{name}: {value:.3f}{target}" if value < 100 else f"{name}: {value:.0f}{target}")
     record = {"measured_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "quick": args.quick,
-              "machine": {"cores": os.cpu_count(), "python": sys.version.split()[0]},
+              "machine": {"cores": os.cpu_count(), "python": sys.version.split()[0], "bytecode_compiled": bytecode},
               "figures": {name: round(value, 4) for name, value in figures.items()}, "targets": targets}
     target = Path(args.out)
     partial = target.with_name(target.name + ".tmp")
