@@ -327,3 +327,23 @@ def test_a_loop_below_the_charts_is_said_to_be_and_its_bode_axis_stays_upright(t
     assert not loud.texts and not nichols.axes[1].texts
     for fig in drawn:
         figures.plt.close(fig)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("law", ["predictive", "indi"])
+def test_an_actuator_lag_is_in_its_loop_exactly(law):
+    """plant.actuator_lag_s puts 1/(tau s + 1) before an actuator of jsbsim-full: broken at that actuator's input,
+    the loop is the lag-free one times the lag, at every frequency (for INDI too, which measures the lagged
+    position). The lag was read through three plant steps after a reset, where it had passed a few % of the
+    control: the loop came out 20-40 times weaker, its margins better than without the lag."""
+    tau = 0.1
+    free = _margins(law, plant="jsbsim-full")
+    lagged = _margins(law, f"plant.actuator_lag_s={{elevator={tau}}}", plant="jsbsim-full")
+    L0 = free.loops["trim"].broken_loops()["input:elevator"]
+    L1 = lagged.loops["trim"].broken_loops()["input:elevator"]
+    for w in (0.3, 3.0, 14.0, 40.0):
+        assert L1(1j * w) == pytest.approx(L0(1j * w) / (1j * w * tau + 1.0), rel=1e-6), w
+    rows = {r["loop"]: r for r in lagged.rows}
+    before = {r["loop"]: r for r in free.rows}
+    assert rows["input:elevator"]["phase_margin_deg"] < before["input:elevator"]["phase_margin_deg"] - 30
+    assert "elevator tau = 0.1 s" in lagged.notes["lags"] and "lags" not in free.notes

@@ -37,7 +37,7 @@ from ..errors import UserError
 #: a user's law is linearised where it offers the same map (`linearisable`)
 LINEARISED_LAWS = ("predictive", "decoupling", "indi")
 
-__all__ = ["LINEARISED_LAWS", "linearisable", "LinearLoop", "LoopMargins", "MarginsResult", "MARGIN_COLUMNS", "REQUIRED_GAIN_DB", "REQUIRED_PHASE_DEG",
+__all__ = ["with_input_lags", "LINEARISED_LAWS", "linearisable", "LinearLoop", "LoopMargins", "MarginsResult", "MARGIN_COLUMNS", "REQUIRED_GAIN_DB", "REQUIRED_PHASE_DEG",
            "DEFAULT_OMEGA", "central_jacobian", "plant_from_rates", "plant_from_step", "law_system", "hold_system",
            "loop_margins", "margins_rows", "multi_loop_disk_margins", "requirement_holds", "smallest_margins",
            "double_integrator_loop", "scenario_margins", "point_label", "MarginsError", "slycot_available"]
@@ -109,6 +109,25 @@ def plant_from_step(step_map: Callable[[np.ndarray, np.ndarray], np.ndarray], x:
     block = np.block([[A_d, B_d], [np.zeros((m, n)), np.eye(m)]])
     continuous = np.real(logm(block)) / dt_s
     return _plant(continuous[:n, :n], continuous[:n, n:], state_names, control_names)
+
+
+def with_input_lags(system: ct.StateSpace, taus: Sequence[float]) -> ct.StateSpace:
+    """`system` behind a first-order lag 1/(tau s + 1) on each input whose tau (s) is > 0 (the others straight in):
+    the lags' states (`lag_<input>`) follow the system's; inputs and outputs keep their names."""
+    taus = np.asarray(taus, dtype=float)
+    lagged = np.flatnonzero(taus > 0.0)
+    if lagged.size == 0:
+        return system
+    m, nl = system.ninputs, lagged.size
+    E = np.zeros((m, nl))  # the system's input j is lag state k's output
+    E[lagged, np.arange(nl)] = 1.0
+    F = np.diag((taus <= 0.0).astype(float))  # or the command itself
+    rate = np.diag(1.0 / taus[lagged])
+    A = np.block([[system.A, system.B @ E], [np.zeros((nl, system.nstates)), -rate]])
+    B = np.vstack([system.B @ F, rate @ E.T])
+    C = np.hstack([system.C, system.D @ E])
+    return ct.ss(A, B, C, system.D @ F, inputs=system.input_labels, outputs=system.output_labels,
+                 states=[*system.state_labels, *(f"lag_{str(system.input_labels[j])}" for j in lagged)])
 
 
 def law_system(law: Callable[[np.ndarray, np.ndarray], np.ndarray], error: Callable[[np.ndarray], np.ndarray],
@@ -510,10 +529,15 @@ def scenario_margins(scenario, times: Sequence[float | None] = (None,), omega: n
     """The margins of `scenario`'s loop at the trim (None in `times`) and at frozen points t (s) of its run."""
     from ..aircraft.names import CONTROL_NAMES, STATE_NAMES
     from ..plants.paper import PaperPlant
+    from ..sim.build import build_simulation
 
     indi = scenario.controller.law == "indi"
     simulation, points = _operating_points(scenario, times)
     controller, plant = simulation.controller, simulation.plant
+    taus = [scenario.plant.actuator_lag_s.get(c, 0.0) for c in CONTROL_NAMES]
+    if any(taus):  # the lags are linear: the plant is linearised without them, and they are put before it exactly
+        plant.close()
+        plant = build_simulation(scenario.with_overrides(["plant.actuator_lag_s={}"]))[0].plant
     scheduled = hasattr(controller.output_map, "update_air_data")
     loops, rows, multi, stable, stamps = {}, {}, {}, {}, {}
     try:
@@ -540,6 +564,7 @@ def scenario_margins(scenario, times: Sequence[float | None] = (None,), omega: n
                 linear_plant = indi_plant(linear_plant, controller.period_s, pade_order)
             else:
                 law = law_system(*_controller_maps(controller, command), x, x_s, STATE_NAMES, CONTROL_NAMES)
+            linear_plant = with_input_lags(linear_plant, taus)  # INDI measures the lagged positions
             loop = LinearLoop(linear_plant, law, hold_system(controller.period_s, CONTROL_NAMES, pade_order),
                               STATE_NAMES, CONTROL_NAMES)
             label = point_label(key)
@@ -559,6 +584,9 @@ def scenario_margins(scenario, times: Sequence[float | None] = (None,), omega: n
              f"one plant step of {plant.dt_s:g} s (central differences, block matrix logarithm)",
              "hold": f"delay T_c/2 = {controller.period_s / 2:g} s per actuator, Pade order {pade_order}",
              "law": scenario.controller.law}
+    if any(taus):
+        notes["lags"] = "first-order lag before the actuator: " + ", ".join(
+            f"{c} tau = {tau:g} s" for c, tau in zip(CONTROL_NAMES, taus) if tau)
     if indi:
         notes["indi"] = (f"measured rates A x + B u_read and positions u_read of the linear plant, u_read a further "
                          f"T_c/2 late (the position held since the last step); filter "
