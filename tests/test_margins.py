@@ -347,3 +347,24 @@ def test_an_actuator_lag_is_in_its_loop_exactly(law):
     before = {r["loop"]: r for r in free.rows}
     assert rows["input:elevator"]["phase_margin_deg"] < before["input:elevator"]["phase_margin_deg"] - 30
     assert "elevator tau = 0.1 s" in lagged.notes["lags"] and "lags" not in free.notes
+
+
+def test_margins_at_saturated_points_are_crossovers_of_the_loop_itself():
+    """With a control at its limit (the law's integral state then barely reaches it: a pole and a zero nearly cancel
+    at the origin), crossovers found from the transfer function's polynomials were artefacts: gain crossovers at
+    1e-12 rad/s where |L| is 1e-14, delay margins of 1e12 s, a gain margin of 1.7 dB below the loop's 17-dB disk
+    margin. Every crossover kept holds on the state-space response, and no classical margin is below its disk
+    margin (a disk margin bounds gain and phase changes at once: it is the smaller)."""
+    scenario = resolve_scenario("A1.2", ["controller.limits_deg={aileron=5.0,rudder=10.0,elevator=[-15.0,15.0]}"],
+                                "paper")
+    result = scenario_margins(scenario, times=(0.3, 1.0))
+    for label, loop in result.loops.items():
+        broken = loop.broken_loops()
+        for row in result.point_rows[label]:
+            L, w = broken[row["loop"]], row["crossover_rad_s"]
+            if math.isfinite(w):
+                assert abs(abs(L(1j * w)) - 1.0) < 1e-3, (label, row)
+            assert row["delay_margin_s"] == math.inf or row["delay_margin_s"] < 100.0, (label, row)
+            for classical in ("gain_margin_low_db", "gain_margin_high_db"):
+                assert row[classical] >= row["disk_gain_margin_db"] - 0.1, (label, row, classical)
+            assert row["phase_margin_deg"] >= row["disk_phase_margin_deg"] - 0.5, (label, row)

@@ -310,6 +310,18 @@ def _db(factor: float) -> float:
 _UNSTABLE_MARGINS = LoopMargins(*(float("nan"),) * 7)
 
 
+#: a crossover stability_margins finds must hold on the state-space frequency response to this (relative): found
+#: from the transfer function's polynomials, a loop with a nearly cancelling pole and zero at the origin (the integral
+#: state of a saturated control) gets crossovers at 1e-12 rad/s where |L| is 1e-14, with delay margins of 1e12 s
+_CONFIRM = 1e-3
+
+
+def _confirmed(L: ct.StateSpace, margins: np.ndarray, w: np.ndarray, holds: Callable[[complex], bool]):
+    """(margins, w) of the crossovers at w (rad/s) where L(jw), from the state space, `holds`."""
+    keep = np.array([bool(np.isfinite(f) and f > 0.0 and holds(complex(L(1j * f)))) for f in w], dtype=bool)
+    return margins[keep], w[keep]
+
+
 def loop_margins(L: ct.StateSpace, omega: np.ndarray = DEFAULT_OMEGA) -> LoopMargins:
     """The margins of the SISO loop transfer L (negative feedback) whose closed loop L/(1+L) is stable.
 
@@ -320,8 +332,10 @@ def loop_margins(L: ct.StateSpace, omega: np.ndarray = DEFAULT_OMEGA) -> LoopMar
     balanced) the disk margin over `omega` (rad/s)."""
     with np.errstate(over="ignore"):  # the polynomials of a loop with filter states overflow far past crossover
         tf = ct.tf(L)
-        gm, pm, _, _, wgc, _ = (np.atleast_1d(np.asarray(v, dtype=float))
-                                for v in ct.stability_margins(tf, returnall=True))
+        gm, pm, _, wpc, wgc, _ = (np.atleast_1d(np.asarray(v, dtype=float))
+                                  for v in ct.stability_margins(tf, returnall=True))
+    gm, wpc = _confirmed(L, gm, wpc, lambda l: abs(l.imag) <= _CONFIRM * abs(l) and l.real < 0.0)
+    pm, wgc = _confirmed(L, pm, wgc, lambda l: abs(abs(l) - 1.0) <= _CONFIRM)
     gm = gm[np.isfinite(gm) & (gm > 1.0 / _NOISE_GAIN) & (gm < _NOISE_GAIN)]
     up, down = gm[gm > 1.0], gm[gm < 1.0]
     gain_high = float(up.min()) if up.size else math.inf
