@@ -12,7 +12,7 @@ import threading
 from contextlib import contextmanager
 from typing import Iterator
 
-from .errors import raise_terminated
+from .errors import raise_terminated, redelivering
 
 __all__ = ["command_process", "ESCAPE_ERRORS"]
 
@@ -118,6 +118,17 @@ def _signals() -> Iterator[None]:
 
 
 @contextmanager
+def _unraisable() -> Iterator[None]:
+    """An interrupt raised where Python cannot raise it is delivered again (errors.redelivering)."""
+    previous = sys.unraisablehook
+    sys.unraisablehook = redelivering(previous)
+    try:
+        yield
+    finally:
+        sys.unraisablehook = previous
+
+
+@contextmanager
 def _matplotlib() -> Iterator[None]:
     """The command draws files with Agg in matplotlib's default style: a user's MPLBACKEND (an interactive one, or
     a typo that fails matplotlib's import) and matplotlibrc do not reach its figures; after it, they are back."""
@@ -145,5 +156,5 @@ def _matplotlib() -> Iterator[None]:
 @contextmanager
 def command_process() -> Iterator[None]:
     """The command's streams, signals and matplotlib, while it runs."""
-    with _streams(), _signals(), _matplotlib():
+    with _streams(), _signals(), _unraisable(), _matplotlib():
         yield

@@ -3,9 +3,12 @@ signal that stops a command as Ctrl-C does."""
 
 from __future__ import annotations
 
+import _thread
 import signal
+import threading
+from typing import Callable
 
-__all__ = ["UserError", "Terminated", "raise_terminated"]
+__all__ = ["UserError", "Terminated", "raise_terminated", "redelivering"]
 
 
 class UserError(ValueError):
@@ -28,3 +31,27 @@ class Terminated(KeyboardInterrupt):
 def raise_terminated(number: int, frame) -> None:
     """A signal handler: Terminated(number)."""
     raise Terminated(number)
+
+
+#: how long after an interrupt was found unraisable it is raised again (s)
+REDELIVERY_S = 0.001
+
+
+def redelivering(previous: Callable) -> Callable:
+    """A sys.unraisablehook: Ctrl-C, SIGTERM or SIGHUP raised where Python cannot raise (in a weakref callback or a
+    __del__, of which matplotlib's drawing runs many) is sent to the main thread again as its signal, not printed as
+    'Exception ignored in ...' with a traceback while the command goes on; anything else goes to `previous`."""
+
+    def hook(unraisable) -> None:
+        error = unraisable.exc_value
+        if not isinstance(error, KeyboardInterrupt):  # Terminated is one
+            previous(unraisable)
+            return
+        number = error.number if isinstance(error, Terminated) else signal.SIGINT
+        # from another thread, a moment later: the main thread's handler would otherwise run inside this hook, at the
+        # end of the call that raised the signal, and raise there, unraisable again
+        again = threading.Timer(REDELIVERY_S, _thread.interrupt_main, (number,))
+        again.daemon = True
+        again.start()
+
+    return hook

@@ -8,6 +8,7 @@ import multiprocessing
 import os
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -552,3 +553,37 @@ def test_a_run_folder_that_is_a_symbolic_link_is_refused_in_one_line(tmp_path, c
             pass
     assert sorted(p.name for p in out.iterdir()) == ["S-paper"] and (out / "S-paper").is_symlink()
     assert [p.name for p in real.iterdir()] == ["mine.txt"]
+
+
+@pytest.mark.parametrize("number", ["SIGTERM", "SIGINT"])
+def test_an_interrupt_raised_in_a_weakref_callback_stops_the_command_and_prints_nothing(capsys, number):
+    """A signal whose handler raises while Python runs a weakref callback (matplotlib's transforms have many, so a
+    SIGTERM to `reproduce`'s process group landed in one about once in seven) is unraisable there: Python printed
+    'Exception ignored in ...' with a traceback and the command went on. Inside the command it is delivered to the
+    main thread again, and the command stops as it does elsewhere; outside, Python's hook is back."""
+    import signal
+    import weakref
+
+    from jsb_npc.command_process import command_process
+    from jsb_npc.errors import Terminated
+
+    number = signal.Signals[number]
+    raised = Terminated(number) if number == signal.SIGTERM else KeyboardInterrupt()
+
+    class Node:
+        pass
+
+    def callback(_):
+        raise raised
+
+    before = sys.unraisablehook
+    with pytest.raises(KeyboardInterrupt) as stopped:
+        with command_process():
+            node = Node()
+            kept = [weakref.ref(node, callback)]  # the callback runs when node goes
+            del node
+            deadline = time.monotonic() + 10.0
+            while time.monotonic() < deadline:  # raised here, a moment later
+                pass
+    assert type(stopped.value) is type(raised) and getattr(stopped.value, "number", number) == number and kept
+    assert capsys.readouterr().err == "" and sys.unraisablehook is before
