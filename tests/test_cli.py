@@ -257,6 +257,25 @@ def test_reproduce_takes_a_case_named_in_any_case_once(tmp_path, monkeypatch):
     assert items == [("margins", "A1.2"), ("case", "A1.2")] and plants == ("paper",)
 
 
+def test_an_interrupted_reproduce_leaves_no_older_report(tmp_path, monkeypatch):
+    """A reproduce into an earlier one's folder removes that report when it starts flying: interrupted, it leaves
+    none, not one that describes the runs it was replacing. A refused one touches nothing."""
+    import jsb_npc.report.reproduce as reproducing
+
+    for name in ("report.md", "report.html"):
+        (tmp_path / name).write_text("the older runs")
+    assert main(["reproduce", "--out", str(tmp_path), "--cases", "A9"]) == 2
+    assert (tmp_path / "report.md").read_text() == "the older runs"
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(reproducing, "run_in_processes", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        reproducing.reproduce(tmp_path, cases=["A1.2"], verbose=False)
+    assert not (tmp_path / "report.md").exists() and not (tmp_path / "report.html").exists()
+
+
 @pytest.mark.slow
 def test_reproduce_writes_a_complete_report(tmp_path, capsys):
     """One short reproduce on every plant: every figure exists and is embedded, tables in both renderings, the

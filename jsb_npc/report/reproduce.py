@@ -402,6 +402,8 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     (out_dir / "figures").mkdir(parents=True, exist_ok=True)
     work = partial(_task, plants=plants, out_dir=out_dir, overrides=tuple(overrides),
                    history=(history_every, history_format), figure_formats=figure_formats)
+    for stale in ("report.md", "report.html"):  # an older reproduce's: it would describe runs being replaced
+        (out_dir / stale).unlink(missing_ok=True)
     compiling = warm_up()  # loaded once here, inherited by the forked workers
     if compiling and verbose:
         print(f"reproduce: compiled the numeric core in {compiling:.1f} s {cache_note(cache_dir())}", flush=True)
