@@ -105,9 +105,12 @@ def laws_blocks(out_dir: Path, case: str = "A1.2", rows: list[list[str]] | None 
         Paragraph(f"Loop-at-a-time stability margins of each law at {case}'s trim on the paper model (`jsb-npc "
                   "margins`: broken at each actuator and sensor with the other loops closed, the controller's hold "
                   "as a delay of half a period; the smallest over the loops; disk margins on 600 frequencies from "
-                  "0.01 to 1000 rad/s). MIL-F-9490D asks 6 dB and 45 deg."),
+                  "0.01 to 1000 rad/s). MIL-F-9490D asks 6 dB and 45 deg. These hold at one operating point: "
+                  "along the maneuver the margins change with alpha and the surfaces (`jsb-npc margins "
+                  f"{case} --at T` gives them at frozen points of the run), and one loop at a time is not all loops "
+                  "at once (`jsb-npc margins` adds the multi-loop disk margins where slycot is installed)."),
         Table(["law", "smallest gain margin (dB)", "smallest phase margin (deg)", "smallest delay margin (s)",
-               "smallest disk gain margin (dB)", "MIL-F-9490D"], rows if rows is not None else margin_rows(case))]
+               "smallest disk gain margin (dB)", "MIL-F-9490D at trim"], rows if rows is not None else margin_rows(case))]
     for name in COMPARISON_STUDIES:
         blocks += _study_blocks(out_dir, name)
     return blocks

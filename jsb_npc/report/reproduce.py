@@ -265,15 +265,19 @@ def _certificate_blocks(outcome: dict) -> list[Block]:
     for r in outcome["results"]:
         c = r.metrics.get("certificate")
         if c:
-            verdict = "certified (gamma_0 < 1)" if c["gamma0_max"] < 1 else "not certified (gamma_0 >= 1)"
+            verdict = "condition holds (gamma_0 < 1)" if c["gamma0_max"] < 1 else "condition fails (gamma_0 >= 1)"
             rows.append([f"`{r.plant_model}`", fixed(c["gamma0_max"], 3), fmt(c["mu"]), fmt(c["s_norm_max"]),
                          fmt(c["s_bound_max"]), fixed(c["t_s_outside_bound"], 3), verdict, r.status])
-    return [Paragraph("The Sec. IV robustness certificate along the run (`analysis.certificate`; derivation in the "
-                      "documentation's theory page): gamma_0, the largest ||beta_0|| = ||Delta D (D*)^-1|| along the "
+    return [Paragraph("The Sec. IV robustness condition checked along the run (`analysis.certificate`; derivation in "
+                      "the documentation's theory page): gamma_0, the largest ||beta_0|| = ||Delta D (D*)^-1|| along the "
                       "run, must stay below 1; then W = s's/2 decreases outside the ball of radius "
                       "mu (h sup||eta_1|| + sup||eta_2||), mu = 1/(1 - gamma_0), whose eta_1 here also counts the law's "
                       "difference from Eq. (19) (R > 0, limits) and the control held over each period. ||s|| and "
-                      "the bound in deg/s; 'outside' is the time ||s|| spent outside the bound after first entering it."),
+                      "the bound in deg/s; 'outside' is the time ||s|| spent outside the bound after first entering "
+                      "it. gamma_0 and the sups are taken over the one trajectory flown, after the fact: the check "
+                      "says that the theory's premise and its bound held along this run, not that the law is robust "
+                      "for other runs or plants (a run can track with gamma_0 >= 1: the condition is sufficient, not "
+                      "necessary)."),
             Table(["plant", "gamma_0", "mu", "max ||s||", "max bound", "outside (s)", "verdict", "status"], rows),
             Image(f"figures/{outcome['certificate']}", f"{outcome['case']}: ||s|| against its bound (top) and "
                   "||beta_0(x(t))|| against 1 (bottom)")]
