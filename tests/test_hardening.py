@@ -142,6 +142,16 @@ def test_a_run_that_departs_at_t0_keeps_its_one_row_and_figure(tmp_path, capsys)
 def test_tracking_lost_is_a_status_with_its_history(tmp_path):
     lost = run_scenario(load_case("A1.1").with_overrides(["tracking.lost_error_deg=1.0"]))
     assert lost.status == "tracking_lost" and "beta error" in lost.detail and lost.data.shape[0] == 10001
+    # the detail names when the bound was first crossed (what a reader asks), then the largest error; both judged
+    # from the default t = 1 s
+    t = lost.column("t")
+    judged = t >= 1.0
+    errors = {o: np.degrees(np.abs(lost.column(f"{o}_err")))[judged] for o in ("theta", "beta", "phi")}
+    first = {o: t[judged][np.argmax(e > 1.0)] for o, e in errors.items() if (e > 1.0).any()}
+    name = min(first, key=first.get)
+    assert lost.detail.startswith(f"|{name} error| beyond 1 deg from t = {first[name]:.2f} s (largest: |beta error| ")
+    peak_t = t[judged][np.argmax(errors["beta"])]
+    assert f"deg at t = {peak_t:.2f} s;" in lost.detail and peak_t > first[name]
     assert run_scenario(load_case("A1.1")).status == "ok"  # A1.1 stays within the 5-deg default
     # A1.4 starts 3 deg off: judged from t = 0 it is lost at 2.5 deg, from the default t = 1 s it tracks
     assert run_scenario(load_case("A1.4").with_overrides(["tracking.lost_error_deg=2.5", "tracking.from_s=0"])).status \

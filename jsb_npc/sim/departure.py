@@ -81,7 +81,11 @@ class TrackingRule:
         i = int(np.nanargmax(peak))
         if not peak[i] > self.lost_error_rad:
             return ""
+        times = t[t >= self.from_s - 1e-12]
+        beyond = worst > self.lost_error_rad  # NaN is not beyond
+        first = int(np.argmax(beyond.any(axis=1)))  # the row where tracking was lost, and the output that lost it
+        j = int(np.argmax(beyond[first]))
         k = int(np.nanargmax(worst[:, i]))
-        t_peak = t[t >= self.from_s - 1e-12][k]
-        return (f"|{names[i]} error| {math.degrees(peak[i]):.3g} deg at t = {t_peak:.2f} s, beyond "
-                f"{math.degrees(self.lost_error_rad):g} deg (tracking.lost_error_deg, judged from t = {self.from_s:g} s)")
+        return (f"|{names[j]} error| beyond {math.degrees(self.lost_error_rad):g} deg from t = {times[first]:.2f} s "
+                f"(largest: |{names[i]} error| {math.degrees(peak[i]):.3g} deg at t = {times[k]:.2f} s; "
+                f"tracking.lost_error_deg, judged from t = {self.from_s:g} s)")
