@@ -456,6 +456,49 @@ def test_a_summary_says_why_a_section_is_missing(tmp_path):
     assert "None: the study has no [random] keys." in paths["markdown"].read_text()
 
 
+def _summary_of(study, tmp_path, passing) -> str:
+    """summary.md of `study` over made-up rows, run i passing when passing(i) (a certificate on every run); the
+    figures are left out (a missing e_max: nothing to draw but the pass-rate map)."""
+    from jsb_npc.studies.summary import write_summary
+
+    rows = [{"id": r.id, "grid_point": r.grid_point, "sample": r.sample, "seed": r.seed, **r.parameters,
+             "status": "ok", "detail": "", "pass": passing(i), "certificate_gamma0_max": 0.5 if passing(i) else 2.0,
+             **{f"e_max_{o}_deg": np.nan for o in study.outputs}} for i, r in enumerate(study.runs)]
+    return write_summary(study, pd.DataFrame(rows), tmp_path, flown=len(rows), wall_s=1.0, workers=1)["markdown"].read_text()
+
+
+def test_a_sweep_has_counts_but_no_interval_or_reliability(tmp_path):
+    """A study without [random] keys and one sample per grid point (the shipped alpha-limit) is a sweep, not a
+    random sample: its summary gave "Reliability demonstrated at 95 % confidence" and Wilson intervals for single
+    deterministic runs. It keeps the counts and says why there are no intervals."""
+    from jsb_npc.studies.spec import load_study_file
+    from jsb_npc.studies.summary import NOT_A_SAMPLE, is_random_sample
+
+    study = load_study_file("alpha-limit")
+    assert not is_random_sample(study)
+    text = _summary_of(study, tmp_path, lambda i: i % 4 != 0)
+    passed = sum(i % 4 != 0 for i in range(len(study)))
+    assert f"Passed: {passed} of {len(study)} (" in text
+    assert f"## Reliability\n\nNone: {NOT_A_SAMPLE}." in text
+    for statistic in ("Wilson", "Clopper", "confidence", "interval"):
+        assert statistic not in text.replace(NOT_A_SAMPLE, ""), statistic
+    assert "| runs | passed | pass rate (%) |" in text  # the per-grid-point counts stay
+
+
+@pytest.mark.parametrize("extra", [{}, {"random": {}}], ids=["random keys", "several samples"])
+def test_a_random_sample_keeps_its_intervals_and_reliability(tmp_path, extra):
+    """With [random] keys, or several samples per grid point (each its own seed), the runs are random trials."""
+    from jsb_npc.studies.summary import NOT_A_SAMPLE, is_random_sample
+
+    study = parse_study(_study(**extra))
+    assert is_random_sample(study)
+    text = _summary_of(study, tmp_path, lambda i: i % 4 != 0)
+    for statistic in ("95 % Wilson interval", "Clopper-Pearson", "Reliability demonstrated at 95 % confidence",
+                      "95 % interval (%)"):
+        assert statistic in text, statistic
+    assert NOT_A_SAMPLE not in text
+
+
 @pytest.mark.slow
 def test_the_end_to_end_rate_counts_the_summary(tmp_path, capsys, monkeypatch, in_process_cluster):
     """The study's last line gave runs/s "end to end" over the time before the summary, whose figures can be most of

@@ -1,5 +1,6 @@
 """What a study reports: the pass rate with its 95 % Wilson and Clopper-Pearson intervals and the reliability it
-demonstrates, the pass rate per grid point with its 95 % Wilson interval, the worst runs, the rank correlation of each metric with each random parameter, and the figures (ECDF of e_max per output, e_max against
+demonstrates, the pass rate per grid point with its 95 % Wilson interval (the intervals and the reliability only
+for a random sample: a study with [random] keys or several samples), the worst runs, the rank correlation of each metric with each random parameter, and the figures (ECDF of e_max per output, e_max against
 the most influential parameters, a heat map of the pass rate over the grid), in summary.md and a self-contained
 summary.html from one document model."""
 
@@ -21,7 +22,7 @@ from .spec import Study
 from .tasks import severity as run_severity
 
 __all__ = ["wilson_interval", "clopper_pearson_interval", "demonstrated_reliability", "runs_for_reliability",
-           "RELIABILITY_TARGETS", "spearman", "pass_rates", "certificate_rates", "sensitivities", "severity", "severities", "severity_bounds", "by_severity", "worst_runs",
+           "RELIABILITY_TARGETS", "is_random_sample", "spearman", "pass_rates", "certificate_rates", "sensitivities", "severity", "severities", "severity_bounds", "by_severity", "worst_runs",
            "parameter_text", "metric_values", "pareto_front", "write_summary"]
 
 _Z95 = 1.959963984540054
@@ -76,9 +77,23 @@ def runs_for_reliability(reliability: float, confidence: float = 0.95) -> int:
     return n - 1 if n > 1 and reliability ** (n - 1) <= 1.0 - confidence else n  # a ratio a rounding above a whole n
 
 
-def _reliability_blocks(passed: int, n: int) -> list:
+def is_random_sample(study: Study) -> bool:
+    """Whether the study's runs are random trials, so that a confidence interval of their pass rate means something:
+    it has [random] keys, or several samples per grid point (each flies its own seed: turbulence, sensor noise)."""
+    return bool(study.random) or study.samples > 1
+
+
+#: why a study that is not a random sample (is_random_sample) has no interval or reliability
+NOT_A_SAMPLE = ("the study has no [random] keys and one sample per grid point, so its runs are a sweep of the grid, "
+                "not a random sample: a confidence interval of its pass rate or a demonstrated reliability would have "
+                "no meaning")
+
+
+def _reliability_blocks(study: Study, passed: int, n: int) -> list:
     """The pass rate with both 95 % intervals, the reliability it demonstrates and the runs that would demonstrate
-    RELIABILITY_TARGETS (the zero-failure plan)."""
+    RELIABILITY_TARGETS (the zero-failure plan); for a study that is not a random sample, why there are none."""
+    if not is_random_sample(study):
+        return [Heading(2, "Reliability"), Paragraph(f"None: {NOT_A_SAMPLE}.")]
     needed = ", ".join(f"{fmt(100 * r, 4)} %: {runs_for_reliability(r):,} runs" for r in RELIABILITY_TARGETS)
     plan = (f"Runs that must all pass to demonstrate a reliability at 95 % confidence (n = ln(0.05)/ln(R), rounded up): "
             f"{needed}.")
@@ -235,21 +250,22 @@ def certificate_rates(table: pd.DataFrame) -> tuple[pd.DataFrame, tuple[int, int
     return pd.DataFrame(rows), (agreeing, len(known))
 
 
-def _certificate_blocks(table: pd.DataFrame) -> list:
-    """The certificate against the outcome, where the runs carry it."""
+def _certificate_blocks(table: pd.DataFrame, intervals: bool) -> list:
+    """The certificate against the outcome, where the runs carry it; with 95 % Wilson intervals if `intervals`."""
     rates, (agreeing, runs) = certificate_rates(table)
     if not runs:
         return []
     lo, hi = wilson_interval(agreeing, runs)
+    interval = f", 95 % Wilson interval {fmt(100 * lo)}-{fmt(100 * hi)} %" if intervals else ""
     return [Heading(2, "Robustness certificate against the outcome"),
             Paragraph("The paper's Sec. IV condition gamma_0 = max ||Delta D (D*)^-1|| < 1 along each run "
                       f"(`analysis.certificate`), against the pass rule. The verdict 'gamma0_max < 1' equals the pass "
-                      f"in {agreeing} of {runs} runs ({fmt(100 * agreeing / runs)} %, 95 % Wilson interval "
-                      f"{fmt(100 * lo)}-{fmt(100 * hi)} %). The condition is sufficient, not necessary: a run with "
-                      "gamma0_max >= 1 may still pass."),
-            Table(["certificate", "runs", "passed", "pass rate (%)", "95 % interval (%)"],
+                      f"in {agreeing} of {runs} runs ({fmt(100 * agreeing / runs)} %{interval}). The condition is "
+                      "sufficient, not necessary: a run with gamma0_max >= 1 may still pass."),
+            Table(["certificate", "runs", "passed", "pass rate (%)", *(["95 % interval (%)"] if intervals else [])],
                   [[r["certificate"], str(r["runs"]), str(r["passed"]), fmt(100 * r["pass_rate"]),
-                    f"{fmt(100 * r['pass_rate_lo'])}-{fmt(100 * r['pass_rate_hi'])}"] for _, r in rates.iterrows()])]
+                    *([f"{fmt(100 * r['pass_rate_lo'])}-{fmt(100 * r['pass_rate_hi'])}"] if intervals else [])]
+                   for _, r in rates.iterrows()])]
 
 
 def metric_values(study: Study, table: pd.DataFrame, metric: str) -> pd.Series:
@@ -334,6 +350,7 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
     n = len(table)
     passed = int(table["pass"].sum()) if n else 0
     lo, hi = wilson_interval(passed, n)
+    sampled = is_random_sample(study)
     rule = "; ".join(f"{k} <= " + ", ".join(f"{fmt(b)} ({o})" for o, b in zip(outputs, v)) for k, v in study.pass_rule.items())
     jobs: list[Callable[[], object]] = []  # the figures, drawn at once at the end (draw_all)
 
@@ -348,19 +365,21 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
                   f"point{'s' if study.grid_points != 1 else ''} x {study.samples} sample{'s' if study.samples != 1 else ''} "
                   f"= {len(study)} runs, seed {study.seed}; {n} stored, {flown} flown now in {wall_s:.1f} s (before this summary)"
                   + (f" on {workers} worker{'s' if workers != 1 else ''}" if flown else "") + ". A run passes when it ended ok"
-                  + (f" and {literal(rule)}" if rule else "") + f". Passed: {passed} of {n} ({fmt(100 * passed / n if n else math.nan)} %, "
-                  f"95 % Wilson interval {fmt(100 * lo)}-{fmt(100 * hi)} %)."),
+                  + (f" and {literal(rule)}" if rule else "") + f". Passed: {passed} of {n} ({fmt(100 * passed / n if n else math.nan)} %"
+                  + (f", 95 % Wilson interval {fmt(100 * lo)}-{fmt(100 * hi)} %" if sampled else "") + ")."),
     ]
-    blocks += _reliability_blocks(passed, n)
+    blocks += _reliability_blocks(study, passed, n)
     if study.grid and not n:
         blocks += [Heading(2, "Pass rate per grid point"), Paragraph("None: no run is stored yet.")]
     elif study.grid:
         rates = pass_rates(study, table)
         blocks += [Heading(2, "Pass rate per grid point"),
-                   Table([literal(a) for a in study.grid] + ["runs", "passed", "pass rate (%)", "95 % interval (%)",
-                                             *(f"worst e_max {o} (deg)" for o in outputs)],
+                   Table([literal(a) for a in study.grid] + ["runs", "passed", "pass rate (%)",
+                                                              *(["95 % interval (%)"] if sampled else []),
+                                                              *(f"worst e_max {o} (deg)" for o in outputs)],
                          [[literal(str(r[a])) for a in study.grid] + [str(int(r["runs"])), str(int(r["passed"])),
-                          fmt(100 * r["pass_rate"]), f"{fmt(100 * r['pass_rate_lo'])}-{fmt(100 * r['pass_rate_hi'])}",
+                          fmt(100 * r["pass_rate"]),
+                          *([f"{fmt(100 * r['pass_rate_lo'])}-{fmt(100 * r['pass_rate_hi'])}"] if sampled else []),
                           *(fmt(r[f"e_max_{o}_deg_worst"]) for o in outputs)] for _, r in rates.iterrows()])]
         blocks.append(figure(lambda: plot_pass_heatmap(rates, list(study.grid), figures / "pass_rate.png"),
                              Image("figures/pass_rate.png", "Pass rate over the grid (other axes pooled)")))
@@ -373,7 +392,7 @@ def write_summary(study: Study, table: pd.DataFrame, study_dir: Path, wall_s: fl
                      [[f"`{r['id']}`", *(literal(parameter_text(r.get(p, ""))) for p in parameters), str(r["status"]),
                        *(fmt(r.get(f"e_max_{o}_deg", math.nan)) for o in outputs)] for _, r in worst.iterrows()])]
     blocks += list(extra)
-    blocks += _certificate_blocks(table)
+    blocks += _certificate_blocks(table, sampled)
     if study.pareto and n:
         blocks += _pareto_blocks(study, table, figures, figure)
     sens = sensitivities(study, table) if study.random else pd.DataFrame()
