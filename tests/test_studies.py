@@ -73,6 +73,26 @@ def test_a_study_is_refused_up_front_in_one_line(change, message):
     assert "\n" not in str(caught.value)
 
 
+@pytest.mark.parametrize("entry, message", [("durations=1", "set[1] 'durations': unknown key; allowed: "),
+                                            ("duration_s", "set[1] 'duration_s': expected key=value")])
+def test_a_bad_set_entry_is_named_as_the_study_files(entry, message):
+    """A bad key in a study file's `set` was "--set 'durations': unknown key" with no --set given."""
+    import re
+
+    with pytest.raises(StudyError, match="^" + re.escape(message)) as caught:
+        parse_study(_study(set=[*SHORT, entry]))
+    assert "--set" not in str(caught.value)
+
+
+def test_a_bad_robustness_set_is_named_as_set():
+    """`jsb-npc robustness --set` feeds the study's `set`: its bad key is still the option's."""
+    from jsb_npc.errors import UserError
+    from jsb_npc.studies.robustness import robustness_study
+
+    with pytest.raises(UserError, match="^--set 'durations': unknown key"):
+        robustness_study(quick=True, extra=["durations=1"])
+
+
 @pytest.mark.slow
 def test_the_cli_refuses_a_bad_study_writing_nothing(tmp_path):
     (tmp_path / "bad.toml").write_text('name = "b"\nbase = "A1.2"\n[grid]\n"plant.speed_offset_pct" = [10.0]\n')

@@ -25,8 +25,9 @@ def parse_value(text: str) -> Any:
         raise ScenarioError("--set value nested too deeply") from None
 
 
-def apply_overrides(raw: Mapping[str, Any], assignments: Sequence[str]) -> dict[str, Any]:
-    """Apply `section.key=value` (or top-level `key=value`) assignments to a copy of `raw`.
+def apply_overrides(raw: Mapping[str, Any], assignments: Sequence[str], what: str = "--set") -> dict[str, Any]:
+    """Apply `section.key=value` (or top-level `key=value`) assignments to a copy of `raw`; `what` starts the error
+    messages (set_key's).
 
     An assignment to one of an exclusive pair (q0/q, r0/r, k1,k0/k: `Key.excludes`) removes the other.
     """
@@ -38,9 +39,9 @@ def apply_overrides(raw: Mapping[str, Any], assignments: Sequence[str]) -> dict[
         if not isinstance(assignment, str):
             raise ScenarioError(f"override {assignment!r:.80}: expected a key=value string, e.g. controller.q0=10")
         if "=" not in assignment:
-            raise ScenarioError(f"--set {assignment[:80]!r}: expected key=value, e.g. controller.q0=10")
+            raise ScenarioError(f"{what} {assignment[:80]!r}: expected key=value, e.g. controller.q0=10")
         path, value_text = assignment.split("=", 1)
-        set_key(data, path.strip(), parse_value(value_text))
+        set_key(data, path.strip(), parse_value(value_text), what)
     return data
 
 

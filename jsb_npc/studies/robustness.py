@@ -27,6 +27,7 @@ from ..report.numbers import fixed, fmt, no_negative_zero
 from ..report.study_figures import plot_speed_grid, plot_worst_case
 from ..runs.output import run_directory_name
 from ..runs.result import RunResult
+from ..scenario.overrides import apply_overrides
 from ..scenario.schema import Scenario
 from ..toml_io import read_toml
 from .engine import run_study
@@ -43,6 +44,7 @@ _COLUMNS = {"plant.speed_offset_pct": "speed_offset_pct", "plant.throttle": "thr
 
 def robustness_study(case: str | Path = "A1.2", quick: bool = False, extra: Sequence[str] = ()) -> Study:
     """The shipped grid as a Study: on `case`, with `extra` keys for every run, all levels or the quick subset."""
+    apply_overrides({}, extra)  # a bad key named as --set's (as the study's own `set`, it would be set[i])
     raw = read_toml(files("jsb_npc.studies.shipped") / STUDY_FILE)
     raw["base"] = str(case)
     raw["set"] = list(extra)

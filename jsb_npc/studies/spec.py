@@ -402,8 +402,11 @@ def parse_study(raw: Mapping[str, Any], folder: Path | None = None, base: Scenar
                 raise StudyError(f"base {str(raw['base'])[:200]!r}: {exc}") from None
             if "plant" in raw:  # the plant first, then the keys set on it (as `run --plant ... --set ...`)
                 base = base.for_plant(choice("plant", raw["plant"], PLANT_MODELS))
-            if overrides:
-                base = parse_scenario(apply_overrides(base.to_dict(), overrides))
+            if overrides:  # each entry applied alone, so that an error names it (set[0] 'key')
+                data = base.to_dict()
+                for i, assignment in enumerate(overrides):
+                    data = apply_overrides(data, [assignment], f"set[{i}]")
+                base = parse_scenario(data)
         # with a [search] the Monte Carlo samples are optional (0 by default: the search is the study)
         samples = whole("samples", raw.get("samples", 0 if "search" in raw else 1), 0 if "search" in raw else 1,
                         MAX_RUNS)
