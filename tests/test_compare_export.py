@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 
 import numpy as np
 import pandas as pd
@@ -142,6 +143,20 @@ def test_compare_errors_list_what_exists(runs, tmp_path):
         compare_runs(runs, tmp_path / "c.jpg")
     with pytest.raises(RunFolderError, match="run folders in .*A1.2-0-paper"):
         load_run(runs[0].source.parent / "A1.2-9-paper")
+
+
+def test_a_folder_of_run_folders_lists_its_own_and_a_missing_one_is_said_to_be(runs, tmp_path):
+    """`compare results` (a folder of run folders) listed the run folders beside it, not those in it; `compare
+    /nonexistent` said "not a run folder (no history.csv ...)" of a path that does not exist."""
+    folder = runs[0].source.parent
+    with pytest.raises(RunFolderError) as caught:
+        load_run(folder)
+    assert f"run folders in {str(folder)!r}: " in str(caught.value)
+    assert all(run.source.name in str(caught.value) for run in runs)
+    with pytest.raises(RunFolderError, match=f"^{re.escape(repr(str(tmp_path / 'nowhere')))} does not exist; "):
+        load_run(tmp_path / "nowhere")
+    with pytest.raises(RunFolderError, match=r"' does not exist \(nor does '"):
+        load_run(tmp_path / "no" / "where")
 
 
 def test_cli_compare_and_export(runs, tmp_path, capsys):

@@ -129,14 +129,18 @@ def load_run(path: str | Path) -> RunResult:
     path = Path(path)
     try:
         history = _history_file(path)
-        parent_exists = path.parent.is_dir()
+        exists, parent_exists = path.exists(), path.parent.is_dir()
+        inside = _nearby_runs(path) if history is None and path.is_dir() else "none"
     except (OSError, ValueError):
-        history, parent_exists = None, False
+        history, exists, parent_exists, inside = None, False, False, "none"
     if history is None:
-        if not parent_exists:
-            raise RunFolderError(f"{str(path)[:200]!r} is not a run folder: {str(path.parent)[:200]!r} does not exist")
-        raise RunFolderError(f"{str(path)[:200]!r} is not a run folder (no {' or '.join(HISTORY_FILES.values())}); "
-                             f"run folders in {str(path.parent)[:200]!r}: {_nearby_runs(path.parent)}")
+        shown, parent = str(path)[:200], str(path.parent)[:200]
+        if not exists:
+            raise RunFolderError(f"{shown!r} does not exist" + (f"; run folders in {parent!r}: {_nearby_runs(path.parent)}"
+                                                               if parent_exists else f" (nor does {parent!r})"))
+        where, runs = (shown, inside) if inside != "none" else (parent, _nearby_runs(path.parent))
+        raise RunFolderError(f"{shown!r} is not a run folder (no {' or '.join(HISTORY_FILES.values())}); "
+                             f"run folders in {where!r}: {runs}")
     for name in RUN_FOLDER_MARKS:
         if not (path / name).is_file():
             raise RunFolderError(f"{path}: no {name}; a run folder holds {' or '.join(HISTORY_FILES.values())}, "
