@@ -71,6 +71,10 @@ def read_toml_file(path: str | Path, what: str, error: type[Exception]) -> dict[
             return tomllib.loads(text[1:] if text.startswith("\ufeff") else text)
     except FileNotFoundError:
         raise error(f"{what} {shown!r} does not exist") from None
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise error(f"{what} {shown!r}: not UTF-8 text (byte 0x{data[exc.start]:02x} at byte offset {exc.start}, line "
+                    f"{line}); TOML is UTF-8: save the file as UTF-8") from None
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{what} {shown!r}: cannot read it as TOML{_toml_problem(text, str(exc))}") from None
     except (OSError, ValueError) as exc:

@@ -205,6 +205,20 @@ def test_a_variant_gets_its_own_folder_and_user_files_survive_a_rerun(tmp_path, 
     assert not [p for p in out.iterdir() if p.name.startswith(".")]
 
 
+@pytest.mark.parametrize("command", ["run", "study"])
+def test_a_file_not_in_utf_8_is_one_line_that_says_so(tmp_path, capsys, command):
+    """A Latin-1 scenario or study file: one line naming the file and the byte, no exception's name, nothing
+    written."""
+    latin = tmp_path / "latin.toml"
+    latin.write_bytes('name = "café"\nbase = "A1.2"\n'.encode("latin-1"))
+    assert main([command, str(latin), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("jsb-npc: error: ") and err.count("\n") == 1 and "UnicodeDecodeError" not in err
+    offset = latin.read_bytes().index(b"\xe9")
+    assert f"{str(latin)!r}: not UTF-8 text (byte 0xe9 at byte offset {offset}, line 1)" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["latin.toml"]
+
+
 def test_an_unknown_option_is_one_line_with_one_prefix(capsys):
     with pytest.raises(SystemExit) as caught:
         main(["run", "A1.2", "--bogus"])

@@ -97,8 +97,20 @@ def test_missing_file_and_bad_toml(tmp_path):
         load_scenario(bad)
     utf16 = tmp_path / "utf16.toml"
     utf16.write_bytes(b"\xff\xfen\x00a\x00")
-    with pytest.raises(ScenarioError, match="UnicodeDecodeError"):
+    with pytest.raises(ScenarioError, match=r": not UTF-8 text \(byte 0xff at byte offset 0, line 1\)"):
         load_scenario(utf16)
+
+
+def test_a_file_not_in_utf_8_says_so_and_where(tmp_path):
+    """A Latin-1 file gave "cannot read it (UnicodeDecodeError: 'utf-8' codec can't decode byte 0xe9 ...)": a
+    Python exception's name, not what is wrong with the file."""
+    latin = tmp_path / "latin.toml"
+    latin.write_bytes('name = "x"\ndescription = "café"\n'.encode("latin-1"))
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(latin)
+    offset = latin.read_bytes().index(b"\xe9")
+    assert f"not UTF-8 text (byte 0xe9 at byte offset {offset}, line 2)" in str(caught.value)
+    assert "Error" not in str(caught.value) and "codec" not in str(caught.value)
 
 
 def test_a_key_set_twice_is_named_and_a_byte_order_mark_is_read_past(tmp_path):
