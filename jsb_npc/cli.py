@@ -51,7 +51,19 @@ class _Parser(argparse.ArgumentParser):
     """argparse with its errors on one line (exit 2), like every other bad input."""
 
     def error(self, message: str):
-        command = self.prog.removeprefix("jsb-npc").strip()  # the subcommand's name; none for jsb-npc's own
+        self._refuse(self.prog.removeprefix("jsb-npc").strip(), message)  # the subcommand's name; none for jsb-npc's
+
+    def parse_args(self, args=None, namespace=None):
+        """argparse's, with an unknown argument refused naming its command and that command's --help (argparse's
+        own "unrecognized arguments" named neither)."""
+        parsed, unknown = self.parse_known_args(args, namespace)
+        if unknown:
+            command = parsed.command  # required: parse_known_args refuses a command line without one
+            self._refuse(command, f"unrecognized arguments: {' '.join(unknown)[:200]}; 'jsb-npc {command} --help' "
+                                  "lists its options")
+        return parsed
+
+    def _refuse(self, command: str, message: str):
         self.exit(2, f"jsb-npc: error: {command + ': ' if command else ''}{message}\n")
 
 

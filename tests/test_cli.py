@@ -220,9 +220,11 @@ def test_a_file_not_in_utf_8_is_one_line_that_says_so(tmp_path, capsys, command)
 
 
 def test_an_unknown_option_is_one_line_with_one_prefix(capsys):
+    """It names its command and that command's --help (argparse's "unrecognized arguments: --bogus" named neither)."""
     with pytest.raises(SystemExit) as caught:
         main(["run", "A1.2", "--bogus"])
-    assert caught.value.code == 2 and capsys.readouterr().err == "jsb-npc: error: unrecognized arguments: --bogus\n"
+    assert caught.value.code == 2 and capsys.readouterr().err == ("jsb-npc: error: run: unrecognized arguments: "
+                                                                  "--bogus; 'jsb-npc run --help' lists its options\n")
     with pytest.raises(SystemExit):
         main(["run", "A1.2", "--plant", "nope"])
     assert capsys.readouterr().err.startswith("jsb-npc: error: run: argument --plant: invalid choice: 'nope'")
