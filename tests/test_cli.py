@@ -81,6 +81,8 @@ def _not_a_flight_condition(tmp_path):
     (["run", "A1.2", "--set", "plant.flight_condition=EVIL"], "not a flight-condition file (missing"),
     (["run", "A1.2", "--set", 'name="a\\u0001b"'], "name: control character"),
     (["run", "A1.2", "--set", "reference.source=07:32:00"], "reference.source: expected a string"),
+    (["run", "A1.2", "--set", "duration_s=2", "--set", "tracking.from_s=2"],
+     "tracking.from_s: 2 s is at or past the run's end (duration_s = 2 s)"),
     (["reproduce", "--cases", "A1.4", "--plants", "jsbsim-aircraft"], "case A1.4 flies on none of them"),
     (["reproduce", "--cases", "Z1", "--plants", "jsbsim-full"], "case Z1 flies on none of them"),
     (["reproduce", "--cases", ","], "--cases ',': give one name or more"),

@@ -113,6 +113,18 @@ def test_a_file_not_in_utf_8_says_so_and_where(tmp_path):
     assert "Error" not in str(caught.value) and "codec" not in str(caught.value)
 
 
+@pytest.mark.parametrize("from_s", [10.0, 20.0])
+def test_a_tracking_start_at_or_past_the_end_is_refused(from_s):
+    """`--set tracking.from_s=20` on a 10-s run ended `ok` with the tracking rule never applied."""
+    with pytest.raises(ScenarioError, match=f"^tracking.from_s: {from_s:g} s is at or past the run's end "
+                                            r"\(duration_s = 10 s\)") as caught:
+        parse_scenario(minimal(duration_s=10.0, tracking={"from_s": from_s}))
+    assert "\n" not in str(caught.value)
+    assert parse_scenario(minimal(duration_s=10.0, tracking={"from_s": 9.5})).tracking.from_s == 9.5
+    default = parse_scenario(minimal(duration_s=0.5))  # the default 1 s on a shorter run (a test's, a study's)
+    assert parse_scenario(default.to_dict()).tracking.from_s > default.duration_s
+
+
 def test_a_key_set_twice_is_named_and_a_byte_order_mark_is_read_past(tmp_path):
     """tomllib says "Cannot overwrite a value (at line 5, column 19)": the key was not named. A UTF-8 byte order
     mark (written by some editors) made "Invalid statement (at line 1, column 1)"; the file is that without it."""

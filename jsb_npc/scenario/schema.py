@@ -320,9 +320,20 @@ def parse_scenario(raw: Mapping[str, Any]) -> Scenario:
         if abs(periods - round(periods)) > 1e-9 * max(1.0, periods):
             raise ScenarioError(f"plant.gust.start_s: {plant['gust']['start_s']} s is not a whole number of controller "
                                 f"periods (timing.control_dt_s = {timing.control_dt_s})")
+    tracking = _tracking(TrackingSpec(**TRACKING.read(raw.get("tracking", {}))), top["duration_s"])
     return Scenario(**top, plant=PlantSpec(**plant), controller=controller, command=command, initial=initial,
-                    timing=timing, tracking=TrackingSpec(**TRACKING.read(raw.get("tracking", {}))),
+                    timing=timing, tracking=tracking,
                     reference=REFERENCE.read(raw.get("reference", {}), {"m": m}), sensors=sensors, analysis=analysis)
+
+
+def _tracking(tracking: TrackingSpec, duration_s: float) -> TrackingSpec:
+    """The tracking rule, refused where a from_s set away from its default is at or past the run's end: the rule
+    would never apply (the default 1 s is let be on a shorter run, as the shortest runs of a study or a test)."""
+    if tracking.from_s != TRACKING["from_s"].default and tracking.from_s >= duration_s:
+        raise ScenarioError(f"tracking.from_s: {tracking.from_s:g} s is at or past the run's end (duration_s = "
+                            f"{duration_s:g} s), so the tracking rule would never apply; give a from_s below "
+                            f"{duration_s:g} s")
+    return tracking
 
 
 #: the plant models whose histories may log surface positions beside the commands (runs.columns)

@@ -503,7 +503,8 @@ TIMING = Section("timing", (
 TRACKING = Section("tracking", (
     Key("lost_error_deg", "number", 5.0, "the largest output error of a run that tracks", "deg", positive=True,
         magnitude=360.0),
-    Key("from_s", "number", 1.0, "the time from which the error is judged", "s", nonnegative=True),
+    Key("from_s", "number", 1.0, "the time from which the error is judged; set, below duration_s",
+        "s", nonnegative=True),
 ))
 
 #: [reference]: published values shown beside ours in the report (every key optional)
