@@ -110,7 +110,7 @@ def test_a_certified_off_nominal_run_stays_inside_its_bound_after_entry():
     certified = certify(result, simulation, truth)
     m = certificate_metrics(certified.column("t"), certified.data[:, -3:])
     assert result.status == "ok" and 0.1 < m["gamma0_max"] < 1.0 and m["mu"] == pytest.approx(1 / (1 - m["gamma0_max"]))
-    assert m["t_s_outside_bound"] == 0.0 and m["s_norm_max"] <= m["s_bound_max"] < math.inf
+    assert m["t_s_outside_bound"] == 0.0 and m["s_norm_max_dps"] <= m["s_bound_max_dps"] < math.inf
 
 
 def test_a_run_past_gamma0_one_loses_tracking():
@@ -118,7 +118,7 @@ def test_a_run_past_gamma0_one_loses_tracking():
     result, simulation, truth = _fly("A1.2", "paper", "plant.derivative_scale.l_da=0.5")
     columns = certificate_columns(certificate_inputs(result, simulation), truth)
     m = certificate_metrics(result.column("t"), columns)
-    assert m["gamma0_max"] > 1.0 and m["mu"] == math.inf and m["s_bound_max"] == math.inf
+    assert m["gamma0_max"] > 1.0 and m["mu"] == math.inf and m["s_bound_max_dps"] == math.inf
     assert result.status in ("tracking_lost", "diverged")
 
 
@@ -148,9 +148,36 @@ def test_the_cli_writes_the_certificate_columns_and_metrics(tmp_path, capsys):
     header = (folder / "history.csv").read_text().splitlines()[0].split(",")
     assert header[-3:] == ["beta0_norm", "s_norm_dps", "s_bound_dps"]
     metrics = json.loads((folder / "metrics.json").read_text())["certificate"]
-    assert metrics["s_unit"] == "deg/s" and 0.2 < metrics["gamma0_max"] < 0.3
+    assert 0.2 < metrics["gamma0_max"] < 0.3
+    # every name in deg/s says so, as every other metric's (they were s_norm_max, s_bound_max beside "s_unit")
+    assert set(metrics) == {"gamma0_max", "mu", "s_norm_max_dps", "s_bound_max_dps", "t_s_outside_bound"}
     back = load_run(folder)
-    assert np.nanmax(back.column("s_norm")) * math.degrees(1) == pytest.approx(metrics["s_norm_max"], rel=1e-12)
+    assert np.nanmax(back.column("s_norm")) * math.degrees(1) == pytest.approx(metrics["s_norm_max_dps"], rel=1e-12)
+
+
+def test_an_earlier_versions_certificate_metrics_read_under_todays_names(tmp_path):
+    """A run folder of an earlier version has the certificate's s_norm_max and s_bound_max (with "s_unit": "deg/s")
+    in metrics.json: read back (a thinned history keeps the saved metrics), they are s_norm_max_dps and
+    s_bound_max_dps, in the metrics, the summary line and an export's metadata."""
+    import json
+
+    from jsb_npc import load_run
+    from jsb_npc.runs.export import export_run, read_export
+    from jsb_npc.sim.build import run_scenario
+
+    result = run_scenario(load_case("A1.3").for_plant("paper").with_overrides(["analysis.certificate=true",
+                                                                                "duration_s=0.5"]))
+    folder = result.save(tmp_path, figure=False, history_every=2)
+    written = json.loads((folder / "metrics.json").read_text())
+    new = written["certificate"]
+    old = {"gamma0_max": new["gamma0_max"], "mu": new["mu"], "s_bound_max": new["s_bound_max_dps"],
+           "s_norm_max": new["s_norm_max_dps"], "t_s_outside_bound": new["t_s_outside_bound"], "s_unit": "deg/s"}
+    (folder / "metrics.json").write_text(json.dumps({**written, "certificate": old}))
+    back = load_run(folder)
+    assert back.metrics["certificate"] == new
+    assert "certificate gamma_0" in back.summary_line()
+    _, meta = read_export(export_run(back, "json", tmp_path / "x.json", "wide"))
+    assert meta["metrics"]["certificate"] == new
 
 
 def test_the_certificate_is_refused_where_the_truth_has_no_closed_form(capsys):

@@ -84,4 +84,4 @@ def test_f16_the_probed_certificate_at_the_identified_trim_and_along_the_run():
     m = result.metrics["certificate"]
     assert m["gamma0_max"] == pytest.approx(np.nanmax(beta0)) and m["t_s_outside_bound"] == 0.0
     assert result.meta["certificate_probes"] == 3 * PROBES_PER_STATE + 2 and result.meta["certificate_s"] > 0
-    assert math.isfinite(m["s_bound_max"])
+    assert math.isfinite(m["s_bound_max_dps"])

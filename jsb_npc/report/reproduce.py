@@ -266,8 +266,8 @@ def _certificate_blocks(outcome: dict) -> list[Block]:
         c = r.metrics.get("certificate")
         if c:
             verdict = "condition holds (gamma_0 < 1)" if c["gamma0_max"] < 1 else "condition fails (gamma_0 >= 1)"
-            rows.append([f"`{r.plant_model}`", fixed(c["gamma0_max"], 3), fmt(c["mu"]), fmt(c["s_norm_max"]),
-                         fmt(c["s_bound_max"]), fixed(c["t_s_outside_bound"], 3), verdict, r.status])
+            rows.append([f"`{r.plant_model}`", fixed(c["gamma0_max"], 3), fmt(c["mu"]), fmt(c["s_norm_max_dps"]),
+                         fmt(c["s_bound_max_dps"]), fixed(c["t_s_outside_bound"], 3), verdict, r.status])
     return [Paragraph("The Sec. IV robustness condition checked along the run (`analysis.certificate`; derivation in "
                       "the documentation's theory page): gamma_0, the largest ||beta_0|| = ||Delta D (D*)^-1|| along the "
                       "run, must stay below 1; then W = s's/2 decreases outside the ball of radius "

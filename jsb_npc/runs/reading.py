@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..analysis.certificate_metrics import current_certificate
 from ..atomic import is_temporary
 from ..json_io import null_as_nan
 from ..units import export_factor, internal_name
@@ -124,6 +125,13 @@ def _check_csv_shape(path: Path) -> None:
                                      f"header {fields})")
 
 
+def _current_metrics(metrics: dict) -> dict:
+    """A metrics.json (maybe an earlier version's) under today's names: the certificate's (current_certificate)."""
+    if isinstance(metrics.get("certificate"), dict):
+        return {**metrics, "certificate": current_certificate(metrics["certificate"])}
+    return metrics
+
+
 def load_run(path: str | Path) -> RunResult:
     """Read a run folder back; RunFolderError (naming the file and what is wrong) if it is not a whole one."""
     path = Path(path)
@@ -175,7 +183,7 @@ def load_run(path: str | Path) -> RunResult:
             meta=meta,
             source=path,
             # a thinned history cannot give the full-rate metrics again: keep the ones saved from every row
-            saved_metrics=metrics if every != 1 and metrics else None,
+            saved_metrics=_current_metrics(metrics) if every != 1 and metrics else None,
         )
     except (TypeError, ValueError, AttributeError) as exc:
         raise RunFolderError(f"{path}: metrics.json or meta.json has a value of the wrong kind ({exc})") from None
