@@ -442,6 +442,33 @@ def test_the_outputs_pages_commands_run_as_written(tmp_path, monkeypatch, capsys
     capsys.readouterr()
 
 
+def _plain_run_folder(line: str) -> str | None:
+    """The run folder `results/<case>-<plant>` a `jsb-npc run CASE [--plant PLANT]` line writes; None for another
+    command or a variant (--set, --name, ...: a folder of another name)."""
+    import shlex
+
+    argv = shlex.split(line.split("#")[0])[1:]
+    if argv[:1] != ["run"] or len(argv) < 2 or any(a.startswith("--") for a in argv if a != "--plant"):
+        return None
+    return f"results/{argv[1]}-{argv[argv.index('--plant') + 1] if '--plant' in argv else 'paper'}"
+
+
+def test_the_outputs_pages_examples_name_the_runs_that_make_their_folders():
+    """docs/outputs.md compared results/A1.2-jsbsim-full, which none of the README's commands makes (its jsbsim-full
+    run sets keys: a variant folder), and results/A1.1-paper: every run folder its command blocks read is made by a
+    run of the README's Use block or by one the page names."""
+    from pathlib import Path
+
+    root = Path(__file__).parents[1]
+    readme = re.search(r"## Use\n\n```bash\n(.*?)```", (root / "README.md").read_text(), re.S).group(1)
+    page = (root / "docs" / "outputs.md").read_text()
+    runs = [line for line in readme.splitlines() if line.startswith("jsb-npc ")]
+    runs += re.findall(r"`(jsb-npc run [^`]*)`", page)
+    made = {folder for folder in map(_plain_run_folder, runs) if folder}
+    read = set(re.findall(r"results/[A-Z][0-9.a-z]*-[a-z-]+(?=[\s/])", " ".join(re.findall(r"```bash\n(.*?)```", page, re.S))))
+    assert "results/A1.2-jsbsim-full" in read and read - made == set()
+
+
 def test_plant_first_then_set_so_a_key_only_that_plant_takes_can_be_set():
     from jsb_npc.cli import resolve_scenario
 
