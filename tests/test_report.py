@@ -142,6 +142,22 @@ def test_full_aircraft_sentence_compares_the_same_output_on_both_plants(cases):
     assert "1 run did not end ok (A1.1 tracking_lost)." in text
 
 
+def test_one_run_at_a_limit_is_one_time_and_the_robustness_study_is_named_where_it_is(cases):
+    """One jsbsim-full run gave "4.5-4.5 s of each run at a limit", and the summary said "The robustness study (its
+    own section) separates ..." where that section said the study was not run."""
+    cases[0].metrics["jsbsim-full"] = {**_metrics((4.53, 6.27, 6.57), (25.0, 30.0, 24.6), dv=-37.6), "t_at_limit_s": 4.5}
+    cases[0].runs["jsbsim-full"] = SimpleNamespace(status="ok")
+    alone = summary_sentences(cases, {})[-1]
+    assert "(4.5 s of the run at a limit)" in alone
+    assert "not run into this folder" in alone and "its own section" not in alone
+    assert "its own section" in summary_sentences(cases, {}, robustness=True)[-1]
+    cases[1].metrics["jsbsim-full"] = {**cases[0].metrics["jsbsim-full"], "t_at_limit_s": 4.51}
+    cases[1].runs["jsbsim-full"] = SimpleNamespace(status="ok")
+    assert "(4.5 s of each run at a limit)" in summary_sentences(cases, {})[-1]  # equal to 0.1 s
+    cases[1].metrics["jsbsim-full"]["t_at_limit_s"] = 6.0
+    assert "(4.5-6.0 s of each run at a limit)" in summary_sentences(cases, {})[-1]
+
+
 def test_summary_says_no_peak_error_changes_where_none_does(cases):
     """Short runs whose peak is the initial error on both plants: one sentence saying so, not 'changes most: from
     3.000000000 deg to 3.000000000 deg'."""

@@ -283,13 +283,20 @@ def _certificate_blocks(outcome: dict) -> list[Block]:
                   "||beta_0(x(t))|| against 1 (bottom)")]
 
 
-def _robustness_blocks(out_dir: Path) -> list[Block]:
-    """The speed-robustness study's findings, when `jsb-npc robustness --out` wrote it into this folder."""
-    study = out_dir / "robustness" / "robustness.json"
-    blocks: list[Block] = [Heading(2, "Robustness to speed")]
+def _robustness_study(out_dir: Path) -> dict | None:
+    """The speed-robustness study's robustness.json, when `jsb-npc robustness --out` wrote it into this folder."""
     try:
-        found = json.loads(study.read_text(encoding="utf-8", errors="surrogateescape"))
+        found = json.loads((out_dir / "robustness" / "robustness.json").read_text(encoding="utf-8",
+                                                                               errors="surrogateescape"))
     except (OSError, ValueError):
+        return None
+    return found if isinstance(found, dict) else None
+
+
+def _robustness_blocks(out_dir: Path, found: dict | None) -> list[Block]:
+    """The speed-robustness study's findings (`found`: _robustness_study's), or how to fly it into this folder."""
+    blocks: list[Block] = [Heading(2, "Robustness to speed")]
+    if found is None:
         return blocks + [Paragraph(f"Not run into this folder: `jsb-npc robustness --out {out_dir}` flies the grid "
                                    "(160 runs of A1.2 on `jsbsim-full`: speed offset x throttle policy x design condition "
                                    "x fixed or scheduled law x actuators) and the next `reproduce` into the same folder "
@@ -425,6 +432,7 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
                 for c in cases]
     case_runs = [CaseRuns.of(o["base"], o["results"]) for o in outcomes]
     agreement = {o["case"]: o["agreement"] for o in outcomes if o["agreement"]}
+    robustness = _robustness_study(out_dir)
     meta = run_metadata()
     sections: list[Block] = [
         Heading(2, "Overview"),
@@ -440,7 +448,8 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
                   "controls (δa aileron, δr rudder, δe elevator). Outputs are (θ, β, φ) except R1 (α, β, φ). Speed "
                   "change: the lowest airspeed in % of the initial one."),
         overview_table(case_runs),
-        Heading(2, "Summary"), *(Paragraph(t) for t in summary_sentences(case_runs, agreement)),
+        Heading(2, "Summary"),
+        *(Paragraph(t) for t in summary_sentences(case_runs, agreement, robustness is not None)),
     ] if case_runs else []  # only a theory case asked for: its section alone
     if "jsbsim-full" in plants:
         sections += [Heading(2, "Trim of the full-nonlinear aircraft"), *_trim_blocks()]
@@ -448,7 +457,7 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
         sections += _case_blocks(outcome, runs)
     for _, case in zero:
         sections += zero_dynamics_blocks(flown["zero-dynamics", case], f"{case}-alpha.png", theory[case])
-    sections += _robustness_blocks(out_dir)
+    sections += _robustness_blocks(out_dir, robustness)
     if margins:
         sections += laws_blocks(out_dir, MARGINS_CASE, flown[margins[0]])
     sections += _aircraft_data_blocks(outcomes)

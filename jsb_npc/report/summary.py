@@ -267,9 +267,10 @@ def _jsbsim_changes(cases: Sequence[CaseRuns], agreement: Mapping[str, dict]) ->
     return text
 
 
-def _full_aircraft(cases: Sequence[CaseRuns]) -> list[str]:
+def _full_aircraft(cases: Sequence[CaseRuns], robustness: bool) -> list[str]:
     """jsbsim-full: speed loss, load factor, saturation, its largest peak error beside the paper model's peak of
-    the same output in the same case, the runs that did not end ok."""
+    the same output in the same case, the runs that did not end ok; and the robustness study, which separates the
+    actuators from the speed loss, where it is (`robustness`: in the report's folder) or how to fly it."""
     full = [c for c in cases if "jsbsim-full" in c.metrics]
     if not full:
         return []
@@ -285,7 +286,7 @@ def _full_aircraft(cases: Sequence[CaseRuns]) -> list[str]:
     paper = {c.name: c.metrics["paper"] for c in full if "paper" in c.metrics}
     text = [f"On the full-nonlinear aircraft (`jsbsim-full`) the speed is free: the maneuvers cost up to {-loss:.0f} % "
             f"of the speed ({lossy}) at up to {fmt(nz)} g.",
-            (f"Its plausible actuators saturate ({fixed(min(limit), 1)}-{fixed(max(limit), 1)} s of each run at a "
+            (f"Its plausible actuators saturate ({_span(limit)} s of {'each' if len(limit) > 1 else 'the'} run at a "
              "limit)."
              if max(limit) > 0 else "Its controls stay within the actuator limits."),
             f"Its largest peak tracking error is that of {_output_name(output)} in {worst}: "
@@ -294,12 +295,22 @@ def _full_aircraft(cases: Sequence[CaseRuns]) -> list[str]:
                else ".")]
     if not_ok:
         text.append(f"{len(not_ok)} run{'s' if len(not_ok) != 1 else ''} did not end ok ({', '.join(not_ok)}).")
-    return [" ".join(text) + " The robustness study (its own section) separates the actuators from the speed loss."]
+    text.append("The robustness study (its own section) separates the actuators from the speed loss." if robustness
+                else "The robustness study (`jsb-npc robustness`, not run into this folder) would separate the "
+                     "actuators from the speed loss.")
+    return [" ".join(text)]
 
 
-def summary_sentences(cases: Sequence[CaseRuns], agreement: Mapping[str, dict]) -> list[str]:
+def _span(values: Sequence[float]) -> str:
+    """The range of `values` to 0.1, "4.5-6.0", or one value where both ends print alike, "4.5"."""
+    low, high = fixed(min(values), 1), fixed(max(values), 1)
+    return low if low == high else f"{low}-{high}"
+
+
+def summary_sentences(cases: Sequence[CaseRuns], agreement: Mapping[str, dict], robustness: bool = False) -> list[str]:
     """The summary's paragraphs: tracking on the paper model, the largest differences from the printed values,
-    from the paper model to JSBSim, and on the full-nonlinear aircraft."""
+    from the paper model to JSBSim, and on the full-nonlinear aircraft (`robustness`: the robustness study is in
+    the report's folder)."""
     text: list[str] = []
 
     def worst(group: str) -> tuple[float, list[str]] | None:
@@ -322,5 +333,5 @@ def summary_sentences(cases: Sequence[CaseRuns], agreement: Mapping[str, dict]) 
                     + ", ".join(f"{fmt(v, 2)} deg in {SYMBOL.get(o, o)}" for o, v in after.items()) + " on the paper model.")
     text += _against_printed(cases)
     text += _jsbsim_changes(cases, agreement)
-    text += _full_aircraft(cases)
+    text += _full_aircraft(cases, robustness)
     return text
