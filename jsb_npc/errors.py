@@ -33,8 +33,17 @@ def raise_terminated(number: int, frame) -> None:
     raise Terminated(number)
 
 
-#: how long after an interrupt was found unraisable it is raised again (s)
-REDELIVERY_S = 0.001
+#: how long after an interrupt was found unraisable it is raised again (s): long enough for the hook to have returned
+#: on a loaded machine, short beside any command's reaction to Ctrl-C
+REDELIVERY_S = 0.01
+
+
+def _deliver_later(error: KeyboardInterrupt) -> None:
+    """`error`'s signal sent to the main thread again REDELIVERY_S from now, from another thread."""
+    number = error.number if isinstance(error, Terminated) else signal.SIGINT
+    again = threading.Timer(REDELIVERY_S, _thread.interrupt_main, (number,))
+    again.daemon = True
+    again.start()
 
 
 def redelivering(previous: Callable) -> Callable:
@@ -43,15 +52,12 @@ def redelivering(previous: Callable) -> Callable:
     'Exception ignored in ...' with a traceback while the command goes on; anything else goes to `previous`."""
 
     def hook(unraisable) -> None:
-        error = unraisable.exc_value
-        if not isinstance(error, KeyboardInterrupt):  # Terminated is one
-            previous(unraisable)
-            return
-        number = error.number if isinstance(error, Terminated) else signal.SIGINT
-        # from another thread, a moment later: the main thread's handler would otherwise run inside this hook, at the
-        # end of the call that raised the signal, and raise there, unraisable again
-        again = threading.Timer(REDELIVERY_S, _thread.interrupt_main, (number,))
-        again.daemon = True
-        again.start()
+        try:
+            if isinstance(unraisable.exc_value, KeyboardInterrupt):  # Terminated is one
+                _deliver_later(unraisable.exc_value)
+            else:
+                previous(unraisable)
+        except KeyboardInterrupt as late:  # one delivered while this hook ran (its handler raises here): later again
+            _deliver_later(late)
 
     return hook

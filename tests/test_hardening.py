@@ -587,13 +587,43 @@ def test_an_interrupt_raised_in_a_weakref_callback_stops_the_command_and_prints_
         raise raised
 
     before = sys.unraisablehook
-    with pytest.raises(KeyboardInterrupt) as stopped:
-        with command_process():
-            node = Node()
-            kept = [weakref.ref(node, callback)]  # the callback runs when node goes
-            del node
-            deadline = time.monotonic() + 10.0
-            while time.monotonic() < deadline:  # raised here, a moment later
-                pass
+    handlers = {n: signal.signal(n, h) for n, h in ((signal.SIGTERM, signal.SIG_DFL),
+                                                     (signal.SIGINT, signal.default_int_handler))}  # as a shell gives
+    stopped = None
+    try:
+        with pytest.raises(KeyboardInterrupt) as stopped:
+            with command_process():
+                node = Node()
+                kept = [weakref.ref(node, callback)]  # the callback runs when node goes
+                del node
+                deadline = time.monotonic() + 10.0
+                while time.monotonic() < deadline:  # raised here, a moment later
+                    pass
+    finally:
+        for n, h in handlers.items():
+            signal.signal(n, h)
     assert type(stopped.value) is type(raised) and getattr(stopped.value, "number", number) == number and kept
     assert capsys.readouterr().err == "" and sys.unraisablehook is before
+
+
+def test_an_interrupt_that_lands_inside_the_hook_is_delivered_after_it():
+    """The interrupt sent again can itself land while the hook runs (on a loaded machine): there it would be
+    unraisable once more and lost. The hook catches it and sends it again."""
+    import signal
+    import types
+
+    from jsb_npc.errors import redelivering
+
+    def landed(unraisable):  # the previous hook, interrupted
+        raise KeyboardInterrupt
+
+    hook = redelivering(landed)
+    handler = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            hook(types.SimpleNamespace(exc_value=ValueError("not an interrupt")))  # returns: nothing raised in it
+            deadline = time.monotonic() + 10.0
+            while time.monotonic() < deadline:
+                pass
+    finally:
+        signal.signal(signal.SIGINT, handler)
