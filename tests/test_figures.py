@@ -357,6 +357,35 @@ def test_limit_lines_are_drawn_in_their_plants_colour_and_named_by_it(runs):
     plt.close(fig)
 
 
+def _long(run, copies: int = 8):
+    """`run`'s history flown `copies` times over, one after the other: more rows than a figure draws per line."""
+    data = np.tile(run.data, (copies, 1))
+    t = run.columns.index("t")
+    data[:, t] = np.arange(len(data)) * (run.data[1, t] - run.data[0, t])
+    return dataclasses.replace(run, data=data)
+
+
+def test_a_thinned_line_reaches_every_peak_and_limits_follow_the_full_data(runs):
+    """A long history with a one-row spike each way on the rudder: the drawn rudder line reaches both spikes and
+    the run's last instant, and the spikes alone bring the rudder's limits (three times its other deflections)
+    into the panel. Plain striding drew every 6th row and missed them."""
+    run = _long(runs["paper"])
+    rudder = run.columns.index("rudder")
+    limit = 3.0 * float(np.abs(run.data[:, rudder]).max())
+    run.data[5003, rudder], run.data[7001, rudder] = 0.8 * limit, -0.7 * limit
+    run = dataclasses.replace(run, control_limits=((-1.0, 1.0), (-limit, limit), (-1.0, 1.0)))
+    fig = signal_grid([run], [["rudder_deg"]])
+    ax = _data_axes(fig)[0]
+    drawn = [line for line in ax.lines if not line.get_label().startswith("control limit")]
+    t, y = drawn[0].get_xdata(), drawn[0].get_ydata()
+    assert len(y) < len(run.data) / 4  # thinned
+    assert y.max() == np.degrees(run.data[:, rudder]).max() and y.min() == np.degrees(run.data[:, rudder]).min()
+    assert t[0] == 0.0 and t[-1] == run.data[-1, run.columns.index("t")] and np.all(np.diff(t) > 0)
+    limits = [line.get_ydata()[0] for line in ax.lines if line.get_label().startswith("control limit")]
+    assert sorted(limits) == pytest.approx([-np.degrees(limit), np.degrees(limit)])
+    plt.close(fig)
+
+
 def test_the_command_is_dashed_like_no_run_in_compare(runs):
     """Issue 22: the second run of a plant was dashed like the command."""
     third = dataclasses.replace(runs["paper"], name="A1.2b")

@@ -9,7 +9,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..runs.result import RunResult
-from .style import LINE_WIDTH, MAX_POINTS, plant_color, save_figure, stacked_panels
+from .style import LINE_WIDTH, extremes_kept, plant_color, save_figure, stacked_panels
 
 __all__ = ["plot_certificate"]
 
@@ -24,14 +24,13 @@ def plot_certificate(results: Sequence[RunResult], path: str | Path | None = Non
     fig, top, bottom = stacked_panels(title)
     names = plant_names or {}
     for result in results:
-        every = max(1, len(result.column("t")) // MAX_POINTS)  # decimated as the history figures are
-        t, color = result.column("t")[::every], plant_color(result.plant_model)
+        t, color = result.column("t"), plant_color(result.plant_model)  # thinned as the history figures are
         name = names.get(result.plant_model, result.plant_model)
-        s, bound = result.column("s_norm")[::every] * _DEG, result.column("s_bound")[::every] * _DEG
-        top.semilogy(t, np.where(s > 0, s, np.nan), color=color, lw=LINE_WIDTH, label=f"||s||, {name}")
-        top.semilogy(t, np.where(np.isfinite(bound) & (bound > 0), bound, np.nan), color=color, lw=0.9,
+        s, bound = result.column("s_norm") * _DEG, result.column("s_bound") * _DEG
+        top.semilogy(*extremes_kept(t, np.where(s > 0, s, np.nan)), color=color, lw=LINE_WIDTH, label=f"||s||, {name}")
+        top.semilogy(*extremes_kept(t, np.where(np.isfinite(bound) & (bound > 0), bound, np.nan)), color=color, lw=0.9,
                      ls=(0, (4, 2.5)), label=f"bound, {name}")
-        bottom.plot(t, result.column("beta0_norm")[::every], color=color, lw=LINE_WIDTH, label=name)
+        bottom.plot(*extremes_kept(t, result.column("beta0_norm")), color=color, lw=LINE_WIDTH, label=name)
     peaks = [np.nanmax(r.column("s_norm")) * _DEG for r in results if np.isfinite(r.column("s_norm")).any()]
     if peaks and max(peaks) > 0:
         top.set_ylim(bottom=1e-4 * max(peaks))  # four decades below the largest ||s||: s(0) = 0 is not drawn

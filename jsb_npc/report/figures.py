@@ -26,9 +26,9 @@ from ..errors import UserError
 from . import kept_figures
 if TYPE_CHECKING:
     from ..runs.result import RunResult
-from .style import (COMMAND_STYLE, FIGURE_SUFFIXES, LIMIT_STYLE, LINE_WIDTH, MAX_POINTS, PLANT_COLORS,
-                    SHARED_LIMIT_COLOR, TITLE_Y, Y_MARGIN, FixedGrid, axis_label, compact_ticks, fixed_labels,
-                    figure_path, needs_own_scale, plant_color, plt, run_styles, save_figure)
+from .style import (COMMAND_STYLE, FIGURE_SUFFIXES, LIMIT_STYLE, LINE_WIDTH, PLANT_COLORS, SHARED_LIMIT_COLOR,
+                    TITLE_Y, Y_MARGIN, FixedGrid, axis_label, compact_ticks, extremes_kept, fixed_labels, figure_path,
+                    needs_own_scale, plant_color, plt, run_styles, save_figure)
 
 __all__ = ["plot_history", "signal_grid", "history_rows", "plot_errors", "compare_runs", "compare_figure", "default_signals", "differing_settings",
            "CompareError", "PLANT_COLORS", "plant_color", "FIGURE_SUFFIXES", "plt", "PRIMARY_CONTROL"]
@@ -39,7 +39,7 @@ PRIMARY_CONTROL = {"theta": "elevator", "alpha": "elevator", "beta": "rudder", "
 
 @dataclass
 class _Trace:
-    """One run as drawn: its history (exported units, decimated), colour, line style, legend text and the name
+    """One run as drawn: its history (exported units, every row), colour, line style, legend text and the name
     of its plant in the legend (`jsbsim-full`, or what the caller calls it: F16.1's 'identified F-16 model')."""
 
     run: RunResult
@@ -51,14 +51,18 @@ class _Trace:
 
 
 def _frame(result: RunResult) -> pd.DataFrame:
-    """The history as drawn: exported units, decimated; where the surfaces are logged, a control's panel
-    (`elevator_deg`) draws the surface position, and its command (`elevator_cmd_deg`) is drawn thin like the
-    outputs' commands."""
+    """The history as drawn: exported units, every row (each line is thinned as it is drawn, `_line`); where the
+    surfaces are logged, a control's panel (`elevator_deg`) draws the surface position, and its command
+    (`elevator_cmd_deg`) is drawn thin like the outputs' commands."""
     frame = result.to_pandas()
     if result.logs_surfaces:
         frame = frame.assign(**{f"{c}_deg": frame[f"{c}_pos_deg"] for c in CONTROL_NAMES})
-    stride = max(1, len(frame) // MAX_POINTS)
-    return frame.iloc[::stride] if stride > 1 else frame
+    return frame
+
+
+def _line(trace: _Trace, column: str) -> tuple[np.ndarray, np.ndarray]:
+    """(t, values) of `column` as drawn: thinned to MAX_POINTS with every extreme kept (`extremes_kept`)."""
+    return extremes_kept(trace.frame["t_s"].to_numpy(dtype=float), trace.frame[column].to_numpy(dtype=float))
 
 
 def _traces(runs: Sequence[RunResult], labels: Sequence[str] | None = None,
@@ -88,7 +92,7 @@ def _draw_commands(ax, traces: Sequence[_Trace], signal: str) -> bool:
         t, y = trace.frame["t_s"].to_numpy(), trace.frame[command].to_numpy()
         if any(len(t) == len(t0) and np.allclose(t, t0) and np.allclose(y, y0, atol=1e-6) for t0, y0 in drawn):
             continue
-        ax.plot(t, y, **COMMAND_STYLE)
+        ax.plot(*_line(trace, command), **COMMAND_STYLE)
         drawn.append((t, y))
     return bool(drawn)
 
@@ -149,7 +153,7 @@ def _draw_panel(ax, group: Sequence[_Trace], signal: str, limits: Sequence[_Limi
     drawn."""
     ax.set_ylabel(axis_label(signal), fontsize=9)
     for trace in group:
-        ax.plot(trace.frame["t_s"], trace.frame[signal], ls=trace.style, color=trace.color, lw=LINE_WIDTH)
+        ax.plot(*_line(trace, signal), ls=trace.style, color=trace.color, lw=LINE_WIDTH)
     for limit in limits:
         ax.axhline(limit.value, color=limit.color, label=limit.label, **LIMIT_STYLE)
     return _draw_commands(ax, group, signal)

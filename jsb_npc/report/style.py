@@ -31,7 +31,7 @@ from PIL.PngImagePlugin import PngInfo  # noqa: E402
 from ..atomic import write_bytes_atomic  # noqa: E402
 from ..units import unit_of  # noqa: E402
 
-__all__ = ["MAX_POINTS", "plt", "PLANT_COLORS", "COMMAND_COLOR", "COMMAND_STYLE", "LIMIT_STYLE", "SHARED_LIMIT_COLOR", "Y_MARGIN",
+__all__ = ["MAX_POINTS", "extremes_kept", "plt", "PLANT_COLORS", "COMMAND_COLOR", "COMMAND_STYLE", "LIMIT_STYLE", "SHARED_LIMIT_COLOR", "Y_MARGIN",
            "FIGURE_SUFFIXES", "plant_color", "run_styles", "symbol", "axis_label",
            "legend_strip", "needs_own_scale", "save_figure", "SPLIT_RATIO", "LINE_WIDTH", "FixedGrid", "compact_ticks",
            "fixed_labels", "stacked_panels", "TITLE_Y",
@@ -46,7 +46,7 @@ COMMAND_STYLE = dict(color=COMMAND_COLOR, lw=0.9, ls=(0, (4, 2.5)), zorder=5)
 LIMIT_STYLE = dict(lw=0.9, ls=(0, (10, 3)), zorder=4)
 SHARED_LIMIT_COLOR = "0.45"
 LINE_WIDTH = 1.4
-#: lines are decimated to about this many points (1-kHz logs are smooth at 200 Hz)
+#: lines are decimated to about this many points (1-kHz logs are smooth at 200 Hz), their extremes kept
 MAX_POINTS = 2000
 #: runs of the same plant: solid, dotted, dash-dot, dash-dot-dot (patterns long enough to show between points;
 #: none a plain dash like the commands' and the limits')
@@ -81,6 +81,28 @@ def run_styles(plants: Sequence[str]) -> list[str | tuple]:
         styles.append(_RUN_STYLES[seen[plant] % len(_RUN_STYLES)])
         seen[plant] += 1
     return styles
+
+
+def extremes_kept(t: np.ndarray, y: np.ndarray, points: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """(t, y) thinned to about `points` rows for drawing: per bucket of rows, the row of its least and the row of its
+    greatest y, in time order, and the first and last rows, so that the line reaches every peak of the data (every
+    5th row missed a noisy rudder's peak by 4 deg). A NaN counts as neither; a bucket of NaNs keeps a gap."""
+    n = len(y)
+    size = -(-2 * n // points)  # rows per bucket, two of them kept
+    if size <= 2:
+        return t, y
+    buckets = -(-n // size)
+    values = np.full(buckets * size, np.nan)
+    values[:n] = y
+    values = values.reshape(buckets, size)
+    nan = np.isnan(values)
+    least = np.argmin(np.where(nan, np.inf, values), axis=1)
+    greatest = np.argmax(np.where(nan, -np.inf, values), axis=1)
+    in_order = np.stack((np.minimum(least, greatest), np.maximum(least, greatest)), axis=1)
+    in_order += size * np.arange(buckets)[:, None]
+    rows = np.concatenate(([0], in_order.ravel(), [n - 1]))
+    rows = rows[np.concatenate(([True], np.diff(rows) > 0))]  # each row once (np.unique sorts: 6 times slower)
+    return t[rows], y[rows]
 
 
 def symbol(name: str) -> str:

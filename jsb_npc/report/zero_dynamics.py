@@ -17,7 +17,7 @@ from ..scenario.shipped import load_case
 from ..sim.build import design_condition, run_scenario
 from .document import Block, Heading, Image, Paragraph, Table, literal
 from .numbers import fixed, fmt
-from .style import LINE_WIDTH, LIMIT_STYLE, MAX_POINTS, SHARED_LIMIT_COLOR, plant_color, save_figure, stacked_panels
+from .style import LINE_WIDTH, LIMIT_STYLE, SHARED_LIMIT_COLOR, extremes_kept, plant_color, save_figure, stacked_panels
 
 __all__ = ["ZERO_DYNAMICS_CASE", "ZERO_DYNAMICS_PLANTS", "zero_dynamics_runs", "plot_zero_dynamics",
            "zero_dynamics_blocks", "PLAIN_SUFFIX"]
@@ -55,13 +55,12 @@ def plot_zero_dynamics(results: Sequence[RunResult], alpha_limit_deg: float, pat
     Saved to `path` (and `formats`), or returned."""
     fig, top, bottom = stacked_panels(title)
     for result in results:
-        every = max(1, len(result.column("t")) // MAX_POINTS)
-        t, color = result.column("t")[::every], plant_color(result.plant_model)
+        t, color = result.column("t"), plant_color(result.plant_model)
         plain = result.name.endswith(PLAIN_SUFFIX)
         label = f"{result.plant_model}, " + ("q = 0 (plain law)" if plain else "weighted")
         style = dict(color=color, lw=LINE_WIDTH, ls=(0, (4, 2.5)) if plain else "-")
-        top.plot(t, result.column("alpha")[::every] * _DEG, label=label, **style)
-        bottom.plot(t, result.column(f"{result.output_names[0]}_err")[::every] * _DEG, label=label, **style)
+        top.plot(*extremes_kept(t, result.column("alpha") * _DEG), label=label, **style)
+        bottom.plot(*extremes_kept(t, result.column(f"{result.output_names[0]}_err") * _DEG), label=label, **style)
     top.axhline(alpha_limit_deg, color=SHARED_LIMIT_COLOR, label=f"alpha limit {alpha_limit_deg:g} deg", **LIMIT_STYLE)
     top.set_ylabel(r"$\alpha$ (deg)", fontsize=9)
     bottom.set_ylabel(r"$\theta - \theta_c$ (deg)", fontsize=9)
