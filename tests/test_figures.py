@@ -4,8 +4,10 @@ a plant whose errors dwarf the others', shared axes where columns are compared, 
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import re
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -213,6 +215,48 @@ def test_compare_pairs_output_and_error_and_names_what_differs(runs):
     lines = [line for line in theta.lines if line.get_color() != "k"]
     assert lines[0].get_color() == lines[1].get_color() and lines[0].get_linestyle() != lines[1].get_linestyle()
     plt.close(fig)
+
+
+def _set(run, **settings):
+    """`run` with its scenario's settings changed, keys with '__' for '.' (controller__law='indi')."""
+    scenario = copy.deepcopy(dict(run.scenario))
+    for key, value in settings.items():
+        *tables, name = key.split("__")
+        table = scenario
+        for part in tables:
+            table = table.setdefault(part, {})
+        table[name] = value
+    return dataclasses.replace(run, scenario=scenario)
+
+
+def _legend_texts(runs, signals=("theta_deg",)):
+    fig = compare_figure(runs, list(signals))
+    texts = [t.get_text() for t in fig.legends[0].get_texts()][:len(runs)]
+    plt.close(fig)
+    return texts
+
+
+def test_compare_names_a_setting_in_full_where_its_last_part_is_ambiguous(runs):
+    """The controller's flight condition differs and the plant's does not: the legend must not read as the plant's
+    (both sections have a flight_condition); a key whose last part no other key has is shortened."""
+    base = runs["paper"]
+    texts = _legend_texts([_set(base, controller__flight_condition="FC2", controller__law="predictive"),
+                           _set(base, controller__flight_condition="FC1", controller__law="indi")])
+    assert texts == ["A1.2 [paper]: controller.flight_condition = FC2, law = predictive",
+                     "A1.2 [paper]: controller.flight_condition = FC1, law = indi"]
+
+
+def test_compare_tells_apart_runs_whose_long_values_differ_late(runs):
+    """Schedules alike in their first 30 characters show where they differ; two long texts alike in what a legend
+    shows of them fall back to the runs' folders: no two runs get the same legend text."""
+    base = runs["paper"]
+    schedules = [[[0.0, [40.0, 0.0, 80.0]], [t, [0.0, 0.0, 0.0]]] for t in (3.0, 4.0)]
+    texts = _legend_texts([_set(base, command__schedule=s) for s in schedules])
+    assert texts[0] != texts[1] and texts[0].endswith("schedule[1][0] = 3") and texts[1].endswith("schedule[1][0] = 4")
+    folders = [Path("results") / f"{name}-paper" for name in ("s3", "s4")]
+    long_texts = [_set(base, plant__note="a text much longer than a legend shows, ending in " + end) for end in "ab"]
+    texts = _legend_texts([dataclasses.replace(r, source=f) for r, f in zip(long_texts, folders)])
+    assert len(set(texts)) == 2 and "s3-paper" in texts[0] and "s4-paper" in texts[1]
 
 
 @pytest.mark.slow

@@ -11,6 +11,7 @@ with their commands, keep one scale). Control limits are drawn in their plant's 
 from __future__ import annotations
 
 import math
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping, Sequence
@@ -397,32 +398,66 @@ _NOT_SETTINGS = ("name", "description", "plant.model")
 _SHORT = {"controller.q": "q0", "controller.r": "r0"}
 
 
-def _setting_text(value) -> str:
+#: the longest value a legend shows whole; a longer one shows the places where the runs' values differ
+_MAX_VALUE_CHARS = 24
+
+
+def _value_text(value) -> str:
+    """A setting's value as a legend writes it: 3 for [3.0, 3.0, 3.0], no quotes."""
     if isinstance(value, list) and value and all(v == value[0] for v in value) and not isinstance(value[0], list):
         value = value[0]
-    if isinstance(value, float):
-        return f"{value:g}"
-    text = str(value).replace("'", "")
-    return text if len(text) <= 24 else text[:21] + "..."
+    return f"{value:g}" if isinstance(value, float) else str(value).replace("'", "")
+
+
+def _setting_text(value) -> str:
+    text = _value_text(value)
+    return text if len(text) <= _MAX_VALUE_CHARS else text[:_MAX_VALUE_CHARS - 3] + "..."
+
+
+def _leaves(value, place: str = "") -> dict[str, Any]:
+    """The values of a nested list or table by their place: [[0, [40]]] -> {'[0][0]': 0, '[0][1][0]': 40}."""
+    if isinstance(value, list):
+        return {p: v for i, item in enumerate(value) for p, v in _leaves(item, f"{place}[{i}]").items()}
+    if isinstance(value, dict):
+        return {p: v for k, item in value.items() for p, v in _leaves(item, f"{place}.{k}").items()}
+    return {place: value}
+
+
+def _differences(name: str, values: Sequence[Any], most: int = 2) -> list[str]:
+    """Per run, its value of the setting `name` as 'name = value'; where a nested value (a list of lists) is too
+    long to show whole, the nested ones as the places where they differ: 'schedule[1][0] = 3' against
+    'schedule[1][0] = 4'."""
+    leaves = {i: _leaves(v) for i, v in enumerate(values) if isinstance(v, (list, dict))}
+    if all(len(_value_text(values[i])) <= _MAX_VALUE_CHARS for i in leaves):
+        return [f"{name} = {_setting_text(v)}" for v in values]
+    places = [p for p in dict.fromkeys(p for run in leaves.values() for p in run)
+              if len({repr(run.get(p)) for run in leaves.values()}) > 1]
+    more = [f"+{len(places) - most} more"] if len(places) > most else []
+    return [", ".join([f"{name}{p} = {_setting_text(leaves[i].get(p, 'unset'))}" for p in places[:most]] + more)
+            if i in leaves else f"{name} = {_setting_text(v)}" for i, v in enumerate(values)]
 
 
 def differing_settings(runs: Sequence[RunResult], most: int = 3) -> list[str]:
     """Per run, the scenario keys whose values differ between the runs (plant and name aside), as
-    'q0 = 1, lambda_c = 3'; empty strings when the runs differ in nothing else."""
+    'q0 = 1, lambda_c = 3'; empty strings when the runs differ in nothing else. A key is named by its last part
+    where no other key of the scenarios ends so (`law`), else in full (`controller.flight_condition`, as the plant
+    has one too)."""
     flats = [_flat(run.scenario) for run in runs]
     keys = sorted(set().union(*flats))
     differing = [k for k in keys if not k.startswith(("reference.",) + _NOT_SETTINGS) and k not in _NOT_SETTINGS
                  and len({repr(f.get(k)) for f in flats}) > 1]
-    short = {k: _SHORT.get(k) or k.rsplit(".", 1)[-1] for k in differing}
-    if len(set(short.values())) < len(short):  # two keys with the same last part: spell them out
-        short = {k: _SHORT.get(k, k) for k in differing}
-    texts = []
-    for flat in flats:
-        items = [f"{short[k]} = {_setting_text(flat.get(k, 'unset'))}" for k in differing[:most]]
-        if len(differing) > most:
-            items.append(f"+{len(differing) - most} more")
-        texts.append(", ".join(items))
-    return texts
+    ends = Counter(k.rsplit(".", 1)[-1] for k in keys)
+    short = {k: _SHORT.get(k) or (k.rsplit(".", 1)[-1] if ends[k.rsplit(".", 1)[-1]] == 1 else k) for k in differing}
+    columns = [_differences(short[k], [f.get(k, "unset") for f in flats]) for k in differing[:most]]
+    more = [f"+{len(differing) - most} more"] if len(differing) > most else []
+    return [", ".join(list(items) + more) for items in zip(*columns)] if columns else [""] * len(runs)
+
+
+def _told_apart(labels: Sequence[str], runs: Sequence[RunResult]) -> list[str]:
+    """`labels`, each that another run's is too followed by its run's folder (or its place among `runs`)."""
+    counts = Counter(labels)
+    return [f"{label} ({run.source.name if run.source else f'run {i + 1}'})" if counts[label] > 1 else label
+            for i, (label, run) in enumerate(zip(labels, runs))]
 
 
 def compare_runs(runs: Sequence[RunResult], out: str | Path, signals: Sequence[str] | None = None) -> Path:
@@ -438,7 +473,8 @@ def compare_figure(runs: Sequence[RunResult], signals: Sequence[str] | None = No
         raise CompareError("compare: give one run or more")
     chosen = list(signals or ())
     settings = differing_settings(runs)
-    traces = _traces(runs, [f"{run.label}: {s}" if s else run.label for run, s in zip(runs, settings)])
+    traces = _traces(runs, _told_apart([f"{run.label}: {s}" if s else run.label for run, s in zip(runs, settings)],
+                                       runs))
     outputs = {run.output_names for run in runs}
     if not chosen and len(outputs) > 1:  # the default panels are each run's outputs
         raise CompareError("compare: the runs track different outputs ("
