@@ -259,6 +259,28 @@ def test_compare_tells_apart_runs_whose_long_values_differ_late(runs):
     assert len(set(texts)) == 2 and "s3-paper" in texts[0] and "s4-paper" in texts[1]
 
 
+def test_a_one_column_legend_fits_its_figure_and_shows_the_settings_that_are_set(runs):
+    """Five runs on one signal, their labels longer than the figure is wide, one run of the INDI law (whose
+    sub-keys the others leave unset): every legend entry lies within the figure and begins with its run's name,
+    and the settings shown are those every run sets, not the INDI sub-keys."""
+    base = runs["paper"]
+    settings = [dict(controller__q=[q] * 3, controller__flight_condition=fc, plant__flight_condition=plant_fc,
+                     controller__law="predictive") for q, fc, plant_fc in
+                ((1.0, "FC2", "FC2"), (100.0, "FC2", "FC2"), (100.0, "FC2", "FC1"), (100.0, "FC1", "FC1"))]
+    settings.append(dict(settings[1], controller__law="indi", controller__indi={"filter_hz": 0.0, "synchronised": True}))
+    five = [dataclasses.replace(_set(base, **s), name=f"A1.{i}") for i, s in enumerate(settings)]
+    fig = compare_figure(five, ["theta_err_deg"])
+    _check_reader_rules(fig)
+    renderer = fig.canvas.get_renderer()
+    texts = fig.legends[0].get_texts()[:len(five)]
+    for text, run in zip(texts, five):
+        box = text.get_window_extent(renderer)
+        assert 0 <= box.x0 and box.x1 <= fig.bbox.x1, text.get_text()
+        assert text.get_text().startswith(f"{run.label}: ") and "law = " in text.get_text()
+        assert "unset" not in text.get_text() and "filter_hz" not in text.get_text()
+    plt.close(fig)
+
+
 @pytest.mark.slow
 def test_speed_grid_shares_y_per_row_and_keeps_coinciding_lines_visible(tmp_path):
     rows = [dict(speed_offset_pct=s, throttle=t, design_fc=fc, variant=v, actuators="unlimited", status="ok",

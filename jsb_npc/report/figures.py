@@ -439,13 +439,15 @@ def _differences(name: str, values: Sequence[Any], most: int = 2) -> list[str]:
 
 def differing_settings(runs: Sequence[RunResult], most: int = 3) -> list[str]:
     """Per run, the scenario keys whose values differ between the runs (plant and name aside), as
-    'q0 = 1, lambda_c = 3'; empty strings when the runs differ in nothing else. A key is named by its last part
-    where no other key of the scenarios ends so (`law`), else in full (`controller.flight_condition`, as the plant
-    has one too)."""
+    'q0 = 1, lambda_c = 3'; empty strings when the runs differ in nothing else. The `most` shown are those set
+    in the most runs (an INDI run's `filter_hz` is unset in the others), in alphabetical order among equals. A
+    key is named by its last part where no other key of the scenarios ends so (`law`), else in full
+    (`controller.flight_condition`, as the plant has one too)."""
     flats = [_flat(run.scenario) for run in runs]
     keys = sorted(set().union(*flats))
     differing = [k for k in keys if not k.startswith(("reference.",) + _NOT_SETTINGS) and k not in _NOT_SETTINGS
                  and len({repr(f.get(k)) for f in flats}) > 1]
+    differing.sort(key=lambda k: sum(k not in f for f in flats))
     ends = Counter(k.rsplit(".", 1)[-1] for k in keys)
     short = {k: _SHORT.get(k) or (k.rsplit(".", 1)[-1] if ends[k.rsplit(".", 1)[-1]] == 1 else k) for k in differing}
     columns = [_differences(short[k], [f.get(k, "unset") for f in flats]) for k in differing[:most]]

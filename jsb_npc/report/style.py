@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 import math
 import os
+import re
 from collections import Counter
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -135,11 +136,36 @@ def _legend_columns(fig, handles: Sequence[Line2D]) -> int:
     return _columns_for(fig.get_figwidth(), [h.get_label() for h in handles])
 
 
+#: a legend entry's line and sample, in characters of its 9-pt text (about 0.6 em each)
+_CHARS_PER_IN = 72 / 9 * 1.6
+_SAMPLE_CHARS = 6
+
+
 def _columns_for(width_in: float, labels: Sequence[str]) -> int:
-    width_chars = width_in * 72 / 9 * 1.6  # 9-pt text, about 0.6 em per character
-    widest = max(len(label) for label in labels) + 6
-    fits = sum(len(label) + 6 for label in labels) <= width_chars
-    return min(len(labels) if fits else max(1, int(width_chars // widest)), len(labels))
+    width_chars = width_in * _CHARS_PER_IN
+    lengths = [max(len(line) for line in label.split("\n")) + _SAMPLE_CHARS for label in labels]
+    fits = sum(lengths) <= width_chars
+    return min(len(labels) if fits else max(1, int(width_chars // max(lengths))), len(labels))
+
+
+def _wrapped(label: str, width_in: float) -> str:
+    """`label` broken after its ': ' and ', ' into lines that a legend entry across a figure `width_in` wide
+    holds, the lines after the first indented: 'A1.2 [paper]: q0 = 1, ...' keeps its run's name in view."""
+    most = int(width_in * _CHARS_PER_IN) - _SAMPLE_CHARS
+    lines, line = [], ""
+    for piece in re.split(r"(?<=: )|(?<=, )", label):
+        if line.strip() and len(line) + len(piece.rstrip()) > most:
+            lines.append(line.rstrip())
+            line = "    "
+        line += piece
+    return "\n".join(lines + [line])
+
+
+def _legend_height(width_in: float, labels: Sequence[str]) -> float:
+    """The height (inches) of the legend strip of `labels`: its tallest column (matplotlib splits the entries
+    into columns in order, the first columns one entry longer)."""
+    columns = np.array_split(np.array([label.count("\n") for label in labels]), _columns_for(width_in, labels))
+    return max(len(extra) * LEGEND_ROW_IN + extra.sum() * LEGEND_LINE_IN for extra in columns)
 
 
 def legend_strip(fig, handles: Iterable[Line2D]) -> None:
@@ -158,6 +184,8 @@ RIGHT_IN = 0.2
 #: below the lowest panels: their tick labels and the time label
 X_AXIS_IN = 0.5
 LEGEND_ROW_IN = 0.24
+#: each further line of a legend entry (9-pt text)
+LEGEND_LINE_IN = 0.15
 TITLE_IN = 0.3  # per line of the title
 #: the least height of a panel: a figure whose legend or title would squeeze its panels below it grows instead
 MIN_PANEL_IN = 1.2
@@ -197,10 +225,9 @@ class FixedGrid:
         the legend `labels` and `title`: everything of the layout that is not the panels'. A long legend or title
         makes the figure taller, so that the panels keep at least MIN_PANEL_IN."""
         width, height = size_in
-        columns = _columns_for(width, labels) if labels else 1
-        legend_rows = -(-len(labels) // columns) if labels else 0
+        legend = _legend_height(width, [_wrapped(label, width) for label in labels]) if labels else 0.0
         top = TITLE_IN * (title.count("\n") + 1 if title else 0) + ROW_GAP_IN
-        bottom = X_AXIS_IN + legend_rows * LEGEND_ROW_IN + 0.1
+        bottom = X_AXIS_IN + legend + 0.1
         needed = top + bottom + n_rows * MIN_PANEL_IN + (n_rows - 1) * ROW_GAP_IN
         return float(width), float(max(height, needed)), top, bottom
 
@@ -211,10 +238,13 @@ class FixedGrid:
 
     def legend(self, handles: Sequence[Line2D]) -> None:
         """The legend strip of `handles` (those the layout was made for, or fewer or shorter ones: they take no
-        more rows)."""
+        more rows), each label `_wrapped` to the figure's width."""
         if handles:
-            self.fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.05 / self.fig.get_figheight()),
-                            ncols=_legend_columns(self.fig, handles), fontsize=9, frameon=False)
+            width = self.fig.get_figwidth()
+            labels = [_wrapped(h.get_label(), width) for h in handles]
+            self.fig.legend(handles=handles, labels=labels, loc="lower center",
+                            bbox_to_anchor=(0.5, 0.05 / self.fig.get_figheight()), ncols=_columns_for(width, labels),
+                            fontsize=9, frameon=False)
 
 
 def fixed_labels(ax) -> None:
