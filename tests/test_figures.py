@@ -281,6 +281,18 @@ def test_a_one_column_legend_fits_its_figure_and_shows_the_settings_that_are_set
     plt.close(fig)
 
 
+def test_no_two_runs_of_a_plant_look_alike_in_compare(runs):
+    """Nine runs of one plant (more than the four line styles) and one of another: the runs of the plant, drawn
+    in its colour, differ each in dash pattern or markers, in the panel and in the legend."""
+    nine = [dataclasses.replace(runs["paper"], name=f"A1.2-{i}") for i in range(9)]
+    fig = compare_figure(nine + [runs["jsbsim"]], ["theta_deg"])
+    ax = _data_axes(fig)[0]
+    samples = fig.legends[0].legend_handles[:len(nine)]
+    for lines in ([line for line in ax.lines if line.get_color() == PLANT_COLORS["paper"]], samples):
+        assert len({(line._unscaled_dash_pattern, line.get_marker()) for line in lines}) == len(nine)
+    plt.close(fig)
+
+
 @pytest.mark.slow
 def test_speed_grid_shares_y_per_row_and_keeps_coinciding_lines_visible(tmp_path):
     rows = [dict(speed_offset_pct=s, throttle=t, design_fc=fc, variant=v, actuators="unlimited", status="ok",

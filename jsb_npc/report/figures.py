@@ -27,9 +27,9 @@ from ..errors import UserError
 from . import kept_figures
 if TYPE_CHECKING:
     from ..runs.result import RunResult
-from .style import (COMMAND_STYLE, FIGURE_SUFFIXES, LIMIT_STYLE, LINE_WIDTH, PLANT_COLORS, SHARED_LIMIT_COLOR,
-                    TITLE_Y, Y_MARGIN, FixedGrid, axis_label, compact_ticks, extremes_kept, fixed_labels, figure_path,
-                    needs_own_scale, plant_color, plt, run_styles, save_figure)
+from .style import (COMMAND_STYLE, FIGURE_SUFFIXES, LIMIT_STYLE, LINE_WIDTH, MARKERS_PER_LINE, PLANT_COLORS,
+                    SHARED_LIMIT_COLOR, TITLE_Y, Y_MARGIN, FixedGrid, axis_label, compact_ticks, extremes_kept,
+                    fixed_labels, figure_path, needs_own_scale, plant_color, plt, run_styles, save_figure)
 
 __all__ = ["plot_history", "signal_grid", "history_rows", "plot_errors", "compare_runs", "compare_figure", "default_signals", "differing_settings",
            "CompareError", "PLANT_COLORS", "plant_color", "FIGURE_SUFFIXES", "plt", "PRIMARY_CONTROL"]
@@ -40,13 +40,14 @@ PRIMARY_CONTROL = {"theta": "elevator", "alpha": "elevator", "beta": "rudder", "
 
 @dataclass
 class _Trace:
-    """One run as drawn: its history (exported units, every row), colour, line style, legend text and the name
-    of its plant in the legend (`jsbsim-full`, or what the caller calls it: F16.1's 'identified F-16 model')."""
+    """One run as drawn: its history (exported units, every row), colour, line style and markers (`run_styles`),
+    legend text and the name of its plant in the legend (`jsbsim-full`, or what the caller calls it: F16.1's
+    'identified F-16 model')."""
 
     run: RunResult
     frame: pd.DataFrame
     color: str
-    style: Any
+    style: dict[str, Any]
     label: str
     plant: str
 
@@ -154,7 +155,9 @@ def _draw_panel(ax, group: Sequence[_Trace], signal: str, limits: Sequence[_Limi
     drawn."""
     ax.set_ylabel(axis_label(signal), fontsize=9)
     for trace in group:
-        ax.plot(*_line(trace, signal), ls=trace.style, color=trace.color, lw=LINE_WIDTH)
+        t, values = _line(trace, signal)
+        ax.plot(t, values, color=trace.color, lw=LINE_WIDTH, markevery=max(1, len(t) // MARKERS_PER_LINE),
+                **trace.style)
     for limit in limits:
         ax.axhline(limit.value, color=limit.color, label=limit.label, **LIMIT_STYLE)
     return _draw_commands(ax, group, signal)
@@ -271,7 +274,7 @@ def _grid_figure(rows: Sequence[Sequence[str | None]], traces: Sequence[_Trace],
     split = _splits_errors(traces, [s for row in rows for s in row if s])
     plan = {(i, j): [(group, _limits(group, signal)) for group in _groups(traces, signal, split)]
             for i, row in enumerate(rows) for j, signal in enumerate(row) if signal is not None}
-    handles = [Line2D([], [], color=t.color, ls=t.style, lw=LINE_WIDTH, label=t.label) for t in traces]
+    handles = [Line2D([], [], color=t.color, lw=LINE_WIDTH, label=t.label, **t.style) for t in traces]
     limits = _limit_handles([limit for cell in plan.values() for _, cell_limits in cell for limit in cell_limits])
     cells = tuple(tuple(signal is not None for signal in row) for row in rows)
     built, key = _figure("grid", cells, (width, row_height * len(rows) + 1.1), handles + [_command_handle()] + limits,
@@ -328,7 +331,7 @@ def plot_errors(results: Sequence[RunResult], path: str | Path | None, title: st
     traces = _traces(results, plant_names=plant_names)
     groups = [[t for t in traces if t.run.plant_model != "jsbsim-full"], [t for t in traces if t.run.plant_model == "jsbsim-full"]]
     groups = [g for g in groups if g]
-    handles = [Line2D([], [], color=t.color, ls=t.style, lw=LINE_WIDTH, label=t.label) for t in traces]
+    handles = [Line2D([], [], color=t.color, lw=LINE_WIDTH, label=t.label, **t.style) for t in traces]
     cells = ((True,) * len(groups),) * len(outputs)
     built, key = _figure("errors", cells, (6.5 * len(groups), 2.0 * len(outputs) + 1.1), handles, title,
                          lambda fig, layout: _error_axes(layout, len(outputs), len(groups)), path is not None)

@@ -12,7 +12,7 @@ import os
 import re
 from collections import Counter
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Any, Iterable, Sequence
 
 import matplotlib
 
@@ -35,7 +35,7 @@ from ..units import unit_of  # noqa: E402
 __all__ = ["MAX_POINTS", "extremes_kept", "plt", "PLANT_COLORS", "COMMAND_COLOR", "COMMAND_STYLE", "LIMIT_STYLE", "SHARED_LIMIT_COLOR", "Y_MARGIN",
            "FIGURE_SUFFIXES", "plant_color", "run_styles", "symbol", "axis_label",
            "legend_strip", "needs_own_scale", "save_figure", "SPLIT_RATIO", "LINE_WIDTH", "FixedGrid", "compact_ticks",
-           "fixed_labels", "stacked_panels", "TITLE_Y",
+           "fixed_labels", "stacked_panels", "TITLE_Y", "MARKERS_PER_LINE",
            "MAX_TICK_CHARS", "figure_path"]
 
 #: one colour per plant in every figure (state signals are told apart by panel, not by colour)
@@ -52,6 +52,9 @@ MAX_POINTS = 2000
 #: runs of the same plant: solid, dotted, dash-dot, dash-dot-dot (patterns long enough to show between points;
 #: none a plain dash like the commands' and the limits')
 _RUN_STYLES = ("-", (0, (1.2, 1.8)), (0, (7, 2, 1.5, 2)), (0, (7, 2, 1.5, 2, 1.5, 2)))
+#: further runs of the same plant: the line styles again with markers, about MARKERS_PER_LINE along each line
+_RUN_MARKERS = (None, "o", "s", "^", "D", "v", "x", "+")
+MARKERS_PER_LINE = 10
 #: the room between the data and the panel's frame, a fraction of the data's range above and below
 Y_MARGIN = 0.1
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
@@ -74,12 +77,15 @@ def plant_color(model: str) -> str:
     return PLANT_COLORS.get(model, "#7f7f7f")
 
 
-def run_styles(plants: Sequence[str]) -> list[str | tuple]:
-    """One line style per run: the first run of each plant solid, further runs of that plant dotted, dash-dot, ..."""
+def run_styles(plants: Sequence[str]) -> list[dict[str, Any]]:
+    """One look per run (Line2D keywords): the first run of each plant solid, further runs of that plant dotted,
+    dash-dot, dash-dot-dot, then these with circles, squares, ...: 32 looks per plant before they repeat."""
     seen: Counter[str] = Counter()
     styles = []
     for plant in plants:
-        styles.append(_RUN_STYLES[seen[plant] % len(_RUN_STYLES)])
+        look = seen[plant] % (len(_RUN_STYLES) * len(_RUN_MARKERS))
+        marker = _RUN_MARKERS[look // len(_RUN_STYLES)]
+        styles.append(dict(ls=_RUN_STYLES[look % len(_RUN_STYLES)]) | (dict(marker=marker, ms=4.5) if marker else {}))
         seen[plant] += 1
     return styles
 
