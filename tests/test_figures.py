@@ -464,6 +464,20 @@ def test_a_thinned_line_reaches_every_peak_and_limits_follow_the_full_data(runs)
     plt.close(fig)
 
 
+def test_a_thinned_line_keeps_the_gap_of_a_diverged_stretch_and_its_last_row():
+    """NaN rows (a run that diverged) stay a gap in the thinned line, every finite extreme stays in it, in time
+    order, and it ends at the last row."""
+    from jsb_npc.report.style import extremes_kept
+
+    t = np.arange(20_001) * 1e-3
+    y = np.sin(7.0 * t) + np.where(np.arange(t.size) % 97 == 0, 0.5, 0.0)
+    y[9_000:9_500] = np.nan
+    shown_t, shown = extremes_kept(t, y)
+    assert len(shown) <= 2002 and np.all(np.diff(shown_t) > 0) and shown_t[-1] == t[-1]
+    assert np.isnan(shown[(shown_t > 9.1) & (shown_t < 9.4)]).all()
+    assert np.nanmax(shown) == np.nanmax(y) and np.nanmin(shown) == np.nanmin(y)
+
+
 def test_the_command_is_dashed_like_no_run_in_compare(runs):
     """Issue 22: the second run of a plant was dashed like the command."""
     third = dataclasses.replace(runs["paper"], name="A1.2b")
