@@ -106,9 +106,13 @@ def test_a_channel_on_a_pilot_command_logs_its_surface_through_the_fcs():
 
 @pytest.mark.slow
 def test_the_history_figure_draws_the_surface_as_the_run_and_the_command_thin(full_run):
-    """The elevator panel: the run's line is the surface position; the law's command is the thin dashed line."""
+    """The elevator panel: the run's line is the surface position; the law's command is the thin dotted line, named
+    'commanded surface' in the legend beside the outputs' dashed 'command' (one entry for both read as the output's
+    command in the control panels)."""
+    from matplotlib.lines import Line2D
+
     from jsb_npc.report.figures import plot_history
-    from jsb_npc.report.style import COMMAND_STYLE
+    from jsb_npc.report.style import COMMAND_STYLE, SURFACE_COMMAND_STYLE
 
     figure = plot_history([full_run])
     panel = next(ax for ax in figure.axes if "elevator" in ax.get_ylabel())
@@ -119,3 +123,12 @@ def test_the_history_figure_draws_the_surface_as_the_run_and_the_command_thin(fu
     assert np.allclose(run_line.get_ydata(), surface[:len(run_line.get_ydata())])
     assert np.allclose(command_line.get_ydata(), command[:len(command_line.get_ydata())])
     assert command_line.get_linewidth() < run_line.get_linewidth()
+    def pattern(line) -> tuple:
+        return line._unscaled_dash_pattern
+
+    dotted = pattern(Line2D([], [], ls=SURFACE_COMMAND_STYLE["ls"]))
+    assert pattern(command_line) == dotted != pattern(Line2D([], [], ls=COMMAND_STYLE["ls"]))
+    theta = next(ax for ax in figure.axes if ax.get_ylabel().startswith(r"$\theta$"))
+    assert all(pattern(line) != dotted for line in theta.get_lines())
+    legend = {t.get_text(): h for t, h in zip(figure.legends[0].get_texts(), figure.legends[0].legend_handles)}
+    assert pattern(legend["commanded surface"]) == dotted and "command" in legend

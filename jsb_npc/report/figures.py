@@ -27,7 +27,7 @@ from ..errors import UserError
 from . import kept_figures
 if TYPE_CHECKING:
     from ..runs.result import RunResult
-from .style import (COMMAND_STYLE, FIGURE_SUFFIXES, LIMIT_STYLE, LINE_WIDTH, MARKERS_PER_LINE, PLANT_COLORS,
+from .style import (COMMAND_STYLE, SURFACE_COMMAND_STYLE, FIGURE_SUFFIXES, LIMIT_STYLE, LINE_WIDTH, MARKERS_PER_LINE, PLANT_COLORS,
                     SHARED_LIMIT_COLOR, TITLE_Y, Y_MARGIN, FixedGrid, axis_label, compact_ticks, extremes_kept,
                     fixed_labels, figure_path, needs_own_scale, plant_color, plt, run_styles, save_figure)
 
@@ -55,7 +55,7 @@ class _Trace:
 def _frame(result: RunResult) -> pd.DataFrame:
     """The history as drawn: exported units, every row (each line is thinned as it is drawn, `_line`); where the
     surfaces are logged, a control's panel (`elevator_deg`) draws the surface position, and its command
-    (`elevator_cmd_deg`) is drawn thin like the outputs' commands."""
+    (`elevator_cmd_deg`) is drawn thin and dotted (the outputs' commands: dashed)."""
     frame = result.to_pandas()
     if result.logs_surfaces:
         frame = frame.assign(**{f"{c}_deg": frame[f"{c}_pos_deg"] for c in CONTROL_NAMES})
@@ -84,9 +84,11 @@ def _peak(trace: _Trace, signal: str) -> float:
     return float(np.max(np.abs(values))) if values.size else 0.0
 
 
-def _draw_commands(ax, traces: Sequence[_Trace], signal: str) -> bool:
-    """Each distinct command of `signal` (theta_deg -> theta_cmd_deg) once, thin black dashed, above the runs."""
+def _draw_commands(ax, traces: Sequence[_Trace], signal: str) -> str:
+    """Each distinct command of `signal` (theta_deg -> theta_cmd_deg) once, thin and black above the runs: an
+    output's dashed, a surface's dotted; which of COMMAND_LABELS it drew, or ''."""
     command = signal[: -len("_deg")] + "_cmd_deg" if signal.endswith("_deg") and "_err" not in signal else None
+    kind = "surface" if signal[: -len("_deg")] in CONTROL_NAMES else "output"
     drawn: list[tuple[np.ndarray, np.ndarray]] = []
     for trace in traces:
         if command is None or command not in trace.frame:
@@ -94,9 +96,9 @@ def _draw_commands(ax, traces: Sequence[_Trace], signal: str) -> bool:
         t, y = trace.frame["t_s"].to_numpy(), trace.frame[command].to_numpy()
         if any(len(t) == len(t0) and np.allclose(t, t0) and np.allclose(y, y0, atol=1e-6) for t0, y0 in drawn):
             continue
-        ax.plot(*_line(trace, command), **COMMAND_STYLE)
+        ax.plot(*_line(trace, command), **_COMMAND_STYLES[kind])
         drawn.append((t, y))
-    return bool(drawn)
+    return kind if drawn else ""
 
 
 @dataclass(frozen=True)
@@ -150,9 +152,9 @@ def _style_panel(ax) -> None:
     ax.margins(y=Y_MARGIN)
 
 
-def _draw_panel(ax, group: Sequence[_Trace], signal: str, limits: Sequence[_Limit] = ()) -> bool:
-    """The runs of `group`, their commands and `limits` (deg) into `ax`, and its label; True if a command was
-    drawn."""
+def _draw_panel(ax, group: Sequence[_Trace], signal: str, limits: Sequence[_Limit] = ()) -> str:
+    """The runs of `group`, their commands and `limits` (deg) into `ax`, and its label; the kind of command drawn
+    (`_draw_commands`)."""
     ax.set_ylabel(axis_label(signal), fontsize=9)
     for trace in group:
         t, values = _line(trace, signal)
@@ -263,8 +265,14 @@ def _groups(traces: Sequence[_Trace], signal: str, split: bool) -> list[list[_Tr
     return [present]
 
 
-def _command_handle() -> Line2D:
-    return Line2D([], [], label="command", **{k: v for k, v in COMMAND_STYLE.items() if k != "zorder"})
+#: the legend's words for the commands drawn: an output's, and a surface's (what the law commanded it)
+COMMAND_LABELS = {"output": "command", "surface": "commanded surface"}
+_COMMAND_STYLES = {"output": COMMAND_STYLE, "surface": SURFACE_COMMAND_STYLE}
+
+
+def _command_handles(kinds) -> list[Line2D]:
+    return [Line2D([], [], label=COMMAND_LABELS[k], **{n: v for n, v in _COMMAND_STYLES[k].items() if n != "zorder"})
+            for k in COMMAND_LABELS if k in kinds]
 
 
 def _grid_figure(rows: Sequence[Sequence[str | None]], traces: Sequence[_Trace], title: str, width: float,
@@ -277,16 +285,17 @@ def _grid_figure(rows: Sequence[Sequence[str | None]], traces: Sequence[_Trace],
     handles = [Line2D([], [], color=t.color, lw=LINE_WIDTH, label=t.label, **t.style) for t in traces]
     limits = _limit_handles([limit for cell in plan.values() for _, cell_limits in cell for limit in cell_limits])
     cells = tuple(tuple(signal is not None for signal in row) for row in rows)
-    built, key = _figure("grid", cells, (width, row_height * len(rows) + 1.1), handles + [_command_handle()] + limits,
+    built, key = _figure("grid", cells, (width, row_height * len(rows) + 1.1),
+                         handles + _command_handles(COMMAND_LABELS) + limits,
                          title, lambda fig, layout: _GridPanels(fig, layout, cells), reuse)
-    commands = False
+    commands = set()
     for (i, j), groups in plan.items():
         axes = built.panels.cell(i, j, len(groups))
         for ax, (group, cell_limits) in zip(axes, groups):
-            commands |= _draw_panel(ax, group, rows[i][j], cell_limits)
+            commands.add(_draw_panel(ax, group, rows[i][j], cell_limits))
             if len(groups) > 1:
                 ax.set_title(_group_title(group, ax is not axes[0]), fontsize=8, loc="right", y=TITLE_Y)
-    built.layout.legend(handles + ([_command_handle()] if commands else []) + limits)
+    built.layout.legend(handles + _command_handles(commands) + limits)
     return built, key
 
 

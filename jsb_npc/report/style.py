@@ -32,7 +32,7 @@ from PIL.PngImagePlugin import PngInfo  # noqa: E402
 from ..atomic import write_bytes_atomic  # noqa: E402
 from ..units import unit_of  # noqa: E402
 
-__all__ = ["MAX_POINTS", "extremes_kept", "plt", "PLANT_COLORS", "COMMAND_COLOR", "COMMAND_STYLE", "LIMIT_STYLE", "SHARED_LIMIT_COLOR", "Y_MARGIN",
+__all__ = ["MAX_POINTS", "extremes_kept", "plt", "PLANT_COLORS", "COMMAND_COLOR", "COMMAND_STYLE", "SURFACE_COMMAND_STYLE", "LIMIT_STYLE", "SHARED_LIMIT_COLOR", "Y_MARGIN",
            "FIGURE_SUFFIXES", "plant_color", "run_styles", "symbol", "axis_label",
            "legend_strip", "needs_own_scale", "save_figure", "SPLIT_RATIO", "LINE_WIDTH", "FixedGrid", "compact_ticks",
            "fixed_labels", "stacked_panels", "TITLE_Y", "MARKERS_PER_LINE",
@@ -43,6 +43,8 @@ PLANT_COLORS = {"paper": "#1f77b4", "jsbsim": "#d62728", "jsbsim-full": "#2ca02c
 #: commands: thin, black, dashed, drawn above the runs (no run is dashed: dashes mark reference lines)
 COMMAND_COLOR = "k"
 COMMAND_STYLE = dict(color=COMMAND_COLOR, lw=0.9, ls=(0, (4, 2.5)), zorder=5)
+#: a surface's command (jsbsim-full logs the surface and what the law commanded it): thin, black, dotted
+SURFACE_COMMAND_STYLE = dict(color=COMMAND_COLOR, lw=0.9, ls=(0, (1.0, 1.5)), zorder=5)
 #: control limits: thin long dashes in the colour of the plant whose limits they are (grey when shared)
 LIMIT_STYLE = dict(lw=0.9, ls=(0, (10, 3)), zorder=4)
 SHARED_LIMIT_COLOR = "0.45"
