@@ -36,3 +36,22 @@ def test_the_report_section_gives_each_laws_margins_at_trim(tmp_path):
     assert all("holds" in r for r in rows)  # 13.6 dB / 70 deg measured for q0 = 100, 31.5 dB / 70 deg for INDI
     for name in COMPARISON_STUDIES:
         assert f"`jsb-npc study {name} --out {tmp_path}`" in text
+
+
+@pytest.mark.slow
+def test_the_laws_margins_are_computed_once_and_read_back_the_same(tmp_path, monkeypatch):
+    """The report's margins of the laws are kept in the user's cache like the trims: the second reproduce reads the
+    same rows without computing (or importing python-control); a library of another version computes them again."""
+    import jsb_npc.report.laws as laws
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    computed = []
+    compute = laws._computed_margin_rows
+    monkeypatch.setattr(laws, "_computed_margin_rows", lambda scenarios: computed.append(1) or compute(scenarios))
+    first = laws.margin_rows("A1.2")
+    assert laws.margin_rows("A1.2") == first and len(computed) == 1
+    assert len(list((tmp_path / "jsb-npc" / "margins").glob("*.json"))) == 1
+    assert first == compute({n: laws.law_scenario("A1.2", k) for n, k in law_levels().items()})
+    versions = laws._library_versions()
+    monkeypatch.setattr(laws, "_library_versions", lambda: versions[:1] + ("numpy 0.0",) + versions[2:])
+    assert laws.margin_rows("A1.2") == first and len(computed) == 2

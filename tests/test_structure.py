@@ -15,7 +15,7 @@ import jsb_npc
 
 PACKAGE = Path(jsb_npc.__file__).parent
 #: lower layers never import higher ones at module level (a function may hand off upward, as result.plot does)
-LAYERS = {"errors": 0, "jit": 0, "user_cache": 0, "units": 0, "timing": 0, "atomic": 0, "toml_io": 0, "fingerprint": 0, "package_data": 0, "json_io": 0,
+LAYERS = {"errors": 0, "jit": 0, "user_cache": 0, "disk_cache": 0, "units": 0, "timing": 0, "atomic": 0, "toml_io": 0, "fingerprint": 0, "package_data": 0, "json_io": 0,
           "lazy_names": 0, "aircraft_models": 0, "aircraft": 1, "control": 2, "analysis": 2.5,
           "plants": 3, "identify": 3.5, "scenario": 4, "runs": 5, "sim": 6, "report": 7, "studies": 7, "cli": 8, "command_process": 8, "__main__": 8,
           "__init__": 8}

@@ -3,6 +3,7 @@ shipped comparison studies (`jsb-npc study laws`, `laws-full`) where they were f
 
 from __future__ import annotations
 
+import hashlib
 import math
 from importlib.resources import files
 from pathlib import Path
@@ -38,12 +39,36 @@ def law_scenario(case: str, keys: dict[str, object]):
 
 
 def margin_rows(case: str) -> list[list[str]]:
-    """Per law: its smallest margins on `case` at trim (paper model), or why there are none."""
+    """Per law: its smallest margins on `case` at trim (paper model), or why there are none. Kept in the user's
+    cache (disk_cache) like the trims, keyed by the laws' scenarios, the frequency grid and the versions of the
+    libraries that compute them (python-control's import alone is a second of every reproduce)."""
+    from ..disk_cache import cached_on_disk
+
+    scenarios = {name: law_scenario(case, keys) for name, keys in law_levels().items()}
+    key = ("margin rows", tuple((n, repr(s.to_dict())) for n, s in scenarios.items()),
+           hashlib.sha256(REPORT_OMEGA.tobytes()).hexdigest(), _library_versions())
+    return cached_on_disk("margins", key, lambda: _computed_margin_rows(scenarios), lambda rows: rows,
+                          lambda stored: [[str(cell) for cell in row] for row in stored])
+
+
+def _library_versions() -> tuple[str, ...]:
+    """The installed versions of what the margins are computed with (without importing them)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    found = []
+    for name in ("control", "numpy", "scipy", "slycot"):
+        try:
+            found.append(f"{name} {version(name)}")
+        except PackageNotFoundError:
+            found.append(f"{name} none")
+    return tuple(found)
+
+
+def _computed_margin_rows(scenarios: dict) -> list[list[str]]:
     from ..analysis.margins import requirement_holds, scenario_margins, smallest_margins
 
     rows = []
-    for name, keys in law_levels().items():
-        scenario = law_scenario(case, keys)
+    for name, scenario in scenarios.items():
         try:
             result = scenario_margins(scenario, omega=REPORT_OMEGA)
         except UserError as exc:
