@@ -45,6 +45,9 @@ def test_run_writes_the_run_folder(tmp_path, capsys):
     assert "numpy" in meta["versions"] and "timestamp_utc" in meta
     frame = pd.read_csv(run / "history.csv")
     assert len(frame) == 2001 and abs(frame["theta_err_deg"]).max() == pytest.approx(metrics["e_max_deg"]["theta"])
+    peak = abs(frame["elevator_deg"]).idxmax()  # the time of a control's peak, the load factor's range
+    assert metrics["u_max_t_s"]["elevator"] == pytest.approx(frame["t_s"][peak])
+    assert (metrics["nz_min_g"], metrics["nz_max_g"]) == pytest.approx((frame["nz_g"].min(), frame["nz_g"].max()))
 
 
 @pytest.mark.slow

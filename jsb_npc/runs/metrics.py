@@ -16,7 +16,7 @@ if TYPE_CHECKING:
     from .result import RunResult
 
 __all__ = ["run_metrics", "peak_deg", "peak_from_deg", "time_at_limit_s", "speed_change_pct", "peak_load_factor_g",
-           "TRANSIENT_S", "metrics_row", "surface_peaks_deg"]
+           "lowest_load_factor_g", "peak_time_s", "TRANSIENT_S", "metrics_row", "surface_peaks_deg"]
 
 _DEG = math.degrees(1.0)
 #: the initial transient is over by then: `e_max_from_1s_deg` is the peak error from this time on (s)
@@ -56,7 +56,7 @@ def time_at_limit_s(result: "RunResult") -> float:
 
 
 def speed_change_pct(result: "RunResult") -> float:
-    """Lowest airspeed over the run, in % of the initial one (0 on constant-speed plants)."""
+    """Lowest airspeed over the run minus the initial one, in % of the initial one (0 on constant-speed plants)."""
     V = _finite(result.column("V_fps"))
     return float(100.0 * (V.min() / V[0] - 1.0)) if V.size else math.nan
 
@@ -66,6 +66,18 @@ def peak_load_factor_g(result: "RunResult") -> float:
     return float(nz.max()) if nz.size else math.nan
 
 
+def lowest_load_factor_g(result: "RunResult") -> float:
+    nz = _finite(result.column("nz_g"))
+    return float(nz.min()) if nz.size else math.nan
+
+
+def peak_time_s(result: "RunResult", column: str) -> float:
+    """The time of max |column| (its first), NaN rows left out."""
+    values, t = result.column(column), result.column("t")
+    finite = np.isfinite(values)
+    return float(t[finite][np.argmax(np.abs(values[finite]))]) if finite.any() else math.nan
+
+
 def surface_peaks_deg(result: "RunResult") -> dict[str, float]:
     """Peak |surface position| per control (deg) where the history logs the surfaces, else NaN."""
     return {c: peak_deg(result.column(f"{c}_pos")) if result.logs_surfaces else math.nan for c in CONTROL_NAMES}
@@ -73,8 +85,9 @@ def surface_peaks_deg(result: "RunResult") -> dict[str, float]:
 
 def run_metrics(result: "RunResult") -> dict[str, Any]:
     """The metrics of `metrics.json`: peak |error| per output and |deflection| per control (deg) over the whole
-    run (t = 0 included), peak |error| from t = 1 s (after the initial transient), rms errors, status, steps, time
-    at a control limit, speed change, peak load factor, peak |alpha| (alpha_max_deg, the zero dynamics' limit). u_max_deg and t_at_limit_s measure the law's controls (the
+    run (t = 0 included), the time of each control's peak (u_max_t_s), peak |error| from t = 1 s (after the initial
+    transient), rms errors, status, steps, time at a control limit, speed change, highest and lowest load factor,
+    peak |alpha| (alpha_max_deg, the zero dynamics' limit). u_max_deg and t_at_limit_s measure the law's controls (the
     commands, which its limits bound); where the plant's surfaces can differ (actuators, an FCS), surface_max_deg
     gives the peak surface positions."""
     surfaces = {"surface_max_deg": surface_peaks_deg(result)} if result.logs_surfaces else {}
@@ -85,6 +98,7 @@ def run_metrics(result: "RunResult") -> dict[str, Any]:
         "e_max_deg": {o: peak_deg(result.column(f"{o}_err")) for o in result.output_names},
         "e_max_from_1s_deg": {o: peak_from_deg(result, f"{o}_err", TRANSIENT_S) for o in result.output_names},
         "u_max_deg": {c: peak_deg(result.column(c)) for c in CONTROL_NAMES},
+        "u_max_t_s": {c: peak_time_s(result, c) for c in CONTROL_NAMES},
         "e_rms_deg": {o: rms_deg(result.column(f"{o}_err")) for o in result.output_names},
         "status": result.status,
         "detail": result.detail,
@@ -93,6 +107,7 @@ def run_metrics(result: "RunResult") -> dict[str, Any]:
         "t_at_limit_s": time_at_limit_s(result),
         "speed_change_pct": speed_change_pct(result),
         "nz_max_g": peak_load_factor_g(result),
+        "nz_min_g": lowest_load_factor_g(result),
         "alpha_max_deg": peak_deg(result.column("alpha")),
         "wall_s": result.wall_s,
         **surfaces,
