@@ -27,10 +27,11 @@ def test_no_negative_zero_in_cells():
     assert fmt(float("nan")) == "" and fmt(24.41) == "24.4"
 
 
-def _metrics(e, u, after=None, dv=0.0, nz=15.0, outputs=("theta", "beta", "phi")):
+def _metrics(e, u, after=None, dv=0.0, nz=15.0, outputs=("theta", "beta", "phi"), t_u=(1.0, 1.0, 1.0), alpha=30.0):
+    controls = ("aileron", "rudder", "elevator")
     return {"e_max_deg": dict(zip(outputs, e)), "e_max_from_1s_deg": dict(zip(outputs, after or e)),
-            "u_max_deg": dict(zip(("aileron", "rudder", "elevator"), u)), "speed_change_pct": dv, "nz_max_g": nz,
-            "t_at_limit_s": 0.0}
+            "u_max_deg": dict(zip(controls, u)), "u_max_t_s": dict(zip(controls, t_u)), "speed_change_pct": dv,
+            "nz_max_g": nz, "nz_min_g": -nz / 2, "alpha_max_deg": alpha, "t_at_limit_s": 0.0}
 
 
 def _case(name, **plants):
@@ -48,8 +49,8 @@ def cases():
               jsbsim=_metrics((0.0182, 0.183, 0.009), (9.2, 22.6, 25.2))),
         _case("A1.4", paper=_metrics((3.0, 0.5, 2.0), (7.79, 12.3, 23.9), after=(0.22, 0.0341, 0.141)),
               jsbsim=_metrics((3.0, 0.5, 2.0), (7.79, 12.3, 24.3))),
-        _case("A2.1", paper=_metrics((0.0213, 0.0238, 0.0137), (10.9, 27.1, 30.2)),
-              jsbsim=_metrics((0.0204, 0.264, 0.0149), (19.6, 26.9, 30.4))),
+        _case("A2.1", paper=_metrics((0.0213, 0.0238, 0.0137), (10.9, 27.1, 30.2), t_u=(4.41, 1, 1), alpha=40.15),
+              jsbsim=_metrics((0.0204, 0.264, 0.0149), (19.6, 26.9, 30.4), t_u=(1.33, 1, 1), alpha=41.17)),
         _case("R1", paper=_metrics((0.249, 0.0166, 0.0072), (8.46, 3.29, 7.39), outputs=("alpha", "beta", "phi"))),
     ]
 
@@ -58,10 +59,30 @@ def test_summary_states_the_largest_differences_with_numbers(cases):
     text = " ".join(summary_sentences(cases, {}))
     assert "elevator peak: twice the printed value in A1.1 (24.4 against 12.24 deg printed)" in text
     assert "18-41 % above the printed values in the other cases" in text  # 30.2/25.55 and 24.7/17.49
-    assert "A2.1's aileron peak goes from 10.9 deg on the paper model to 19.6 deg on JSBSim (+80 %)" in text
+    assert ("A2.1's aileron peak goes from 10.9 deg at t = 4.41 s on the paper model to 19.6 deg at t = 1.33 s on "
+            "JSBSim (+80 %); its peak alpha rises from 40.15 to 41.17 deg, toward the 42.9 deg at which the aileron of "
+            "the reconstructed data loses its roll power.") in text  # FC1: 1.5 deg + 45.83/63.5 rad
+    assert "furthest below its printed value by ratio in A1.2's sideslip error β: 0.022 deg against 0.048" in text
     assert "sideslip error β changes most: in A2.1 from 0.024 deg on the paper model to 0.264 deg on JSBSim" in text
     assert "barely" not in text
     assert "A1.4's e_max is its initial error; from t = 1 s on its peak errors are 0.22 deg in θ" in text
+
+
+def test_summary_says_which_of_the_papers_results_hold_and_which_do_not(cases):
+    """Review 11 B3: "the paper's qualitative results hold on the reconstructed data" claimed more than the runs
+    show. Each result is now named with its numbers: what holds, what does not, and jsbsim-full's losses."""
+    text = summary_sentences(cases, {})[0]
+    assert "qualitative results hold" not in text
+    assert ("the paper model reproduces the nominal cases' accuracy (0.024 deg against 0.048 deg printed), the ordering "
+            "in q0 (A1.1 at q0 = 1 against A1.2 at q0 = 100: 1.54 against 0.022 deg, printed 2.14 against 0.048 deg) "
+            "and the control peaks (0.59-2 times the printed ones).") in text
+    cases.append(_case("A1.3", paper=_metrics((0.224, 0.351, 0.711), (28.5, 29.6, 30.4)),
+                       **{"jsbsim-full": _metrics((21.1, 16.7, 72.7), (25, 30, 25))}))
+    cases[-1].runs["jsbsim-full"] = SimpleNamespace(status="tracking_lost")
+    text = summary_sentences(cases, {})[0]
+    assert "and the larger errors off-nominal. It does not reproduce the control peaks (0.59-2.3 times" in text
+    assert "or the off-nominal error levels (0.18-1.2 times the printed ones, output by output)." in text
+    assert "cases with printed values lose tracking (A1.3; last paragraph)." in text
 
 
 def test_tables_quote_the_paper_and_leave_cells_empty(cases):
@@ -128,7 +149,7 @@ def test_summary_compares_one_output_across_two_named_plants_per_sentence(cases)
         assert "deg on the paper model" in sentence and "deg on JSBSim" in sentence, sentence
         shown = re.search(r"from ([\d.]+) deg on the paper model to ([\d.]+) deg", sentence).groups()
         assert shown[0] != shown[1], sentence
-    assert ("The peak of the pitch-attitude error θ changes by at most 0.005 deg: in A1.1 from 1.180 deg on the "
+    assert ("The peak of the pitch-attitude error θ changes by at most 0.0054 deg: in A1.1 from 1.180 deg on the "
             "paper model to 1.185 deg on JSBSim.") in sentences
 
 

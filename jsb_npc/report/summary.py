@@ -8,6 +8,7 @@ import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
+from ..aircraft.flight_condition import load_flight_condition
 from ..aircraft.names import CONTROL_NAMES
 from ..runs.metrics import TRANSIENT_S
 from ..runs.result import RunResult
@@ -19,9 +20,14 @@ __all__ = ["CaseRuns", "overview_table", "case_table", "summary_sentences", "SYM
            "run_label", "figure_plant_names"]
 
 SYMBOL = {"theta": "θ", "beta": "β", "phi": "φ", "alpha": "α", "aileron": "δa", "rudder": "δr", "elevator": "δe"}
+_ANGLES = ("alpha", "beta", "phi", "theta")
 _WORDS = {"theta": "pitch-attitude", "beta": "sideslip", "phi": "roll-angle", "alpha": "angle-of-attack"}
 #: the label of the paper's own numbers in every table (the rows of this report's runs are `run_label`'s)
 PRINTED = "printed in the paper"
+#: a measured value within this factor of the printed one is at the printed level (the summary's "reproduces")
+_SAME_LEVEL = 2.0
+#: a run's status (not ok) as the summary says it of a case
+_STATUS_VERBS = {"tracking_lost": "lose tracking", "diverged": "diverge", "controller_failed": "stop in the controller"}
 #: how a reader calls a JSBSim aircraft (`plant.aircraft`)
 _AIRCRAFT_TITLES = {"f16": "F-16"}
 
@@ -199,13 +205,19 @@ def _against_printed(cases: Sequence[CaseRuns]) -> list[str]:
     if errors:
         initial = [c.name for c in with_print if c.scenario.reference.get("group") == "initial-error"]
         aside = f" ({', '.join(initial)}: initial errors, left out)" if initial else ""
-        for k, (case, output, ours, printed) in enumerate((min(errors, key=lambda t: t[2] / t[3]),
-                                                          max(errors, key=lambda t: t[2] / t[3]))):
+        for k, pick in enumerate((min, max)):
+            case, output, ours, printed = pick(errors, key=lambda t: t[2] / t[3])
             where = "below" if k == 0 else "above"
             lead = f"Of the printed peak errors{aside}, the paper model's" if k == 0 else "It"
-            text.append(f"{lead} is furthest {where} its printed value in {case}'s {_output_name(output)[4:]}: "
-                        f"{fmt(ours)} deg "
-                        f"against {verbatim(printed)} deg printed.")
+            sentence = (f"{lead} is furthest {where} its printed value by ratio in {case}'s "
+                        f"{_output_name(output)[4:]}: {fmt(ours)} deg against {verbatim(printed)} deg printed "
+                        f"({fmt(ours / printed, 2)} times)")
+            a_case, a_output, a_ours, a_printed = pick(errors, key=lambda t: t[2] - t[3])
+            if (a_case, a_output) != (case, output) and (a_ours - a_printed < 0) == (k == 0):
+                sentence += (f"; in deg the furthest {where} is {a_case}'s {SYMBOL.get(a_output, a_output)}, "
+                             f"{fmt(a_ours)} against {verbatim(a_printed)} deg "
+                             f"({fixed(abs(a_ours - a_printed), 3)} deg {'less' if k == 0 else 'more'})")
+            text.append(sentence + ".")
         text.append("The reconstructed data set the numbers, not only the law.")
     return [" ".join(text)] if text else []
 
@@ -232,11 +244,15 @@ def _jsbsim_changes(cases: Sequence[CaseRuns], agreement: Mapping[str, dict]) ->
     else:
         for k, o in enumerate(order):
             _, case, a, b = by_output[o]
-            shown_a, shown_b, change = _pair(a, b)
+            shown_a, shown_b, _ = _pair(a, b)
+            change = fmt(abs(b - a), 2)
             if k == 0:
                 sentences.append(f"From the paper model to JSBSim (the same derivatives, exact kinematics) the peak "
                                  f"of {_output_name(o)} changes most: in {case} from {shown_a} deg on the paper model "
                                  f"to {shown_b} deg on JSBSim.")
+            elif sum(o in c.scenario.outputs for c in both) == 1:
+                sentences.append(f"The peak of {_output_name(o)} (an output of {case} only) changes by {change} deg: "
+                                 f"from {shown_a} deg on the paper model to {shown_b} deg on JSBSim.")
             else:
                 sentences.append(f"The peak of {_output_name(o)} changes by at most {change} deg: in {case} from "
                                  f"{shown_a} deg on the paper model to {shown_b} deg on JSBSim.")
@@ -245,26 +261,61 @@ def _jsbsim_changes(cases: Sequence[CaseRuns], agreement: Mapping[str, dict]) ->
     for c in both:
         a, b = c.metrics["paper"], c.metrics["jsbsim"]
         for control in CONTROL_NAMES:
-            changes.append((abs(_pct(b["u_max_deg"][control], a["u_max_deg"][control])), c.name, control,
-                            a["u_max_deg"][control], b["u_max_deg"][control]))
-    changes.sort(reverse=True)
+            changes.append((abs(_pct(b["u_max_deg"][control], a["u_max_deg"][control])), c.name, control, c))
+    changes.sort(key=lambda ch: ch[:3], reverse=True)
     top = [ch for ch in changes if ch[0] >= 10.0][:3]
     if top:
-        text.append(" ".join(f"{case}'s {control} peak goes from {fmt(a)} deg on the paper model to {fmt(b)} deg on "
-                             f"JSBSim ({_signed_pct(_pct(b, a))})." for _, case, control, a, b in top))
+        said = [_control_change(c, control) for _, _, control, c in top]
+        roll_power = (" The aileron's roll power is l_da + l_alpha_da (alpha - alpha0) in the model, 0 at that alpha."
+                      if any(near for _, near in said) else "")
+        text.append(" ".join(sentence for sentence, _ in said) + roll_power)
     else:
         text.append(f"No control peak changes by more than {changes[0][0]:.0f} % from the paper model to JSBSim.")
     if agreement:
-        residual = max(max(v for k, v in a["jsbsim, paper kinematics"].items() if k in ("alpha", "beta", "phi", "theta"))
+        residual = max(max(v for k, v in a["jsbsim, paper kinematics"].items() if k in _ANGLES)
                        for a in agreement.values())
+        rates = max(max(v for k, v in a["jsbsim, paper kinematics"].items() if k not in _ANGLES)
+                    for a in agreement.values())
         gap = max(a["gap"]["beta_total"] for a in agreement.values())
         gap_alpha = max(a["gap"]["alpha_total"] for a in agreement.values())
         text.append(f"JSBSim integrates the exact 6-DOF kinematics, whose alpha' and beta' differ from the paper's "
                     f"small-angle equations by up to {fmt(gap_alpha, 2)} and {fmt(gap, 2)} deg/s at the maneuvers' high "
                     f"angle of attack. With the verification switch (`plant.kinematics = \"paper\"`) the two plants agree "
-                    f"to within {fmt(residual, 2)} deg in every angle, so the difference is the kinematics, not the "
-                    "aircraft file.")
+                    f"to within {_rounded_up(residual)} deg in every angle and {_rounded_up(rates)} deg/s in the body "
+                    "rates, so the difference is the kinematics, not the aircraft file.")
     return text
+
+
+def _rounded_up(value: float, digits: int = 2) -> str:
+    """`value` rounded up to `digits` significant digits: a bound that holds ('within 0.015' for 0.0143)."""
+    if value <= 0:
+        return fmt(value, digits)
+    step = 10.0 ** (math.floor(math.log10(value)) - digits + 1)
+    return fmt(math.ceil(value / step - 1e-9) * step, digits)
+
+
+def _aileron_null_deg(case: CaseRuns) -> float | None:
+    """The alpha (deg) at which the aileron of the case's plant data loses its roll power, l_da + l_alpha_da (alpha -
+    alpha0) = 0; None where l_alpha_da is 0."""
+    fc = load_flight_condition(case.scenario.plant.flight_condition)
+    return math.degrees(fc.alpha0_rad - fc["l_da"] / fc["l_alpha_da"]) if fc["l_alpha_da"] else None
+
+
+def _control_change(case: CaseRuns, control: str) -> tuple[str, bool]:
+    """One control's peak on the paper model and on JSBSim with the time of each, and, for the aileron where peak
+    alpha rises, how near that alpha comes to the aileron's loss of roll power (then True)."""
+    a, b = case.metrics["paper"], case.metrics["jsbsim"]
+    peak_a, peak_b = a["u_max_deg"][control], b["u_max_deg"][control]
+    sentence = (f"{case.name}'s {control} peak goes from {fmt(peak_a)} deg at t = {fixed(a['u_max_t_s'][control], 2)} s "
+                f"on the paper model to {fmt(peak_b)} deg at t = {fixed(b['u_max_t_s'][control], 2)} s on JSBSim "
+                f"({_signed_pct(_pct(peak_b, peak_a))})")
+    null = _aileron_null_deg(case) if control == "aileron" else None
+    alpha_a, alpha_b = a["alpha_max_deg"], b["alpha_max_deg"]
+    if null is not None and alpha_a < alpha_b and alpha_a < null:
+        return (sentence + f"; its peak alpha rises from {fixed(alpha_a, 2)} to {fixed(alpha_b, 2)} deg, "
+                f"{'toward' if alpha_b < null else 'past'} the {fixed(null, 1)} deg at which the aileron of the "
+                "reconstructed data loses its roll power."), True
+    return sentence + ".", False
 
 
 def _full_aircraft(cases: Sequence[CaseRuns], robustness: bool) -> list[str]:
@@ -307,25 +358,111 @@ def _span(values: Sequence[float]) -> str:
     return low if low == high else f"{low}-{high}"
 
 
+def _in_group(cases: Sequence[CaseRuns], group: str) -> list[CaseRuns]:
+    """The cases of a reference group flown on the paper model."""
+    return [c for c in cases if c.scenario.reference.get("group") == group and "paper" in c.metrics]
+
+
+def _peak(case: CaseRuns) -> float:
+    """The paper model's largest peak error over the outputs (deg)."""
+    return max(case.metrics["paper"]["e_max_deg"].values())
+
+
+def _printed_peak(case: CaseRuns) -> float | None:
+    """The largest printed peak error (deg), None where the paper prints none."""
+    printed = [v for v in case.printed("e") if v is not None]
+    return max(printed) if printed else None
+
+
+def _ratio_span(ratios: Sequence[float]) -> str:
+    """'0.92-2.3 times', or '2.3 times' where both ends print alike."""
+    low, high = fmt(min(ratios), 2), fmt(max(ratios), 2)
+    return f"{low} times" if low == high else f"{low}-{high} times"
+
+
+def _q0_pairs(cases: Sequence[CaseRuns]) -> list[tuple[CaseRuns, CaseRuns]]:
+    """(lower q0, higher q0) pairs of cases with printed errors at one plant, controller and lambda_c (A1.1, A1.2)."""
+    def key(c: CaseRuns) -> tuple:
+        s = c.scenario
+        return s.plant.flight_condition, s.controller.flight_condition, s.command.lambda_c
+
+    flown = [c for c in _tracking(cases) if "paper" in c.metrics and _printed_peak(c) is not None]
+    return [(a, b) for a in flown for b in flown
+            if key(a) == key(b) and a.scenario.controller.q[0] < b.scenario.controller.q[0]]
+
+
+def _what_holds(cases: Sequence[CaseRuns]) -> str:
+    """Which of the paper's results the paper model reproduces on the reconstructed data and which it does not:
+    the nominal accuracy (at most _SAME_LEVEL times the printed errors), the ordering in q0, the larger errors
+    off-nominal, the control peaks and the off-nominal error levels (within a factor _SAME_LEVEL of the printed
+    values both ways); and how many of the paper's cases end not ok on jsbsim-full."""
+    holds, differs = [], []
+    nominal, off = _in_group(cases, "nominal"), _in_group(cases, "off-nominal")
+    printed_nominal = [v for v in map(_printed_peak, nominal) if v is not None]
+    if printed_nominal:
+        ours, theirs = max(map(_peak, nominal)), max(printed_nominal)
+        item = f"the nominal cases' accuracy ({fmt(ours, 2)} deg against {verbatim(theirs)} deg printed)"
+        (holds if ours / theirs <= _SAME_LEVEL else differs).append(item)  # as good, or better: it holds
+    for low, high in _q0_pairs(cases):
+        item = (f"the ordering in q0 ({low.name} at q0 = {low.scenario.controller.q[0]:g} against {high.name} at q0 = "
+                f"{high.scenario.controller.q[0]:g}: {fmt(_peak(low), 3)} against {fmt(_peak(high), 3)} deg, printed "
+                f"{verbatim(_printed_peak(low))} against {verbatim(_printed_peak(high))} deg)")
+        same = (_peak(low) > _peak(high)) == (_printed_peak(low) > _printed_peak(high))
+        (holds if same else differs).append(item)
+    printed_off = [v for v in map(_printed_peak, off) if v is not None]
+    if nominal and printed_nominal and printed_off:
+        larger = max(map(_peak, off)) > max(map(_peak, nominal))
+        (holds if larger == (max(printed_off) > max(printed_nominal)) else differs).append(
+            "the larger errors off-nominal")
+    with_print = [c for c in cases if "paper" in c.metrics and c.scenario.reference.get("u_max_deg")]
+    u_ratios = [c.metrics["paper"]["u_max_deg"][control] / printed for c in with_print
+                for control, printed in zip(CONTROL_NAMES, c.printed("u")) if printed]
+    if u_ratios:
+        item = f"the control peaks ({_ratio_span(u_ratios)} the printed ones)"
+        (holds if 1 / _SAME_LEVEL <= min(u_ratios) and max(u_ratios) <= _SAME_LEVEL else differs).append(item)
+    e_ratios = [c.metrics["paper"]["e_max_deg"][o] / printed for c in off
+                for o, printed in zip(c.scenario.outputs, c.printed("e")) if printed]
+    if e_ratios:
+        item = f"the off-nominal error levels ({_ratio_span(e_ratios)} the printed ones, output by output)"
+        (holds if 1 / _SAME_LEVEL <= min(e_ratios) and max(e_ratios) <= _SAME_LEVEL else differs).append(item)
+    text = []
+    if holds:
+        text.append(f"On the reconstructed data the paper model reproduces {_listed(holds)}.")
+    if differs:
+        text.append(f"It does not reproduce {_listed(differs, 'or')}." if holds else
+                    f"On the reconstructed data the paper model does not reproduce {_listed(differs, 'or')}.")
+    printed_cases = [c for c in cases if "jsbsim-full" in c.runs and c.scenario.reference.get("e_max_deg")]
+    lost = [c for c in printed_cases if c.runs["jsbsim-full"].status != "ok"]
+    if lost:
+        statuses = dict.fromkeys(c.runs["jsbsim-full"].status for c in lost)
+        count = (f"all {len(lost)} of the paper's" if len(lost) == len(printed_cases)
+                 else f"{len(lost)} of the paper's {len(printed_cases)}")
+        text.append(f"On `jsbsim-full` {count} cases with printed values "
+                    f"{_listed([_STATUS_VERBS.get(s, f'end {s}') for s in statuses], 'or')} "
+                    f"({', '.join(c.name for c in lost)}; last paragraph).")
+    elif printed_cases:
+        text.append(f"On `jsbsim-full` the paper's {len(printed_cases)} cases with printed values all end ok.")
+    return " ".join(text)
+
+
+def _listed(items: Sequence[str], conjunction: str = "and") -> str:
+    """'a', 'a and b', 'a, b and c' (or another conjunction)."""
+    return items[0] if len(items) == 1 else f"{', '.join(items[:-1])} {conjunction} {items[-1]}"
+
+
 def summary_sentences(cases: Sequence[CaseRuns], agreement: Mapping[str, dict], robustness: bool = False) -> list[str]:
-    """The summary's paragraphs: tracking on the paper model, the largest differences from the printed values,
-    from the paper model to JSBSim, and on the full-nonlinear aircraft (`robustness`: the robustness study is in
-    the report's folder)."""
+    """The summary's paragraphs: tracking on the paper model and what of the paper's results it reproduces, the
+    largest differences from the printed values, from the paper model to JSBSim, and on the full-nonlinear aircraft
+    (`robustness`: the robustness study is in the report's folder)."""
     text: list[str] = []
-
-    def worst(group: str) -> tuple[float, list[str]] | None:
-        names = [c.name for c in cases if c.scenario.reference.get("group") == group and "paper" in c.metrics]
-        values = [max(c.metrics["paper"]["e_max_deg"].values()) for c in cases if c.name in names]
-        return (max(values), names) if values else None
-
-    nominal, off = worst("nominal"), worst("off-nominal")
+    nominal, off = _in_group(cases, "nominal"), _in_group(cases, "off-nominal")
     if nominal:
-        sentence = (f"On the paper's own model the law tracks the nominal cases ({', '.join(nominal[1])}) to within "
-                    f"{fmt(nominal[0], 2)} deg in every output")
+        sentence = (f"On the paper's own model the law tracks the nominal cases ({', '.join(c.name for c in nominal)}) "
+                    f"to within {fmt(max(map(_peak, nominal)), 2)} deg in every output")
         if off:
             sentence += (f", and the off-nominal ones (plant and controller at different flight conditions, "
-                         f"{' and '.join(off[1])}) to within {fmt(off[0], 2)} deg")
-        text.append(sentence + ": the paper's qualitative results hold on the reconstructed data.")
+                         f"{' and '.join(c.name for c in off)}) to within {fmt(max(map(_peak, off)), 2)} deg")
+        text.append(sentence + ". " + _what_holds(cases))
     initial = [c for c in cases if c.scenario.reference.get("group") == "initial-error" and "paper" in c.metrics]
     for c in initial:
         after = c.metrics["paper"]["e_max_from_1s_deg"]
