@@ -5,6 +5,7 @@ plain law departs on and the weighted law flies, on the paper model and on the p
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -107,7 +108,15 @@ def test_reproduce_gives_z1_a_section_of_its_own(tmp_path):
     section = text[text.index("## Zero dynamics: case Z1"):]
     assert "## Overview" not in text  # Z1 is no row of the paper cases' overview
     rows = [line for line in section.splitlines() if line.startswith("| `paper`")]
-    assert len(rows) == 2 and "| 0 (plain law) | diverged |" in rows[0] and "| ok |" in rows[1]
+    assert len(rows) == 2 and "| ok |" in rows[1]
+    # review 11 B1, A4: the plain law is stopped by the case's own alpha limit, not "diverged"; the table gives the
+    # controls, and the text says the weighted law's aileron is beyond jsbsim-full's default limits
+    assert "| 0 (plain law) | exceeds the case's 30-deg alpha limit at 1.1 s (run stopped; status diverged) |" in rows[0]
+    assert "| u_max aileron (deg) | u_max rudder (deg) | u_max elevator (deg) |" in section
+    assert "departs" not in section and "until alpha exceeds the case's 30-deg limit at 1.1 s" in section
+    aileron = json.loads((tmp_path / "Z1-paper" / "metrics.json").read_text())["u_max_deg"]["aileron"]
+    assert f"needs {aileron:.1f} deg of aileron (`jsbsim-full`'s default actuators: ±25 deg)" in section
+    assert "at the FC2 design trim" in section and "for every weight tried, 0 to 1e6" in section
     assert "| (gamma, beta, phi) | -14.651, 13.101 |" in section  # the pencil's zeros, as the closed form has them
     assert (tmp_path / "figures" / "Z1-alpha.png").is_file()
     assert (tmp_path / "Z1-paper" / "metrics.json").is_file() and (tmp_path / "Z1-plain-paper" / "metrics.json").is_file()
