@@ -309,6 +309,15 @@ def test_reproduce_writes_a_complete_report(tmp_path, capsys):
     assert "report:" in capsys.readouterr().out
     text = (tmp_path / "report.md").read_text()
     assert "reconstruction" in text and "## Summary" in text and "Level-flight trim of `jsbsim-full`" in text
+    # review 11 B4: the actuators' limits and rates, from airframe.toml, and the elevator's limits on u at each trim
+    from jsb_npc.aircraft.airframe import default_actuators
+
+    low, high, rate = default_actuators()["elevator"]
+    assert f"elevator {low:g}/+{high:g} deg at {rate:g} deg/s" in text and "u is the deviation from the trim" in text
+    assert "| elevator limits on u (deg) |" in text
+    fc2 = re.search(r"\| FC2 \(Mach 0.7, sea level\) \| [\d.]+ \| [\d.]+ \| ([\d.]+) \| ([-\d.]+) / \+([\d.]+) \|", text)
+    trim, lower, upper = (float(g) for g in fc2.groups())  # the trim to 3 decimals, the limits to 2
+    assert (lower, upper) == pytest.approx((low - trim, high - trim), abs=6e-3)
     assert text.index("## Overview") < text.index("## Summary") < text.index("## A1.4")
     assert "- [A1.4](#a14)\n- [R1](#r1)\n" in text  # contents
     assert "| [A1.4](#a14) | printed in the paper | 3 | 0.5 | 2 |  |  |  | 9.49 | 20.93 | 17.57 |  |  |  |" in text

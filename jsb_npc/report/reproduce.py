@@ -307,20 +307,44 @@ def _robustness_blocks(out_dir: Path, found: dict | None) -> list[Block]:
                      *(Paragraph(t) for t in found.get("findings", []))]
 
 
+def _actuators_note(trims: bool) -> str:
+    """jsbsim-full's surfaces: the position limits and rates of its default actuators (airframe.toml), and what u is
+    (`trims`: the report has the trim section, which gives u's elevator limits)."""
+    limits = []
+    for control, (low, high, rate) in default_actuators().items():
+        span = f"±{high:g}" if -low == high else f"{low:g}/+{high:g}"
+        limits.append(f"{control} {span} deg at {rate:g} deg/s")
+    return ("On `jsbsim-full` the speed is free (throttle held at trim) and the surfaces move through rate- and "
+            f"position-limited actuators ({', '.join(limits)}: `aircraft_models/airframe.toml`). u is the deviation "
+            "from the trim surfaces, and the law clips it to the position limits minus the trim: the elevator's "
+            "limits on u are asymmetric and move with the trim"
+            + (" (the section 'Trim of the full-nonlinear aircraft')." if trims else "."))
+
+
 def _trim_blocks() -> list[Block]:
-    """Level-flight trims of jsbsim-full beside the paper's alpha0."""
+    """Level-flight trims of jsbsim-full beside the paper's alpha0, with the elevator's limits on u there."""
     from ..plants.trim import trim_level_flight
 
-    rows = []
+    actuators = default_actuators()
+    low, high, _ = actuators["elevator"]
+    rows, bounds = [], []
     for name in ("FC1", "FC2"):
         fc = load_flight_condition(name)
-        t = trim_level_flight(fc, fc.V_fps, False, default_actuators(), TimingSpec().plant_dt_s)
+        t = trim_level_flight(fc, fc.V_fps, False, actuators, TimingSpec().plant_dt_s)
         altitude = f"{fc.altitude_ft:,.0f} ft" if fc.altitude_ft else "sea level"
+        trim = math.degrees(t.elevator_rad)
+        bounds.append((name, low - trim, high - trim))
         rows.append([f"{name} (Mach {fc.mach:g}, {altitude})", f"{t.V_fps:.1f}", fixed(math.degrees(t.alpha_rad), 3),
-                     fixed(math.degrees(t.elevator_rad), 3), f"{t.throttle:.3f}", f"{t.thrust_lbf:,.0f}"])
+                     fixed(trim, 3), f"{fixed(low - trim, 2)} / +{fixed(high - trim, 2)}", f"{t.throttle:.3f}",
+                     f"{t.thrust_lbf:,.0f}"])
+    widest = max(bounds, key=lambda b: max(-b[1], b[2]))
     return [Paragraph("Level-flight trim of `jsbsim-full` (the paper assumes alpha0 = 1.5 deg, theta0 = 0 at both "
-                      "conditions):"),
-            Table(["condition", "V (ft/s)", "alpha (deg)", "elevator (deg)", "throttle", "thrust (lbf)"], rows)]
+                      f"conditions). The law's u is the deviation from the trim surfaces, so its elevator limits are "
+                      f"the actuator's {low:g}/+{high:g} deg minus the trim elevator: at {widest[0]} "
+                      f"{fixed(widest[1], 1)}/+{fixed(widest[2], 1)} deg, whence a u_max of δe up to "
+                      f"{fixed(max(-widest[1], widest[2]), 1)} deg in the tables on `jsbsim-full`:"),
+            Table(["condition", "V (ft/s)", "alpha (deg)", "elevator (deg)", "elevator limits on u (deg)", "throttle",
+                   "thrust (lbf)"], rows)]
 
 
 def _aircraft_data_blocks(outcomes: Sequence[dict]) -> list[Block]:
@@ -468,8 +492,7 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
                   + ("every history row" if history_every == 1 else f"every {history_every}th history row")
                   + f" as {history_format}."),
         Paragraph(RECONSTRUCTION_NOTE),
-        Paragraph("On `jsbsim-full` the speed is free (throttle held at trim), u is the deviation from the trim "
-                  "surfaces and the law clips it to the actuator limits."),
+        Paragraph(_actuators_note("jsbsim-full" in plants)),
         Paragraph("**Contents**"), contents(sections),
         *sections,
         Paragraph(f"Wall time {time.perf_counter() - started:.1f} s."),
