@@ -320,8 +320,15 @@ def test_reproduce_writes_a_complete_report(tmp_path, capsys):
     assert (lower, upper) == pytest.approx((low - trim, high - trim), abs=6e-3)
     assert text.index("## Overview") < text.index("## Summary") < text.index("## A1.4")
     assert "- [A1.4](#a14)\n- [R1](#r1)\n" in text  # contents
-    assert "| [A1.4](#a14) | printed in the paper | 3 | 0.5 | 2 |  |  |  | 9.49 | 20.93 | 17.57 |  |  |  |" in text
-    assert "| [R1](#r1) | printed in the paper |" + "  |" * 12 in text
+    assert "| [A1.4](#a14) | printed in the paper | 3 | 0.5 | 2 |  |  |  | 9.49 | 20.93 | 17.57 |  |  |  |  |\n" in text
+    assert "| [R1](#r1) | printed in the paper |" + "  |" * 13 + "\n" in text
+    # review 11 C1, D1, B2: peak alpha and the load factor's range per run, whether they are plausible; what the
+    # speed change is; what the paper model's difference from the printed values measures
+    assert "| peak α (deg) | n_z min / max (g) |" in text and "| peak angle of attack α (deg) |" in text
+    r1 = json.loads((tmp_path / "R1-jsbsim" / "metrics.json").read_text())
+    assert f"| {r1['nz_min_g']:.3g} / {r1['nz_max_g']:.3g} |" in text and "The load factor reaches" in text
+    assert "the lowest airspeed minus the initial one, in % of the initial one" in text
+    assert "the reconstruction of the data and of the damaged equations" in text
     assert "| e_max θ (deg) | 3 |" in text and "| e_max θ, t ≥ 1 s (deg) |  |" in text
     assert re.search(r"\| -0(\.0*)? \|", text) is None
     assert "| this run on `paper` (paper model) |" in text and "this run on `jsbsim`" in text

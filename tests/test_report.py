@@ -13,7 +13,7 @@ from jsb_npc import load_case
 from jsb_npc.report.document import Heading, Paragraph, anchor, contents, to_html, to_markdown
 from jsb_npc.report.numbers import fixed, fmt, verbatim
 from jsb_npc.report.summary import (PRINTED, CaseRuns, case_table, figure_plant_names, overview_table,
-                                    summary_sentences)
+                                    plausibility, summary_sentences)
 
 
 @pytest.mark.parametrize("value, text", [(20.97, "20.97"), (1.229, "1.229"), (3.0, "3"), (0.007, "0.007"),
@@ -90,13 +90,28 @@ def test_tables_quote_the_paper_and_leave_cells_empty(cases):
     rows = {tuple(r[:2]): r for r in overview.rows}
     assert rows[("[A1.2](#a12)", PRINTED)][2:5] == ["0.016", "0.048", "0.007"]
     assert rows[("[A1.2](#a12)", PRINTED)][8:11] == ["9.47", "20.97", "17.49"]
-    assert rows[("[R1](#r1)", PRINTED)][2:] == [""] * 12  # the paper prints nothing for R1
+    assert rows[("[R1](#r1)", PRINTED)][2:] == [""] * 13  # the paper prints nothing for R1
     printed = [r for r in overview.rows if r[1] == PRINTED]
-    assert all(r[5:8] == ["", "", ""] and r[-3:] == ["", "", ""] for r in printed)  # no printed speed, n_z, t >= 1 s
+    assert all(r[5:8] == ["", "", ""] and r[-4:] == [""] * 4 for r in printed)  # no printed speed, alpha, n_z, t >= 1 s
+    assert overview.header[-2:] == ["peak α (deg)", "n_z min / max (g)"]  # review 11 C1
+    assert rows[("", "this run on `paper` (paper model)")][-2:] == ["30", "-7.5 / 15"]
     assert "e_max θ / α, t ≥ 1 s" in overview.header and "min speed change (%)" in overview.header
     a14 = {r[0]: r for r in case_table(cases[2]).rows}
     assert a14["e_max θ, t ≥ 1 s (deg)"][1:3] == ["", "0.22"] and a14["min speed change (%)"][1] == ""
     assert a14["u_max rudder δr (deg)"][1] == "20.93"
+    assert a14["peak angle of attack α (deg)"][1:3] == ["", "30"] and a14["load factor n_z, min / max (g)"][2] == "-7.5 / 15"
+
+
+def test_the_overview_says_whether_the_maneuvers_are_physically_plausible(cases):
+    """Review 11 C1: n_z of +15.7 / -9.9 g and alpha past 40 deg were in no sentence."""
+    cases[1].metrics["paper"].update(nz_max_g=15.7, nz_min_g=-9.92)
+    text = plausibility(cases)
+    assert text.startswith("The load factor reaches 15.7 g (A1.2 on `paper`) and -9.92 g (A1.2 on `paper`), far beyond")
+    assert "alpha reaches 41.2 deg (A2.1 on `jsbsim`)" in text and "not physically plausible" in text
+    for c in cases:
+        for m in c.metrics.values():
+            m.update(nz_max_g=2.6, nz_min_g=0.5)
+    assert "within a fighter's structural limits" in plausibility(cases) and "not physically" not in plausibility(cases)
 
 
 def test_contents_link_to_the_html_ids(tmp_path):

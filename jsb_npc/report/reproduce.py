@@ -33,7 +33,8 @@ from .laws import laws_blocks, margin_rows
 from .numbers import fixed, fmt
 from .zero_dynamics import (PLAIN_SUFFIX, ZERO_DYNAMICS_PLANTS, plot_zero_dynamics, zero_dynamics_blocks,
                             zero_dynamics_runs)
-from .summary import PRINTED, SYMBOL, CaseRuns, case_table, figure_plant_names, overview_table, summary_sentences
+from .summary import (PRINTED, SYMBOL, CaseRuns, case_table, figure_plant_names, overview_table, plausibility,
+                      summary_sentences)
 
 __all__ = ["reproduce", "off_nominal", "CERTIFIED_PLANTS", "DEFAULT_PLANTS", "RECONSTRUCTION_NOTE", "HISTORY_EVERY", "HISTORY_FORMAT", "case_plants"]
 
@@ -464,14 +465,17 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
                   "maxima e_m and u_m the paper publishes for it, verbatim (an empty cell where it prints none); the "
                   "rows 'this run on `plant`' are this report's simulations. 'this run on `paper` (paper model)' is our "
                   "run of the paper's own model on the reconstructed aircraft data, so its difference from the printed "
-                  "row measures the reconstruction, not the plant"
+                  "row measures the reconstruction of the data and of the damaged equations (see the reading notes, "
+                  "docs/paper-errata.md), not the plant"
                   + "".join(f"; {c.name}'s `paper` plant flies the {figure_plant_names(c.scenario)['paper']}"
                             for c in case_runs if figure_plant_names(c.scenario))
                   + ". Peak absolute values in deg: e_max over the whole run "
                   f"(t = 0 included), e_max from t = {TRANSIENT_S:g} s after the initial transient, u_max of the "
-                  "controls (δa aileron, δr rudder, δe elevator). Outputs are (θ, β, φ) except R1 (α, β, φ). Speed "
-                  "change: the lowest airspeed in % of the initial one."),
+                  "controls (δa aileron, δr rudder, δe elevator). Outputs are (θ, β, φ) except R1 (α, β, φ). Min "
+                  "speed change: the lowest airspeed minus the initial one, in % of the initial one. Peak α: the "
+                  "largest |alpha|; n_z: the lowest and the highest load factor."),
         overview_table(case_runs),
+        Paragraph(plausibility(case_runs)),
         Heading(2, "Summary"),
         *(Paragraph(t) for t in summary_sentences(case_runs, agreement, robustness is not None)),
     ] if case_runs else []  # only a theory case asked for: its section alone

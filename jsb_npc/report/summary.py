@@ -16,7 +16,7 @@ from ..scenario.schema import Scenario
 from .document import Table, anchor
 from .numbers import fixed, fmt, verbatim
 
-__all__ = ["CaseRuns", "overview_table", "case_table", "summary_sentences", "SYMBOL", "PRINTED", "plant_name",
+__all__ = ["CaseRuns", "overview_table", "case_table", "summary_sentences", "plausibility", "SYMBOL", "PRINTED", "plant_name",
            "run_label", "figure_plant_names"]
 
 SYMBOL = {"theta": "θ", "beta": "β", "phi": "φ", "alpha": "α", "aileron": "δa", "rudder": "δr", "elevator": "δe"}
@@ -26,6 +26,8 @@ _WORDS = {"theta": "pitch-attitude", "beta": "sideslip", "phi": "roll-angle", "a
 PRINTED = "printed in the paper"
 #: a measured value within this factor of the printed one is at the printed level (the summary's "reproduces")
 _SAME_LEVEL = 2.0
+#: a fighter's structural limit load factors (g): the F-16's -3/+9 g
+_FIGHTER_LIMITS_G = (-3.0, 9.0)
 #: a run's status (not ok) as the summary says it of a case
 _STATUS_VERBS = {"tracking_lost": "lose tracking", "diverged": "diverge", "controller_failed": "stop in the controller"}
 #: how a reader calls a JSBSim aircraft (`plant.aircraft`)
@@ -88,24 +90,32 @@ def _position_names(cases: Sequence[CaseRuns]) -> list[str]:
     return names
 
 
+def _nz_range(m: Mapping) -> str:
+    """The load factor's lowest and highest value, '-9.9 / 15.7'."""
+    return f"{fmt(m['nz_min_g'])} / {fmt(m['nz_max_g'])}"
+
+
 def overview_table(cases: Sequence[CaseRuns]) -> Table:
-    """Every case x plant: e_max, e_max after the transient, u_max, status, speed change, peak load factor; the
+    """Every case x plant: e_max, e_max after the transient, u_max, status, speed change, peak alpha, the load
+    factor's range; the
     paper's printed values ('printed in the paper') in the row above each case's runs ('this run on `paper`
     (paper model)', ...), empty where the paper prints nothing."""
     outputs = _position_names(cases)
     header = (["case", "values"] + [f"e_max {o}" for o in outputs] + [f"e_max {o}, t ≥ {TRANSIENT_S:g} s" for o in outputs]
-              + [f"u_max {SYMBOL[c]}" for c in CONTROL_NAMES] + ["status", "min speed change (%)", "peak n_z (g)"])
+              + [f"u_max {SYMBOL[c]}" for c in CONTROL_NAMES]
+              + ["status", "min speed change (%)", "peak α (deg)", "n_z min / max (g)"])
     rows, starts = [], []
     blank = [""] * len(outputs)
     for case in cases:
         starts.append(len(rows))
         rows.append([f"[{case.name}](#{anchor(case.name)})", PRINTED,
-                     *(verbatim(v) for v in case.printed("e")), *blank, *(verbatim(v) for v in case.printed("u")), "", "", ""])
+                     *(verbatim(v) for v in case.printed("e")), *blank, *(verbatim(v) for v in case.printed("u")),
+                     "", "", "", ""])
         for plant, m in case.metrics.items():
             rows.append(["", run_label(case.scenario, plant), *(fmt(m["e_max_deg"][o]) for o in case.scenario.outputs),
                          *(fmt(m["e_max_from_1s_deg"][o]) for o in case.scenario.outputs),
                          *(fmt(m["u_max_deg"][c]) for c in CONTROL_NAMES), case.runs[plant].status,
-                         fixed(m["speed_change_pct"], 1), fmt(m["nz_max_g"])])
+                         fixed(m["speed_change_pct"], 1), fmt(m["alpha_max_deg"]), _nz_range(m)])
     return Table(header, rows, group_starts=starts)
 
 
@@ -122,10 +132,32 @@ def case_table(case: CaseRuns) -> Table:
     rows += [[f"u_max {c} {SYMBOL[c]} (deg)", verbatim(printed_u[i])] + [fmt(m["u_max_deg"][c]) for m in metrics]
              for i, c in enumerate(CONTROL_NAMES)]
     rows.append(["min speed change (%)", ""] + [fixed(m["speed_change_pct"], 1) for m in metrics])
-    rows.append(["peak load factor n_z (g)", ""] + [fmt(m["nz_max_g"]) for m in metrics])
+    rows.append(["peak angle of attack α (deg)", ""] + [fmt(m["alpha_max_deg"]) for m in metrics])
+    rows.append(["load factor n_z, min / max (g)", ""] + [_nz_range(m) for m in metrics])
     rows.append(["time at a control limit (s)", ""] + [fixed(m["t_at_limit_s"], 2) for m in metrics])
     rows.append(["status", ""] + [case.runs[p].status for p in plants])
     return Table(["quantity", PRINTED] + [run_label(case.scenario, p) for p in plants], rows)
+
+
+def plausibility(cases: Sequence[CaseRuns]) -> str:
+    """Whether the flown maneuvers are physically plausible: the load factor's extremes over every run against a
+    fighter's structural limits, and the peak alpha, with the case and plant of each."""
+    runs = [(c.name, plant, m) for c in cases for plant, m in c.metrics.items()]
+    if not runs:
+        return ""
+    high = max(runs, key=lambda r: r[2]["nz_max_g"])
+    low = min(runs, key=lambda r: r[2]["nz_min_g"])
+    alpha = max(runs, key=lambda r: r[2]["alpha_max_deg"])
+    floor, ceiling = _FIGHTER_LIMITS_G
+    beyond = low[2]["nz_min_g"] < floor or high[2]["nz_max_g"] > ceiling
+    return (f"The load factor reaches {fmt(high[2]['nz_max_g'])} g ({high[0]} on `{high[1]}`) and "
+            f"{fmt(low[2]['nz_min_g'])} g ({low[0]} on `{low[1]}`), "
+            + (f"far beyond any airframe's structural limits (a fighter's are about {floor:g}/+{ceiling:g} g)"
+               if beyond else f"within a fighter's structural limits ({floor:g}/+{ceiling:g} g)")
+            + f", and alpha reaches {fmt(alpha[2]['alpha_max_deg'])} deg ({alpha[0]} on `{alpha[1]}`), where a model "
+            "of constant derivatives is an extrapolation"
+            + (": the maneuvers test the law on the model, they are not physically plausible for an aircraft."
+               if beyond else "."))
 
 
 def _pct(ours: float, theirs: float) -> float:
