@@ -322,11 +322,15 @@ def test_reproduce_writes_a_complete_report(tmp_path, capsys):
     assert "- [A1.4](#a14)\n- [R1](#r1)\n" in text  # contents
     assert "| [A1.4](#a14) | printed in the paper | 3 | 0.5 | 2 |  |  |  | 9.49 | 20.93 | 17.57 |  |  |  |  |\n" in text
     assert "| [R1](#r1) | printed in the paper |" + "  |" * 13 + "\n" in text
-    # review 11 C1, D1, B2: peak alpha and the load factor's range per run, whether they are plausible; what the
-    # speed change is; what the paper model's difference from the printed values measures
+    # review 11 C1, C2, D1, B2: peak alpha and the load factor's range per run, whether they are plausible; R1's theta
+    # (not an output) at the end of each run, as its history has it; what the speed change and the paper row measure
     assert "| peak α (deg) | n_z min / max (g) |" in text and "| peak angle of attack α (deg) |" in text
     r1 = json.loads((tmp_path / "R1-jsbsim" / "metrics.json").read_text())
     assert f"| {r1['nz_min_g']:.3g} / {r1['nz_max_g']:.3g} |" in text and "The load factor reaches" in text
+    ends = [f"θ {pd.read_csv(tmp_path / f'R1-{p}' / 'history.csv')['theta_deg'].iloc[-1]:.2f} deg on `{p}`"
+            for p in ("paper", "jsbsim", "jsbsim-full")]
+    assert f"θ is not an output of R1's (α, β, φ) control, and nothing returns it to the trim's 0 deg: at t = 1 s: " \
+           f"{'; '.join(ends)}." in text
     assert "the lowest airspeed minus the initial one, in % of the initial one" in text
     assert "the reconstruction of the data and of the damaged equations" in text
     assert "| e_max θ (deg) | 3 |" in text and "| e_max θ, t ≥ 1 s (deg) |  |" in text

@@ -4,14 +4,18 @@ no runs)."""
 
 from __future__ import annotations
 
+import math
 import re
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from jsb_npc import load_case
+from jsb_npc.aircraft.flight_condition import load_flight_condition
 from jsb_npc.report.document import Heading, Paragraph, anchor, contents, to_html, to_markdown
 from jsb_npc.report.numbers import fixed, fmt, verbatim
+from jsb_npc.report.reproduce import _end_state_blocks
 from jsb_npc.report.summary import (PRINTED, CaseRuns, case_table, figure_plant_names, overview_table,
                                     plausibility, summary_sentences)
 
@@ -203,3 +207,21 @@ def test_summary_says_no_peak_error_changes_where_none_does(cases):
     paragraph = next(t for t in summary_sentences(cases, {}) if t.startswith("From the paper model to JSBSim"))
     assert "no peak error changes by 1e-9 deg or more: the pitch-attitude error θ" in paragraph
     assert "changes most" not in paragraph and "000000" not in paragraph
+
+
+def test_a_case_that_ends_off_its_trim_says_so():
+    """Review 11 C2, C3: R1 leaves theta (not an output) near 8.5 deg, and F16.1's last command is theta = 0, not its
+    trim 1.94 deg; the report said neither."""
+    def run(plant, theta, alpha):
+        columns = {"t": np.array([0.0, 10.0]), "theta": np.radians([0.0, theta]), "alpha": np.radians([1.0, alpha])}
+        return SimpleNamespace(plant_model=plant, column=columns.__getitem__)
+
+    f16 = load_case("F16.1")
+    trim = math.degrees(load_flight_condition(f16.plant.flight_condition).theta0_rad)
+    [text] = [b.text for b in _end_state_blocks(f16, [run("jsbsim-aircraft", 0.004, 2.028)])]
+    assert (f"The schedule's last command (from t = 4 s) is θ = 0 deg, not the trim's {trim:.3g} deg: the aircraft "
+            "ends off its trim (at t = 10 s: θ 0.004 deg, α 2.028 deg on `jsbsim-aircraft`).") == text
+    [text] = [b.text for b in _end_state_blocks(load_case("R1"), [run("paper", 8.46, 1.5), run("jsbsim", 8.24, 1.5)])]
+    assert text.startswith("θ is not an output of R1's (α, β, φ) control, and nothing returns it to the trim's 0 deg: "
+                           "at t = 10 s: θ 8.46 deg on `paper`; θ 8.24 deg on `jsbsim`.")
+    assert _end_state_blocks(load_case("A1.2"), [run("paper", 0.0, 1.5)]) == []

@@ -9,6 +9,8 @@ from functools import partial
 from pathlib import Path
 from typing import Sequence
 
+import numpy as np
+
 from ..aircraft.airframe import default_actuators
 from ..aircraft.flight_condition import DERIVATIVE_NAMES, load_flight_condition
 from ..atomic import write_text_atomic
@@ -53,6 +55,8 @@ RECONSTRUCTION_NOTE = (
     "values are expected and measure the data, not only the law."
 )
 _STATE_UNITS = {"p": "deg/s", "q": "deg/s", "r": "deg/s"}
+#: a last command further than this from its output's trim value leaves the aircraft off its trim (deg)
+_OFF_TRIM_DEG = 0.01
 
 
 def _figure_names(scenario: Scenario) -> tuple[str, str]:
@@ -232,6 +236,50 @@ def _aircraft_blocks(base: Scenario, agreement: dict) -> list[Block]:
     return blocks
 
 
+def _trim_value_deg(spec: str, output: str) -> float:
+    """An output's value at the level-flight trim of flight condition `spec` (deg): theta0, alpha0, else 0."""
+    fc = load_flight_condition(spec)
+    return math.degrees({"theta": fc.theta0_rad, "alpha": fc.alpha0_rad}.get(output, 0.0))
+
+
+def _end_value_deg(result, column: str) -> float:
+    """A state's last finite value in the run (deg)."""
+    values = result.column(column)
+    finite = values[np.isfinite(values)]
+    return math.degrees(float(finite[-1])) if finite.size else math.nan
+
+
+def _at_end(result, columns: Sequence[str], duration_s: float, decimals: int) -> str:
+    """'θ 0.004 deg, α 2.028 deg on `jsbsim-aircraft`': states at the end of the run, with the time where the run
+    ended early."""
+    t = float(result.column("t")[-1])
+    early = f" (its end, t = {t:.2f} s)" if t < duration_s - 1e-9 else ""
+    values = ", ".join(f"{SYMBOL.get(c, c)} {fixed(_end_value_deg(result, c), decimals)} deg" for c in columns)
+    return f"{values} on `{result.plant_model}`{early}"
+
+
+def _end_state_blocks(base: Scenario, results: Sequence) -> list[Block]:
+    """Where a case does not bring the aircraft back to its trim: a last command away from the trim value of its
+    output, or theta left free (not an output); with the values at the end of each run."""
+    t_end, spec = base.duration_s, base.plant.flight_condition
+    blocks = []
+    last_t, last = base.command.schedule[-1] if base.command.schedule else (0.0, ())
+    off = [(o, c, _trim_value_deg(spec, o)) for o, c in zip(base.outputs, last)
+           if abs(c - _trim_value_deg(spec, o)) > _OFF_TRIM_DEG]
+    if off:
+        commands = ", ".join(f"{SYMBOL.get(o, o)} = {c:g} deg, not the trim's {fmt(trim)} deg" for o, c, trim in off)
+        ends = "; ".join(_at_end(r, ("theta", "alpha"), t_end, 3) for r in results)
+        blocks.append(Paragraph(f"The schedule's last command (from t = {last_t:g} s) is {commands}: the aircraft "
+                                f"ends off its trim (at t = {t_end:g} s: {ends})."))
+    if "theta" not in base.outputs:
+        ends = "; ".join(_at_end(r, ("theta",), t_end, 2) for r in results)
+        outputs = ", ".join(SYMBOL.get(o, o) for o in base.outputs)
+        blocks.append(Paragraph(f"θ is not an output of {base.name}'s ({outputs}) control, and nothing returns it to "
+                                f"the trim's {fmt(_trim_value_deg(spec, 'theta'))} deg: at t = {t_end:g} s: {ends}. In "
+                                "the (θ, β, φ) cases θ is commanded back."))
+    return blocks
+
+
 def _case_blocks(outcome: dict, case_runs: CaseRuns) -> list[Block]:
     case, base, results = outcome["case"], outcome["base"], outcome["results"]
     errors_png, panels_png = outcome["figures"]
@@ -241,7 +289,7 @@ def _case_blocks(outcome: dict, case_runs: CaseRuns) -> list[Block]:
         Paragraph(f"Plant {base.plant.flight_condition}, controller {base.controller.flight_condition}, "
                   f"q0 = {base.controller.q[0]:g}, lambda_c = {base.command.lambda_c:g}. Printed values as the paper "
                   "prints them (an empty cell: the paper prints none)."),
-        case_table(case_runs)]
+        case_table(case_runs), *_end_state_blocks(base, results)]
     if outcome["agreement"]:
         blocks += _agreement_blocks(outcome["agreement"])
     if "aircraft_agreement" in outcome:
