@@ -13,9 +13,9 @@ import pytest
 
 from jsb_npc import load_case
 from jsb_npc.aircraft.flight_condition import load_flight_condition
-from jsb_npc.report.document import Heading, Paragraph, anchor, contents, to_html, to_markdown
+from jsb_npc.report.document import Heading, Paragraph, Table, anchor, contents, to_html, to_markdown
 from jsb_npc.report.numbers import fixed, fmt, verbatim
-from jsb_npc.report.reproduce import _end_state_blocks
+from jsb_npc.report.reproduce import _aircraft_blocks, _end_state_blocks
 from jsb_npc.report.summary import (PRINTED, CaseRuns, case_table, figure_plant_names, overview_table,
                                     plausibility, summary_sentences)
 
@@ -225,3 +225,11 @@ def test_a_case_that_ends_off_its_trim_says_so():
     assert text.startswith("θ is not an output of R1's (α, β, φ) control, and nothing returns it to the trim's 0 deg: "
                            "at t = 10 s: θ 8.46 deg on `paper`; θ 8.24 deg on `jsbsim`.")
     assert _end_state_blocks(load_case("A1.2"), [run("paper", 0.0, 1.5)]) == []
+
+
+def test_the_identified_derivatives_table_gives_the_fit_residuals_unit():
+    """Review 11 D5: the F16.1 table's 'fit residual' column had no unit."""
+    gap = dict.fromkeys(("alpha_total", "alpha_rates", "alpha_gravity", "beta_total"), 0.01)
+    blocks = _aircraft_blocks(load_case("F16.1"), {"difference": {"alpha": 0.4}, "gap": gap})
+    [table] = [b for b in blocks if isinstance(b, Table) and b.header[0] == "derivative"]
+    assert table.header[3:] == ["fit residual (rms, the derivative's unit)", "nonlinearity"]

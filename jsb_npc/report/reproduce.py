@@ -216,14 +216,16 @@ def _aircraft_blocks(base: Scenario, agreement: dict) -> list[Block]:
                   f"Controls: {p.get('controls', '')}; settings: {p.get('settings', 'none')}. The column of the `paper` "
                   f"plant flies this identified model itself (constant speed): the figures call it the "
                   f"{figure_plant_names(base)['paper']}."),
-        Paragraph("Identified derivatives beside FC1's (rad, s), with the fit over three step sizes:")]
+        Paragraph("Identified derivatives beside FC1's (rad, s), with the fit over three step sizes: its rms "
+                  "residual in the derivative's own unit, and the nonlinearity (D(a_max) - D(a_min)) / |d0| in %:")]
     rows = []
     for name in DERIVATIVE_NAMES:
         fit = p.get(f"fit_{name}", "")
         residual = fit.split("fit residual ")[1].split(";")[0] if "fit residual " in fit else "-"
         nonlinearity = fit.split("nonlinearity ")[1].rstrip(")") if "nonlinearity " in fit else "-"
         rows.append([name, f"{fc[name]:.4g}", f"{fc1[name]:.4g}", residual, nonlinearity])
-    blocks.append(Table(["derivative", fc.name, "FC1", "fit residual", "nonlinearity"], rows))
+    blocks.append(Table(["derivative", fc.name, "FC1", "fit residual (rms, the derivative's unit)", "nonlinearity"],
+                        rows))
     diff, gap = agreement["difference"], agreement["gap"]
     blocks += [Paragraph(f"Agreement of the state histories: identified model (`paper`) against `{base.plant.aircraft}`:"),
                Table(["state", f"max |{fc.name} model - {base.plant.aircraft}|"],
