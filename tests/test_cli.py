@@ -333,6 +333,7 @@ def test_reproduce_writes_a_complete_report(tmp_path, capsys):
            f"{'; '.join(ends)}." in text
     assert "the lowest airspeed minus the initial one, in % of the initial one" in text
     assert "the reconstruction of the data and of the damaged equations" in text
+    assert "measure the data and the project's reading of the paper's damaged equations" in text  # the opening
     assert "| e_max θ (deg) | 3 |" in text and "| e_max θ, t ≥ 1 s (deg) |  |" in text
     assert re.search(r"\| -0(\.0*)? \|", text) is None
     assert "| this run on `paper` (paper model) |" in text and "this run on `jsbsim`" in text

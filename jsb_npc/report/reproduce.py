@@ -52,7 +52,8 @@ RECONSTRUCTION_NOTE = (
     "FC1 is the public data set of ACM TOMS Algorithm 596 (Mehra, Kessel & Carroll 1977), which has the same "
     "model structure and cites the paper's Refs. 16-17; FC2 is derived from FC1 by dynamic-pressure scaling "
     "(provenance in each data file, quoted in the section 'Aircraft data' below). Differences from the paper's printed "
-    "values are expected and measure the data, not only the law."
+    "values are expected and measure the data and the project's reading of the paper's damaged equations (the "
+    "reading notes, docs/paper-errata.md), not only the law."
 )
 _STATE_UNITS = {"p": "deg/s", "q": "deg/s", "r": "deg/s"}
 #: a last command further than this from its output's trim value leaves the aircraft off its trim (deg)
