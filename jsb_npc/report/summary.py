@@ -16,8 +16,8 @@ from ..scenario.schema import Scenario
 from .document import Table, anchor
 from .numbers import fixed, fmt, verbatim
 
-__all__ = ["CaseRuns", "overview_table", "case_table", "summary_sentences", "plausibility", "SYMBOL", "PRINTED", "plant_name",
-           "run_label", "figure_plant_names"]
+__all__ = ["CaseRuns", "overview_table", "case_table", "summary_sentences", "plausibility", "SYMBOL", "PRINTED",
+           "plant_name", "run_label", "figure_plant_names"]
 
 SYMBOL = {"theta": "θ", "beta": "β", "phi": "φ", "alpha": "α", "aileron": "δa", "rudder": "δr", "elevator": "δe"}
 _ANGLES = ("alpha", "beta", "phi", "theta")
