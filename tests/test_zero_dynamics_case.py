@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from jsb_npc import load_case
+from jsb_npc.aircraft.airframe import default_actuators
 from jsb_npc.aircraft.flight_condition import load_flight_condition
 from jsb_npc.aircraft.model import STATE_INDEX, PaperAircraftModel
 from jsb_npc.analysis.zero_dynamics import (FlightPathOutputs, closed_form_zero_dynamics, closed_loop_jacobian,
@@ -78,6 +79,8 @@ def _z1(plant: str, *overrides: str):
 
 @pytest.mark.parametrize("plant", ["paper", pytest.param("jsbsim", marks=pytest.mark.slow)])
 def test_z1_the_plain_law_departs_and_the_weighted_law_flies(plant):
+    """The plain law tracks until the alpha limit stops it; the weighted law keeps alpha inside it at the price of
+    an aileron beyond jsbsim-full's default +-25 deg (the theory page: 47.9 and 51.0 deg)."""
     case = load_case("Z1")
     limit = case.plant.departure_alpha_deg
     assert case.controller.zero_dynamics["q"][0] > 0 and case.controller.zero_dynamics["states"] == ("alpha",)
@@ -88,6 +91,8 @@ def test_z1_the_plain_law_departs_and_the_weighted_law_flies(plant):
     assert weighted.status == "ok"
     assert weighted.metrics["alpha_max_deg"] < limit
     assert max(weighted.metrics["e_max_deg"].values()) < case.tracking.lost_error_deg
+    assert max(plain.metrics["e_max_deg"].values()) < 0.2  # it tracks until the limit
+    assert 45.0 < weighted.metrics["u_max_deg"]["aileron"] < 55.0 and default_actuators()["aileron"][1] < 45.0
 
 
 def test_z1_without_the_alpha_limit_is_a12_peaking_past_it():
