@@ -86,7 +86,7 @@ def test_summary_says_which_of_the_papers_results_hold_and_which_do_not(cases):
     text = summary_sentences(cases, {})[0]
     assert "and the larger errors off-nominal. It does not reproduce the control peaks (0.59-2.3 times" in text
     assert "or the off-nominal error levels (0.18-1.2 times the printed ones, output by output)." in text
-    assert "cases with printed values lose tracking (A1.3; last paragraph)." in text
+    assert "On `jsbsim-full` the paper's one case with printed values loses tracking (A1.3; last paragraph)." in text
 
 
 def test_tables_quote_the_paper_and_leave_cells_empty(cases):

@@ -30,6 +30,8 @@ _SAME_LEVEL = 2.0
 _FIGHTER_LIMITS_G = (-3.0, 9.0)
 #: a run's status (not ok) as the summary says it of a case
 _STATUS_VERBS = {"tracking_lost": "lose tracking", "diverged": "diverge", "controller_failed": "stop in the controller"}
+#: the same of one case
+_STATUS_VERB = {"tracking_lost": "loses tracking", "diverged": "diverges", "controller_failed": "stops in the controller"}
 #: how a reader calls a JSBSim aircraft (`plant.aircraft`)
 _AIRCRAFT_TITLES = {"f16": "F-16"}
 
@@ -467,14 +469,22 @@ def _what_holds(cases: Sequence[CaseRuns]) -> str:
     lost = [c for c in printed_cases if c.runs["jsbsim-full"].status != "ok"]
     if lost:
         statuses = dict.fromkeys(c.runs["jsbsim-full"].status for c in lost)
-        count = (f"all {len(lost)} of the paper's" if len(lost) == len(printed_cases)
-                 else f"{len(lost)} of the paper's {len(printed_cases)}")
-        text.append(f"On `jsbsim-full` {count} cases with printed values "
-                    f"{_listed([_STATUS_VERBS.get(s, f'end {s}') for s in statuses], 'or')} "
+        count = ("the paper's one case" if len(printed_cases) == 1 else
+                 f"all {len(lost)} of the paper's cases" if len(lost) == len(printed_cases)
+                 else f"{len(lost)} of the paper's {len(printed_cases)} cases")
+        text.append(f"On `jsbsim-full` {count} with printed values "
+                    f"{_listed([_verb(s, len(lost)) for s in statuses], 'or')} "
                     f"({', '.join(c.name for c in lost)}; last paragraph).")
     elif printed_cases:
         text.append(f"On `jsbsim-full` the paper's {len(printed_cases)} cases with printed values all end ok.")
     return " ".join(text)
+
+
+def _verb(status: str, cases: int) -> str:
+    """What `cases` runs that ended `status` did: 'lose tracking', 'loses tracking' for one."""
+    if cases == 1:
+        return _STATUS_VERB.get(status, f"ends {status}")
+    return _STATUS_VERBS.get(status, f"end {status}")
 
 
 def _listed(items: Sequence[str], conjunction: str = "and") -> str:
