@@ -349,6 +349,7 @@ def test_an_actuator_lag_is_in_its_loop_exactly(law):
     assert "elevator tau = 0.1 s" in lagged.notes["lags"] and "lags" not in free.notes
 
 
+@pytest.mark.slow
 def test_margins_at_saturated_points_are_crossovers_of_the_loop_itself():
     """With a control at its limit (the law's integral state then barely reaches it: a pole and a zero nearly cancel
     at the origin), crossovers found from the transfer function's polynomials were artefacts: gain crossovers at

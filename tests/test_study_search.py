@@ -336,6 +336,7 @@ def test_an_objective_no_run_computes_reads_not_computed():
     assert search_module._shown(search, 2.5) == "2.5" and search_module._shown(search, PENALTY + 2.5) == "2.5 (not ok)"
 
 
+@pytest.mark.slow
 def test_an_edited_search_flown_into_its_folder_again_reads_as_the_new_one(tmp_path, in_process_cluster):
     """load_study gives the search rows of the study's last search (search-runs.parquet), not those of an earlier
     version flown into the same folder (it gave both: the old search's worst among them); none once [search] is
