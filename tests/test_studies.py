@@ -505,11 +505,14 @@ def test_a_sweep_has_counts_but_no_interval_or_reliability(tmp_path):
     assert "| runs | passed | pass rate (%) |" in text  # the per-grid-point counts stay
 
 
-@pytest.mark.parametrize("extra", [{}, {"random": {}}], ids=["random keys", "several samples"])
+@pytest.mark.parametrize("extra", [{}, {"random": {}, "set": SHORT + ["sensors.p.noise_dps=0.5"]}],
+                         ids=["random keys", "several noisy samples"])
 def test_a_random_sample_keeps_its_intervals_and_reliability(tmp_path, extra):
-    """With [random] keys, or several samples per grid point (each its own seed), the runs are random trials."""
+    """With [random] keys, or several samples per grid point whose seeds act (sensor noise here), the runs are
+    random trials; several samples with nothing for the seed to change are one run flown again, not a sample."""
     from jsb_npc.studies.summary import NOT_A_SAMPLE, is_random_sample
 
+    assert not is_random_sample(parse_study(_study(random={})))  # 4 samples, no noise, no turbulence: identical
     study = parse_study(_study(**extra))
     assert is_random_sample(study)
     text = _summary_of(study, tmp_path, lambda i: i % 4 != 0)

@@ -79,14 +79,23 @@ def runs_for_reliability(reliability: float, confidence: float = 0.95) -> int:
 
 def is_random_sample(study: Study) -> bool:
     """Whether the study's runs are random trials, so that a confidence interval of their pass rate means something:
-    it has [random] keys, or several samples per grid point (each flies its own seed: turbulence, sensor noise)."""
-    return bool(study.random) or study.samples > 1
+    it has [random] keys, or several samples per grid point whose seeds act (turbulence or a sensor's noise: without
+    either, the samples of a grid point are one run flown again)."""
+    return bool(study.random) or (study.samples > 1 and any(_seed_acts(run.scenario) for run in study.runs
+                                                            if run.sample == 0))
+
+
+def _seed_acts(scenario: dict) -> bool:
+    """Whether a run's seed changes it: turbulence, or noise on a sensor."""
+    noisy = any(value for entry in (scenario.get("sensors") or {}).values() if isinstance(entry, dict)
+                for key, value in entry.items() if key.startswith("noise_"))
+    return bool((scenario.get("plant") or {}).get("turbulence")) or noisy
 
 
 #: why a study that is not a random sample (is_random_sample) has no interval or reliability
-NOT_A_SAMPLE = ("the study has no [random] keys and one sample per grid point, so its runs are a sweep of the grid, "
-                "not a random sample: a confidence interval of its pass rate or a demonstrated reliability would have "
-                "no meaning")
+NOT_A_SAMPLE = ("the study has no [random] keys and one sample per grid point (or several, with no turbulence or "
+                "sensor noise for their seeds to change), so its runs are a sweep of the grid, not a random sample: a "
+                "confidence interval of its pass rate or a demonstrated reliability would have no meaning")
 
 
 def _reliability_blocks(study: Study, passed: int, n: int) -> list:
