@@ -369,3 +369,10 @@ def test_margins_at_saturated_points_are_crossovers_of_the_loop_itself():
             for classical in ("gain_margin_low_db", "gain_margin_high_db"):
                 assert row[classical] >= row["disk_gain_margin_db"] - 0.1, (label, row, classical)
             assert row["phase_margin_deg"] >= row["disk_phase_margin_deg"] - 0.5, (label, row)
+
+
+def test_a_gain_margin_at_zero_frequency_is_kept():
+    """L(0) real and negative is a phase crossover at w = 0 (python-control reports it): L = -0.5/(s + 1) has a gain
+    margin of 2 (6 dB), not none."""
+    result = loop_margins(ct.ss(ct.tf([-0.5], [1.0, 1.0])))
+    assert result.gain_high == pytest.approx(2.0) and result.gain_low == math.inf

@@ -24,6 +24,7 @@ with M = P H K (what the law reads -> what the plant outputs).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
@@ -318,7 +319,9 @@ _CONFIRM = 1e-3
 
 def _confirmed(L: ct.StateSpace, margins: np.ndarray, w: np.ndarray, holds: Callable[[complex], bool]):
     """(margins, w) of the crossovers at w (rad/s) where L(jw), from the state space, `holds`."""
-    keep = np.array([bool(np.isfinite(f) and f > 0.0 and holds(complex(L(1j * f)))) for f in w], dtype=bool)
+    with warnings.catch_warnings():  # at w = 0 a loop with an integrator is singular: L(0) = inf, which holds nothing
+        warnings.simplefilter("ignore", RuntimeWarning)
+        keep = np.array([bool(np.isfinite(f) and f >= 0.0 and holds(complex(L(1j * f)))) for f in w], dtype=bool)
     return margins[keep], w[keep]
 
 
