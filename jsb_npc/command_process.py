@@ -12,7 +12,7 @@ import threading
 from contextlib import contextmanager
 from typing import Iterator
 
-from .errors import raise_terminated, redelivering
+from .errors import Redelivering, raise_terminated
 
 __all__ = ["command_process", "ESCAPE_ERRORS"]
 
@@ -119,12 +119,14 @@ def _signals() -> Iterator[None]:
 
 @contextmanager
 def _unraisable() -> Iterator[None]:
-    """An interrupt raised where Python cannot raise it is delivered again (errors.redelivering)."""
+    """An interrupt raised where Python cannot raise it is delivered again while the command runs
+    (errors.Redelivering)."""
     previous = sys.unraisablehook
-    sys.unraisablehook = redelivering(previous)
+    hook = sys.unraisablehook = Redelivering(previous)
     try:
         yield
     finally:
+        hook.close()
         sys.unraisablehook = previous
 
 

@@ -8,7 +8,7 @@ import signal
 import threading
 from typing import Callable
 
-__all__ = ["UserError", "Terminated", "raise_terminated", "redelivering"]
+__all__ = ["UserError", "Terminated", "raise_terminated", "Redelivering"]
 
 
 class UserError(ValueError):
@@ -38,26 +38,47 @@ def raise_terminated(number: int, frame) -> None:
 REDELIVERY_S = 0.01
 
 
-def _deliver_later(error: KeyboardInterrupt) -> None:
-    """`error`'s signal sent to the main thread again REDELIVERY_S from now, from another thread."""
-    number = error.number if isinstance(error, Terminated) else signal.SIGINT
-    again = threading.Timer(REDELIVERY_S, _thread.interrupt_main, (number,))
-    again.daemon = True
-    again.start()
-
-
-def redelivering(previous: Callable) -> Callable:
+class Redelivering:
     """A sys.unraisablehook: Ctrl-C, SIGTERM or SIGHUP raised where Python cannot raise (in a weakref callback or a
-    __del__, of which matplotlib's drawing runs many) is sent to the main thread again as its signal, not printed as
-    'Exception ignored in ...' with a traceback while the command goes on; anything else goes to `previous`."""
+    __del__, of which matplotlib's drawing runs many) is sent to the main thread again as its signal REDELIVERY_S
+    later, from another thread, not printed as 'Exception ignored in ...' with a traceback while the command goes
+    on; anything else goes to `previous`. `close()` (the command has ended) cancels what it has not sent yet: it
+    would reach the caller's code after the command returned."""
 
-    def hook(unraisable) -> None:
+    def __init__(self, previous: Callable) -> None:
+        self.previous = previous
+        self._lock = threading.Lock()
+        self._closed = False
+        self._timers: list[threading.Timer] = []
+
+    def __call__(self, unraisable) -> None:
         try:
             if isinstance(unraisable.exc_value, KeyboardInterrupt):  # Terminated is one
-                _deliver_later(unraisable.exc_value)
+                self._later(unraisable.exc_value)
             else:
-                previous(unraisable)
+                self.previous(unraisable)
         except KeyboardInterrupt as late:  # one delivered while this hook ran (its handler raises here): later again
-            _deliver_later(late)
+            self._later(late)
 
-    return hook
+    def _later(self, error: KeyboardInterrupt) -> None:
+        number = error.number if isinstance(error, Terminated) else signal.SIGINT
+
+        def send() -> None:
+            with self._lock:
+                if not self._closed:
+                    _thread.interrupt_main(number)
+
+        timer = threading.Timer(REDELIVERY_S, send)
+        timer.daemon = True
+        with self._lock:
+            if self._closed:
+                return
+            self._timers = [t for t in self._timers if t.is_alive()] + [timer]
+        timer.start()
+
+    def close(self) -> None:
+        """Send nothing more."""
+        with self._lock:
+            self._closed = True
+            for timer in self._timers:
+                timer.cancel()

@@ -612,12 +612,12 @@ def test_an_interrupt_that_lands_inside_the_hook_is_delivered_after_it():
     import signal
     import types
 
-    from jsb_npc.errors import redelivering
+    from jsb_npc.errors import Redelivering
 
     def landed(unraisable):  # the previous hook, interrupted
         raise KeyboardInterrupt
 
-    hook = redelivering(landed)
+    hook = Redelivering(landed)
     handler = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         with pytest.raises(KeyboardInterrupt):
@@ -627,3 +627,32 @@ def test_an_interrupt_that_lands_inside_the_hook_is_delivered_after_it():
                 pass
     finally:
         signal.signal(signal.SIGINT, handler)
+
+
+def test_an_interrupt_not_yet_sent_again_when_the_command_ends_is_dropped(capsys):
+    """The command ended before the interrupt it was to send again went out: sent later, it would reach the caller's
+    code (a KeyboardInterrupt in a Python session after main() returned, a traceback at the command's exit)."""
+    import signal
+    import weakref
+
+    from jsb_npc.command_process import command_process
+    from jsb_npc.errors import REDELIVERY_S
+
+    class Node:
+        pass
+
+    def callback(_):
+        raise KeyboardInterrupt
+
+    handler = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with command_process():
+            node = Node()
+            kept = [weakref.ref(node, callback)]
+            del node  # the hook sends it REDELIVERY_S from now; the command ends first
+        deadline = time.monotonic() + 20 * REDELIVERY_S
+        while time.monotonic() < deadline:  # nothing raised here
+            pass
+    finally:
+        signal.signal(signal.SIGINT, handler)
+    assert kept and capsys.readouterr().err == ""

@@ -17,7 +17,7 @@ from typing import Callable, Iterable, Iterator, TypeVar
 
 from tqdm import tqdm
 
-from ..errors import UserError, raise_terminated, redelivering
+from ..errors import Redelivering, UserError, raise_terminated
 
 __all__ = ["run_in_processes", "worker_count", "die_with_parent"]
 
@@ -53,7 +53,7 @@ def _pool_worker() -> None:
     for number in (signal.SIGTERM, signal.SIGHUP):
         if signal.getsignal(number) is not signal.SIG_IGN:
             signal.signal(number, raise_terminated)
-    sys.unraisablehook = redelivering(sys.unraisablehook)  # one raised in a figure's weakref callback too
+    sys.unraisablehook = Redelivering(sys.unraisablehook)  # one raised in a figure's weakref callback too
 
 
 def run_in_processes(function: Callable[[T], R], items: Iterable[T], jobs: int | None = None, label: str = "",
