@@ -39,8 +39,8 @@ def cached_on_disk(kind: str, key: tuple, compute: Callable[[], T], dump: Callab
             entry = json.loads(path.read_text(encoding="utf-8", errors="surrogateescape"))
             if entry["sha256"] == _checksum(digest, entry["value"]):
                 return load(entry["value"])
-    except (OSError, ValueError, TypeError, KeyError, AttributeError):
-        pass  # not computed yet on this machine, or unreadable: compute it
+    except (OSError, ValueError, TypeError, KeyError, AttributeError, RecursionError):
+        pass  # not computed yet on this machine, or unreadable (deeply nested JSON too): compute it
     value = compute()
     data = dump(value)
     try:

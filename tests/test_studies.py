@@ -573,3 +573,9 @@ def test_a_study_leaves_no_dask_scratch_space_in_tmpdir(tmp_path, monkeypatch, p
     study = parse_study(_study(samples=1, random={}))
     assert run_study(study, tmp_path / "out", verbose=False, summary=False).flown == 2
     assert list(temporary.iterdir()) == []
+    import dask
+
+    missing = tmp_path / "not" / "yet"  # a Dask temporary-directory not made yet is made, and left empty
+    with dask.config.set({"temporary-directory": str(missing)}):
+        assert run_study(study, tmp_path / "again", verbose=False, summary=False).flown == 2
+    assert list(missing.iterdir()) == [] and list(temporary.iterdir()) == []

@@ -436,17 +436,18 @@ def test_an_edited_pass_rule_or_an_inserted_grid_level_reads_as_the_new_plan(tmp
 
 # A bad Dask configuration. ----------------------------------------------------------------------------------------
 def test_a_dask_temporary_directory_that_cannot_hold_the_scratch_space_is_one_line(tmp_path):
-    """The local cluster's scratch folder is made inside the user's Dask temporary-directory: one that does not
-    exist is named in one line before anything is written."""
+    """The local cluster's scratch folder is made inside the user's Dask temporary-directory (made if missing, as
+    Dask makes it): one that cannot be a folder is named in one line before anything is written."""
     import dask
 
     from jsb_npc.errors import UserError
 
-    missing = tmp_path / "no" / "such"
-    with dask.config.set({"temporary-directory": str(missing)}), pytest.raises(UserError) as raised:
+    (tmp_path / "a-file").write_text("")
+    blocked = tmp_path / "a-file" / "tmp"
+    with dask.config.set({"temporary-directory": str(blocked)}), pytest.raises(UserError) as raised:
         engine.run_study(load_study_file(_study_file(tmp_path)), tmp_path / "out", workers=1, verbose=False)
-    assert str(raised.value) == (f"Dask's temporary-directory {str(missing)!r}: cannot make the cluster's scratch "
-                                 "folder there (No such file or directory)")
+    assert str(raised.value) == (f"Dask's temporary-directory {str(blocked)!r}: cannot make the cluster's scratch "
+                                 "folder there (Not a directory)")
     assert not (tmp_path / "out").exists()
 
 

@@ -156,8 +156,9 @@ def plausibility(cases: Sequence[CaseRuns]) -> str:
             f"{fmt(low[2]['nz_min_g'])} g ({low[0]} on `{low[1]}`), "
             + (f"far beyond any airframe's structural limits (a fighter's are about {floor:g}/+{ceiling:g} g)"
                if beyond else f"within a fighter's structural limits ({floor:g}/+{ceiling:g} g)")
-            + f", and alpha reaches {fmt(alpha[2]['alpha_max_deg'])} deg ({alpha[0]} on `{alpha[1]}`), where a model "
-            "of constant derivatives is an extrapolation"
+            + f", and alpha reaches {fmt(alpha[2]['alpha_max_deg'])} deg ({alpha[0]} on `{alpha[1]}`)"
+            + ("" if alpha[1] == "jsbsim-aircraft" else  # its own tables; the others fly the data's constant derivatives
+               ", on derivatives that are constants taken at the trim")
             + (": the maneuvers test the law on the model, they are not physically plausible for an aircraft."
                if beyond else "."))
 
@@ -435,7 +436,8 @@ def _what_holds(cases: Sequence[CaseRuns]) -> str:
     printed_nominal = [v for v in map(_printed_peak, nominal) if v is not None]
     if printed_nominal:
         ours, theirs = max(map(_peak, nominal)), max(printed_nominal)
-        item = f"the nominal cases' accuracy ({fmt(ours, 2)} deg against {verbatim(theirs)} deg printed)"
+        whose = "the nominal cases'" if len(nominal) > 1 else f"the nominal case's ({nominal[0].name})"
+        item = f"{whose} accuracy ({fmt(ours, 2)} deg against {verbatim(theirs)} deg printed)"
         (holds if ours / theirs <= _SAME_LEVEL else differs).append(item)  # as good, or better: it holds
     for low, high in _q0_pairs(cases):
         item = (f"the ordering in q0 ({low.name} at q0 = {low.scenario.controller.q[0]:g} against {high.name} at q0 = "

@@ -252,6 +252,8 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[tuple[object
 
     place = dask.config.get("temporary-directory", None) or None
     try:
+        if place:  # made if missing, as Dask makes it
+            os.makedirs(place, exist_ok=True)
         space = tempfile.TemporaryDirectory(prefix="jsb-npc-dask-", dir=place, ignore_cleanup_errors=True)
     except (OSError, TypeError) as exc:
         where = f"Dask's temporary-directory {str(place)[:200]!r}" if place else f"TMPDIR {tempfile.gettempdir()[:200]!r}"
