@@ -476,6 +476,12 @@ def test_a_thinned_line_keeps_the_gap_of_a_diverged_stretch_and_its_last_row():
     assert len(shown) <= 2002 and np.all(np.diff(shown_t) > 0) and shown_t[-1] == t[-1]
     assert np.isnan(shown[(shown_t > 9.1) & (shown_t < 9.4)]).all()
     assert np.nanmax(shown) == np.nanmax(y) and np.nanmin(shown) == np.nanmin(y)
+    # a gap shorter than a bucket (3 rows of 20,001: a reviewer found it joined up) still breaks the line
+    y = np.sin(7.0 * t)
+    y[12_000:12_003] = np.nan
+    shown_t, shown = extremes_kept(t, y)
+    assert np.isnan(shown).sum() == 1 and 12.0 <= shown_t[np.isnan(shown)][0] < 12.003
+    assert len(shown) <= 3003 and np.all(np.diff(shown_t) > 0)
 
 
 def test_the_command_is_dashed_like_no_run_in_compare(runs):

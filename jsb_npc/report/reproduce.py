@@ -359,9 +359,9 @@ def _robustness_blocks(out_dir: Path, found: dict | None) -> list[Block]:
                      *(Paragraph(t) for t in found.get("findings", []))]
 
 
-def _actuators_note(trims: bool) -> str:
-    """jsbsim-full's surfaces: the position limits and rates of its default actuators (airframe.toml), and what u is
-    (`trims`: the report has the trim section, which gives u's elevator limits)."""
+def _actuators_note() -> str:
+    """jsbsim-full's surfaces (where it was flown, and with it the trim section, which gives u's elevator limits):
+    the position limits and rates of its default actuators (airframe.toml), and what u is."""
     limits = []
     for control, (low, high, rate) in default_actuators().items():
         span = f"±{high:g}" if -low == high else f"{low:g}/+{high:g}"
@@ -369,8 +369,7 @@ def _actuators_note(trims: bool) -> str:
     return ("On `jsbsim-full` the speed is free (throttle held at trim) and the surfaces move through rate- and "
             f"position-limited actuators ({', '.join(limits)}: `aircraft_models/airframe.toml`). u is the deviation "
             "from the trim surfaces, and the law clips it to the position limits minus the trim: the elevator's "
-            "limits on u are asymmetric and move with the trim"
-            + (" (the section 'Trim of the full-nonlinear aircraft')." if trims else "."))
+            "limits on u are asymmetric and move with the trim (the section 'Trim of the full-nonlinear aircraft').")
 
 
 def _trim_blocks() -> list[Block]:
@@ -547,7 +546,7 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
                   + ("every history row" if history_every == 1 else f"every {history_every}th history row")
                   + f" as {history_format}."),
         Paragraph(RECONSTRUCTION_NOTE),
-        Paragraph(_actuators_note("jsbsim-full" in plants)),
+        *([Paragraph(_actuators_note())] if "jsbsim-full" in plants else []),  # the one plant with actuators
         Paragraph("**Contents**"), contents(sections),
         *sections,
         Paragraph(f"Wall time {time.perf_counter() - started:.1f} s."),

@@ -95,7 +95,8 @@ def run_styles(plants: Sequence[str]) -> list[dict[str, Any]]:
 def extremes_kept(t: np.ndarray, y: np.ndarray, points: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
     """(t, y) thinned to about `points` rows for drawing: per bucket of rows, the row of its least and the row of its
     greatest y, in time order, and the first and last rows, so that the line reaches every peak of the data (every
-    5th row missed a noisy rudder's peak by 4 deg). A NaN counts as neither; a bucket of NaNs keeps a gap."""
+    5th row missed a noisy rudder's peak by 4 deg). A NaN counts as neither; a bucket with a NaN keeps its first one,
+    so that a gap shorter than a bucket still breaks the line."""
     n = len(y)
     size = -(-2 * n // points)  # rows per bucket, two of them kept
     if size <= 2:
@@ -107,9 +108,11 @@ def extremes_kept(t: np.ndarray, y: np.ndarray, points: int = MAX_POINTS) -> tup
     nan = np.isnan(values)
     least = np.argmin(np.where(nan, np.inf, values), axis=1)
     greatest = np.argmax(np.where(nan, -np.inf, values), axis=1)
-    in_order = np.stack((np.minimum(least, greatest), np.maximum(least, greatest)), axis=1)
-    in_order += size * np.arange(buckets)[:, None]
-    rows = np.concatenate(([0], in_order.ravel(), [n - 1]))
+    real = nan.copy()
+    real.flat[n:] = False  # the padding of the last bucket is no gap
+    gap = np.where(real.any(axis=1), np.argmax(real, axis=1), least)  # its first NaN, or the least again
+    chosen = np.sort(np.stack((least, greatest, gap), axis=1), axis=1) + size * np.arange(buckets)[:, None]
+    rows = np.concatenate(([0], chosen.ravel(), [n - 1]))
     rows = rows[np.concatenate(([True], np.diff(rows) > 0))]  # each row once (np.unique sorts: 6 times slower)
     return t[rows], y[rows]
 
