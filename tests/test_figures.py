@@ -257,6 +257,11 @@ def test_compare_tells_apart_runs_whose_long_values_differ_late(runs):
     long_texts = [_set(base, plant__note="a text much longer than a legend shows, ending in " + end) for end in "ab"]
     texts = _legend_texts([dataclasses.replace(r, source=f) for r, f in zip(long_texts, folders)])
     assert len(set(texts)) == 2 and "s3-paper" in texts[0] and "s4-paper" in texts[1]
+    # one run with a long schedule, one without: the first shows where its schedule starts, not nothing
+    from jsb_npc.report.figures import _differences
+
+    mine, other = _differences("schedule", [schedules[0] + [[6.0, [10.0, 0.0, 20.0]]], "unset"])
+    assert mine.startswith("schedule[0][0] = 0, ") and other == "schedule = unset"
 
 
 def test_a_one_column_legend_fits_its_figure_and_shows_the_settings_that_are_set(runs):

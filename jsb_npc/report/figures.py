@@ -442,8 +442,9 @@ def _differences(name: str, values: Sequence[Any], most: int = 2) -> list[str]:
     leaves = {i: _leaves(v) for i, v in enumerate(values) if isinstance(v, (list, dict))}
     if all(len(_value_text(values[i])) <= _MAX_VALUE_CHARS for i in leaves):
         return [f"{name} = {_setting_text(v)}" for v in values]
+    every = [leaves.get(i, {}) for i in range(len(values))]  # a run without the nested value differs at every place
     places = [p for p in dict.fromkeys(p for run in leaves.values() for p in run)
-              if len({repr(run.get(p)) for run in leaves.values()}) > 1]
+              if len({repr(run.get(p)) for run in every}) > 1]
     more = [f"+{len(places) - most} more"] if len(places) > most else []
     return [", ".join([f"{name}{p} = {_setting_text(leaves[i].get(p, 'unset'))}" for p in places[:most]] + more)
             if i in leaves else f"{name} = {_setting_text(v)}" for i, v in enumerate(values)]
