@@ -81,8 +81,8 @@ def is_random_sample(study: Study) -> bool:
     """Whether the study's runs are random trials, so that a confidence interval of their pass rate means something:
     it has [random] keys, or several samples per grid point whose seeds act (turbulence or a sensor's noise: without
     either, the samples of a grid point are one run flown again)."""
-    return bool(study.random) or (study.samples > 1 and any(_seed_acts(run.scenario) for run in study.runs
-                                                            if run.sample == 0))
+    return bool(study.random) or (study.samples > 1 and any(_seed_acts(study.scenario_at(g, 0).to_dict())
+                                                            for g in range(study.grid_points)))
 
 
 def _seed_acts(scenario: dict) -> bool:
