@@ -493,9 +493,9 @@ def reproduce(out_dir: Path, plants: Sequence[str] | None = None, cases: Sequenc
     compiling = warm_up()  # loaded once here, inherited by the forked workers
     if compiling and verbose:
         print(f"reproduce: compiled the numeric core in {compiling:.1f} s {cache_note(cache_dir())}", flush=True)
-    # longest first, so that the workers end together: the laws' margins (1.5 times a case, measured; ms when cached), the
-    # aircraft cases, the paper cases, then the short zero-dynamics runs and kinematics checks; the report keeps the
-    # cases' order
+    # longest first, so that the workers end together: the laws' margins (1.5 times a case, measured; ms when
+    # cached), the aircraft cases, the paper cases, then the short zero-dynamics runs and kinematics checks; the
+    # report keeps the cases' order
     order = sorted(cases, key=lambda c: c not in AIRCRAFT_CASES)
     checked = [c for c in order if _checks_kinematics(bases[c], plants)]
     margins = [("margins", MARGINS_CASE)] if MARGINS_CASE in cases else []  # the laws compared at its trim

@@ -387,9 +387,10 @@ def _full_aircraft(cases: Sequence[CaseRuns], robustness: bool) -> list[str]:
     return [" ".join(text)]
 
 
-def _span(values: Sequence[float]) -> str:
-    """The range of `values` to 0.1, "4.5-6.0", or one value where both ends print alike, "4.5"."""
-    low, high = fixed(min(values), 1), fixed(max(values), 1)
+def _span(values: Sequence[float], shown=lambda v: fixed(v, 1)) -> str:
+    """The range of `values` as `shown` prints them (default to 0.1), "4.5-6.0", or one value where both ends print
+    alike, "4.5"."""
+    low, high = shown(min(values)), shown(max(values))
     return low if low == high else f"{low}-{high}"
 
 
@@ -407,12 +408,6 @@ def _printed_peak(case: CaseRuns) -> float | None:
     """The largest printed peak error (deg), None where the paper prints none."""
     printed = [v for v in case.printed("e") if v is not None]
     return max(printed) if printed else None
-
-
-def _ratio_span(ratios: Sequence[float]) -> str:
-    """'0.92-2.3 times', or '2.3 times' where both ends print alike."""
-    low, high = fmt(min(ratios), 2), fmt(max(ratios), 2)
-    return f"{low} times" if low == high else f"{low}-{high} times"
 
 
 def _q0_pairs(cases: Sequence[CaseRuns]) -> list[tuple[CaseRuns, CaseRuns]]:
@@ -454,12 +449,13 @@ def _what_holds(cases: Sequence[CaseRuns]) -> str:
     u_ratios = [c.metrics["paper"]["u_max_deg"][control] / printed for c in with_print
                 for control, printed in zip(CONTROL_NAMES, c.printed("u")) if printed]
     if u_ratios:
-        item = f"the control peaks ({_ratio_span(u_ratios)} the printed ones)"
+        item = f"the control peaks ({_span(u_ratios, lambda v: fmt(v, 2))} times the printed ones)"
         (holds if 1 / _SAME_LEVEL <= min(u_ratios) and max(u_ratios) <= _SAME_LEVEL else differs).append(item)
     e_ratios = [c.metrics["paper"]["e_max_deg"][o] / printed for c in off
                 for o, printed in zip(c.scenario.outputs, c.printed("e")) if printed]
     if e_ratios:
-        item = f"the off-nominal error levels ({_ratio_span(e_ratios)} the printed ones, output by output)"
+        item = (f"the off-nominal error levels ({_span(e_ratios, lambda v: fmt(v, 2))} times the printed ones, output "
+                "by output)")
         (holds if 1 / _SAME_LEVEL <= min(e_ratios) and max(e_ratios) <= _SAME_LEVEL else differs).append(item)
     text = []
     if holds:
@@ -501,7 +497,8 @@ def summary_sentences(cases: Sequence[CaseRuns], agreement: Mapping[str, dict], 
     text: list[str] = []
     nominal, off = _in_group(cases, "nominal"), _in_group(cases, "off-nominal")
     if nominal:
-        sentence = (f"On the paper's own model the law tracks the nominal cases ({', '.join(c.name for c in nominal)}) "
+        sentence = (f"On the paper's own model the law tracks the nominal case{'s' if len(nominal) > 1 else ''} "
+                    f"({', '.join(c.name for c in nominal)}) "
                     f"to within {fmt(max(map(_peak, nominal)), 2)} deg in every output")
         if off:
             sentence += (f", and the off-nominal ones (plant and controller at different flight conditions, "

@@ -67,6 +67,7 @@ def peak_load_factor_g(result: "RunResult") -> float:
 
 
 def lowest_load_factor_g(result: "RunResult") -> float:
+    """Lowest load factor n_z over the run (g)."""
     nz = _finite(result.column("nz_g"))
     return float(nz.min()) if nz.size else math.nan
 
