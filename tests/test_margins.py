@@ -331,7 +331,7 @@ def test_a_loop_below_the_charts_is_said_to_be_and_its_bode_axis_stays_upright(t
 
 @pytest.mark.slow
 @pytest.mark.parametrize("law", ["predictive", "indi"])
-def test_an_actuator_lag_is_in_its_loop_exactly(law):
+def test_an_actuator_lag_is_in_its_loop_exactly(law, tmp_path):
     """plant.actuator_lag_s puts 1/(tau s + 1) before an actuator of jsbsim-full: broken at that actuator's input,
     the loop is the lag-free one times the lag, at every frequency (for INDI too, which measures the lagged
     position). The lag was read through three plant steps after a reset, where it had passed a few % of the
@@ -347,6 +347,13 @@ def test_an_actuator_lag_is_in_its_loop_exactly(law):
     before = {r["loop"]: r for r in free.rows}
     assert rows["input:elevator"]["phase_margin_deg"] < before["input:elevator"]["phase_margin_deg"] - 30
     assert "elevator tau = 0.1 s" in lagged.notes["lags"] and "lags" not in free.notes
+    if law == "indi":  # the report says how the loop was modelled: the lag, and INDI's measurements
+        from jsb_npc.report.margins import write_margins
+
+        scenario = resolve_scenario("A1.2", [f"controller.law={law}", f"plant.actuator_lag_s={{elevator={tau}}}"],
+                                    "jsbsim-full")
+        text = (write_margins(lagged, scenario, tmp_path / "m") / "margins.md").read_text()
+        assert "- lags: first-order lag before the actuator: elevator tau = 0.1 s" in text and "- indi: measured" in text
 
 
 @pytest.mark.slow

@@ -162,6 +162,8 @@ def _blocks(result: MarginsResult, figures: dict[float, tuple[str, str]]) -> lis
                            Bullets([f"law: `{result.notes.get('law', '')}`",
                                     f"plant linearised from its {result.notes.get('plant', '')}",
                                     f"sample-and-hold: {result.notes.get('hold', '')}",
+                                    *(f"{what}: {note}" for what, note in result.notes.items()  # actuator lags, INDI's
+                                      if what not in ("law", "plant", "hold")),
                                     "each loop broken at one actuator input or one sensor output (a state the law reads), "
                                     "every other loop closed; negative-feedback convention, L/(1+L)",
                                     "gain margins: how far (dB) the loop gain may be lowered (low) or raised (high) "
